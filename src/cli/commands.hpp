@@ -1,0 +1,18 @@
+// Each `satdem` subcommand registers itself on the CLI11 app from its own file.
+// The callback of a subcommand sets `exit_code`; errors derived from satdem::InputError are
+// caught in main() and reported as "satdem: error: <message>" with exit status 2.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace satdem::cli {
+
+struct Context {
+  int exit_code = 0;
+};
+
+void register_run_command(CLI::App& app, Context& ctx);     // satdem run SCENARIO --out DIR
+void register_link_command(CLI::App& app, Context& ctx);    // satdem link (single-link driver)
+void register_sample_command(CLI::App& app, Context& ctx);  // satdem sample (generate / stats)
+
+}  // namespace satdem::cli

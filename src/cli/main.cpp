@@ -1,0 +1,32 @@
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <exception>
+
+#include "cli/commands.hpp"
+#include "core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"satdem: discrete elements for concrete under high stress, with free water"};
+  app.set_version_flag("--version", std::string("satdem ") + SATDEM_VERSION);
+  app.require_subcommand(1);
+  satdem::cli::Context ctx;
+  satdem::cli::register_run_command(app, ctx);
+  satdem::cli::register_link_command(app, ctx);
+  satdem::cli::register_sample_command(app, ctx);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const satdem::InputError& e) {
+    fmt::print(stderr, "satdem: error: {}\n", e.what());
+    return 2;
+  } catch (const satdem::NumericalError& e) {
+    fmt::print(stderr, "satdem: numerical failure: {}\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "satdem: error: {}\n", e.what());
+    return 1;
+  }
+  return ctx.exit_code;
+}

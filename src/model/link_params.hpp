@@ -1,0 +1,51 @@
+// The parameters of the link and contact laws (paper Tables 1 and 2, MODEL.md 10).
+// Keys are the paper's symbols in ASCII; each one is declared once in link_param_specs().
+#pragma once
+
+#include <string_view>
+#include <vector>
+
+#include "core/param_spec.hpp"
+#include "core/types.hpp"
+
+namespace satdem::model {
+
+struct LinkParams {
+  double E = 30e9;            ///< link Young modulus [Pa] (eq. 6, 11)
+  double G = 12.5e9;          ///< link shear modulus [Pa] (eq. 7, 12)
+  double alpha_b = 0.190986;  ///< bending coefficient (eq. 17); (1 + nu)/(2 pi) for a circular beam, nu = 0.2
+  double alpha_t = 0.159155;  ///< twisting coefficient (eq. 18); 1/(2 pi) for a circular beam
+  double eps_0 = 1e-4;        ///< tensile elastic limit strain (eq. 19)
+  double eps_f = 2e-3;        ///< tensile failure strain (eq. 20)
+  double eps_el = 2e-3;       ///< compressive elastic limit strain, magnitude (eq. 21)
+  double eps_pl = 2e-2;       ///< compaction (pore closure) strain, magnitude (eq. 22)
+  double k_p = 2;             ///< strain hardening modulus ratio: compaction modulus E/k_p (eq. 22)
+  double k_h = 1;             ///< consolidated stiffness ratio k_h E (eq. 23)
+  double C_0 = 4e6;           ///< shear cohesion [Pa] (eq. 24)
+  double Phi_c = 0.8;         ///< contact friction angle [rad] (paper 3.1.2, Table 1)
+  double Phi = -1;            ///< link friction angle in eq. 24 [rad]; negative: use Phi_c
+  double lambda_0 = 5;        ///< dry sliding threshold coefficient (eq. 28)
+  double lambda_100 = 1;      ///< saturated sliding threshold coefficient (eq. 28)
+  double phi_i = 0.12;        ///< initial porosity (eq. 26)
+  double rho_w = 1000;        ///< water density rho_0 [kg/m^3] (eq. 27)
+  double C_w = 1483;          ///< water sound speed C_w0 [m/s] (eq. 27)
+  double s_w = 1.75;          ///< Mie-Grueneisen slope s (eq. 27)
+  double Gamma_w = 0.28;      ///< Grueneisen coefficient Gamma_0 (eq. 27)
+
+  double link_friction_angle() const { return Phi >= 0 ? Phi : Phi_c; }
+};
+
+/// The declaration table: name, unit, default (the R30A7 preset), range, doc.
+const std::vector<ParamSpec>& link_param_specs();
+
+/// The R30A7 preset of MODEL.md 10 (link moduli equal to the macroscopic targets; calibrate them).
+LinkParams r30a7();
+
+/// Sets a parameter by its key. Throws InputError naming `where` and the key if unknown or out of range.
+void set_param(LinkParams& p, std::string_view key, double value, std::string_view where);
+double get_param(const LinkParams& p, std::string_view key);
+
+/// Checks every range and every relation between parameters; throws InputError naming the key.
+void validate(const LinkParams& p, std::string_view where);
+
+}  // namespace satdem::model
