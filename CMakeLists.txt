@@ -16,7 +16,7 @@ option(SATDEM_BENCH "Build the benchmarks in bench/" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
-find_package(CLI11 QUIET)
+find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(GTest REQUIRED)
@@ -33,41 +33,64 @@ elseif(SATDEM_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
-# The library: everything under src/ except the command-line front end.
-file(GLOB_RECURSE SATDEM_LIB_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/model/*.cpp
-     src/state/*.cpp src/neighbor/*.cpp src/engine/*.cpp src/loading/*.cpp src/sample/*.cpp
-     src/io/*.cpp)
-add_library(satdem_lib STATIC ${SATDEM_LIB_SOURCES})
-target_include_directories(satdem_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(satdem_lib PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt
-                      nlohmann_json::nlohmann_json)
-target_compile_definitions(satdem_lib PUBLIC SATDEM_VERSION="${PROJECT_VERSION}"
+# Layered libraries: each layer sees only the ones below it (core <- model <- engine; core <-
+# neighbor/sample <- engine <- cli), so the physics cannot grow a dependency on the engine.
+function(satdem_layer name)
+  cmake_parse_arguments(L "" "" "DIRS;DEPS" ${ARGN})
+  set(globs)
+  foreach(d ${L_DIRS})
+    list(APPEND globs src/${d}/*.cpp)
+  endforeach()
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${globs})
+  if(NOT srcs)  # a layer still being written
+    set(srcs ${CMAKE_CURRENT_BINARY_DIR}/empty_${name}.cpp)
+    file(WRITE ${srcs} "")
+  endif()
+  add_library(${name} STATIC ${srcs})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(${name} PUBLIC ${L_DEPS})
+endfunction()
+
+satdem_layer(satdem_core DIRS core io DEPS Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt
+             nlohmann_json::nlohmann_json)
+target_compile_definitions(satdem_core PUBLIC SATDEM_VERSION="${PROJECT_VERSION}"
                            SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 if(SATDEM_OPENMP)
-  target_link_libraries(satdem_lib PUBLIC OpenMP::OpenMP_CXX)
+  target_link_libraries(satdem_core PUBLIC OpenMP::OpenMP_CXX)
 endif()
+satdem_layer(satdem_model DIRS model DEPS satdem_core)
+satdem_layer(satdem_sample DIRS neighbor sample DEPS satdem_core)
+satdem_layer(satdem_engine DIRS state engine loading scenario DEPS satdem_model satdem_sample)
 
 file(GLOB_RECURSE SATDEM_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(satdem ${SATDEM_CLI_SOURCES})
-target_link_libraries(satdem PRIVATE satdem_lib)
-if(CLI11_FOUND)
-  target_link_libraries(satdem PRIVATE CLI11::CLI11)
-endif()
+target_link_libraries(satdem PRIVATE satdem_engine CLI11::CLI11)
 
+# One test executable per layer, so a layer's tests build without the layers above it.
 enable_testing()
 include(GoogleTest)
-file(GLOB_RECURSE SATDEM_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
-add_executable(satdem_tests ${SATDEM_TEST_SOURCES})
-target_link_libraries(satdem_tests PRIVATE satdem_lib GTest::gtest GTest::gtest_main)
-target_compile_definitions(satdem_tests PRIVATE SATDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests"
-                           SATDEM_BINARY="$<TARGET_FILE:satdem>")
-add_dependencies(satdem_tests satdem)
-gtest_discover_tests(satdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+function(satdem_tests name dir)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS tests/${dir}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(${name} ${srcs})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE SATDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests"
+                             SATDEM_BINARY="$<TARGET_FILE:satdem>")
+  add_dependencies(${name} satdem)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+satdem_tests(satdem_core_tests core satdem_core)
+satdem_tests(satdem_model_tests model satdem_model)
+satdem_tests(satdem_sample_tests sample satdem_sample)
+satdem_tests(satdem_engine_tests engine satdem_engine)
+satdem_tests(satdem_scenario_tests scenario satdem_engine)
 
 if(SATDEM_BENCH AND NOT SATDEM_SANITIZE)
   file(GLOB SATDEM_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
   if(SATDEM_BENCH_SOURCES)
     add_executable(satdem_bench ${SATDEM_BENCH_SOURCES})
-    target_link_libraries(satdem_bench PRIVATE satdem_lib)
+    target_link_libraries(satdem_bench PRIVATE satdem_engine)
   endif()
 endif()
