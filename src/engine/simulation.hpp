@@ -1,0 +1,104 @@
+// The Simulation: owns the state in flat arrays and advances it by one time step.
+// One step reads top to bottom in Simulation::step(); see docs/ARCHITECTURE.md.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/types.hpp"
+#include "model/link_params.hpp"
+#include "state/interactions.hpp"
+#include "state/particles.hpp"
+#include "state/walls.hpp"
+
+namespace satdem {
+
+enum class LawKind { Elastic, Saturated };
+
+struct EngineSettings {
+  LawKind law = LawKind::Elastic;
+  model::LinkParams params;
+  double damping = 0;         ///< Cundall local non-viscous damping coefficient in [0, 1)
+  double dt = 0;              ///< time step [s]
+  double skin = 0;            ///< Verlet skin [m]; the contact list is rebuilt when a sphere moved > skin/2
+};
+
+/// What observers see after a force evaluation. Stresses tension positive unless named otherwise.
+struct Observation {
+  Mat3 stress = Mat3::Zero();  ///< Love-Weber average over links, contacts and wall contacts [Pa]
+  double kinetic_energy = 0;   ///< translational + rotational [J]
+  double unbalanced_force = 0; ///< mean |net force| on free spheres / mean |interaction force|
+  std::size_t intact_links = 0;
+  std::size_t broken_links = 0;    ///< links broken since the start
+  std::size_t active_contacts = 0; ///< residual contacts currently touching
+  std::size_t links_at_cap = 0;    ///< links sliding on their shear cap
+};
+
+class Simulation {
+ public:
+  Particles particles;
+  Interactions links;     ///< cohesive links, created once (eq. 2)
+  Interactions contacts;  ///< residual contact candidates (Verlet list); active when touching
+  Walls walls;
+  EngineSettings settings;
+  double time = 0;
+  std::int64_t step_count = 0;
+  double reference_volume = 0;  ///< volume for the stress average when there are no walls [m^3]
+
+  /// Sets masses and inertias from the density (times mass_scale, density scaling) and radii.
+  void set_density(double density, double mass_scale = 1.0);
+
+  /// Creates a link between every pair with I_r (R_a + R_b) >= D0 (MODEL.md 1, eq. 2).
+  /// Call once, after the particles are in place.
+  void create_links(double interaction_radius);
+
+  /// Estimate of the critical time step from each sphere's summed link, contact and wall
+  /// stiffnesses, for translation and rotation (MODEL.md 9): min_i sqrt(m_i / K_i).
+  double critical_time_step() const;
+
+  /// Advances by one time step: neighbours, forces, [observation], integration, walls.
+  /// With observe_now, last_observation() holds the state at the start of the step with the
+  /// forces evaluated on it (before the spheres move).
+  void step(bool observe_now = false);
+  const Observation& last_observation() const { return last_observation_; }
+
+  /// Evaluates every interaction at the current state and gathers forces and torques on the
+  /// particles and the walls, without moving anything (also used by tests).
+  void compute_forces();
+
+  Observation observe() const;
+
+  /// Stored elastic energy of the links and contacts evaluated as linear elastic springs
+  /// (exact for LawKind::Elastic) plus the wall springs [J].
+  double elastic_energy() const;
+
+  /// Forces a rebuild of the contact list at the next step.
+  void invalidate_neighbors() { neighbors_valid_ = false; }
+  std::size_t neighbor_rebuilds() const { return rebuilds_; }
+  std::size_t total_broken_links() const { return broken_total_; }
+  double wall_stiffness(Index i) const;
+
+ private:
+  void update_neighbors();
+  void build_adjacency();
+  template <class Law, bool IsContact>
+  void evaluate(Interactions& inter, const Law& law);
+  void wall_forces();
+  void gather();
+  void integrate();
+  void move_walls();
+
+  Observation last_observation_;
+  bool neighbors_valid_ = false;
+  bool adjacency_valid_ = false;
+  std::vector<Vec3> position_at_rebuild_;
+  // Per particle, the interactions it takes part in, in a fixed order (CSR): entry = 4 k + 2 kind + side.
+  std::vector<std::int64_t> adjacency_offset_;
+  std::vector<std::int64_t> adjacency_;
+  std::vector<std::array<double, 6>> wall_force_of_particle_;
+  std::size_t rebuilds_ = 0;
+  std::size_t broken_total_ = 0;
+  bool links_broke_ = false;
+};
+
+}  // namespace satdem
