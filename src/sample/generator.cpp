@@ -1,0 +1,348 @@
+#include "sample/generator.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <utility>
+
+#include "core/error.hpp"
+#include "neighbor/pair_search.hpp"
+#include "sample/interaction_radius.hpp"
+
+namespace satdem::sample {
+
+namespace {
+
+constexpr double kMaxCompacity = 0.64;
+constexpr double kMaxSpheres = 5e7;
+constexpr double kMaxLinksPerSphere = 40;
+
+// Growth schedule. The first stage starts at this compacity (random placement there overlaps
+// little and relaxes in a few iterations); each stage multiplies the radius scale by 1 + g, with
+// g adapted to how hard the previous stage was.
+constexpr double kStartCompacity = 0.10;
+constexpr double kGrowthStart = 0.02, kGrowthMin = 0.002, kGrowthMax = 0.05;
+// A stage ends when the largest overlap / smaller radius is below this (the last one: kFinalTol).
+constexpr double kStageTol = 1e-2;
+constexpr double kFinalTol = 1e-5;
+constexpr long kStageMaxIterations = 4000;
+constexpr long kFinalMaxIterations = 200000;
+// Above this final overlap the compacity is taken as unreachable (jammed).
+constexpr double kAcceptedOverlap = 1e-2;
+
+// FIRE (Bitzek et al. 2006; the semi-implicit update and the half-step back-off of Guenole et
+// al. 2020), in units where the overlap stiffness and every mass are 1.
+constexpr double kDtStart = 0.1, kDtMax = 0.25, kDtMin = 1e-3;
+constexpr int kFireNmin = 5;
+constexpr double kFireFinc = 1.1, kFireFdec = 0.5, kFireAlpha0 = 0.1, kFireFalpha = 0.99;
+
+// Sums over fixed chunks combined in chunk order: the same bits for any thread count.
+constexpr Index kSumChunk = 4096;
+
+template <int K, class F>
+std::array<double, K> ordered_sums(Index n, F term) {
+  const Index nchunk = (n + kSumChunk - 1) / kSumChunk;
+  std::vector<std::array<double, K>> partial(nchunk);
+#pragma omp parallel for schedule(static)
+  for (Index c = 0; c < nchunk; ++c) {
+    std::array<double, K> acc{};
+    const Index end = std::min(n, (c + 1) * kSumChunk);
+    for (Index i = c * kSumChunk; i < end; ++i) {
+      const std::array<double, K> t = term(i);
+      for (int k = 0; k < K; ++k) acc[k] += t[k];
+    }
+    partial[c] = acc;
+  }
+  std::array<double, K> total{};
+  for (const auto& p : partial)
+    for (int k = 0; k < K; ++k) total[k] += p[k];
+  return total;
+}
+
+double mean_cubed_radius(double r_min, double r_max) {
+  if (r_max <= r_min) return r_min * r_min * r_min;
+  return (std::pow(r_max, 4) - std::pow(r_min, 4)) / (4 * (r_max - r_min));
+}
+
+// Soft spheres in the box, radii scaled by `scale`, relaxed by FIRE on a Verlet list.
+class Relaxer {
+ public:
+  Relaxer(const Vec3& lo, const Vec3& hi, std::vector<Vec3>& x, const std::vector<double>& r)
+      : lo_(lo), hi_(hi), x_(x), r_(r), v_(x.size()), f_(x.size()), ov_(x.size()) {
+    r_min_ = *std::min_element(r.begin(), r.end());
+    r_max_ = *std::max_element(r.begin(), r.end());
+    skin_ = 0.3 * r_min_;
+  }
+
+  // Relaxes at radius scale `scale` until the largest relative overlap is below `tol` or after
+  // `max_iter` iterations. Returns {iterations, final largest relative overlap}.
+  std::pair<long, double> relax(double scale, double tol, long max_iter) {
+    scale_ = scale;
+    const Index n = static_cast<Index>(x_.size());
+    std::fill(v_.begin(), v_.end(), Vec3::Zero());
+    double dt = kDtStart, alpha = kFireAlpha0;
+    int positive_steps = 0;
+    for (long it = 0;; ++it) {
+      ensure_neighbors();
+      const double overlap = compute_forces();
+      if (overlap < tol || it >= max_iter) return {it, overlap};
+      const double power =
+          ordered_sums<1>(n, [&](Index i) { return std::array<double, 1>{f_[i].dot(v_[i])}; })[0];
+      if (power > 0) {
+        if (++positive_steps > kFireNmin) {
+          dt = std::min(dt * kFireFinc, kDtMax);
+          alpha *= kFireFalpha;
+        }
+      } else {
+        positive_steps = 0;
+        dt = std::max(dt * kFireFdec, kDtMin);
+        alpha = kFireAlpha0;
+#pragma omp parallel for schedule(static)
+        for (Index i = 0; i < n; ++i) {
+          x_[i] -= 0.5 * dt * v_[i];
+          v_[i].setZero();
+        }
+      }
+#pragma omp parallel for schedule(static)
+      for (Index i = 0; i < n; ++i) v_[i] += dt * f_[i];
+      const auto [vn2, fn2] = ordered_sums<2>(n, [&](Index i) {
+        return std::array<double, 2>{v_[i].squaredNorm(), f_[i].squaredNorm()};
+      });
+      const double mix = fn2 > 0 ? alpha * std::sqrt(vn2 / fn2) : 0.0;
+#pragma omp parallel for schedule(static)
+      for (Index i = 0; i < n; ++i) {
+        v_[i] = (1 - alpha) * v_[i] + mix * f_[i];
+        x_[i] += dt * v_[i];
+      }
+    }
+  }
+
+  int rebuilds() const { return rebuilds_; }
+
+ private:
+  // Rebuilds the Verlet list when a pair closer than the current cutoff could be missing from it:
+  // a pair moves closer by at most twice the largest displacement, and the cutoff grows with
+  // the radius scale.
+  void ensure_neighbors() {
+    const Index n = static_cast<Index>(x_.size());
+    if (!adjacency_.start.empty()) {
+      double max_d2 = 0;
+#pragma omp parallel for schedule(static) reduction(max : max_d2)
+      for (Index i = 0; i < n; ++i) max_d2 = std::max(max_d2, (x_[i] - x_built_[i]).squaredNorm());
+      if (2 * std::sqrt(max_d2) + 2 * r_max_ * (scale_ - scale_built_) <= skin_) return;
+    }
+    const auto pairs = neighbor::find_pairs(x_, r_, scale_, skin_);
+    adjacency_ = neighbor::make_adjacency(pairs, n);
+    x_built_ = x_;
+    scale_built_ = scale_;
+    ++rebuilds_;
+  }
+
+  // Forces of the harmonic overlap energy; returns the largest overlap relative to the smaller
+  // scaled radius (pairs) or the scaled radius (faces). Each sphere gathers its own force, so
+  // the result does not depend on scheduling.
+  double compute_forces() {
+    const Index n = static_cast<Index>(x_.size());
+    const double s = scale_;
+#pragma omp parallel for schedule(static)
+    for (Index i = 0; i < n; ++i) {
+      const Vec3 xi = x_[i];
+      const double ri = s * r_[i];
+      Vec3 f = Vec3::Zero();
+      double worst = 0;
+      for (Index k = adjacency_.start[i]; k < adjacency_.start[i + 1]; ++k) {
+        const Index j = adjacency_.neighbors[k];
+        const double rj = s * r_[j];
+        const Vec3 d = xi - x_[j];
+        const double contact = ri + rj;
+        const double d2 = d.squaredNorm();
+        if (d2 >= contact * contact) continue;
+        const double dist = std::sqrt(d2);
+        const double delta = contact - dist;
+        // Coincident centres (probability zero, but possible): push apart along x, by index.
+        const Vec3 normal = dist > 1e-12 * contact ? Vec3(d / dist) : Vec3(i < j ? -1 : 1, 0, 0);
+        f += delta * normal;
+        worst = std::max(worst, delta / std::min(ri, rj));
+      }
+      for (int a = 0; a < 3; ++a) {
+        const double below = ri - (xi[a] - lo_[a]);
+        const double above = xi[a] + ri - hi_[a];
+        if (below > 0) f[a] += below;
+        if (above > 0) f[a] -= above;
+        worst = std::max(worst, std::max(below, above) / ri);
+      }
+      f_[i] = f;
+      ov_[i] = worst;
+    }
+    return *std::max_element(ov_.begin(), ov_.end());
+  }
+
+  Vec3 lo_, hi_;
+  std::vector<Vec3>& x_;
+  const std::vector<double>& r_;
+  std::vector<Vec3> v_, f_, x_built_;
+  std::vector<double> ov_;
+  neighbor::Adjacency adjacency_;
+  double r_min_ = 0, r_max_ = 0, skin_ = 0, scale_ = 1, scale_built_ = 1;
+  int rebuilds_ = 0;
+};
+
+std::uint64_t spread_bits(std::uint64_t v) {
+  // Inserts two zero bits between each of the low 21 bits.
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+double largest_overlap(const Sample& s) {
+  const auto pairs = neighbor::find_pairs(s.centers, s.radii, 1.0, 0.0);
+  double worst = 0;
+  for (const auto& [a, b] : pairs) {
+    const double delta = s.radii[a] + s.radii[b] - (s.centers[a] - s.centers[b]).norm();
+    worst = std::max(worst, delta / std::min(s.radii[a], s.radii[b]));
+  }
+  return worst;
+}
+
+}  // namespace
+
+void validate(const PackingSpec& spec, std::string_view where) {
+  auto fail = [&](std::string_view key, const std::string& what) {
+    throw InputError(fmt::format("{}: sample.{} {}", where, key, what));
+  };
+  for (int a = 0; a < 3; ++a)
+    if (!(std::isfinite(spec.size[a]) && spec.size[a] > 0))
+      fail("size_m", fmt::format("= [{}, {}, {}]: every edge must be positive and finite [m]",
+                                 spec.size[0], spec.size[1], spec.size[2]));
+  if (!(std::isfinite(spec.r_min) && spec.r_min > 0))
+    fail("r_min_m", fmt::format("= {} must be > 0 and finite [m]", spec.r_min));
+  if (!(std::isfinite(spec.r_max) && spec.r_max >= spec.r_min))
+    fail("r_max_m", fmt::format("= {} must be >= sample.r_min_m = {} [m]", spec.r_max, spec.r_min));
+  for (int a = 0; a < 3; ++a)
+    if (!(spec.size[a] > 2 * spec.r_max))
+      fail("size_m", fmt::format("= [{}, {}, {}]: every edge must exceed 2 sample.r_max_m = {} [m]",
+                                 spec.size[0], spec.size[1], spec.size[2], 2 * spec.r_max));
+  if (!(spec.compacity > 0 && spec.compacity <= kMaxCompacity))
+    fail("compacity", fmt::format("= {} is outside the allowed range (0, {}]", spec.compacity,
+                                  kMaxCompacity));
+  if (!(spec.target_links_per_sphere > 0 && spec.target_links_per_sphere <= kMaxLinksPerSphere))
+    fail("links_per_sphere", fmt::format("= {} is outside the allowed range (0, {}]",
+                                         spec.target_links_per_sphere, kMaxLinksPerSphere));
+  const double volume = spec.size.prod();
+  const double estimate = spec.compacity * volume /
+                          (4.0 / 3.0 * kPi * mean_cubed_radius(spec.r_min, spec.r_max));
+  if (estimate > kMaxSpheres)
+    fail("size_m", fmt::format("gives about {:.3g} spheres with these radii; at most {:.0e} are "
+                               "supported",
+                               estimate, kMaxSpheres));
+}
+
+void sort_along_morton_curve(Sample& s) {
+  const Index n = s.size();
+  const double extent = s.box_size().maxCoeff();
+  const double cells = double(1 << 21);
+  const double inv = extent > 0 ? cells / extent : 0.0;
+  std::vector<std::pair<std::uint64_t, Index>> keys(n);
+  for (Index i = 0; i < n; ++i) {
+    std::uint64_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double q = std::clamp(std::floor((s.centers[i][a] - s.box_lo[a]) * inv), 0.0,
+                                  cells - 1);
+      code |= spread_bits(static_cast<std::uint64_t>(q)) << a;
+    }
+    keys[i] = {code, i};
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<Vec3> centers(n);
+  std::vector<double> radii(n);
+  for (Index k = 0; k < n; ++k) {
+    centers[k] = s.centers[keys[k].second];
+    radii[k] = s.radii[keys[k].second];
+  }
+  s.centers = std::move(centers);
+  s.radii = std::move(radii);
+}
+
+Sample generate_sample(const PackingSpec& spec, GenerationReport* report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  validate(spec, "sample");
+  Sample s;
+  s.box_lo = Vec3::Zero();
+  s.box_hi = spec.size;
+  s.seed = spec.seed;
+
+  // 1. Radii until the sphere volume is the target, to within half a sphere.
+  std::mt19937_64 rng(spec.seed);
+  const double target_volume = spec.compacity * spec.size.prod();
+  double volume = 0;
+  for (;;) {
+    const double r = spec.r_min + (spec.r_max - spec.r_min) * uniform01(rng());
+    const double v = 4.0 / 3.0 * kPi * r * r * r;
+    if (!s.radii.empty() && volume + 0.5 * v > target_volume) break;
+    s.radii.push_back(r);
+    volume += v;
+  }
+  // 2. Centres, each at least its radius from every face.
+  const Index n = s.size();
+  s.centers.resize(n);
+  for (Index i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      s.centers[i][a] = s.radii[i] + (spec.size[a] - 2 * s.radii[i]) * uniform01(rng());
+  sort_along_morton_curve(s);  // locality for the relaxation as well
+
+  // 3. Growth in stages, each relaxed.
+  Relaxer relaxer(s.box_lo, s.box_hi, s.centers, s.radii);
+  const double reached = volume / spec.size.prod();
+  double scale = std::min(1.0, std::cbrt(kStartCompacity / reached));
+  double growth = kGrowthStart;
+  int stages = 0;
+  long iterations = 0;
+  double overlap = 0;
+  for (;;) {
+    const bool last = scale >= 1;
+    const auto [it, ov] = relaxer.relax(scale, last ? kFinalTol : kStageTol,
+                                        last ? kFinalMaxIterations : kStageMaxIterations);
+    ++stages;
+    iterations += it;
+    overlap = ov;
+    if (last) break;
+    if (it < 50) growth = std::min(growth * 1.5, kGrowthMax);
+    if (it > 300) growth = std::max(growth / 1.5, kGrowthMin);
+    scale = std::min(1.0, scale * (1 + growth));
+  }
+  if (overlap > kAcceptedOverlap)
+    throw InputError(fmt::format(
+        "sample: sample.compacity = {} could not be reached without overlaps (largest overlap "
+        "{:.3g} of a radius after {} iterations): the packing jams; lower the compacity",
+        spec.compacity, overlap, iterations));
+
+  // 4. Inside the box, then along the Morton curve.
+  for (Index i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      s.centers[i][a] = std::clamp(s.centers[i][a], s.box_lo[a] + s.radii[i],
+                                   s.box_hi[a] - s.radii[i]);
+  sort_along_morton_curve(s);
+  s.interaction_radius = find_interaction_radius(s, spec.target_links_per_sphere);
+
+  if (report) {
+    report->spheres = n;
+    report->growth_stages = stages;
+    report->relaxation_iterations = iterations;
+    report->neighbor_rebuilds = relaxer.rebuilds();
+    report->max_overlap = largest_overlap(s);
+    report->seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return s;
+}
+
+}  // namespace satdem::sample
