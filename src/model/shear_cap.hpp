@@ -1,0 +1,59 @@
+// The shear limit of a link (MODEL.md 7, paper eq. 24 and 28) and the radial return of the shear
+// strain onto it. Pure, allocation free.
+#pragma once
+
+#include <algorithm>
+
+#include "core/types.hpp"
+#include "model/link_params.hpp"
+
+namespace satdem::model {
+
+/// Sliding threshold coefficient lambda(S_r) = (lambda_0 - lambda_100)(1 - S_r) + lambda_100
+/// (eq. 28).
+inline double sliding_coefficient(const LinkParams& p, double saturation) {
+  return (p.lambda_0 - p.lambda_100) * (1 - saturation) + p.lambda_100;
+}
+
+/// sigma_s,max = (1 - omega) C_0 + lambda C_0 t / (t + (lambda + 1 - omega) F_t) (eq. 24) with
+/// t = s_eff tan(Phi), s_eff the compressive stress of the skeleton (negative in tension) and
+/// F_t = E eps_0. The surface reaches zero exactly at t = -(1 - omega) F_t, where the denominator
+/// is still lambda F_t > 0; it stays closed (zero) for any larger tension, which also keeps the
+/// pole t = -(lambda + 1 - omega) F_t out of reach. Tends to (1 + lambda - omega) C_0.
+inline double shear_cap(double C_0, double lambda, double omega, double F_t, double t) {
+  if (t <= -(1 - omega) * F_t) return 0;
+  double cap = (1 - omega) * C_0;
+  if (lambda > 0) cap += lambda * C_0 * t / (t + (lambda + 1 - omega) * F_t);  // eq. 24
+  return std::max(0.0, cap);
+}
+
+/// The shear state after the radial return onto the cap.
+struct ShearState {
+  Vec3 stress = Vec3::Zero();  ///< sigma_s [Pa]
+  Vec3 strain = Vec3::Zero();  ///< elastic shear strain to store
+  double slip = 0;             ///< plastic slip of this evaluation (strain), >= 0
+  double dissipation = 0;      ///< energy density dissipated by the slip [J/m^3], >= 0
+};
+
+/// Elastic trial G eps_s (eq. 12); above the cap the strain is scaled back onto it, keeping its
+/// direction. The dissipation is the slip times the mean of the trial and final stress
+/// magnitudes: exactly the released elastic energy when the cap drops at fixed strain, and the
+/// sliding work cap * slip plus G slip^2 / 2 (second order in the step) when the strain advances.
+inline ShearState radial_return(const Vec3& eps_trial, double G, double cap) {
+  ShearState s;
+  const Vec3 trial = G * eps_trial;
+  const double norm = trial.norm();
+  if (norm <= cap) {
+    s.stress = trial;
+    s.strain = eps_trial;
+    return s;
+  }
+  const double scale = cap / norm;  // norm > cap >= 0
+  s.strain = eps_trial * scale;
+  s.stress = trial * scale;
+  s.slip = (1 - scale) * eps_trial.norm();
+  s.dissipation = 0.5 * (norm + cap) * s.slip;
+  return s;
+}
+
+}  // namespace satdem::model
