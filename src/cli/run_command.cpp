@@ -1,10 +1,74 @@
+#include <fmt/format.h>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "cli/commands.hpp"
+#include "scenario/run.hpp"
+#include "scenario/scenario.hpp"
 
 namespace satdem::cli {
 
+namespace {
+void set_threads(int threads) {
+#ifdef _OPENMP
+  if (threads > 0) omp_set_num_threads(threads);
+#else
+  (void)threads;
+#endif
+}
+}  // namespace
+
 void register_run_command(CLI::App& app, Context& ctx) {
-  auto* sub = app.add_subcommand("run", "(not yet implemented)");
-  sub->callback([&ctx] { ctx.exit_code = 1; });
+  struct Args {
+    std::string scenario;
+    std::string out;
+    std::vector<std::string> set;
+    bool force = false;
+    bool quiet = false;
+    int threads = 0;
+  };
+  auto args = std::make_shared<Args>();
+  auto* run = app.add_subcommand("run", "run a scenario file and write its outputs into --out");
+  run->add_option("scenario", args->scenario, "scenario file (TOML)")->required();
+  run->add_option("--out,-o", args->out, "output directory")->required();
+  run->add_option("--set", args->set, "override a scenario key: dotted.key=value (repeatable)");
+  run->add_flag("--force", args->force, "overwrite an output directory that already holds a run");
+  run->add_flag("--quiet,-q", args->quiet, "no progress line");
+  run->add_option("--threads,-j", args->threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  run->callback([args, &ctx] {
+    set_threads(args->threads);
+    const Scenario s = load_scenario(args->scenario, args->set);
+    RunOptions opt;
+    opt.out_dir = args->out;
+    opt.force = args->force;
+    opt.quiet = args->quiet;
+    const nlohmann::json summary = run_scenario(s, opt);
+    if (!args->quiet) {
+      fmt::print("satdem run: {} ({}) {} in {:.1f} s -> {}/summary.json\n", s.name,
+                 summary.value("test", "?"), summary.value("status", "?"),
+                 summary.value("wall_time_s", 0.0), args->out);
+    }
+    ctx.exit_code = summary.value("status", "") == "completed" ? 0 : 4;
+  });
+
+  auto check_args = std::make_shared<Args>();
+  auto* check = app.add_subcommand("check", "validate a scenario file without running it");
+  check->add_option("scenario", check_args->scenario, "scenario file (TOML)")->required();
+  check->add_option("--set", check_args->set, "override a scenario key: dotted.key=value (repeatable)");
+  check->callback([check_args, &ctx] {
+    const Scenario s = load_scenario(check_args->scenario, check_args->set);
+    fmt::print("{}: valid ({} test, {} law)\n", check_args->scenario, to_string(s.test.type),
+               s.law == LawKind::Elastic ? "elastic" : "saturated");
+    ctx.exit_code = 0;
+  });
+
+  auto* keys = app.add_subcommand("keys", "print every scenario key with its unit, default and range (Markdown)");
+  keys->callback([&ctx] {
+    fmt::print("{}", scenario_keys_markdown());
+    ctx.exit_code = 0;
+  });
 }
 
 }  // namespace satdem::cli

@@ -7,6 +7,7 @@
 
 #include "core/reduce.hpp"
 #include "model/elastic_law.hpp"
+#include "model/saturated_law.hpp"
 #include "neighbor/pair_search.hpp"
 
 namespace satdem {
@@ -35,6 +36,18 @@ struct ElasticLaw {
   model::LinkResponse contact(const model::InteractionGeometry& g,
                               const model::InteractionStrain& k, const model::LinkHistory& h) const {
     return model::elastic_contact(p, g, k, h);
+  }
+};
+
+struct SaturatedLaw {
+  const model::LinkParams& p;
+  model::LinkResponse link(const model::InteractionGeometry& g, const model::InteractionStrain& k,
+                           const model::LinkHistory& h) const {
+    return model::saturated_link(p, g, k, h);
+  }
+  model::LinkResponse contact(const model::InteractionGeometry& g,
+                              const model::InteractionStrain& k, const model::LinkHistory& h) const {
+    return model::residual_contact(p, g, k, h);
   }
 };
 
@@ -335,8 +348,12 @@ void Simulation::compute_forces() {
       evaluate<ElasticLaw, true>(contacts, law);
       break;
     }
-    case LawKind::Saturated:
-      throw std::logic_error("the saturated law is not yet available in the engine");
+    case LawKind::Saturated: {
+      const SaturatedLaw law{p};
+      evaluate<SaturatedLaw, false>(links, law);
+      evaluate<SaturatedLaw, true>(contacts, law);
+      break;
+    }
   }
   gather();
   wall_forces();
@@ -372,10 +389,10 @@ void Simulation::move_walls() {
   for (auto& w : walls.wall) w.position += w.velocity * settings.dt;
 }
 
-void Simulation::step(bool observe_now) {
+void Simulation::step(const Observer* observer) {
   update_neighbors();
   compute_forces();
-  if (observe_now) last_observation_ = observe();  // state and forces of the same instant
+  if (observer) (*observer)(*this);  // state and forces of the same instant
   integrate();
   move_walls();
   time += settings.dt;

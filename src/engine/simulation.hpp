@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "core/types.hpp"
@@ -56,11 +57,12 @@ class Simulation {
   /// stiffnesses, for translation and rotation (MODEL.md 9): min_i sqrt(m_i / K_i).
   double critical_time_step() const;
 
-  /// Advances by one time step: neighbours, forces, [observation], integration, walls.
-  /// With observe_now, last_observation() holds the state at the start of the step with the
-  /// forces evaluated on it (before the spheres move).
-  void step(bool observe_now = false);
-  const Observation& last_observation() const { return last_observation_; }
+  /// Called between the force evaluation and the integration: it sees positions, walls and the
+  /// forces of one instant. It must not change the state.
+  using Observer = std::function<void(const Simulation&)>;
+
+  /// Advances by one time step: neighbours, forces, observer, integration, walls.
+  void step(const Observer* observer = nullptr);
 
   /// Evaluates every interaction at the current state and gathers forces and torques on the
   /// particles and the walls, without moving anything (also used by tests).
@@ -88,7 +90,6 @@ class Simulation {
   void integrate();
   void move_walls();
 
-  Observation last_observation_;
   bool neighbors_valid_ = false;
   bool adjacency_valid_ = false;
   std::vector<Vec3> position_at_rebuild_;

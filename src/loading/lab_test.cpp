@@ -1,0 +1,220 @@
+#include "loading/lab_test.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/reduce.hpp"
+
+namespace satdem {
+
+const char* to_string(TestType t) {
+  switch (t) {
+    case TestType::Sample: return "sample";
+    case TestType::Relax: return "relax";
+    case TestType::UniaxialTension: return "uniaxial_tension";
+    case TestType::UniaxialCompression: return "uniaxial_compression";
+    case TestType::Hydrostatic: return "hydrostatic";
+    case TestType::Triaxial: return "triaxial";
+    case TestType::Oedometric: return "oedometric";
+  }
+  return "?";
+}
+
+bool LabTest::uses_walls() const {
+  return spec_.type == TestType::Hydrostatic || spec_.type == TestType::Triaxial ||
+         spec_.type == TestType::Oedometric || spec_.type == TestType::Relax;
+}
+
+bool LabTest::uses_layers() const {
+  return spec_.type == TestType::UniaxialTension || spec_.type == TestType::UniaxialCompression;
+}
+
+void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
+  const int ax = spec_.axis;
+  for (int a = 0; a < 3; ++a) length0_[a] = hi[a] - lo[a];
+  area0_ = length0_[(ax + 1) % 3] * length0_[(ax + 2) % 3];
+  sim.reference_volume = length0_[0] * length0_[1] * length0_[2];
+  sim.walls.enabled = uses_walls();
+  for (int a = 0; a < 3; ++a) {
+    sim.walls.at(a, 0).position = lo[a];
+    sim.walls.at(a, 1).position = hi[a];
+  }
+  if (uses_layers()) {
+    auto& P = sim.particles;
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      const double z = P.position[i][ax];
+      P.group[i] = z - lo[ax] < spec_.layer_thickness ? 1 : (hi[ax] - z < spec_.layer_thickness ? 2 : 0);
+      if (P.group[i]) P.blocked[i] = kBlockAll;
+    }
+    double zl = 0, zh = 0;
+    std::size_t nl = 0, nh = 0;
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      if (P.group[i] == 1) zl += P.position[i][ax], ++nl;
+      if (P.group[i] == 2) zh += P.position[i][ax], ++nh;
+    }
+    layer_length0_ = (nl && nh) ? zh / nh - zl / nl : 0;
+  }
+  const double tau = spec_.servo_response_steps * sim.settings.dt;
+  for (int w = 0; w < 6; ++w) {
+    const double length = length0_[w / 2];
+    servo_[w] = ServoController(length / (spec_.servo_modulus * tau), 0, 0.5 * spec_.strain_rate * length * 4);
+  }
+  phase_ = to_string(spec_.type);
+  switch (spec_.type) {
+    case TestType::Hydrostatic:
+    case TestType::Triaxial: set_wall_rates(sim, {true, true, true}); phase_ = "hydrostatic"; break;
+    case TestType::Oedometric: {
+      std::array<bool, 3> m{false, false, false};
+      m[ax] = true;
+      set_wall_rates(sim, m);
+      break;
+    }
+    case TestType::UniaxialCompression: set_layer_velocity(sim, 0.5 * spec_.strain_rate * layer_length0_); break;
+    case TestType::UniaxialTension: set_layer_velocity(sim, -0.5 * spec_.strain_rate * layer_length0_); break;
+    default: break;
+  }
+}
+
+void LabTest::set_wall_rates(Simulation& sim, std::array<bool, 3> moving) {
+  for (int a = 0; a < 3; ++a) {
+    const double v = moving[a] ? 0.5 * spec_.strain_rate * length0_[a] : 0.0;
+    sim.walls.at(a, 0).mode = moving[a] ? WallMode::Velocity : WallMode::Fixed;
+    sim.walls.at(a, 1).mode = sim.walls.at(a, 0).mode;
+    sim.walls.at(a, 0).velocity = v;    // inward
+    sim.walls.at(a, 1).velocity = -v;
+  }
+}
+
+void LabTest::set_layer_velocity(Simulation& sim, double v) {
+  // v > 0: the layers move towards each other (compression)
+  auto& P = sim.particles;
+  const int ax = spec_.axis;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    if (!P.group[i]) continue;
+    P.velocity[i].setZero();
+    P.spin[i].setZero();
+    P.velocity[i][ax] = P.group[i] == 1 ? v : -v;
+  }
+}
+
+Measures LabTest::measure(const Simulation& sim) const {
+  Measures m;
+  const int ax = spec_.axis;
+  if (uses_walls() || !uses_layers()) {
+    for (int a = 0; a < 3; ++a) {
+      m.strain[a] = (length0_[a] - sim.walls.length(a)) / length0_[a];
+      m.stress[a] = sim.walls.enabled ? sim.walls.stress(a) : 0.0;
+    }
+  } else {
+    const auto& P = sim.particles;
+    const std::size_t n = P.size();
+    struct LayerSum {
+      double f[2] = {0, 0}, z[2] = {0, 0}, c[2] = {0, 0};
+      LayerSum& operator+=(const LayerSum& o) {
+        for (int s = 0; s < 2; ++s) f[s] += o.f[s], z[s] += o.z[s], c[s] += o.c[s];
+        return *this;
+      }
+    };
+    const LayerSum sum = deterministic_sum<LayerSum>(n, LayerSum{}, [&](std::size_t i) {
+      LayerSum s;
+      if (P.group[i]) {
+        const int g = P.group[i] - 1;
+        s.f[g] = P.force[i][ax];
+        s.z[g] = P.position[i][ax];
+        s.c[g] = 1;
+      }
+      return s;
+    });
+    const double length = sum.z[1] / sum.c[1] - sum.z[0] / sum.c[0];
+    m.strain[ax] = (layer_length0_ - length) / layer_length0_;
+    // compression pushes the high layer up (+) and the low one down (-)
+    m.stress[ax] = 0.5 * (sum.f[1] - sum.f[0]) / area0_;
+    // lateral strains: least-squares slope of the displacement against the initial coordinate,
+    // over the free spheres of the middle half (away from the layers)
+    const double z_lo = sim.walls.at(ax, 0).position + 0.25 * length0_[ax];
+    const double z_hi = sim.walls.at(ax, 1).position - 0.25 * length0_[ax];
+    for (int lat = 0; lat < 3; ++lat) {
+      if (lat == ax) continue;
+      struct Fit {
+        double n = 0, x = 0, u = 0, xx = 0, xu = 0;
+        Fit& operator+=(const Fit& o) {
+          n += o.n, x += o.x, u += o.u, xx += o.xx, xu += o.xu;
+          return *this;
+        }
+      };
+      const Fit f = deterministic_sum<Fit>(n, Fit{}, [&](std::size_t i) {
+        Fit s;
+        const double z0 = P.initial_position[i][ax];
+        if (P.group[i] || z0 < z_lo || z0 > z_hi) return s;
+        const double x0 = P.initial_position[i][lat];
+        const double u = P.position[i][lat] - x0;
+        s.n = 1, s.x = x0, s.u = u, s.xx = x0 * x0, s.xu = x0 * u;
+        return s;
+      });
+      const double var = f.xx - f.x * f.x / f.n;
+      m.strain[lat] = var > 0 ? -(f.xu - f.x * f.u / f.n) / var : 0.0;  // compression positive
+    }
+  }
+  m.axial_strain = m.strain[ax];
+  m.volumetric_strain = m.strain[0] + m.strain[1] + m.strain[2];
+  m.mean_stress = (m.stress[0] + m.stress[1] + m.stress[2]) / 3.0;
+  m.deviatoric_stress =
+      m.stress[ax] - 0.5 * (m.stress[(ax + 1) % 3] + m.stress[(ax + 2) % 3]);
+  return m;
+}
+
+void LabTest::control(Simulation& sim, const Measures& m) {
+  if (finished_) return;
+  const int ax = spec_.axis;
+  auto finish = [&](const std::string& why) {
+    finished_ = true;
+    end_reason_ = why;
+  };
+  switch (spec_.type) {
+    case TestType::Hydrostatic:
+      if (spec_.max_mean_stress > 0 && m.mean_stress >= spec_.max_mean_stress) finish("max_mean_stress reached");
+      break;
+    case TestType::Triaxial:
+      if (phase_ == "hydrostatic" && m.mean_stress >= spec_.confining_pressure) {
+        phase_ = "deviatoric";
+        std::array<bool, 3> moving{false, false, false};
+        moving[ax] = true;
+        set_wall_rates(sim, moving);
+        for (int a = 0; a < 3; ++a) {
+          if (a == ax) continue;
+          for (int s = 0; s < 2; ++s) {
+            sim.walls.at(a, s).mode = WallMode::Stress;
+            sim.walls.at(a, s).target_stress = spec_.confining_pressure;
+          }
+        }
+      }
+      if (phase_ == "deviatoric") {
+        peak_ = std::max(peak_, m.deviatoric_stress);
+        if (m.axial_strain >= spec_.max_axial_strain) finish("max_axial_strain reached");
+      }
+      break;
+    case TestType::Oedometric:
+      if (spec_.max_mean_stress > 0 && m.mean_stress >= spec_.max_mean_stress) finish("max_mean_stress reached");
+      if (m.axial_strain >= spec_.max_axial_strain) finish("max_axial_strain reached");
+      break;
+    case TestType::UniaxialCompression:
+    case TestType::UniaxialTension: {
+      const double s = spec_.type == TestType::UniaxialCompression ? m.stress[ax] : -m.stress[ax];
+      peak_ = std::max(peak_, s);
+      if (std::abs(m.axial_strain) >= spec_.max_axial_strain) finish("max_axial_strain reached");
+      if (spec_.stop_fraction_of_peak > 0 && peak_ > 0 && s < spec_.stop_fraction_of_peak * peak_)
+        finish("stress fell below stop_fraction_of_peak of the peak");
+      break;
+    }
+    default: break;
+  }
+  // servo-controlled walls: move outward when the stress exceeds the target
+  for (int w = 0; w < 6; ++w) {
+    Wall& wall = sim.walls.wall[w];
+    if (wall.mode != WallMode::Stress) continue;
+    const double out = servo_[w].update(m.stress[w / 2] - wall.target_stress, sim.settings.dt);
+    wall.velocity = (w % 2 == 0) ? -out : out;
+  }
+}
+
+}  // namespace satdem

@@ -1,0 +1,86 @@
+// Drivers of the laboratory tests of MODEL.md 9: which walls or boundary layers move, how fast,
+// under which servo, and when a test is over. Reports use the experimenters' convention:
+// compression positive for strains and stresses.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include "engine/simulation.hpp"
+#include "loading/servo.hpp"
+
+namespace satdem {
+
+enum class TestType {
+  Sample,               ///< build the sample and report its statistics; no loading
+  Relax,                ///< free run with fixed walls (or none): energy, stability checks
+  UniaxialTension,      ///< boundary layers pulled apart (paper 4.2.1)
+  UniaxialCompression,  ///< boundary layers pushed together (paper 4.2.1)
+  Hydrostatic,          ///< six walls move alike until the mean stress reaches the target
+  Triaxial,             ///< hydrostatic to P_c, then axial strain with servo-controlled lateral walls
+  Oedometric,           ///< axial walls move, lateral walls fixed (quasi-oedometric)
+};
+
+const char* to_string(TestType t);
+
+struct LabTestSpec {
+  TestType type = TestType::Sample;
+  int axis = 2;                      ///< loading axis (z)
+  double strain_rate = 1.0;          ///< axial (or volumetric / 3) strain rate magnitude [1/s]
+  double confining_pressure = 0;     ///< P_c for the triaxial test [Pa]
+  double max_mean_stress = 0;        ///< end of the hydrostatic test; 0: none [Pa]
+  double max_axial_strain = 0.12;    ///< end of strain-driven tests (compression positive)
+  double layer_thickness = 0;        ///< boundary layers: spheres with centre within it of an end [m]
+  double stop_fraction_of_peak = 0;  ///< uniaxial: stop when stress falls below this fraction of the peak; 0: off
+  double servo_response_steps = 200; ///< the servo removes a stress error in about this many steps
+  double servo_modulus = 30e9;       ///< stiffness estimate that turns a stress error into a strain [Pa]
+};
+
+/// What a test reports at one instant (compression positive).
+struct Measures {
+  std::array<double, 3> strain{0, 0, 0};  ///< engineering strains from walls or layers (or fits)
+  std::array<double, 3> stress{0, 0, 0};  ///< wall stresses or the layer stress on the axis [Pa]
+  double axial_strain = 0;
+  double volumetric_strain = 0;
+  double mean_stress = 0;        ///< (s_x + s_y + s_z) / 3 [Pa]
+  double deviatoric_stress = 0;  ///< s_axial - mean of the two lateral stresses [Pa]
+};
+
+class LabTest {
+ public:
+  explicit LabTest(const LabTestSpec& spec) : spec_(spec) {}
+
+  /// Places the walls on the box faces or tags the boundary layers, and sets their motion.
+  void setup(Simulation& sim, const Vec3& box_lo, const Vec3& box_hi);
+  /// Measures at the observer instant (forces and positions of the same time).
+  Measures measure(const Simulation& sim) const;
+  /// After a step: sets the wall and layer velocities for the next one, switches phases.
+  void control(Simulation& sim, const Measures& m);
+
+  bool finished() const { return finished_; }
+  const std::string& phase() const { return phase_; }
+  std::string end_reason() const { return end_reason_; }
+  double peak_stress() const { return peak_; }
+  bool uses_walls() const;
+  bool uses_layers() const;
+  const LabTestSpec& spec() const { return spec_; }
+
+  // Controller state, exposed for checkpoints.
+  std::array<ServoController, 6>& servos() { return servo_; }
+
+ private:
+  void set_wall_rates(Simulation& sim, std::array<bool, 3> moving);
+  void set_layer_velocity(Simulation& sim, double v);
+
+  LabTestSpec spec_;
+  std::string phase_ = "setup";
+  std::string end_reason_;
+  bool finished_ = false;
+  std::array<double, 3> length0_{0, 0, 0};
+  double layer_length0_ = 0;
+  double area0_ = 0;
+  double peak_ = 0;
+  std::array<ServoController, 6> servo_;
+};
+
+}  // namespace satdem

@@ -1,0 +1,386 @@
+#include "scenario/scenario.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <toml++/toml.h>
+#include <variant>
+
+#include "core/error.hpp"
+
+namespace satdem {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+enum class Kind { Number, Integer, Bool, String, Vector3 };
+using Value = std::variant<double, std::int64_t, bool, std::string, Vec3>;
+
+struct KeyDecl {
+  std::string key;
+  Kind kind;
+  std::string unit;
+  double min = -kInf, max = kInf;
+  bool min_inclusive = true;
+  std::string doc;
+  std::vector<std::string> choices;  ///< allowed strings (empty: any)
+  std::function<void(Scenario&, const Value&)> apply;
+  std::string default_text;
+};
+
+const char* kind_name(Kind k) {
+  switch (k) {
+    case Kind::Number: return "number";
+    case Kind::Integer: return "integer";
+    case Kind::Bool: return "boolean";
+    case Kind::String: return "string";
+    case Kind::Vector3: return "array of 3 numbers";
+  }
+  return "?";
+}
+
+TestType test_type_from(const std::string& s) {
+  for (TestType t : {TestType::Sample, TestType::Relax, TestType::UniaxialTension,
+                     TestType::UniaxialCompression, TestType::Hydrostatic, TestType::Triaxial,
+                     TestType::Oedometric})
+    if (s == to_string(t)) return t;
+  return TestType::Sample;
+}
+
+const std::vector<KeyDecl>& declarations() {
+  static const std::vector<KeyDecl> table = [] {
+    std::vector<KeyDecl> d;
+    auto num = [&](std::string key, std::string unit, double lo, double hi, bool lo_incl, std::string doc,
+                   std::function<void(Scenario&, double)> f, std::string def) {
+      d.push_back({std::move(key), Kind::Number, std::move(unit), lo, hi, lo_incl, std::move(doc), {},
+                   [f](Scenario& s, const Value& v) { f(s, std::get<double>(v)); }, std::move(def)});
+    };
+    auto integer = [&](std::string key, double lo, double hi, std::string doc,
+                       std::function<void(Scenario&, std::int64_t)> f, std::string def) {
+      d.push_back({std::move(key), Kind::Integer, "-", lo, hi, true, std::move(doc), {},
+                   [f](Scenario& s, const Value& v) { f(s, std::get<std::int64_t>(v)); }, std::move(def)});
+    };
+    auto text = [&](std::string key, std::string doc, std::vector<std::string> choices,
+                    std::function<void(Scenario&, const std::string&)> f, std::string def) {
+      d.push_back({std::move(key), Kind::String, "-", -kInf, kInf, true, std::move(doc), std::move(choices),
+                   [f](Scenario& s, const Value& v) { f(s, std::get<std::string>(v)); }, std::move(def)});
+    };
+    auto flag = [&](std::string key, std::string doc, std::function<void(Scenario&, bool)> f, std::string def) {
+      d.push_back({std::move(key), Kind::Bool, "-", -kInf, kInf, true, std::move(doc), {},
+                   [f](Scenario& s, const Value& v) { f(s, std::get<bool>(v)); }, std::move(def)});
+    };
+    // clang-format off
+    text("name", "name of the run, written into summary.json", {}, [](Scenario& s, const std::string& v) { s.name = v; }, "\"run\"");
+    text("test.type", "the laboratory test to run (MODEL.md 9)",
+         {"sample", "relax", "uniaxial_tension", "uniaxial_compression", "hydrostatic", "triaxial", "oedometric"},
+         [](Scenario& s, const std::string& v) { s.test.type = test_type_from(v); }, "\"sample\"");
+    num("test.strain_rate_per_s", "1/s", 0, kInf, false, "loading strain rate (axial; each axis for the hydrostatic phase)",
+        [](Scenario& s, double v) { s.test.strain_rate = v; }, "1.0");
+    num("test.confining_pressure_MPa", "MPa", 0, kInf, true, "confining pressure P_c of the triaxial test",
+        [](Scenario& s, double v) { s.test.confining_pressure = v * 1e6; }, "0");
+    num("test.max_mean_stress_MPa", "MPa", 0, kInf, true, "end of the hydrostatic and oedometric tests (0: none)",
+        [](Scenario& s, double v) { s.test.max_mean_stress = v * 1e6; }, "0");
+    num("test.max_axial_strain", "-", 0, 1, false, "end of the strain-driven tests (compression positive magnitude)",
+        [](Scenario& s, double v) { s.test.max_axial_strain = v; }, "0.12");
+    num("test.layer_thickness_m", "m", 0, kInf, true, "uniaxial tests: spheres whose centre lies within this of an end are driven (0: 2 r_max)",
+        [](Scenario& s, double v) { s.test.layer_thickness = v; }, "0");
+    num("test.stop_fraction_of_peak", "-", 0, 1, true, "uniaxial tests: stop when the stress falls below this fraction of its peak (0: off)",
+        [](Scenario& s, double v) { s.test.stop_fraction_of_peak = v; }, "0");
+    num("test.servo_response_steps", "-", 1, kInf, true, "servo walls remove a stress error in about this many steps",
+        [](Scenario& s, double v) { s.test.servo_response_steps = v; }, "200");
+
+    text("sample.file", "load this sample file (relative to the scenario) instead of generating one", {},
+         [](Scenario& s, const std::string& v) { s.sample_file = v; }, "\"\"");
+    d.push_back({"sample.size_m", Kind::Vector3, "m", 0, kInf, false, "box edges Lx, Ly, Lz of a generated sample", {},
+                 [](Scenario& s, const Value& v) { s.size = std::get<Vec3>(v); }, "[0.07, 0.07, 0.14]"});
+    num("sample.r_min_m", "m", 0, kInf, false, "smallest radius (radii uniform in [r_min, r_max])",
+        [](Scenario& s, double v) { s.r_min = v; }, "0.002");
+    num("sample.r_max_m", "m", 0, kInf, false, "largest radius", [](Scenario& s, double v) { s.r_max = v; }, "0.004");
+    num("sample.compacity", "-", 0, 0.64, false, "target solid fraction of the packing",
+        [](Scenario& s, double v) { s.compacity = v; }, "0.60");
+    integer("sample.seed", 0, 9.0e18, "seed of the packing generator",
+            [](Scenario& s, std::int64_t v) { s.seed = static_cast<std::uint64_t>(v); }, "1");
+    num("sample.links_per_sphere", "-", 1, 40, true, "target mean number of links per sphere (sets I_r)",
+        [](Scenario& s, double v) { s.links_per_sphere = v; }, "12");
+    num("sample.interaction_radius", "-", 0, kInf, true, "I_r of eq. 2 (>= 1); 0: found for links_per_sphere",
+        [](Scenario& s, double v) { s.interaction_radius = v; }, "0");
+
+    text("material.law", "interaction law: the saturated concrete law or plain elasticity",
+         {"saturated", "elastic"},
+         [](Scenario& s, const std::string& v) { s.law = v == "elastic" ? LawKind::Elastic : LawKind::Saturated; }, "\"saturated\"");
+    num("material.density_kg_m3", "kg/m^3", 0, kInf, false, "density of the spheres",
+        [](Scenario& s, double v) { s.density = v; }, "2300");
+    num("material.saturation", "-", 0, 1, true, "saturation ratio S_r of the sample (of its core when a skin is set)",
+        [](Scenario& s, double v) { s.saturation = v; }, "0");
+    num("material.skin_saturation", "-", -1, 1, true, "S_r of the spheres within skin_thickness_m of a face; -1: no skin",
+        [](Scenario& s, double v) { s.skin_saturation = v; }, "-1");
+    num("material.skin_thickness_m", "m", 0, kInf, true, "thickness of the skin", [](Scenario& s, double v) { s.skin_thickness = v; }, "0");
+    text("material.params_file", "TOML file with a [link] table (e.g. from satdem calibrate), relative to the scenario", {},
+         [](Scenario& s, const std::string& v) { s.params_file = v; }, "\"\"");
+
+    num("time.safety_factor", "-", 0, 1.5, false, "time step as a fraction of the critical estimate",
+        [](Scenario& s, double v) { s.safety_factor = v; }, "0.7");
+    num("time.damping", "-", 0, 1, true, "Cundall local damping coefficient (< 1)",
+        [](Scenario& s, double v) { s.damping = v; }, "0.4");
+    num("time.density_scaling", "-", 1, kInf, true, "mass multiplier for quasi-static tests (reported)",
+        [](Scenario& s, double v) { s.density_scaling = v; }, "1");
+    integer("time.max_steps", 0, 9.0e18, "hard limit on the number of steps", [](Scenario& s, std::int64_t v) { s.max_steps = v; }, "2000000");
+    num("time.skin_fraction", "-", 0, 10, false, "Verlet skin as a fraction of r_min",
+        [](Scenario& s, double v) { s.skin_fraction = v; }, "0.2");
+
+    num("walls.stiffness_factor", "-", 0, kInf, false, "wall stiffness k = factor E pi R",
+        [](Scenario& s, double v) { s.wall_stiffness_factor = v; }, "1");
+
+    integer("output.history_every", 1, 9.0e18, "write a history.csv row every this many steps",
+            [](Scenario& s, std::int64_t v) { s.history_every = v; }, "100");
+    integer("output.vtk_every", 0, 9.0e18, "write VTK files every this many steps (0: first and last only)",
+            [](Scenario& s, std::int64_t v) { s.vtk_every = v; }, "0");
+    flag("output.vtk_links", "write the links as lines in VTK", [](Scenario& s, bool v) { s.vtk_links = v; }, "true");
+    flag("output.progress", "progress line with ETA on a terminal", [](Scenario& s, bool v) { s.progress = v; }, "true");
+    // clang-format on
+    for (const ParamSpec& p : model::link_param_specs()) {
+      const std::string name = p.name;
+      d.push_back({"link." + name, Kind::Number, p.unit, p.min, p.max, p.min_inclusive, p.doc, {},
+                   [name](Scenario& s, const Value& v) { model::set_param(s.params, name, std::get<double>(v), "link"); },
+                   fmt::format("{:g}", p.default_value)});
+    }
+    return d;
+  }();
+  return table;
+}
+
+std::string where(const std::string& origin, const toml::node& node) {
+  const auto& src = node.source();
+  if (src.begin.line == 0) return origin;
+  return fmt::format("{}:{}:{}", origin, src.begin.line, src.begin.column);
+}
+
+Value read_value(const KeyDecl& decl, const toml::node& node, const std::string& at) {
+  auto type_error = [&]() -> Value {
+    throw InputError(fmt::format("{}: key '{}' must be a {} ({}), got {}", at, decl.key, kind_name(decl.kind),
+                                 decl.doc, toml::impl::node_type_friendly_names[static_cast<int>(node.type())]));
+  };
+  auto check_range = [&](double v) {
+    const bool ok = std::isfinite(v) && (decl.min_inclusive ? v >= decl.min : v > decl.min) && v <= decl.max;
+    if (!ok) {
+      throw InputError(fmt::format("{}: key '{}' = {:g} is outside the allowed range {}{:g}, {:g}] ({}): {}", at,
+                                   decl.key, v, decl.min_inclusive ? "[" : "(", decl.min, decl.max, decl.unit,
+                                   decl.doc));
+    }
+  };
+  switch (decl.kind) {
+    case Kind::Number: {
+      double v;
+      if (auto f = node.value_exact<double>()) v = *f;
+      else if (auto i = node.value_exact<std::int64_t>()) v = static_cast<double>(*i);
+      else return type_error();
+      check_range(v);
+      return v;
+    }
+    case Kind::Integer: {
+      auto i = node.value_exact<std::int64_t>();
+      if (!i) return type_error();
+      check_range(static_cast<double>(*i));
+      return *i;
+    }
+    case Kind::Bool: {
+      auto b = node.value_exact<bool>();
+      if (!b) return type_error();
+      return *b;
+    }
+    case Kind::String: {
+      auto s = node.value_exact<std::string>();
+      if (!s) return type_error();
+      if (!decl.choices.empty() &&
+          std::find(decl.choices.begin(), decl.choices.end(), *s) == decl.choices.end()) {
+        std::string list;
+        for (const auto& c : decl.choices) list += (list.empty() ? "" : ", ") + c;
+        throw InputError(fmt::format("{}: key '{}' = \"{}\" is not one of: {}", at, decl.key, *s, list));
+      }
+      return *s;
+    }
+    case Kind::Vector3: {
+      const toml::array* arr = node.as_array();
+      if (!arr || arr->size() != 3) return type_error();
+      Vec3 v;
+      for (int k = 0; k < 3; ++k) {
+        const toml::node& e = *arr->get(static_cast<std::size_t>(k));
+        if (auto f = e.value_exact<double>()) v[k] = *f;
+        else if (auto i = e.value_exact<std::int64_t>()) v[k] = static_cast<double>(*i);
+        else return type_error();
+        check_range(v[k]);
+      }
+      return v;
+    }
+  }
+  return type_error();
+}
+
+std::string unknown_key_message(const std::string& at, const std::string& key) {
+  std::vector<std::string> names;
+  for (const auto& d : declarations()) names.push_back(d.key);
+  const std::string guess = closest_name(key, names);
+  return fmt::format("{}: unknown key '{}'{}", at, key,
+                     guess.empty() ? std::string(" (see docs/SCENARIO_KEYS.md)") : fmt::format(" (did you mean '{}'?)", guess));
+}
+
+/// Applies every leaf of `table` (recursively) to the scenario, in document order.
+void apply_table(Scenario& s, const toml::table& table, const std::string& prefix, const std::string& origin,
+                 std::vector<std::string>* seen) {
+  for (const auto& [k, node] : table) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const toml::table* sub = node.as_table()) {
+      bool is_section = false;
+      for (const auto& d : declarations())
+        if (d.key.rfind(key + ".", 0) == 0) is_section = true;
+      if (!is_section) throw InputError(unknown_key_message(where(origin, node), key));
+      apply_table(s, *sub, key, origin, seen);
+      continue;
+    }
+    const KeyDecl* decl = nullptr;
+    for (const auto& d : declarations())
+      if (d.key == key) decl = &d;
+    if (!decl) throw InputError(unknown_key_message(where(origin, node), key));
+    const std::string at = where(origin, node);
+    decl->apply(s, read_value(*decl, node, at));
+    if (seen) seen->push_back(key);
+  }
+}
+
+toml::table parse_toml(const std::string& text, const std::string& origin) {
+  try {
+    return toml::parse(std::string_view(text), std::string_view(origin));
+  } catch (const toml::parse_error& e) {
+    const auto& src = e.source();
+    throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", origin, src.begin.line, src.begin.column,
+                                 e.description()));
+  }
+}
+
+std::string read_text(const std::filesystem::path& file, const std::string& what) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(fmt::format("cannot open {} '{}'", what, file.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// "a.b.c=value" -> inserts value (parsed as TOML, or as a string) at a.b.c in `root`.
+void apply_override(toml::table& root, const std::string& item) {
+  const auto eq = item.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError(fmt::format("--set '{}': expected dotted.key=value", item));
+  const std::string key = item.substr(0, eq);
+  const std::string value = item.substr(eq + 1);
+  toml::table parsed;
+  try {
+    const std::string doc = "v = " + value;
+    parsed = toml::parse(std::string_view(doc), std::string_view("--set"));
+  } catch (const toml::parse_error&) {
+    parsed.insert_or_assign("v", value);  // a bare word: a string
+  }
+  toml::table* t = &root;
+  std::size_t start = 0;
+  while (true) {
+    const auto dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (part.empty()) throw InputError(fmt::format("--set '{}': empty key part", item));
+    if (dot == std::string::npos) {
+      t->insert_or_assign(part, *parsed.get("v"));
+      break;
+    }
+    toml::node* next = t->get(part);
+    if (!next) next = &t->insert_or_assign(part, toml::table{}).first->second;
+    if (!next->is_table()) throw InputError(fmt::format("--set '{}': '{}' is not a table", item, part));
+    t = next->as_table();
+    start = dot + 1;
+  }
+}
+
+void check_relations(const Scenario& s, const std::string& origin) {
+  auto fail = [&](const std::string& key, const std::string& what) {
+    throw InputError(fmt::format("{}: key '{}': {}", origin, key, what));
+  };
+  if (s.r_max < s.r_min)
+    fail("sample.r_max_m", fmt::format("must be >= sample.r_min_m, got r_min = {:g} m, r_max = {:g} m", s.r_min, s.r_max));
+  if (s.sample_file.empty()) {
+    for (int a = 0; a < 3; ++a)
+      if (s.size[a] <= 2 * s.r_max)
+        fail("sample.size_m", fmt::format("edge {} = {:g} m leaves no room between the walls for a sphere of radius {:g} m "
+                                          "(walls would cross); it must exceed 2 r_max", "xyz"[a], s.size[a], s.r_max));
+  }
+  if (s.interaction_radius != 0 && s.interaction_radius < 1)
+    fail("sample.interaction_radius", fmt::format("I_r = {:g} must be >= 1 (eq. 2), or 0 to find it automatically",
+                                                  s.interaction_radius));
+  if (s.test.type == TestType::Triaxial && s.test.confining_pressure <= 0)
+    fail("test.confining_pressure_MPa", "a triaxial test needs a confining pressure > 0");
+  if (s.test.type == TestType::Hydrostatic && s.test.max_mean_stress <= 0)
+    fail("test.max_mean_stress_MPa", "a hydrostatic test needs a target mean stress > 0");
+  if (s.skin_saturation >= 0 && s.skin_thickness <= 0)
+    fail("material.skin_thickness_m", "a skin saturation needs a skin thickness > 0");
+  model::validate(s.params, origin + ": [link]");
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& origin,
+                        const std::vector<std::string>& overrides, const std::filesystem::path& base_dir) {
+  toml::table root = parse_toml(text, origin);
+  for (const auto& o : overrides) apply_override(root, o);
+  Scenario s;
+  // A parameter file comes first, so the scenario's own [link] keys override it.
+  if (const auto* mat = root["material"].as_table()) {
+    if (const auto pf = (*mat)["params_file"].value<std::string>(); pf && !pf->empty()) {
+      const std::filesystem::path path = base_dir / *pf;
+      const std::string ptext = read_text(path, "parameter file (material.params_file)");
+      const toml::table ptable = parse_toml(ptext, path.string());
+      for (const auto& [k, node] : ptable) {
+        if (k.str() != "link" && k.str() != "calibration")
+          throw InputError(fmt::format("{}: unknown table '{}' (a parameter file holds a [link] table)",
+                                       where(path.string(), node), k.str()));
+      }
+      if (const auto* link = ptable["link"].as_table()) {
+        toml::table wrapper;
+        wrapper.insert("link", *link);
+        apply_table(s, wrapper, "", path.string(), nullptr);
+      }
+    }
+  }
+  apply_table(s, root, "", origin, nullptr);
+  if (s.test.layer_thickness == 0) s.test.layer_thickness = 2 * s.r_max;
+  s.test.servo_modulus = s.params.E;
+  if (!s.sample_file.empty() && !base_dir.empty() && std::filesystem::path(s.sample_file).is_relative())
+    s.sample_file = (base_dir / s.sample_file).string();
+  check_relations(s, origin);
+  return s;
+}
+
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  if (!std::filesystem::exists(file)) throw InputError(fmt::format("scenario file '{}' does not exist", file.string()));
+  const std::string text = read_text(file, "scenario file");
+  Scenario s = parse_scenario(text, file.string(), overrides, file.parent_path());
+  s.file = file;
+  return s;
+}
+
+std::string scenario_keys_markdown() {
+  std::string out = "| key | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|\n";
+  for (const auto& d : declarations()) {
+    std::string allowed;
+    if (!d.choices.empty()) {
+      for (const auto& c : d.choices) allowed += (allowed.empty() ? "" : ", ") + c;
+    } else if (d.kind == Kind::Number || d.kind == Kind::Integer || d.kind == Kind::Vector3) {
+      allowed = fmt::format("{}{:g}, {:g}]", d.min_inclusive ? "[" : "(", d.min, d.max);
+    }
+    out += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", d.key, kind_name(d.kind), d.unit, d.default_text,
+                       allowed, d.doc);
+  }
+  return out;
+}
+
+}  // namespace satdem

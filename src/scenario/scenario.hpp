@@ -1,0 +1,69 @@
+// A scenario: everything one run needs, read from a TOML file with every key declared once
+// (scenario_keys()), validated (type, unit, range, relations), with `--set` overrides.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/types.hpp"
+#include "engine/simulation.hpp"
+#include "loading/lab_test.hpp"
+#include "model/link_params.hpp"
+
+namespace satdem {
+
+struct Scenario {
+  std::filesystem::path file;  ///< where it was read from ("" for the embedded default)
+  std::string name = "run";
+  LabTestSpec test;
+
+  // [sample]
+  std::string sample_file;              ///< load this sample instead of generating one
+  Vec3 size{0.07, 0.07, 0.14};          ///< box edges [m]
+  double r_min = 0.002, r_max = 0.004;  ///< radii [m]
+  double compacity = 0.60;
+  std::uint64_t seed = 1;
+  double links_per_sphere = 12.0;
+  double interaction_radius = 0;  ///< I_r; 0: found for links_per_sphere
+
+  // [material]
+  LawKind law = LawKind::Saturated;
+  double density = 2300;
+  double saturation = 0;  ///< S_r of the whole sample (or of the core with a skin)
+  double skin_saturation = -1;  ///< S_r within skin_thickness of the faces; < 0: no skin
+  double skin_thickness = 0;    ///< [m]
+  std::string params_file;      ///< TOML with a [link] table (calibrated parameters)
+  model::LinkParams params;
+
+  // [time]
+  double safety_factor = 0.7;   ///< dt = safety_factor x critical estimate
+  double damping = 0.4;         ///< Cundall local damping
+  double density_scaling = 1;   ///< masses multiplied by this (quasi-static tests only; reported)
+  std::int64_t max_steps = 2'000'000;
+  double skin_fraction = 0.2;   ///< Verlet skin as a fraction of r_min
+
+  // [walls]
+  double wall_stiffness_factor = 1.0;
+
+  // [output]
+  std::int64_t history_every = 100;
+  std::int64_t vtk_every = 0;   ///< 0: only the first and last state
+  bool vtk_links = true;
+  bool progress = true;
+};
+
+/// Reads and validates a scenario. `overrides` are "dotted.key=value" strings (values in TOML
+/// syntax; a bare word is taken as a string). Throws InputError naming the file, line and key.
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides);
+
+/// The same, from TOML text (`origin` names it in messages).
+Scenario parse_scenario(const std::string& text, const std::string& origin,
+                        const std::vector<std::string>& overrides,
+                        const std::filesystem::path& base_dir = {});
+
+/// Markdown table of every scenario key (docs/SCENARIO_KEYS.md is generated from it).
+std::string scenario_keys_markdown();
+
+}  // namespace satdem
