@@ -38,8 +38,8 @@ inline CompressionEnvelope compression_envelope(const LinkParams& p, double satu
   c.e_el = p.eps_el;
   c.e_plC = consolidation_strain(p, saturation);
   c.e_pl = p.eps_pl;
-  c.s_el = p.E * p.eps_el;                                     // eq. 21 at B
-  c.s_plC = c.s_el + p.E / p.k_p * (c.e_plC - c.e_el);         // eq. 22 at C
+  c.s_el = p.E * p.eps_el;                              // eq. 21 at B
+  c.s_plC = c.s_el + p.E / p.k_p * (c.e_plC - c.e_el);  // eq. 22 at C
   c.w_el = 0.5 * c.s_el * c.e_el;
   c.w_plC = c.w_el + 0.5 * (c.s_el + c.s_plC) * (c.e_plC - c.e_el);
   return c;
@@ -47,9 +47,9 @@ inline CompressionEnvelope compression_envelope(const LinkParams& p, double satu
 
 /// Envelope stress s(e) for monotonic compaction, e >= 0.
 inline double envelope_stress(const CompressionEnvelope& c, double e) {
-  if (e <= c.e_el) return c.E * e;                                    // eq. 21
-  if (e <= c.e_plC) return c.s_el + c.E / c.k_p * (e - c.e_el);       // eq. 22
-  return c.s_plC + c.k_h * c.E * (e - c.e_plC);                       // eq. 23
+  if (e <= c.e_el) return c.E * e;                               // eq. 21
+  if (e <= c.e_plC) return c.s_el + c.E / c.k_p * (e - c.e_el);  // eq. 22
+  return c.s_plC + c.k_h * c.E * (e - c.e_plC);                  // eq. 23
 }
 
 /// Work density along the envelope from 0 to e, the integral of envelope_stress [J/m^3].

@@ -51,7 +51,6 @@ const std::vector<Field>& fields() {
 
 }  // namespace
 
-
 const std::vector<ParamSpec>& link_param_specs() {
   static const std::vector<ParamSpec> specs = [] {
     std::vector<ParamSpec> s;
@@ -90,25 +89,29 @@ void validate(const LinkParams& p, std::string_view where) {
     if (!ok) throw InputError(fmt::format("{}: key '{}': {}", where, key, what));
   };
   relation(p.eps_0 < p.eps_f, "eps_f",
-           fmt::format("must exceed eps_0 (0 < eps_0 < eps_f), got eps_0 = {:g}, eps_f = {:g}", p.eps_0, p.eps_f));
+           fmt::format("must exceed eps_0 (0 < eps_0 < eps_f), got eps_0 = {:g}, eps_f = {:g}",
+                       p.eps_0, p.eps_f));
   relation(p.eps_el < p.eps_pl, "eps_pl",
-           fmt::format("must exceed eps_el (0 < eps_el < eps_pl), got eps_el = {:g}, eps_pl = {:g}", p.eps_el, p.eps_pl));
+           fmt::format("must exceed eps_el (0 < eps_el < eps_pl), got eps_el = {:g}, eps_pl = {:g}",
+                       p.eps_el, p.eps_pl));
   relation(p.lambda_0 >= p.lambda_100, "lambda_0",
-           fmt::format("must be >= lambda_100 (lambda_0 >= lambda_100 >= 0), got lambda_0 = {:g}, lambda_100 = {:g}",
+           fmt::format("must be >= lambda_100 (lambda_0 >= lambda_100 >= 0), got lambda_0 = {:g}, "
+                       "lambda_100 = {:g}",
                        p.lambda_0, p.lambda_100));
   // With open pores (phi > 0, i.e. e < phi_i / 3) the water compression is below
   // eta_max = phi_i - 3 eps_el (the saturated case, eq. 25-27): keep it off the EOS pole and the
   // sign change of its Grueneisen factor, so the law never meets an undefined water state.
   const double eta_max = p.phi_i - 3 * p.eps_el;
-  relation(p.s_w * eta_max <= 1, "phi_i",
-           fmt::format("with s_w = {:g} the water EOS pole s eta = 1 is reachable with open pores: need "
-                       "s_w (phi_i - 3 eps_el) <= 1, got phi_i = {:g}, eps_el = {:g}",
-                       p.s_w, p.phi_i, p.eps_el));
-  relation(p.Gamma_w * eta_max < 2, "Gamma_w",
-           fmt::format("the water pressure would turn negative with open pores: need "
-                       "Gamma_w (phi_i - 3 eps_el) < 2, got Gamma_w = {:g}, phi_i = {:g}, eps_el = {:g}",
-                       p.Gamma_w, p.phi_i, p.eps_el));
+  relation(
+      p.s_w * eta_max <= 1, "phi_i",
+      fmt::format("with s_w = {:g} the water EOS pole s eta = 1 is reachable with open pores: need "
+                  "s_w (phi_i - 3 eps_el) <= 1, got phi_i = {:g}, eps_el = {:g}",
+                  p.s_w, p.phi_i, p.eps_el));
+  relation(
+      p.Gamma_w * eta_max < 2, "Gamma_w",
+      fmt::format("the water pressure would turn negative with open pores: need "
+                  "Gamma_w (phi_i - 3 eps_el) < 2, got Gamma_w = {:g}, phi_i = {:g}, eps_el = {:g}",
+                  p.Gamma_w, p.phi_i, p.eps_el));
 }
-
 
 }  // namespace satdem::model

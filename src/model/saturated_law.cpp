@@ -38,7 +38,7 @@ LinkResponse saturated_link(const LinkParams& p, const InteractionGeometry& g,
   LinkResponse r;
   r.history = h;
   r.history.eps_n_prev = k.eps_n;
-  const double volume = g.area * g.d0;  // energies: stress x strain x A x D0
+  const double volume = g.area * g.d0;              // energies: stress x strain x A x D0
   const double kappa = std::max(h.kappa, k.eps_n);  // eq. 19: largest normal strain
   r.history.kappa = kappa;
 

@@ -44,7 +44,7 @@ inline PoreWater pore_water(const LinkParams& p, double saturation, double e_plC
   if (saturation <= 0) return w;
   w.eta = std::max(0.0, -3 * e_plC - eps_v);
   if (w.eta <= 0 || w.porosity <= 0) return w;
-  w.pressure = water_pressure(p, w.eta);  // eq. 27
+  w.pressure = water_pressure(p, w.eta);   // eq. 27
   w.stress = 3 * w.porosity * w.pressure;  // eq. 26, water term
   return w;
 }

@@ -175,7 +175,8 @@ TEST(SaturatedTension, DamageNeverDecreasesAndBreaksExactlyAtEpsF) {
     last = r.damage;
     h = r.history;
   }
-  const LinkResponse before = saturated_link(p, unit_geometry(), normal_strain(p.eps_f * (1 - 1e-12)), h);
+  const LinkResponse before =
+      saturated_link(p, unit_geometry(), normal_strain(p.eps_f * (1 - 1e-12)), h);
   EXPECT_FALSE(before.broken);
   EXPECT_LT(before.damage, 1.0);
   InteractionStrain k = normal_strain(p.eps_f);
@@ -243,7 +244,7 @@ TEST(SaturatedWater, TotalStressOfAWetLink) {
 }
 
 TEST(SaturatedWater, NoWaterWhenDryOrBeforeConsolidation) {
-  EXPECT_EQ(compressed(0.035, 0).water_pressure, 0.0);  // dry, even far past e_pl
+  EXPECT_EQ(compressed(0.035, 0).water_pressure, 0.0);     // dry, even far past e_pl
   EXPECT_EQ(compressed(0.012, 0.44).water_pressure, 0.0);  // just before e_plC = 0.01208
   EXPECT_GT(compressed(0.0121, 0.44).water_pressure, 0.0);
   EXPECT_EQ(compressed(-5e-5, 1.0).water_pressure, 0.0);  // tension: no water term

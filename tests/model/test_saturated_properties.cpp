@@ -35,7 +35,8 @@ TEST(SaturatedProperties, DissipationNeverNegativeOnRandomPaths) {
   int broken_paths = 0, slipping = 0;
   for (int path = 0; path < 3000; ++path) {
     const LinkParams p = random_params(rng);
-    const InteractionGeometry g{1e-5 + 1e-5 * u(rng), 4e-3 + 4e-3 * u(rng), u(rng) < 0.2 ? 0.0 : u(rng)};
+    const InteractionGeometry g{1e-5 + 1e-5 * u(rng), 4e-3 + 4e-3 * u(rng),
+                                u(rng) < 0.2 ? 0.0 : u(rng)};
     LinkHistory h;
     Vec3 stored = Vec3::Zero();
     bool was_broken = false;
@@ -118,7 +119,8 @@ TEST(SaturatedProperties, EnergyBalanceOnSlowPaths) {
         k.eps_s = prev.eps_s + ds;
         const LinkResponse r = saturated_link(p, g, k, h);
         ASSERT_FALSE(r.broken);
-        work += 0.5 * (prev.sigma_total + r.sigma_total) * de + 0.5 * (prev.sigma_s + r.sigma_s).dot(ds);
+        work += 0.5 * (prev.sigma_total + r.sigma_total) * de +
+                0.5 * (prev.sigma_s + r.sigma_s).dot(ds);
         dissipated += r.dissipated;
         eps = k.eps_n;
         h = r.history;
@@ -127,7 +129,7 @@ TEST(SaturatedProperties, EnergyBalanceOnSlowPaths) {
     }
     const double balance = work - stored(prev, eps) - dissipated;
     EXPECT_GT(dissipated, 1e3) << "path " << path;
-    EXPECT_NEAR(balance, 0.0, 100.0) << "path " << path << " work " << work << " dissipated "
-                                     << dissipated;
+    EXPECT_NEAR(balance, 0.0, 100.0)
+        << "path " << path << " work " << work << " dissipated " << dissipated;
   }
 }
