@@ -31,8 +31,10 @@ struct InteractionStrain {
 /// Per-interaction history of the laws. Trivially copyable: stored as a flat array, written to
 /// checkpoints as bytes.
 struct LinkHistory {
-  double kappa = 0;           ///< largest normal strain ever reached, >= 0 (eq. 19)
-  double max_compaction = 0;  ///< largest compaction e_max = max(-eps_n) ever reached, >= 0 (MODEL.md 5)
+  double kappa = 0;           ///< largest normal strain ever reached, >= 0 (eq. 19); the
+                              ///< saturated link is broken for good once kappa >= eps_f
+  double max_compaction = 0;  ///< largest compaction e_max = max(-eps_n) ever reached, >= 0 (MODEL.md 5);
+                              ///< fixes the unloading line and the permanent strain (compression.hpp)
   double eps_n_prev = 0;      ///< normal strain of the previous evaluation (for work increments)
   double sigma_n_prev = 0;    ///< normal solid stress of the previous evaluation [Pa]
   double plastic_slip = 0;    ///< accumulated plastic shear slip (strain), >= 0
