@@ -48,7 +48,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
     if (!args->quiet) {
       fmt::print("satdem run: {} ({}) {} in {:.1f} s -> {}/summary.json\n", s.name,
                  summary.value("test", "?"), summary.value("status", "?"),
-                 summary.value("wall_time_s", 0.0), args->out);
+                 summary["timing"].value("wall_time_s", 0.0), args->out);
     }
     ctx.exit_code = summary.value("status", "") == "completed" ? 0 : 4;
   });

@@ -126,7 +126,7 @@ void Simulation::update_neighbors() {
   if (neighbors_valid_) {
     const double limit = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
     bool moved = false;
-#pragma omp parallel for schedule(static) reduction(|| : moved)
+#pragma omp parallel for schedule(static) reduction(|| : moved) if (n > kParallelMin)
     for (std::size_t i = 0; i < n; ++i)
       moved = moved || (particles.position[i] - position_at_rebuild_[i]).squaredNorm() > limit;
     if (!moved && !links_broke_) return;
@@ -213,7 +213,7 @@ void Simulation::evaluate(Interactions& inter, const Law& law) {
   const double dt = settings.dt;
   const std::size_t m = inter.size();
   bool any_broken = false;
-#pragma omp parallel for schedule(static) reduction(|| : any_broken)
+#pragma omp parallel for schedule(static) reduction(|| : any_broken) if (m > kParallelMin)
   for (std::size_t k = 0; k < m; ++k) {
     const auto [a, b] = inter.pair[k];
     const Vec3 d = x[b] - x[a];
@@ -243,7 +243,10 @@ void Simulation::evaluate(Interactions& inter, const Law& law) {
     const Vec3& n_old = inter.normal[k];
     const double twist = 0.5 * dt * n.dot(w[a] + w[b]);
     const Vec3 arm = 0.5 * dist * n;  // contact point at mid-distance
-    const Vec3 v_rel = (v[b] - w[b].cross(arm)) - (v[a] + w[a].cross(arm));
+    // The spins act on the arm at mid-step (the centres moved by v dt during the step): with
+    // this, a rigid rotation gives a zero increment to O(dtheta^3) instead of O(dtheta^2).
+    const Vec3 arm_mid = arm - 0.25 * dt * (v[b] - v[a]);
+    const Vec3 v_rel = (v[b] - w[b].cross(arm_mid)) - (v[a] + w[a].cross(arm_mid));
     const Vec3 du = v_rel * dt;
     model::InteractionStrain s;
     s.eps_n = std::log(dist / g.d0);  // eq. 14
@@ -296,7 +299,7 @@ void Simulation::wall_forces() {
     for (auto& w : walls.wall) w.force = 0;
     return;
   }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     auto& wf = wall_force_of_particle_[i];
     const double r = particles.radius[i];
@@ -318,7 +321,7 @@ void Simulation::wall_forces() {
 
 void Simulation::gather() {
   const std::size_t n = particles.size();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (auto e = adjacency_offset_[i]; e < adjacency_offset_[i + 1]; ++e) {
@@ -364,7 +367,7 @@ void Simulation::integrate() {
   const double dt = settings.dt;
   const double c = settings.damping;
   auto& P = particles;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t blocked = P.blocked[i];
     for (int a = 0; a < 3; ++a) {

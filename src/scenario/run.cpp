@@ -168,8 +168,11 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   if (s.test.type == TestType::Sample) {
     write_vtk(vtk, sim, s.vtk_links);
     summary["status"] = "completed";
-    summary["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
     io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+    nlohmann::json timing;
+    timing["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
+    io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
+    summary["timing"] = timing;
     return summary;
   }
 
@@ -260,8 +263,7 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   summary["end_reason"] = test.finished() ? test.end_reason() : "time.max_steps reached";
   summary["steps"] = steps;
   summary["simulated_time_s"] = sim.time;
-  summary["loop_wall_time_s"] = loop_seconds;
-  summary["interaction_steps_per_s"] = loop_seconds > 0 ? double(interaction_steps) / loop_seconds : 0.0;
+  summary["interaction_steps"] = interaction_steps;
   summary["neighbor_rebuilds"] = sim.neighbor_rebuilds();
   summary["broken_links"] = sim.total_broken_links();
   summary["max_unbalanced_force_ratio"] = max_unbalanced;
@@ -299,8 +301,15 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
     summary["young_modulus_GPa"] = finite_or_null(1e-9 * young);
     summary["poisson_ratio"] = finite_or_null(nu);
   }
-  summary["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
   io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+  // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
+  // same input, seed and thread count.
+  nlohmann::json timing;
+  timing["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
+  timing["loop_wall_time_s"] = loop_seconds;
+  timing["interaction_steps_per_s"] = loop_seconds > 0 ? double(interaction_steps) / loop_seconds : 0.0;
+  io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
+  summary["timing"] = timing;
   return summary;
 }
 

@@ -1,0 +1,54 @@
+// Small builders shared by the engine tests.
+#pragma once
+
+#include <vector>
+
+#include "engine/simulation.hpp"
+#include "model/elastic_law.hpp"
+#include "sample/generator.hpp"
+
+namespace satdem::testing {
+
+/// Two spheres on the x axis, D0 apart, linked (I_r large enough), elastic law, no damping.
+inline Simulation linked_pair(double ra = 0.003, double rb = 0.002, double d0 = 0.006) {
+  Simulation sim;
+  sim.particles.resize(2);
+  sim.particles.position[0] = Vec3(0.01, 0.02, 0.03);
+  sim.particles.position[1] = sim.particles.position[0] + Vec3(d0, 0, 0);
+  sim.particles.radius[0] = ra;
+  sim.particles.radius[1] = rb;
+  sim.particles.initial_position = sim.particles.position;
+  sim.set_density(2300);
+  sim.settings.law = LawKind::Elastic;
+  sim.settings.params = model::r30a7();
+  sim.settings.skin = 0.0004;
+  sim.create_links(1.5);
+  sim.settings.dt = 0.2 * sim.critical_time_step();
+  return sim;
+}
+
+/// A small random packing with its links (elastic law, no walls, no damping).
+inline Simulation small_sample(double edge = 0.03, double compacity = 0.55, std::uint64_t seed = 3) {
+  sample::PackingSpec spec;
+  spec.size = Vec3(edge, edge, edge);
+  spec.compacity = compacity;
+  spec.seed = seed;
+  const sample::Sample smp = sample::generate_sample(spec);
+  Simulation sim;
+  sim.particles.resize(smp.centers.size());
+  for (std::size_t i = 0; i < smp.centers.size(); ++i) {
+    sim.particles.position[i] = smp.centers[i];
+    sim.particles.radius[i] = smp.radii[i];
+  }
+  sim.particles.initial_position = sim.particles.position;
+  sim.set_density(2300);
+  sim.settings.law = LawKind::Elastic;
+  sim.settings.params = model::r30a7();
+  sim.settings.skin = 0.2 * spec.r_min;
+  sim.create_links(smp.interaction_radius);
+  sim.reference_volume = edge * edge * edge;
+  sim.settings.dt = 0.5 * sim.critical_time_step();
+  return sim;
+}
+
+}  // namespace satdem::testing

@@ -1,0 +1,87 @@
+// A rigid-body motion gives no force (MODEL.md 2): translation and rotation of a linked pair
+// and of a whole sample, driven kinematically so that the positions are exactly rigid.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine_fixtures.hpp"
+
+using namespace satdem;
+
+namespace {
+
+/// Drives every sphere along x(t) = c + R(t) (x0 - c) + u t with spin w, evaluating the forces
+/// each step; returns the largest |force| and |torque| seen, relative to the force and torque
+/// scales E A_eq and E A_eq D0 times the rotation angle reached.
+std::pair<double, double> rigid_motion(Simulation& sim, const Vec3& u, const Vec3& w, int steps) {
+  auto& P = sim.particles;
+  const std::vector<Vec3> x0 = P.position;
+  Vec3 c = Vec3::Zero();
+  for (const auto& x : x0) c += x;
+  c /= double(x0.size());
+  const double dt = sim.settings.dt;
+  double max_f = 0, max_t = 0;
+  std::vector<Vec3> prev = x0;
+  for (int s = 1; s <= steps; ++s) {
+    const double angle = w.norm() * s * dt;
+    const Eigen::AngleAxisd rot(angle, w.norm() > 0 ? Vec3(w.normalized()) : Vec3::UnitX());
+    for (std::size_t i = 0; i < x0.size(); ++i) {
+      P.position[i] = c + rot * (x0[i] - c) + u * (s * dt);
+      P.velocity[i] = (P.position[i] - prev[i]) / dt;  // the half-step velocity that moved it
+      P.spin[i] = w;
+      prev[i] = P.position[i];
+    }
+    sim.compute_forces();
+    for (std::size_t i = 0; i < x0.size(); ++i) {
+      max_f = std::max(max_f, P.force[i].norm());
+      max_t = std::max(max_t, P.torque[i].norm());
+    }
+  }
+  const auto& g = sim.links.geometry[0];
+  const double angle = std::max(w.norm() * steps * dt, 1e-300);
+  const double fscale = sim.settings.params.E * g.area * std::max(angle, 1e-3);
+  return {max_f / fscale, max_t / (fscale * g.d0)};
+}
+
+}  // namespace
+
+// Relative 1e-9 (the bound): a rigid rotation leaves D exactly unchanged up to round-off
+// (1e-16), and the shear update is exact to O(dtheta^3) per step, 1e-15 for dtheta = 1e-5.
+TEST(RigidBodyMotion, PairTranslationGivesNoForce) {
+  Simulation sim = satdem::testing::linked_pair();
+  const auto [f, t] = rigid_motion(sim, Vec3(3.0, -2.0, 1.0), Vec3::Zero(), 200);
+  EXPECT_LT(f, 1e-9);
+  EXPECT_LT(t, 1e-9);
+}
+
+TEST(RigidBodyMotion, PairRotationGivesNoForce) {
+  Simulation sim = satdem::testing::linked_pair();
+  const double dt = sim.settings.dt;
+  const Vec3 w = Vec3(0.3, -1.0, 0.7).normalized() * (1e-5 / dt);  // 1e-5 rad per step
+  const auto [f, t] = rigid_motion(sim, Vec3(0.5, 0, 0), w, 2000);
+  EXPECT_LT(f, 1e-9);
+  EXPECT_LT(t, 1e-9);
+}
+
+TEST(RigidBodyMotion, SampleRotationGivesNoForce) {
+  Simulation sim = satdem::testing::small_sample(0.025, 0.5, 5);
+  ASSERT_GT(sim.links.size(), 300u);
+  const double dt = sim.settings.dt;
+  const Vec3 w = Vec3(1.0, 0.2, -0.4).normalized() * (1e-5 / dt);
+  const auto [f, t] = rigid_motion(sim, Vec3(0, 1.0, 0), w, 1000);
+  EXPECT_LT(f, 1e-9);
+  EXPECT_LT(t, 1e-9);
+}
+
+// The same check fails when the stored shear vector is not carried with the pair: a sanity check
+// that the test above can fail (rotation of 0.01 rad without carrying gives |eps_s| ~ 0.01 D/D0).
+TEST(RigidBodyMotion, DeliberatelyNonRigidMotionDoesGiveForce) {
+  Simulation sim = satdem::testing::linked_pair();
+  const double dt = sim.settings.dt;
+  // spin without moving the centres: a relative rotation, not a rigid one
+  auto& P = sim.particles;
+  P.spin[0] = Vec3(0, 0, 1e-5 / dt);
+  P.spin[1] = Vec3(0, 0, 1e-5 / dt);
+  for (int s = 0; s < 100; ++s) sim.compute_forces();
+  EXPECT_GT(P.force[1].norm(), 1e-6 * sim.settings.params.E * sim.links.geometry[0].area * 1e-3);
+}
