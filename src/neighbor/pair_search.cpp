@@ -115,7 +115,7 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
   const auto dims = grid.dims();
   const auto particle_cell = grid.particle_cell();
 
-#pragma omp parallel
+#pragma omp parallel if (nblock >= 8)
   {
     std::vector<Index> found;
 #pragma omp for schedule(dynamic, 1)

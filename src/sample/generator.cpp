@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <numeric>
 #include <random>
@@ -32,23 +33,30 @@ constexpr double kStageTol = 1e-2;
 constexpr double kFinalTol = 1e-5;
 constexpr long kStageMaxIterations = 4000;
 constexpr long kFinalMaxIterations = 200000;
+// A relaxation whose best overlap has not halved over this many iterations is jammed: the
+// energy has a positive minimum there (unjammed ones halve it every few hundred iterations).
+constexpr long kStallIterations = 10000;
 // Above this final overlap the compacity is taken as unreachable (jammed).
 constexpr double kAcceptedOverlap = 1e-2;
 
 // FIRE (Bitzek et al. 2006; the semi-implicit update and the half-step back-off of Guenole et
 // al. 2020), in units where the overlap stiffness and every mass are 1.
-constexpr double kDtStart = 0.1, kDtMax = 0.25, kDtMin = 1e-3;
+// kDtMax = 0.5 was the fastest of 0.25, 0.4, 0.6 and 1 on the default sample (1 oscillates).
+constexpr double kDtStart = 0.1, kDtMax = 0.5, kDtMin = 1e-3;
 constexpr int kFireNmin = 5;
 constexpr double kFireFinc = 1.1, kFireFdec = 0.5, kFireAlpha0 = 0.1, kFireFalpha = 0.99;
 
 // Sums over fixed chunks combined in chunk order: the same bits for any thread count.
 constexpr Index kSumChunk = 4096;
+// Below this many spheres the loops run serially: the work per iteration is too small to pay
+// for the fork and the barrier, a loss on a loaded machine.
+constexpr Index kParallelMin = 20000;
 
 template <int K, class F>
 std::array<double, K> ordered_sums(Index n, F term) {
   const Index nchunk = (n + kSumChunk - 1) / kSumChunk;
   std::vector<std::array<double, K>> partial(nchunk);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (Index c = 0; c < nchunk; ++c) {
     std::array<double, K> acc{};
     const Index end = std::min(n, (c + 1) * kSumChunk);
@@ -79,18 +87,24 @@ class Relaxer {
     skin_ = 0.3 * r_min_;
   }
 
-  // Relaxes at radius scale `scale` until the largest relative overlap is below `tol` or after
-  // `max_iter` iterations. Returns {iterations, final largest relative overlap}.
+  // Relaxes at radius scale `scale` until the largest relative overlap is below `tol`, after
+  // `max_iter` iterations, or when it stalls (jammed). Returns {iterations, final overlap}.
   std::pair<long, double> relax(double scale, double tol, long max_iter) {
     scale_ = scale;
     const Index n = static_cast<Index>(x_.size());
     std::fill(v_.begin(), v_.end(), Vec3::Zero());
     double dt = kDtStart, alpha = kFireAlpha0;
     int positive_steps = 0;
+    double best = std::numeric_limits<double>::infinity();
+    long best_it = 0;
     for (long it = 0;; ++it) {
       ensure_neighbors();
       const double overlap = compute_forces();
-      if (overlap < tol || it >= max_iter) return {it, overlap};
+      if (overlap < 0.5 * best) {
+        best = overlap;
+        best_it = it;
+      }
+      if (overlap < tol || it >= max_iter || it - best_it > kStallIterations) return {it, overlap};
       const double power =
           ordered_sums<1>(n, [&](Index i) { return std::array<double, 1>{f_[i].dot(v_[i])}; })[0];
       if (power > 0) {
@@ -102,19 +116,19 @@ class Relaxer {
         positive_steps = 0;
         dt = std::max(dt * kFireFdec, kDtMin);
         alpha = kFireAlpha0;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
         for (Index i = 0; i < n; ++i) {
           x_[i] -= 0.5 * dt * v_[i];
           v_[i].setZero();
         }
       }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
       for (Index i = 0; i < n; ++i) v_[i] += dt * f_[i];
       const auto [vn2, fn2] = ordered_sums<2>(n, [&](Index i) {
         return std::array<double, 2>{v_[i].squaredNorm(), f_[i].squaredNorm()};
       });
       const double mix = fn2 > 0 ? alpha * std::sqrt(vn2 / fn2) : 0.0;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
       for (Index i = 0; i < n; ++i) {
         v_[i] = (1 - alpha) * v_[i] + mix * f_[i];
         x_[i] += dt * v_[i];
@@ -132,7 +146,7 @@ class Relaxer {
     const Index n = static_cast<Index>(x_.size());
     if (!adjacency_.start.empty()) {
       double max_d2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : max_d2)
+#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n >= kParallelMin)
       for (Index i = 0; i < n; ++i) max_d2 = std::max(max_d2, (x_[i] - x_built_[i]).squaredNorm());
       if (2 * std::sqrt(max_d2) + 2 * r_max_ * (scale_ - scale_built_) <= skin_) return;
     }
@@ -149,7 +163,7 @@ class Relaxer {
   double compute_forces() {
     const Index n = static_cast<Index>(x_.size());
     const double s = scale_;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
     for (Index i = 0; i < n; ++i) {
       const Vec3 xi = x_[i];
       const double ri = s * r_[i];
@@ -304,6 +318,7 @@ Sample generate_sample(const PackingSpec& spec, GenerationReport* report) {
   const double reached = volume / spec.size.prod();
   double scale = std::min(1.0, std::cbrt(kStartCompacity / reached));
   double growth = kGrowthStart;
+  double reached_scale = scale;
   int stages = 0;
   long iterations = 0;
   double overlap = 0;
@@ -317,13 +332,18 @@ Sample generate_sample(const PackingSpec& spec, GenerationReport* report) {
     if (last) break;
     if (it < 50) growth = std::min(growth * 1.5, kGrowthMax);
     if (it > 300) growth = std::max(growth / 1.5, kGrowthMin);
+    reached_scale = scale;
+    // Capping the steps at 0.005 above compacity 0.5 (a slower quench) gave neither a faster
+    // nor a denser final state in tests.
     scale = std::min(1.0, scale * (1 + growth));
   }
   if (overlap > kAcceptedOverlap)
     throw InputError(fmt::format(
-        "sample: sample.compacity = {} could not be reached without overlaps (largest overlap "
-        "{:.3g} of a radius after {} iterations): the packing jams; lower the compacity",
-        spec.compacity, overlap, iterations));
+        "sample: sample.compacity = {} cannot be reached in this box: the packing jams (largest "
+        "overlap {:.3g} of a radius after {} iterations; the last relaxed stage had compacity "
+        "{:.3f}). Faces lower the reachable compacity in a box only a few diameters wide: "
+        "lower sample.compacity or enlarge sample.size_m",
+        spec.compacity, overlap, iterations, reached * std::pow(reached_scale, 3)));
 
   // 4. Inside the box, then along the Morton curve.
   for (Index i = 0; i < n; ++i)

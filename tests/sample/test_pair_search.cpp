@@ -154,3 +154,19 @@ TEST(PairSearch, AdjacencyIsSymmetricAndSorted) {
     }
   }
 }
+
+#ifdef _OPENMP
+#include <omp.h>
+
+TEST(PairSearch, IndependentOfThreadCount) {
+  const Cloud c = random_cloud(30000, 1.0, 0.005, 0.012, 21);
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const Pairs one = find_pairs(c.x, c.r, 1.5, 0.0);
+  omp_set_num_threads(4);
+  const Pairs four = find_pairs(c.x, c.r, 1.5, 0.0);
+  omp_set_num_threads(before);
+  EXPECT_FALSE(one.empty());
+  EXPECT_EQ(one, four);
+}
+#endif

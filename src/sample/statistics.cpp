@@ -1,0 +1,168 @@
+#include "sample/statistics.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "neighbor/pair_search.hpp"
+#include "sample/interaction_radius.hpp"
+
+namespace satdem::sample {
+
+namespace {
+
+Histogram make_histogram(double lo, double hi, int bins) {
+  Histogram h;
+  if (!(hi > lo)) hi = lo + 1e-12 * std::max(1.0, std::abs(lo));  // a single value: one thin bin
+  for (int b = 0; b <= bins; ++b) h.edges.push_back(lo + (hi - lo) * b / bins);
+  h.edges.back() = hi;
+  h.counts.assign(bins, 0);
+  return h;
+}
+
+void add(Histogram& h, double v) {
+  const int bins = static_cast<int>(h.counts.size());
+  const double t = (v - h.edges.front()) / (h.edges.back() - h.edges.front());
+  ++h.counts[std::clamp(static_cast<int>(std::floor(t * bins)), 0, bins - 1)];
+}
+
+Mat3 fabric_of(const std::vector<Vec3>& n) {
+  Mat3 f = Mat3::Zero();
+  for (const Vec3& d : n) f += d * d.transpose();
+  return n.empty() ? f : Mat3(f / double(n.size()));
+}
+
+double anisotropy_of(const Mat3& f) {
+  return std::sqrt(1.5) * (f - Mat3::Identity() / 3).norm();
+}
+
+constexpr double kDeg = 180.0 / kPi;
+
+}  // namespace
+
+double fabric_anisotropy(const std::vector<Vec3>& directions) {
+  std::vector<Vec3> n;
+  n.reserve(directions.size());
+  for (const Vec3& d : directions)
+    if (d.norm() > 0) n.push_back(d.normalized());
+  return anisotropy_of(fabric_of(n));
+}
+
+SampleStatistics compute_statistics(const Sample& s, int bins) {
+  if (bins < 1) throw std::invalid_argument("compute_statistics: bins must be >= 1");
+  SampleStatistics st;
+  const Index n = s.size();
+  st.spheres = n;
+  st.box_size = s.box_size();
+  st.box_volume = st.box_size.prod();
+  st.interaction_radius = s.interaction_radius;
+  if (n > 0) {
+    st.r_min = *std::min_element(s.radii.begin(), s.radii.end());
+    st.r_max = *std::max_element(s.radii.begin(), s.radii.end());
+  }
+  double r_sum = 0;
+  for (const double r : s.radii) {
+    st.sphere_volume += 4.0 / 3.0 * kPi * r * r * r;
+    r_sum += r;
+  }
+  st.r_mean = n > 0 ? r_sum / n : 0;
+  st.compacity = st.box_volume > 0 ? st.sphere_volume / st.box_volume : 0;
+
+  st.diameters = make_histogram(2 * st.r_min, 2 * st.r_max, bins);
+  for (const double r : s.radii) add(st.diameters, 2 * r);
+
+  // Links of eq. 2 and their directions.
+  const auto links = find_link_pairs(s, s.interaction_radius);
+  st.links = static_cast<std::int64_t>(links.size());
+  st.links_per_sphere = n > 0 ? 2.0 * st.links / n : 0;
+  std::vector<int> degree(n, 0);
+  std::vector<Vec3> dirs;
+  dirs.reserve(links.size());
+  for (const auto& [a, b] : links) {
+    ++degree[a];
+    ++degree[b];
+    const Vec3 d = s.centers[b] - s.centers[a];
+    if (d.norm() > 0) dirs.push_back(d.normalized());
+  }
+  const int max_degree = n > 0 ? *std::max_element(degree.begin(), degree.end()) : 0;
+  st.coordination.assign(max_degree + 1, 0);
+  for (const int k : degree) ++st.coordination[k];
+
+  st.polar_deg = make_histogram(0, 90, bins);
+  st.azimuth_deg = make_histogram(0, 180, bins);
+  std::vector<double> abs_cos;
+  abs_cos.reserve(dirs.size());
+  for (const Vec3& d : dirs) {
+    const double c = std::min(1.0, std::abs(d.z()));
+    abs_cos.push_back(c);
+    add(st.polar_deg, std::acos(c) * kDeg);
+    // A link and its reverse are the same: fold the azimuth onto [0, 180).
+    double phi = std::atan2(d.y(), d.x()) * kDeg;
+    if (phi < 0) phi += 180;
+    if (phi >= 180) phi -= 180;
+    add(st.azimuth_deg, phi);
+  }
+  const double total = double(dirs.size());
+  for (int b = 0; b < bins; ++b) {
+    const double lo = st.polar_deg.edges[b] / kDeg, hi = st.polar_deg.edges[b + 1] / kDeg;
+    st.polar_deg.expected.push_back(total * (std::cos(lo) - std::cos(hi)));
+    st.azimuth_deg.expected.push_back(total / bins);
+  }
+  // |cos| is uniform on [0, 1] for isotropic directions.
+  std::sort(abs_cos.begin(), abs_cos.end());
+  for (std::size_t k = 0; k < abs_cos.size(); ++k) {
+    const double below = double(k) / total, above = double(k + 1) / total;
+    st.polar_ks_distance =
+        std::max({st.polar_ks_distance, above - abs_cos[k], abs_cos[k] - below});
+  }
+
+  st.fabric = fabric_of(dirs);
+  st.anisotropy = anisotropy_of(st.fabric);
+  st.anisotropy_random_level = dirs.empty() ? 0 : 1 / std::sqrt(total);
+  st.fabric_eigenvalues = Eigen::SelfAdjointEigenSolver<Mat3>(st.fabric).eigenvalues();
+
+  // Touching pairs and the largest overlap.
+  for (const auto& [a, b] : neighbor::find_pairs(s.centers, s.radii, 1.0, 0.0)) {
+    ++st.contacts;
+    const double delta = s.radii[a] + s.radii[b] - (s.centers[a] - s.centers[b]).norm();
+    st.max_overlap = std::max(st.max_overlap, delta / std::min(s.radii[a], s.radii[b]));
+  }
+  return st;
+}
+
+nlohmann::json to_json(const SampleStatistics& st) {
+  auto hist = [](const Histogram& h) {
+    nlohmann::json j{{"edges", h.edges}, {"counts", h.counts}};
+    if (!h.expected.empty()) j["expected"] = h.expected;
+    return j;
+  };
+  nlohmann::json fabric = nlohmann::json::array();
+  for (int a = 0; a < 3; ++a) fabric.push_back({st.fabric(a, 0), st.fabric(a, 1), st.fabric(a, 2)});
+  return {
+      {"spheres", st.spheres},
+      {"compacity", st.compacity},
+      {"links_per_sphere", st.links_per_sphere},
+      {"anisotropy", st.anisotropy},
+      {"interaction_radius", st.interaction_radius},
+      {"links", st.links},
+      {"contacts", st.contacts},
+      {"max_overlap", st.max_overlap},
+      {"box_size_m", {st.box_size.x(), st.box_size.y(), st.box_size.z()}},
+      {"box_volume_m3", st.box_volume},
+      {"sphere_volume_m3", st.sphere_volume},
+      {"radius_m", {{"min", st.r_min}, {"max", st.r_max}, {"mean", st.r_mean}}},
+      {"coordination", st.coordination},
+      {"fabric", fabric},
+      {"fabric_eigenvalues",
+       {st.fabric_eigenvalues.x(), st.fabric_eigenvalues.y(), st.fabric_eigenvalues.z()}},
+      {"anisotropy_random_level", st.anisotropy_random_level},
+      {"polar_ks_distance", st.polar_ks_distance},
+      {"histograms",
+       {{"diameter_m", hist(st.diameters)},
+        {"polar_deg", hist(st.polar_deg)},
+        {"azimuth_deg", hist(st.azimuth_deg)}}},
+  };
+}
+
+}  // namespace satdem::sample
