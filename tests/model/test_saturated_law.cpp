@@ -313,6 +313,15 @@ TEST(SaturatedShear, AsymptoteAndTension) {
   EXPECT_EQ(shear_cap(4e6, 5, 0.2, 3e6, -2.4e6), 0.0);
   EXPECT_EQ(shear_cap(4e6, 5, 0.2, 3e6, -1e9), 0.0);
   EXPECT_EQ(shear_cap(4e6, 0, 0, 3e6, -3e6), 0.0);  // lambda = 0: no 0/0
+  // through the law: closed at the tensile peak (t = -F_t tan 0.8 < -F_t), open on the secant
+  // below it: on any secant, t = -(1 - omega) E eps tan(Phi) reaches -(1 - omega) F_t at
+  // eps = eps_0 / tan(Phi) = 0.971e-4, whatever the damage
+  EXPECT_EQ(compressed(-1e-4).shear_cap, 0.0);
+  EXPECT_EQ(run_path({5e-4, 0.98e-4}).shear_cap, 0.0);
+  EXPECT_GT(run_path({5e-4, 0.96e-4}).shear_cap, 0.0);
+  const LinkResponse sec = run_path({5e-4, 5e-5});
+  EXPECT_GT(sec.shear_cap, 0.0);
+  expect_rel(sec.shear_cap, cap_reference(5, sec.damage, -sec.sigma_n), 1e-12);
   // increasing in t
   double last = 0;
   for (double t = -3e6; t < 1e9; t = t < 0 ? t + 1e5 : t * 1.5 + 1e5) {
