@@ -10,7 +10,7 @@ namespace satdem {
 
 inline constexpr std::size_t kReduceBlock = 2048;
 /// Loops shorter than this run on one thread: a parallel region costs more than it saves.
-inline constexpr std::size_t kParallelMin = 4096;
+inline constexpr std::size_t kParallelMin = 1024;
 
 /// Sums value(i) for i in [0, n), starting from `zero` (Eigen types do not value-initialise).
 template <class T, class F>

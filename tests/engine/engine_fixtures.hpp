@@ -27,6 +27,32 @@ inline Simulation linked_pair(double ra = 0.003, double rb = 0.002, double d0 = 
   return sim;
 }
 
+/// The default sample of the paper (70 x 70 x 140 mm, radii 2-4 mm), generated once per test
+/// program.
+inline const sample::Sample& default_sample() {
+  static const sample::Sample smp = sample::generate_sample(sample::PackingSpec{});
+  return smp;
+}
+
+inline Simulation simulation_of(const sample::Sample& smp) {
+  Simulation sim;
+  sim.particles.resize(smp.centers.size());
+  for (std::size_t i = 0; i < smp.centers.size(); ++i) {
+    sim.particles.position[i] = smp.centers[i];
+    sim.particles.radius[i] = smp.radii[i];
+  }
+  sim.particles.initial_position = sim.particles.position;
+  sim.set_density(2300);
+  sim.settings.law = LawKind::Elastic;
+  sim.settings.params = model::r30a7();
+  sim.settings.skin = 0.0004;
+  sim.create_links(smp.interaction_radius);
+  const Vec3 size = smp.box_size();
+  sim.reference_volume = size.prod();
+  sim.settings.dt = 0.5 * sim.critical_time_step();
+  return sim;
+}
+
 /// A small random packing with its links (elastic law, no walls, no damping).
 inline Simulation small_sample(double edge = 0.03, double compacity = 0.55, std::uint64_t seed = 3) {
   sample::PackingSpec spec;

@@ -1,0 +1,117 @@
+// Conservation and stability: energy without damping, the critical time step by experiment,
+// Love-Weber stress against wall stresses, and thread-count independence.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "engine_fixtures.hpp"
+#include "loading/lab_test.hpp"
+
+using namespace satdem;
+
+namespace {
+
+double total_energy(const Simulation& sim) { return sim.observe().kinetic_energy + sim.elastic_energy(); }
+
+/// Gives every sphere a small random velocity and spin (seeded): a vibrating sample.
+void shake(Simulation& sim, double speed, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  auto u = [&] { return (double(rng() >> 11) * 0x1.0p-53) * 2 - 1; };
+  for (std::size_t i = 0; i < sim.particles.size(); ++i) {
+    sim.particles.velocity[i] = Vec3(u(), u(), u()) * speed;
+    sim.particles.spin[i] = Vec3(u(), u(), u()) * speed / sim.particles.radius[i];
+  }
+}
+
+}  // namespace
+
+TEST(Energy, ConservedWithoutDampingOver1e5Steps) {
+  Simulation sim = satdem::testing::small_sample(0.025, 0.5, 11);
+  sim.settings.dt = 0.3 * sim.critical_time_step();
+  shake(sim, 1e-3, 7);  // strains ~ v / c ~ 3e-7: the springs stay linear, no contact forms
+  // Energy of the leapfrog is measured with half-step velocities, so it oscillates by
+  // O((omega dt)^2) about a constant; the drift is the change of its average over 1000 steps.
+  auto window_mean = [&](int steps) {
+    double sum = 0;
+    for (int s = 0; s < steps; ++s) {
+      sim.step();
+      sum += total_energy(sim);
+    }
+    return sum / steps;
+  };
+  const double e_start = window_mean(1000);
+  for (int s = 0; s < 98000; ++s) sim.step();
+  const double e_end = window_mean(1000);
+  EXPECT_LT(std::abs(e_end - e_start) / e_start, 1e-3) << "start " << e_start << " end " << e_end;
+}
+
+TEST(TimeStep, EstimateIsNearTheTrueCriticalStep) {
+  // Without damping, the elastic sample must stay bounded at the estimate (safety 1) and blow
+  // up well above it: the estimate is neither unsafe nor wildly conservative.
+  auto grows = [](double safety) {
+    Simulation sim = satdem::testing::small_sample(0.025, 0.5, 11);
+    sim.settings.dt = safety * sim.critical_time_step();
+    shake(sim, 1e-3, 9);
+    const double e0 = total_energy(sim);
+    for (int s = 0; s < 3000; ++s) {
+      sim.step();
+      if (!std::isfinite(sim.particles.position[0].x())) return true;
+    }
+    return total_energy(sim) > 100 * e0;
+  };
+  EXPECT_FALSE(grows(1.0));
+  EXPECT_TRUE(grows(4.0));
+}
+
+TEST(LoveWeber, EqualsWallStressInHomogeneousElasticCompression) {
+  const sample::Sample& smp = satdem::testing::default_sample();
+  Simulation sim = satdem::testing::simulation_of(smp);
+  sim.settings.damping = 0.4;
+  LabTestSpec spec;
+  spec.type = TestType::Hydrostatic;
+  spec.strain_rate = 0.5;
+  spec.max_mean_stress = 1e300;
+  LabTest test(spec);
+  test.setup(sim, smp.box_lo, smp.box_hi);
+  sim.settings.dt = 0.5 * sim.critical_time_step();
+  Measures m;
+  const Simulation::Observer obs = [&](const Simulation& s) { m = test.measure(s); };
+  // compress to a strain of 2e-4 (elastic), then hold the walls and let the sample settle
+  while (m.axial_strain < 2e-4) {
+    sim.step(&obs);
+    test.control(sim, m);
+  }
+  for (auto& w : sim.walls.wall) w.velocity = 0;
+  for (int s = 0; s < 4000; ++s) sim.step(&obs);
+  const Observation o = sim.observe();
+  for (int a = 0; a < 3; ++a) {
+    ASSERT_GT(m.stress[a], 1e5) << "the walls do not load the sample";
+    // 2 %: the bound; at rest the only difference is the inertia of the spheres
+    EXPECT_NEAR(-o.stress(a, a), m.stress[a], 0.02 * m.stress[a]) << "axis " << a;
+  }
+  EXPECT_LT(o.unbalanced_force, 0.05);
+}
+
+#ifdef _OPENMP
+TEST(Determinism, SameResultsWithOneAndTwoThreads) {
+  auto run = [](int threads) {
+    omp_set_num_threads(threads);
+    // the default sample: every loop is long enough to run in parallel
+    Simulation sim = satdem::testing::simulation_of(satdem::testing::default_sample());
+    sim.settings.damping = 0.2;
+    shake(sim, 0.05, 3);
+    for (int s = 0; s < 300; ++s) sim.step();
+    return sim.particles.position;
+  };
+  const auto one = run(1);
+  const auto two = run(2);
+  omp_set_num_threads(omp_get_num_procs());
+  ASSERT_EQ(one.size(), two.size());
+  for (std::size_t i = 0; i < one.size(); ++i) ASSERT_EQ(one[i], two[i]) << "sphere " << i;  // bitwise
+}
+#endif
