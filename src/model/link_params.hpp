@@ -46,6 +46,8 @@ void set_param(LinkParams& p, std::string_view key, double value, std::string_vi
 double get_param(const LinkParams& p, std::string_view key);
 
 /// Checks every range and every relation between parameters; throws InputError naming the key.
+/// Relations: 0 < eps_0 < eps_f; 0 < eps_el < eps_pl; lambda_0 >= lambda_100 >= 0; and, for the
+/// water EOS with open pores, s_w (phi_i - 3 eps_el) <= 1 and Gamma_w (phi_i - 3 eps_el) < 2.
 void validate(const LinkParams& p, std::string_view where);
 
 }  // namespace satdem::model
