@@ -102,7 +102,7 @@ def fig6(d, out):
     fig, a = plt.subplots(figsize=(7, 5))
     for sr, g in by_saturation(d).items():
         s = [-x / 1e6 for x in g["sigma_n_Pa"]]
-        line, = a.plot(s, [x / 1e6 for x in g["shear_cap_Pa"]], label=f"S_r = {sr:.0%}")
+        a.plot(s, [x / 1e6 for x in g["shear_cap_Pa"]], label=f"S_r = {sr:.0%}")
     a.set_xlabel("normal stress of the skeleton -sigma_n [MPa] (compression +)")
     a.set_ylabel("maximum shear stress sigma_s,max [MPa]")
     a.set_xlim(-5, 150)
