@@ -357,6 +357,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   if (!s.sample_file.empty() && !base_dir.empty() && std::filesystem::path(s.sample_file).is_relative())
     s.sample_file = (base_dir / s.sample_file).string();
   check_relations(s, origin);
+  if (!s.sample_file.empty() && !std::filesystem::exists(s.sample_file))
+    throw InputError(fmt::format("{}: key 'sample.file': sample file '{}' does not exist", origin, s.sample_file));
   return s;
 }
 

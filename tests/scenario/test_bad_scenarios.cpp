@@ -1,0 +1,53 @@
+// Every file in tests/scenario/bad/ is a malformed scenario whose first line says the message
+// expected: `satdem check` must refuse it with exit status 2, naming the file and the key.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "cli_helpers.hpp"
+
+namespace fs = std::filesystem;
+using satdem::testing::run_satdem;
+
+TEST(BadScenarios, EachIsRefusedWithItsMessage) {
+  const fs::path dir = fs::path(SATDEM_TEST_DATA) / "scenario" / "bad";
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".toml") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 30u);
+  for (const auto& f : files) {
+    std::ifstream in(f);
+    std::string first;
+    std::getline(in, first);
+    const std::string tag = "# expect: ";
+    ASSERT_EQ(first.rfind(tag, 0), 0u) << f << " has no '# expect:' line";
+    std::string expected = first.substr(tag.size());
+    while (!expected.empty() && expected.back() == ' ') expected.pop_back();
+    const auto r = run_satdem("check " + f.string());
+    EXPECT_EQ(r.status, 2) << f.filename() << ": " << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos)
+        << f.filename() << ": expected '" << expected << "' in:\n" << r.output;
+    EXPECT_NE(r.output.find(f.filename().string()), std::string::npos)
+        << f.filename() << ": the message does not name the file:\n" << r.output;
+  }
+}
+
+TEST(BadScenarios, MissingScenarioFile) {
+  const auto r = run_satdem("check /nonexistent/scenario.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("/nonexistent/scenario.toml"), std::string::npos) << r.output;
+}
+
+TEST(BadScenarios, BadOverrideNamesTheKey) {
+  const fs::path good = fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "sample.toml";
+  auto r = run_satdem("check " + good.string() + " --set sample.compacity=0.9");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("sample.compacity"), std::string::npos) << r.output;
+  r = run_satdem("check " + good.string() + " --set sample.sed=4");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("did you mean 'sample.seed'"), std::string::npos) << r.output;
+  r = run_satdem("check " + good.string() + " --set sample.seed=4");
+  EXPECT_EQ(r.status, 0) << r.output;
+}
