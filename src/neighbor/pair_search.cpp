@@ -95,7 +95,8 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
     r_max = std::max(r_max, r[i]);
   }
   const double max_cutoff = 2 * factor * r_max + margin;
-  if (!(max_cutoff > 0)) throw std::invalid_argument("find_pairs: the largest cutoff is not positive");
+  if (!(max_cutoff > 0))
+    throw std::invalid_argument("find_pairs: the largest cutoff is not positive");
 
   const CellGrid grid(x, lo, hi, max_cutoff);
   // Copies in cell order, so that the inner loop reads contiguous memory.

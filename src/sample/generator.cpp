@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <utility>
@@ -246,14 +246,14 @@ void validate(const PackingSpec& spec, std::string_view where) {
       fail("size_m", fmt::format("= [{}, {}, {}]: every edge must exceed 2 sample.r_max_m = {} [m]",
                                  spec.size[0], spec.size[1], spec.size[2], 2 * spec.r_max));
   if (!(spec.compacity > 0 && spec.compacity <= kMaxCompacity))
-    fail("compacity", fmt::format("= {} is outside the allowed range (0, {}]", spec.compacity,
-                                  kMaxCompacity));
+    fail("compacity",
+         fmt::format("= {} is outside the allowed range (0, {}]", spec.compacity, kMaxCompacity));
   if (!(spec.target_links_per_sphere > 0 && spec.target_links_per_sphere <= kMaxLinksPerSphere))
     fail("links_per_sphere", fmt::format("= {} is outside the allowed range (0, {}]",
                                          spec.target_links_per_sphere, kMaxLinksPerSphere));
   const double volume = spec.size.prod();
-  const double estimate = spec.compacity * volume /
-                          (4.0 / 3.0 * kPi * mean_cubed_radius(spec.r_min, spec.r_max));
+  const double estimate =
+      spec.compacity * volume / (4.0 / 3.0 * kPi * mean_cubed_radius(spec.r_min, spec.r_max));
   if (estimate > kMaxSpheres)
     fail("size_m", fmt::format("gives about {:.3g} spheres with these radii; at most {:.0e} are "
                                "supported",
@@ -269,8 +269,8 @@ void sort_along_morton_curve(Sample& s) {
   for (Index i = 0; i < n; ++i) {
     std::uint64_t code = 0;
     for (int a = 0; a < 3; ++a) {
-      const double q = std::clamp(std::floor((s.centers[i][a] - s.box_lo[a]) * inv), 0.0,
-                                  cells - 1);
+      const double q =
+          std::clamp(std::floor((s.centers[i][a] - s.box_lo[a]) * inv), 0.0, cells - 1);
       code |= spread_bits(static_cast<std::uint64_t>(q)) << a;
     }
     keys[i] = {code, i};
@@ -348,8 +348,8 @@ Sample generate_sample(const PackingSpec& spec, GenerationReport* report) {
   // 4. Inside the box, then along the Morton curve.
   for (Index i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a)
-      s.centers[i][a] = std::clamp(s.centers[i][a], s.box_lo[a] + s.radii[i],
-                                   s.box_hi[a] - s.radii[i]);
+      s.centers[i][a] =
+          std::clamp(s.centers[i][a], s.box_lo[a] + s.radii[i], s.box_hi[a] - s.radii[i]);
   sort_along_morton_curve(s);
   s.interaction_radius = find_interaction_radius(s, spec.target_links_per_sphere);
 
@@ -359,8 +359,7 @@ Sample generate_sample(const PackingSpec& spec, GenerationReport* report) {
     report->relaxation_iterations = iterations;
     report->neighbor_rebuilds = relaxer.rebuilds();
     report->max_overlap = largest_overlap(s);
-    report->seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   return s;
 }

@@ -19,9 +19,9 @@ double find_interaction_radius(const Sample& s, double target_links_per_sphere) 
   const double wanted = std::round(target_links_per_sphere * n / 2);
   if (wanted < 1) return 1;
   if (wanted >= max_links)
-    throw InputError(fmt::format(
-        "sample.links_per_sphere = {} needs {} links but {} spheres have only {} pairs",
-        target_links_per_sphere, wanted, s.size(), max_links));
+    throw InputError(
+        fmt::format("sample.links_per_sphere = {} needs {} links but {} spheres have only {} pairs",
+                    target_links_per_sphere, wanted, s.size(), max_links));
   const auto k = static_cast<std::size_t>(wanted);
 
   // Widen the search until it holds more than K pairs; in a packing 1.6 is usually enough.
@@ -36,8 +36,8 @@ double find_interaction_radius(const Sample& s, double target_links_per_sphere) 
     }
   }
   if (ratios.size() <= k)  // only reached for absurdly sparse sets
-    throw InputError(fmt::format("sample.links_per_sphere = {} cannot be reached",
-                                 target_links_per_sphere));
+    throw InputError(
+        fmt::format("sample.links_per_sphere = {} cannot be reached", target_links_per_sphere));
   std::nth_element(ratios.begin(), ratios.begin() + k, ratios.end());
   const double above = ratios[k];
   const double below = *std::max_element(ratios.begin(), ratios.begin() + k);

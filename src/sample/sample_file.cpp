@@ -140,7 +140,8 @@ std::string format_sample(const Sample& s) {
   fmt::format_to(line, "interaction_radius {}\n", s.interaction_radius);
   fmt::format_to(line, "{}\n", kColumns);
   for (std::size_t i = 0; i < s.radii.size(); ++i)
-    fmt::format_to(line, "{} {} {} {}\n", s.centers[i][0], s.centers[i][1], s.centers[i][2], s.radii[i]);
+    fmt::format_to(line, "{} {} {} {}\n", s.centers[i][0], s.centers[i][1], s.centers[i][2],
+                   s.radii[i]);
   const std::uint64_t sum = fnv1a64(std::string_view(out.data(), out.size()));
   fmt::format_to(line, "{} {:016x}\n", kChecksumKey, sum);
   return fmt::to_string(out);
@@ -185,16 +186,17 @@ Sample parse_sample(std::string_view content, std::string_view name) {
   if (sum_words[1].find_first_not_of("0123456789abcdef") != std::string_view::npos)
     p.fail(fmt::format("the checksum '{}' is not 16 lower-case hexadecimal digits", sum_words[1]));
   {
-    const auto [end, ec] = std::from_chars(sum_words[1].data(),
-                                           sum_words[1].data() + sum_words[1].size(), stored, 16);
+    const auto [end, ec] =
+        std::from_chars(sum_words[1].data(), sum_words[1].data() + sum_words[1].size(), stored, 16);
     if (ec != std::errc() || end != sum_words[1].data() + sum_words[1].size())
       p.fail(fmt::format("the checksum '{}' is not hexadecimal", sum_words[1]));
   }
   const std::uint64_t actual = fnv1a64(body);
   if (stored != actual)
-    p.fail(fmt::format("checksum mismatch (stored {:016x}, content gives {:016x}): the file is "
-                       "corrupted or was edited",
-                       stored, actual));
+    p.fail(
+        fmt::format("checksum mismatch (stored {:016x}, content gives {:016x}): the file is "
+                    "corrupted or was edited",
+                    stored, actual));
 
   std::vector<Line> lines;
   {
@@ -229,8 +231,8 @@ Sample parse_sample(std::string_view content, std::string_view name) {
     const Line& line = lines[kHeader + i];
     const auto w = split_words(line.text);
     if (w.size() != 4)
-      p.fail(line.number, fmt::format("a sphere line needs 4 numbers (x y z r), found {}",
-                                      w.size()));
+      p.fail(line.number,
+             fmt::format("a sphere line needs 4 numbers (x y z r), found {}", w.size()));
     for (int a = 0; a < 3; ++a) s.centers[i][a] = p.number(w[a], line.number, "centre");
     s.radii[i] = p.number(w[3], line.number, "radius");
   }

@@ -33,9 +33,7 @@ Mat3 fabric_of(const std::vector<Vec3>& n) {
   return n.empty() ? f : Mat3(f / double(n.size()));
 }
 
-double anisotropy_of(const Mat3& f) {
-  return std::sqrt(1.5) * (f - Mat3::Identity() / 3).norm();
-}
+double anisotropy_of(const Mat3& f) { return std::sqrt(1.5) * (f - Mat3::Identity() / 3).norm(); }
 
 constexpr double kDeg = 180.0 / kPi;
 
@@ -113,8 +111,7 @@ SampleStatistics compute_statistics(const Sample& s, int bins) {
   std::sort(abs_cos.begin(), abs_cos.end());
   for (std::size_t k = 0; k < abs_cos.size(); ++k) {
     const double below = double(k) / total, above = double(k + 1) / total;
-    st.polar_ks_distance =
-        std::max({st.polar_ks_distance, above - abs_cos[k], abs_cos[k] - below});
+    st.polar_ks_distance = std::max({st.polar_ks_distance, above - abs_cos[k], abs_cos[k] - below});
   }
 
   st.fabric = fabric_of(dirs);

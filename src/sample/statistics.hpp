@@ -21,10 +21,10 @@ struct Histogram {
 
 struct SampleStatistics {
   Index spheres = 0;
-  Vec3 box_size = Vec3::Zero();  ///< [m]
-  double box_volume = 0;         ///< [m^3]
-  double sphere_volume = 0;      ///< [m^3]
-  double compacity = 0;          ///< sphere volume / box volume
+  Vec3 box_size = Vec3::Zero();             ///< [m]
+  double box_volume = 0;                    ///< [m^3]
+  double sphere_volume = 0;                 ///< [m^3]
+  double compacity = 0;                     ///< sphere volume / box volume
   double r_min = 0, r_max = 0, r_mean = 0;  ///< [m]
 
   double interaction_radius = 1;  ///< I_r used for the links below

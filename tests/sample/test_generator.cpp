@@ -17,10 +17,11 @@ const sample::Sample& default_sample() {
   static const sample::Sample s = [] {
     sample::GenerationReport rep;
     sample::Sample out = sample::generate_sample(PackingSpec{}, &rep);
-    std::printf("default sample: %d spheres, %d stages, %ld iterations, %d rebuilds, "
-                "max overlap %.3g, %.2f s, I_r %.4f\n",
-                rep.spheres, rep.growth_stages, rep.relaxation_iterations, rep.neighbor_rebuilds,
-                rep.max_overlap, rep.seconds, out.interaction_radius);
+    std::printf(
+        "default sample: %d spheres, %d stages, %ld iterations, %d rebuilds, "
+        "max overlap %.3g, %.2f s, I_r %.4f\n",
+        rep.spheres, rep.growth_stages, rep.relaxation_iterations, rep.neighbor_rebuilds,
+        rep.max_overlap, rep.seconds, out.interaction_radius);
     return out;
   }();
   return s;
