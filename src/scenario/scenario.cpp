@@ -337,6 +337,9 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   if (const auto* mat = root["material"].as_table()) {
     if (const auto pf = (*mat)["params_file"].value<std::string>(); pf && !pf->empty()) {
       const std::filesystem::path path = base_dir / *pf;
+      if (!std::filesystem::exists(path))
+        throw InputError(fmt::format("{}: key 'material.params_file': cannot open parameter file '{}'", origin,
+                                     path.string()));
       const std::string ptext = read_text(path, "parameter file (material.params_file)");
       const toml::table ptable = parse_toml(ptext, path.string());
       for (const auto& [k, node] : ptable) {
