@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Sets up, builds and runs the whole test suite: the Release build, then the same tests under
+# AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/).
+#   scripts/test.sh               # everything
+#   SATDEM_NO_ASAN=1 scripts/test.sh   # Release tests only
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+
+echo "== Release tests"
+(cd build && ctest --output-on-failure -j2)
+
+if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
+  echo "== AddressSanitizer + UndefinedBehaviorSanitizer tests"
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSATDEM_SANITIZE=ON \
+        -DSATDEM_BENCH=OFF > build-asan.log 2>&1 || { cat build-asan.log; exit 1; }
+  ninja -C build-asan -j"$(nproc)" >> build-asan.log 2>&1 || { tail -50 build-asan.log; exit 1; }
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+  export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  (cd build-asan && ctest --output-on-failure -j2 -L '' -E 'Slow')
+fi
+echo "== all tests passed"
