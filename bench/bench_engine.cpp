@@ -1,41 +1,177 @@
 // Engine benchmark: microseconds per step and million interaction-steps per second on the
 // default sample (elastic links with moments, six walls, local damping) and on larger ones.
-//   satdem_bench [--scale S] [--steps N] [--law elastic|saturated] [--sample FILE]
+//   satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated]
+//                [--sample FILE] [--write-sample FILE] [--forces-only]
+//   satdem_bench --stream [--stream-mib M] [--reps R]     (memory bandwidth, see stream.cpp)
 // Prints one line per run, in the format of ../shared/anchors/yade_cpm_bench.py, so that
-// bench/compare_yade.sh can put both side by side.
+// bench/compare_yade.sh can put both side by side; the fields after pack_s are satdem's own:
+// the interaction counts (links, contact candidates, touching contacts), the generation and
+// set-up times, peak memory and the bytes per sphere and per link of the engine's arrays.
+//
+// "interactions" counts every entry the force loop visits (links + contact candidates of the
+// Verlet list, as before); "real" counts links + touching contacts, which is what YADE's
+// countReal() counts (YADE's collider also holds potential, non-touching pairs, not counted).
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <string>
 
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 
+#include "bench_common.hpp"
 #include "loading/lab_test.hpp"
+#include "sample/generator.hpp"
+#include "sample/interaction_radius.hpp"
 #include "sample/sample_file.hpp"
 #include "scenario/run.hpp"
 
 using namespace satdem;
 
-int main(int argc, char** argv) {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// VmHWM or VmRSS of this process from /proc/self/status [bytes]; 0 if unavailable.
+double proc_status_bytes(const char* key) {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  const std::size_t len = std::strlen(key);
+  while (std::getline(f, line)) {
+    if (line.compare(0, len, key) == 0 && line.size() > len && line[len] == ':')
+      return 1024.0 * std::stod(line.substr(len + 1));  // "VmHWM:   1234 kB"
+  }
+  return 0;
+}
+
+/// Resets VmHWM to the current RSS (Linux: write 5 to clear_refs), so the peak measured after it
+/// is the engine's, not the sample generator's.
+void reset_peak_rss() {
+  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+    std::fputs("5", f);
+    std::fclose(f);
+  }
+}
+
+template <class T>
+double bytes_of(const std::vector<T>& v) {
+  return double(v.capacity()) * sizeof(T);
+}
+
+/// Bytes held by the public per-sphere arrays, plus the engine's private per-sphere arrays
+/// (position_at_rebuild_ 24 B, adjacency_offset_ 8 B, wall_force_of_particle_ 48 B), counted from
+/// their declared types in engine/simulation.hpp.
+double particle_bytes(const Particles& P) {
+  const double pub = bytes_of(P.position) + bytes_of(P.velocity) + bytes_of(P.spin) + bytes_of(P.force) +
+                     bytes_of(P.torque) + bytes_of(P.initial_position) + bytes_of(P.radius) + bytes_of(P.mass) +
+                     bytes_of(P.inertia) + bytes_of(P.saturation) + bytes_of(P.blocked) + bytes_of(P.group);
+  return pub + double(P.size()) * (sizeof(Vec3) + sizeof(std::int64_t) + 6 * sizeof(double));
+}
+
+/// Bytes per entry of an Interactions (all 14 arrays), plus its two adjacency entries (2 x 8 B).
+double interaction_entry_bytes() {
+  return sizeof(std::array<Index, 2>) + sizeof(model::InteractionGeometry) + 3 * sizeof(Vec3) + sizeof(double) +
+         sizeof(model::LinkHistory) + 3 * sizeof(Vec3) + 3 * sizeof(float) + sizeof(std::uint8_t) +
+         2 * sizeof(std::int64_t);
+}
+
+struct Options {
   double scale = 1.0;
   long steps = 2000;
-  std::string law = "elastic", sample_file;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--scale")) scale = std::stod(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--steps")) steps = std::stol(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--law")) law = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--sample")) sample_file = argv[i + 1];
+  long warmup = 200;
+  std::string law = "elastic", sample_file, write_sample;
+  bool forces_only = false;
+  bool stream = false;
+  double stream_mib = 256;
+  int reps = 10;
+};
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        fmt::print(stderr, "satdem_bench: {} needs a value\n", a);
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--scale") o.scale = std::stod(value());
+    else if (a == "--steps") o.steps = std::stol(value());
+    else if (a == "--warmup") o.warmup = std::stol(value());
+    else if (a == "--law") o.law = value();
+    else if (a == "--sample") o.sample_file = value();
+    else if (a == "--write-sample") o.write_sample = value();
+    else if (a == "--forces-only") o.forces_only = true;
+    else if (a == "--stream") o.stream = true;
+    else if (a == "--stream-mib") o.stream_mib = std::stod(value());
+    else if (a == "--reps") o.reps = std::stoi(value());
+    else {
+      fmt::print(stderr,
+                 "usage: satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated] "
+                 "[--sample FILE] [--write-sample FILE] [--forces-only]\n"
+                 "       satdem_bench --stream [--stream-mib M] [--reps R]\n");
+      std::exit(2);
+    }
   }
+  if (o.law != "elastic" && o.law != "saturated") {
+    fmt::print(stderr, "satdem_bench: --law must be elastic or saturated, not '{}'\n", o.law);
+    std::exit(2);
+  }
+  return o;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options opt = parse(argc, argv);
+  int threads = 1;
+#ifdef _OPENMP
+  threads = omp_get_max_threads();
+#endif
+  if (opt.stream) return bench::run_stream(opt.stream_mib, opt.reps, threads);
+
   Scenario sc;
-  sc.size *= scale;
-  sc.law = law == "saturated" ? LawKind::Saturated : LawKind::Elastic;
-  sc.sample_file = sample_file;
-  const auto t0 = std::chrono::steady_clock::now();
-  const sample::Sample smp = build_sample(sc);
-  const double pack_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  sc.size *= opt.scale;
+  sc.law = opt.law == "saturated" ? LawKind::Saturated : LawKind::Elastic;
+  sc.sample_file = opt.sample_file;
+  // build_sample(), split so that generation and the search for I_r are timed apart
+  auto t0 = Clock::now();
+  sample::Sample smp;
+  if (!opt.sample_file.empty()) {
+    smp = sample::load_sample(opt.sample_file);
+  } else {
+    sample::PackingSpec spec;
+    spec.size = sc.size;
+    spec.r_min = sc.r_min;
+    spec.r_max = sc.r_max;
+    spec.compacity = sc.compacity;
+    spec.seed = sc.seed;
+    spec.target_links_per_sphere = sc.links_per_sphere;
+    smp = sample::generate_sample(spec);
+  }
+  const double pack_s = seconds_since(t0);
+  t0 = Clock::now();
+  smp.interaction_radius = sc.interaction_radius > 0 ? sc.interaction_radius
+                                                     : sample::find_interaction_radius(smp, sc.links_per_sphere);
+  const double ir_s = seconds_since(t0);
+  if (!opt.write_sample.empty()) {
+    sample::save_sample(smp, opt.write_sample);
+    fmt::print("SATDEM_SAMPLE file={} spheres={} pack_s={:.1f} interaction_radius_s={:.2f}\n", opt.write_sample,
+               smp.size(), pack_s, ir_s);
+    return 0;
+  }
+  const double hwm_sample = proc_status_bytes("VmHWM");
+  const double rss_before = proc_status_bytes("VmRSS");
+  reset_peak_rss();
+
+  t0 = Clock::now();
   Simulation sim;
   setup_simulation(sim, sc, smp);
   // compress along z with the walls so that the law does real work, as the YADE anchor does
@@ -44,28 +180,57 @@ int main(int argc, char** argv) {
   sc.test.max_axial_strain = 1;
   LabTest test(sc.test);
   test.setup(sim, smp.box_lo, smp.box_hi);
+  const double setup_s = seconds_since(t0);
   Measures m;
   const Simulation::Observer obs = [&](const Simulation& s) { m = test.measure(s); };
-  for (int i = 0; i < 200; ++i) {
+  t0 = Clock::now();
+  for (long i = 0; i < opt.warmup; ++i) {
     sim.step(&obs);
     test.control(sim, m);
   }
-  std::uint64_t isteps = 0;
-  const auto t1 = std::chrono::steady_clock::now();
-  for (long i = 0; i < steps; ++i) {
+  const double warmup_s = seconds_since(t0);
+  std::uint64_t isteps = 0, rsteps = 0, samples = 0;
+  const std::size_t rebuilds0 = sim.neighbor_rebuilds();
+  const auto t1 = Clock::now();
+  for (long i = 0; i < opt.steps; ++i) {
     isteps += sim.links.size() + sim.contacts.size();
-    sim.step(&obs);
-    test.control(sim, m);
+    if (i % 16 == 0) {  // sampled: a scan of the contact states every step would be timed too
+      std::size_t touching = 0;
+      for (std::uint8_t st : sim.contacts.state) touching += st & kActive;
+      rsteps += sim.links.size() + touching;
+      ++samples;
+    }
+    if (opt.forces_only) {
+      sim.compute_forces();  // links, contacts, gather, walls; no neighbour check, no integration
+    } else {
+      sim.step(&obs);
+      test.control(sim, m);
+    }
   }
-  const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-  int threads = 1;
-#ifdef _OPENMP
-  threads = omp_get_max_threads();
-#endif
-  const double interactions = double(isteps) / double(steps);
+  const double dt = seconds_since(t1);
+  const double hwm_engine = proc_status_bytes("VmHWM");
+  const double rss_after = proc_status_bytes("VmRSS");
+
+  const double n = double(sim.particles.size());
+  const double interactions = double(isteps) / double(opt.steps);
+  const double real = double(rsteps) / double(samples);
+  std::size_t touching = 0;
+  for (std::uint8_t st : sim.contacts.state) touching += st & kActive;
+  const double per_sphere = particle_bytes(sim.particles) / n;
+  const double per_entry = interaction_entry_bytes();
   fmt::print("SATDEM law={} threads={} spheres={} interactions={:.0f} links_per_sphere={:.2f} steps={} wall_s={:.3f} "
-             "us_per_step={:.1f} Minteraction_steps_per_s={:.3f} pack_s={:.1f}\n",
-             law, threads, sim.particles.size(), interactions, 2.0 * sim.links.size() / sim.particles.size(), steps,
-             dt, 1e6 * dt / steps, double(isteps) / dt / 1e6, pack_s);
+             "us_per_step={:.1f} Minteraction_steps_per_s={:.3f} pack_s={:.1f} "
+             "mode={} links={} contact_candidates={} contacts_touching={} real_interactions={:.0f} "
+             "Mreal_interaction_steps_per_s={:.3f} ns_per_interaction_step={:.2f} neighbor_rebuilds={} "
+             "interaction_radius_s={:.2f} setup_s={:.2f} warmup_s={:.2f} "
+             "rss_before_engine_MiB={:.1f} peak_rss_sample_MiB={:.1f} peak_rss_engine_MiB={:.1f} "
+             "rss_engine_delta_MiB={:.1f} engine_bytes_per_sphere={:.0f} array_bytes_per_sphere={:.0f} "
+             "array_bytes_per_interaction={:.0f}\n",
+             opt.law, threads, sim.particles.size(), interactions, 2.0 * double(sim.links.size()) / n, opt.steps,
+             dt, 1e6 * dt / double(opt.steps), double(isteps) / dt / 1e6, pack_s,
+             opt.forces_only ? "forces" : "step", sim.links.size(), sim.contacts.size(), touching, real,
+             real * double(opt.steps) / dt / 1e6, 1e9 * dt / double(isteps), sim.neighbor_rebuilds() - rebuilds0, ir_s,
+             setup_s, warmup_s, rss_before / 1048576.0, hwm_sample / 1048576.0, hwm_engine / 1048576.0,
+             (rss_after - rss_before) / 1048576.0, (rss_after - rss_before) / n, per_sphere, per_entry);
   return 0;
 }
