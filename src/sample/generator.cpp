@@ -84,7 +84,7 @@ class Relaxer {
       : lo_(lo), hi_(hi), x_(x), r_(r), v_(x.size()), f_(x.size()), ov_(x.size()) {
     r_min_ = *std::min_element(r.begin(), r.end());
     r_max_ = *std::max_element(r.begin(), r.end());
-    skin_ = 0.3 * r_min_;
+    skin_ = 0.5 * r_min_;  // 0.5 rebuilt less often than 0.3 and was faster than 0.8
   }
 
   // Relaxes at radius scale `scale` until the largest relative overlap is below `tol`, after

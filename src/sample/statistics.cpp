@@ -33,7 +33,11 @@ Mat3 fabric_of(const std::vector<Vec3>& n) {
   return n.empty() ? f : Mat3(f / double(n.size()));
 }
 
-double anisotropy_of(const Mat3& f) { return std::sqrt(1.5) * (f - Mat3::Identity() / 3).norm(); }
+// 0 for an empty set (whose fabric is the zero matrix, not a direction distribution).
+double anisotropy_of(const Mat3& f) {
+  if (f.trace() == 0) return 0;
+  return std::sqrt(1.5) * (f - Mat3::Identity() / 3).norm();
+}
 
 constexpr double kDeg = 180.0 / kPi;
 

@@ -52,7 +52,7 @@ struct SampleStatistics {
   Mat3 fabric = Mat3::Zero();
   Vec3 fabric_eigenvalues = Vec3::Zero();  ///< increasing
   /// sqrt(3/2) |F - I/3| (Frobenius norm): 0 for isotropic links, 1 when all are parallel.
-  /// For L independent random directions its expected value is about 1/sqrt(L).
+  /// For L independent random directions its expected value is about 1/sqrt(L). 0 if no links.
   double anisotropy = 0;
   double anisotropy_random_level = 0;  ///< 1 / sqrt(links): the noise floor of `anisotropy`
 };
