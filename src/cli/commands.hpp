@@ -14,5 +14,7 @@ struct Context {
 void register_run_command(CLI::App& app, Context& ctx);     // satdem run SCENARIO --out DIR
 void register_link_command(CLI::App& app, Context& ctx);    // satdem link (single-link driver)
 void register_sample_command(CLI::App& app, Context& ctx);  // satdem sample (generate / stats)
+void register_calibrate_command(CLI::App& app, Context& ctx);  // satdem calibrate
+void register_reproduce_command(CLI::App& app, Context& ctx);  // satdem reproduce (the campaign)
 
 }  // namespace satdem::cli

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   satdem::cli::register_run_command(app, ctx);
   satdem::cli::register_link_command(app, ctx);
   satdem::cli::register_sample_command(app, ctx);
+  satdem::cli::register_calibrate_command(app, ctx);
+  satdem::cli::register_reproduce_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -150,8 +150,9 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
 
 nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   const auto wall_start = Clock::now();
-  prepare_out_dir(opt.out_dir, opt.force);
-  const sample::Sample smp = build_sample(s);
+  const bool files = opt.write_files;
+  if (files) prepare_out_dir(opt.out_dir, opt.force);
+  const sample::Sample smp = opt.sample ? *opt.sample : build_sample(s);
   nlohmann::json summary;
   summary["satdem_version"] = SATDEM_VERSION;
   summary["name"] = s.name;
@@ -160,18 +161,20 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   const sample::SampleStatistics stats = sample::compute_statistics(smp);
   summary["sample"] = sample::to_json(stats);
   for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"}) summary[key] = summary["sample"][key];
-  sample::save_sample(smp, opt.out_dir / "sample.satdem");
+  if (files) sample::save_sample(smp, opt.out_dir / "sample.satdem");
 
   Simulation sim;
   setup_simulation(sim, s, smp);
   VtkSeries vtk{opt.out_dir, {}, {}};
   if (s.test.type == TestType::Sample) {
-    write_vtk(vtk, sim, s.vtk_links);
     summary["status"] = "completed";
-    io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
     nlohmann::json timing;
     timing["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
-    io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
+    if (files) {
+      write_vtk(vtk, sim, s.vtk_links);
+      io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+      io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
+    }
     summary["timing"] = timing;
     return summary;
   }
@@ -188,7 +191,7 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   summary["interaction_radius"] = smp.interaction_radius;
 
   std::string history =
-      "step,time_s,phase,axial_strain,strain_x,strain_y,strain_z,volumetric_strain,stress_x_MPa,stress_y_MPa,"
+      "step,time_s,phase,axial_strain,deviatoric_axial_strain,strain_x,strain_y,strain_z,volumetric_strain,stress_x_MPa,stress_y_MPa,"
       "stress_z_MPa,mean_stress_MPa,deviatoric_stress_MPa,lw_stress_xx_MPa,lw_stress_yy_MPa,lw_stress_zz_MPa,"
       "kinetic_energy_J,unbalanced_force_ratio,intact_links,broken_links,contacts,links_at_cap\n";
   const bool tty = !opt.quiet && s.progress && ::isatty(STDERR_FILENO);
@@ -204,7 +207,7 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
     if (want_row) obs = sm.observe();
   };
   std::string status = "completed";
-  write_vtk(vtk, sim, s.vtk_links);
+  if (files) write_vtk(vtk, sim, s.vtk_links);
   std::int64_t steps = 0;
   std::uint64_t interaction_steps = 0;
   const auto loop_start = Clock::now();
@@ -214,7 +217,7 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
     sim.step(&observer);
     test.control(sim, m);
     const int ax = s.test.axis;
-    if (m.deviatoric_stress > peak_q) peak_q = m.deviatoric_stress, strain_at_peak_q = m.axial_strain;
+    if (m.deviatoric_stress > peak_q) peak_q = m.deviatoric_stress, strain_at_peak_q = m.deviatoric_axial_strain;
     if (m.stress[ax] > peak_axial) peak_axial = m.stress[ax], strain_at_peak_axial = m.axial_strain;
     max_mean = std::max(max_mean, m.mean_stress);
     if (want_row) {
@@ -224,8 +227,8 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
       if (test.phase() != "hydrostatic" || s.test.type == TestType::Hydrostatic)
         max_unbalanced = std::max(max_unbalanced, steps > 10 * s.history_every ? obs.unbalanced_force : 0.0);
       history += fmt::format(
-          "{},{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{},{},{},{}\n",
-          sim.step_count - 1, sim.time - sim.settings.dt, test.phase(), m.axial_strain, m.strain[0], m.strain[1], m.strain[2],
+          "{},{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{},{},{},{}\n",
+          sim.step_count - 1, sim.time - sim.settings.dt, test.phase(), m.axial_strain, m.deviatoric_axial_strain, m.strain[0], m.strain[1], m.strain[2],
           m.volumetric_strain, 1e-6 * m.stress[0], 1e-6 * m.stress[1], 1e-6 * m.stress[2], 1e-6 * m.mean_stress,
           1e-6 * m.deviatoric_stress, -1e-6 * obs.stress(0, 0), -1e-6 * obs.stress(1, 1), -1e-6 * obs.stress(2, 2),
           obs.kinetic_energy, obs.unbalanced_force, obs.intact_links, obs.broken_links, obs.active_contacts,
@@ -234,9 +237,9 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
       h_stress.push_back(m.stress[ax]);
       h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
     }
-    if (s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) write_vtk(vtk, sim, s.vtk_links);
+    if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) write_vtk(vtk, sim, s.vtk_links);
     const auto now = Clock::now();
-    if (now - last_flush > std::chrono::seconds(30)) {
+    if (files && now - last_flush > std::chrono::seconds(30)) {
       io::write_file_atomic(opt.out_dir / "history.csv", history);
       last_flush = now;
     }
@@ -256,8 +259,10 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   if (tty) std::fprintf(stderr, "\n");
   const double loop_seconds = std::chrono::duration<double>(Clock::now() - loop_start).count();
   if (!test.finished()) status = "max_steps reached";
-  write_vtk(vtk, sim, s.vtk_links);
-  io::write_file_atomic(opt.out_dir / "history.csv", history);
+  if (files) {
+    write_vtk(vtk, sim, s.vtk_links);
+    io::write_file_atomic(opt.out_dir / "history.csv", history);
+  }
 
   summary["status"] = status;
   summary["end_reason"] = test.finished() ? test.end_reason() : "time.max_steps reached";
@@ -281,19 +286,23 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
     const double peak = test.peak_stress();
     summary[tension ? "tensile_strength_MPa" : "compressive_strength_MPa"] = 1e-6 * peak;
     if (!tension) summary["axial_strain_at_peak"] = strain_at_peak_axial;
-    // elastic constants from the part of the curve below 40 % of the peak (compression positive)
     std::vector<double> sig = h_stress, eps = h_strain;
     if (tension) {
       for (auto& v : sig) v = -v;
       for (auto& v : eps) v = -v;
     }
-    const double young = slope(eps, sig, 0.05 * peak, 0.4 * peak);
+    // Elastic constants: a linear fit over the part of the curve between 5 % and 40 % of the
+    // peak (compression positive); an elastic law has no peak, so there the fit takes 30 % to
+    // 100 % of the final stress, after the start-up transient of the layers.
+    const bool elastic = s.law == LawKind::Elastic;
+    const double lo = (elastic ? 0.3 : 0.05) * peak, hi = (elastic ? 1.0 : 0.4) * peak;
+    const double young = slope(eps, sig, lo, hi);
     std::vector<double> lat_over(h_lat.size());
     double nu = std::nan("");
     {
       double n = 0, sxy = 0, sxx = 0;
       for (std::size_t i = 0; i < h_strain.size(); ++i) {
-        if (sig[i] < 0.05 * peak || sig[i] > 0.4 * peak) continue;
+        if (sig[i] < lo || sig[i] > hi) continue;
         n += 1, sxy += h_strain[i] * h_lat[i], sxx += h_strain[i] * h_strain[i];
       }
       if (n >= 3 && sxx > 0) nu = -sxy / sxx;
@@ -301,14 +310,14 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
     summary["young_modulus_GPa"] = finite_or_null(1e-9 * young);
     summary["poisson_ratio"] = finite_or_null(nu);
   }
-  io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+  if (files) io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
   // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
   // same input, seed and thread count.
   nlohmann::json timing;
   timing["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
   timing["loop_wall_time_s"] = loop_seconds;
   timing["interaction_steps_per_s"] = loop_seconds > 0 ? double(interaction_steps) / loop_seconds : 0.0;
-  io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
+  if (files) io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
   summary["timing"] = timing;
   return summary;
 }

@@ -14,6 +14,8 @@ struct RunOptions {
   std::filesystem::path out_dir;
   bool force = false;  ///< overwrite a directory that already holds a run
   bool quiet = false;  ///< no progress line even on a terminal
+  bool write_files = true;                ///< false: only return the summary (calibration)
+  const sample::Sample* sample = nullptr; ///< use this sample instead of building one
 };
 
 /// Builds the sample (generated or loaded) with its links, as the scenario says.

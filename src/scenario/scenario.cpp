@@ -85,7 +85,7 @@ const std::vector<KeyDecl>& declarations() {
         [](Scenario& s, double v) { s.test.confining_pressure = v * 1e6; }, "0");
     num("test.max_mean_stress_MPa", "MPa", 0, kInf, true, "end of the hydrostatic and oedometric tests (0: none)",
         [](Scenario& s, double v) { s.test.max_mean_stress = v * 1e6; }, "0");
-    num("test.max_axial_strain", "-", 0, 1, false, "end of the strain-driven tests (compression positive magnitude)",
+    num("test.max_axial_strain", "-", 0, 1, false, "end of the strain-driven tests, compression positive magnitude (triaxial: of the deviatoric phase)",
         [](Scenario& s, double v) { s.test.max_axial_strain = v; }, "0.12");
     num("test.layer_thickness_m", "m", 0, kInf, true, "uniaxial tests: spheres whose centre lies within this of an end are driven (0: 2 r_max)",
         [](Scenario& s, double v) { s.test.layer_thickness = v; }, "0");

@@ -1,0 +1,225 @@
+#include "scenario/calibrate.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <toml++/toml.h>
+
+#include "core/error.hpp"
+#include "scenario/run.hpp"
+
+namespace satdem {
+
+CalibrationTargets read_calibration_targets(const std::filesystem::path& file) {
+  toml::table t;
+  try {
+    t = toml::parse_file(file.string());
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}: not valid TOML: {}", file.string(), e.description()));
+  }
+  CalibrationTargets c;
+  auto get = [&](const char* key, double& out, double scale) {
+    const auto v = t["uniaxial"][key]["value"].value<double>();
+    if (!v) throw InputError(fmt::format("{}: missing [uniaxial] {} = {{ value = ... }}", file.string(), key));
+    out = *v * scale;
+  };
+  get("young_modulus_GPa", c.young_modulus, 1e9);
+  get("poisson_ratio", c.poisson_ratio, 1);
+  get("tensile_strength_MPa", c.tensile_strength, 1e6);
+  get("compressive_strength_MPa", c.compressive_strength, 1e6);
+  return c;
+}
+
+double solve_monotone(const std::function<double(double)>& f, double x0, double x1, double target, double tol,
+                      int max_evals, int* evals) {
+  int n = 0;
+  auto g = [&](double x) {
+    ++n;
+    return f(x) - target;
+  };
+  double a = x0, b = x1;
+  double ga = g(a);
+  if (std::abs(ga) <= tol) return a;
+  double gb = g(b);
+  // expand geometrically in the direction that closes the gap until the root is bracketed
+  while (ga * gb > 0 && n < max_evals) {
+    const bool toward_b = std::abs(gb) < std::abs(ga);
+    const double ratio = b / a;
+    if (toward_b) {
+      a = b, ga = gb;
+      b = b * ratio;
+      gb = g(b);
+    } else {
+      b = a, gb = ga;
+      a = a / ratio;
+      ga = g(a);
+    }
+  }
+  if (std::abs(gb) <= tol || ga * gb > 0) {
+    if (evals) *evals = n;
+    return std::abs(ga) < std::abs(gb) ? a : b;
+  }
+  // Illinois false position on log(x)
+  double la = std::log(a), lb = std::log(b);
+  int side = 0;
+  double best = std::abs(ga) < std::abs(gb) ? a : b, best_g = std::min(std::abs(ga), std::abs(gb));
+  while (n < max_evals) {
+    const double lc = (la * gb - lb * ga) / (gb - ga);
+    const double c = std::exp(lc);
+    const double gc = g(c);
+    if (std::abs(gc) < best_g) best = c, best_g = std::abs(gc);
+    if (std::abs(gc) <= tol) break;
+    if (gc * gb < 0) {
+      la = lb, ga = gb;
+      if (side == -1) ga /= 2;
+      side = -1;
+    } else {
+      if (side == 1) ga /= 2;
+      side = 1;
+    }
+    lb = lc, gb = gc;
+  }
+  if (evals) *evals = n;
+  return best;
+}
+
+namespace {
+
+Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& p, LawKind law) {
+  Scenario s = base;
+  s.params = p;
+  s.law = law;
+  s.test.type = type;
+  s.test.servo_modulus = p.E;
+  s.history_every = 5;
+  s.vtk_every = 0;
+  s.progress = false;
+  switch (type) {
+    case TestType::UniaxialCompression:
+      if (law == LawKind::Elastic) {
+        // slow enough that the stress crosses the sample many times before the fit window
+        // (a wave crossing takes ~0.14 m / 3600 m/s = 4e-5 s = 4e-5 of strain at 1/s)
+        s.test.strain_rate = std::min(s.test.strain_rate, 1.0);
+        s.test.max_axial_strain = 1e-3;
+        s.test.stop_fraction_of_peak = 0;
+      } else {
+        s.test.max_axial_strain = 0.008;
+        s.test.stop_fraction_of_peak = 0.85;
+      }
+      break;
+    case TestType::UniaxialTension:
+      s.test.max_axial_strain = 3e-3;
+      s.test.stop_fraction_of_peak = 0.5;
+      break;
+    default: break;
+  }
+  return s;
+}
+
+double number(const nlohmann::json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+}
+
+}  // namespace
+
+CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, const CalibrationTargets& t,
+                            const CalibrationOptions& opt) {
+  CalibrationResult r;
+  r.params = base.params;
+  auto say = [&](const std::string& line) {
+    r.log.push_back(line);
+    if (opt.progress) opt.progress(line);
+  };
+  RunOptions ro;
+  ro.write_files = false;
+  ro.quiet = true;
+  ro.sample = &smp;
+  auto run = [&](const Scenario& s) { return run_scenario(s, ro); };
+
+  // 1. Elastic: nu depends on G/E only; E_macro is proportional to E_link at fixed G/E.
+  double e_macro = 0, nu = 0;
+  auto elastic = [&](double g_over_e) {
+    model::LinkParams p = r.params;
+    p.G = g_over_e * p.E;
+    const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, LawKind::Elastic));
+    e_macro = 1e9 * number(j, "young_modulus_GPa");
+    nu = number(j, "poisson_ratio");
+    ++r.evaluations;
+    say(fmt::format("elastic: E_link = {:.4g} GPa, G/E = {:.4f} -> E = {:.3f} GPa, nu = {:.4f}", 1e-9 * p.E,
+                    g_over_e, 1e-9 * e_macro, nu));
+    if (!std::isfinite(nu) || !std::isfinite(e_macro))
+      throw NumericalError("calibration: the elastic test gave no modulus (check the sample and the rates)");
+    return -nu;  // nu decreases as G/E grows: solve on -nu, increasing
+  };
+  const double ratio0 = r.params.G / r.params.E;
+  int n = 0;
+  const double ratio = solve_monotone(elastic, ratio0, ratio0 * 0.7, -t.poisson_ratio, opt.poisson_tolerance, 8, &n);
+  r.params.G = ratio * r.params.E;
+  elastic(ratio);  // the state of the chosen ratio (the solver's last evaluation may differ)
+  for (int k = 0; k < 3 && std::abs(e_macro / t.young_modulus - 1) > opt.modulus_tolerance; ++k) {
+    const double scale = t.young_modulus / e_macro;
+    r.params.E *= scale;
+    r.params.G *= scale;
+    elastic(ratio);
+  }
+  r.achieved.young_modulus = e_macro;
+  r.achieved.poisson_ratio = nu;
+  if (!opt.strength) return r;
+
+  // 2. Tension: f_t scales with eps_0 (eps_f = eps_f/eps_0 ratio kept, paper Table 1: 20 eps_0).
+  const double ductility = r.params.eps_f / r.params.eps_0;
+  auto tension = [&](double eps0) {
+    model::LinkParams p = r.params;
+    p.eps_0 = eps0;
+    p.eps_f = ductility * eps0;
+    const auto j = run(uniaxial(base, TestType::UniaxialTension, p, LawKind::Saturated));
+    const double ft = 1e6 * number(j, "tensile_strength_MPa");
+    ++r.evaluations;
+    say(fmt::format("tension: eps_0 = {:.4g} -> f_t = {:.3f} MPa", eps0, 1e-6 * ft));
+    return ft;
+  };
+  const double eps0 = solve_monotone(tension, r.params.eps_0, r.params.eps_0 * t.tensile_strength / tension(r.params.eps_0),
+                                     t.tensile_strength, opt.strength_tolerance * t.tensile_strength, 8, &n);
+  r.params.eps_0 = eps0;
+  r.params.eps_f = ductility * eps0;
+
+  // 3. Compression: f_c grows with the cohesion C_0.
+  auto compression = [&](double c0) {
+    model::LinkParams p = r.params;
+    p.C_0 = c0;
+    const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, LawKind::Saturated));
+    const double fc = 1e6 * number(j, "compressive_strength_MPa");
+    ++r.evaluations;
+    say(fmt::format("compression: C_0 = {:.4g} MPa -> f_c = {:.3f} MPa", 1e-6 * c0, 1e-6 * fc));
+    return fc;
+  };
+  const double fc0 = compression(r.params.C_0);
+  const double c0 = solve_monotone(compression, r.params.C_0, r.params.C_0 * t.compressive_strength / fc0,
+                                   t.compressive_strength, opt.strength_tolerance * t.compressive_strength, 8, &n);
+  r.params.C_0 = c0;
+  // final check of both strengths with the chosen parameters (f_t may move a little with C_0)
+  r.achieved.tensile_strength = tension(r.params.eps_0);
+  r.achieved.compressive_strength = compression(r.params.C_0);
+  return r;
+}
+
+std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp) {
+  std::string out =
+      "# Link parameters of the R30A7 concrete, calibrated by `satdem calibrate` on the default sample\n"
+      "# (paper Tables 1 and 2 for everything not calibrated). Rerun it to recalibrate; see docs/CALIBRATION.md.\n"
+      "[link]\n";
+  for (const ParamSpec& spec : model::link_param_specs())
+    out += fmt::format("{} = {:.9g}\n", spec.name, model::get_param(r.params, spec.name));
+  out += "\n[calibration]\n";
+  out += fmt::format("sample_spheres = {}\nsample_seed = {}\nevaluations = {}\n", smp.centers.size(), smp.seed, r.evaluations);
+  out += fmt::format("target_young_modulus_GPa = {:.6g}\nachieved_young_modulus_GPa = {:.6g}\n", 1e-9 * t.young_modulus,
+                     1e-9 * r.achieved.young_modulus);
+  out += fmt::format("target_poisson_ratio = {:.6g}\nachieved_poisson_ratio = {:.6g}\n", t.poisson_ratio, r.achieved.poisson_ratio);
+  out += fmt::format("target_tensile_strength_MPa = {:.6g}\nachieved_tensile_strength_MPa = {:.6g}\n",
+                     1e-6 * t.tensile_strength, 1e-6 * r.achieved.tensile_strength);
+  out += fmt::format("target_compressive_strength_MPa = {:.6g}\nachieved_compressive_strength_MPa = {:.6g}\n",
+                     1e-6 * t.compressive_strength, 1e-6 * r.achieved.compressive_strength);
+  return out;
+}
+
+}  // namespace satdem

@@ -1,0 +1,61 @@
+// Calibration of the link parameters to macroscopic targets (MODEL.md 3, paper 4.2.1): the link
+// moduli E and G from simulated elastic uniaxial compressions (targets E and nu), then
+// optionally eps_0 from uniaxial tension (target f_t) and C_0 from uniaxial compression
+// (target f_c), each by a bracketing root-finder on the default (or given) sample.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "model/link_params.hpp"
+#include "sample/sample.hpp"
+#include "scenario/scenario.hpp"
+
+namespace satdem {
+
+struct CalibrationTargets {
+  double young_modulus = 30e9;       ///< [Pa]
+  double poisson_ratio = 0.20;
+  double tensile_strength = 3.2e6;   ///< [Pa]
+  double compressive_strength = 34e6;///< [Pa]
+};
+
+/// Reads the [uniaxial] table of a targets file (shared/validation/targets.toml layout).
+CalibrationTargets read_calibration_targets(const std::filesystem::path& file);
+
+struct MacroResponse {
+  double young_modulus = 0, poisson_ratio = 0, tensile_strength = 0, compressive_strength = 0;
+};
+
+struct CalibrationResult {
+  model::LinkParams params;
+  MacroResponse achieved;
+  int evaluations = 0;
+  std::vector<std::string> log;
+};
+
+struct CalibrationOptions {
+  bool strength = true;          ///< also fit eps_0 (f_t) and C_0 (f_c)
+  double poisson_tolerance = 0.005;
+  double modulus_tolerance = 0.01;   ///< relative
+  double strength_tolerance = 0.02;  ///< relative
+  std::function<void(const std::string&)> progress;  ///< one line per evaluation
+};
+
+/// The scenario gives the loading rates, damping and starting parameters (its test keys are
+/// replaced by the calibration's own uniaxial tests).
+CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, const CalibrationTargets& targets,
+                            const CalibrationOptions& opt);
+
+/// A parameter file ([link] and a [calibration] record) that scenarios read via material.params_file.
+std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp);
+
+/// Finds x with f(x) = target for a monotone f, starting from the bracket guess [x0, x1]
+/// (expanded geometrically until it brackets), then Illinois false position in log(x).
+/// Stops when |f - target| <= tol (absolute) or after max_evals evaluations.
+double solve_monotone(const std::function<double(double)>& f, double x0, double x1, double target, double tol,
+                      int max_evals, int* evals = nullptr);
+
+}  // namespace satdem
