@@ -18,6 +18,7 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <ctime>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -36,6 +37,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// CPU time of the whole process (all threads) [s]. On a loaded machine the wall time of a
+/// one-thread run includes the time it waited for a core; its CPU time does not.
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 /// VmHWM or VmRSS of this process from /proc/self/status [bytes]; 0 if unavailable.
 double proc_status_bytes(const char* key) {
@@ -71,6 +80,14 @@ double particle_bytes(const Particles& P) {
                      bytes_of(P.torque) + bytes_of(P.initial_position) + bytes_of(P.radius) + bytes_of(P.mass) +
                      bytes_of(P.inertia) + bytes_of(P.saturation) + bytes_of(P.blocked) + bytes_of(P.group);
   return pub + double(P.size()) * (sizeof(Vec3) + sizeof(std::int64_t) + 6 * sizeof(double));
+}
+
+/// Bytes held by the 14 arrays of an Interactions, by capacity (what is allocated, not size()).
+double interactions_capacity_bytes(const Interactions& I) {
+  return bytes_of(I.pair) + bytes_of(I.geometry) + bytes_of(I.normal) + bytes_of(I.eps_s) + bytes_of(I.theta_b) +
+         bytes_of(I.theta_t) + bytes_of(I.history) + bytes_of(I.force_b) + bytes_of(I.torque_a) +
+         bytes_of(I.torque_b) + bytes_of(I.sigma_n) + bytes_of(I.water_pressure) + bytes_of(I.damage) +
+         bytes_of(I.state);
 }
 
 /// Bytes per entry of an Interactions (all 14 arrays), plus its two adjacency entries (2 x 8 B).
@@ -192,6 +209,7 @@ int main(int argc, char** argv) {
   std::uint64_t isteps = 0, rsteps = 0, samples = 0;
   const std::size_t rebuilds0 = sim.neighbor_rebuilds();
   const auto t1 = Clock::now();
+  const double c1 = process_cpu_seconds();
   for (long i = 0; i < opt.steps; ++i) {
     isteps += sim.links.size() + sim.contacts.size();
     if (i % 16 == 0) {  // sampled: a scan of the contact states every step would be timed too
@@ -208,6 +226,7 @@ int main(int argc, char** argv) {
     }
   }
   const double dt = seconds_since(t1);
+  const double cpu = process_cpu_seconds() - c1;
   const double hwm_engine = proc_status_bytes("VmHWM");
   const double rss_after = proc_status_bytes("VmRSS");
 
@@ -225,12 +244,17 @@ int main(int argc, char** argv) {
              "interaction_radius_s={:.2f} setup_s={:.2f} warmup_s={:.2f} "
              "rss_before_engine_MiB={:.1f} peak_rss_sample_MiB={:.1f} peak_rss_engine_MiB={:.1f} "
              "rss_engine_delta_MiB={:.1f} engine_bytes_per_sphere={:.0f} array_bytes_per_sphere={:.0f} "
-             "array_bytes_per_interaction={:.0f}\n",
+             "array_bytes_per_interaction={:.0f} cpu_s={:.3f} cpu_us_per_step={:.1f} Minteraction_steps_per_cpu_s={:.3f} "
+             "Mreal_interaction_steps_per_cpu_s={:.3f} particles_MiB={:.1f} links_capacity_MiB={:.1f} "
+             "contacts_capacity_MiB={:.1f} contacts_capacity_entries={}\n",
              opt.law, threads, sim.particles.size(), interactions, 2.0 * double(sim.links.size()) / n, opt.steps,
              dt, 1e6 * dt / double(opt.steps), double(isteps) / dt / 1e6, pack_s,
              opt.forces_only ? "forces" : "step", sim.links.size(), sim.contacts.size(), touching, real,
              real * double(opt.steps) / dt / 1e6, 1e9 * dt / double(isteps), sim.neighbor_rebuilds() - rebuilds0, ir_s,
              setup_s, warmup_s, rss_before / 1048576.0, hwm_sample / 1048576.0, hwm_engine / 1048576.0,
-             (rss_after - rss_before) / 1048576.0, (rss_after - rss_before) / n, per_sphere, per_entry);
+             (rss_after - rss_before) / 1048576.0, (rss_after - rss_before) / n, per_sphere, per_entry, cpu, 1e6 * cpu / double(opt.steps),
+             double(isteps) / cpu / 1e6, real * double(opt.steps) / cpu / 1e6, particle_bytes(sim.particles) / 1048576.0,
+             interactions_capacity_bytes(sim.links) / 1048576.0, interactions_capacity_bytes(sim.contacts) / 1048576.0,
+             sim.contacts.pair.capacity());
   return 0;
 }
