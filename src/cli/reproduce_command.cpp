@@ -1,10 +1,30 @@
+#include <unistd.h>
+
+#include <filesystem>
+
 #include "cli/commands.hpp"
+#include "scenario/campaign.hpp"
 
 namespace satdem::cli {
 
+std::string default_targets_path();
+
 void register_reproduce_command(CLI::App& app, Context& ctx) {
-  auto* sub = app.add_subcommand("reproduce", "run the paper's campaign (not yet available)");
-  sub->callback([&ctx] { ctx.exit_code = 1; });
+  auto opt = std::make_shared<CampaignOptions>();
+  opt->targets = default_targets_path();
+  opt->source_dir = SATDEM_SOURCE_DIR;
+  opt->jobs = std::max(1, static_cast<int>(::sysconf(_SC_NPROCESSORS_ONLN)));
+  auto* sub = app.add_subcommand("reproduce",
+                                 "run the paper's campaign (uniaxial, hydrostatic, triaxial, oedometric for S_r = 0 "
+                                 "to 100 %) and write figures, report.md and summary.json");
+  sub->add_option("--out,-o", opt->out_dir, "output directory")->capture_default_str();
+  sub->add_flag("--quick", opt->quick, "a reduced campaign (a few minutes) that still checks some targets");
+  sub->add_flag("--force", opt->force, "overwrite a directory that already holds a campaign");
+  sub->add_option("--jobs,-j", opt->jobs, "runs at a time (default: the number of cores)")->check(CLI::PositiveNumber);
+  sub->add_option("--targets", opt->targets, "targets file")->capture_default_str();
+  sub->add_option("--rate-scale", opt->rate_scale, "multiply every run's loading rate (quasi-static checks)")
+      ->check(CLI::PositiveNumber);
+  sub->callback([opt, &ctx] { ctx.exit_code = reproduce(*opt); });
 }
 
 }  // namespace satdem::cli

@@ -3,6 +3,9 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <map>
+#include <utility>
+#include <vector>
 #include <toml++/toml.h>
 
 #include "core/error.hpp"
@@ -33,14 +36,26 @@ CalibrationTargets read_calibration_targets(const std::filesystem::path& file) {
 double solve_monotone(const std::function<double(double)>& f, double x0, double x1, double target, double tol,
                       int max_evals, int* evals) {
   int n = 0;
+  std::vector<std::pair<double, double>> seen;  // each point is simulated once
   auto g = [&](double x) {
+    for (const auto& [xs, gs] : seen)
+      if (xs == x) return gs;
     ++n;
-    return f(x) - target;
+    const double gx = f(x) - target;
+    seen.emplace_back(x, gx);
+    return gx;
   };
   double a = x0, b = x1;
   double ga = g(a);
-  if (std::abs(ga) <= tol) return a;
+  if (std::abs(ga) <= tol) {
+    if (evals) *evals = n;
+    return a;
+  }
   double gb = g(b);
+  if (std::abs(gb) <= tol) {
+    if (evals) *evals = n;
+    return b;
+  }
   // expand geometrically in the direction that closes the gap until the root is bracketed
   while (ga * gb > 0 && n < max_evals) {
     const bool toward_b = std::abs(gb) < std::abs(ga);
@@ -49,10 +64,15 @@ double solve_monotone(const std::function<double(double)>& f, double x0, double 
       a = b, ga = gb;
       b = b * ratio;
       gb = g(b);
+      if (std::abs(gb) <= tol) break;
     } else {
       b = a, gb = ga;
       a = a / ratio;
       ga = g(a);
+      if (std::abs(ga) <= tol) {
+        if (evals) *evals = n;
+        return a;
+      }
     }
   }
   if (std::abs(gb) <= tol || ga * gb > 0) {
@@ -168,7 +188,11 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
 
   // 2. Tension: f_t scales with eps_0 (eps_f = eps_f/eps_0 ratio kept, paper Table 1: 20 eps_0).
   const double ductility = r.params.eps_f / r.params.eps_0;
+  // strengths already simulated, keyed by (eps_0, C_0): each parameter set runs once
+  std::map<std::pair<double, double>, double> ft_seen, fc_seen;
   auto tension = [&](double eps0) {
+    const auto key = std::make_pair(eps0, r.params.C_0);
+    if (const auto it = ft_seen.find(key); it != ft_seen.end()) return it->second;
     model::LinkParams p = r.params;
     p.eps_0 = eps0;
     p.eps_f = ductility * eps0;
@@ -176,6 +200,7 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
     const double ft = 1e6 * number(j, "tensile_strength_MPa");
     ++r.evaluations;
     say(fmt::format("tension: eps_0 = {:.4g} -> f_t = {:.3f} MPa", eps0, 1e-6 * ft));
+    ft_seen[key] = ft;
     return ft;
   };
   const double eps0 = solve_monotone(tension, r.params.eps_0, r.params.eps_0 * t.tensile_strength / tension(r.params.eps_0),
@@ -185,12 +210,15 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
 
   // 3. Compression: f_c grows with the cohesion C_0.
   auto compression = [&](double c0) {
+    const auto key = std::make_pair(r.params.eps_0, c0);
+    if (const auto it = fc_seen.find(key); it != fc_seen.end()) return it->second;
     model::LinkParams p = r.params;
     p.C_0 = c0;
     const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, LawKind::Saturated));
     const double fc = 1e6 * number(j, "compressive_strength_MPa");
     ++r.evaluations;
     say(fmt::format("compression: C_0 = {:.4g} MPa -> f_c = {:.3f} MPa", 1e-6 * c0, 1e-6 * fc));
+    fc_seen[key] = fc;
     return fc;
   };
   const double fc0 = compression(r.params.C_0);

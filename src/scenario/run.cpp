@@ -38,6 +38,7 @@ void prepare_out_dir(const fs::path& dir, bool force) {
 struct VtkSeries {
   fs::path dir;
   std::vector<std::pair<double, std::string>> spheres, links;
+  std::vector<double> initial_links;  ///< per sphere, counted at the first write
 };
 
 void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
@@ -56,12 +57,19 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
       damage[i] += sim.links.damage[k];
     }
   }
-  for (std::size_t i = 0; i < n; ++i) damage[i] = intact[i] > 0 ? damage[i] / intact[i] : 1.0;
+  if (series.initial_links.empty()) series.initial_links = intact;
+  // damage of a sphere: its broken links count 1, its intact ones their omega, over its initial links
+  std::vector<double> sphere_damage(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double initial = series.initial_links[i];
+    sphere_damage[i] = initial > 0 ? (initial - intact[i] + damage[i]) / initial : 0.0;
+    damage[i] = intact[i] > 0 ? damage[i] / intact[i] : 1.0;
+  }
   const std::string step = fmt::format("{:09d}", sim.step_count);
   const std::string sname = "spheres_" + step + ".vtp";
   io::write_vtp_points(series.dir / sname, P.position,
                        {{"radius", radius}, {"saturation", sat}, {"intact_links", intact},
-                        {"mean_link_damage", damage}, {"boundary_group", group}},
+                        {"damage", sphere_damage}, {"mean_intact_link_damage", damage}, {"boundary_group", group}},
                        {{"displacement", disp}, {"velocity", P.velocity}, {"spin", P.spin}});
   series.spheres.emplace_back(sim.time, sname);
   io::write_pvd(series.dir / "spheres.pvd", series.spheres);

@@ -1,0 +1,198 @@
+#!/usr/bin/python3
+"""Figures of `satdem reproduce` in the manner of the paper's Figs. 9 to 15.
+
+Usage: /usr/bin/python3 scripts/plot_campaign.py OUT_DIR [TARGETS_TOML]
+Reads OUT_DIR/runs/<run>/history.csv (compression positive) and writes OUT_DIR/figNN_*.png.
+"""
+import csv
+import os
+import sys
+import xml.etree.ElementTree as ET
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    tomllib = None
+
+OUT = sys.argv[1]
+HERE = os.path.dirname(os.path.abspath(__file__))
+TARGETS = sys.argv[2] if len(sys.argv) > 2 else os.path.join(HERE, "..", "..", "shared", "validation", "targets.toml")
+targets = {}
+if tomllib and os.path.exists(TARGETS):
+    with open(TARGETS, "rb") as f:
+        targets = tomllib.load(f)
+
+COLORS = {0: "tab:red", 44: "tab:orange", 78: "tab:green", 93: "tab:cyan", 100: "tab:blue"}
+
+
+def history(run):
+    path = os.path.join(OUT, "runs", run, "history.csv")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return None
+    cols = {}
+    for key in rows[0]:
+        try:
+            cols[key] = [float(r[key]) for r in rows]
+        except ValueError:
+            cols[key] = [r[key] for r in rows]
+    return cols
+
+
+def target(section, key):
+    t = targets.get(section, {}).get(key)
+    return t if isinstance(t, dict) else None
+
+
+def band(ax, t, horizontal=True, label=None):
+    """A target value with its tolerance as a shaded band."""
+    if not t or "value" not in t:
+        return
+    v = t["value"]
+    tol = t.get("rel_tol", 0) * abs(v) + t.get("abs_tol", 0)
+    ax.axhspan(v - tol, v + tol, color="0.85", zorder=0)
+    ax.axhline(v, color="k", ls="--", lw=1, label=label)
+
+
+def save(fig, name):
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, name), dpi=110)
+    plt.close(fig)
+
+
+# Fig. 9: uniaxial compression and tension
+fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+for s in (0, 100):
+    h = history(f"uniaxial_compression_sr{s}")
+    if h:
+        axes[0].plot(h["axial_strain"], h["stress_z_MPa"], color=COLORS[s], label=f"S_r = {s} %: axial")
+        axes[0].plot(h["strain_x"], h["stress_z_MPa"], color=COLORS[s], ls=":", label=f"S_r = {s} %: lateral")
+    h = history(f"uniaxial_tension_sr{s}")
+    if h:
+        axes[1].plot([-e for e in h["axial_strain"]], [-v for v in h["stress_z_MPa"]], color=COLORS[s], label=f"S_r = {s} %")
+band(axes[0], target("uniaxial", "compressive_strength_MPa"), label="target f_c")
+band(axes[1], target("uniaxial", "tensile_strength_MPa"), label="target f_t")
+axes[0].set(xlabel="strain (compression positive)", ylabel="axial stress [MPa] (compression positive)",
+            title="Uniaxial compression (Fig. 9)")
+axes[1].set(xlabel="axial strain (tension positive)", ylabel="axial stress [MPa] (tension positive)",
+            title="Uniaxial tension")
+for ax in axes:
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+save(fig, "fig09_uniaxial.png")
+
+# Figs. 11 and 13: hydrostatic compression
+fig, ax = plt.subplots(figsize=(6.5, 4.8))
+for s in (0, 44, 78, 93, 100):
+    h = history(f"hydrostatic_sr{s}")
+    if h:
+        ax.plot(h["volumetric_strain"], h["mean_stress_MPa"], color=COLORS[s], label=f"S_r = {s} %")
+ax.axhline(600, color="k", lw=0.8, ls=":")
+bound = targets.get("experiment", {}).get("dry_volumetric_strain_at_650MPa_max")
+if bound:
+    ax.axvline(bound, color="tab:red", lw=1, ls="--", label=f"dry bound at 650 MPa: {bound}")
+t = target("hydrostatic_600MPa", "relative_volumetric_strain_difference")
+h0 = history("hydrostatic_sr0")
+if t and h0:
+    p, e = h0["mean_stress_MPa"], h0["volumetric_strain"]
+    ev0 = next((e[i - 1] + (e[i] - e[i - 1]) * (600 - p[i - 1]) / (p[i] - p[i - 1])
+                for i in range(1, len(p)) if p[i - 1] < 600 <= p[i]), None)
+    if ev0:
+        lo, hi = ev0 * (1 - t["value"] - t["abs_tol"]), ev0 * (1 - t["value"] + t["abs_tol"])
+        ax.plot([lo, hi], [600, 600], color="tab:blue", lw=6, alpha=0.35, label="target: saturated at 600 MPa")
+ax.set(xlabel="volumetric strain (compression positive)", ylabel="mean stress [MPa]",
+       title="Hydrostatic compression (Figs. 11, 13)")
+ax.legend(fontsize=8)
+ax.grid(alpha=0.3)
+save(fig, "fig11_13_hydrostatic.png")
+
+
+def triaxial(pc, sats, name, title, tgt=None):
+    fig, ax = plt.subplots(figsize=(6.5, 4.8))
+    for s in sats:
+        h = history(f"triaxial{pc}_sr{s}")
+        if h:
+            dev = [i for i, ph in enumerate(h["phase"]) if ph == "deviatoric"]
+            ax.plot([h["deviatoric_axial_strain"][i] for i in dev], [h["deviatoric_stress_MPa"][i] for i in dev],
+                    color=COLORS[s], label=f"S_r = {s} %")
+    h = history(f"triaxial{pc}_sr0_half_rate")
+    if h:
+        dev = [i for i, ph in enumerate(h["phase"]) if ph == "deviatoric"]
+        ax.plot([h["deviatoric_axial_strain"][i] for i in dev], [h["deviatoric_stress_MPa"][i] for i in dev],
+                color=COLORS[0], ls="--", label="S_r = 0 %, half rate")
+    for section, key, lab in tgt or []:
+        band(ax, target(section, key), label=lab)
+    ax.set(xlabel="axial strain of the deviatoric phase (compression positive)", ylabel="deviatoric stress [MPa]",
+           title=title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    save(fig, name)
+
+
+triaxial(600, (0, 100), "fig12_triaxial_600MPa.png", "Triaxial, P_c = 600 MPa (Fig. 12)",
+         [("triaxial_600MPa", "peak_deviatoric_stress_dry_MPa", "target, dry"),
+          ("triaxial_600MPa", "peak_deviatoric_stress_saturated_MPa", "target, saturated")])
+triaxial(100, (0, 44, 78, 100), "fig14a_triaxial_100MPa.png", "Triaxial, P_c = 100 MPa (Fig. 14a)",
+         [("triaxial_100MPa", "peak_deviatoric_stress_dry_MPa", "target, dry")])
+triaxial(200, (0, 44, 78, 100), "fig14b_triaxial_200MPa.png", "Triaxial, P_c = 200 MPa (Fig. 14b)")
+
+# Fig. 15: quasi-oedometric compression
+fig, ax = plt.subplots(figsize=(6.5, 4.8))
+any_oedo = False
+for s in (0, 44, 78, 100):
+    h = history(f"oedometric_sr{s}")
+    if h:
+        any_oedo = True
+        ax.plot(h["volumetric_strain"], h["mean_stress_MPa"], color=COLORS[s], label=f"S_r = {s} %")
+if any_oedo:
+    ax.set(xlabel="volumetric strain (compression positive)", ylabel="mean stress [MPa]",
+           title="Quasi-oedometric compression (Fig. 15)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    save(fig, "fig15_oedometric.png")
+else:
+    plt.close(fig)
+
+
+# Fig. 10: damage of the spheres after the uniaxial tests, a slice through the middle
+def last_spheres(run):
+    d = os.path.join(OUT, "runs", run)
+    if not os.path.isdir(d):
+        return None
+    files = sorted(f for f in os.listdir(d) if f.startswith("spheres_") and f.endswith(".vtp"))
+    if not files:
+        return None
+    root = ET.parse(os.path.join(d, files[-1])).getroot()
+    pts = [float(v) for v in root.find(".//Points/DataArray").text.split()]
+    xyz = list(zip(pts[0::3], pts[1::3], pts[2::3]))
+    fields = {a.get("Name"): [float(v) for v in a.text.split()] for a in root.findall(".//PointData/DataArray")
+              if a.get("NumberOfComponents") in (None, "1")}
+    return xyz, fields
+
+
+panels = [(r, t) for r, t in (("uniaxial_tension_sr0", "tension"), ("uniaxial_compression_sr0", "compression"))
+          if last_spheres(r)]
+if panels:
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 6))
+    if len(panels) == 1:
+        axes = [axes]
+    for ax, (run, title) in zip(axes, panels):
+        xyz, f = last_spheres(run)
+        ymid = sum(p[1] for p in xyz) / len(xyz)
+        sel = [i for i, p in enumerate(xyz) if abs(p[1] - ymid) < 0.012]
+        sc = ax.scatter([xyz[i][0] for i in sel], [xyz[i][2] for i in sel], c=[f["damage"][i] for i in sel],
+                        s=[(2.2e3 * f["radius"][i]) ** 2 for i in sel], cmap="coolwarm", vmin=0, vmax=1)
+        ax.set_aspect("equal")
+        ax.set(xlabel="x [m]", ylabel="z [m]", title=f"damage after uniaxial {title} (Fig. 10)")
+    fig.colorbar(sc, ax=list(axes), label="sphere damage (broken + omega of its links) / initial links")
+    fig.savefig(os.path.join(OUT, "fig10_damage.png"), dpi=110)
+    plt.close(fig)
+print("plots written to", OUT)

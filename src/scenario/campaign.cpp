@@ -1,0 +1,450 @@
+#include "scenario/campaign.hpp"
+
+#include <fmt/format.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+
+extern char** environ;
+
+namespace satdem {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::vector<CampaignRun> campaign_runs(bool quick) {
+  std::vector<CampaignRun> runs;
+  auto add = [&](std::string name, std::string scenario, std::vector<std::string> o) {
+    runs.push_back({std::move(name), std::move(scenario), std::move(o)});
+  };
+  auto sr = [](int percent) { return fmt::format("material.saturation={:g}", percent / 100.0); };
+  if (quick) {
+    // CI: the calibration targets that are cheap (sample, uniaxial, hydrostatic at 600 MPa)
+    add("uniaxial_tension_sr0", "uniaxial_tension.toml", {sr(0)});
+    add("uniaxial_compression_sr0", "uniaxial_compression.toml", {sr(0)});
+    for (int s : {0, 100})
+      add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=650"});
+    return runs;
+  }
+  // The long runs first, so that both cores stay busy to the end.
+  for (int s : {0, 100}) add(fmt::format("triaxial600_sr{}", s), "triaxial.toml", {sr(s), "test.confining_pressure_MPa=600"});
+  add("triaxial600_sr0_half_rate", "triaxial.toml", {sr(0), "test.confining_pressure_MPa=600", "@half_rate"});
+  for (int pc : {100, 200})
+    for (int s : {0, 44, 78, 100})
+      add(fmt::format("triaxial{}_sr{}", pc, s), "triaxial.toml", {sr(s), fmt::format("test.confining_pressure_MPa={}", pc)});
+  for (int s : {0, 44, 78, 100}) add(fmt::format("oedometric_sr{}", s), "oedometric.toml", {sr(s)});
+  for (int s : {0, 44, 78, 93, 100})
+    add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=650"});
+  for (int s : {0, 100}) {
+    add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
+    add(fmt::format("uniaxial_tension_sr{}", s), "uniaxial_tension.toml", {sr(s)});
+  }
+  return runs;
+}
+
+namespace {
+
+struct Table {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  int column(const std::string& name) const {
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return static_cast<int>(i);
+    return -1;
+  }
+  std::vector<double> numbers(const std::string& name) const {
+    std::vector<double> out;
+    const int c = column(name);
+    if (c < 0) return out;
+    for (const auto& r : rows) out.push_back(std::stod(r[static_cast<std::size_t>(c)]));
+    return out;
+  }
+};
+
+Table read_csv(const fs::path& file) {
+  Table t;
+  std::ifstream in(file);
+  std::string line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::stringstream ss(l);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(cell);
+    return v;
+  };
+  if (std::getline(in, line)) t.header = split(line);
+  while (std::getline(in, line))
+    if (!line.empty()) t.rows.push_back(split(line));
+  return t;
+}
+
+nlohmann::json read_json(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) return nlohmann::json();
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception&) {
+    return nlohmann::json();
+  }
+}
+
+/// Volumetric strain where the mean stress first reaches `stress` (linear interpolation).
+double strain_at_mean_stress(const Table& h, double stress_mpa) {
+  const auto p = h.numbers("mean_stress_MPa");
+  const auto e = h.numbers("volumetric_strain");
+  for (std::size_t i = 1; i < p.size(); ++i)
+    if (p[i - 1] < stress_mpa && p[i] >= stress_mpa)
+      return e[i - 1] + (e[i] - e[i - 1]) * (stress_mpa - p[i - 1]) / (p[i] - p[i - 1]);
+  return std::nan("");
+}
+
+struct Job {
+  CampaignRun run;
+  pid_t pid = -1;
+  Clock::time_point start;
+  double seconds = 0;
+  int status = -1;
+};
+
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
+  posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  // each run on one thread: the campaign's parallelism is one run per core
+  std::vector<std::string> env_store;
+  for (char** e = environ; *e; ++e)
+    if (std::string(*e).rfind("OMP_NUM_THREADS=", 0) != 0) env_store.emplace_back(*e);
+  env_store.emplace_back("OMP_NUM_THREADS=1");
+  std::vector<char*> envp;
+  for (auto& e : env_store) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), envp.data());
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) throw std::runtime_error(fmt::format("cannot start a run: {}", std::strerror(rc)));
+  return pid;
+}
+
+std::string fmt_value(double v) {
+  if (!std::isfinite(v)) return "n/a";
+  return fmt::format("{:.4g}", v);
+}
+
+}  // namespace
+
+std::vector<TargetCheck> check_targets(const fs::path& targets_file, const nlohmann::json& results) {
+  toml::table t;
+  try {
+    t = toml::parse_file(targets_file.string());
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}: not valid TOML: {}", targets_file.string(), e.description()));
+  }
+  const std::map<std::string, std::string> kinds = {
+      {"uniaxial.compressive_strength_MPa", "calibration"},
+      {"uniaxial.tensile_strength_MPa", "calibration"},
+      {"uniaxial.young_modulus_GPa", "calibration"},
+      {"uniaxial.poisson_ratio", "calibration"},
+      {"uniaxial.strength_change_dry_to_saturated", "prediction"},
+      {"hydrostatic_600MPa.relative_volumetric_strain_difference", "calibration"},
+      {"triaxial_600MPa.peak_deviatoric_stress_dry_MPa", "calibration"},
+      {"triaxial_600MPa.peak_deviatoric_stress_saturated_MPa", "calibration"},
+      {"triaxial_100MPa.peak_deviatoric_stress_dry_MPa", "prediction"},
+      {"experiment.dry_volumetric_strain_at_650MPa_max", "bound"},
+      {"experiment.fc28_reference_concrete_MPa", "information"},
+  };
+  std::vector<TargetCheck> out;
+  for (const auto& [section, node] : t) {
+    const toml::table* sec = node.as_table();
+    if (!sec) continue;
+    for (const auto& [key, entry] : *sec) {
+      if (key.str() == "source") continue;
+      TargetCheck c;
+      c.name = std::string(section.str()) + "." + std::string(key.str());
+      const auto kit = kinds.find(c.name);
+      c.kind = kit != kinds.end() ? kit->second : (section.str() == "sample" ? "sample" : "prediction");
+      if (results.contains(c.name) && results[c.name].contains("value") && results[c.name]["value"].is_number()) {
+        c.value = results[c.name]["value"].get<double>();
+        c.has_value = std::isfinite(c.value);
+        c.source = results[c.name].value("source", "");
+      } else if (results.contains(c.name)) {
+        c.source = results[c.name].value("source", "");
+      }
+      if (const toml::table* tt = entry.as_table()) {
+        if (auto v = (*tt)["value"].value<double>()) {
+          c.target = *v;
+          if (auto r = (*tt)["rel_tol"].value<double>()) {
+            c.tolerance = fmt::format("rel {:g} %", 100 * *r);
+            c.pass = c.has_value && std::abs(c.value - c.target) <= *r * std::abs(c.target);
+          } else if (auto a = (*tt)["abs_tol"].value<double>()) {
+            c.tolerance = fmt::format("abs {:g}", *a);
+            c.pass = c.has_value && std::abs(c.value - c.target) <= *a;
+          }
+        } else {
+          const double lo = (*tt)["min"].value<double>().value_or(-INFINITY);
+          const double hi = (*tt)["max"].value<double>().value_or(INFINITY);
+          c.target = 0.5 * (lo + hi);
+          c.tolerance = fmt::format("[{:g}, {:g}]", lo, hi);
+          c.pass = c.has_value && c.value >= lo && c.value <= hi;
+        }
+      } else if (auto v = entry.value<double>()) {
+        c.target = *v;
+        if (c.kind == "bound") {
+          c.tolerance = fmt::format("<= {:g}", *v);
+          c.pass = c.has_value && c.value <= *v;
+        } else {
+          c.tolerance = "(information)";
+          c.judged = false;
+        }
+      } else {
+        continue;
+      }
+      out.push_back(c);
+    }
+  }
+  return out;
+}
+
+int reproduce(const CampaignOptions& opt) {
+  const auto t0 = Clock::now();
+  const fs::path dir = opt.out_dir;
+  if (fs::exists(dir / "summary.json") && !opt.force)
+    throw InputError(fmt::format("--out '{}' already holds a campaign; choose another directory or pass --force",
+                                 dir.string()));
+  if (!fs::exists(opt.targets)) throw InputError(fmt::format("--targets: file '{}' does not exist", opt.targets.string()));
+  fs::create_directories(dir / "runs");
+  const std::string self = "/proc/self/exe";
+  const fs::path scen = opt.source_dir / "scenarios";
+
+  // 1. The sample, once: every run loads it.
+  fmt::print("reproduce: sample ...\n");
+  std::fflush(stdout);
+  {
+    const fs::path sdir = dir / "runs" / "sample";
+    const pid_t pid = spawn({self, "run", (scen / "sample.toml").string(), "--out", sdir.string(), "--force", "--quiet"},
+                            dir / "runs" / "sample.log");
+    int st = 0;
+    ::waitpid(pid, &st, 0);
+    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
+      throw std::runtime_error(fmt::format("the sample run failed: see {}", (dir / "runs" / "sample.log").string()));
+  }
+  const fs::path sample_file = fs::absolute(dir / "runs" / "sample" / "sample.satdem");
+
+  // 2. Every run, `jobs` at a time.
+  std::vector<Job> pending;
+  for (const auto& r : campaign_runs(opt.quick)) pending.push_back({r});
+  std::vector<Job> done, running;
+  std::size_t next = 0;
+  const std::size_t total = pending.size();
+  while (next < total || !running.empty()) {
+    while (next < total && static_cast<int>(running.size()) < std::max(1, opt.jobs)) {
+      Job j = pending[next++];
+      std::vector<std::string> args = {self, "run", (scen / j.run.scenario).string(), "--out",
+                                       (dir / "runs" / j.run.name).string(), "--force", "--quiet",
+                                       "--set", "sample.file=" + sample_file.string()};
+      double rate_scale = opt.rate_scale;
+      for (const auto& o : j.run.overrides) {
+        if (o == "@half_rate") {
+          rate_scale *= 0.5;
+          continue;
+        }
+        args.push_back("--set");
+        args.push_back(o);
+      }
+      if (rate_scale != 1.0) {
+        // read the scenario's own rate to scale it
+        const toml::table st = toml::parse_file((scen / j.run.scenario).string());
+        const double rate = st["test"]["strain_rate_per_s"].value<double>().value_or(1.0);
+        args.push_back("--set");
+        args.push_back(fmt::format("test.strain_rate_per_s={:.9g}", rate * rate_scale));
+      }
+      if (opt.quick) {
+        args.push_back("--set");
+        args.push_back("output.vtk_links=false");
+      }
+      fs::create_directories(dir / "runs");
+      j.start = Clock::now();
+      j.pid = spawn(args, dir / "runs" / (j.run.name + ".log"));
+      running.push_back(j);
+    }
+    int st = 0;
+    const pid_t pid = ::wait(&st);
+    if (pid < 0) break;
+    for (auto it = running.begin(); it != running.end(); ++it) {
+      if (it->pid != pid) continue;
+      it->seconds = std::chrono::duration<double>(Clock::now() - it->start).count();
+      it->status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      done.push_back(*it);
+      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+      const double eta = elapsed / double(done.size()) * double(total - done.size());
+      fmt::print("reproduce: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} s)\n", done.size(), total,
+                 it->run.name, it->status == 0 ? "done" : fmt::format("FAILED (status {})", it->status), it->seconds,
+                 elapsed, eta);
+      std::fflush(stdout);
+      running.erase(it);
+      break;
+    }
+  }
+
+  // 3. Results.
+  auto summary_of = [&](const std::string& name) { return read_json(dir / "runs" / name / "summary.json"); };
+  auto history_of = [&](const std::string& name) { return read_csv(dir / "runs" / name / "history.csv"); };
+  auto num = [](const nlohmann::json& j, const char* key) {
+    return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+  };
+  nlohmann::json results;
+  auto put = [&](const std::string& name, double v, const std::string& src) {
+    results[name] = {{"value", std::isfinite(v) ? nlohmann::json(v) : nlohmann::json()}, {"source", src}};
+  };
+  const nlohmann::json sample = read_json(dir / "runs" / "sample" / "summary.json");
+  put("sample.compacity", num(sample, "compacity"), "sample");
+  put("sample.links_per_sphere", num(sample, "links_per_sphere"), "sample");
+  put("sample.spheres", num(sample, "spheres"), "sample");
+  const auto uc0 = summary_of("uniaxial_compression_sr0"), ut0 = summary_of("uniaxial_tension_sr0");
+  put("uniaxial.compressive_strength_MPa", num(uc0, "compressive_strength_MPa"), "uniaxial_compression_sr0");
+  put("uniaxial.tensile_strength_MPa", num(ut0, "tensile_strength_MPa"), "uniaxial_tension_sr0");
+  put("uniaxial.young_modulus_GPa", num(uc0, "young_modulus_GPa"), "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
+  put("uniaxial.poisson_ratio", num(uc0, "poisson_ratio"), "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
+  if (!opt.quick) {
+    const auto uc1 = summary_of("uniaxial_compression_sr100"), ut1 = summary_of("uniaxial_tension_sr100");
+    const double dc = num(uc1, "compressive_strength_MPa") / num(uc0, "compressive_strength_MPa") - 1;
+    const double dt = num(ut1, "tensile_strength_MPa") / num(ut0, "tensile_strength_MPa") - 1;
+    put("uniaxial.strength_change_dry_to_saturated", std::abs(dc) > std::abs(dt) ? dc : dt,
+        fmt::format("uniaxial_*_sr0 and _sr100 (f_c {:+.3f}, f_t {:+.3f}; the larger change)", dc, dt));
+  }
+  const Table h0 = history_of("hydrostatic_sr0"), h1 = history_of("hydrostatic_sr100");
+  const double ev0 = strain_at_mean_stress(h0, 600), ev1 = strain_at_mean_stress(h1, 600);
+  put("hydrostatic_600MPa.relative_volumetric_strain_difference", (ev0 - ev1) / ev0,
+      fmt::format("hydrostatic_sr0 and _sr100 at 600 MPa (ev = {} and {})", fmt_value(ev0), fmt_value(ev1)));
+  put("experiment.dry_volumetric_strain_at_650MPa_max", strain_at_mean_stress(h0, 649.999), "hydrostatic_sr0 at 650 MPa");
+  put("experiment.fc28_reference_concrete_MPa", num(uc0, "compressive_strength_MPa"), "uniaxial_compression_sr0");
+  double tx_peak = std::nan(""), tx_half = std::nan(""), max_unbalanced = 0;
+  if (!opt.quick) {
+    tx_peak = num(summary_of("triaxial600_sr0"), "peak_deviatoric_stress_MPa");
+    tx_half = num(summary_of("triaxial600_sr0_half_rate"), "peak_deviatoric_stress_MPa");
+    put("triaxial_600MPa.peak_deviatoric_stress_dry_MPa", tx_peak, "triaxial600_sr0");
+    put("triaxial_600MPa.peak_deviatoric_stress_saturated_MPa", num(summary_of("triaxial600_sr100"), "peak_deviatoric_stress_MPa"),
+        "triaxial600_sr100");
+    put("triaxial_100MPa.peak_deviatoric_stress_dry_MPa", num(summary_of("triaxial100_sr0"), "peak_deviatoric_stress_MPa"),
+        "triaxial100_sr0");
+    max_unbalanced = num(summary_of("triaxial600_sr0"), "max_unbalanced_force_ratio");
+  }
+  const std::vector<TargetCheck> checks = check_targets(opt.targets, results);
+
+  // 4. Figures (python3-matplotlib from Debian).
+  const fs::path script = opt.source_dir / "scripts" / "plot_campaign.py";
+  const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}' > '{}' 2>&1", script.string(), dir.string(),
+                                      (dir / "plots.log").string());
+  const int plot_rc = std::system(cmd.c_str());
+
+  // 5. Report and summary.
+  double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  double isteps = 0, loop_s = 0;
+  for (const auto& j : done) {
+    const auto s = summary_of(j.run.name);
+    const auto tj = read_json(dir / "runs" / j.run.name / "timing.json");
+    isteps += num(s, "interaction_steps");
+    loop_s += num(tj, "loop_wall_time_s");
+  }
+  nlohmann::json summary;
+  summary["campaign"] = opt.quick ? "quick" : "full";
+  summary["wall_time_s"] = wall;
+  summary["interaction_steps"] = isteps;
+  summary["interaction_steps_per_s_per_core"] = loop_s > 0 ? isteps / loop_s : 0.0;
+  summary["interaction_steps_per_s"] = wall > 0 ? isteps / wall : 0.0;
+  summary["jobs"] = opt.jobs;
+  summary["rate_scale"] = opt.rate_scale;
+  nlohmann::json tl = nlohmann::json::array();
+  int passed = 0, judged = 0;
+  for (const auto& c : checks) {
+    nlohmann::json e = {{"name", c.name}, {"kind", c.kind}, {"target", c.target}, {"tolerance", c.tolerance},
+                        {"source", c.source}};
+    e["value"] = c.has_value ? nlohmann::json(c.value) : nlohmann::json();
+    e["pass"] = c.judged ? nlohmann::json(c.pass) : nlohmann::json();
+    tl.push_back(e);
+    if (c.judged && c.has_value) {
+      ++judged;
+      passed += c.pass ? 1 : 0;
+    }
+  }
+  summary["targets"] = tl;
+  nlohmann::json runs = nlohmann::json::array();
+  for (const auto& j : done) runs.push_back({{"name", j.run.name}, {"status", j.status}, {"seconds", j.seconds}});
+  summary["runs"] = runs;
+  if (!opt.quick) {
+    summary["quasi_static"] = {{"peak_deviatoric_stress_600MPa_dry_MPa", tx_peak},
+                               {"same_at_half_rate_MPa", tx_half},
+                               {"relative_change", (tx_half - tx_peak) / tx_peak},
+                               {"max_unbalanced_force_ratio", max_unbalanced}};
+  }
+
+  std::string md = fmt::format("# satdem reproduce: {} campaign\n\n", opt.quick ? "quick" : "full");
+  md += fmt::format("{} runs in {:.0f} s on {} cores ({:.3g} million interaction-steps per second per core). "
+                    "{} of {} judged targets pass.\n\n",
+                    done.size() + 1, wall, opt.jobs, 1e-6 * summary["interaction_steps_per_s_per_core"].get<double>(),
+                    passed, judged);
+  md += "Compression positive. *calibration*: the parameters were fitted to this target (by `satdem calibrate` "
+        "or in the paper's Table 2); *prediction*: nothing was tuned to it; *sample*: a property of the packing; "
+        "*bound*: a physical limit any credible simulation must respect.\n\n";
+  md += "| target | kind | simulated | target | tolerance | pass | from |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& c : checks) {
+    md += fmt::format("| `{}` | {} | {} | {:g} | {} | {} | {} |\n", c.name, c.kind, c.has_value ? fmt_value(c.value) : "not run",
+                      c.target, c.tolerance, !c.judged ? "-" : (!c.has_value ? "not run" : (c.pass ? "**pass**" : "**FAIL**")),
+                      c.source);
+  }
+  md += "\n## Misses\n\n";
+  bool any_miss = false;
+  for (const auto& c : checks) {
+    if (!c.judged || !c.has_value || c.pass) continue;
+    any_miss = true;
+    md += fmt::format("- `{}` ({}): simulated {}, target {:g} ({}): off by {:+.1f} %.\n", c.name, c.kind, fmt_value(c.value),
+                      c.target, c.tolerance, c.target != 0 ? 100 * (c.value - c.target) / std::abs(c.target) : 0.0);
+  }
+  if (!any_miss) md += "None among the targets this campaign ran.\n";
+  if (!opt.quick) {
+    md += "\n## Quasi-static honesty\n\n";
+    md += fmt::format("- Triaxial 600 MPa, dry: peak deviatoric stress {} MPa at the campaign's rate, {} MPa at half the "
+                      "rate: a change of {:+.2f} % (the criterion is 2 %).\n",
+                      fmt_value(tx_peak), fmt_value(tx_half), 100 * (tx_half - tx_peak) / tx_peak);
+    md += fmt::format("- Largest unbalanced-force ratio during the deviatoric loading of that test: {}.\n",
+                      fmt_value(max_unbalanced));
+  }
+  md += "- Damping: Cundall local damping 0.4 on every run; no density scaling (time.density_scaling = 1).\n";
+  md += "\n## Figures\n\n";
+  if (plot_rc == 0) {
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().extension() == ".png") md += fmt::format("![{}]({})\n", e.path().stem().string(), e.path().filename().string());
+  } else {
+    md += fmt::format("The plot script failed (status {}): see plots.log; the CSV histories are in runs/.\n", plot_rc);
+  }
+  md += "\nVTK damage fields of the uniaxial tests (paper Fig. 10): `runs/uniaxial_tension_sr0/spheres.pvd` and "
+        "`runs/uniaxial_compression_sr0/spheres.pvd` (field `damage`).\n";
+  md += "\n## Runs\n\n| run | status | seconds |\n|---|---|---|\n";
+  for (const auto& j : done) md += fmt::format("| {} | {} | {:.0f} |\n", j.run.name, j.status == 0 ? "ok" : "FAILED", j.seconds);
+  wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  summary["wall_time_s"] = wall;
+  io::write_file_atomic(dir / "report.md", md);
+  io::write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");
+  fmt::print("reproduce: {} of {} judged targets pass; {:.0f} s -> {}/report.md\n", passed, judged, wall, dir.string());
+  int failed = 0;
+  for (const auto& j : done) failed += j.status != 0 ? 1 : 0;
+  return failed == 0 ? 0 : 4;
+}
+
+}  // namespace satdem
