@@ -57,7 +57,10 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
   const double tau = spec_.servo_response_steps * sim.settings.dt;
   for (int w = 0; w < 6; ++w) {
     const double length = length0_[w / 2];
-    servo_[w] = ServoController(length / (spec_.servo_modulus * tau), 0, 0.5 * spec_.strain_rate * length * 4);
+    // proportional gain: a stress error e moves the wall by the strain e / E in about tau; the
+    // integral term (time 4 tau) removes the steady error of a wall that must keep moving
+    // (the sample dilates in the deviatoric phase)
+    servo_[w] = ServoController(length / (spec_.servo_modulus * tau), 4 * tau, 2.0 * spec_.strain_rate * length);
   }
   phase_ = to_string(spec_.type);
   switch (spec_.type) {
@@ -156,6 +159,8 @@ Measures LabTest::measure(const Simulation& sim) const {
     }
   }
   m.axial_strain = m.strain[ax];
+  if (spec_.type != TestType::Triaxial) m.deviatoric_axial_strain = m.axial_strain;
+  else if (phase_ == "deviatoric") m.deviatoric_axial_strain = m.axial_strain - deviatoric_start_strain_;
   m.volumetric_strain = m.strain[0] + m.strain[1] + m.strain[2];
   m.mean_stress = (m.stress[0] + m.stress[1] + m.stress[2]) / 3.0;
   m.deviatoric_stress =
@@ -177,6 +182,7 @@ void LabTest::control(Simulation& sim, const Measures& m) {
     case TestType::Triaxial:
       if (phase_ == "hydrostatic" && m.mean_stress >= spec_.confining_pressure) {
         phase_ = "deviatoric";
+        deviatoric_start_strain_ = m.axial_strain;
         std::array<bool, 3> moving{false, false, false};
         moving[ax] = true;
         set_wall_rates(sim, moving);
@@ -190,7 +196,7 @@ void LabTest::control(Simulation& sim, const Measures& m) {
       }
       if (phase_ == "deviatoric") {
         peak_ = std::max(peak_, m.deviatoric_stress);
-        if (m.axial_strain >= spec_.max_axial_strain) finish("max_axial_strain reached");
+        if (m.deviatoric_axial_strain >= spec_.max_axial_strain) finish("max_axial_strain reached");
       }
       break;
     case TestType::Oedometric:

@@ -32,7 +32,7 @@ struct LabTestSpec {
   double max_axial_strain = 0.12;    ///< end of strain-driven tests (compression positive)
   double layer_thickness = 0;        ///< boundary layers: spheres with centre within it of an end [m]
   double stop_fraction_of_peak = 0;  ///< uniaxial: stop when stress falls below this fraction of the peak; 0: off
-  double servo_response_steps = 200; ///< the servo removes a stress error in about this many steps
+  double servo_response_steps = 50;  ///< the servo removes a stress error in about this many steps
   double servo_modulus = 30e9;       ///< stiffness estimate that turns a stress error into a strain [Pa]
 };
 
@@ -41,6 +41,8 @@ struct Measures {
   std::array<double, 3> strain{0, 0, 0};  ///< engineering strains from walls or layers (or fits)
   std::array<double, 3> stress{0, 0, 0};  ///< wall stresses or the layer stress on the axis [Pa]
   double axial_strain = 0;
+  /// triaxial: axial strain since the start of the deviatoric phase (0 before); else axial_strain
+  double deviatoric_axial_strain = 0;
   double volumetric_strain = 0;
   double mean_stress = 0;        ///< (s_x + s_y + s_z) / 3 [Pa]
   double deviatoric_stress = 0;  ///< s_axial - mean of the two lateral stresses [Pa]
@@ -78,6 +80,7 @@ class LabTest {
   bool finished_ = false;
   std::array<double, 3> length0_{0, 0, 0};
   double layer_length0_ = 0;
+  double deviatoric_start_strain_ = 0;  ///< axial strain when the deviatoric phase began
   double area0_ = 0;
   double peak_ = 0;
   std::array<ServoController, 6> servo_;

@@ -59,24 +59,25 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
   }
   if (series.initial_links.empty()) series.initial_links = intact;
   // damage of a sphere: its broken links count 1, its intact ones their omega, over its initial links
-  std::vector<double> sphere_damage(n, 0.0);
+  std::vector<double> sphere_damage(n, 0.0), broken(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const double initial = series.initial_links[i];
-    sphere_damage[i] = initial > 0 ? (initial - intact[i] + damage[i]) / initial : 0.0;
+    broken[i] = initial - intact[i];
+    sphere_damage[i] = initial > 0 ? (broken[i] + damage[i]) / initial : 0.0;
     damage[i] = intact[i] > 0 ? damage[i] / intact[i] : 1.0;
   }
   const std::string step = fmt::format("{:09d}", sim.step_count);
   const std::string sname = "spheres_" + step + ".vtp";
   io::write_vtp_points(series.dir / sname, P.position,
                        {{"radius", radius}, {"saturation", sat}, {"intact_links", intact},
-                        {"damage", sphere_damage}, {"mean_intact_link_damage", damage}, {"boundary_group", group}},
+                        {"broken_links", broken}, {"damage", sphere_damage}, {"mean_intact_link_damage", damage}, {"boundary_group", group}},
                        {{"displacement", disp}, {"velocity", P.velocity}, {"spin", P.spin}});
   series.spheres.emplace_back(sim.time, sname);
   io::write_pvd(series.dir / "spheres.pvd", series.spheres);
   if (!with_links) return;
   const std::size_t m = sim.links.size();
   std::vector<std::array<Index, 2>> lines;
-  std::vector<double> dmg, sig, pw, cap;
+  std::vector<double> dmg, sig, pw, cap, slip;
   lines.reserve(m);
   for (std::size_t k = 0; k < m; ++k) {
     if (!(sim.links.state[k] & kActive)) continue;
@@ -85,11 +86,12 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
     sig.push_back(-1e-6 * sim.links.sigma_n[k]);
     pw.push_back(1e-6 * sim.links.water_pressure[k]);
     cap.push_back((sim.links.state[k] & kAtCap) ? 1.0 : 0.0);
+    slip.push_back(sim.links.history[k].plastic_slip);
   }
   const std::string lname = "links_" + step + ".vtp";
   io::write_vtp_lines(series.dir / lname, P.position, lines,
                       {{"damage", dmg}, {"normal_stress_compression_MPa", sig},
-                       {"water_pressure_MPa", pw}, {"at_shear_cap", cap}});
+                       {"water_pressure_MPa", pw}, {"at_shear_cap", cap}, {"plastic_slip", slip}});
   series.links.emplace_back(sim.time, lname);
   io::write_pvd(series.dir / "links.pvd", series.links);
 }

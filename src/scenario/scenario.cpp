@@ -92,7 +92,7 @@ const std::vector<KeyDecl>& declarations() {
     num("test.stop_fraction_of_peak", "-", 0, 1, true, "uniaxial tests: stop when the stress falls below this fraction of its peak (0: off)",
         [](Scenario& s, double v) { s.test.stop_fraction_of_peak = v; }, "0");
     num("test.servo_response_steps", "-", 1, kInf, true, "servo walls remove a stress error in about this many steps",
-        [](Scenario& s, double v) { s.test.servo_response_steps = v; }, "200");
+        [](Scenario& s, double v) { s.test.servo_response_steps = v; }, "50");
 
     text("sample.file", "load this sample file (relative to the scenario) instead of generating one", {},
          [](Scenario& s, const std::string& v) { s.sample_file = v; }, "\"\"");

@@ -1,0 +1,143 @@
+// Short regressions of each laboratory test on a small sample with the calibrated parameters:
+// the shape of each curve (MODEL.md 9), not its numbers (those are the campaign's business).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "cli_helpers.hpp"
+#include "scenario/run.hpp"
+#include "scenario/scenario.hpp"
+
+namespace fs = std::filesystem;
+using namespace satdem;
+
+namespace {
+
+struct History {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::vector<double> col(const std::string& name) const {
+    std::vector<double> out;
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) return out;
+    const auto c = static_cast<std::size_t>(it - header.begin());
+    for (const auto& r : rows) out.push_back(std::stod(r[c]));
+    return out;
+  }
+  std::vector<std::string> text(const std::string& name) const {
+    std::vector<std::string> out;
+    const auto c = static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+    for (const auto& r : rows) out.push_back(r[c]);
+    return out;
+  }
+};
+
+History read_history(const fs::path& file) {
+  History h;
+  std::ifstream in(file);
+  std::string line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::stringstream ss(l);
+    std::string c;
+    while (std::getline(ss, c, ',')) v.push_back(c);
+    return v;
+  };
+  std::getline(in, line);
+  h.header = split(line);
+  while (std::getline(in, line)) h.rows.push_back(split(line));
+  return h;
+}
+
+/// Runs scenarios/<file> on a small sample (30 x 30 x 60 mm, ~400 spheres) with overrides.
+std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& name,
+                                             std::vector<std::string> overrides) {
+  overrides.insert(overrides.end(), {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55", "sample.seed=3",
+                                     "output.history_every=10", "output.vtk_links=false"});
+  const Scenario s = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
+  RunOptions opt;
+  opt.out_dir = satdem::testing::fresh_dir("lab_" + name);
+  opt.quiet = true;
+  const nlohmann::json summary = run_scenario(s, opt);
+  return {summary, read_history(opt.out_dir / "history.csv")};
+}
+
+}  // namespace
+
+TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
+  const auto [summary, h] = run_small("uniaxial_compression.toml", "uc", {"test.stop_fraction_of_peak=0.9"});
+  ASSERT_EQ(summary["status"], "completed");
+  const auto eps = h.col("axial_strain"), sig = h.col("stress_z_MPa");
+  const double peak = summary["compressive_strength_MPa"].get<double>();
+  ASSERT_GT(peak, 1.0);
+  // a peak, then softening: the run ends on the fall, or at least well below the peak
+  EXPECT_LT(sig.back(), 0.95 * peak);
+  EXPECT_LT(summary["axial_strain_at_peak"].get<double>(), eps.back());
+  // elastic slope: the secant moduli at 10 % and 30 % of the peak agree within 10 % (the small
+  // sample's start-up transient and first damage make them differ by a few %)
+  auto secant_at = [&](double fraction) {
+    for (std::size_t i = 1; i < sig.size(); ++i)
+      if (sig[i] >= fraction * peak) return sig[i] / eps[i];
+    return std::nan("");
+  };
+  EXPECT_NEAR(secant_at(0.1), secant_at(0.3), 0.1 * secant_at(0.3));
+  // the sample dilates laterally: strain_x (compression positive) goes negative
+  EXPECT_LT(h.col("strain_x").back(), 0.0);
+}
+
+TEST(LabTests, UniaxialTensionPeaksAndSoftens) {
+  const auto [summary, h] = run_small("uniaxial_tension.toml", "ut", {"test.stop_fraction_of_peak=0.5"});
+  EXPECT_EQ(summary["end_reason"], "stress fell below stop_fraction_of_peak of the peak");
+  EXPECT_GT(summary["tensile_strength_MPa"].get<double>(), 0.5);
+  EXPECT_GT(summary["broken_links"].get<double>(), 0.0);
+}
+
+TEST(LabTests, HydrostaticCurveIsMonotone) {
+  const auto [summary, h] = run_small("hydrostatic.toml", "hy", {"test.max_mean_stress_MPa=200", "test.strain_rate_per_s=20"});
+  EXPECT_EQ(summary["end_reason"], "max_mean_stress reached");
+  const auto p = h.col("mean_stress_MPa"), ev = h.col("volumetric_strain");
+  ASSERT_GT(p.size(), 20u);
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    EXPECT_GE(ev[i], ev[i - 1]);
+    // a wave-borne wiggle of the wall stress is allowed, not a fall: 1 MPa in a 200 MPa test
+    EXPECT_GE(p[i], p[i - 1] - 1.0) << "row " << i;
+  }
+  // the three axes are loaded alike
+  const auto sx = h.col("stress_x_MPa"), sz = h.col("stress_z_MPa");
+  EXPECT_NEAR(sx.back(), sz.back(), 0.1 * sz.back());
+}
+
+TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
+  const double pc = 50;
+  const auto [summary, h] = run_small("triaxial.toml", "tx",
+                                      {"test.confining_pressure_MPa=50", "test.strain_rate_per_s=20",
+                                       "test.max_axial_strain=0.01"});
+  EXPECT_EQ(summary["end_reason"], "max_axial_strain reached");
+  const auto phase = h.text("phase");
+  const auto sx = h.col("stress_x_MPa"), sy = h.col("stress_y_MPa"), q = h.col("deviatoric_stress_MPa"),
+             dev_strain = h.col("deviatoric_axial_strain");
+  int checked = 0;
+  for (std::size_t i = 0; i < phase.size(); ++i) {
+    if (phase[i] != "deviatoric" || dev_strain[i] < 0.001) continue;  // the servo's first response
+    EXPECT_NEAR(sx[i], pc, 0.01 * pc) << "row " << i;                 // within 1 % of P_c
+    EXPECT_NEAR(sy[i], pc, 0.01 * pc) << "row " << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, 10);
+  EXPECT_GT(summary["peak_deviatoric_stress_MPa"].get<double>(), 10.0);
+  EXPECT_GT(q.back(), 0.0);
+}
+
+TEST(LabTests, OedometricKeepsTheLateralWallsFixed) {
+  const auto [summary, h] = run_small("oedometric.toml", "oe", {"test.max_axial_strain=0.01", "test.strain_rate_per_s=20"});
+  const auto ex = h.col("strain_x"), ey = h.col("strain_y"), p = h.col("mean_stress_MPa");
+  for (std::size_t i = 0; i < ex.size(); ++i) {
+    EXPECT_EQ(ex[i], 0.0);
+    EXPECT_EQ(ey[i], 0.0);
+  }
+  EXPECT_GT(p.back(), p[p.size() / 2]);
+  // uniaxial strain: the axial stress exceeds the lateral ones
+  EXPECT_GT(h.col("stress_z_MPa").back(), h.col("stress_x_MPa").back());
+}
