@@ -1,7 +1,7 @@
 // Engine benchmark: microseconds per step and million interaction-steps per second on the
 // default sample (elastic links with moments, six walls, local damping) and on larger ones.
 //   satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated]
-//                [--sample FILE] [--write-sample FILE] [--forces-only]
+//                [--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N]
 //   satdem_bench --stream [--stream-mib M] [--reps R]     (memory bandwidth, see stream.cpp)
 // Prints one line per run, in the format of ../shared/anchors/yade_cpm_bench.py, so that
 // bench/compare_yade.sh can put both side by side; the fields after pack_s are satdem's own:
@@ -103,6 +103,7 @@ struct Options {
   long warmup = 200;
   std::string law = "elastic", sample_file, write_sample;
   bool forces_only = false;
+  long observe_every = 0;  ///< also call Simulation::observe() every N steps (0: never), to time it
   bool stream = false;
   double stream_mib = 256;
   int reps = 10;
@@ -126,13 +127,14 @@ Options parse(int argc, char** argv) {
     else if (a == "--sample") o.sample_file = value();
     else if (a == "--write-sample") o.write_sample = value();
     else if (a == "--forces-only") o.forces_only = true;
+    else if (a == "--observe-every") o.observe_every = std::stol(value());
     else if (a == "--stream") o.stream = true;
     else if (a == "--stream-mib") o.stream_mib = std::stod(value());
     else if (a == "--reps") o.reps = std::stoi(value());
     else {
       fmt::print(stderr,
                  "usage: satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated] "
-                 "[--sample FILE] [--write-sample FILE] [--forces-only]\n"
+                 "[--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N]\n"
                  "       satdem_bench --stream [--stream-mib M] [--reps R]\n");
       std::exit(2);
     }
@@ -207,6 +209,7 @@ int main(int argc, char** argv) {
   }
   const double warmup_s = seconds_since(t0);
   std::uint64_t isteps = 0, rsteps = 0, samples = 0;
+  double observed_energy = 0;
   const std::size_t rebuilds0 = sim.neighbor_rebuilds();
   const auto t1 = Clock::now();
   const double c1 = process_cpu_seconds();
@@ -224,6 +227,7 @@ int main(int argc, char** argv) {
       sim.step(&obs);
       test.control(sim, m);
     }
+    if (opt.observe_every > 0 && i % opt.observe_every == 0) observed_energy += sim.observe().kinetic_energy;
   }
   const double dt = seconds_since(t1);
   const double cpu = process_cpu_seconds() - c1;
@@ -246,7 +250,7 @@ int main(int argc, char** argv) {
              "rss_engine_delta_MiB={:.1f} engine_bytes_per_sphere={:.0f} array_bytes_per_sphere={:.0f} "
              "array_bytes_per_interaction={:.0f} cpu_s={:.3f} cpu_us_per_step={:.1f} Minteraction_steps_per_cpu_s={:.3f} "
              "Mreal_interaction_steps_per_cpu_s={:.3f} particles_MiB={:.1f} links_capacity_MiB={:.1f} "
-             "contacts_capacity_MiB={:.1f} contacts_capacity_entries={}\n",
+             "contacts_capacity_MiB={:.1f} contacts_capacity_entries={} observe_every={}{}\n",
              opt.law, threads, sim.particles.size(), interactions, 2.0 * double(sim.links.size()) / n, opt.steps,
              dt, 1e6 * dt / double(opt.steps), double(isteps) / dt / 1e6, pack_s,
              opt.forces_only ? "forces" : "step", sim.links.size(), sim.contacts.size(), touching, real,
@@ -255,6 +259,6 @@ int main(int argc, char** argv) {
              (rss_after - rss_before) / 1048576.0, (rss_after - rss_before) / n, per_sphere, per_entry, cpu, 1e6 * cpu / double(opt.steps),
              double(isteps) / cpu / 1e6, real * double(opt.steps) / cpu / 1e6, particle_bytes(sim.particles) / 1048576.0,
              interactions_capacity_bytes(sim.links) / 1048576.0, interactions_capacity_bytes(sim.contacts) / 1048576.0,
-             sim.contacts.pair.capacity());
+             sim.contacts.pair.capacity(), opt.observe_every, observed_energy < 0 ? " (negative energy?)" : "");
   return 0;
 }
