@@ -31,7 +31,9 @@ if(SATDEM_SANITIZE)
 elseif(SATDEM_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-march=native)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# -fno-math-errno: the code never reads errno, and it lets the compiler treat tan, log, sqrt as
+# pure functions. (Link-time optimisation was measured: no gain on the saturated law's loop.)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
 
 # Layered libraries: each layer sees only the ones below it (core <- model <- engine; core <-
 # neighbor/sample <- engine <- cli), so the physics cannot grow a dependency on the engine.

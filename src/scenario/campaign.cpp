@@ -248,7 +248,11 @@ int reproduce(const CampaignOptions& opt) {
 
   // 2. Every run, `jobs` at a time.
   std::vector<Job> pending;
-  for (const auto& r : campaign_runs(opt.quick)) pending.push_back({r});
+  for (const auto& r : campaign_runs(opt.quick)) {
+    Job j;
+    j.run = r;
+    pending.push_back(j);
+  }
   std::vector<Job> done, running;
   std::size_t next = 0;
   const std::size_t total = pending.size();

@@ -175,7 +175,8 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
 
   Simulation sim;
   setup_simulation(sim, s, smp);
-  VtkSeries vtk{opt.out_dir, {}, {}};
+  VtkSeries vtk;
+  vtk.dir = opt.out_dir;
   if (s.test.type == TestType::Sample) {
     summary["status"] = "completed";
     nlohmann::json timing;
