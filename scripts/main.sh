@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The main job on the embedded default: sets up, builds, and runs the default scenario
-# (the paper's sample and its statistics) into out/sample.
+# The main job: sets up, builds, and runs the paper's campaign (`satdem reproduce`) on the
+# embedded default sample and parameters, into out/reproduce (figures, report.md, summary.json).
+#   scripts/main.sh            # the full campaign
+#   scripts/main.sh --quick    # a reduced campaign, about a minute
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
-build/satdem run scenarios/sample.toml --out out/sample --force
+build/satdem reproduce --out out/reproduce --force "$@"

@@ -10,6 +10,11 @@ scripts/setup.sh
 echo "== Release tests"
 (cd build && ctest --output-on-failure -j2)
 
+echo "== quick campaign (satdem reproduce --quick)"
+build/satdem reproduce --quick --out build/reproduce-quick --force
+test -s build/reproduce-quick/report.md
+grep -q '"targets"' build/reproduce-quick/summary.json
+
 if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer tests"
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSATDEM_SANITIZE=ON \
