@@ -250,7 +250,8 @@ int main(int argc, char** argv) {
              "rss_engine_delta_MiB={:.1f} engine_bytes_per_sphere={:.0f} array_bytes_per_sphere={:.0f} "
              "array_bytes_per_interaction={:.0f} cpu_s={:.3f} cpu_us_per_step={:.1f} Minteraction_steps_per_cpu_s={:.3f} "
              "Mreal_interaction_steps_per_cpu_s={:.3f} particles_MiB={:.1f} links_capacity_MiB={:.1f} "
-             "contacts_capacity_MiB={:.1f} contacts_capacity_entries={} observe_every={}{}\n",
+             "contacts_capacity_MiB={:.1f} contacts_capacity_entries={} observe_every={} observed_kinetic_energy_sum_J={:.17g} "
+             "final_wall_force_z_N={:.17g}\n",
              opt.law, threads, sim.particles.size(), interactions, 2.0 * double(sim.links.size()) / n, opt.steps,
              dt, 1e6 * dt / double(opt.steps), double(isteps) / dt / 1e6, pack_s,
              opt.forces_only ? "forces" : "step", sim.links.size(), sim.contacts.size(), touching, real,
@@ -259,6 +260,6 @@ int main(int argc, char** argv) {
              (rss_after - rss_before) / 1048576.0, (rss_after - rss_before) / n, per_sphere, per_entry, cpu, 1e6 * cpu / double(opt.steps),
              double(isteps) / cpu / 1e6, real * double(opt.steps) / cpu / 1e6, particle_bytes(sim.particles) / 1048576.0,
              interactions_capacity_bytes(sim.links) / 1048576.0, interactions_capacity_bytes(sim.contacts) / 1048576.0,
-             sim.contacts.pair.capacity(), opt.observe_every, observed_energy < 0 ? " (negative energy?)" : "");
+             sim.contacts.pair.capacity(), opt.observe_every, observed_energy, sim.walls.at(2, 1).force);
   return 0;
 }
