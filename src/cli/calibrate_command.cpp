@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <toml++/toml.h>
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
@@ -23,6 +24,9 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
     std::string out = (fs::path(SATDEM_SOURCE_DIR) / "params" / "r30a7.toml").string();
     std::vector<std::string> set;
     bool elastic_only = false;
+    bool confined = false;
+    bool confined_only = false;
+    std::string triaxial = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "triaxial.toml").string();
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("calibrate",
@@ -34,6 +38,11 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--set", a->set, "override a key of that scenario: dotted.key=value (repeatable)");
   cmd->add_option("--out,-o", a->out, "parameter file to write")->capture_default_str();
   cmd->add_flag("--elastic-only", a->elastic_only, "fit E and G only");
+  cmd->add_flag("--confined", a->confined,
+                "then fit lambda_0 and lambda_100 to the 600 MPa triaxial peaks (dry, saturated)");
+  cmd->add_flag("--confined-only", a->confined_only,
+                "fit only lambda_0 and lambda_100, starting from the parameters of --triaxial's scenario");
+  cmd->add_option("--triaxial", a->triaxial, "triaxial scenario for the confined stage")->capture_default_str();
   cmd->callback([a, &ctx] {
     if (!fs::exists(a->targets)) throw InputError(fmt::format("--targets: file '{}' does not exist", a->targets));
     const CalibrationTargets targets = read_calibration_targets(a->targets);
@@ -48,12 +57,45 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       fmt::print("  {}\n", line);
       std::fflush(stdout);
     };
-    const CalibrationResult r = calibrate(base, smp, targets, opt);
+    CalibrationResult r;
+    if (a->confined_only) {
+      const Scenario tx = load_scenario(a->triaxial, a->set);
+      r.params = tx.params;
+      // keep the record of the earlier stages from the parameter file being refined
+      if (!tx.params_file.empty()) {
+        const fs::path pf = fs::path(a->triaxial).parent_path() / tx.params_file;
+        try {
+          const toml::table old = toml::parse_file(pf.string());
+          auto prev = [&](const char* key, double scale) {
+            return old["calibration"][key].value<double>().value_or(0.0) * scale;
+          };
+          r.achieved.young_modulus = prev("achieved_young_modulus_GPa", 1e9);
+          r.achieved.poisson_ratio = prev("achieved_poisson_ratio", 1);
+          r.achieved.tensile_strength = prev("achieved_tensile_strength_MPa", 1e6);
+          r.achieved.compressive_strength = prev("achieved_compressive_strength_MPa", 1e6);
+          r.evaluations = static_cast<int>(old["calibration"]["evaluations"].value<std::int64_t>().value_or(0));
+        } catch (const toml::parse_error&) {
+        }
+      }
+      opt.strength = false;
+      calibrate_confined(tx, smp, targets, opt, r);
+    } else {
+      r = calibrate(base, smp, targets, opt);
+      if (a->confined) {
+        Scenario tx = load_scenario(a->triaxial, a->set);
+        tx.params = r.params;
+        calibrate_confined(tx, smp, targets, opt, r);
+      }
+    }
     io::write_file_atomic(a->out, calibration_toml(r, targets, smp));
     fmt::print("calibrate: E = {:.3f} GPa, nu = {:.4f}", 1e-9 * r.achieved.young_modulus, r.achieved.poisson_ratio);
     if (opt.strength)
       fmt::print(", f_t = {:.3f} MPa, f_c = {:.3f} MPa", 1e-6 * r.achieved.tensile_strength,
                  1e-6 * r.achieved.compressive_strength);
+    if (r.achieved.peak_q_600_dry > 0)
+      fmt::print(", lambda_0 = {:.4g} (peak q dry {:.1f} MPa), lambda_100 = {:.4g} (saturated {:.1f} MPa)",
+                 r.params.lambda_0, 1e-6 * r.achieved.peak_q_600_dry, r.params.lambda_100,
+                 1e-6 * r.achieved.peak_q_600_saturated);
     fmt::print(" ({} runs) -> {}\n", r.evaluations, a->out);
     ctx.exit_code = 0;
   });

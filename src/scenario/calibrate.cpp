@@ -4,6 +4,11 @@
 
 #include <cmath>
 #include <map>
+#include <mutex>
+#include <thread>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <utility>
 #include <vector>
 #include <toml++/toml.h>
@@ -30,6 +35,9 @@ CalibrationTargets read_calibration_targets(const std::filesystem::path& file) {
   get("poisson_ratio", c.poisson_ratio, 1);
   get("tensile_strength_MPa", c.tensile_strength, 1e6);
   get("compressive_strength_MPa", c.compressive_strength, 1e6);
+  if (auto v = t["triaxial_600MPa"]["peak_deviatoric_stress_dry_MPa"]["value"].value<double>()) c.peak_q_600_dry = *v * 1e6;
+  if (auto v = t["triaxial_600MPa"]["peak_deviatoric_stress_saturated_MPa"]["value"].value<double>())
+    c.peak_q_600_saturated = *v * 1e6;
   return c;
 }
 
@@ -231,6 +239,72 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
   return r;
 }
 
+void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, const CalibrationTargets& t,
+                        const CalibrationOptions& opt, CalibrationResult& r) {
+  std::mutex log_mutex;
+  auto say = [&](const std::string& line) {
+    const std::lock_guard<std::mutex> lock(log_mutex);
+    r.log.push_back(line);
+    if (opt.progress) opt.progress(line);
+  };
+  RunOptions ro;
+  ro.write_files = false;
+  ro.quiet = true;
+  ro.sample = &smp;
+  const model::LinkParams start = r.params;
+  // peak deviatoric stress at 600 MPa for a given lambda at S_r = 0 (lambda_0) or 1 (lambda_100);
+  // lambda(S_r) = lambda_0 (1 - S_r) + lambda_100 S_r (eq. 28), so each fit sees one parameter
+  auto peak = [&](double lambda, bool saturated) {
+    Scenario s = triaxial;
+    s.params = start;
+    if (saturated) {
+      s.params.lambda_100 = lambda;
+      s.params.lambda_0 = std::max(start.lambda_0, lambda);  // keep lambda_0 >= lambda_100
+    } else {
+      s.params.lambda_0 = lambda;
+      s.params.lambda_100 = std::min(start.lambda_100, lambda);
+    }
+    s.saturation = saturated ? 1.0 : 0.0;
+    s.skin_saturation = -1;
+    s.test.type = TestType::Triaxial;
+    s.test.confining_pressure = 600e6;
+    s.history_every = 100;
+    s.progress = false;
+#ifdef _OPENMP
+    omp_set_num_threads(1);
+#endif
+    const auto j = run_scenario(s, ro);
+    const double q = 1e6 * number(j, "peak_deviatoric_stress_MPa");
+    say(fmt::format("triaxial 600 MPa, S_r = {}: lambda = {:.4g} -> peak q = {:.1f} MPa", saturated ? 1 : 0, lambda,
+                    1e-6 * q));
+    return q;
+  };
+  // The peak grows with lambda; (1 + lambda) scales the cap's asymptote (eq. 24), so the second
+  // guess rescales 1 + lambda by the ratio of the target to the first peak.
+  auto fit = [&](bool saturated, double lambda0, double target, double& lambda_out, double& achieved, int& evals) {
+    const double q0 = peak(lambda0, saturated);
+    const double guess = std::max(0.05, (1 + lambda0) * target / q0 - 1);
+    std::map<double, double> seen{{lambda0, q0}};
+    auto f = [&](double lambda) {
+      if (const auto it = seen.find(lambda); it != seen.end()) return it->second;
+      return seen[lambda] = peak(lambda, saturated);
+    };
+    lambda_out = solve_monotone(f, lambda0, guess, target, opt.strength_tolerance * target, 6, &evals);
+    achieved = f(lambda_out);
+    evals = static_cast<int>(seen.size());
+  };
+  double l0 = 0, l100 = 0, q_dry = 0, q_sat = 0;
+  int n0 = 0, n100 = 0;
+  std::thread dry([&] { fit(false, start.lambda_0, t.peak_q_600_dry, l0, q_dry, n0); });
+  fit(true, start.lambda_100, t.peak_q_600_saturated, l100, q_sat, n100);
+  dry.join();
+  r.params.lambda_0 = std::max(l0, l100);
+  r.params.lambda_100 = l100;
+  r.achieved.peak_q_600_dry = q_dry;
+  r.achieved.peak_q_600_saturated = q_sat;
+  r.evaluations += n0 + n100;
+}
+
 std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp) {
   std::string out =
       "# Link parameters of the R30A7 concrete, calibrated by `satdem calibrate` on the default sample\n"
@@ -247,6 +321,12 @@ std::string calibration_toml(const CalibrationResult& r, const CalibrationTarget
                      1e-6 * t.tensile_strength, 1e-6 * r.achieved.tensile_strength);
   out += fmt::format("target_compressive_strength_MPa = {:.6g}\nachieved_compressive_strength_MPa = {:.6g}\n",
                      1e-6 * t.compressive_strength, 1e-6 * r.achieved.compressive_strength);
+  if (r.achieved.peak_q_600_dry > 0) {
+    out += fmt::format("target_peak_q_600MPa_dry_MPa = {:.6g}\nachieved_peak_q_600MPa_dry_MPa = {:.6g}\n",
+                       1e-6 * t.peak_q_600_dry, 1e-6 * r.achieved.peak_q_600_dry);
+    out += fmt::format("target_peak_q_600MPa_saturated_MPa = {:.6g}\nachieved_peak_q_600MPa_saturated_MPa = {:.6g}\n",
+                       1e-6 * t.peak_q_600_saturated, 1e-6 * r.achieved.peak_q_600_saturated);
+  }
   return out;
 }
 

@@ -20,13 +20,16 @@ struct CalibrationTargets {
   double poisson_ratio = 0.20;
   double tensile_strength = 3.2e6;   ///< [Pa]
   double compressive_strength = 34e6;///< [Pa]
+  double peak_q_600_dry = 800e6;       ///< [triaxial_600MPa] peak deviatoric stress, dry [Pa]
+  double peak_q_600_saturated = 250e6; ///< same, saturated [Pa]
 };
 
-/// Reads the [uniaxial] table of a targets file (shared/validation/targets.toml layout).
+/// Reads the [uniaxial] and [triaxial_600MPa] tables of a targets file (shared/validation/targets.toml layout).
 CalibrationTargets read_calibration_targets(const std::filesystem::path& file);
 
 struct MacroResponse {
   double young_modulus = 0, poisson_ratio = 0, tensile_strength = 0, compressive_strength = 0;
+  double peak_q_600_dry = 0, peak_q_600_saturated = 0;
 };
 
 struct CalibrationResult {
@@ -48,6 +51,12 @@ struct CalibrationOptions {
 /// replaced by the calibration's own uniaxial tests).
 CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, const CalibrationTargets& targets,
                             const CalibrationOptions& opt);
+
+/// The confined stage (MODEL.md 11, paper Table 2): lambda_0 from the dry and lambda_100 from
+/// the saturated triaxial test at 600 MPa (the two fits run side by side on two threads).
+/// `triaxial` gives the test (rate, servo); its parameters are the starting point.
+void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, const CalibrationTargets& targets,
+                        const CalibrationOptions& opt, CalibrationResult& result);
 
 /// A parameter file ([link] and a [calibration] record) that scenarios read via material.params_file.
 std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp);
