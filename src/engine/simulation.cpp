@@ -143,8 +143,17 @@ void Simulation::update_neighbors() {
                            std::span<const double>(particles.radius), 1.0, settings.skin);
   // Merge the new candidate list with the old contacts (both sorted by pair) to keep the history
   // of touching contacts, and skip the pairs that hold an intact link.
+  // First count the candidates that hold no intact link, so the arrays get their size once.
+  std::size_t count = 0;
+  {
+    std::size_t li = 0;
+    for (const auto& pr : candidates) {
+      while (li < links.size() && links.pair[li] < pr) ++li;
+      count += (li < links.size() && links.pair[li] == pr) ? 0 : 1;
+    }
+  }
   Interactions next;
-  next.resize(candidates.size());
+  next.resize(count);
   std::size_t out = 0, old = 0, li = 0;
   for (const auto& pr : candidates) {
     while (li < links.size() && links.pair[li] < pr) ++li;
@@ -168,9 +177,6 @@ void Simulation::update_neighbors() {
     }
     ++out;
   }
-  std::vector<std::uint8_t> keep(next.size(), 0);
-  std::fill(keep.begin(), keep.begin() + static_cast<std::ptrdiff_t>(out), 1);
-  next.compact(keep);
   contacts = std::move(next);
   position_at_rebuild_ = particles.position;
   neighbors_valid_ = true;

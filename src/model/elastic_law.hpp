@@ -48,7 +48,7 @@ inline LinkResponse elastic_contact(const LinkParams& p, const InteractionGeomet
   if (k.eps_n >= 0) return r;  // separated: no force, shear forgotten
   r.sigma_n = p.E * k.eps_n;
   r.sigma_total = r.sigma_n;
-  r.shear_cap = std::tan(p.Phi_c) * (-r.sigma_n);
+  r.shear_cap = cached_tan(p.Phi_c) * (-r.sigma_n);
   const Vec3 trial = p.G * k.eps_s;
   const double norm = trial.norm();
   if (norm > r.shear_cap && norm > 0) {

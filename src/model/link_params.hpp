@@ -2,6 +2,7 @@
 // Keys are the paper's symbols in ASCII; each one is declared once in link_param_specs().
 #pragma once
 
+#include <cmath>
 #include <string_view>
 #include <vector>
 
@@ -34,6 +35,18 @@ struct LinkParams {
 
   double link_friction_angle() const { return Phi >= 0 ? Phi : Phi_c; }
 };
+
+/// tan(angle), remembered for the last angle asked on this thread: the laws ask for the same
+/// friction angle at every evaluation, and tan was 16 % of a step of the saturated law
+/// (bench/RESULTS.md).
+inline double cached_tan(double angle) {
+  thread_local double last_angle = -1, last_tan = 0;
+  if (angle != last_angle) {
+    last_angle = angle;
+    last_tan = std::tan(angle);
+  }
+  return last_tan;
+}
 
 /// The declaration table: name, unit, default (the R30A7 preset), range, doc.
 const std::vector<ParamSpec>& link_param_specs();

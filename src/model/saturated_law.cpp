@@ -74,7 +74,7 @@ LinkResponse saturated_link(const LinkParams& p, const InteractionGeometry& g,
   r.sigma_total = r.sigma_n - w.stress;  // eq. 26, tension positive
 
   // eq. 24 with the skeleton's compressive stress (effective stress), eq. 28 for lambda
-  const double t = -r.sigma_n * std::tan(p.link_friction_angle());
+  const double t = -r.sigma_n * cached_tan(p.link_friction_angle());
   r.shear_cap = shear_cap(p.C_0, sliding_coefficient(p, g.saturation), omega, p.E * p.eps_0, t);
   const ShearState s = radial_return(k.eps_s, p.G, r.shear_cap);  // eq. 12, radial return
   r.sigma_s = s.stress;
@@ -108,7 +108,7 @@ LinkResponse residual_contact(const LinkParams& p, const InteractionGeometry& g,
   r.water_pressure = w.pressure;
   r.sigma_total = r.sigma_n - w.stress;  // eq. 26
 
-  r.shear_cap = std::tan(p.Phi_c) * (-r.sigma_n);  // Coulomb on the skeleton stress, no cohesion
+  r.shear_cap = cached_tan(p.Phi_c) * (-r.sigma_n);  // Coulomb on the skeleton stress, no cohesion
   const ShearState s = radial_return(k.eps_s, p.G, r.shear_cap);
   r.sigma_s = s.stress;
   r.eps_s = s.strain;
