@@ -22,6 +22,9 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   ninja -C build-asan -j"$(nproc)" >> build-asan.log 2>&1 || { tail -50 build-asan.log; exit 1; }
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-  (cd build-asan && ctest --output-on-failure -j2 -L '' -E 'Slow')
+  # The long end-to-end runs (lab tests on a sample, Love-Weber on the default sample) run in the
+  # Release suite only: under the sanitizers they would take most of CI's time, and the code they
+  # drive is exercised under the sanitizers by the engine tests on small samples.
+  (cd build-asan && ctest --output-on-failure -j2 -E '^(LabTests|LoveWeber)\.')
 fi
 echo "== all tests passed"
