@@ -16,5 +16,6 @@ void register_link_command(CLI::App& app, Context& ctx);    // satdem link (sing
 void register_sample_command(CLI::App& app, Context& ctx);  // satdem sample (generate / stats)
 void register_calibrate_command(CLI::App& app, Context& ctx);  // satdem calibrate
 void register_reproduce_command(CLI::App& app, Context& ctx);  // satdem reproduce (the campaign)
+void register_resume_command(CLI::App& app, Context& ctx);     // satdem resume DIR (from a checkpoint)
 
 }  // namespace satdem::cli

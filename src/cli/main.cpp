@@ -5,6 +5,7 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
+#include "scenario/run.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"satdem: discrete elements for concrete under high stress, with free water"};
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   satdem::cli::register_sample_command(app, ctx);
   satdem::cli::register_calibrate_command(app, ctx);
   satdem::cli::register_reproduce_command(app, ctx);
+  satdem::cli::register_resume_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -26,6 +28,9 @@ int main(int argc, char** argv) {
   } catch (const satdem::NumericalError& e) {
     fmt::print(stderr, "satdem: numerical failure: {}\n", e.what());
     return 3;
+  } catch (const satdem::RunInterrupted& e) {
+    fmt::print(stderr, "satdem: {}\n", e.what());
+    return e.exit_status();
   } catch (const std::exception& e) {
     fmt::print(stderr, "satdem: error: {}\n", e.what());
     return 1;

@@ -28,6 +28,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
     bool force = false;
     bool quiet = false;
     int threads = 0;
+    std::string checkpoint_every;
   };
   auto args = std::make_shared<Args>();
   auto* run = app.add_subcommand("run", "run a scenario file and write its outputs into --out");
@@ -37,6 +38,8 @@ void register_run_command(CLI::App& app, Context& ctx) {
   run->add_flag("--force", args->force, "overwrite an output directory that already holds a run");
   run->add_flag("--quiet,-q", args->quiet, "no progress line");
   run->add_option("--threads,-j", args->threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  run->add_option("--checkpoint-every", args->checkpoint_every,
+                  "write DIR/checkpoint.satdem-ckpt every N steps, or every N wall seconds with Ns (e.g. 300s)");
   run->callback([args, &ctx] {
     set_threads(args->threads);
     const Scenario s = load_scenario(args->scenario, args->set);
@@ -44,6 +47,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
     opt.out_dir = args->out;
     opt.force = args->force;
     opt.quiet = args->quiet;
+    if (!args->checkpoint_every.empty()) opt.checkpoint_every = parse_checkpoint_every(args->checkpoint_every);
     const nlohmann::json summary = run_scenario(s, opt);
     if (!args->quiet) {
       fmt::print("satdem run: {} ({}) {} in {:.1f} s -> {}/summary.json\n", s.name,

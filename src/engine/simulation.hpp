@@ -80,6 +80,28 @@ class Simulation {
   std::size_t total_broken_links() const { return broken_total_; }
   double wall_stiffness(Index i) const;
 
+  /// The neighbour-list state a checkpoint carries: positions at the last rebuild, validity,
+  /// counters. The per-particle adjacency is not part of it: it is rebuilt from the links and
+  /// contacts, in their order, at the next step, which gives the same gather order.
+  struct NeighborState {
+    bool valid = false;
+    std::vector<Vec3> position_at_rebuild;
+    std::size_t rebuilds = 0;
+    std::size_t broken_total = 0;
+    bool links_broke = false;
+  };
+  NeighborState neighbor_state() const {
+    return {neighbors_valid_, position_at_rebuild_, rebuilds_, broken_total_, links_broke_};
+  }
+  void set_neighbor_state(NeighborState s) {
+    neighbors_valid_ = s.valid;
+    position_at_rebuild_ = std::move(s.position_at_rebuild);
+    rebuilds_ = s.rebuilds;
+    broken_total_ = s.broken_total;
+    links_broke_ = s.links_broke;
+    adjacency_valid_ = false;
+  }
+
  private:
   void update_neighbors();
   void build_adjacency();

@@ -70,6 +70,33 @@ class LabTest {
   // Controller state, exposed for checkpoints.
   std::array<ServoController, 6>& servos() { return servo_; }
 
+  /// Everything setup() and control() change, for checkpoints (the spec comes from the scenario).
+  struct State {
+    std::string phase;
+    std::string end_reason;
+    bool finished = false;
+    std::array<double, 3> length0{0, 0, 0};
+    double layer_length0 = 0;
+    double deviatoric_start_strain = 0;
+    double area0 = 0;
+    double peak = 0;
+    std::array<ServoController, 6> servo;
+  };
+  State state() const {
+    return {phase_, end_reason_, finished_, length0_, layer_length0_, deviatoric_start_strain_, area0_, peak_, servo_};
+  }
+  void set_state(const State& s) {
+    phase_ = s.phase;
+    end_reason_ = s.end_reason;
+    finished_ = s.finished;
+    length0_ = s.length0;
+    layer_length0_ = s.layer_length0;
+    deviatoric_start_strain_ = s.deviatoric_start_strain;
+    area0_ = s.area0;
+    peak_ = s.peak;
+    servo_ = s.servo;
+  }
+
  private:
   void set_wall_rates(Simulation& sim, std::array<bool, 3> moving);
   void set_layer_velocity(Simulation& sim, double v);

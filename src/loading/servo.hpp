@@ -34,6 +34,8 @@ class ServoController {
   double integral() const { return integral_; }
   void set_integral(double i) { integral_ = i; }
   double gain() const { return gain_; }
+  double integral_time() const { return integral_time_; }
+  double max_speed() const { return max_speed_; }
 
  private:
   double gain_;

@@ -5,10 +5,15 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <optional>
 
 #include "core/error.hpp"
+#include "core/reduce.hpp"
 #include "io/atomic_file.hpp"
+#include "io/checkpoint.hpp"
 #include "io/vtk.hpp"
 #include "loading/lab_test.hpp"
 #include "sample/generator.hpp"
@@ -109,7 +114,856 @@ double slope(const std::vector<double>& x, const std::vector<double>& y, double 
 
 nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
+// ---------------------------------------------------------------------------------------------
+// The run loop's own state: everything besides the Simulation and the LabTest that the outputs
+// depend on. A checkpoint stores all of it, so a resumed run writes the same bytes.
+
+struct LoopState {
+  nlohmann::json summary;  ///< the part of summary.json written before the loop
+  std::string history;     ///< history.csv so far (its header included)
+  std::vector<double> h_strain, h_stress, h_lat;
+  Measures m;
+  double peak_q = -1e300, strain_at_peak_q = 0, peak_axial = -1e300, strain_at_peak_axial = 0;
+  double max_mean = 0, max_unbalanced = 0;
+  std::int64_t steps = 0;
+  std::uint64_t interaction_steps = 0;
+  double external_work = 0;          ///< work of the walls and layers on the sample so far [J]
+  std::uint64_t rebuilds_checked = 0;  ///< neighbour rebuilds seen by the time-step guard
+  bool time_step_warned = false;
+  VtkSeries vtk;
+  CheckpointEvery checkpoint_every;
+  double earlier_loop_seconds = 0;  ///< loop wall time of the segments before this one (timing.json)
+  std::int64_t segments = 1;        ///< 1 + the number of resumes (timing.json)
+};
+
+// ---------------------------------------------------------------------------------------------
+// Checkpoint sections (docs/CHECKPOINTS.md). Each array is written whole, with its count.
+
+void put_interactions(io::ByteWriter& w, const Interactions& I) {
+  w.put_vector(I.pair);
+  w.put_vector(I.geometry);
+  w.put_vector(I.normal);
+  w.put_vector(I.eps_s);
+  w.put_vector(I.theta_b);
+  w.put_vector(I.theta_t);
+  w.put_vector(I.history);
+  w.put_vector(I.force_b);
+  w.put_vector(I.torque_a);
+  w.put_vector(I.torque_b);
+  w.put_vector(I.sigma_n);
+  w.put_vector(I.water_pressure);
+  w.put_vector(I.damage);
+  w.put_vector(I.state);
+}
+
+Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std::string& which) {
+  Interactions I;
+  auto name = [&](const char* field) { return which + "." + field; };
+  I.pair = r.get_vector<std::array<Index, 2>>(name("pair"));
+  const std::size_t m = I.pair.size();
+  I.geometry = r.get_vector<model::InteractionGeometry>(name("geometry"), m);
+  I.normal = r.get_vector<Vec3>(name("normal"), m);
+  I.eps_s = r.get_vector<Vec3>(name("eps_s"), m);
+  I.theta_b = r.get_vector<Vec3>(name("theta_b"), m);
+  I.theta_t = r.get_vector<double>(name("theta_t"), m);
+  I.history = r.get_vector<model::LinkHistory>(name("history"), m);
+  I.force_b = r.get_vector<Vec3>(name("force_b"), m);
+  I.torque_a = r.get_vector<Vec3>(name("torque_a"), m);
+  I.torque_b = r.get_vector<Vec3>(name("torque_b"), m);
+  I.sigma_n = r.get_vector<float>(name("sigma_n"), m);
+  I.water_pressure = r.get_vector<float>(name("water_pressure"), m);
+  I.damage = r.get_vector<float>(name("damage"), m);
+  I.state = r.get_vector<std::uint8_t>(name("state"), m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto [a, b] = I.pair[k];
+    if (a < 0 || b <= a || static_cast<std::size_t>(b) >= spheres)
+      r.fail(fmt::format("damaged: {} {} joins spheres {} and {} (there are {} spheres; a < b is required)", which, k,
+                         a, b, spheres));
+    if (k > 0 && !(I.pair[k - 1] < I.pair[k]))
+      r.fail(fmt::format("damaged: {} {} is out of order (pairs must be sorted)", which, k));
+    if (I.state[k] > (kActive | kAtCap | kBroken))
+      r.fail(fmt::format("damaged: {} {} has state {}", which, k, I.state[k]));
+    if (!(I.geometry[k].d0 > 0) || !(I.geometry[k].area > 0))
+      r.fail(fmt::format("damaged: {} {} has a non-positive reference distance or area", which, k));
+  }
+  return I;
+}
+
+void put_simulation(io::ByteWriter& w, const Simulation& sim) {
+  const EngineSettings& e = sim.settings;
+  w.put<std::uint8_t>(static_cast<std::uint8_t>(e.law));
+  w.put(e.params);
+  w.put(e.damping);
+  w.put(e.dt);
+  w.put(e.skin);
+  w.put(sim.time);
+  w.put(sim.step_count);
+  w.put(sim.reference_volume);
+  w.put_flag(sim.walls.enabled);
+  w.put(sim.walls.stiffness_factor);
+  for (const Wall& wall : sim.walls.wall) {
+    w.put(wall.position);
+    w.put(wall.velocity);
+    w.put<std::uint8_t>(static_cast<std::uint8_t>(wall.mode));
+    w.put(wall.target_stress);
+    w.put(wall.force);
+  }
+  const Particles& P = sim.particles;
+  w.put_vector(P.position);
+  w.put_vector(P.velocity);
+  w.put_vector(P.spin);
+  w.put_vector(P.force);
+  w.put_vector(P.torque);
+  w.put_vector(P.initial_position);
+  w.put_vector(P.radius);
+  w.put_vector(P.mass);
+  w.put_vector(P.inertia);
+  w.put_vector(P.saturation);
+  w.put_vector(P.blocked);
+  w.put_vector(P.group);
+  put_interactions(w, sim.links);
+  put_interactions(w, sim.contacts);
+  const Simulation::NeighborState ns = sim.neighbor_state();
+  w.put_flag(ns.valid);
+  w.put_vector(ns.position_at_rebuild);
+  w.put<std::uint64_t>(ns.rebuilds);
+  w.put<std::uint64_t>(ns.broken_total);
+  w.put_flag(ns.links_broke);
+}
+
+void get_simulation(io::ByteReader& r, Simulation& sim) {
+  EngineSettings& e = sim.settings;
+  const auto law = r.get<std::uint8_t>("settings.law");
+  if (law > static_cast<std::uint8_t>(LawKind::Saturated)) r.fail(fmt::format("damaged: law {}", law));
+  e.law = static_cast<LawKind>(law);
+  e.params = r.get<model::LinkParams>("settings.params");
+  e.damping = r.get<double>("settings.damping");
+  e.dt = r.get<double>("settings.dt");
+  e.skin = r.get<double>("settings.skin");
+  if (!(e.dt > 0 && std::isfinite(e.dt))) r.fail(fmt::format("damaged: time step {}", e.dt));
+  sim.time = r.get<double>("time");
+  sim.step_count = r.get<std::int64_t>("step_count");
+  if (sim.step_count < 0) r.fail(fmt::format("damaged: step count {}", sim.step_count));
+  sim.reference_volume = r.get<double>("reference_volume");
+  sim.walls.enabled = r.get_flag("walls.enabled");
+  sim.walls.stiffness_factor = r.get<double>("walls.stiffness_factor");
+  for (Wall& wall : sim.walls.wall) {
+    wall.position = r.get<double>("wall.position");
+    wall.velocity = r.get<double>("wall.velocity");
+    const auto mode = r.get<std::uint8_t>("wall.mode");
+    if (mode > static_cast<std::uint8_t>(WallMode::Stress)) r.fail(fmt::format("damaged: wall mode {}", mode));
+    wall.mode = static_cast<WallMode>(mode);
+    wall.target_stress = r.get<double>("wall.target_stress");
+    wall.force = r.get<double>("wall.force");
+  }
+  Particles& P = sim.particles;
+  P.position = r.get_vector<Vec3>("particles.position");
+  const std::size_t n = P.position.size();
+  if (n == 0 || n > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
+    r.fail(fmt::format("damaged: {} spheres", n));
+  P.velocity = r.get_vector<Vec3>("particles.velocity", n);
+  P.spin = r.get_vector<Vec3>("particles.spin", n);
+  P.force = r.get_vector<Vec3>("particles.force", n);
+  P.torque = r.get_vector<Vec3>("particles.torque", n);
+  P.initial_position = r.get_vector<Vec3>("particles.initial_position", n);
+  P.radius = r.get_vector<double>("particles.radius", n);
+  P.mass = r.get_vector<double>("particles.mass", n);
+  P.inertia = r.get_vector<double>("particles.inertia", n);
+  P.saturation = r.get_vector<double>("particles.saturation", n);
+  P.blocked = r.get_vector<std::uint8_t>("particles.blocked", n);
+  P.group = r.get_vector<std::uint8_t>("particles.group", n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(P.radius[i] > 0 && P.mass[i] > 0 && P.inertia[i] > 0))
+      r.fail(fmt::format("damaged: sphere {} has a non-positive radius, mass or inertia", i));
+  sim.links = get_interactions(r, n, "link");
+  sim.contacts = get_interactions(r, n, "contact");
+  Simulation::NeighborState ns;
+  ns.valid = r.get_flag("neighbors.valid");
+  ns.position_at_rebuild = r.get_vector<Vec3>("neighbors.position_at_rebuild");
+  if (ns.valid && ns.position_at_rebuild.size() != n)
+    r.fail(fmt::format("inconsistent sizes: {} positions at the last rebuild for {} spheres",
+                       ns.position_at_rebuild.size(), n));
+  ns.rebuilds = r.get<std::uint64_t>("neighbors.rebuilds");
+  ns.broken_total = r.get<std::uint64_t>("neighbors.broken_total");
+  ns.links_broke = r.get_flag("neighbors.links_broke");
+  sim.set_neighbor_state(std::move(ns));
+}
+
+void put_lab_test(io::ByteWriter& w, const LabTest::State& t) {
+  w.put_string(t.phase);
+  w.put_string(t.end_reason);
+  w.put_flag(t.finished);
+  w.put(t.length0);
+  w.put(t.layer_length0);
+  w.put(t.deviatoric_start_strain);
+  w.put(t.area0);
+  w.put(t.peak);
+  for (const ServoController& c : t.servo) {
+    w.put(c.gain());
+    w.put(c.integral_time());
+    w.put(c.max_speed());
+    w.put(c.integral());
+  }
+}
+
+LabTest::State get_lab_test(io::ByteReader& r) {
+  LabTest::State t;
+  t.phase = r.get_string("phase");
+  t.end_reason = r.get_string("end_reason");
+  t.finished = r.get_flag("finished");
+  t.length0 = r.get<std::array<double, 3>>("length0");
+  t.layer_length0 = r.get<double>("layer_length0");
+  t.deviatoric_start_strain = r.get<double>("deviatoric_start_strain");
+  t.area0 = r.get<double>("area0");
+  t.peak = r.get<double>("peak");
+  for (ServoController& c : t.servo) {
+    const double gain = r.get<double>("servo.gain");
+    const double integral_time = r.get<double>("servo.integral_time");
+    const double max_speed = r.get<double>("servo.max_speed");
+    c = ServoController(gain, integral_time, max_speed);
+    c.set_integral(r.get<double>("servo.integral"));
+  }
+  return t;
+}
+
+void put_series(io::ByteWriter& w, const std::vector<std::pair<double, std::string>>& series) {
+  w.put<std::uint64_t>(series.size());
+  for (const auto& [t, name] : series) {
+    w.put(t);
+    w.put_string(name);
+  }
+}
+
+std::vector<std::pair<double, std::string>> get_series(io::ByteReader& r, const char* what) {
+  const auto count = r.get<std::uint64_t>(what);
+  std::vector<std::pair<double, std::string>> series;
+  for (std::uint64_t k = 0; k < count; ++k) {
+    const double t = r.get<double>(what);
+    std::string name = r.get_string(what);
+    if (name.empty() || name.find('/') != std::string::npos || name.find("..") != std::string::npos)
+      r.fail(fmt::format("damaged: {} entry '{}' is not a plain file name", what, name));
+    series.emplace_back(t, std::move(name));
+  }
+  return series;
+}
+
+/// The scenario as given: its text, where it came from, the overrides.
+struct ScenarioSource {
+  std::string text, origin, dir, file;
+  std::vector<std::string> overrides;
+};
+
+void put_run(io::ByteWriter& w, const Scenario& s, const LoopState& st) {
+  w.put_string(SATDEM_VERSION);
+  w.put_string(s.source_text);
+  w.put_string(s.source_origin);
+  w.put_string(s.source_dir.string());
+  w.put_string(s.file.string());
+  w.put<std::uint64_t>(s.source_overrides.size());
+  for (const auto& o : s.source_overrides) w.put_string(o);
+  w.put_string(st.summary.dump());
+  w.put_string(st.history);
+  w.put_vector(st.h_strain);
+  w.put_vector(st.h_stress);
+  w.put_vector(st.h_lat);
+  w.put(st.m);
+  for (double v : {st.peak_q, st.strain_at_peak_q, st.peak_axial, st.strain_at_peak_axial, st.max_mean,
+                   st.max_unbalanced, st.external_work})
+    w.put(v);
+  w.put(st.steps);
+  w.put(st.interaction_steps);
+  w.put(st.rebuilds_checked);
+  w.put_flag(st.time_step_warned);
+  put_series(w, st.vtk.spheres);
+  put_series(w, st.vtk.links);
+  w.put_vector(st.vtk.initial_links);
+  w.put(st.checkpoint_every.steps);
+  w.put(st.checkpoint_every.seconds);
+  w.put(st.earlier_loop_seconds);
+  w.put(st.segments);
+}
+
+void get_run(io::ByteReader& r, ScenarioSource& src, LoopState& st) {
+  (void)r.get_string("satdem_version");
+  src.text = r.get_string("scenario.text");
+  src.origin = r.get_string("scenario.origin");
+  src.dir = r.get_string("scenario.dir");
+  src.file = r.get_string("scenario.file");
+  const auto overrides = r.get<std::uint64_t>("scenario.overrides");
+  for (std::uint64_t k = 0; k < overrides; ++k) src.overrides.push_back(r.get_string("scenario.override"));
+  const std::string summary = r.get_string("summary");
+  st.summary = nlohmann::json::parse(summary, nullptr, false);
+  if (st.summary.is_discarded() || !st.summary.is_object()) r.fail("damaged: the summary is not a JSON object");
+  st.history = r.get_string("history");
+  st.h_strain = r.get_vector<double>("history.axial_strain");
+  st.h_stress = r.get_vector<double>("history.axial_stress", st.h_strain.size());
+  st.h_lat = r.get_vector<double>("history.lateral_strain", st.h_strain.size());
+  st.m = r.get<Measures>("measures");
+  for (double* v : {&st.peak_q, &st.strain_at_peak_q, &st.peak_axial, &st.strain_at_peak_axial, &st.max_mean,
+                    &st.max_unbalanced, &st.external_work})
+    *v = r.get<double>("peaks");
+  st.steps = r.get<std::int64_t>("steps");
+  if (st.steps < 0) r.fail(fmt::format("damaged: {} steps", st.steps));
+  st.interaction_steps = r.get<std::uint64_t>("interaction_steps");
+  st.rebuilds_checked = r.get<std::uint64_t>("rebuilds_checked");
+  st.time_step_warned = r.get_flag("time_step_warned");
+  st.vtk.spheres = get_series(r, "vtk.spheres");
+  st.vtk.links = get_series(r, "vtk.links");
+  st.vtk.initial_links = r.get_vector<double>("vtk.initial_links");
+  st.checkpoint_every.steps = r.get<std::int64_t>("checkpoint_every.steps");
+  st.checkpoint_every.seconds = r.get<double>("checkpoint_every.seconds");
+  st.earlier_loop_seconds = r.get<double>("earlier_loop_seconds");
+  st.segments = r.get<std::int64_t>("segments");
+}
+
+std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test, const LoopState& st) {
+  std::vector<io::CheckpointSection> sections(3);
+  io::ByteWriter run, simulation, lab;
+  put_run(run, s, st);
+  put_simulation(simulation, sim);
+  put_lab_test(lab, test.state());
+  sections[0] = {"run", run.take()};
+  sections[1] = {"simulation", simulation.take()};
+  sections[2] = {"lab_test", lab.take()};
+  return io::encode_checkpoint(sections);
+}
+
+struct DecodedState {
+  ScenarioSource source;
+  Simulation sim;
+  LabTest::State test;
+  LoopState st;
+};
+
+DecodedState decode_state(std::string_view bytes, const std::string& name) {
+  const auto sections = io::decode_checkpoint(bytes, name);
+  DecodedState d;
+  io::ByteReader run = io::section_reader(sections, "run", name);
+  get_run(run, d.source, d.st);
+  run.expect_end();
+  io::ByteReader simulation = io::section_reader(sections, "simulation", name);
+  get_simulation(simulation, d.sim);
+  simulation.expect_end();
+  io::ByteReader lab = io::section_reader(sections, "lab_test", name);
+  d.test = get_lab_test(lab);
+  lab.expect_end();
+  const std::size_t n = d.sim.particles.size();
+  if (!d.st.vtk.initial_links.empty() && d.st.vtk.initial_links.size() != n)
+    run.fail(fmt::format("inconsistent sizes: initial links of {} spheres, the state has {}",
+                         d.st.vtk.initial_links.size(), n));
+  if (d.st.steps > d.sim.step_count)
+    run.fail(fmt::format("inconsistent: {} loop steps but {} simulation steps", d.st.steps, d.sim.step_count));
+  return d;
+}
+
+// ---------------------------------------------------------------------------------------------
+// SIGINT / SIGTERM: the handler only records the signal; the loop saves and stops.
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+void record_stop_signal(int signal) { g_stop_signal = signal; }
+
+class StopSignals {
+ public:
+  explicit StopSignals(bool install) : installed_(install) {
+    if (!installed_) return;
+    g_stop_signal = 0;
+    struct sigaction action {};
+    action.sa_handler = record_stop_signal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = 0;
+    ::sigaction(SIGINT, &action, &old_int_);
+    ::sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignals() {
+    if (!installed_) return;
+    ::sigaction(SIGINT, &old_int_, nullptr);
+    ::sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  bool installed_;
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+// ---------------------------------------------------------------------------------------------
+// Numerical guards (docs/ERRORS.md). Each returns a Failure that names the sphere or the link,
+// the step, the likely cause and what to change.
+
+constexpr std::int64_t kEnergyCheckEvery = 10;
+constexpr std::int64_t kTimeStepCheckEvery = 10000;  ///< besides every neighbour rebuild
+constexpr std::int64_t kSnapshotEvery = 1000;        ///< in-memory last good state without checkpoints
+/// Kinetic energy may not exceed this multiple of the work the loading has done: damping and
+/// plasticity only dissipate, so more kinetic energy than work means the integration creates it.
+constexpr double kEnergyFactor = 10;
+
+struct Failure {
+  std::string guard;  ///< non_finite, outside_walls, time_step, kinetic_energy
+  std::string what;   ///< the diagnostic
+  std::string advice; ///< what to change
+  nlohmann::json detail = nlohmann::json::object();
+};
+
+std::string vec_text(const Vec3& v) { return fmt::format("[{:.6g}, {:.6g}, {:.6g}]", v[0], v[1], v[2]); }
+
+class Guards {
+ public:
+  Guards(const Scenario& s, const Simulation& sim) : s_(s) {
+    for (std::size_t i = 0; i < sim.particles.size(); ++i)
+      if (sim.particles.blocked[i]) blocked_.push_back(i);
+    const double volume = sim.walls.enabled ? sim.walls.volume() : sim.reference_volume;
+    energy_floor_ = 1e-15 * sim.settings.params.E * std::abs(volume);
+    // Leapfrog on the stiffest sphere is stable up to about sqrt(2) times the estimate (the
+    // estimate sums every stiffness on the sphere); a scenario may ask for more (up to 1.5).
+    time_step_limit_ = std::max(std::sqrt(2.0), 1.05 * s.safety_factor);
+  }
+
+  /// The work the walls and the driven layers did on the sample during the last step.
+  void add_work(const Simulation& sim, LoopState& st) const {
+    double w = 0;
+    if (sim.walls.enabled)
+      for (int a = 0; a < 3; ++a)
+        w += sim.walls.at(a, 0).force * sim.walls.at(a, 0).velocity - sim.walls.at(a, 1).force * sim.walls.at(a, 1).velocity;
+    const auto& P = sim.particles;
+    for (std::size_t i : blocked_)
+      for (int a = 0; a < 3; ++a) {
+        if (P.blocked[i] & (1u << a)) w -= P.force[i][a] * P.velocity[i][a];
+        if (P.blocked[i] & (8u << a)) w -= P.torque[i][a] * P.spin[i][a];
+      }
+    st.external_work += w * sim.settings.dt;
+  }
+
+  std::optional<Failure> check(const Simulation& sim, LoopState& st) const {
+    if (auto f = check_state(sim)) return f;
+    if (sim.neighbor_rebuilds() != st.rebuilds_checked || st.steps % kTimeStepCheckEvery == 0) {
+      st.rebuilds_checked = sim.neighbor_rebuilds();
+      if (auto f = check_time_step(sim, st)) return f;
+    }
+    if (st.steps % kEnergyCheckEvery == 0)
+      if (auto f = check_energy(sim, st)) return f;
+    return std::nullopt;
+  }
+
+ private:
+  std::string step_text(const Simulation& sim) const {
+    return fmt::format("step {} (time {:.6g} s)", sim.step_count, sim.time);
+  }
+  std::string stability_advice() const {
+    return fmt::format("lower time.safety_factor (now {:g}), or raise time.damping (now {:g})", s_.safety_factor,
+                       s_.damping);
+  }
+
+  std::optional<Failure> check_state(const Simulation& sim) const {
+    for (int w = 0; w < 6; ++w) {
+      const Wall& wall = sim.walls.wall[w];
+      if (std::isfinite(wall.position) && std::isfinite(wall.velocity) && std::isfinite(wall.force)) continue;
+      Failure f;
+      f.guard = "non_finite";
+      f.what = fmt::format("{}: wall {} ({} {}) has a non-finite position, velocity or force (position {:g}, velocity "
+                           "{:g}, force {:g}): the servo or the sample became unstable",
+                           step_text(sim), w, w % 2 ? "high" : "low", "xyz"[w / 2], wall.position, wall.velocity,
+                           wall.force);
+      f.advice = stability_advice() + fmt::format(", or raise test.servo_response_steps (now {:g})",
+                                                  s_.test.servo_response_steps);
+      f.detail["wall"] = w;
+      return f;
+    }
+    const auto& P = sim.particles;
+    const std::size_t n = P.size();
+    const bool walls = sim.walls.enabled;
+    auto finite = [&](std::size_t i) {
+      return P.position[i].allFinite() && P.velocity[i].allFinite() && P.force[i].allFinite() &&
+             P.spin[i].allFinite() && P.torque[i].allFinite();
+    };
+    auto inside = [&](std::size_t i) {
+      if (!walls) return true;
+      for (int a = 0; a < 3; ++a)
+        if (P.position[i][a] < sim.walls.at(a, 0).position || P.position[i][a] > sim.walls.at(a, 1).position)
+          return false;
+      return true;
+    };
+    std::size_t first = n;
+#pragma omp parallel for schedule(static) reduction(min : first) if (n > kParallelMin)
+    for (std::size_t i = 0; i < n; ++i)
+      if (!finite(i) || !inside(i)) first = std::min(first, i);
+    if (first == n) return std::nullopt;
+    // the first sphere with a non-finite value, else the first outside the walls
+    std::size_t i = first;
+    while (i < n && finite(i)) ++i;
+    Failure f;
+    if (i < n) {
+      const char* quantity = !P.position[i].allFinite() ? "position"
+                             : !P.velocity[i].allFinite() ? "velocity"
+                             : !P.force[i].allFinite()    ? "force"
+                             : !P.spin[i].allFinite()     ? "spin"
+                                                          : "torque";
+      f.guard = "non_finite";
+      f.detail["sphere"] = i;
+      f.detail["quantity"] = quantity;
+      std::string link;
+      for (const auto* inter : {&sim.links, &sim.contacts}) {
+        for (std::size_t k = 0; k < inter->size() && link.empty(); ++k) {
+          const auto [a, b] = inter->pair[k];
+          if ((static_cast<std::size_t>(a) != i && static_cast<std::size_t>(b) != i) ||
+              (inter->force_b[k].allFinite() && inter->torque_a[k].allFinite() && inter->torque_b[k].allFinite()))
+            continue;
+          const char* kind = inter == &sim.links ? "link" : "contact";
+          link = fmt::format("; its {} {} (spheres {} and {}) has a non-finite force", kind, k, a, b);
+          f.detail[kind] = k;
+        }
+      }
+      f.what = fmt::format("{}: sphere {} has a non-finite {} (position {}, velocity {}, force {}){}: the state "
+                           "is no longer usable, usually after an instability (time step too large for the "
+                           "stiffness) or from parameters the law cannot evaluate",
+                           step_text(sim), i, quantity, vec_text(P.position[i]), vec_text(P.velocity[i]),
+                           vec_text(P.force[i]), link);
+      f.advice = stability_advice() + "; check the [link] parameters";
+      return f;
+    }
+    i = first;
+    int axis = 0, side = 0;
+    for (int a = 0; a < 3; ++a) {
+      if (P.position[i][a] < sim.walls.at(a, 0).position) axis = a, side = 0;
+      if (P.position[i][a] > sim.walls.at(a, 1).position) axis = a, side = 1;
+    }
+    f.guard = "outside_walls";
+    f.detail["sphere"] = i;
+    f.detail["wall"] = 2 * axis + side;
+    f.what = fmt::format("{}: sphere {} (centre {}, radius {:g} m) is outside the walls: {} = {:.6g} m is {} the {} "
+                         "{} wall at {:.6g} m; it passed through the wall (too soft for the load, or moved too "
+                         "far in one step)",
+                         step_text(sim), i, vec_text(P.position[i]), P.radius[i], "xyz"[axis], P.position[i][axis],
+                         side ? "above" : "below", side ? "high" : "low", "xyz"[axis],
+                         sim.walls.at(axis, side).position);
+    f.advice = fmt::format("raise walls.stiffness_factor (now {:g}), lower test.strain_rate_per_s (now {:g}) or "
+                           "time.safety_factor (now {:g})",
+                           s_.wall_stiffness_factor, s_.test.strain_rate, s_.safety_factor);
+    return f;
+  }
+
+  std::optional<Failure> check_time_step(const Simulation& sim, LoopState& st) const {
+    const double critical = sim.critical_time_step();
+    const double ratio = sim.settings.dt / critical;
+    if (!(ratio > 1)) return std::nullopt;
+    const double suggestion = 0.9 * s_.safety_factor / ratio;
+    if (ratio <= time_step_limit_) {
+      if (!st.time_step_warned)
+        fmt::print(stderr,
+                   "satdem: warning: {}: the time step is {:.3f} times the critical estimate (the contacts added "
+                   "stiffness); the run goes on, and stops above {:.3f} (time.safety_factor <= {:.2g} avoids it)\n",
+                   step_text(sim), ratio, time_step_limit_, suggestion);
+      st.time_step_warned = true;
+      return std::nullopt;
+    }
+    Failure f;
+    f.guard = "time_step";
+    f.detail["time_step_s"] = sim.settings.dt;
+    f.detail["critical_time_step_estimate_s"] = critical;
+    f.detail["ratio"] = ratio;
+    f.what = fmt::format("{}: the time step {:.4g} s is {:.3f} times the critical estimate {:.4g} s recomputed at "
+                         "neighbour rebuild {} ({} links, {} contact candidates add their stiffness); above {:.3f} "
+                         "times it the integration is not stable",
+                         step_text(sim), sim.settings.dt, ratio, critical, sim.neighbor_rebuilds(), sim.links.size(),
+                         sim.contacts.size(), time_step_limit_);
+    f.advice = fmt::format("lower time.safety_factor (now {:g}) to {:.2g} or less", s_.safety_factor, suggestion);
+    return f;
+  }
+
+  std::optional<Failure> check_energy(const Simulation& sim, const LoopState& st) const {
+    const auto& P = sim.particles;
+    const double kinetic = deterministic_sum<double>(P.size(), 0.0, [&](std::size_t i) {
+      double e = 0;
+      for (int a = 0; a < 3; ++a) {
+        if (!(P.blocked[i] & (1u << a))) e += 0.5 * P.mass[i] * P.velocity[i][a] * P.velocity[i][a];
+        if (!(P.blocked[i] & (8u << a))) e += 0.5 * P.inertia[i] * P.spin[i][a] * P.spin[i][a];
+      }
+      return e;
+    });
+    const double work = std::max(st.external_work, 0.0);
+    if (!(kinetic > kEnergyFactor * work + energy_floor_)) return std::nullopt;
+    std::size_t fastest = 0;
+    for (std::size_t i = 1; i < P.size(); ++i)
+      if (P.velocity[i].squaredNorm() > P.velocity[fastest].squaredNorm()) fastest = i;
+    Failure f;
+    f.guard = "kinetic_energy";
+    f.detail["kinetic_energy_J"] = kinetic;
+    f.detail["external_work_J"] = st.external_work;
+    f.detail["sphere"] = fastest;
+    f.what = fmt::format("{}: the kinetic energy of the free spheres ({:.4g} J) exceeds {:g} times the work the "
+                         "loading has done on the sample ({:.4g} J): the integration creates energy, it is unstable "
+                         "(fastest sphere {}, |v| = {:.4g} m/s)",
+                         step_text(sim), kinetic, kEnergyFactor, st.external_work, fastest, P.velocity[fastest].norm());
+    f.advice = stability_advice();
+    return f;
+  }
+
+  const Scenario& s_;
+  std::vector<std::size_t> blocked_;
+  double energy_floor_ = 0;
+  double time_step_limit_ = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+/// summary.json: the part written before the loop plus the end of the run.
+nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTest& test, const LoopState& st,
+                           const std::string& status, const std::string& end_reason) {
+  nlohmann::json summary = st.summary;
+  const Measures& m = st.m;
+  summary["status"] = status;
+  summary["end_reason"] = end_reason;
+  summary["steps"] = st.steps;
+  summary["simulated_time_s"] = sim.time;
+  summary["interaction_steps"] = st.interaction_steps;
+  summary["neighbor_rebuilds"] = sim.neighbor_rebuilds();
+  summary["broken_links"] = sim.total_broken_links();
+  summary["max_unbalanced_force_ratio"] = st.max_unbalanced;
+  summary["max_mean_stress_MPa"] = 1e-6 * st.max_mean;
+  summary["final_volumetric_strain"] = m.volumetric_strain;
+  summary["final_axial_strain"] = m.axial_strain;
+  const bool deviatoric = s.test.type == TestType::Triaxial || s.test.type == TestType::Oedometric ||
+                          s.test.type == TestType::UniaxialCompression;
+  if (deviatoric) {
+    summary["peak_deviatoric_stress_MPa"] = 1e-6 * st.peak_q;
+    summary["axial_strain_at_peak"] = st.strain_at_peak_q;
+  }
+  if (test.uses_layers()) {
+    const bool tension = s.test.type == TestType::UniaxialTension;
+    const double peak = test.peak_stress();
+    summary[tension ? "tensile_strength_MPa" : "compressive_strength_MPa"] = 1e-6 * peak;
+    if (!tension) summary["axial_strain_at_peak"] = st.strain_at_peak_axial;
+    std::vector<double> sig = st.h_stress, eps = st.h_strain;
+    if (tension) {
+      for (auto& v : sig) v = -v;
+      for (auto& v : eps) v = -v;
+    }
+    // Elastic constants: a linear fit over the part of the curve between 5 % and 40 % of the
+    // peak (compression positive); an elastic law has no peak, so there the fit takes 30 % to
+    // 100 % of the final stress, after the start-up transient of the layers.
+    const bool elastic = s.law == LawKind::Elastic;
+    const double lo = (elastic ? 0.3 : 0.05) * peak, hi = (elastic ? 1.0 : 0.4) * peak;
+    const double young = slope(eps, sig, lo, hi);
+    double nu = std::nan("");
+    {
+      double n = 0, sxy = 0, sxx = 0;
+      for (std::size_t i = 0; i < st.h_strain.size(); ++i) {
+        if (sig[i] < lo || sig[i] > hi) continue;
+        n += 1, sxy += st.h_strain[i] * st.h_lat[i], sxx += st.h_strain[i] * st.h_strain[i];
+      }
+      if (n >= 3 && sxx > 0) nu = -sxy / sxx;
+    }
+    summary["young_modulus_GPa"] = finite_or_null(1e-9 * young);
+    summary["poisson_ratio"] = finite_or_null(nu);
+  }
+  return summary;
+}
+
+const char* signal_name(int signal) {
+  return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "signal";
+}
+
+/// The loop from st.steps to the end of the test, then the outputs. Shared by a fresh run and
+/// a resumed one, so that both take exactly the same path.
+nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& sim, LabTest& test, LoopState& st,
+                        Clock::time_point wall_start, bool resumed) {
+  const bool files = opt.write_files;
+  const fs::path checkpoint_path = opt.out_dir / std::string(kCheckpointFileName);
+  // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved
+  const bool can_save = files && !s.source_text.empty();
+  const StopSignals signals(files);
+  const Guards guards(s, sim);
+  const bool tty = !opt.quiet && s.progress && ::isatty(STDERR_FILENO);
+  bool want_row = false;
+  Observation obs;
+  const Simulation::Observer observer = [&](const Simulation& sm) {
+    st.m = test.measure(sm);
+    if (want_row) obs = sm.observe();
+  };
+  auto last_flush = Clock::now(), last_progress = Clock::now(), last_checkpoint = Clock::now();
+  // The last good state: the checkpoint on disk when checkpoints are on, else a copy in memory.
+  std::string last_good;
+  std::int64_t last_good_step = -1;
+  bool last_good_on_disk = false;
+  std::int64_t checkpoints_written = 0;
+  auto save_checkpoint = [&] {
+    io::write_file_atomic(checkpoint_path, encode_state(s, sim, test, st));
+    ++checkpoints_written;
+    last_good_step = st.steps;
+    last_good_on_disk = true;
+    last_good.clear();
+    last_checkpoint = Clock::now();
+  };
+  if (can_save) {
+    if (!st.checkpoint_every.enabled()) {
+      last_good = encode_state(s, sim, test, st);
+      last_good_step = st.steps;
+    } else if (resumed) {
+      last_good_step = st.steps;
+      last_good_on_disk = true;
+    } else {
+      save_checkpoint();
+    }
+  }
+  const auto loop_start = Clock::now();
+  auto loop_seconds = [&] { return std::chrono::duration<double>(Clock::now() - loop_start).count(); };
+  auto write_timing = [&](std::int64_t rows_unused) {
+    (void)rows_unused;
+    nlohmann::json timing;
+    const double loop = loop_seconds();
+    timing["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
+    timing["loop_wall_time_s"] = st.earlier_loop_seconds + loop;
+    timing["interaction_steps_per_s"] =
+        st.earlier_loop_seconds + loop > 0 ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop) : 0.0;
+    timing["segments"] = st.segments;
+    timing["checkpoints_written"] = checkpoints_written;
+    if (files) io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
+    return timing;
+  };
+  auto fail = [&](const Failure& f) {
+    std::string saved;
+    if (can_save) {
+      if (!last_good_on_disk && !last_good.empty()) {
+        io::write_file_atomic(checkpoint_path, last_good);
+        last_good_on_disk = true;
+      }
+      if (last_good_on_disk)
+        saved = fmt::format("; the last good state (step {}) is saved in {}", last_good_step, checkpoint_path.string());
+    }
+    if (files) {
+      io::write_file_atomic(opt.out_dir / "history.csv", st.history);
+      nlohmann::json summary = end_summary(s, sim, test, st, "failed", "numerical failure: " + f.guard);
+      nlohmann::json failure = f.detail;
+      failure["guard"] = f.guard;
+      failure["step"] = sim.step_count;
+      failure["message"] = f.what;
+      failure["advice"] = f.advice;
+      failure["last_good_checkpoint"] = last_good_on_disk ? nlohmann::json(checkpoint_path.string()) : nlohmann::json();
+      failure["last_good_step"] = last_good_on_disk ? nlohmann::json(last_good_step) : nlohmann::json();
+      summary["failure"] = failure;
+      io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+      write_timing(0);
+    }
+    if (tty) std::fprintf(stderr, "\n");
+    throw NumericalError(fmt::format("{}. What to do: {}{}", f.what, f.advice, saved));
+  };
+  auto interrupt = [&](int signal) {
+    if (tty) std::fprintf(stderr, "\n");
+    if (can_save) save_checkpoint();
+    io::write_file_atomic(opt.out_dir / "history.csv", st.history);
+    nlohmann::json summary = end_summary(s, sim, test, st, "interrupted", fmt::format("interrupted by {}", signal_name(signal)));
+    summary["interrupted"] = {{"signal", signal_name(signal)},
+                              {"step", st.steps},
+                              {"checkpoint", can_save ? nlohmann::json(checkpoint_path.string()) : nlohmann::json()}};
+    io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+    write_timing(0);
+    throw RunInterrupted(signal, can_save ? fmt::format("interrupted at step {}; resume with: satdem resume {}",
+                                                        st.steps, opt.out_dir.string())
+                                          : fmt::format("interrupted at step {} (no checkpoint: the scenario was not "
+                                                        "read from a file)",
+                                                        st.steps));
+  };
+
+  while (st.steps < s.max_steps && !test.finished()) {
+    const std::int64_t steps_before = st.steps;
+    want_row = sim.step_count % s.history_every == 0;
+    st.interaction_steps += sim.links.size() + sim.contacts.size();
+    sim.step(&observer);
+    ++st.steps;
+    if (opt.after_step) opt.after_step(sim, st.steps);
+    guards.add_work(sim, st);
+    if (auto f = guards.check(sim, st)) fail(*f);
+    test.control(sim, st.m);
+    const Measures& m = st.m;
+    const int ax = s.test.axis;
+    if (m.deviatoric_stress > st.peak_q) st.peak_q = m.deviatoric_stress, st.strain_at_peak_q = m.deviatoric_axial_strain;
+    if (m.stress[ax] > st.peak_axial) st.peak_axial = m.stress[ax], st.strain_at_peak_axial = m.axial_strain;
+    st.max_mean = std::max(st.max_mean, m.mean_stress);
+    if (want_row) {
+      if (test.phase() != "hydrostatic" || s.test.type == TestType::Hydrostatic)
+        st.max_unbalanced = std::max(st.max_unbalanced, steps_before > 10 * s.history_every ? obs.unbalanced_force : 0.0);
+      st.history += fmt::format(
+          "{},{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{},{},{},{}\n",
+          sim.step_count - 1, sim.time - sim.settings.dt, test.phase(), m.axial_strain, m.deviatoric_axial_strain, m.strain[0], m.strain[1], m.strain[2],
+          m.volumetric_strain, 1e-6 * m.stress[0], 1e-6 * m.stress[1], 1e-6 * m.stress[2], 1e-6 * m.mean_stress,
+          1e-6 * m.deviatoric_stress, -1e-6 * obs.stress(0, 0), -1e-6 * obs.stress(1, 1), -1e-6 * obs.stress(2, 2),
+          obs.kinetic_energy, obs.unbalanced_force, obs.intact_links, obs.broken_links, obs.active_contacts,
+          obs.links_at_cap);
+      st.h_strain.push_back(m.axial_strain);
+      st.h_stress.push_back(m.stress[ax]);
+      st.h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
+    }
+    if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) write_vtk(st.vtk, sim, s.vtk_links);
+    const auto now = Clock::now();
+    if (files && now - last_flush > std::chrono::seconds(30)) {
+      io::write_file_atomic(opt.out_dir / "history.csv", st.history);
+      last_flush = now;
+    }
+    if (tty && now - last_progress > std::chrono::milliseconds(500)) {
+      double frac = double(steps_before) / double(s.max_steps);
+      if (s.test.max_axial_strain > 0) frac = std::max(frac, std::abs(m.axial_strain) / s.test.max_axial_strain);
+      if (s.test.max_mean_stress > 0 && test.phase() == "hydrostatic" && s.test.type != TestType::Triaxial)
+        frac = std::max(frac, m.mean_stress / s.test.max_mean_stress);
+      const double elapsed = std::chrono::duration<double>(now - loop_start).count();
+      const double eta = frac > 1e-6 ? elapsed * (1 - frac) / frac : 0;
+      std::fprintf(stderr, "\r[%s] step %lld  axial strain %.4f  mean %.1f MPa  q %.1f MPa  %3.0f%%  ETA %.0f s   ",
+                   test.phase().c_str(), static_cast<long long>(sim.step_count), m.axial_strain, 1e-6 * m.mean_stress,
+                   1e-6 * m.deviatoric_stress, 100 * frac, eta);
+      last_progress = now;
+    }
+    if (can_save) {
+      const CheckpointEvery& every = st.checkpoint_every;
+      if (every.enabled()) {
+        if ((every.steps > 0 && st.steps % every.steps == 0) ||
+            (every.seconds > 0 && std::chrono::duration<double>(now - last_checkpoint).count() >= every.seconds))
+          save_checkpoint();
+      } else if (st.steps % kSnapshotEvery == 0) {
+        last_good = encode_state(s, sim, test, st);
+        last_good_step = st.steps;
+      }
+    }
+    if (g_stop_signal != 0) interrupt(g_stop_signal);
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  const std::string status = test.finished() ? "completed" : "max_steps reached";
+  if (files) {
+    write_vtk(st.vtk, sim, s.vtk_links);
+    io::write_file_atomic(opt.out_dir / "history.csv", st.history);
+  }
+  nlohmann::json summary =
+      end_summary(s, sim, test, st, status, test.finished() ? test.end_reason() : "time.max_steps reached");
+  if (files) io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+  // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
+  // same input, seed and thread count.
+  summary["timing"] = write_timing(0);
+  return summary;
+}
+
 }  // namespace
+
+CheckpointEvery parse_checkpoint_every(const std::string& text) {
+  CheckpointEvery every;
+  auto bad = [&]() -> CheckpointEvery {
+    throw InputError(fmt::format("--checkpoint-every '{}': expected a number of steps (e.g. 10000), a number of "
+                                 "wall-clock seconds (e.g. 300s), or 0 for none",
+                                 text));
+  };
+  if (text.empty()) return bad();
+  const bool seconds = text.back() == 's';
+  const std::string number = seconds ? text.substr(0, text.size() - 1) : text;
+  if (number.empty() || number.find_first_not_of("0123456789.") != std::string::npos) return bad();
+  if (seconds) {
+    char* end = nullptr;
+    const double v = std::strtod(number.c_str(), &end);
+    if (end != number.c_str() + number.size() || !std::isfinite(v) || v <= 0) return bad();
+    every.seconds = v;
+  } else {
+    if (number.find('.') != std::string::npos || number.size() > 18) return bad();
+    every.steps = std::stoll(number);
+  }
+  return every;
+}
 
 sample::Sample build_sample(const Scenario& s) {
   sample::Sample smp;
@@ -161,6 +1015,8 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
 nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   const auto wall_start = Clock::now();
   const bool files = opt.write_files;
+  if (files && opt.checkpoint_every.enabled() && s.source_text.empty())
+    throw InputError("--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
   if (files) prepare_out_dir(opt.out_dir, opt.force);
   const sample::Sample smp = opt.sample ? *opt.sample : build_sample(s);
   nlohmann::json summary;
@@ -175,14 +1031,14 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
 
   Simulation sim;
   setup_simulation(sim, s, smp);
-  VtkSeries vtk;
-  vtk.dir = opt.out_dir;
+  LoopState st;
+  st.vtk.dir = opt.out_dir;
   if (s.test.type == TestType::Sample) {
     summary["status"] = "completed";
     nlohmann::json timing;
     timing["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
     if (files) {
-      write_vtk(vtk, sim, s.vtk_links);
+      write_vtk(st.vtk, sim, s.vtk_links);
       io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
       io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
     }
@@ -200,137 +1056,45 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   summary["damping"] = s.damping;
   summary["initial_links"] = sim.links.size();
   summary["interaction_radius"] = smp.interaction_radius;
-
-  std::string history =
+  st.summary = std::move(summary);
+  st.history =
       "step,time_s,phase,axial_strain,deviatoric_axial_strain,strain_x,strain_y,strain_z,volumetric_strain,stress_x_MPa,stress_y_MPa,"
       "stress_z_MPa,mean_stress_MPa,deviatoric_stress_MPa,lw_stress_xx_MPa,lw_stress_yy_MPa,lw_stress_zz_MPa,"
       "kinetic_energy_J,unbalanced_force_ratio,intact_links,broken_links,contacts,links_at_cap\n";
-  const bool tty = !opt.quiet && s.progress && ::isatty(STDERR_FILENO);
-  std::vector<double> h_strain, h_stress, h_lat;
-  Measures m;
-  double peak_q = -1e300, strain_at_peak_q = 0, peak_axial = -1e300, strain_at_peak_axial = 0;
-  double max_mean = 0, max_unbalanced = 0;
-  bool want_row = false;
-  Observation obs;
-  auto last_flush = Clock::now(), last_progress = Clock::now();
-  const Simulation::Observer observer = [&](const Simulation& sm) {
-    m = test.measure(sm);
-    if (want_row) obs = sm.observe();
-  };
-  std::string status = "completed";
-  if (files) write_vtk(vtk, sim, s.vtk_links);
-  std::int64_t steps = 0;
-  std::uint64_t interaction_steps = 0;
-  const auto loop_start = Clock::now();
-  for (; steps < s.max_steps && !test.finished(); ++steps) {
-    want_row = sim.step_count % s.history_every == 0;
-    interaction_steps += sim.links.size() + sim.contacts.size();
-    sim.step(&observer);
-    test.control(sim, m);
-    const int ax = s.test.axis;
-    if (m.deviatoric_stress > peak_q) peak_q = m.deviatoric_stress, strain_at_peak_q = m.deviatoric_axial_strain;
-    if (m.stress[ax] > peak_axial) peak_axial = m.stress[ax], strain_at_peak_axial = m.axial_strain;
-    max_mean = std::max(max_mean, m.mean_stress);
-    if (want_row) {
-      if (!std::isfinite(obs.kinetic_energy) || !std::isfinite(m.mean_stress))
-        throw NumericalError(fmt::format("non-finite state at step {} (time {:g} s): the run is unstable; "
-                                         "lower time.safety_factor (now {:g})", sim.step_count, sim.time, s.safety_factor));
-      if (test.phase() != "hydrostatic" || s.test.type == TestType::Hydrostatic)
-        max_unbalanced = std::max(max_unbalanced, steps > 10 * s.history_every ? obs.unbalanced_force : 0.0);
-      history += fmt::format(
-          "{},{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{},{},{},{}\n",
-          sim.step_count - 1, sim.time - sim.settings.dt, test.phase(), m.axial_strain, m.deviatoric_axial_strain, m.strain[0], m.strain[1], m.strain[2],
-          m.volumetric_strain, 1e-6 * m.stress[0], 1e-6 * m.stress[1], 1e-6 * m.stress[2], 1e-6 * m.mean_stress,
-          1e-6 * m.deviatoric_stress, -1e-6 * obs.stress(0, 0), -1e-6 * obs.stress(1, 1), -1e-6 * obs.stress(2, 2),
-          obs.kinetic_energy, obs.unbalanced_force, obs.intact_links, obs.broken_links, obs.active_contacts,
-          obs.links_at_cap);
-      h_strain.push_back(m.axial_strain);
-      h_stress.push_back(m.stress[ax]);
-      h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
-    }
-    if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) write_vtk(vtk, sim, s.vtk_links);
-    const auto now = Clock::now();
-    if (files && now - last_flush > std::chrono::seconds(30)) {
-      io::write_file_atomic(opt.out_dir / "history.csv", history);
-      last_flush = now;
-    }
-    if (tty && now - last_progress > std::chrono::milliseconds(500)) {
-      double frac = double(steps) / double(s.max_steps);
-      if (s.test.max_axial_strain > 0) frac = std::max(frac, std::abs(m.axial_strain) / s.test.max_axial_strain);
-      if (s.test.max_mean_stress > 0 && test.phase() == "hydrostatic" && s.test.type != TestType::Triaxial)
-        frac = std::max(frac, m.mean_stress / s.test.max_mean_stress);
-      const double elapsed = std::chrono::duration<double>(now - loop_start).count();
-      const double eta = frac > 1e-6 ? elapsed * (1 - frac) / frac : 0;
-      std::fprintf(stderr, "\r[%s] step %lld  axial strain %.4f  mean %.1f MPa  q %.1f MPa  %3.0f%%  ETA %.0f s   ",
-                   test.phase().c_str(), static_cast<long long>(sim.step_count), m.axial_strain, 1e-6 * m.mean_stress,
-                   1e-6 * m.deviatoric_stress, 100 * frac, eta);
-      last_progress = now;
-    }
-  }
-  if (tty) std::fprintf(stderr, "\n");
-  const double loop_seconds = std::chrono::duration<double>(Clock::now() - loop_start).count();
-  if (!test.finished()) status = "max_steps reached";
-  if (files) {
-    write_vtk(vtk, sim, s.vtk_links);
-    io::write_file_atomic(opt.out_dir / "history.csv", history);
-  }
+  st.checkpoint_every = opt.checkpoint_every;
+  if (files) write_vtk(st.vtk, sim, s.vtk_links);
+  return run_loop(s, opt, sim, test, st, wall_start, false);
+}
 
-  summary["status"] = status;
-  summary["end_reason"] = test.finished() ? test.end_reason() : "time.max_steps reached";
-  summary["steps"] = steps;
-  summary["simulated_time_s"] = sim.time;
-  summary["interaction_steps"] = interaction_steps;
-  summary["neighbor_rebuilds"] = sim.neighbor_rebuilds();
-  summary["broken_links"] = sim.total_broken_links();
-  summary["max_unbalanced_force_ratio"] = max_unbalanced;
-  summary["max_mean_stress_MPa"] = 1e-6 * max_mean;
-  summary["final_volumetric_strain"] = m.volumetric_strain;
-  summary["final_axial_strain"] = m.axial_strain;
-  const bool deviatoric = s.test.type == TestType::Triaxial || s.test.type == TestType::Oedometric ||
-                          s.test.type == TestType::UniaxialCompression;
-  if (deviatoric) {
-    summary["peak_deviatoric_stress_MPa"] = 1e-6 * peak_q;
-    summary["axial_strain_at_peak"] = strain_at_peak_q;
-  }
-  if (test.uses_layers()) {
-    const bool tension = s.test.type == TestType::UniaxialTension;
-    const double peak = test.peak_stress();
-    summary[tension ? "tensile_strength_MPa" : "compressive_strength_MPa"] = 1e-6 * peak;
-    if (!tension) summary["axial_strain_at_peak"] = strain_at_peak_axial;
-    std::vector<double> sig = h_stress, eps = h_strain;
-    if (tension) {
-      for (auto& v : sig) v = -v;
-      for (auto& v : eps) v = -v;
-    }
-    // Elastic constants: a linear fit over the part of the curve between 5 % and 40 % of the
-    // peak (compression positive); an elastic law has no peak, so there the fit takes 30 % to
-    // 100 % of the final stress, after the start-up transient of the layers.
-    const bool elastic = s.law == LawKind::Elastic;
-    const double lo = (elastic ? 0.3 : 0.05) * peak, hi = (elastic ? 1.0 : 0.4) * peak;
-    const double young = slope(eps, sig, lo, hi);
-    std::vector<double> lat_over(h_lat.size());
-    double nu = std::nan("");
-    {
-      double n = 0, sxy = 0, sxx = 0;
-      for (std::size_t i = 0; i < h_strain.size(); ++i) {
-        if (sig[i] < lo || sig[i] > hi) continue;
-        n += 1, sxy += h_strain[i] * h_lat[i], sxx += h_strain[i] * h_strain[i];
-      }
-      if (n >= 3 && sxx > 0) nu = -sxy / sxx;
-    }
-    summary["young_modulus_GPa"] = finite_or_null(1e-9 * young);
-    summary["poisson_ratio"] = finite_or_null(nu);
-  }
-  if (files) io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
-  // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
-  // same input, seed and thread count.
-  nlohmann::json timing;
-  timing["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
-  timing["loop_wall_time_s"] = loop_seconds;
-  timing["interaction_steps_per_s"] = loop_seconds > 0 ? double(interaction_steps) / loop_seconds : 0.0;
-  if (files) io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
-  summary["timing"] = timing;
-  return summary;
+nlohmann::json resume_run(const fs::path& dir, const RunOptions& opt) {
+  const auto wall_start = Clock::now();
+  const fs::path file = dir / std::string(kCheckpointFileName);
+  const std::string bytes = io::read_checkpoint_file(file);
+  DecodedState d = decode_state(bytes, file.string());
+  Scenario s = parse_scenario(d.source.text, d.source.origin, d.source.overrides, d.source.dir);
+  s.file = d.source.file;
+  // The scenario's text is the stored one; a parameter file it names is read again: it must
+  // give the parameters the run had.
+  if (std::memcmp(&s.params, &d.sim.settings.params, sizeof(model::LinkParams)) != 0 || s.law != d.sim.settings.law)
+    throw InputError(fmt::format("{}: the scenario '{}' now gives other link parameters than when the checkpoint "
+                                 "was written (was its material.params_file changed?); restore it to resume",
+                                 file.string(), d.source.origin));
+  if (d.sim.particles.size() != d.st.summary.value("spheres", std::size_t{0}))
+    throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}", file.string(),
+                                 d.sim.particles.size(), d.st.summary.value("spheres", std::size_t{0})));
+  LabTest test(s.test);
+  test.set_state(d.test);
+  RunOptions o = opt;
+  o.out_dir = dir;
+  o.write_files = true;
+  d.st.vtk.dir = dir;
+  d.st.segments += 1;
+  if (opt.checkpoint_every.enabled()) d.st.checkpoint_every = opt.checkpoint_every;
+  return run_loop(s, o, d.sim, test, d.st, wall_start, true);
+}
+
+std::int64_t validate_checkpoint(std::string_view bytes, const std::string& name) {
+  return decode_state(bytes, name).st.steps;
 }
 
 }  // namespace satdem

@@ -362,6 +362,10 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   check_relations(s, origin);
   if (!s.sample_file.empty() && !std::filesystem::exists(s.sample_file))
     throw InputError(fmt::format("{}: key 'sample.file': sample file '{}' does not exist", origin, s.sample_file));
+  s.source_text = text;
+  s.source_origin = origin;
+  s.source_dir = base_dir;
+  s.source_overrides = overrides;
   return s;
 }
 

@@ -52,6 +52,12 @@ struct Scenario {
   std::int64_t vtk_every = 0;   ///< 0: only the first and last state
   bool vtk_links = true;
   bool progress = true;
+
+  // Where it came from, so that a checkpoint can rebuild it (parse_scenario fills these).
+  std::string source_text;                ///< the TOML text as read
+  std::string source_origin;              ///< its name in messages (the file path)
+  std::filesystem::path source_dir;       ///< base for relative paths in it
+  std::vector<std::string> source_overrides;  ///< the --set items, in order
 };
 
 /// Reads and validates a scenario. `overrides` are "dotted.key=value" strings (values in TOML
