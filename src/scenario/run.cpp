@@ -130,6 +130,8 @@ struct LoopState {
   double external_work = 0;          ///< work of the walls and layers on the sample so far [J]
   std::uint64_t rebuilds_checked = 0;  ///< neighbour rebuilds seen by the time-step guard
   bool time_step_warned = false;
+  double max_time_step_ratio = 0;     ///< largest dt / critical estimate seen (timing.json)
+  double max_kinetic_over_work = 0;   ///< largest kinetic energy / (work + floor) seen (timing.json)
   VtkSeries vtk;
   CheckpointEvery checkpoint_every;
   double earlier_loop_seconds = 0;  ///< loop wall time of the segments before this one (timing.json)
@@ -374,6 +376,8 @@ void put_run(io::ByteWriter& w, const Scenario& s, const LoopState& st) {
   w.put(st.interaction_steps);
   w.put(st.rebuilds_checked);
   w.put_flag(st.time_step_warned);
+  w.put(st.max_time_step_ratio);
+  w.put(st.max_kinetic_over_work);
   put_series(w, st.vtk.spheres);
   put_series(w, st.vtk.links);
   w.put_vector(st.vtk.initial_links);
@@ -407,6 +411,8 @@ void get_run(io::ByteReader& r, ScenarioSource& src, LoopState& st) {
   st.interaction_steps = r.get<std::uint64_t>("interaction_steps");
   st.rebuilds_checked = r.get<std::uint64_t>("rebuilds_checked");
   st.time_step_warned = r.get_flag("time_step_warned");
+  st.max_time_step_ratio = r.get<double>("max_time_step_ratio");
+  st.max_kinetic_over_work = r.get<double>("max_kinetic_over_work");
   st.vtk.spheres = get_series(r, "vtk.spheres");
   st.vtk.links = get_series(r, "vtk.links");
   st.vtk.initial_links = r.get_vector<double>("vtk.initial_links");
@@ -646,7 +652,9 @@ class Guards {
   std::optional<Failure> check_time_step(const Simulation& sim, LoopState& st) const {
     const double critical = sim.critical_time_step();
     const double ratio = sim.settings.dt / critical;
-    if (!(ratio > 1)) return std::nullopt;
+    st.max_time_step_ratio = std::max(st.max_time_step_ratio, ratio);
+    // a scenario may ask for up to 1.5 times the estimate: warn only when the ratio grew past it
+    if (!(ratio > std::max(1.0, s_.safety_factor) * (1 + 1e-9))) return std::nullopt;
     const double suggestion = 0.9 * s_.safety_factor / ratio;
     if (ratio <= time_step_limit_) {
       if (!st.time_step_warned)
@@ -671,7 +679,7 @@ class Guards {
     return f;
   }
 
-  std::optional<Failure> check_energy(const Simulation& sim, const LoopState& st) const {
+  std::optional<Failure> check_energy(const Simulation& sim, LoopState& st) const {
     const auto& P = sim.particles;
     const double kinetic = deterministic_sum<double>(P.size(), 0.0, [&](std::size_t i) {
       double e = 0;
@@ -682,6 +690,7 @@ class Guards {
       return e;
     });
     const double work = std::max(st.external_work, 0.0);
+    st.max_kinetic_over_work = std::max(st.max_kinetic_over_work, kinetic / (work + energy_floor_));
     if (!(kinetic > kEnergyFactor * work + energy_floor_)) return std::nullopt;
     std::size_t fastest = 0;
     for (std::size_t i = 1; i < P.size(); ++i)
@@ -808,8 +817,7 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
   }
   const auto loop_start = Clock::now();
   auto loop_seconds = [&] { return std::chrono::duration<double>(Clock::now() - loop_start).count(); };
-  auto write_timing = [&](std::int64_t rows_unused) {
-    (void)rows_unused;
+  auto write_timing = [&] {
     nlohmann::json timing;
     const double loop = loop_seconds();
     timing["wall_time_s"] = std::chrono::duration<double>(Clock::now() - wall_start).count();
@@ -818,6 +826,8 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
         st.earlier_loop_seconds + loop > 0 ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop) : 0.0;
     timing["segments"] = st.segments;
     timing["checkpoints_written"] = checkpoints_written;
+    timing["guards"] = {{"max_time_step_over_critical_estimate", st.max_time_step_ratio},
+                        {"max_kinetic_energy_over_external_work", st.max_kinetic_over_work}};
     if (files) io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
     return timing;
   };
@@ -843,7 +853,7 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
       failure["last_good_step"] = last_good_on_disk ? nlohmann::json(last_good_step) : nlohmann::json();
       summary["failure"] = failure;
       io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
-      write_timing(0);
+      write_timing();
     }
     if (tty) std::fprintf(stderr, "\n");
     throw NumericalError(fmt::format("{}. What to do: {}{}", f.what, f.advice, saved));
@@ -857,7 +867,7 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
                               {"step", st.steps},
                               {"checkpoint", can_save ? nlohmann::json(checkpoint_path.string()) : nlohmann::json()}};
     io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
-    write_timing(0);
+    write_timing();
     throw RunInterrupted(signal, can_save ? fmt::format("interrupted at step {}; resume with: satdem resume {}",
                                                         st.steps, opt.out_dir.string())
                                           : fmt::format("interrupted at step {} (no checkpoint: the scenario was not "
@@ -936,7 +946,7 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
   if (files) io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
   // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
   // same input, seed and thread count.
-  summary["timing"] = write_timing(0);
+  summary["timing"] = write_timing();
   return summary;
 }
 

@@ -234,7 +234,10 @@ void apply_table(Scenario& s, const toml::table& table, const std::string& prefi
                  std::vector<std::string>* seen) {
   for (const auto& [k, node] : table) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-    if (const toml::table* sub = node.as_table()) {
+    const toml::table* sub = node.as_table();
+    for (const auto& d : declarations())
+      if (sub && d.key == key) (void)read_value(d, node, where(origin, node));  // a table for a value: type error
+    if (sub) {
       bool is_section = false;
       for (const auto& d : declarations())
         if (d.key.rfind(key + ".", 0) == 0) is_section = true;
@@ -263,6 +266,10 @@ toml::table parse_toml(const std::string& text, const std::string& origin) {
 }
 
 std::string read_text(const std::filesystem::path& file, const std::string& what) {
+  // a directory or a device (/dev/zero) would read as empty or never end
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw InputError(fmt::format("{} '{}' is not a regular file", what, file.string()));
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(fmt::format("cannot open {} '{}'", what, file.string()));
   std::stringstream ss;
@@ -317,6 +324,34 @@ void check_relations(const Scenario& s, const std::string& origin) {
   if (s.interaction_radius != 0 && s.interaction_radius < 1)
     fail("sample.interaction_radius", fmt::format("I_r = {:g} must be >= 1 (eq. 2), or 0 to find it automatically",
                                                   s.interaction_radius));
+  // I_r = 2 already links a sphere to about 40 others at a compacity of 0.6 (the most
+  // sample.links_per_sphere allows); beyond, the links would reach past the second neighbours.
+  if (s.interaction_radius > 2)
+    fail("sample.interaction_radius", fmt::format("I_r = {:g} would link each sphere to about {:.0f} others; it must "
+                                                  "be at most 2 (or 0 to find it from sample.links_per_sphere)",
+                                                  s.interaction_radius,
+                                                  s.compacity * std::pow(2 * s.interaction_radius, 3)));
+  if (s.sample_file.empty() && s.r_min > 0 && s.r_max >= s.r_min) {
+    // mean sphere volume for radii uniform in [r_min, r_max]: (4/3) pi E[r^3]
+    const double r4 = s.r_max > s.r_min ? (std::pow(s.r_max, 4) - std::pow(s.r_min, 4)) / (4 * (s.r_max - s.r_min))
+                                        : std::pow(s.r_min, 3);
+    const double spheres = s.compacity * s.size[0] * s.size[1] * s.size[2] / (4.0 / 3.0 * 3.14159265358979 * r4);
+    constexpr double kMaxSpheres = 2e7;
+    if (spheres > kMaxSpheres)
+      fail("sample.size_m", fmt::format("a box of {:g} x {:g} x {:g} m with radii {:g} to {:g} m would hold about "
+                                        "{:.3g} spheres, more than the {:g} satdem accepts; use a smaller box or "
+                                        "larger spheres",
+                                        s.size[0], s.size[1], s.size[2], s.r_min, s.r_max, spheres, kMaxSpheres));
+  }
+  if (s.test.type == TestType::UniaxialTension || s.test.type == TestType::UniaxialCompression) {
+    const double length = s.size[s.test.axis];
+    if (s.sample_file.empty() && 2 * s.test.layer_thickness >= length)
+      fail("test.layer_thickness_m", fmt::format("the two boundary layers ({:g} m each) would take the whole sample "
+                                                 "({:g} m along the loading axis), leaving no free spheres",
+                                                 s.test.layer_thickness, length));
+  }
+  if (s.skin_thickness > 0 && s.skin_saturation < 0)
+    fail("material.skin_thickness_m", "a skin thickness has no effect without material.skin_saturation (>= 0)");
   if (s.test.type == TestType::Triaxial && s.test.confining_pressure <= 0)
     fail("test.confining_pressure_MPa", "a triaxial test needs a confining pressure > 0");
   if (s.test.type == TestType::Hydrostatic && s.test.max_mean_stress <= 0)
@@ -340,6 +375,9 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
       if (!std::filesystem::exists(path))
         throw InputError(fmt::format("{}: key 'material.params_file': cannot open parameter file '{}'", origin,
                                      path.string()));
+      if (std::error_code ec; !std::filesystem::is_regular_file(path, ec))
+        throw InputError(fmt::format("{}: key 'material.params_file': '{}' is not a regular file", origin,
+                                     path.string()));
       const std::string ptext = read_text(path, "parameter file (material.params_file)");
       const toml::table ptable = parse_toml(ptext, path.string());
       for (const auto& [k, node] : ptable) {
@@ -362,6 +400,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   check_relations(s, origin);
   if (!s.sample_file.empty() && !std::filesystem::exists(s.sample_file))
     throw InputError(fmt::format("{}: key 'sample.file': sample file '{}' does not exist", origin, s.sample_file));
+  if (std::error_code ec; !s.sample_file.empty() && !std::filesystem::is_regular_file(s.sample_file, ec))
+    throw InputError(fmt::format("{}: key 'sample.file': '{}' is not a regular file", origin, s.sample_file));
   s.source_text = text;
   s.source_origin = origin;
   s.source_dir = base_dir;
