@@ -26,6 +26,8 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
     bool elastic_only = false;
     bool confined = false;
     bool confined_only = false;
+    bool hydrostatic_only = false;
+    std::string hydrostatic = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "hydrostatic.toml").string();
     std::string triaxial = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "triaxial.toml").string();
   };
   auto a = std::make_shared<Args>();
@@ -42,6 +44,10 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
                 "then fit lambda_0 and lambda_100 to the 600 MPa triaxial peaks (dry, saturated)");
   cmd->add_flag("--confined-only", a->confined_only,
                 "fit only lambda_0 and lambda_100, starting from the parameters of --triaxial's scenario");
+  cmd->add_flag("--hydrostatic-only", a->hydrostatic_only,
+                "fit only eps_pl to the 600 MPa hydrostatic dry/saturated difference, starting from the parameters "
+                "of --hydrostatic's scenario");
+  cmd->add_option("--hydrostatic", a->hydrostatic, "hydrostatic scenario for that stage")->capture_default_str();
   cmd->add_option("--triaxial", a->triaxial, "triaxial scenario for the confined stage")->capture_default_str();
   cmd->callback([a, &ctx] {
     if (!fs::exists(a->targets)) throw InputError(fmt::format("--targets: file '{}' does not exist", a->targets));
@@ -58,12 +64,12 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       std::fflush(stdout);
     };
     CalibrationResult r;
-    if (a->confined_only) {
-      const Scenario tx = load_scenario(a->triaxial, a->set);
+    if (a->confined_only || a->hydrostatic_only) {
+      const Scenario tx = load_scenario(a->confined_only ? a->triaxial : a->hydrostatic, a->set);
       r.params = tx.params;
       // keep the record of the earlier stages from the parameter file being refined
       if (!tx.params_file.empty()) {
-        const fs::path pf = fs::path(a->triaxial).parent_path() / tx.params_file;
+        const fs::path pf = fs::path(a->confined_only ? a->triaxial : a->hydrostatic).parent_path() / tx.params_file;
         try {
           const toml::table old = toml::parse_file(pf.string());
           auto prev = [&](const char* key, double scale) {
@@ -78,7 +84,8 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
         }
       }
       opt.strength = false;
-      calibrate_confined(tx, smp, targets, opt, r);
+      if (a->confined_only) calibrate_confined(tx, smp, targets, opt, r);
+      else calibrate_hydrostatic(tx, smp, targets, opt, r);
     } else {
       r = calibrate(base, smp, targets, opt);
       if (a->confined) {

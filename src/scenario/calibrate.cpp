@@ -4,6 +4,10 @@
 
 #include <cmath>
 #include <map>
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
 #include <mutex>
 #include <thread>
 #ifdef _OPENMP
@@ -35,6 +39,8 @@ CalibrationTargets read_calibration_targets(const std::filesystem::path& file) {
   get("poisson_ratio", c.poisson_ratio, 1);
   get("tensile_strength_MPa", c.tensile_strength, 1e6);
   get("compressive_strength_MPa", c.compressive_strength, 1e6);
+  if (auto v = t["hydrostatic_600MPa"]["relative_volumetric_strain_difference"]["value"].value<double>())
+    c.hydro_600_relative_difference = *v;
   if (auto v = t["triaxial_600MPa"]["peak_deviatoric_stress_dry_MPa"]["value"].value<double>()) c.peak_q_600_dry = *v * 1e6;
   if (auto v = t["triaxial_600MPa"]["peak_deviatoric_stress_saturated_MPa"]["value"].value<double>())
     c.peak_q_600_saturated = *v * 1e6;
@@ -305,6 +311,91 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, con
   r.evaluations += n0 + n100;
 }
 
+double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv, double stress_mpa) {
+  std::ifstream in(history_csv);
+  std::string line;
+  if (!std::getline(in, line)) return std::nan("");
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) header.push_back(c);
+  }
+  const auto col = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t cp = col("mean_stress_MPa"), ce = col("volumetric_strain");
+  if (cp >= header.size() || ce >= header.size()) return std::nan("");
+  double p_prev = 0, e_prev = 0;
+  bool first = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    if (cells.size() < header.size()) continue;
+    const double p = std::stod(cells[cp]), e = std::stod(cells[ce]);
+    if (!first && p_prev < stress_mpa && p >= stress_mpa) return e_prev + (e - e_prev) * (stress_mpa - p_prev) / (p - p_prev);
+    p_prev = p, e_prev = e, first = false;
+  }
+  return std::nan("");
+}
+
+void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, const CalibrationTargets& t,
+                           const CalibrationOptions& opt, CalibrationResult& r) {
+  const auto tmp = std::filesystem::temp_directory_path() / fmt::format("satdem_calibrate_{}", ::getpid());
+  int k = 0;
+  auto ev600 = [&](const model::LinkParams& p, double saturation) {
+    Scenario s = hydro;
+    s.params = p;
+    s.saturation = saturation;
+    s.skin_saturation = -1;
+    s.test.type = TestType::Hydrostatic;
+    s.test.max_mean_stress = std::max(s.test.max_mean_stress, 610e6);
+    s.history_every = 20;
+    s.vtk_every = 0;
+    s.vtk_links = false;
+    s.progress = false;
+    RunOptions ro;
+    ro.out_dir = tmp / std::to_string(k++);
+    ro.force = true;
+    ro.quiet = true;
+    ro.sample = &smp;
+    run_scenario(s, ro);
+    const double ev = volumetric_strain_at_mean_stress(ro.out_dir / "history.csv", 600);
+    std::filesystem::remove_all(ro.out_dir);
+    ++r.evaluations;
+    return ev;
+  };
+  const double ev_sat = ev600(r.params, 1.0);  // independent of eps_pl (eq. 25 at S_r = 1)
+  auto difference = [&](double eps_pl) {
+    model::LinkParams p = r.params;
+    p.eps_pl = eps_pl;
+    const double ev_dry = ev600(p, 0.0);
+    const double d = (ev_dry - ev_sat) / ev_dry;
+    if (opt.progress)
+      opt.progress(fmt::format("hydrostatic 600 MPa: eps_pl = {:.4g} -> ev dry {:.4f}, saturated {:.4f}, "
+                               "relative difference {:.3f}", eps_pl, ev_dry, ev_sat, d));
+    r.log.push_back(fmt::format("hydrostatic: eps_pl = {:.4g} -> relative difference {:.3f}", eps_pl, d));
+    return d;
+  };
+  std::map<double, double> seen;
+  auto f = [&](double x) {
+    if (const auto it = seen.find(x); it != seen.end()) return it->second;
+    return seen[x] = difference(x);
+  };
+  // keep eps_pl > eps_el (MODEL.md 5): the second guess shrinks the compaction range by half
+  const double x0 = r.params.eps_pl, x1 = r.params.eps_el + 0.5 * (r.params.eps_pl - r.params.eps_el);
+  double eps_pl = solve_monotone(f, x0, x1, t.hydro_600_relative_difference, 0.01, 7);
+  eps_pl = std::max(eps_pl, 1.05 * r.params.eps_el);
+  r.params.eps_pl = eps_pl;
+  const double d = f(eps_pl);
+  r.achieved.hydro_600_relative_difference = d;
+  r.achieved.hydro_600_ev_saturated = ev_sat;
+  r.achieved.hydro_600_ev_dry = ev_sat / (1 - d);
+  std::filesystem::remove_all(tmp);
+}
+
 std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp) {
   std::string out =
       "# Link parameters of the R30A7 concrete, calibrated by `satdem calibrate` on the default sample\n"
@@ -321,6 +412,13 @@ std::string calibration_toml(const CalibrationResult& r, const CalibrationTarget
                      1e-6 * t.tensile_strength, 1e-6 * r.achieved.tensile_strength);
   out += fmt::format("target_compressive_strength_MPa = {:.6g}\nachieved_compressive_strength_MPa = {:.6g}\n",
                      1e-6 * t.compressive_strength, 1e-6 * r.achieved.compressive_strength);
+  if (r.achieved.hydro_600_relative_difference > 0) {
+    out += fmt::format("target_hydrostatic_600MPa_relative_difference = {:.6g}\n"
+                       "achieved_hydrostatic_600MPa_relative_difference = {:.6g}\n",
+                       t.hydro_600_relative_difference, r.achieved.hydro_600_relative_difference);
+    out += fmt::format("hydrostatic_600MPa_ev_dry = {:.6g}\nhydrostatic_600MPa_ev_saturated = {:.6g}\n",
+                       r.achieved.hydro_600_ev_dry, r.achieved.hydro_600_ev_saturated);
+  }
   if (r.achieved.peak_q_600_dry > 0) {
     out += fmt::format("target_peak_q_600MPa_dry_MPa = {:.6g}\nachieved_peak_q_600MPa_dry_MPa = {:.6g}\n",
                        1e-6 * t.peak_q_600_dry, 1e-6 * r.achieved.peak_q_600_dry);

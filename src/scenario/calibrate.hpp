@@ -22,6 +22,7 @@ struct CalibrationTargets {
   double compressive_strength = 34e6;///< [Pa]
   double peak_q_600_dry = 800e6;       ///< [triaxial_600MPa] peak deviatoric stress, dry [Pa]
   double peak_q_600_saturated = 250e6; ///< same, saturated [Pa]
+  double hydro_600_relative_difference = 0.25;  ///< [hydrostatic_600MPa] (ev_dry - ev_sat) / ev_dry
 };
 
 /// Reads the [uniaxial] and [triaxial_600MPa] tables of a targets file (shared/validation/targets.toml layout).
@@ -30,6 +31,7 @@ CalibrationTargets read_calibration_targets(const std::filesystem::path& file);
 struct MacroResponse {
   double young_modulus = 0, poisson_ratio = 0, tensile_strength = 0, compressive_strength = 0;
   double peak_q_600_dry = 0, peak_q_600_saturated = 0;
+  double hydro_600_relative_difference = 0, hydro_600_ev_dry = 0, hydro_600_ev_saturated = 0;
 };
 
 struct CalibrationResult {
@@ -57,6 +59,17 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
 /// `triaxial` gives the test (rate, servo); its parameters are the starting point.
 void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, const CalibrationTargets& targets,
                         const CalibrationOptions& opt, CalibrationResult& result);
+
+/// The hydrostatic stage (MODEL.md 11, paper Table 2): eps_pl, the dry consolidation strain, from
+/// the relative difference of the volumetric strains of the dry and saturated samples at 600 MPa
+/// (the saturated one consolidates at eps_el whatever eps_pl, eq. 25, so the difference moves
+/// with eps_pl only). `hydrostatic` gives the test (rate); its parameters are the starting point.
+void calibrate_hydrostatic(const Scenario& hydrostatic, const sample::Sample& smp, const CalibrationTargets& targets,
+                           const CalibrationOptions& opt, CalibrationResult& result);
+
+/// Volumetric strain where the mean stress of a history.csv first reaches `stress_mpa`
+/// (linear interpolation); NaN if it never does.
+double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv, double stress_mpa);
 
 /// A parameter file ([link] and a [calibration] record) that scenarios read via material.params_file.
 std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp);
