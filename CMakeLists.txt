@@ -88,6 +88,7 @@ satdem_tests(satdem_model_tests model satdem_model)
 satdem_tests(satdem_sample_tests sample satdem_sample)
 satdem_tests(satdem_engine_tests engine satdem_engine)
 satdem_tests(satdem_scenario_tests scenario satdem_engine)
+satdem_tests(satdem_checkpoint_tests checkpoint satdem_engine)
 
 if(SATDEM_BENCH AND NOT SATDEM_SANITIZE)
   file(GLOB SATDEM_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)

@@ -324,11 +324,11 @@ void check_relations(const Scenario& s, const std::string& origin) {
   if (s.interaction_radius != 0 && s.interaction_radius < 1)
     fail("sample.interaction_radius", fmt::format("I_r = {:g} must be >= 1 (eq. 2), or 0 to find it automatically",
                                                   s.interaction_radius));
-  // I_r = 2 already links a sphere to about 40 others at a compacity of 0.6 (the most
-  // sample.links_per_sphere allows); beyond, the links would reach past the second neighbours.
-  if (s.interaction_radius > 2)
+  // About c (2 I_r)^3 links per sphere: I_r = 3 already gives more than a hundred at a compacity
+  // of 0.6, well past the 40 sample.links_per_sphere allows; more only exhausts the memory.
+  if (s.interaction_radius > 3)
     fail("sample.interaction_radius", fmt::format("I_r = {:g} would link each sphere to about {:.0f} others; it must "
-                                                  "be at most 2 (or 0 to find it from sample.links_per_sphere)",
+                                                  "be at most 3 (or 0 to find it from sample.links_per_sphere)",
                                                   s.interaction_radius,
                                                   s.compacity * std::pow(2 * s.interaction_radius, 3)));
   if (s.sample_file.empty() && s.r_min > 0 && s.r_max >= s.r_min) {
