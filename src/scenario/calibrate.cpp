@@ -150,6 +150,15 @@ Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& 
   return s;
 }
 
+/// Runs that return only their summary, on the calibration's sample, without writing files.
+RunOptions summary_only(const sample::Sample& smp) {
+  RunOptions ro;
+  ro.write_files = false;
+  ro.quiet = true;
+  ro.sample = &smp;
+  return ro;
+}
+
 double number(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
 }
@@ -164,10 +173,7 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
     r.log.push_back(line);
     if (opt.progress) opt.progress(line);
   };
-  RunOptions ro;
-  ro.write_files = false;
-  ro.quiet = true;
-  ro.sample = &smp;
+  const RunOptions ro = summary_only(smp);
   auto run = [&](const Scenario& s) { return run_scenario(s, ro); };
 
   // 1. Elastic: nu depends on G/E only; E_macro is proportional to E_link at fixed G/E.
@@ -253,10 +259,7 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, con
     r.log.push_back(line);
     if (opt.progress) opt.progress(line);
   };
-  RunOptions ro;
-  ro.write_files = false;
-  ro.quiet = true;
-  ro.sample = &smp;
+  const RunOptions ro = summary_only(smp);
   const model::LinkParams start = r.params;
   // peak deviatoric stress at 600 MPa for a given lambda at S_r = 0 (lambda_0) or 1 (lambda_100);
   // lambda(S_r) = lambda_0 (1 - S_r) + lambda_100 S_r (eq. 28), so each fit sees one parameter

@@ -16,6 +16,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "scenario/calibrate.hpp"
 
 extern char** environ;
 
@@ -56,40 +57,6 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
 
 namespace {
 
-struct Table {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  int column(const std::string& name) const {
-    for (std::size_t i = 0; i < header.size(); ++i)
-      if (header[i] == name) return static_cast<int>(i);
-    return -1;
-  }
-  std::vector<double> numbers(const std::string& name) const {
-    std::vector<double> out;
-    const int c = column(name);
-    if (c < 0) return out;
-    for (const auto& r : rows) out.push_back(std::stod(r[static_cast<std::size_t>(c)]));
-    return out;
-  }
-};
-
-Table read_csv(const fs::path& file) {
-  Table t;
-  std::ifstream in(file);
-  std::string line;
-  auto split = [](const std::string& l) {
-    std::vector<std::string> v;
-    std::stringstream ss(l);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(cell);
-    return v;
-  };
-  if (std::getline(in, line)) t.header = split(line);
-  while (std::getline(in, line))
-    if (!line.empty()) t.rows.push_back(split(line));
-  return t;
-}
-
 nlohmann::json read_json(const fs::path& file) {
   std::ifstream in(file);
   if (!in) return nlohmann::json();
@@ -98,16 +65,6 @@ nlohmann::json read_json(const fs::path& file) {
   } catch (const nlohmann::json::exception&) {
     return nlohmann::json();
   }
-}
-
-/// Volumetric strain where the mean stress first reaches `stress` (linear interpolation).
-double strain_at_mean_stress(const Table& h, double stress_mpa) {
-  const auto p = h.numbers("mean_stress_MPa");
-  const auto e = h.numbers("volumetric_strain");
-  for (std::size_t i = 1; i < p.size(); ++i)
-    if (p[i - 1] < stress_mpa && p[i] >= stress_mpa)
-      return e[i - 1] + (e[i] - e[i - 1]) * (stress_mpa - p[i - 1]) / (p[i] - p[i - 1]);
-  return std::nan("");
 }
 
 struct Job {
@@ -308,7 +265,6 @@ int reproduce(const CampaignOptions& opt) {
 
   // 3. Results.
   auto summary_of = [&](const std::string& name) { return read_json(dir / "runs" / name / "summary.json"); };
-  auto history_of = [&](const std::string& name) { return read_csv(dir / "runs" / name / "history.csv"); };
   auto num = [](const nlohmann::json& j, const char* key) {
     return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
   };
@@ -332,11 +288,12 @@ int reproduce(const CampaignOptions& opt) {
     put("uniaxial.strength_change_dry_to_saturated", std::abs(dc) > std::abs(dt) ? dc : dt,
         fmt::format("uniaxial_*_sr0 and _sr100 (f_c {:+.3f}, f_t {:+.3f}; the larger change)", dc, dt));
   }
-  const Table h0 = history_of("hydrostatic_sr0"), h1 = history_of("hydrostatic_sr100");
-  const double ev0 = strain_at_mean_stress(h0, 600), ev1 = strain_at_mean_stress(h1, 600);
+  const fs::path h0 = dir / "runs" / "hydrostatic_sr0" / "history.csv";
+  const fs::path h1 = dir / "runs" / "hydrostatic_sr100" / "history.csv";
+  const double ev0 = volumetric_strain_at_mean_stress(h0, 600), ev1 = volumetric_strain_at_mean_stress(h1, 600);
   put("hydrostatic_600MPa.relative_volumetric_strain_difference", (ev0 - ev1) / ev0,
       fmt::format("hydrostatic_sr0 and _sr100 at 600 MPa (ev = {} and {})", fmt_value(ev0), fmt_value(ev1)));
-  put("experiment.dry_volumetric_strain_at_650MPa_max", strain_at_mean_stress(h0, 649.999), "hydrostatic_sr0 at 650 MPa");
+  put("experiment.dry_volumetric_strain_at_650MPa_max", volumetric_strain_at_mean_stress(h0, 649.999), "hydrostatic_sr0 at 650 MPa");
   put("experiment.fc28_reference_concrete_MPa", num(uc0, "compressive_strength_MPa"), "uniaxial_compression_sr0");
   double tx_peak = std::nan(""), tx_half = std::nan(""), max_unbalanced = 0;
   if (!opt.quick) {

@@ -60,20 +60,8 @@ inline Simulation small_sample(double edge = 0.03, double compacity = 0.55, std:
   spec.compacity = compacity;
   spec.seed = seed;
   const sample::Sample smp = sample::generate_sample(spec);
-  Simulation sim;
-  sim.particles.resize(smp.centers.size());
-  for (std::size_t i = 0; i < smp.centers.size(); ++i) {
-    sim.particles.position[i] = smp.centers[i];
-    sim.particles.radius[i] = smp.radii[i];
-  }
-  sim.particles.initial_position = sim.particles.position;
-  sim.set_density(2300);
-  sim.settings.law = LawKind::Elastic;
-  sim.settings.params = model::r30a7();
+  Simulation sim = simulation_of(smp);
   sim.settings.skin = 0.2 * spec.r_min;
-  sim.create_links(smp.interaction_radius);
-  sim.reference_volume = edge * edge * edge;
-  sim.settings.dt = 0.5 * sim.critical_time_step();
   return sim;
 }
 
