@@ -27,4 +27,13 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   # drive is exercised under the sanitizers by the engine tests on small samples.
   (cd build-asan && ctest --output-on-failure -j2 -E '^(LabTests|LoveWeber)\.')
 fi
+# libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 60 by default in CI (CI=true),
+# 0 (skipped) by default elsewhere.
+FUZZ_SECONDS=${SATDEM_FUZZ_SECONDS:-$([ "${CI:-}" = "true" ] && echo 60 || echo 0)}
+if [ "$FUZZ_SECONDS" -gt 0 ]; then
+  echo "== fuzzing: $FUZZ_SECONDS s per target (fuzz/run.sh)"
+  fuzz/run.sh "$FUZZ_SECONDS"
+else
+  echo "== fuzzing skipped (SATDEM_FUZZ_SECONDS=60 scripts/test.sh runs it)"
+fi
 echo "== all tests passed"

@@ -33,11 +33,15 @@ void prepare_out_dir(const fs::path& dir, bool force) {
   if (dir.empty()) throw InputError("--out: an output directory is required");
   if (fs::exists(dir) && !fs::is_directory(dir))
     throw InputError(fmt::format("--out '{}' exists and is not a directory", dir.string()));
-  if (!force && (fs::exists(dir / "summary.json") || fs::exists(dir / "history.csv")))
-    throw InputError(fmt::format("--out '{}' already holds a run (summary.json or history.csv); "
-                                 "choose another directory or pass --force to overwrite it",
-                                 dir.string()));
+  if (!force && (fs::exists(dir / "summary.json") || fs::exists(dir / "history.csv") ||
+                 fs::exists(dir / std::string(kCheckpointFileName))))
+    throw InputError(fmt::format("--out '{}' already holds a run (summary.json, history.csv or {}); "
+                                 "choose another directory, continue it with 'satdem resume {}', or pass --force "
+                                 "to overwrite it",
+                                 dir.string(), kCheckpointFileName, dir.string()));
   fs::create_directories(dir);
+  // the checkpoint of an earlier run there would resume that run, not this one
+  fs::remove(dir / std::string(kCheckpointFileName));
 }
 
 struct VtkSeries {
