@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <fstream>
+#include <stdexcept>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -54,22 +55,48 @@ void ByteReader::expect_end() const {
     fail(fmt::format("damaged: {} unexpected bytes after the last field", data_.size() - pos_));
 }
 
+CheckpointWriter::CheckpointWriter(std::string buffer) : out_(std::move(buffer)) {
+  out_.put_raw(std::string_view("\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0",
+                                kCheckpointHeaderSize));
+}
+
+void CheckpointWriter::begin_section(std::string_view name) {
+  if (open_) throw std::logic_error("CheckpointWriter: a section is already open");
+  out_.put<std::uint32_t>(static_cast<std::uint32_t>(name.size()));
+  out_.put_raw(name);
+  section_start_ = out_.size();
+  out_.put<std::uint64_t>(0);  // the size, patched by end_section
+  open_ = true;
+}
+
+void CheckpointWriter::end_section() {
+  if (!open_) throw std::logic_error("CheckpointWriter: no section is open");
+  out_.patch<std::uint64_t>(section_start_, out_.size() - section_start_ - 8);
+  ++sections_;
+  open_ = false;
+}
+
+std::string CheckpointWriter::finish() {
+  if (open_) throw std::logic_error("CheckpointWriter: a section is still open");
+  const std::uint64_t payload = out_.size() - kCheckpointHeaderSize;
+  const std::uint64_t sum = fnv1a64(std::string_view(out_.bytes()).substr(kCheckpointHeaderSize));
+  std::string file = out_.take();
+  std::memcpy(file.data(), kCheckpointMagic.data(), kCheckpointMagic.size());
+  std::memcpy(file.data() + 8, &kCheckpointVersion, 4);
+  std::memcpy(file.data() + 12, &sections_, 4);
+  std::memcpy(file.data() + 16, &payload, 8);
+  std::memcpy(file.data() + 24, &sum, 8);
+  return file;
+}
+
 std::string encode_checkpoint(const std::vector<CheckpointSection>& sections) {
-  ByteWriter payload;
+  CheckpointWriter w;
   for (const auto& s : sections) {
-    payload.put<std::uint32_t>(static_cast<std::uint32_t>(s.name.size()));
-    payload.put_raw(s.name);
-    payload.put<std::uint64_t>(s.bytes.size());
-    payload.put_raw(s.bytes);
+    w.begin_section(s.name);
+    w.data().put_raw(s.bytes);
+    w.end_section();
   }
-  const std::string& body = payload.bytes();
-  ByteWriter header;
-  header.put_raw(kCheckpointMagic);
-  header.put<std::uint32_t>(kCheckpointVersion);
-  header.put<std::uint32_t>(static_cast<std::uint32_t>(sections.size()));
-  header.put<std::uint64_t>(body.size());
-  header.put<std::uint64_t>(fnv1a64(body));
-  return header.bytes() + body;
+  return w.finish();
 }
 
 std::vector<std::pair<std::string, std::string_view>> decode_checkpoint(std::string_view file, std::string_view name) {

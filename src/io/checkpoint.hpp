@@ -50,6 +50,10 @@ static_assert(sizeof(Vec3) == 3 * sizeof(double));
 /// Appends plain values to a byte string.
 class ByteWriter {
  public:
+  ByteWriter() = default;
+  /// Writes into `buffer`, emptied first: its capacity is kept, so a writer filled again and
+  /// again with a state of the same size does not allocate.
+  explicit ByteWriter(std::string buffer) : bytes_(std::move(buffer)) { bytes_.clear(); }
   template <class T>
   void put(const T& v) {
     static_assert(kStoredAsBytes<T>);
@@ -69,6 +73,13 @@ class ByteWriter {
   void put_flag(bool b) { put<std::uint8_t>(b ? 1 : 0); }
   /// Bytes as they are, without a count.
   void put_raw(std::string_view s) { bytes_.append(s); }
+  /// Overwrites bytes already written at `offset` (sizes known only later).
+  template <class T>
+  void patch(std::size_t offset, const T& v) {
+    static_assert(kStoredAsBytes<T>);
+    std::memcpy(bytes_.data() + offset, &v, sizeof(T));
+  }
+  std::size_t size() const { return bytes_.size(); }
   const std::string& bytes() const { return bytes_; }
   std::string take() { return std::move(bytes_); }
 
@@ -125,6 +136,25 @@ class ByteReader {
 struct CheckpointSection {
   std::string name;
   std::string bytes;
+};
+
+/// Builds a checkpoint file in one buffer: the header is patched in at the end, each section's
+/// size when the section ends, so the state is serialised once, without copies.
+class CheckpointWriter {
+ public:
+  explicit CheckpointWriter(std::string buffer = {});
+  /// Starts a section; write its fields through data(), then call end_section().
+  void begin_section(std::string_view name);
+  void end_section();
+  ByteWriter& data() { return out_; }
+  /// The whole file: header (magic, version, count, payload size, checksum) and payload.
+  std::string finish();
+
+ private:
+  ByteWriter out_;
+  std::size_t section_start_ = 0;
+  std::uint32_t sections_ = 0;
+  bool open_ = false;
 };
 
 /// The whole file for these sections: header, payload, checksum.

@@ -132,6 +132,7 @@ struct LoopState {
   std::int64_t steps = 0;
   std::uint64_t interaction_steps = 0;
   double external_work = 0;          ///< work of the walls and layers on the sample so far [J]
+  double energy_floor = 0;           ///< kinetic energy always tolerated by the guard [J]
   std::uint64_t rebuilds_checked = 0;  ///< neighbour rebuilds seen by the time-step guard
   bool time_step_warned = false;
   double max_time_step_ratio = 0;     ///< largest dt / critical estimate seen (timing.json)
@@ -374,7 +375,7 @@ void put_run(io::ByteWriter& w, const Scenario& s, const LoopState& st) {
   w.put_vector(st.h_lat);
   w.put(st.m);
   for (double v : {st.peak_q, st.strain_at_peak_q, st.peak_axial, st.strain_at_peak_axial, st.max_mean,
-                   st.max_unbalanced, st.external_work})
+                   st.max_unbalanced, st.external_work, st.energy_floor})
     w.put(v);
   w.put(st.steps);
   w.put(st.interaction_steps);
@@ -408,7 +409,7 @@ void get_run(io::ByteReader& r, ScenarioSource& src, LoopState& st) {
   st.h_lat = r.get_vector<double>("history.lateral_strain", st.h_strain.size());
   st.m = r.get<Measures>("measures");
   for (double* v : {&st.peak_q, &st.strain_at_peak_q, &st.peak_axial, &st.strain_at_peak_axial, &st.max_mean,
-                    &st.max_unbalanced, &st.external_work})
+                    &st.max_unbalanced, &st.external_work, &st.energy_floor})
     *v = r.get<double>("peaks");
   st.steps = r.get<std::int64_t>("steps");
   if (st.steps < 0) r.fail(fmt::format("damaged: {} steps", st.steps));
@@ -426,16 +427,21 @@ void get_run(io::ByteReader& r, ScenarioSource& src, LoopState& st) {
   st.segments = r.get<std::int64_t>("segments");
 }
 
-std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test, const LoopState& st) {
-  std::vector<io::CheckpointSection> sections(3);
-  io::ByteWriter run, simulation, lab;
-  put_run(run, s, st);
-  put_simulation(simulation, sim);
-  put_lab_test(lab, test.state());
-  sections[0] = {"run", run.take()};
-  sections[1] = {"simulation", simulation.take()};
-  sections[2] = {"lab_test", lab.take()};
-  return io::encode_checkpoint(sections);
+/// The checkpoint file's bytes, built in `buffer` (whose capacity is reused: a state of the same
+/// size is serialised again without allocating).
+std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test, const LoopState& st,
+                         std::string buffer = {}) {
+  io::CheckpointWriter w(std::move(buffer));
+  w.begin_section("run");
+  put_run(w.data(), s, st);
+  w.end_section();
+  w.begin_section("simulation");
+  put_simulation(w.data(), sim);
+  w.end_section();
+  w.begin_section("lab_test");
+  put_lab_test(w.data(), test.state());
+  w.end_section();
+  return w.finish();
 }
 
 struct DecodedState {
@@ -520,11 +526,9 @@ std::string vec_text(const Vec3& v) { return fmt::format("[{:.6g}, {:.6g}, {:.6g
 
 class Guards {
  public:
-  Guards(const Scenario& s, const Simulation& sim) : s_(s) {
+  Guards(const Scenario& s, const Simulation& sim, const LoopState& st) : s_(s), energy_floor_(st.energy_floor) {
     for (std::size_t i = 0; i < sim.particles.size(); ++i)
       if (sim.particles.blocked[i]) blocked_.push_back(i);
-    const double volume = sim.walls.enabled ? sim.walls.volume() : sim.reference_volume;
-    energy_floor_ = 1e-15 * sim.settings.params.E * std::abs(volume);
     // Leapfrog on the stiffest sphere is stable up to about sqrt(2) times the estimate (the
     // estimate sums every stiffness on the sphere); a scenario may ask for more (up to 1.5).
     time_step_limit_ = std::max(std::sqrt(2.0), 1.05 * s.safety_factor);
@@ -786,7 +790,7 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
   // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved
   const bool can_save = files && !s.source_text.empty();
   const StopSignals signals(files);
-  const Guards guards(s, sim);
+  const Guards guards(s, sim, st);
   const bool tty = !opt.quiet && s.progress && ::isatty(STDERR_FILENO);
   bool want_row = false;
   Observation obs;
@@ -800,17 +804,18 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
   std::int64_t last_good_step = -1;
   bool last_good_on_disk = false;
   std::int64_t checkpoints_written = 0;
+  std::string buffer;  // reused by every save: a checkpoint does not allocate the state again
   auto save_checkpoint = [&] {
-    io::write_file_atomic(checkpoint_path, encode_state(s, sim, test, st));
+    buffer = encode_state(s, sim, test, st, std::move(buffer));
+    io::write_file_atomic(checkpoint_path, buffer);
     ++checkpoints_written;
     last_good_step = st.steps;
     last_good_on_disk = true;
-    last_good.clear();
     last_checkpoint = Clock::now();
   };
   if (can_save) {
     if (!st.checkpoint_every.enabled()) {
-      last_good = encode_state(s, sim, test, st);
+      last_good = encode_state(s, sim, test, st, std::move(last_good));
       last_good_step = st.steps;
     } else if (resumed) {
       last_good_step = st.steps;
@@ -933,7 +938,7 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
             (every.seconds > 0 && std::chrono::duration<double>(now - last_checkpoint).count() >= every.seconds))
           save_checkpoint();
       } else if (st.steps % kSnapshotEvery == 0) {
-        last_good = encode_state(s, sim, test, st);
+        last_good = encode_state(s, sim, test, st, std::move(last_good));
         last_good_step = st.steps;
       }
     }
@@ -1076,6 +1081,9 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
       "stress_z_MPa,mean_stress_MPa,deviatoric_stress_MPa,lw_stress_xx_MPa,lw_stress_yy_MPa,lw_stress_zz_MPa,"
       "kinetic_energy_J,unbalanced_force_ratio,intact_links,broken_links,contacts,links_at_cap\n";
   st.checkpoint_every = opt.checkpoint_every;
+  // the kinetic energy a sample at rest may show from round-off: E V (1e-15, a strain of 4e-8)
+  const double volume = sim.walls.enabled ? sim.walls.volume() : sim.reference_volume;
+  st.energy_floor = 1e-15 * sim.settings.params.E * std::abs(volume);
   if (files) write_vtk(st.vtk, sim, s.vtk_links);
   return run_loop(s, opt, sim, test, st, wall_start, false);
 }
