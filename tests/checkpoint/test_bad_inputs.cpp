@@ -1,6 +1,7 @@
 // Hostile input: every malformed sample file of tests/sample/bad is refused with its message
 // (expected.txt), and every damaged checkpoint is refused by `satdem resume` with exit status 2,
 // the file's name and what is wrong.
+#include <cstring>
 #include <fstream>
 
 #include "checkpoint_helpers.hpp"
