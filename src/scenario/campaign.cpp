@@ -32,11 +32,12 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
   };
   auto sr = [](int percent) { return fmt::format("material.saturation={:g}", percent / 100.0); };
   if (quick) {
-    // CI: the calibration targets that are cheap (sample, uniaxial, hydrostatic at 600 MPa)
+    // CI: the calibration targets that are cheap (sample, uniaxial, hydrostatic at 600 MPa).
+  // The hydrostatic runs go to 660 MPa so that a history row lies past 650 MPa (the bound).
     add("uniaxial_tension_sr0", "uniaxial_tension.toml", {sr(0)});
     add("uniaxial_compression_sr0", "uniaxial_compression.toml", {sr(0)});
     for (int s : {0, 100})
-      add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=650"});
+      add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=660"});
     return runs;
   }
   // The long runs first, so that both cores stay busy to the end.
@@ -47,7 +48,7 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
       add(fmt::format("triaxial{}_sr{}", pc, s), "triaxial.toml", {sr(s), fmt::format("test.confining_pressure_MPa={}", pc)});
   for (int s : {0, 44, 78, 100}) add(fmt::format("oedometric_sr{}", s), "oedometric.toml", {sr(s)});
   for (int s : {0, 44, 78, 93, 100})
-    add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=650"});
+    add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=660"});
   for (int s : {0, 100}) {
     add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
     add(fmt::format("uniaxial_tension_sr{}", s), "uniaxial_tension.toml", {sr(s)});
@@ -293,7 +294,7 @@ int reproduce(const CampaignOptions& opt) {
   const double ev0 = volumetric_strain_at_mean_stress(h0, 600), ev1 = volumetric_strain_at_mean_stress(h1, 600);
   put("hydrostatic_600MPa.relative_volumetric_strain_difference", (ev0 - ev1) / ev0,
       fmt::format("hydrostatic_sr0 and _sr100 at 600 MPa (ev = {} and {})", fmt_value(ev0), fmt_value(ev1)));
-  put("experiment.dry_volumetric_strain_at_650MPa_max", volumetric_strain_at_mean_stress(h0, 649.999), "hydrostatic_sr0 at 650 MPa");
+  put("experiment.dry_volumetric_strain_at_650MPa_max", volumetric_strain_at_mean_stress(h0, 650.0), "hydrostatic_sr0 at 650 MPa");
   put("experiment.fc28_reference_concrete_MPa", num(uc0, "compressive_strength_MPa"), "uniaxial_compression_sr0");
   double tx_peak = std::nan(""), tx_half = std::nan(""), max_unbalanced = 0;
   if (!opt.quick) {
