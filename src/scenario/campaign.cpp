@@ -375,8 +375,10 @@ int reproduce(const CampaignOptions& opt) {
   for (const auto& c : checks) {
     if (!c.judged || !c.has_value || c.pass) continue;
     any_miss = true;
-    md += fmt::format("- `{}` ({}): simulated {}, target {:g} ({}): off by {:+.1f} %.\n", c.name, c.kind, fmt_value(c.value),
-                      c.target, c.tolerance, c.target != 0 ? 100 * (c.value - c.target) / std::abs(c.target) : 0.0);
+    const std::string off = c.target != 0 ? fmt::format("{:+.1f} %", 100 * (c.value - c.target) / std::abs(c.target))
+                                          : fmt::format("{:+.4g}", c.value - c.target);
+    md += fmt::format("- `{}` ({}): simulated {}, target {:g} ({}): off by {}.\n", c.name, c.kind, fmt_value(c.value),
+                      c.target, c.tolerance, off);
   }
   if (!any_miss) md += "None among the targets this campaign ran.\n";
   if (!opt.quick) {
