@@ -54,9 +54,12 @@ for t in $TARGETS; do
   echo "== fuzz: $t for $SECONDS_EACH s"
   mkdir -p "$BUILD/corpus/$t"
   # the first folder receives new inputs; the seed corpus and the regressions are only read
+  # (git keeps no empty folder: a target without regressions has none in a fresh clone)
+  dirs=("$BUILD/corpus/$t")
+  for d in "fuzz/corpus/$t" "fuzz/regressions/$t"; do [ -d "$d" ] && dirs+=("$d"); done
   if ! "$BUILD/${t}_fuzzer" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
         -print_final_stats=1 -artifact_prefix="$BUILD/artifacts/$t-" \
-        "$BUILD/corpus/$t" "fuzz/corpus/$t" "fuzz/regressions/$t" > "$BUILD/$t.log" 2>&1; then
+        "${dirs[@]}" > "$BUILD/$t.log" 2>&1; then
     echo "fuzz: $t FAILED; input in $BUILD/artifacts/, log in $BUILD/$t.log:"
     tail -40 "$BUILD/$t.log"
     status=1
