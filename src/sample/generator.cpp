@@ -50,7 +50,7 @@ constexpr double kFireFinc = 1.1, kFireFdec = 0.5, kFireAlpha0 = 0.1, kFireFalph
 constexpr Index kSumChunk = 4096;
 // Below this many spheres the loops run serially: the work per iteration is too small to pay
 // for the fork and the barrier, a loss on a loaded machine.
-constexpr Index kParallelMin = 20000;
+[[maybe_unused]] constexpr Index kParallelMin = 20000;  // unused without OpenMP
 
 template <int K, class F>
 std::array<double, K> ordered_sums(Index n, F term) {
