@@ -5,8 +5,6 @@
 // Conventions of the link CSVs are the law's: strains and stresses tension positive, the water
 // pressure compression positive (MODEL.md 6); the plots say which way each axis points.
 #include <fmt/format.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <toml++/toml.h>
 
 #include <cerrno>
@@ -21,12 +19,12 @@
 #include <vector>
 
 #include "cli/commands.hpp"
+#include "cli/python_script.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "model/link_params.hpp"
 #include "model/saturated_law.hpp"
 
-extern char** environ;
 
 namespace satdem::cli {
 
@@ -234,21 +232,7 @@ std::vector<CurveRow> figure_rows(const std::string& name, const model::LinkPara
 
 /// Runs `python3 scripts/plot_link.py`; returns its exit status (or -1 if it could not start).
 int plot(const std::string& name, const fs::path& csv, const fs::path& png) {
-  const std::string script = std::string(SATDEM_SOURCE_DIR) + "/scripts/plot_link.py";
-  const char* env_python = std::getenv("SATDEM_PYTHON");
-  const std::string python = env_python && *env_python ? env_python : "/usr/bin/python3";
-  std::vector<std::string> args{python,  script,       "--figure", name,
-                                "--csv", csv.string(), "--out",    png.string()};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1;
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return -1;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return run_python_script("plot_link.py", {"--figure", name, "--csv", csv.string(), "--out", png.string()});
 }
 
 struct Options {

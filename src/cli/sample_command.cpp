@@ -2,10 +2,7 @@
 // (docs/SAMPLE_FORMAT.md) and reports their statistics (paper 4.1, Figs. 7 and 8a), with PNG
 // plots through scripts/plot_sample.py. Lengths are in metres.
 #include <fmt/format.h>
-#include <spawn.h>
-#include <sys/wait.h>
 
-#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -13,13 +10,13 @@
 #include <vector>
 
 #include "cli/commands.hpp"
+#include "cli/python_script.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "sample/generator.hpp"
 #include "sample/sample_file.hpp"
 #include "sample/statistics.hpp"
 
-extern char** environ;
 
 namespace satdem::cli {
 
@@ -74,19 +71,7 @@ int generate(const GenerateOptions& o) {
 
 /// Runs `python3 scripts/plot_sample.py`; returns its exit status (-1 if it could not start).
 int plot(const fs::path& json, const fs::path& dir) {
-  const std::string script = std::string(SATDEM_SOURCE_DIR) + "/scripts/plot_sample.py";
-  const char* env_python = std::getenv("SATDEM_PYTHON");
-  const std::string python = env_python && *env_python ? env_python : "/usr/bin/python3";
-  std::vector<std::string> args{python, script, "--stats", json.string(), "--out", dir.string()};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1;
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return run_python_script("plot_sample.py", {"--stats", json.string(), "--out", dir.string()});
 }
 
 int stats(const StatsOptions& o) {

@@ -1,5 +1,7 @@
 #include "sample/sample_file.hpp"
 
+#include "io/checkpoint.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -119,14 +121,7 @@ void check_sample(const Sample& s, const auto& fail) {
 
 }  // namespace
 
-std::uint64_t fnv1a64(std::string_view bytes) {
-  std::uint64_t h = 14695981039346656037ULL;
-  for (const char c : bytes) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+std::uint64_t fnv1a64(std::string_view bytes) { return io::fnv1a64(bytes); }
 
 std::string format_sample(const Sample& s) {
   fmt::memory_buffer out;

@@ -1,0 +1,12 @@
+// Runs one of the project's plot scripts (scripts/NAME) with Debian's python3 (which has
+// matplotlib), or with $SATDEM_PYTHON. Returns the script's exit status, -1 if it could not start.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace satdem::cli {
+
+int run_python_script(const std::string& name, const std::vector<std::string>& args);
+
+}  // namespace satdem::cli
