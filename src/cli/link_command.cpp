@@ -221,9 +221,13 @@ std::vector<CurveRow> figure_rows(const std::string& name, const model::LinkPara
     leg(path, -e_end, p.eps_el / 40);
     for (double sr : {0.0, 0.44}) drive(p, sr, path, rows);
   } else if (name == "fig6") {  // shear cap vs normal stress for S_r = 0, 44, 78, 100 %
+    // the paper's Fig. 6 draws the surface of each S_r as a consolidated link sees it; with
+    // lambda_gate = 1 a wet link uses it only past its consolidation point, so draw it ungated
+    model::LinkParams surface = p;
+    surface.lambda_gate = 0;
     path = {{p.eps_0, 0}};
     leg(path, -0.5 * p.eps_pl, p.eps_0 / 20);
-    for (double sr : {0.0, 0.44, 0.78, 1.0}) drive(p, sr, path, rows);
+    for (double sr : {0.0, 0.44, 0.78, 1.0}) drive(surface, sr, path, rows);
   } else {
     throw InputError(fmt::format("--figure '{}': expected fig2, fig3, fig5, fig6 or all", name));
   }

@@ -32,7 +32,7 @@ namespace satdem::io {
 static_assert(std::endian::native == std::endian::little, "checkpoints are little-endian");
 
 constexpr std::string_view kCheckpointMagic = "SATDEMCK";
-constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint32_t kCheckpointVersion = 2;  // 2: LinkParams gained lambda_gate
 constexpr std::size_t kCheckpointHeaderSize = 32;
 
 /// FNV-1a, 64 bits (the same hash as the sample file's checksum, sample::fnv1a64).

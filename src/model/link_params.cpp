@@ -43,6 +43,7 @@ const std::vector<Field>& fields() {
       {&LinkParams::C_w,        {"C_w", "m/s", d.C_w, 0, kInf, false, true, "sound speed in water C_w0 (eq. 27)"}},
       {&LinkParams::s_w,        {"s_w", "-", d.s_w, 0, kInf, true, true, "Mie-Grueneisen slope s of water (eq. 27)"}},
       {&LinkParams::Gamma_w,    {"Gamma_w", "-", d.Gamma_w, 0, kInf, true, true, "Grueneisen coefficient Gamma_0 of water (eq. 27)"}},
+      {&LinkParams::lambda_gate,{"lambda_gate", "-", d.lambda_gate, 0, 1, true, true, "1: the water lowers the shear cap (eq. 28) only once the link is consolidated (its free pores closed), lambda_0 before; 0: lambda(S_r) at every state"}},
     };
     // clang-format on
   }();
@@ -98,6 +99,8 @@ void validate(const LinkParams& p, std::string_view where) {
            fmt::format("must be >= lambda_100 (lambda_0 >= lambda_100 >= 0), got lambda_0 = {:g}, "
                        "lambda_100 = {:g}",
                        p.lambda_0, p.lambda_100));
+  relation(p.lambda_gate == 0 || p.lambda_gate == 1, "lambda_gate",
+           fmt::format("must be 0 or 1, got {:g}", p.lambda_gate));
   // With open pores (phi > 0, i.e. e < phi_i / 3) the water compression is below
   // eta_max = phi_i - 3 eps_el (the saturated case, eq. 25-27): keep it off the EOS pole and the
   // sign change of its Grueneisen factor, so the law never meets an undefined water state.

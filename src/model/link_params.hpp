@@ -32,6 +32,9 @@ struct LinkParams {
   double C_w = 1483;          ///< water sound speed C_w0 [m/s] (eq. 27)
   double s_w = 1.75;          ///< Mie-Grueneisen slope s (eq. 27)
   double Gamma_w = 0.28;      ///< Grueneisen coefficient Gamma_0 (eq. 27)
+  double lambda_gate = 1;     ///< 1: lambda(S_r) of eq. 28 acts once the link has reached its
+                              ///< consolidation point (free pores closed), lambda_0 before;
+                              ///< 0: lambda(S_r) always (docs/MODEL.md, "When the water lowers the cap")
 
   double link_friction_angle() const { return Phi >= 0 ? Phi : Phi_c; }
 };

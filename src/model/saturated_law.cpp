@@ -75,7 +75,9 @@ LinkResponse saturated_link(const LinkParams& p, const InteractionGeometry& g,
 
   // eq. 24 with the skeleton's compressive stress (effective stress), eq. 28 for lambda
   const double t = -r.sigma_n * cached_tan(p.link_friction_angle());
-  r.shear_cap = shear_cap(p.C_0, sliding_coefficient(p, g.saturation), omega, p.E * p.eps_0, t);
+  const double lambda =
+      sliding_coefficient(p, g.saturation, r.history.max_compaction, c.e_plC);  // eq. 28
+  r.shear_cap = shear_cap(p.C_0, lambda, omega, p.E * p.eps_0, t);
   const ShearState s = radial_return(k.eps_s, p.G, r.shear_cap);  // eq. 12, radial return
   r.sigma_s = s.stress;
   r.eps_s = s.strain;

@@ -15,6 +15,17 @@ inline double sliding_coefficient(const LinkParams& p, double saturation) {
   return (p.lambda_0 - p.lambda_100) * (1 - saturation) + p.lambda_100;
 }
 
+/// The lambda a link uses in eq. 24. The water occupies part of the pores and acts only once the
+/// free porosity is closed (paper 1 and 3.4), i.e. once the link has reached its consolidation
+/// point e_plC (eq. 25); with lambda_gate = 1 the link keeps the dry lambda_0 before that, and its
+/// largest compaction e_max (a history variable) decides, so the cap does not jump back on
+/// unloading. lambda_gate = 0 applies eq. 28 at every state.
+inline double sliding_coefficient(const LinkParams& p, double saturation, double e_max,
+                                  double e_plC) {
+  if (p.lambda_gate != 0 && e_max < e_plC) return p.lambda_0;
+  return sliding_coefficient(p, saturation);
+}
+
 /// sigma_s,max = (1 - omega) C_0 + lambda C_0 t / (t + (lambda + 1 - omega) F_t) (eq. 24) with
 /// t = s_eff tan(Phi), s_eff the compressive stress of the skeleton (negative in tension) and
 /// F_t = E eps_0. The surface reaches zero exactly at t = -(1 - omega) F_t, where the denominator

@@ -8,6 +8,7 @@
 
 #include <cmath>
 
+#include "core/error.hpp"
 #include "model/compression.hpp"
 #include "model/saturated_law.hpp"
 #include "model/shear_cap.hpp"
@@ -285,21 +286,56 @@ TEST(SaturatedShear, CapAgainstIndependentEvaluation) {
   // hand values (omega = 0, tan 0.8 = 1.029638557): lambda = 5, s = 10 MPa: 11.27752705 MPa
   expect_rel(compressed(10e6 / 30e9).shear_cap, 11277527.05);
   expect_rel(shear_cap(4e6, 5, 0, 3e6, 200e6 * std::tan(0.8)), 22392338.32);
+  // eq. 28 at every state (lambda_gate = 0); the gated default is tested below
+  LinkParams ungated = r30a7();
+  ungated.lambda_gate = 0;
   for (double sr : {0.0, 0.44, 0.78, 1.0}) {
     const double lambda = sliding_coefficient(r30a7(), sr);
     for (double e : {-2e-5, 0.0, 1e-4, 1e-3, 5e-3, 0.01, 0.02, 0.03}) {
-      const LinkResponse r = compressed(e, sr);
+      const LinkResponse r = compressed(e, sr, ungated);
       expect_rel(r.shear_cap, cap_reference(lambda, 0, -r.sigma_n), 1e-12);
     }
     // with damage (kappa = 5e-4, then compressed): the cap shrinks
-    const LinkResponse d = run_path({5e-4, -1e-3}, sr);
+    const LinkResponse d = run_path({5e-4, -1e-3}, sr, ungated);
     expect_rel(d.shear_cap, cap_reference(lambda, d.damage, 30e6), 1e-12);
-    EXPECT_LT(d.shear_cap, compressed(1e-3, sr).shear_cap);
+    EXPECT_LT(d.shear_cap, compressed(1e-3, sr, ungated).shear_cap);
   }
   // lambda(0.44) = 3.24, s = 50 MPa: 14.3923014 MPa; saturated, 200 MPa: 7.886753838 MPa
-  expect_rel(compressed(0.0011, 0.44).shear_cap, cap_reference(3.24, 0, 33e6), 1e-12);
+  expect_rel(compressed(0.0011, 0.44, ungated).shear_cap, cap_reference(3.24, 0, 33e6), 1e-12);
   expect_rel(shear_cap(4e6, 3.24, 0, 3e6, 50e6 * std::tan(0.8)), 14392301.4);
   expect_rel(shear_cap(4e6, 1, 0, 3e6, 200e6 * std::tan(0.8)), 7886753.838);
+}
+
+TEST(SaturatedShear, WaterLowersTheCapOnlyOnceConsolidated) {
+  // lambda_gate = 1 (default): a wet link keeps lambda_0 until its largest compaction reaches
+  // e_plC (eq. 25), then uses lambda(S_r) (eq. 28), also when it unloads afterwards.
+  const LinkParams p = r30a7();
+  ASSERT_EQ(p.lambda_gate, 1);
+  for (double sr : {0.44, 0.78, 1.0}) {
+    const double e_plC = consolidation_strain(p, sr);  // 0.01208, 0.00596, 0.002
+    const double lambda = sliding_coefficient(p, sr);
+    // before consolidation: the dry cap, whatever S_r
+    const LinkResponse before = compressed(0.9 * e_plC, sr);
+    expect_rel(before.shear_cap, cap_reference(5, 0, -before.sigma_n), 1e-12);
+    expect_rel(before.shear_cap, compressed(0.9 * e_plC, 0).shear_cap, 1e-12);
+    // at and past it: the wet cap, lower than the dry one at the same skeleton stress
+    const LinkResponse after = compressed(1.1 * e_plC, sr);
+    expect_rel(after.shear_cap, cap_reference(lambda, 0, -after.sigma_n), 1e-12);
+    EXPECT_LT(after.shear_cap, cap_reference(5, 0, -after.sigma_n));
+    // unloaded below e_plC afterwards: still wet (history), on the unloading line's stress
+    const LinkResponse unloaded = run_path({-1.1 * e_plC, -e_plC + 0.5 * (e_plC - 0.002)}, sr);
+    ASSERT_GT(-unloaded.sigma_n, 0.0);
+    expect_rel(unloaded.shear_cap, cap_reference(lambda, 0, -unloaded.sigma_n), 1e-12);
+  }
+  // a dry link: lambda_0 on both sides of e_pl, so the gate changes nothing
+  for (double e : {0.5 * p.eps_pl, 1.5 * p.eps_pl}) {
+    const LinkResponse r = compressed(e, 0);
+    expect_rel(r.shear_cap, cap_reference(5, 0, -r.sigma_n), 1e-12);
+  }
+  // the key is a switch: values other than 0 and 1 are refused
+  LinkParams bad = r30a7();
+  bad.lambda_gate = 0.5;
+  EXPECT_THROW(validate(bad, "test"), InputError);
 }
 
 TEST(SaturatedShear, AsymptoteAndTension) {
