@@ -13,6 +13,7 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
+#include <tuple>
 #include <utility>
 #include <vector>
 #include <toml++/toml.h>
@@ -206,12 +207,20 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
   r.achieved.poisson_ratio = nu;
   if (!opt.strength) return r;
 
-  // 2. Tension: f_t scales with eps_0 (eps_f = eps_f/eps_0 ratio kept, paper Table 1: 20 eps_0).
-  const double ductility = r.params.eps_f / r.params.eps_0;
-  // strengths already simulated, keyed by (eps_0, C_0): each parameter set runs once
-  std::map<std::pair<double, double>, double> ft_seen, fc_seen;
+  // 2-4 are repeated in passes: the campaign's report measures E and nu on the *saturated* law's
+  // uniaxial compression, over 5-40 % of its peak (run.cpp), where early tensile damage of the
+  // lateral links and shear slip already soften the curve by several per cent against the
+  // elastic law's modulus of stage 1. Each pass rescales the link moduli by target / measured E
+  // (and eps_0 inversely, which keeps the tensile strength E eps_0 of a link), then refits eps_0
+  // and C_0, until E, f_t and f_c are all within tolerance.
+  const double ductility = r.params.eps_f / r.params.eps_0;  // eps_f/eps_0 kept (Table 1: 20)
+  // strengths already simulated, keyed by the parameters that change: each set runs once
+  using Key = std::tuple<double, double, double>;  // (E_link, eps_0, C_0)
+  struct Compression { double fc, young, nu; };
+  std::map<Key, double> ft_seen;
+  std::map<Key, Compression> fc_seen;
   auto tension = [&](double eps0) {
-    const auto key = std::make_pair(eps0, r.params.C_0);
+    const Key key{r.params.E, eps0, r.params.C_0};
     if (const auto it = ft_seen.find(key); it != ft_seen.end()) return it->second;
     model::LinkParams p = r.params;
     p.eps_0 = eps0;
@@ -223,31 +232,59 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
     ft_seen[key] = ft;
     return ft;
   };
-  const double eps0 = solve_monotone(tension, r.params.eps_0, r.params.eps_0 * t.tensile_strength / tension(r.params.eps_0),
-                                     t.tensile_strength, opt.strength_tolerance * t.tensile_strength, 8, &n);
-  r.params.eps_0 = eps0;
-  r.params.eps_f = ductility * eps0;
-
-  // 3. Compression: f_c grows with the cohesion C_0.
-  auto compression = [&](double c0) {
-    const auto key = std::make_pair(r.params.eps_0, c0);
+  auto compression_run = [&](double c0) {
+    const Key key{r.params.E, r.params.eps_0, c0};
     if (const auto it = fc_seen.find(key); it != fc_seen.end()) return it->second;
     model::LinkParams p = r.params;
     p.C_0 = c0;
     const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, LawKind::Saturated));
-    const double fc = 1e6 * number(j, "compressive_strength_MPa");
+    const Compression out{1e6 * number(j, "compressive_strength_MPa"), 1e9 * number(j, "young_modulus_GPa"),
+                          number(j, "poisson_ratio")};
     ++r.evaluations;
-    say(fmt::format("compression: C_0 = {:.4g} MPa -> f_c = {:.3f} MPa", 1e-6 * c0, 1e-6 * fc));
-    fc_seen[key] = fc;
-    return fc;
+    say(fmt::format("compression: C_0 = {:.4g} MPa -> f_c = {:.3f} MPa (E = {:.3f} GPa, nu = {:.4f} over 5-40 % of "
+                    "the peak)",
+                    1e-6 * c0, 1e-6 * out.fc, 1e-9 * out.young, out.nu));
+    if (!std::isfinite(out.young))
+      throw NumericalError("calibration: the uniaxial compression gave no modulus (check the sample and the rates)");
+    fc_seen[key] = out;
+    return out;
   };
-  const double fc0 = compression(r.params.C_0);
-  const double c0 = solve_monotone(compression, r.params.C_0, r.params.C_0 * t.compressive_strength / fc0,
-                                   t.compressive_strength, opt.strength_tolerance * t.compressive_strength, 8, &n);
-  r.params.C_0 = c0;
-  // final check of both strengths with the chosen parameters (f_t may move a little with C_0)
-  r.achieved.tensile_strength = tension(r.params.eps_0);
-  r.achieved.compressive_strength = compression(r.params.C_0);
+  auto compression = [&](double c0) { return compression_run(c0).fc; };
+  for (int pass = 1;; ++pass) {
+    // 2. Tension: f_t grows with eps_0.
+    const double ft_start = tension(r.params.eps_0);
+    const double eps0 = solve_monotone(tension, r.params.eps_0, r.params.eps_0 * t.tensile_strength / ft_start,
+                                       t.tensile_strength, opt.strength_tolerance * t.tensile_strength, 8, &n);
+    r.params.eps_0 = eps0;
+    r.params.eps_f = ductility * eps0;
+    // 3. Compression: f_c grows with the cohesion C_0.
+    const double fc0 = compression(r.params.C_0);
+    r.params.C_0 = solve_monotone(compression, r.params.C_0, r.params.C_0 * t.compressive_strength / fc0,
+                                  t.compressive_strength, opt.strength_tolerance * t.compressive_strength, 8, &n);
+    // 4. Check everything with the chosen parameters (f_t may move a little with C_0).
+    const Compression c = compression_run(r.params.C_0);
+    r.achieved.tensile_strength = tension(r.params.eps_0);
+    r.achieved.compressive_strength = c.fc;
+    r.achieved.young_modulus = c.young;
+    r.achieved.poisson_ratio = c.nu;
+    const bool modulus_ok = std::abs(c.young / t.young_modulus - 1) <= opt.modulus_tolerance;
+    const bool strengths_ok =
+        std::abs(r.achieved.tensile_strength / t.tensile_strength - 1) <= opt.strength_tolerance &&
+        std::abs(r.achieved.compressive_strength / t.compressive_strength - 1) <= opt.strength_tolerance;
+    say(fmt::format("pass {}: E = {:.3f} GPa, nu = {:.4f}, f_t = {:.3f} MPa, f_c = {:.3f} MPa (saturated law, "
+                    "E and nu over 5-40 % of the peak)",
+                    pass, 1e-9 * c.young, c.nu, 1e-6 * r.achieved.tensile_strength,
+                    1e-6 * r.achieved.compressive_strength));
+    if ((modulus_ok && strengths_ok) || pass == opt.max_passes) {
+      if (!(modulus_ok && strengths_ok)) say(fmt::format("stopped after {} passes, not every target within tolerance", pass));
+      break;
+    }
+    const double scale = t.young_modulus / c.young;
+    r.params.E *= scale;
+    r.params.G *= scale;
+    r.params.eps_0 /= scale;
+    r.params.eps_f = ductility * r.params.eps_0;
+  }
   return r;
 }
 

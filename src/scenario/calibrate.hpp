@@ -46,6 +46,7 @@ struct CalibrationOptions {
   double poisson_tolerance = 0.005;
   double modulus_tolerance = 0.01;   ///< relative
   double strength_tolerance = 0.02;  ///< relative
+  int max_passes = 4;                ///< passes of the E / f_t / f_c loop (calibrate.cpp, stages 2-4)
   std::function<void(const std::string&)> progress;  ///< one line per evaluation
 };
 

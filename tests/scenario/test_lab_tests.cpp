@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli_helpers.hpp"
+#include "scenario/calibrate.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 
@@ -140,4 +141,47 @@ TEST(LabTests, OedometricKeepsTheLateralWallsFixed) {
   EXPECT_GT(p.back(), p[p.size() / 2]);
   // uniaxial strain: the axial stress exceeds the lateral ones
   EXPECT_GT(h.col("stress_z_MPa").back(), h.col("stress_x_MPa").back());
+}
+
+// satdem calibrate on a small sample: the parameters it writes must make an independent run of
+// the shipped uniaxial compression and tension scenarios (the runs the campaign's report
+// measures, with their own output and stop settings) show the values the calibration reports,
+// and those must be within the calibration's tolerances of the targets. Up to the peak the
+// independent run is the same deterministic computation as the calibration's last run (same
+// sample, parameters, rate and row spacing; only the post-peak stop differs), so its E, nu and
+// strengths agree to 1e-6 relative (rounding of the summary's decimal output only). Targets are
+// deliberately not R30A7's, so the test cannot pass on the shipped parameters.
+TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
+  const std::vector<std::string> small = {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55",
+                                          "sample.seed=3", "output.vtk_links=false"};
+  const fs::path scenarios = fs::path(SATDEM_SOURCE_DIR) / "scenarios";
+  const Scenario base = load_scenario(scenarios / "uniaxial_compression.toml", small);
+  const sample::Sample smp = build_sample(base);
+  CalibrationTargets t;
+  t.young_modulus = 24e9;
+  t.poisson_ratio = 0.2;
+  t.tensile_strength = 2.6e6;
+  t.compressive_strength = 28e6;
+  const CalibrationOptions opt;
+  const CalibrationResult r = calibrate(base, smp, t, opt);
+  EXPECT_NEAR(r.achieved.young_modulus / t.young_modulus, 1, opt.modulus_tolerance);
+  EXPECT_NEAR(r.achieved.compressive_strength / t.compressive_strength, 1, opt.strength_tolerance);
+  EXPECT_NEAR(r.achieved.tensile_strength / t.tensile_strength, 1, opt.strength_tolerance);
+  // nu is fitted on the elastic law (stage 1) and only reported here: the report's tolerance
+  EXPECT_NEAR(r.achieved.poisson_ratio, t.poisson_ratio, 0.03);
+
+  auto independent = [&](const char* file) {
+    Scenario s = load_scenario(scenarios / file, small);
+    s.params = r.params;
+    RunOptions o;
+    o.out_dir = satdem::testing::fresh_dir(std::string("calib_") + file);
+    o.quiet = true;
+    return run_scenario(s, o);
+  };
+  const nlohmann::json uc = independent("uniaxial_compression.toml");
+  EXPECT_NEAR(1e9 * uc["young_modulus_GPa"].get<double>() / r.achieved.young_modulus, 1, 1e-6);
+  EXPECT_NEAR(uc["poisson_ratio"].get<double>() / r.achieved.poisson_ratio, 1, 1e-6);
+  EXPECT_NEAR(1e6 * uc["compressive_strength_MPa"].get<double>() / r.achieved.compressive_strength, 1, 1e-6);
+  const nlohmann::json ut = independent("uniaxial_tension.toml");
+  EXPECT_NEAR(1e6 * ut["tensile_strength_MPa"].get<double>() / r.achieved.tensile_strength, 1, 1e-6);
 }
