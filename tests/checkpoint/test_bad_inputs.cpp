@@ -1,6 +1,8 @@
 // Hostile input: every malformed sample file of tests/sample/bad is refused with its message
 // (expected.txt), and every damaged checkpoint is refused by `satdem resume` with exit status 2,
 // the file's name and what is wrong.
+#include <fmt/format.h>
+
 #include <cstring>
 #include <fstream>
 
@@ -82,8 +84,9 @@ TEST(BadCheckpoints, EachIsRefusedWithWhatIsWrong) {
   magic.replace(0, 8, "SATDEMCX");
   cases.push_back({"wrong_magic", magic, "not a satdem checkpoint (wrong magic"});
   std::string version = good;
-  version[8] = 2;
-  cases.push_back({"wrong_version", version, "unsupported checkpoint format version 2"});
+  version[8] = static_cast<char>(io::kCheckpointVersion + 1);
+  cases.push_back({"wrong_version", version,
+                   fmt::format("unsupported checkpoint format version {}", io::kCheckpointVersion + 1)});
   cases.push_back({"sample_file_instead", read_file(source / "sample.satdem"), "wrong magic"});
   cases.push_back({"empty", "", "wrong magic"});
   // damage inside a section, behind a valid checksum: the sizes are checked field by field
