@@ -1,5 +1,7 @@
 #include "io/checkpoint.hpp"
 
+#include "io/atomic_file.hpp"
+
 #include <fmt/format.h>
 
 #include <fstream>
@@ -166,14 +168,7 @@ std::string read_checkpoint_file(const std::filesystem::path& path) {
     throw InputError(fmt::format("{}: no checkpoint there (run with --checkpoint-every, or was the run "
                                  "interrupted before its first checkpoint?)",
                                  path.string()));
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw InputError(fmt::format("{}: not a regular file, not a checkpoint", path.string()));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open the checkpoint", path.string()));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw InputError(fmt::format("{}: cannot read the checkpoint", path.string()));
-  return buffer.str();
+  return read_regular_file(path, "checkpoint");
 }
 
 }  // namespace satdem::io

@@ -247,18 +247,7 @@ void save_sample(const Sample& s, const std::filesystem::path& path) {
 }
 
 Sample load_sample(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(fmt::format("{}: is a directory, not a sample file", path.string()));
-  // a device (/dev/zero) or a pipe would never end
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
-    throw InputError(fmt::format("{}: is not a regular file, not a sample file", path.string()));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open the sample file", path.string()));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw InputError(fmt::format("{}: cannot read the sample file", path.string()));
-  return parse_sample(buffer.str(), path.string());
+  return parse_sample(io::read_regular_file(path, "sample file"), path.string());
 }
 
 }  // namespace satdem::sample

@@ -19,6 +19,7 @@
 #include <toml++/toml.h>
 
 #include "core/error.hpp"
+#include "io/csv.hpp"
 #include "scenario/run.hpp"
 
 namespace satdem {
@@ -352,32 +353,12 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, con
 }
 
 double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv, double stress_mpa) {
-  std::ifstream in(history_csv);
-  std::string line;
-  if (!std::getline(in, line)) return std::nan("");
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) header.push_back(c);
-  }
-  const auto col = [&](const char* name) {
-    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const std::size_t cp = col("mean_stress_MPa"), ce = col("volumetric_strain");
-  if (cp >= header.size() || ce >= header.size()) return std::nan("");
-  double p_prev = 0, e_prev = 0;
-  bool first = true;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    if (cells.size() < header.size()) continue;
-    const double p = std::stod(cells[cp]), e = std::stod(cells[ce]);
-    if (!first && p_prev < stress_mpa && p >= stress_mpa) return e_prev + (e - e_prev) * (stress_mpa - p_prev) / (p - p_prev);
-    p_prev = p, e_prev = e, first = false;
-  }
+  const io::CsvTable t = io::read_csv(history_csv);
+  const std::vector<double> p = t.column("mean_stress_MPa"), e = t.column("volumetric_strain");
+  if (p.empty() || e.empty()) return std::nan("");
+  for (std::size_t i = 1; i < p.size(); ++i)
+    if (p[i - 1] < stress_mpa && p[i] >= stress_mpa)
+      return e[i - 1] + (e[i] - e[i - 1]) * (stress_mpa - p[i - 1]) / (p[i] - p[i - 1]);
   return std::nan("");
 }
 

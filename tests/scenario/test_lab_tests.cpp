@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli_helpers.hpp"
+#include "io/csv.hpp"
 #include "scenario/calibrate.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
@@ -16,41 +17,9 @@ using namespace satdem;
 
 namespace {
 
-struct History {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::vector<double> col(const std::string& name) const {
-    std::vector<double> out;
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) return out;
-    const auto c = static_cast<std::size_t>(it - header.begin());
-    for (const auto& r : rows) out.push_back(std::stod(r[c]));
-    return out;
-  }
-  std::vector<std::string> text(const std::string& name) const {
-    std::vector<std::string> out;
-    const auto c = static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-    for (const auto& r : rows) out.push_back(r[c]);
-    return out;
-  }
-};
+using History = io::CsvTable;
 
-History read_history(const fs::path& file) {
-  History h;
-  std::ifstream in(file);
-  std::string line;
-  auto split = [](const std::string& l) {
-    std::vector<std::string> v;
-    std::stringstream ss(l);
-    std::string c;
-    while (std::getline(ss, c, ',')) v.push_back(c);
-    return v;
-  };
-  std::getline(in, line);
-  h.header = split(line);
-  while (std::getline(in, line)) h.rows.push_back(split(line));
-  return h;
-}
+History read_history(const fs::path& file) { return io::read_csv(file); }
 
 /// Runs scenarios/<file> on a small sample (30 x 30 x 60 mm, ~400 spheres) with overrides.
 std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& name,
@@ -70,7 +39,7 @@ std::pair<nlohmann::json, History> run_small(const std::string& file, const std:
 TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
   const auto [summary, h] = run_small("uniaxial_compression.toml", "uc", {"test.stop_fraction_of_peak=0.9"});
   ASSERT_EQ(summary["status"], "completed");
-  const auto eps = h.col("axial_strain"), sig = h.col("stress_z_MPa");
+  const auto eps = h.column("axial_strain"), sig = h.column("stress_z_MPa");
   const double peak = summary["compressive_strength_MPa"].get<double>();
   ASSERT_GT(peak, 1.0);
   // a peak, then softening: the run ends on the fall, or at least well below the peak
@@ -85,7 +54,7 @@ TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
   };
   EXPECT_NEAR(secant_at(0.1), secant_at(0.3), 0.1 * secant_at(0.3));
   // the sample dilates laterally: strain_x (compression positive) goes negative
-  EXPECT_LT(h.col("strain_x").back(), 0.0);
+  EXPECT_LT(h.column("strain_x").back(), 0.0);
 }
 
 TEST(LabTests, UniaxialTensionPeaksAndSoftens) {
@@ -98,7 +67,7 @@ TEST(LabTests, UniaxialTensionPeaksAndSoftens) {
 TEST(LabTests, HydrostaticCurveIsMonotone) {
   const auto [summary, h] = run_small("hydrostatic.toml", "hy", {"test.max_mean_stress_MPa=200", "test.strain_rate_per_s=20"});
   EXPECT_EQ(summary["end_reason"], "max_mean_stress reached");
-  const auto p = h.col("mean_stress_MPa"), ev = h.col("volumetric_strain");
+  const auto p = h.column("mean_stress_MPa"), ev = h.column("volumetric_strain");
   ASSERT_GT(p.size(), 20u);
   for (std::size_t i = 1; i < p.size(); ++i) {
     EXPECT_GE(ev[i], ev[i - 1]);
@@ -106,7 +75,7 @@ TEST(LabTests, HydrostaticCurveIsMonotone) {
     EXPECT_GE(p[i], p[i - 1] - 1.0) << "row " << i;
   }
   // the three axes are loaded alike
-  const auto sx = h.col("stress_x_MPa"), sz = h.col("stress_z_MPa");
+  const auto sx = h.column("stress_x_MPa"), sz = h.column("stress_z_MPa");
   EXPECT_NEAR(sx.back(), sz.back(), 0.1 * sz.back());
 }
 
@@ -117,8 +86,8 @@ TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
                                        "test.max_axial_strain=0.01"});
   EXPECT_EQ(summary["end_reason"], "max_axial_strain reached");
   const auto phase = h.text("phase");
-  const auto sx = h.col("stress_x_MPa"), sy = h.col("stress_y_MPa"), q = h.col("deviatoric_stress_MPa"),
-             dev_strain = h.col("deviatoric_axial_strain");
+  const auto sx = h.column("stress_x_MPa"), sy = h.column("stress_y_MPa"), q = h.column("deviatoric_stress_MPa"),
+             dev_strain = h.column("deviatoric_axial_strain");
   int checked = 0;
   for (std::size_t i = 0; i < phase.size(); ++i) {
     if (phase[i] != "deviatoric" || dev_strain[i] < 0.001) continue;  // the servo's first response
@@ -133,14 +102,14 @@ TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
 
 TEST(LabTests, OedometricKeepsTheLateralWallsFixed) {
   const auto [summary, h] = run_small("oedometric.toml", "oe", {"test.max_axial_strain=0.01", "test.strain_rate_per_s=20"});
-  const auto ex = h.col("strain_x"), ey = h.col("strain_y"), p = h.col("mean_stress_MPa");
+  const auto ex = h.column("strain_x"), ey = h.column("strain_y"), p = h.column("mean_stress_MPa");
   for (std::size_t i = 0; i < ex.size(); ++i) {
     EXPECT_EQ(ex[i], 0.0);
     EXPECT_EQ(ey[i], 0.0);
   }
   EXPECT_GT(p.back(), p[p.size() / 2]);
   // uniaxial strain: the axial stress exceeds the lateral ones
-  EXPECT_GT(h.col("stress_z_MPa").back(), h.col("stress_x_MPa").back());
+  EXPECT_GT(h.column("stress_z_MPa").back(), h.column("stress_x_MPa").back());
 }
 
 // satdem calibrate on a small sample: the parameters it writes must make an independent run of
