@@ -59,6 +59,9 @@ target_compile_definitions(satdem_core PUBLIC SATDEM_VERSION="${PROJECT_VERSION}
                            SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 if(SATDEM_OPENMP)
   target_link_libraries(satdem_core PUBLIC OpenMP::OpenMP_CXX)
+else()
+  # the force loop's `omp simd` loops still vectorise without the OpenMP runtime
+  target_compile_options(satdem_core PUBLIC -fopenmp-simd)
 endif()
 satdem_layer(satdem_model DIRS model DEPS satdem_core)
 satdem_layer(satdem_sample DIRS neighbor sample DEPS satdem_core)

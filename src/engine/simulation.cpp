@@ -5,6 +5,7 @@
 #include <span>
 #include <stdexcept>
 
+#include "core/log1p_small.hpp"
 #include "core/reduce.hpp"
 #include "model/elastic_law.hpp"
 #include "model/saturated_law.hpp"
@@ -14,20 +15,319 @@ namespace satdem {
 
 namespace {
 
+constexpr std::size_t kLinkBlock = 16;  ///< interactions per SIMD block (two AVX-512 vectors)
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 arrays are read as flat doubles");
+
+/// |(x, y, z)|, one expression for create_links() and the vectorised force loop, so that both
+/// round it the same way: a link at its creation distance has eps_n = 0 and no force, exactly.
+#pragma omp declare simd
+inline double length3(double x, double y, double z) { return std::sqrt(x * x + y * y + z * z); }
+
 /// Rotates a vector stored with an interaction along with the pair (MODEL.md 2): first by the
-/// change of the normal, then about the new normal by `twist` [rad]; keeps it perpendicular to n
-/// and keeps its length, so a rigid-body motion changes neither the strain nor the energy.
-inline Vec3 carry_with_pair(const Vec3& u, const Vec3& n_old, const Vec3& n, double twist) {
-  const double length = u.norm();
-  if (length == 0) return u;
-  Vec3 r = u + n_old.cross(n).cross(u);
-  r += (twist * n).cross(r);
-  r -= r.dot(n) * n;
-  const double l2 = r.norm();
-  return l2 > 0 ? Vec3(r * (length / l2)) : Vec3::Zero();
+/// change of the normal (c = n_old x n), then about the new normal by `twist` [rad]; keeps it
+/// perpendicular to n and keeps its length, so a rigid-body motion changes neither the strain nor
+/// the energy. Component form, branch-free, so that a loop over interactions vectorises; a zero
+/// vector stays zero.
+#pragma omp declare simd
+inline void carry_with_pair(double& ux, double& uy, double& uz, double cx, double cy, double cz,
+                            double nx, double ny, double nz, double twist) {
+  const double length = std::sqrt(ux * ux + uy * uy + uz * uz);
+  // r = u + c x u
+  double rx = ux + (cy * uz - cz * uy);
+  double ry = uy + (cz * ux - cx * uz);
+  double rz = uz + (cx * uy - cy * ux);
+  // r += (twist n) x r
+  const double tx = twist * nx, ty = twist * ny, tz = twist * nz;
+  const double qx = rx + (ty * rz - tz * ry);
+  const double qy = ry + (tz * rx - tx * rz);
+  const double qz = rz + (tx * ry - ty * rx);
+  // r -= (r . n) n
+  const double rn = qx * nx + qy * ny + qz * nz;
+  rx = qx - rn * nx;
+  ry = qy - rn * ny;
+  rz = qz - rn * nz;
+  const double l2 = std::sqrt(rx * rx + ry * ry + rz * rz);
+  const double scale = l2 > 0 ? length / l2 : 0.0;
+  ux = rx * scale;
+  uy = ry * scale;
+  uz = rz * scale;
+}
+
+/// The per-block scratch of Simulation::evaluate: kinematics, then the law's response, one array
+/// per component so that the loops over the block vectorise.
+struct LinkBlock {
+  static constexpr std::size_t B = kLinkBlock;
+  // the spheres' data
+  alignas(64) double dx[B], dy[B], dz[B];     ///< x_b - x_a
+  alignas(64) double dvx[B], dvy[B], dvz[B];  ///< v_b - v_a
+  alignas(64) double wax[B], way[B], waz[B];  ///< w_a
+  alignas(64) double wbx[B], wby[B], wbz[B];  ///< w_b
+  // kinematics
+  alignas(64) double nx[B], ny[B], nz[B];     ///< current normal
+  alignas(64) double dist[B];                 ///< current distance D
+  alignas(64) double area[B], d0[B];          ///< A_eq, D0
+  alignas(64) double u[B];                    ///< (D - D0) / D0
+  alignas(64) double eps_n[B];                ///< ln(D / D0)
+  alignas(64) double esx[B], esy[B], esz[B];  ///< trial shear strain
+  alignas(64) double tbx[B], tby[B], tbz[B];  ///< bending rotation
+  alignas(64) double tt[B];                   ///< twist
+  // the law's response
+  alignas(64) double sig[B];                  ///< sigma_total
+  alignas(64) double ssx[B], ssy[B], ssz[B];  ///< sigma_s
+  alignas(64) double rsx[B], rsy[B], rsz[B];  ///< shear strain to store
+  alignas(64) double mbx[B], mby[B], mbz[B];  ///< bending moment
+  alignas(64) double mt[B];                   ///< twisting moment
+  alignas(64) double wp[B], dmg[B];           ///< water pressure, damage
+  alignas(64) std::int64_t fresh[B];          ///< contact not touching at the last step
+  alignas(64) std::int64_t separated[B];      ///< contact apart (no law, no force)
+  alignas(64) std::int64_t state[B];          ///< state bits to store (64 bits wide, as the doubles)
+};
+
+/// Evaluates the entries [base, base + count) of `inter`: kinematics, law, forces and torques
+/// written into their slots. Returns whether one of them broke.
+template <class Law, bool IsContact, bool Full>
+bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, double dt, std::size_t base,
+                    std::size_t count) {
+  // A full block has a compile-time trip count (vector code only); the last, partial block of
+  // the array runs the same arithmetic in a short loop.
+  const std::size_t nb = Full ? kLinkBlock : count;
+  LinkBlock blk;
+  const double* X = P.position.data()->data();
+  const double* V = P.velocity.data()->data();
+  const double* W = P.spin.data()->data();
+  const auto* pair = inter.pair.data() + base;
+  const auto* geo = inter.geometry.data() + base;
+  const std::uint8_t* st_in = inter.state.data() + base;
+  double* N = inter.normal.data()->data() + 3 * base;
+  double* ES = inter.eps_s.data()->data() + 3 * base;
+  double* TB = inter.theta_b.data()->data() + 3 * base;
+  double* TT = inter.theta_t.data() + base;
+
+  // 1. Kinematics. Carry the stored vectors with the pair (MODEL.md 2), then add this step's
+  // increments, measured with the half-step velocities that moved the spheres from t - dt to t.
+  // The spheres' data first, into one array per component: these are the loop's only indirect
+  // reads, and the loop below then vectorises with unit-stride accesses only.
+  for (std::size_t j = 0; j < nb; ++j) {
+    const std::size_t a = 3 * static_cast<std::size_t>(pair[j][0]);
+    const std::size_t b = 3 * static_cast<std::size_t>(pair[j][1]);
+    blk.dx[j] = X[b] - X[a];
+    blk.dy[j] = X[b + 1] - X[a + 1];
+    blk.dz[j] = X[b + 2] - X[a + 2];
+    blk.dvx[j] = V[b] - V[a];
+    blk.dvy[j] = V[b + 1] - V[a + 1];
+    blk.dvz[j] = V[b + 2] - V[a + 2];
+    blk.wax[j] = W[a];
+    blk.way[j] = W[a + 1];
+    blk.waz[j] = W[a + 2];
+    blk.wbx[j] = W[b];
+    blk.wby[j] = W[b + 1];
+    blk.wbz[j] = W[b + 2];
+    blk.area[j] = geo[j].area;
+    blk.d0[j] = geo[j].d0;
+    if constexpr (IsContact) blk.fresh[j] = !(st_in[j] & kActive);
+  }
+#pragma omp simd
+  for (std::size_t j = 0; j < nb; ++j) {
+    const double dx = blk.dx[j], dy = blk.dy[j], dz = blk.dz[j];
+    const double dist = length3(dx, dy, dz);
+    const double inv_dist = 1.0 / dist;
+    const double nx = dx * inv_dist, ny = dy * inv_dist, nz = dz * inv_dist;
+    const double d0 = blk.d0[j];
+    double nox = N[3 * j], noy = N[3 * j + 1], noz = N[3 * j + 2];
+    if constexpr (IsContact) {
+      // apart: a residual contact has no memory once apart; just touched: start from the current
+      // normal
+      blk.separated[j] = dist > d0;
+      if (blk.fresh[j]) {
+        nox = nx;
+        noy = ny;
+        noz = nz;
+      }
+    }
+    const double wax = blk.wax[j], way = blk.way[j], waz = blk.waz[j];
+    const double wbx = blk.wbx[j], wby = blk.wby[j], wbz = blk.wbz[j];
+    const double twist = 0.5 * dt * (nx * (wax + wbx) + ny * (way + wby) + nz * (waz + wbz));
+    const double h = 0.5 * dist;  // contact point at mid-distance
+    const double armx = h * nx, army = h * ny, armz = h * nz;
+    // The spins act on the arm at mid-step (the centres moved by v dt during the step): with
+    // this, a rigid rotation gives a zero increment to O(dtheta^3) instead of O(dtheta^2).
+    const double q = 0.25 * dt;
+    const double dvx = blk.dvx[j], dvy = blk.dvy[j], dvz = blk.dvz[j];
+    const double mx = armx - q * dvx;
+    const double my = army - q * dvy;
+    const double mz = armz - q * dvz;
+    // v_rel = (v_b - w_b x arm_mid) - (v_a + w_a x arm_mid)
+    const double vx = dvx - ((wby * mz - wbz * my) + (way * mz - waz * my));
+    const double vy = dvy - ((wbz * mx - wbx * mz) + (waz * mx - wax * mz));
+    const double vz = dvz - ((wbx * my - wby * mx) + (wax * my - way * mx));
+    const double dux = vx * dt, duy = vy * dt, duz = vz * dt;
+    const double u = (dist - d0) / d0;  // D - D0 is exact for D0/2 <= D <= 2 D0
+    blk.u[j] = u;
+    blk.eps_n[j] = log1p_small(u);  // eq. 14; |u| > kLog1pSmallMax is redone below
+    // c = n_old x n
+    const double cx = noy * nz - noz * ny, cy = noz * nx - nox * nz, cz = nox * ny - noy * nx;
+    double ex = ES[3 * j], ey = ES[3 * j + 1], ez = ES[3 * j + 2];
+    carry_with_pair(ex, ey, ez, cx, cy, cz, nx, ny, nz, twist);
+    const double dun = dux * nx + duy * ny + duz * nz;
+    const double inv_d0 = 1.0 / d0;
+    blk.esx[j] = ex + (dux - dun * nx) * inv_d0;
+    blk.esy[j] = ey + (duy - dun * ny) * inv_d0;
+    blk.esz[j] = ez + (duz - dun * nz) * inv_d0;
+    double bx = TB[3 * j], by = TB[3 * j + 1], bz = TB[3 * j + 2];
+    carry_with_pair(bx, by, bz, cx, cy, cz, nx, ny, nz, twist);
+    const double thx = (wbx - wax) * dt, thy = (wby - way) * dt, thz = (wbz - waz) * dt;
+    const double dtwist = thx * nx + thy * ny + thz * nz;
+    blk.tbx[j] = bx + (thx - dtwist * nx);
+    blk.tby[j] = by + (thy - dtwist * ny);
+    blk.tbz[j] = bz + (thz - dtwist * nz);
+    blk.tt[j] = TT[j] + dtwist;
+    blk.nx[j] = nx;
+    blk.ny[j] = ny;
+    blk.nz[j] = nz;
+    blk.dist[j] = dist;
+  }
+  for (std::size_t j = 0; j < nb; ++j)  // D/D0 outside [0.5, 1.5]: rare, never in a smooth run
+    if (std::abs(blk.u[j]) > kLog1pSmallMax) blk.eps_n[j] = std::log1p(blk.u[j]);
+
+  // 2. The law, a pure function of params, geometry, strain and history (src/model).
+  model::LinkHistory* hist = inter.history.data() + base;
+  float* water = inter.water_pressure.data() + base;
+  float* damage = inter.damage.data() + base;
+  auto respond = [&](std::size_t j) {
+    model::InteractionStrain s;
+    s.eps_n = blk.eps_n[j];
+    s.eps_s = Vec3(blk.esx[j], blk.esy[j], blk.esz[j]);
+    s.theta_b = Vec3(blk.tbx[j], blk.tby[j], blk.tbz[j]);
+    s.theta_t = blk.tt[j];
+    const model::LinkResponse r = IsContact ? law.contact(geo[j], s, hist[j]) : law.link(geo[j], s, hist[j]);
+    blk.sig[j] = r.sigma_total;
+    blk.ssx[j] = r.sigma_s[0];
+    blk.ssy[j] = r.sigma_s[1];
+    blk.ssz[j] = r.sigma_s[2];
+    blk.rsx[j] = r.eps_s[0];
+    blk.rsy[j] = r.eps_s[1];
+    blk.rsz[j] = r.eps_s[2];
+    blk.mbx[j] = r.moment_b[0];
+    blk.mby[j] = r.moment_b[1];
+    blk.mbz[j] = r.moment_b[2];
+    blk.mt[j] = r.moment_t;
+    blk.wp[j] = r.water_pressure;
+    blk.dmg[j] = r.damage;
+    hist[j] = r.history;
+    // at the cap: the law returned a shear strain other than the trial one (no short circuit,
+    // so that the loop stays free of branches)
+    const bool returned = (r.eps_s[0] != s.eps_s[0]) | (r.eps_s[1] != s.eps_s[1]) | (r.eps_s[2] != s.eps_s[2]);
+    const bool at_cap = (r.shear_cap < std::numeric_limits<double>::infinity()) & returned;
+    blk.state[j] = r.broken ? kBroken : (at_cap ? kActive | kAtCap : kActive);
+  };
+  if constexpr (!IsContact && Law::kInline) {
+    // the elastic link on plain doubles: model::elastic_link in two parts, the stresses
+    // vectorised, then the history in place
+#pragma omp simd
+    for (std::size_t j = 0; j < nb; ++j) {
+      const model::InteractionGeometry g{blk.area[j], blk.d0[j], 0.0};
+      const model::ElasticLinkStress r =
+          model::elastic_link_stress(law.p, g, blk.eps_n[j], blk.esx[j], blk.esy[j], blk.esz[j], blk.tbx[j],
+                                     blk.tby[j], blk.tbz[j], blk.tt[j]);
+      blk.sig[j] = r.sigma_n;
+      blk.ssx[j] = r.sx;
+      blk.ssy[j] = r.sy;
+      blk.ssz[j] = r.sz;
+      blk.rsx[j] = blk.esx[j];  // never slides
+      blk.rsy[j] = blk.esy[j];
+      blk.rsz[j] = blk.esz[j];
+      blk.mbx[j] = r.mbx;
+      blk.mby[j] = r.mby;
+      blk.mbz[j] = r.mbz;
+      blk.mt[j] = r.mt;
+      blk.wp[j] = 0;
+      blk.dmg[j] = 0;
+      blk.state[j] = kActive;  // never breaks
+    }
+    for (std::size_t j = 0; j < nb; ++j) model::elastic_link_history(hist[j], blk.eps_n[j], blk.sig[j]);
+  } else {
+    for (std::size_t j = 0; j < nb; ++j) {
+      if (IsContact && blk.separated[j]) {
+        // apart: no force, the shear strain and the history are forgotten; the normal, the
+        // rotations and the last water pressure and damage are kept as they were
+        blk.sig[j] = blk.ssx[j] = blk.ssy[j] = blk.ssz[j] = 0;
+        blk.rsx[j] = blk.rsy[j] = blk.rsz[j] = 0;
+        blk.mbx[j] = blk.mby[j] = blk.mbz[j] = blk.mt[j] = 0;
+        blk.nx[j] = N[3 * j];
+        blk.ny[j] = N[3 * j + 1];
+        blk.nz[j] = N[3 * j + 2];
+        blk.tbx[j] = TB[3 * j];
+        blk.tby[j] = TB[3 * j + 1];
+        blk.tbz[j] = TB[3 * j + 2];
+        blk.tt[j] = TT[j];
+        blk.wp[j] = water[j];
+        blk.dmg[j] = damage[j];
+        hist[j] = model::LinkHistory{};
+        blk.state[j] = 0;
+        continue;
+      }
+      respond(j);
+    }
+  }
+
+  // 3. Store the state and the forces: force on b, torques on a and b (zero unless active:
+  // broken links, separated contacts).
+  double* FB = inter.force_b.data()->data() + 3 * base;
+  double* TA = inter.torque_a.data()->data() + 3 * base;
+  double* TQ = inter.torque_b.data()->data() + 3 * base;
+  float* sigma_n = inter.sigma_n.data() + base;
+  std::uint8_t* st_out = inter.state.data() + base;
+#pragma omp simd
+  for (std::size_t j = 0; j < nb; ++j) {
+    const double nx = blk.nx[j], ny = blk.ny[j], nz = blk.nz[j];
+    N[3 * j] = nx;
+    N[3 * j + 1] = ny;
+    N[3 * j + 2] = nz;
+    ES[3 * j] = blk.rsx[j];
+    ES[3 * j + 1] = blk.rsy[j];
+    ES[3 * j + 2] = blk.rsz[j];
+    TB[3 * j] = blk.tbx[j];
+    TB[3 * j + 1] = blk.tby[j];
+    TB[3 * j + 2] = blk.tbz[j];
+    TT[j] = blk.tt[j];
+    const std::int64_t active = blk.state[j] & kActive;  // not a bool: keeps the loop in doubles
+    const double A = blk.area[j];
+    const double sa = blk.sig[j] * A;
+    // f_b = -(sigma_total A) n - A sigma_s; moment on b = -(M_b + M_t n)
+    const double fx = -sa * nx - A * blk.ssx[j];
+    const double fy = -sa * ny - A * blk.ssy[j];
+    const double fz = -sa * nz - A * blk.ssz[j];
+    const double ox = -(blk.mbx[j] + blk.mt[j] * nx);
+    const double oy = -(blk.mby[j] + blk.mt[j] * ny);
+    const double oz = -(blk.mbz[j] + blk.mt[j] * nz);
+    const double h = 0.5 * blk.dist[j];
+    const double ax = h * nx, ay = h * ny, az = h * nz;
+    // torque_a = arm x (-f_b) - moment_on_b, torque_b = (-arm) x f_b + moment_on_b
+    const double cx = ay * fz - az * fy, cy = az * fx - ax * fz, cz = ax * fy - ay * fx;
+    FB[3 * j] = active ? fx : 0.0;
+    FB[3 * j + 1] = active ? fy : 0.0;
+    FB[3 * j + 2] = active ? fz : 0.0;
+    TA[3 * j] = active ? -cx - ox : 0.0;
+    TA[3 * j + 1] = active ? -cy - oy : 0.0;
+    TA[3 * j + 2] = active ? -cz - oz : 0.0;
+    TQ[3 * j] = active ? -cx + ox : 0.0;
+    TQ[3 * j + 1] = active ? -cy + oy : 0.0;
+    TQ[3 * j + 2] = active ? -cz + oz : 0.0;
+  }
+  std::int64_t states = 0;
+#pragma omp simd reduction(| : states)
+  for (std::size_t j = 0; j < nb; ++j) {
+    sigma_n[j] = static_cast<float>(blk.sig[j]);
+    water[j] = static_cast<float>(blk.wp[j]);
+    damage[j] = static_cast<float>(blk.dmg[j]);
+    st_out[j] = static_cast<std::uint8_t>(blk.state[j]);
+    states |= blk.state[j];
+  }
+  return states & kBroken;
 }
 
 struct ElasticLaw {
+  static constexpr bool kInline = true;  ///< links: model::elastic_link_stress in the vectorised loop
   const model::LinkParams& p;
   model::LinkResponse link(const model::InteractionGeometry& g, const model::InteractionStrain& k,
                            const model::LinkHistory& h) const {
@@ -40,6 +340,7 @@ struct ElasticLaw {
 };
 
 struct SaturatedLaw {
+  static constexpr bool kInline = false;  ///< out of line (saturated_law.cpp): called per entry
   const model::LinkParams& p;
   model::LinkResponse link(const model::InteractionGeometry& g, const model::InteractionStrain& k,
                            const model::LinkHistory& h) const {
@@ -73,9 +374,10 @@ void Simulation::create_links(double interaction_radius) {
     const Vec3 d = x[b] - x[a];
     const double rmin = std::min(particles.radius[a], particles.radius[b]);
     links.pair[k] = {a, b};
-    links.geometry[k] = {kPi * rmin * rmin, d.norm(),
-                         0.5 * (particles.saturation[a] + particles.saturation[b])};
-    links.normal[k] = d.normalized();
+    const double dist = length3(d[0], d[1], d[2]);  // as evaluate() measures it
+    links.geometry[k] = {kPi * rmin * rmin, dist, 0.5 * (particles.saturation[a] + particles.saturation[b])};
+    const double inv_dist = 1.0 / dist;
+    links.normal[k] = Vec3(d[0] * inv_dist, d[1] * inv_dist, d[2] * inv_dist);
     links.state[k] = kActive;
   }
   contacts.clear();
@@ -213,82 +515,21 @@ void Simulation::build_adjacency() {
 
 template <class Law, bool IsContact>
 void Simulation::evaluate(Interactions& inter, const Law& law) {
-  const auto& x = particles.position;
-  const auto& v = particles.velocity;
-  const auto& w = particles.spin;
-  const double dt = settings.dt;
   const std::size_t m = inter.size();
+  const std::size_t blocks = (m + kLinkBlock - 1) / kLinkBlock;
+  const double dt = settings.dt;
   bool any_broken = false;
+  // Fixed blocks of kLinkBlock entries from index 0, whatever the thread count: every entry is
+  // computed by the same code (the last, partial block by the same short loop), so the results
+  // are independent of the number of threads.
 #pragma omp parallel for schedule(static) reduction(|| : any_broken) if (m > kParallelMin)
-  for (std::size_t k = 0; k < m; ++k) {
-    const auto [a, b] = inter.pair[k];
-    const Vec3 d = x[b] - x[a];
-    const double dist = d.norm();
-    const Vec3 n = d / dist;
-    const auto& g = inter.geometry[k];
-    if constexpr (IsContact) {
-      if (dist > g.d0) {  // separated: a residual contact has no memory once apart
-        if (inter.state[k] & kActive) {
-          inter.state[k] = 0;
-          inter.eps_s[k].setZero();
-          inter.history[k] = model::LinkHistory{};
-        }
-        inter.force_b[k].setZero();
-        inter.torque_a[k].setZero();
-        inter.torque_b[k].setZero();
-        inter.sigma_n[k] = 0;
-        continue;
-      }
-      if (!(inter.state[k] & kActive)) {  // just touched: start from the current normal
-        inter.state[k] = kActive;
-        inter.normal[k] = n;
-      }
-    }
-    // Carry the stored vectors with the pair (MODEL.md 2), then add this step's increments,
-    // measured with the half-step velocities that moved the spheres from t - dt to t.
-    const Vec3& n_old = inter.normal[k];
-    const double twist = 0.5 * dt * n.dot(w[a] + w[b]);
-    const Vec3 arm = 0.5 * dist * n;  // contact point at mid-distance
-    // The spins act on the arm at mid-step (the centres moved by v dt during the step): with
-    // this, a rigid rotation gives a zero increment to O(dtheta^3) instead of O(dtheta^2).
-    const Vec3 arm_mid = arm - 0.25 * dt * (v[b] - v[a]);
-    const Vec3 v_rel = (v[b] - w[b].cross(arm_mid)) - (v[a] + w[a].cross(arm_mid));
-    const Vec3 du = v_rel * dt;
-    model::InteractionStrain s;
-    s.eps_n = std::log(dist / g.d0);  // eq. 14
-    s.eps_s = carry_with_pair(inter.eps_s[k], n_old, n, twist) + (du - du.dot(n) * n) / g.d0;
-    const Vec3 dtheta = (w[b] - w[a]) * dt;
-    const double dtwist = dtheta.dot(n);
-    s.theta_b = carry_with_pair(inter.theta_b[k], n_old, n, twist) + (dtheta - dtwist * n);
-    s.theta_t = inter.theta_t[k] + dtwist;
-
-    const model::LinkResponse r = IsContact ? law.contact(g, s, inter.history[k])
-                                            : law.link(g, s, inter.history[k]);
-    inter.normal[k] = n;
-    inter.eps_s[k] = r.eps_s;
-    inter.theta_b[k] = s.theta_b;
-    inter.theta_t[k] = s.theta_t;
-    inter.history[k] = r.history;
-    inter.sigma_n[k] = static_cast<float>(r.sigma_total);
-    inter.water_pressure[k] = static_cast<float>(r.water_pressure);
-    inter.damage[k] = static_cast<float>(r.damage);
-    std::uint8_t st = kActive;
-    if (r.shear_cap < std::numeric_limits<double>::infinity() && r.eps_s != s.eps_s) st |= kAtCap;
-    if (r.broken) {
-      st = kBroken;
-      any_broken = true;
-      inter.force_b[k].setZero();
-      inter.torque_a[k].setZero();
-      inter.torque_b[k].setZero();
-      inter.state[k] = st;
-      continue;
-    }
-    inter.state[k] = st;
-    const Vec3 f_b = -(r.sigma_total * g.area) * n - g.area * r.sigma_s;
-    const Vec3 moment_on_b = -(r.moment_b + r.moment_t * n);
-    inter.force_b[k] = f_b;
-    inter.torque_a[k] = arm.cross(-f_b) - moment_on_b;
-    inter.torque_b[k] = (-arm).cross(f_b) + moment_on_b;
+  for (std::size_t blk = 0; blk < blocks; ++blk) {
+    const std::size_t base = blk * kLinkBlock;
+    const std::size_t count = std::min<std::size_t>(kLinkBlock, m - base);
+    const bool broke = count == kLinkBlock
+                           ? evaluate_block<Law, IsContact, true>(inter, particles, law, dt, base, count)
+                           : evaluate_block<Law, IsContact, false>(inter, particles, law, dt, base, count);
+    any_broken = any_broken || broke;
   }
   if (any_broken) {
     std::size_t count = 0;

@@ -19,22 +19,56 @@ inline double twisting_stiffness(const LinkParams& p, const InteractionGeometry&
   return p.alpha_t * p.G * g.area * g.area / g.d0;
 }
 
+/// The stresses and moments of the elastic link, component by component (see elastic_link()).
+struct ElasticLinkStress {
+  double sigma_n = 0;               ///< E eps_n (eq. 11) [Pa]
+  double sx = 0, sy = 0, sz = 0;    ///< sigma_s = G eps_s (eq. 12) [Pa]
+  double mbx = 0, mby = 0, mbz = 0; ///< M_b = K_b theta_b (eq. 15, 17) [N m]
+  double mt = 0;                    ///< M_t = K_t theta_t (eq. 16, 18) [N m]
+};
+
+/// The stresses and moments of elastic_link() on plain doubles (no Eigen temporaries, no
+/// history), so that the engine can evaluate many links in one vectorised loop. The elastic link
+/// never slides (the shear strain to store is the trial one) and never breaks.
+inline ElasticLinkStress elastic_link_stress(const LinkParams& p, const InteractionGeometry& g, double eps_n,
+                                             double esx, double esy, double esz, double tbx, double tby,
+                                             double tbz, double theta_t) {
+  const double kb = bending_stiffness(p, g), kt = twisting_stiffness(p, g);
+  ElasticLinkStress r;
+  r.sigma_n = p.E * eps_n;  // eq. 11
+  r.sx = p.G * esx;         // eq. 12
+  r.sy = p.G * esy;
+  r.sz = p.G * esz;
+  r.mbx = kb * tbx;  // eq. 15, 17
+  r.mby = kb * tby;
+  r.mbz = kb * tbz;
+  r.mt = kt * theta_t;  // eq. 16, 18
+  return r;
+}
+
+/// The history update of elastic_link(), in place, given its strain and stress.
+inline void elastic_link_history(LinkHistory& h, double eps_n, double sigma_n) {
+  h.kappa = std::max(h.kappa, eps_n);
+  h.max_compaction = std::max(h.max_compaction, -eps_n);
+  h.eps_n_prev = eps_n;
+  h.sigma_n_prev = sigma_n;
+}
+
 /// Linear elastic link: sigma_n = E eps_n, sigma_s = G eps_s, M = K theta. Never breaks.
 inline LinkResponse elastic_link(const LinkParams& p, const InteractionGeometry& g,
                                  const InteractionStrain& k, const LinkHistory& h) {
   LinkResponse r;
-  r.sigma_n = p.E * k.eps_n;  // eq. 11
+  const ElasticLinkStress s = elastic_link_stress(p, g, k.eps_n, k.eps_s[0], k.eps_s[1], k.eps_s[2],
+                                                  k.theta_b[0], k.theta_b[1], k.theta_b[2], k.theta_t);
+  r.history = h;
+  elastic_link_history(r.history, k.eps_n, s.sigma_n);
+  r.sigma_n = s.sigma_n;
   r.sigma_total = r.sigma_n;
   r.eps_s = k.eps_s;
-  r.sigma_s = p.G * k.eps_s;  // eq. 12
+  r.sigma_s = Vec3(s.sx, s.sy, s.sz);
   r.shear_cap = std::numeric_limits<double>::infinity();
-  r.moment_b = bending_stiffness(p, g) * k.theta_b;  // eq. 15, 17
-  r.moment_t = twisting_stiffness(p, g) * k.theta_t; // eq. 16, 18
-  r.history = h;
-  r.history.kappa = std::max(h.kappa, k.eps_n);
-  r.history.max_compaction = std::max(h.max_compaction, -k.eps_n);
-  r.history.eps_n_prev = k.eps_n;
-  r.history.sigma_n_prev = r.sigma_n;
+  r.moment_b = Vec3(s.mbx, s.mby, s.mbz);
+  r.moment_t = s.mt;
   return r;
 }
 

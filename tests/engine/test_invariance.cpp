@@ -85,3 +85,16 @@ TEST(RigidBodyMotion, DeliberatelyNonRigidMotionDoesGiveForce) {
   for (int s = 0; s < 100; ++s) sim.compute_forces();
   EXPECT_GT(P.force[1].norm(), 1e-6 * sim.settings.params.E * sim.links.geometry[0].area * 1e-3);
 }
+
+// A sample as linked (every link at its creation distance D0, nothing moving) carries no force
+// and no torque, exactly: the force loop measures D with the same expression as create_links().
+// Exactly zero matters with local damping, whose sign(v) turns round-off at rest into motion.
+TEST(RestState, SampleAsLinkedHasExactlyNoForce) {
+  Simulation sim = satdem::testing::small_sample(0.025, 0.5, 5);
+  ASSERT_GT(sim.links.size(), 300u);
+  sim.compute_forces();
+  for (std::size_t i = 0; i < sim.particles.size(); ++i) {
+    ASSERT_EQ(sim.particles.force[i], Vec3::Zero()) << "sphere " << i;
+    ASSERT_EQ(sim.particles.torque[i], Vec3::Zero()) << "sphere " << i;
+  }
+}
