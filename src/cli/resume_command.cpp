@@ -1,6 +1,7 @@
 // `satdem resume DIR`: continues a run from DIR/checkpoint.satdem-ckpt (docs/CHECKPOINTS.md).
 // The outputs are those the uninterrupted run would have written, byte for byte.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -20,12 +21,17 @@ void register_resume_command(CLI::App& app, Context& ctx) {
     bool quiet = false;
     bool check = false;
     int threads = 0;
+    std::vector<std::string> set;
   };
   auto args = std::make_shared<Args>();
   auto* resume = app.add_subcommand("resume", "continue an interrupted run from DIR/checkpoint.satdem-ckpt");
   resume->add_option("dir", args->dir, "output directory of the run")->required();
   resume->add_option("--checkpoint-every", args->checkpoint_every,
                      "checkpoint every N steps, or every N seconds with Ns (default: as the run had)");
+  resume->add_option("--set", args->set,
+                     "change where the run stops or what it writes: key=value (repeatable), for one of " +
+                         fmt::format("{}", fmt::join(resumable_keys(), ", ")) +
+                         "; e.g. --set test.max_axial_strain=0.2 continues a finished triaxial test");
   resume->add_flag("--check", args->check, "only read and check the checkpoint");
   resume->add_flag("--quiet,-q", args->quiet, "no progress line");
   resume->add_option("--threads,-j", args->threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
@@ -44,7 +50,7 @@ void register_resume_command(CLI::App& app, Context& ctx) {
     RunOptions opt;
     opt.quiet = args->quiet;
     if (!args->checkpoint_every.empty()) opt.checkpoint_every = parse_checkpoint_every(args->checkpoint_every);
-    const nlohmann::json summary = resume_run(dir, opt);
+    const nlohmann::json summary = resume_run(dir, opt, args->set);
     if (!args->quiet) {
       fmt::print("satdem resume: {} ({}) {} -> {}/summary.json\n", summary.value("name", "?"), summary.value("test", "?"),
                  summary.value("status", "?"), args->dir);

@@ -1,8 +1,10 @@
 #include "scenario/run.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -1088,12 +1090,29 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   return run_loop(s, opt, sim, test, st, wall_start, false);
 }
 
-nlohmann::json resume_run(const fs::path& dir, const RunOptions& opt) {
+const std::vector<std::string>& resumable_keys() {
+  static const std::vector<std::string> keys = {"test.max_axial_strain", "test.max_mean_stress_MPa",
+                                                "test.stop_fraction_of_peak", "output.history_every",
+                                                "output.vtk_every", "output.progress"};
+  return keys;
+}
+
+nlohmann::json resume_run(const fs::path& dir, const RunOptions& opt, const std::vector<std::string>& changes) {
   const auto wall_start = Clock::now();
   const fs::path file = dir / std::string(kCheckpointFileName);
+  for (const auto& c : changes) {
+    const std::string key = c.substr(0, c.find('='));
+    const auto& allowed = resumable_keys();
+    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
+      throw InputError(fmt::format("--set {}: a resumed run can change only where it stops and what it writes ({}); "
+                                   "start a new run to change '{}'",
+                                   c, fmt::join(allowed, ", "), key));
+  }
   const std::string bytes = io::read_checkpoint_file(file);
   DecodedState d = decode_state(bytes, file.string());
-  Scenario s = parse_scenario(d.source.text, d.source.origin, d.source.overrides, d.source.dir);
+  std::vector<std::string> overrides = d.source.overrides;
+  overrides.insert(overrides.end(), changes.begin(), changes.end());
+  Scenario s = parse_scenario(d.source.text, d.source.origin, overrides, d.source.dir);
   s.file = d.source.file;
   // The scenario's text is the stored one; a parameter file it names is read again: it must
   // give the parameters the run had.
@@ -1105,7 +1124,14 @@ nlohmann::json resume_run(const fs::path& dir, const RunOptions& opt) {
     throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}", file.string(),
                                  d.sim.particles.size(), d.st.summary.value("spheres", std::size_t{0})));
   LabTest test(s.test);
-  test.set_state(d.test);
+  LabTest::State state = d.test;
+  if (!changes.empty()) {
+    // the end criteria are the new ones: a test that had ended is judged again at the next step
+    state.finished = false;
+    state.end_reason.clear();
+    for (const auto& c : changes) d.st.summary["resumed_with"].push_back(c);
+  }
+  test.set_state(state);
   RunOptions o = opt;
   o.out_dir = dir;
   o.write_files = true;

@@ -68,7 +68,13 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt);
 
 /// Continues the run whose checkpoint is dir/checkpoint.satdem-ckpt, writing into dir (opt.out_dir
 /// and opt.force are ignored). The outputs are byte-identical to those of an uninterrupted run.
-nlohmann::json resume_run(const std::filesystem::path& dir, const RunOptions& opt);
+/// `changes` ("key=value", as --set) may change only the keys of resumable_keys(): where the
+/// run stops and what it writes, never its physics; any other key is an InputError.
+nlohmann::json resume_run(const std::filesystem::path& dir, const RunOptions& opt,
+                          const std::vector<std::string>& changes = {});
+
+/// The scenario keys `satdem resume --set` may change.
+const std::vector<std::string>& resumable_keys();
 
 /// Reads a checkpoint's bytes down to the last field and checks their consistency (sizes,
 /// indices, flags), without running. Throws InputError naming `name` and what is wrong.

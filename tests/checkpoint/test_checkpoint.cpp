@@ -272,3 +272,32 @@ TEST(Interrupt, SignalSavesACheckpointAndTheResumeMatches) {
     expect_same_outputs(ref, dir);
   }
 }
+
+// `satdem resume --set` may move where a run stops: a run to 0.002 of axial strain, resumed from
+// its last checkpoint with test.max_axial_strain=0.004, writes the history of a run made to
+// 0.004 from the start, byte for byte (the state at the checkpoint is the same, the rest is the
+// same deterministic computation with the new end). Physics keys are refused, naming the key.
+TEST(Resume, SetMovesTheEndAndNothingElse) {
+  const std::string common = " --quiet -j1 --set output.history_every=20 --set test.strain_rate_per_s=20";
+  const fs::path longer = fresh_dir("resume_set_ref"), dir = fresh_dir("resume_set");
+  auto r = run_satdem("run " + short_compression().string() + " --out " + longer.string() + common +
+                      " --set test.max_axial_strain=0.004");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_satdem("run " + short_compression().string() + " --out " + dir.string() + common +
+                 " --set test.max_axial_strain=0.002 --checkpoint-every 100");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string shorter = read_file(dir / "history.csv");
+  ASSERT_LT(shorter.size(), read_file(longer / "history.csv").size());
+  r = run_satdem("resume " + dir.string() + " --quiet -j1 --set test.max_axial_strain=0.004");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(read_file(dir / "history.csv") == read_file(longer / "history.csv"));
+  const auto summary = read_json(dir / "summary.json");
+  EXPECT_EQ(summary["resumed_with"][0], "test.max_axial_strain=0.004");
+  EXPECT_EQ(summary["final_axial_strain"], read_json(longer / "summary.json")["final_axial_strain"]);
+
+  r = run_satdem("resume " + dir.string() + " --quiet --set material.saturation=1");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--set material.saturation=1: a resumed run can change only"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("test.max_axial_strain"), std::string::npos) << r.output;
+}
