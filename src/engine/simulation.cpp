@@ -514,15 +514,15 @@ void Simulation::build_adjacency() {
 }
 
 template <class Law, bool IsContact>
-void Simulation::evaluate(Interactions& inter, const Law& law) {
+void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken) {
   const std::size_t m = inter.size();
   const std::size_t blocks = (m + kLinkBlock - 1) / kLinkBlock;
   const double dt = settings.dt;
-  bool any_broken = false;
   // Fixed blocks of kLinkBlock entries from index 0, whatever the thread count: every entry is
   // computed by the same code (the last, partial block by the same short loop), so the results
-  // are independent of the number of threads.
-#pragma omp parallel for schedule(static) reduction(|| : any_broken) if (m > kParallelMin)
+  // are independent of the number of threads. Called inside the parallel region of
+  // compute_forces(); no barrier at the end (the next loop of the region has one).
+#pragma omp for schedule(static) reduction(|| : any_broken) nowait
   for (std::size_t blk = 0; blk < blocks; ++blk) {
     const std::size_t base = blk * kLinkBlock;
     const std::size_t count = std::min<std::size_t>(kLinkBlock, m - base);
@@ -531,82 +531,94 @@ void Simulation::evaluate(Interactions& inter, const Law& law) {
                            : evaluate_block<Law, IsContact, false>(inter, particles, law, dt, base, count);
     any_broken = any_broken || broke;
   }
-  if (any_broken) {
-    std::size_t count = 0;
-    for (std::size_t k = 0; k < m; ++k) count += (inter.state[k] & kBroken) ? 1 : 0;
-    broken_total_ += count;  // compacted away at the next neighbour update
-    links_broke_ = true;
-  }
 }
 
-void Simulation::wall_forces() {
-  const std::size_t n = particles.size();
-  wall_force_of_particle_.resize(n);
-  if (!walls.enabled) {
-    for (auto& w : walls.wall) w.force = 0;
-    return;
-  }
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    auto& wf = wall_force_of_particle_[i];
-    const double r = particles.radius[i];
-    const double kw = wall_stiffness(static_cast<Index>(i));
-    for (int axis = 0; axis < 3; ++axis) {
-      const double xi = particles.position[i][axis];
-      // compression only, frictionless (MODEL.md 9)
-      wf[2 * axis] = kw * std::max(0.0, r - (xi - walls.at(axis, 0).position));
-      wf[2 * axis + 1] = kw * std::max(0.0, r - (walls.at(axis, 1).position - xi));
-      particles.force[i][axis] += wf[2 * axis] - wf[2 * axis + 1];
-    }
-  }
-  using Six = Eigen::Matrix<double, 6, 1>;
-  const Six total = deterministic_sum<Six>(n, Six::Zero().eval(), [&](std::size_t i) {
-    return Six(Eigen::Map<const Six>(wall_force_of_particle_[i].data()));
-  });
-  for (int k = 0; k < 6; ++k) walls.wall[k].force = total[k];
+void Simulation::count_broken(const Interactions& inter) {
+  std::size_t count = 0;
+  for (std::size_t k = 0; k < inter.size(); ++k) count += (inter.state[k] & kBroken) ? 1 : 0;
+  broken_total_ += count;  // compacted away at the next neighbour update
+  links_broke_ = true;
 }
 
-void Simulation::gather() {
+void Simulation::gather_and_walls() {
+  // Per sphere: the sum of its interactions' forces in the fixed CSR order, then the walls (their
+  // pushes and, per block of kWallBlock spheres in order, their sum: independent of threads).
+  // Called inside the parallel region of compute_forces(), after the interactions' barrier.
   const std::size_t n = particles.size();
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    for (auto e = adjacency_offset_[i]; e < adjacency_offset_[i + 1]; ++e) {
-      const std::int64_t code = adjacency_[static_cast<std::size_t>(e)];
-      const auto k = static_cast<std::size_t>(code >> 2);
-      const Interactions& inter = (code & 2) ? contacts : links;
-      if (code & 1) {
-        f += inter.force_b[k];
-        t += inter.torque_b[k];
-      } else {
-        f -= inter.force_b[k];
-        t += inter.torque_a[k];
+  const std::size_t blocks = (n + kWallBlock - 1) / kWallBlock;
+  auto& P = particles;
+#pragma omp for schedule(static)
+  for (std::size_t blk = 0; blk < blocks; ++blk) {
+    const std::size_t end = std::min(n, (blk + 1) * kWallBlock);
+    std::array<double, 6> wall_sum{};
+    for (std::size_t i = blk * kWallBlock; i < end; ++i) {
+      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+      for (auto e = adjacency_offset_[i]; e < adjacency_offset_[i + 1]; ++e) {
+        const std::int64_t code = adjacency_[static_cast<std::size_t>(e)];
+        const auto k = static_cast<std::size_t>(code >> 2);
+        const Interactions& inter = (code & 2) ? contacts : links;
+        if (code & 1) {
+          f += inter.force_b[k];
+          t += inter.torque_b[k];
+        } else {
+          f -= inter.force_b[k];
+          t += inter.torque_a[k];
+        }
       }
+      if (walls.enabled) {
+        auto& wf = wall_force_of_particle_[i];
+        const double r = P.radius[i];
+        const double kw = wall_stiffness(static_cast<Index>(i));
+        for (int axis = 0; axis < 3; ++axis) {
+          const double xi = P.position[i][axis];
+          // compression only, frictionless (MODEL.md 9)
+          wf[2 * axis] = kw * std::max(0.0, r - (xi - walls.at(axis, 0).position));
+          wf[2 * axis + 1] = kw * std::max(0.0, r - (walls.at(axis, 1).position - xi));
+          f[axis] += wf[2 * axis] - wf[2 * axis + 1];
+        }
+        for (int w = 0; w < 6; ++w) wall_sum[w] += wf[w];
+      }
+      P.force[i] = f;
+      P.torque[i] = t;
     }
-    particles.force[i] = f;
-    particles.torque[i] = t;
+    wall_partial_[blk] = wall_sum;
   }
 }
 
 void Simulation::compute_forces() {
   if (!adjacency_valid_) build_adjacency();
+  const std::size_t n = particles.size();
+  wall_force_of_particle_.resize(n);
+  wall_partial_.resize((n + kWallBlock - 1) / kWallBlock);
+  bool links_broken = false, contacts_broken = false;
   const model::LinkParams& p = settings.params;
+  // One parallel region for the whole force stage: links and contacts (no barrier between
+  // them), then the spheres. A region costs a wake-up of the other threads, and with
+  // OMP_WAIT_POLICY=passive that is several microseconds (bench/RESULTS.md).
+  auto stage = [&](const auto& law) {
+    using Law = std::decay_t<decltype(law)>;
+#pragma omp parallel if (links.size() + contacts.size() > kParallelMin)
+    {
+      evaluate<Law, false>(links, law, links_broken);
+      evaluate<Law, true>(contacts, law, contacts_broken);
+#pragma omp barrier
+      gather_and_walls();
+    }
+  };
   switch (settings.law) {
-    case LawKind::Elastic: {
-      const ElasticLaw law{p};
-      evaluate<ElasticLaw, false>(links, law);
-      evaluate<ElasticLaw, true>(contacts, law);
-      break;
-    }
-    case LawKind::Saturated: {
-      const SaturatedLaw law{p};
-      evaluate<SaturatedLaw, false>(links, law);
-      evaluate<SaturatedLaw, true>(contacts, law);
-      break;
-    }
+    case LawKind::Elastic: stage(ElasticLaw{p}); break;
+    case LawKind::Saturated: stage(SaturatedLaw{p}); break;
   }
-  gather();
-  wall_forces();
+  if (links_broken) count_broken(links);
+  if (contacts_broken) count_broken(contacts);
+  if (!walls.enabled) {
+    for (auto& w : walls.wall) w.force = 0;
+    return;
+  }
+  std::array<double, 6> total{};
+  for (const auto& s : wall_partial_)
+    for (int w = 0; w < 6; ++w) total[w] += s[w];
+  for (int w = 0; w < 6; ++w) walls.wall[w].force = total[w];
 }
 
 void Simulation::integrate() {

@@ -2,6 +2,7 @@
 // One step reads top to bottom in Simulation::step(); see docs/ARCHITECTURE.md.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -106,9 +107,9 @@ class Simulation {
   void update_neighbors();
   void build_adjacency();
   template <class Law, bool IsContact>
-  void evaluate(Interactions& inter, const Law& law);
-  void wall_forces();
-  void gather();
+  void evaluate(Interactions& inter, const Law& law, bool& any_broken);
+  void count_broken(const Interactions& inter);
+  void gather_and_walls();
   void integrate();
   void move_walls();
 
@@ -119,6 +120,9 @@ class Simulation {
   std::vector<std::int64_t> adjacency_offset_;
   std::vector<std::int64_t> adjacency_;
   std::vector<std::array<double, 6>> wall_force_of_particle_;
+  /// Wall forces summed per block of kWallBlock spheres, in order (then the blocks, in order).
+  static constexpr std::size_t kWallBlock = 64;
+  std::vector<std::array<double, 6>> wall_partial_;
   std::size_t rebuilds_ = 0;
   std::size_t broken_total_ = 0;
   bool links_broke_ = false;
