@@ -763,11 +763,16 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
     // 100 % of the final stress, after the start-up transient of the layers.
     const bool elastic = s.law == LawKind::Elastic;
     const double lo = (elastic ? 0.3 : 0.05) * peak, hi = (elastic ? 1.0 : 0.4) * peak;
+    // rows up to the peak row only: the softening branch also crosses the window
+    const std::size_t rising =
+        sig.empty() ? 0 : static_cast<std::size_t>(std::max_element(sig.begin(), sig.end()) - sig.begin()) + 1;
+    sig.resize(rising);
+    eps.resize(rising);
     const double young = slope(eps, sig, lo, hi);
     double nu = std::nan("");
     {
       double n = 0, sxy = 0, sxx = 0;
-      for (std::size_t i = 0; i < st.h_strain.size(); ++i) {
+      for (std::size_t i = 0; i < rising; ++i) {
         if (sig[i] < lo || sig[i] > hi) continue;
         n += 1, sxy += st.h_strain[i] * st.h_lat[i], sxx += st.h_strain[i] * st.h_strain[i];
       }
@@ -886,6 +891,23 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
                                                         st.steps));
   };
 
+  // One history row: the wall measures and the observation of one state, labelled with its step
+  // and time; the elastic fit's per-row arrays follow the rows.
+  std::int64_t last_row_step = -1;
+  auto append_row = [&](const Measures& m, const Observation& o, std::int64_t step, double time) {
+    const int ax = s.test.axis;
+    st.history += fmt::format(
+        "{},{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{},{},{},{}\n",
+        step, time, test.phase(), m.axial_strain, m.deviatoric_axial_strain, m.strain[0], m.strain[1], m.strain[2],
+        m.volumetric_strain, 1e-6 * m.stress[0], 1e-6 * m.stress[1], 1e-6 * m.stress[2], 1e-6 * m.mean_stress,
+        1e-6 * m.deviatoric_stress, -1e-6 * o.stress(0, 0), -1e-6 * o.stress(1, 1), -1e-6 * o.stress(2, 2),
+        o.kinetic_energy, o.unbalanced_force, o.intact_links, o.broken_links, o.active_contacts, o.links_at_cap);
+    st.h_strain.push_back(m.axial_strain);
+    st.h_stress.push_back(m.stress[ax]);
+    st.h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
+    last_row_step = step;
+  };
+
   while (st.steps < s.max_steps && !test.finished()) {
     const std::int64_t steps_before = st.steps;
     want_row = sim.step_count % s.history_every == 0;
@@ -904,16 +926,7 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
     if (want_row) {
       if (test.phase() != "hydrostatic" || s.test.type == TestType::Hydrostatic)
         st.max_unbalanced = std::max(st.max_unbalanced, steps_before > 10 * s.history_every ? obs.unbalanced_force : 0.0);
-      st.history += fmt::format(
-          "{},{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{},{},{},{}\n",
-          sim.step_count - 1, sim.time - sim.settings.dt, test.phase(), m.axial_strain, m.deviatoric_axial_strain, m.strain[0], m.strain[1], m.strain[2],
-          m.volumetric_strain, 1e-6 * m.stress[0], 1e-6 * m.stress[1], 1e-6 * m.stress[2], 1e-6 * m.mean_stress,
-          1e-6 * m.deviatoric_stress, -1e-6 * obs.stress(0, 0), -1e-6 * obs.stress(1, 1), -1e-6 * obs.stress(2, 2),
-          obs.kinetic_energy, obs.unbalanced_force, obs.intact_links, obs.broken_links, obs.active_contacts,
-          obs.links_at_cap);
-      st.h_strain.push_back(m.axial_strain);
-      st.h_stress.push_back(m.stress[ax]);
-      st.h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
+      append_row(m, obs, sim.step_count - 1, sim.time - sim.settings.dt);
     }
     if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) write_vtk(st.vtk, sim, s.vtk_links);
     const auto now = Clock::now();
@@ -947,6 +960,11 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
     if (g_stop_signal != 0) interrupt(g_stop_signal);
   }
   if (tty) std::fprintf(stderr, "\n");
+  // The last row is the final state, whatever history_every (a bound such as the campaign's
+  // volumetric strain at 650 MPa must not depend on where the rows fall): wall measures and
+  // observation after the last step. Its forces are those of the last evaluation, its positions
+  // one step later, a difference of O(v dt) that the in-loop rows do not have.
+  if (sim.step_count != last_row_step) append_row(test.measure(sim), sim.observe(), sim.step_count, sim.time);
   const std::string status = test.finished() ? "completed" : "max_steps reached";
   if (files) {
     write_vtk(st.vtk, sim, s.vtk_links);
