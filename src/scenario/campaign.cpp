@@ -16,6 +16,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/csv.hpp"
 #include "scenario/calibrate.hpp"
 
 extern char** environ;
@@ -381,6 +382,38 @@ int reproduce(const CampaignOptions& opt) {
                       c.target, c.tolerance, off);
   }
   if (!any_miss) md += "None among the targets this campaign ran.\n";
+  // What carries the load at the peak of the 600 MPa triaxial tests (docs/CALIBRATION.md, "What
+  // the confined stage found"): read from the histories, so the report shows the mechanism.
+  {
+    std::string rows;
+    for (const char* name : {"triaxial600_sr0", "triaxial600_sr100"}) {
+      const fs::path h = dir / "runs" / name / "history.csv";
+      if (!fs::exists(h)) continue;
+      try {
+        const io::CsvTable t = io::read_csv(h);
+        const auto q = t.column("deviatoric_stress_MPa"), ea = t.column("deviatoric_axial_strain"),
+                   cap = t.column("links_at_cap"), intact = t.column("intact_links"), broken = t.column("broken_links"),
+                   contacts = t.column("contacts");
+        const auto phase = t.text("phase");
+        std::size_t k = q.size();
+        for (std::size_t i = 0; i < q.size(); ++i)
+          if (phase[i] == "deviatoric" && (k == q.size() || q[i] > q[k])) k = i;
+        if (k == q.size() || cap.empty()) continue;
+        rows += fmt::format("| {} | {:.0f} | {:.4f} | {:.0f} of {:.0f} ({:.0f} %) | {:.0f} | {:.0f} |\n", name, q[k], ea[k],
+                            cap[k], intact[k], 100 * cap[k] / std::max(1.0, intact[k]), broken[k], contacts[k]);
+      } catch (const InputError&) {
+      }
+    }
+    if (!rows.empty()) {
+      md += "\nAt the peak of the 600 MPa triaxial tests (history row of the largest deviatoric stress): links "
+            "sliding on their shear cap, broken links and frictional contacts. With nearly every link at its cap, "
+            "whose asymptote (1 + lambda) C_0 is a few MPa, the deviatoric stress is carried by the normal forces of "
+            "the link network, which lambda(S_r) does not change: see docs/CALIBRATION.md.\n\n"
+            "| run | peak q [MPa] | deviatoric axial strain | links at cap | broken links | contacts |\n"
+            "|---|---|---|---|---|---|\n" +
+            rows;
+    }
+  }
   if (!opt.quick) {
     md += "\n## Quasi-static honesty\n\n";
     md += fmt::format("- Triaxial 600 MPa, dry: peak deviatoric stress {} MPa at the campaign's rate, {} MPa at half the "
