@@ -585,40 +585,52 @@ void Simulation::gather_and_walls() {
   }
 }
 
-void Simulation::compute_forces() {
+void Simulation::compute_forces() { forces(false); }
+
+bool Simulation::forces(bool check_neighbors) {
   if (!adjacency_valid_) build_adjacency();
   const std::size_t n = particles.size();
   wall_force_of_particle_.resize(n);
   wall_partial_.resize((n + kWallBlock - 1) / kWallBlock);
-  bool links_broken = false, contacts_broken = false;
+  bool moved = false, links_broken = false, contacts_broken = false;
+  const double limit = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
   const model::LinkParams& p = settings.params;
-  // One parallel region for the whole force stage: links and contacts (no barrier between
-  // them), then the spheres. A region costs a wake-up of the other threads, and with
+  // One parallel region for the whole stage: the neighbour check, links and contacts (no barrier
+  // between them), then the spheres. A region costs a wake-up of the other threads, and with
   // OMP_WAIT_POLICY=passive that is several microseconds (bench/RESULTS.md).
   auto stage = [&](const auto& law) {
     using Law = std::decay_t<decltype(law)>;
 #pragma omp parallel if (links.size() + contacts.size() > kParallelMin)
     {
-      evaluate<Law, false>(links, law, links_broken);
-      evaluate<Law, true>(contacts, law, contacts_broken);
+      if (check_neighbors) {
+#pragma omp for schedule(static) reduction(|| : moved)
+        for (std::size_t i = 0; i < n; ++i)
+          moved = moved || (particles.position[i] - position_at_rebuild_[i]).squaredNorm() > limit;
+      }
+      if (!moved) {  // the same on every thread: read after the check's barrier
+        evaluate<Law, false>(links, law, links_broken);
+        evaluate<Law, true>(contacts, law, contacts_broken);
 #pragma omp barrier
-      gather_and_walls();
+        gather_and_walls();
+      }
     }
   };
   switch (settings.law) {
     case LawKind::Elastic: stage(ElasticLaw{p}); break;
     case LawKind::Saturated: stage(SaturatedLaw{p}); break;
   }
+  if (moved) return false;  // nothing computed: the caller rebuilds the neighbour list first
   if (links_broken) count_broken(links);
   if (contacts_broken) count_broken(contacts);
   if (!walls.enabled) {
     for (auto& w : walls.wall) w.force = 0;
-    return;
+    return true;
   }
   std::array<double, 6> total{};
   for (const auto& s : wall_partial_)
     for (int w = 0; w < 6; ++w) total[w] += s[w];
   for (int w = 0; w < 6; ++w) walls.wall[w].force = total[w];
+  return true;
 }
 
 void Simulation::integrate() {
@@ -652,8 +664,11 @@ void Simulation::move_walls() {
 }
 
 void Simulation::step(const Observer* observer) {
-  update_neighbors();
-  compute_forces();
+  // Usually the neighbour list holds: check it and compute the forces in one parallel region.
+  if (!(neighbors_valid_ && !links_broke_ && forces(true))) {
+    update_neighbors();
+    forces(false);
+  }
   if (observer) (*observer)(*this);  // state and forces of the same instant
   integrate();
   move_walls();

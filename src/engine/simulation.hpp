@@ -109,6 +109,10 @@ class Simulation {
   template <class Law, bool IsContact>
   void evaluate(Interactions& inter, const Law& law, bool& any_broken);
   void count_broken(const Interactions& inter);
+  /// compute_forces(); with check_neighbors, first checks that no sphere moved more than half
+  /// the skin since the last rebuild, in the same parallel region, and returns false without
+  /// computing anything if one did.
+  bool forces(bool check_neighbors);
   void gather_and_walls();
   void integrate();
   void move_walls();
