@@ -33,10 +33,12 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
   };
   auto sr = [](int percent) { return fmt::format("material.saturation={:g}", percent / 100.0); };
   if (quick) {
-    // CI: the calibration targets that are cheap (sample, uniaxial, hydrostatic at 600 MPa).
-  // The hydrostatic runs go to 660 MPa so that a history row lies past 650 MPa (the bound).
-    add("uniaxial_tension_sr0", "uniaxial_tension.toml", {sr(0)});
-    add("uniaxial_compression_sr0", "uniaxial_compression.toml", {sr(0)});
+    // CI: the targets that are cheap (sample, uniaxial dry and saturated, hydrostatic at 600 MPa).
+    // The hydrostatic runs go to 660 MPa, past the 650 MPa of the bound.
+    for (int s : {0, 100}) {
+      add(fmt::format("uniaxial_tension_sr{}", s), "uniaxial_tension.toml", {sr(s)});
+      add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
+    }
     for (int s : {0, 100})
       add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=660"});
     return runs;
@@ -283,7 +285,7 @@ int reproduce(const CampaignOptions& opt) {
   put("uniaxial.tensile_strength_MPa", num(ut0, "tensile_strength_MPa"), "uniaxial_tension_sr0");
   put("uniaxial.young_modulus_GPa", num(uc0, "young_modulus_GPa"), "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
   put("uniaxial.poisson_ratio", num(uc0, "poisson_ratio"), "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
-  if (!opt.quick) {
+  {
     const auto uc1 = summary_of("uniaxial_compression_sr100"), ut1 = summary_of("uniaxial_tension_sr100");
     const double dc = num(uc1, "compressive_strength_MPa") / num(uc0, "compressive_strength_MPa") - 1;
     const double dt = num(ut1, "tensile_strength_MPa") / num(ut0, "tensile_strength_MPa") - 1;
