@@ -610,7 +610,9 @@ bool Simulation::forces(bool check_neighbors) {
       if (!moved) {  // the same on every thread: read after the check's barrier
         evaluate<Law, false>(links, law, links_broken);
         evaluate<Law, true>(contacts, law, contacts_broken);
+#ifdef _OPENMP
 #pragma omp barrier
+#endif
         gather_and_walls();
       }
     }
