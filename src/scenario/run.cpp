@@ -964,7 +964,11 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
   // volumetric strain at 650 MPa must not depend on where the rows fall): wall measures and
   // observation after the last step. Its forces are those of the last evaluation, its positions
   // one step later, a difference of O(v dt) that the in-loop rows do not have.
-  if (sim.step_count != last_row_step) append_row(test.measure(sim), sim.observe(), sim.step_count, sim.time);
+  // summary.json's final values are those of this row.
+  if (sim.step_count != last_row_step) {
+    st.m = test.measure(sim);
+    append_row(st.m, sim.observe(), sim.step_count, sim.time);
+  }
   const std::string status = test.finished() ? "completed" : "max_steps reached";
   if (files) {
     write_vtk(st.vtk, sim, s.vtk_links);

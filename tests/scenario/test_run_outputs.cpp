@@ -61,3 +61,26 @@ TEST(RunOutputs, ExistingRunIsNotOverwrittenWithoutForce) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(read_file(out / "summary.json"), before);
 }
+
+// The last history row is the final state, whatever history_every: with rows every 10^6 steps
+// a short run writes the initial row and the final one, and summary.json's final strains are
+// that row's (same decimal rounding: the row prints 9 digits).
+TEST(RunOutputs, HistoryEndsWithTheFinalState) {
+  const fs::path scenario = fs::path(SATDEM_TEST_DATA) / "scenario" / "short_compression.toml";
+  const fs::path out = fresh_dir("final_row");
+  const auto r = run_satdem("run " + scenario.string() + " --out " + out.string() +
+                            " --quiet --set output.history_every=1000000");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string h = read_file(out / "history.csv");
+  std::vector<std::string> lines;
+  for (std::size_t a = 0, b; (b = h.find('\n', a)) != std::string::npos; a = b + 1) lines.push_back(h.substr(a, b - a));
+  ASSERT_EQ(lines.size(), 3u) << h;  // header, step 0, final state
+  const auto summary = nlohmann::json::parse(read_file(out / "summary.json"));
+  EXPECT_EQ(lines[2].substr(0, lines[2].find(',')), std::to_string(summary["steps"].get<long long>()));
+  // axial_strain is the 4th column
+  std::size_t p = 0;
+  for (int k = 0; k < 3; ++k) p = lines[2].find(',', p) + 1;
+  const double axial = std::stod(lines[2].substr(p, lines[2].find(',', p) - p));
+  EXPECT_NEAR(axial, summary["final_axial_strain"].get<double>(), 1e-8 * std::abs(axial));
+  EXPECT_NEAR(axial, 0.0004, 0.0004 * 0.01);  // the scenario's max_axial_strain, reached
+}
