@@ -409,7 +409,7 @@ int reproduce(const CampaignOptions& opt) {
     if (!rows.empty()) {
       md += "\nAt the peak of the 600 MPa triaxial tests (history row of the largest deviatoric stress): links "
             "sliding on their shear cap, broken links and frictional contacts. With nearly every link at its cap, "
-            "whose asymptote (1 + lambda) C_0 is a few MPa, the deviatoric stress is carried by the normal forces of "
+            "whose asymptote (1 + lambda) C_0 is about 11 MPa dry and 4 MPa saturated with the shipped C_0 and lambda, the deviatoric stress is carried by the normal forces of "
             "the link network, which lambda(S_r) does not change: see docs/CALIBRATION.md.\n\n"
             "| run | peak q [MPa] | deviatoric axial strain | links at cap | broken links | contacts |\n"
             "|---|---|---|---|---|---|\n" +
