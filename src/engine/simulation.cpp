@@ -543,11 +543,12 @@ void Simulation::count_broken(const Interactions& inter) {
 void Simulation::gather_and_walls() {
   // Per sphere: the sum of its interactions' forces in the fixed CSR order, then the walls (their
   // pushes and, per block of kWallBlock spheres in order, their sum: independent of threads).
-  // Called inside the parallel region of compute_forces(), after the interactions' barrier.
+  // Called inside the parallel region of compute_forces(), after the interactions' barrier, as
+  // its last loop: no barrier at the end (the region's end has one).
   const std::size_t n = particles.size();
   const std::size_t blocks = (n + kWallBlock - 1) / kWallBlock;
   auto& P = particles;
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
   for (std::size_t blk = 0; blk < blocks; ++blk) {
     const std::size_t end = std::min(n, (blk + 1) * kWallBlock);
     std::array<double, 6> wall_sum{};
