@@ -106,7 +106,9 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
   // 1. Kinematics. Carry the stored vectors with the pair (MODEL.md 2), then add this step's
   // increments, measured with the half-step velocities that moved the spheres from t - dt to t.
   // The spheres' data first, into one array per component: these are the loop's only indirect
-  // reads, and the loop below then vectorises with unit-stride accesses only.
+  // reads, and the loop below then vectorises with unit-stride accesses only. This loop stays
+  // scalar on purpose (the empty asm keeps GCC from vectorising it): its AVX-512 gathers were
+  // 3 % slower on the default sample and 15 % slower at 1e5 spheres (bench/RESULTS.md).
   for (std::size_t j = 0; j < nb; ++j) {
     const std::size_t a = 3 * static_cast<std::size_t>(pair[j][0]);
     const std::size_t b = 3 * static_cast<std::size_t>(pair[j][1]);
@@ -125,6 +127,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     blk.area[j] = geo[j].area;
     blk.d0[j] = geo[j].d0;
     if constexpr (IsContact) blk.fresh[j] = !(st_in[j] & kActive);
+    __asm__ __volatile__("");
   }
 #pragma omp simd
   for (std::size_t j = 0; j < nb; ++j) {
