@@ -428,9 +428,10 @@ double Simulation::critical_time_step() const {
 
 void Simulation::update_neighbors() {
   const std::size_t n = particles.size();
+  bool moved = true;
   if (neighbors_valid_) {
     const double limit = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
-    bool moved = false;
+    moved = false;
 #pragma omp parallel for schedule(static) reduction(|| : moved) if (n > kParallelMin)
     for (std::size_t i = 0; i < n; ++i)
       moved = moved || (particles.position[i] - position_at_rebuild_[i]).squaredNorm() > limit;
@@ -439,9 +440,17 @@ void Simulation::update_neighbors() {
   // Drop broken links for good; their pairs become contact candidates below.
   if (links_broke_) {
     std::vector<std::uint8_t> keep(links.size());
-    for (std::size_t k = 0; k < links.size(); ++k) keep[k] = !(links.state[k] & kBroken);
+    std::vector<std::array<Index, 2>> broken;  // in link order, i.e. sorted by pair
+    for (std::size_t k = 0; k < links.size(); ++k) {
+      keep[k] = !(links.state[k] & kBroken);
+      if (!keep[k]) broken.push_back(links.pair[k]);
+    }
     links.compact(keep);
     links_broke_ = false;
+    if (!moved) {  // the candidate list still holds: only the broken links' pairs join it
+      add_contact_candidates(broken);
+      return;
+    }
   }
   const auto candidates =
       neighbor::find_pairs(std::span<const Vec3>(particles.position),
@@ -487,6 +496,44 @@ void Simulation::update_neighbors() {
   neighbors_valid_ = true;
   adjacency_valid_ = false;
   ++rebuilds_;
+}
+
+void Simulation::add_contact_candidates(const std::vector<std::array<Index, 2>>& pairs) {
+  // Both lists are sorted by pair and disjoint (a linked pair is never a candidate). A kept
+  // contact carries what a full rebuild keeps (update_neighbors() above), so the two give the same
+  // touching contacts with the same history, in the same order: the same forces. The new pairs
+  // join whatever their distance; a full rebuild drops them once they are beyond the cutoff.
+  Interactions next;
+  next.resize(contacts.size() + pairs.size());
+  std::size_t out = 0, old = 0;
+  for (const auto& pr : pairs) {
+    for (; old < contacts.size() && contacts.pair[old] < pr; ++old, ++out) {
+      next.pair[out] = contacts.pair[old];
+      next.geometry[out] = contacts.geometry[old];
+      next.normal[out] = contacts.normal[old];
+      next.eps_s[out] = contacts.eps_s[old];
+      next.history[out] = contacts.history[old];
+      next.state[out] = contacts.state[old];
+    }
+    const auto [a, b] = pr;
+    const double ra = particles.radius[a], rb = particles.radius[b];
+    const double rmin = std::min(ra, rb);
+    next.pair[out] = pr;
+    next.geometry[out] = {kPi * rmin * rmin, ra + rb, 0.5 * (particles.saturation[a] + particles.saturation[b])};
+    next.state[out] = 0;
+    ++out;
+  }
+  for (; old < contacts.size(); ++old, ++out) {
+    next.pair[out] = contacts.pair[old];
+    next.geometry[out] = contacts.geometry[old];
+    next.normal[out] = contacts.normal[old];
+    next.eps_s[out] = contacts.eps_s[old];
+    next.history[out] = contacts.history[old];
+    next.state[out] = contacts.state[old];
+  }
+  contacts = std::move(next);
+  adjacency_valid_ = false;
+  ++rebuilds_;  // the contact list changed (the time-step guard re-checks on this count)
 }
 
 void Simulation::build_adjacency() {

@@ -77,6 +77,8 @@ class Simulation {
 
   /// Forces a rebuild of the contact list at the next step.
   void invalidate_neighbors() { neighbors_valid_ = false; }
+  /// Times the contact candidate list changed: full rebuilds, and additions of the pairs of links
+  /// that broke while the list still held.
   std::size_t neighbor_rebuilds() const { return rebuilds_; }
   std::size_t total_broken_links() const { return broken_total_; }
   double wall_stiffness(Index i) const;
@@ -105,6 +107,8 @@ class Simulation {
 
  private:
   void update_neighbors();
+  /// Adds pairs (sorted, none of them a candidate yet) to the contact candidates, in order.
+  void add_contact_candidates(const std::vector<std::array<Index, 2>>& pairs);
   void build_adjacency();
   template <class Law, bool IsContact>
   void evaluate(Interactions& inter, const Law& law, bool& any_broken);
