@@ -506,15 +506,16 @@ void Simulation::add_contact_candidates(const std::vector<std::array<Index, 2>>&
   Interactions next;
   next.resize(contacts.size() + pairs.size());
   std::size_t out = 0, old = 0;
+  auto keep_old = [&] {
+    next.pair[out] = contacts.pair[old];
+    next.geometry[out] = contacts.geometry[old];
+    next.normal[out] = contacts.normal[old];
+    next.eps_s[out] = contacts.eps_s[old];
+    next.history[out] = contacts.history[old];
+    next.state[out] = contacts.state[old];
+  };
   for (const auto& pr : pairs) {
-    for (; old < contacts.size() && contacts.pair[old] < pr; ++old, ++out) {
-      next.pair[out] = contacts.pair[old];
-      next.geometry[out] = contacts.geometry[old];
-      next.normal[out] = contacts.normal[old];
-      next.eps_s[out] = contacts.eps_s[old];
-      next.history[out] = contacts.history[old];
-      next.state[out] = contacts.state[old];
-    }
+    for (; old < contacts.size() && contacts.pair[old] < pr; ++old, ++out) keep_old();
     const auto [a, b] = pr;
     const double ra = particles.radius[a], rb = particles.radius[b];
     const double rmin = std::min(ra, rb);
@@ -523,14 +524,7 @@ void Simulation::add_contact_candidates(const std::vector<std::array<Index, 2>>&
     next.state[out] = 0;
     ++out;
   }
-  for (; old < contacts.size(); ++old, ++out) {
-    next.pair[out] = contacts.pair[old];
-    next.geometry[out] = contacts.geometry[old];
-    next.normal[out] = contacts.normal[old];
-    next.eps_s[out] = contacts.eps_s[old];
-    next.history[out] = contacts.history[old];
-    next.state[out] = contacts.state[old];
-  }
+  for (; old < contacts.size(); ++old, ++out) keep_old();
   contacts = std::move(next);
   adjacency_valid_ = false;
   ++rebuilds_;  // the contact list changed (the time-step guard re-checks on this count)

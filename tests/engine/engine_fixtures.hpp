@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "engine/simulation.hpp"
+#include "loading/lab_test.hpp"
 #include "model/elastic_law.hpp"
 #include "sample/generator.hpp"
 
@@ -63,6 +64,30 @@ inline Simulation small_sample(double edge = 0.03, double compacity = 0.55, std:
   Simulation sim = simulation_of(smp);
   sim.settings.skin = 0.2 * spec.r_min;
   return sim;
+}
+
+/// The default sample between walls, elastic law, damping 0.4: loaded by a lab test of `type` at
+/// a strain rate of 0.5/s to an axial strain of 2e-4, then held (walls at rest) for 4000 steps to
+/// settle. Returns the wall measures of the last step.
+inline Measures load_hold_and_settle(Simulation& sim, const sample::Sample& smp, TestType type) {
+  sim.settings.damping = 0.4;
+  LabTestSpec spec;
+  spec.type = type;
+  spec.strain_rate = 0.5;
+  spec.max_mean_stress = 1e300;
+  spec.max_axial_strain = 1;
+  LabTest test(spec);
+  test.setup(sim, smp.box_lo, smp.box_hi);
+  sim.settings.dt = 0.5 * sim.critical_time_step();
+  Measures m;
+  const Simulation::Observer obs = [&](const Simulation& s) { m = test.measure(s); };
+  while (m.axial_strain < 2e-4) {
+    sim.step(&obs);
+    test.control(sim, m);
+  }
+  for (auto& w : sim.walls.wall) w.velocity = 0;
+  for (int s = 0; s < 4000; ++s) sim.step(&obs);
+  return m;
 }
 
 }  // namespace satdem::testing

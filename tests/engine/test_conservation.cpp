@@ -71,23 +71,8 @@ TEST(TimeStep, EstimateIsNearTheTrueCriticalStep) {
 TEST(LoveWeber, EqualsWallStressInHomogeneousElasticCompression) {
   const sample::Sample& smp = satdem::testing::default_sample();
   Simulation sim = satdem::testing::simulation_of(smp);
-  sim.settings.damping = 0.4;
-  LabTestSpec spec;
-  spec.type = TestType::Hydrostatic;
-  spec.strain_rate = 0.5;
-  spec.max_mean_stress = 1e300;
-  LabTest test(spec);
-  test.setup(sim, smp.box_lo, smp.box_hi);
-  sim.settings.dt = 0.5 * sim.critical_time_step();
-  Measures m;
-  const Simulation::Observer obs = [&](const Simulation& s) { m = test.measure(s); };
   // compress to a strain of 2e-4 (elastic), then hold the walls and let the sample settle
-  while (m.axial_strain < 2e-4) {
-    sim.step(&obs);
-    test.control(sim, m);
-  }
-  for (auto& w : sim.walls.wall) w.velocity = 0;
-  for (int s = 0; s < 4000; ++s) sim.step(&obs);
+  const Measures m = satdem::testing::load_hold_and_settle(sim, smp, TestType::Hydrostatic);
   const Observation o = sim.observe();
   for (int a = 0; a < 3; ++a) {
     ASSERT_GT(m.stress[a], 1e5) << "the walls do not load the sample";

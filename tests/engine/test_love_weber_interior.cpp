@@ -24,22 +24,7 @@ using namespace satdem;
 TEST(LoveWeber, InteriorLinksCarryTheWallStress) {
   const sample::Sample& smp = satdem::testing::default_sample();
   Simulation sim = satdem::testing::simulation_of(smp);
-  sim.settings.damping = 0.4;
-  LabTestSpec spec;
-  spec.type = TestType::Oedometric;
-  spec.strain_rate = 0.5;
-  spec.max_axial_strain = 1;
-  LabTest test(spec);
-  test.setup(sim, smp.box_lo, smp.box_hi);
-  sim.settings.dt = 0.5 * sim.critical_time_step();
-  Measures m;
-  const Simulation::Observer obs = [&](const Simulation& s) { m = test.measure(s); };
-  while (m.axial_strain < 2e-4) {
-    sim.step(&obs);
-    test.control(sim, m);
-  }
-  for (auto& w : sim.walls.wall) w.velocity = 0;
-  for (int s = 0; s < 4000; ++s) sim.step(&obs);
+  const Measures m = satdem::testing::load_hold_and_settle(sim, smp, TestType::Oedometric);
   ASSERT_EQ(sim.observe().active_contacts, 0u) << "elastic and small strain: the links carry everything";
   ASSERT_GT(m.stress[2], 1.2 * m.stress[0]) << "the test is meant to be anisotropic";
   const double mean = (m.stress[0] + m.stress[1] + m.stress[2]) / 3;
