@@ -5,8 +5,6 @@
 #include <cmath>
 #include <map>
 #include <algorithm>
-#include <fstream>
-#include <sstream>
 #include <unistd.h>
 #include <mutex>
 #include <thread>

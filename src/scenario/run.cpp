@@ -1147,11 +1147,14 @@ nlohmann::json resume_run(const fs::path& dir, const RunOptions& opt, const std:
                                  d.sim.particles.size(), d.st.summary.value("spheres", std::size_t{0})));
   LabTest test(s.test);
   LabTest::State state = d.test;
-  if (!changes.empty()) {
-    // the end criteria are the new ones: a test that had ended is judged again at the next step
-    state.finished = false;
-    state.end_reason.clear();
-    for (const auto& c : changes) d.st.summary["resumed_with"].push_back(c);
+  for (const auto& c : changes) {
+    d.st.summary["resumed_with"].push_back(c);
+    // a new end criterion (a test.* key): a test that had ended is judged again at the next step;
+    // output keys leave an ended test ended
+    if (c.rfind("test.", 0) == 0) {
+      state.finished = false;
+      state.end_reason.clear();
+    }
   }
   test.set_state(state);
   RunOptions o = opt;

@@ -3,8 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include "cli_helpers.hpp"
 #include "io/csv.hpp"
@@ -19,8 +17,6 @@ namespace {
 
 using History = io::CsvTable;
 
-History read_history(const fs::path& file) { return io::read_csv(file); }
-
 /// Runs scenarios/<file> on a small sample (30 x 30 x 60 mm, ~400 spheres) with overrides.
 std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& name,
                                              std::vector<std::string> overrides) {
@@ -31,7 +27,7 @@ std::pair<nlohmann::json, History> run_small(const std::string& file, const std:
   opt.out_dir = satdem::testing::fresh_dir("lab_" + name);
   opt.quiet = true;
   const nlohmann::json summary = run_scenario(s, opt);
-  return {summary, read_history(opt.out_dir / "history.csv")};
+  return {summary, io::read_csv(opt.out_dir / "history.csv")};
 }
 
 }  // namespace
