@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <span>
 #include <stdexcept>
+#include <utility>
 
 #include "core/log1p_small.hpp"
 #include "core/reduce.hpp"
@@ -15,7 +17,7 @@ namespace satdem {
 
 namespace {
 
-constexpr std::size_t kLinkBlock = 16;  ///< interactions per SIMD block (two AVX-512 vectors)
+constexpr std::size_t kLinkBlock = 32;  ///< interactions per SIMD block (two AVX-512 vectors)
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 arrays are read as flat doubles");
 
 /// |(x, y, z)|, one expression for create_links() and the vectorised force loop, so that both
@@ -31,7 +33,7 @@ inline double length3(double x, double y, double z) { return std::sqrt(x * x + y
 #pragma omp declare simd
 inline void carry_with_pair(double& ux, double& uy, double& uz, double cx, double cy, double cz,
                             double nx, double ny, double nz, double twist) {
-  const double length = std::sqrt(ux * ux + uy * uy + uz * uz);
+  const double length2 = ux * ux + uy * uy + uz * uz;
   // r = u + c x u
   double rx = ux + (cy * uz - cz * uy);
   double ry = uy + (cz * ux - cx * uz);
@@ -46,12 +48,16 @@ inline void carry_with_pair(double& ux, double& uy, double& uz, double cx, doubl
   rx = qx - rn * nx;
   ry = qy - rn * ny;
   rz = qz - rn * nz;
-  const double l2 = std::sqrt(rx * rx + ry * ry + rz * rz);
-  const double scale = l2 > 0 ? length / l2 : 0.0;
+  const double r2 = rx * rx + ry * ry + rz * rz;
+  const double scale = r2 > 0 ? std::sqrt(length2 / r2) : 0.0;  // one square root, not two
   ux = rx * scale;
   uy = ry * scale;
   uz = rz * scale;
 }
+
+/// How evaluate_block() evaluates a law's links: in a vectorised loop over plain doubles
+/// (model::elastic_link_stress, model::saturated_link_state) or one call per entry.
+enum class LinkForm { PerEntry, Elastic, Saturated };
 
 /// The per-block scratch of Simulation::evaluate: kinematics, then the law's response, one array
 /// per component so that the loops over the block vectorise.
@@ -78,6 +84,11 @@ struct LinkBlock {
   alignas(64) double mbx[B], mby[B], mbz[B];  ///< bending moment
   alignas(64) double mt[B];                   ///< twisting moment
   alignas(64) double wp[B], dmg[B];           ///< water pressure, damage
+  // the saturated link's history (in, then out) and its flags
+  alignas(64) double sat[B];                  ///< S_r
+  alignas(64) double kap[B], emx[B];          ///< kappa, largest compaction
+  alignas(64) double slip[B], skel[B];        ///< plastic slip of this step, skeleton sigma_n
+  alignas(64) double pole[B];                 ///< 1: the water reached its EOS pole
   alignas(64) std::int64_t fresh[B];          ///< contact not touching at the last step
   alignas(64) std::int64_t separated[B];      ///< contact apart (no law, no force)
   alignas(64) std::int64_t state[B];          ///< state bits to store (64 bits wide, as the doubles)
@@ -223,7 +234,68 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     const bool at_cap = (r.shear_cap < std::numeric_limits<double>::infinity()) & returned;
     blk.state[j] = r.broken ? kBroken : (at_cap ? kActive | kAtCap : kActive);
   };
-  if constexpr (!IsContact && Law::kInline) {
+  if constexpr (!IsContact && Law::kLinks == LinkForm::Saturated) {
+    // the saturated link on plain doubles (model::saturated_link_state, the function behind
+    // model::saturated_link): the history values in (scalar: a 40-byte struct), the law
+    // vectorised, the history out
+    for (std::size_t j = 0; j < nb; ++j) {
+      blk.sat[j] = geo[j].saturation;
+      blk.kap[j] = hist[j].kappa;
+      blk.emx[j] = hist[j].max_compaction;
+      __asm__ __volatile__("");
+    }
+    // a local copy of the parameters: the law reads some of them in the arms of its selects, and
+    // from memory that the loop's stores might alias GCC makes those reads masked gathers
+    const model::LinkParams lp = law.p;
+    const double tan_phi = law.tan_phi;
+    double poles = 0;
+#pragma omp simd reduction(+ : poles)
+    for (std::size_t j = 0; j < nb; ++j) {
+      const double esx = blk.esx[j], esy = blk.esy[j], esz = blk.esz[j];
+#ifdef EXP_E1
+      model::SaturatedLinkState r; r.sigma_total = lp.E*blk.eps_n[j]; r.sigma_n = r.sigma_total; r.sx = lp.G*esx; r.sy=lp.G*esy; r.sz=lp.G*esz; r.ex=esx; r.ey=esy;r.ez=esz; r.mbx=blk.tbx[j]*lp.alpha_b; r.mby=blk.tby[j]*lp.alpha_b; r.mbz=blk.tbz[j]*lp.alpha_b; r.mt=blk.tt[j]*lp.alpha_t; r.kappa=std::max(blk.kap[j], blk.eps_n[j]); r.max_compaction=std::max(blk.emx[j], -blk.eps_n[j]);
+      (void)tan_phi;
+#else
+      const model::SaturatedLinkState r = model::saturated_link_state(
+          lp, tan_phi, blk.area[j], blk.d0[j], blk.sat[j], blk.eps_n[j], esx, esy, esz, blk.tbx[j],
+          blk.tby[j], blk.tbz[j], blk.tt[j], blk.kap[j], blk.emx[j]);
+#endif
+      blk.sig[j] = r.sigma_total;
+      blk.skel[j] = r.sigma_n;
+      blk.ssx[j] = r.sx;
+      blk.ssy[j] = r.sy;
+      blk.ssz[j] = r.sz;
+      blk.rsx[j] = r.ex;
+      blk.rsy[j] = r.ey;
+      blk.rsz[j] = r.ez;
+      blk.mbx[j] = r.mbx;
+      blk.mby[j] = r.mby;
+      blk.mbz[j] = r.mbz;
+      blk.mt[j] = r.mt;
+      blk.wp[j] = r.water_pressure;
+      blk.dmg[j] = r.damage;
+      blk.kap[j] = r.kappa;
+      blk.emx[j] = r.max_compaction;
+      blk.slip[j] = r.slip;
+      blk.pole[j] = r.pole;
+      poles += r.pole;
+      // at the cap: the law returned a shear strain other than the trial one
+      const bool returned = (r.ex != esx) | (r.ey != esy) | (r.ez != esz);
+      blk.state[j] = r.broken != 0 ? kBroken : (returned ? kActive | kAtCap : kActive);
+    }
+    if (poles != 0) {  // the scalar law names the state in its NumericalError
+      for (std::size_t j = 0; j < nb; ++j)
+        if (blk.pole[j] != 0) respond(j);
+    }
+    for (std::size_t j = 0; j < nb; ++j) {
+      model::LinkHistory& h = hist[j];
+      h.kappa = blk.kap[j];
+      h.max_compaction = blk.emx[j];
+      h.eps_n_prev = blk.eps_n[j];
+      h.sigma_n_prev = blk.skel[j];
+      h.plastic_slip += blk.slip[j];
+    }
+  } else if constexpr (!IsContact && Law::kLinks == LinkForm::Elastic) {
     // the elastic link on plain doubles: model::elastic_link in two parts, the stresses
     // vectorised, then the history in place
 #pragma omp simd
@@ -330,7 +402,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
 }
 
 struct ElasticLaw {
-  static constexpr bool kInline = true;  ///< links: model::elastic_link_stress in the vectorised loop
+  static constexpr LinkForm kLinks = LinkForm::Elastic;
   const model::LinkParams& p;
   model::LinkResponse link(const model::InteractionGeometry& g, const model::InteractionStrain& k,
                            const model::LinkHistory& h) const {
@@ -343,8 +415,9 @@ struct ElasticLaw {
 };
 
 struct SaturatedLaw {
-  static constexpr bool kInline = false;  ///< out of line (saturated_law.cpp): called per entry
+  static constexpr LinkForm kLinks = LinkForm::Saturated;
   const model::LinkParams& p;
+  double tan_phi = std::tan(p.link_friction_angle());  ///< eq. 24, once per stage
   model::LinkResponse link(const model::InteractionGeometry& g, const model::InteractionStrain& k,
                            const model::LinkHistory& h) const {
     return model::saturated_link(p, g, k, h);
@@ -570,10 +643,17 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
   for (std::size_t blk = 0; blk < blocks; ++blk) {
     const std::size_t base = blk * kLinkBlock;
     const std::size_t count = std::min<std::size_t>(kLinkBlock, m - base);
-    const bool broke = count == kLinkBlock
-                           ? evaluate_block<Law, IsContact, true>(inter, particles, law, dt, base, count)
-                           : evaluate_block<Law, IsContact, false>(inter, particles, law, dt, base, count);
-    any_broken = any_broken || broke;
+    try {
+      const bool broke = count == kLinkBlock
+                             ? evaluate_block<Law, IsContact, true>(inter, particles, law, dt, base, count)
+                             : evaluate_block<Law, IsContact, false>(inter, particles, law, dt, base, count);
+      any_broken = any_broken || broke;
+    } catch (...) {
+      // a law's NumericalError (the water EOS pole) must not leave the parallel region, where it
+      // would terminate the program: kept, and thrown by forces() after the region
+#pragma omp critical(satdem_law_error)
+      if (!law_error_) law_error_ = std::current_exception();
+    }
   }
 }
 
@@ -662,10 +742,12 @@ bool Simulation::forces(bool check_neighbors) {
       }
     }
   };
+  law_error_ = nullptr;
   switch (settings.law) {
     case LawKind::Elastic: stage(ElasticLaw{p}); break;
     case LawKind::Saturated: stage(SaturatedLaw{p}); break;
   }
+  if (law_error_) std::rethrow_exception(std::exchange(law_error_, nullptr));
   if (moved) return false;  // nothing computed: the caller rebuilds the neighbour list first
   if (links_broken) count_broken(links);
   if (contacts_broken) count_broken(contacts);

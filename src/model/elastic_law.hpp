@@ -11,12 +11,15 @@
 
 namespace satdem::model {
 
+/// A_eq^2 / D0, the geometric factor of both beam stiffnesses (one division for the two).
+inline double beam_factor(const InteractionGeometry& g) { return g.area * g.area / g.d0; }
+
 /// K_b = alpha_b K_s A_eq and K_t = alpha_t K_s A_eq with K_s = G A_eq / D0 (eq. 7, 17, 18).
 inline double bending_stiffness(const LinkParams& p, const InteractionGeometry& g) {
-  return p.alpha_b * p.G * g.area * g.area / g.d0;
+  return p.alpha_b * p.G * beam_factor(g);
 }
 inline double twisting_stiffness(const LinkParams& p, const InteractionGeometry& g) {
-  return p.alpha_t * p.G * g.area * g.area / g.d0;
+  return p.alpha_t * p.G * beam_factor(g);
 }
 
 /// The stresses and moments of the elastic link, component by component (see elastic_link()).

@@ -3,11 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "model/compression.hpp"
-#include "model/elastic_law.hpp"
-#include "model/shear_cap.hpp"
-#include "model/tension.hpp"
-#include "model/water_eos.hpp"
 
 namespace satdem::model {
 
@@ -35,59 +30,23 @@ Compaction compact(const CompressionEnvelope& c, double eps_n, double e_max_old)
 
 LinkResponse saturated_link(const LinkParams& p, const InteractionGeometry& g,
                             const InteractionStrain& k, const LinkHistory& h) {
+  const SaturatedLinkState s = saturated_link_state(
+      p, cached_tan(p.link_friction_angle()), g.area, g.d0, g.saturation, k.eps_n, k.eps_s[0], k.eps_s[1],
+      k.eps_s[2], k.theta_b[0], k.theta_b[1], k.theta_b[2], k.theta_t, h.kappa, h.max_compaction);
+  if (s.pole != 0) (void)pore_water(p, g.saturation, consolidation_strain(p, g.saturation), k.eps_n);  // throws
   LinkResponse r;
-  r.history = h;
-  r.history.eps_n_prev = k.eps_n;
-  const double volume = g.area * g.d0;              // energies: stress x strain x A x D0
-  const double kappa = std::max(h.kappa, k.eps_n);  // eq. 19: largest normal strain
-  r.history.kappa = kappa;
-
-  if (kappa >= p.eps_f) {  // eq. 20: omega = 1, the link is gone for good
-    r.broken = true;
-    r.damage = 1;
-    r.history.sigma_n_prev = 0;
-    if (h.kappa < p.eps_f) {  // it breaks now: damage up to eps_f, and the stored shear and
-                              // rotation energy is released with the link
-      const double damage_work =
-          std::max(0.0, tension_dissipation(p, p.eps_f) - tension_dissipation(p, h.kappa));
-      r.dissipated = (damage_work + 0.5 * p.G * k.eps_s.squaredNorm()) * volume +
-                     0.5 * bending_stiffness(p, g) * k.theta_b.squaredNorm() +
-                     0.5 * twisting_stiffness(p, g) * k.theta_t * k.theta_t;
-    }
-    return r;
-  }
-
-  const double omega = tension_damage(p, kappa);  // eq. 20
-  const CompressionEnvelope c = compression_envelope(p, g.saturation);
-  double density = std::max(0.0, tension_dissipation(p, kappa) - tension_dissipation(p, h.kappa));
-  if (k.eps_n >= 0) {
-    r.sigma_n = tensile_stress(p, omega, k.eps_n);  // eq. 19, secant to the origin
-  } else {  // damage acts on tension only: a cracked link closes with its intact law
-    const Compaction cp = compact(c, k.eps_n, h.max_compaction);
-    r.sigma_n = cp.sigma_n;
-    r.history.max_compaction = cp.e_max;
-    density += cp.dissipation;
-  }
-
-  const PoreWater w = pore_water(p, g.saturation, c.e_plC, k.eps_n);  // eq. 27
-  r.water_pressure = w.pressure;
-  r.sigma_total = r.sigma_n - w.stress;  // eq. 26, tension positive
-
-  // eq. 24 with the skeleton's compressive stress (effective stress), eq. 28 for lambda
-  const double t = -r.sigma_n * cached_tan(p.link_friction_angle());
-  const double lambda =
-      sliding_coefficient(p, g.saturation, r.history.max_compaction, c.e_plC);  // eq. 28
-  r.shear_cap = shear_cap(p.C_0, lambda, omega, p.E * p.eps_0, t);
-  const ShearState s = radial_return(k.eps_s, p.G, r.shear_cap);  // eq. 12, radial return
-  r.sigma_s = s.stress;
-  r.eps_s = s.strain;
-  r.history.plastic_slip += s.slip;
-
-  r.moment_b = bending_stiffness(p, g) * k.theta_b;   // eq. 15, 17
-  r.moment_t = twisting_stiffness(p, g) * k.theta_t;  // eq. 16, 18
-  r.damage = omega;
-  r.dissipated = (density + s.dissipation) * volume;
-  r.history.sigma_n_prev = r.sigma_n;
+  r.sigma_n = s.sigma_n;
+  r.water_pressure = s.water_pressure;
+  r.sigma_total = s.sigma_total;
+  r.sigma_s = Vec3(s.sx, s.sy, s.sz);
+  r.eps_s = Vec3(s.ex, s.ey, s.ez);
+  r.shear_cap = s.shear_cap;
+  r.moment_b = Vec3(s.mbx, s.mby, s.mbz);
+  r.moment_t = s.mt;
+  r.damage = s.damage;
+  r.dissipated = s.dissipated;
+  r.broken = s.broken != 0;
+  r.history = saturated_link_history(h, k.eps_n, s);
   return r;
 }
 

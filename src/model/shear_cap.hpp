@@ -22,8 +22,8 @@ inline double sliding_coefficient(const LinkParams& p, double saturation) {
 /// unloading. lambda_gate = 0 applies eq. 28 at every state.
 inline double sliding_coefficient(const LinkParams& p, double saturation, double e_max,
                                   double e_plC) {
-  if (p.lambda_gate != 0 && e_max < e_plC) return p.lambda_0;
-  return sliding_coefficient(p, saturation);
+  const double lambda = sliding_coefficient(p, saturation);
+  return e_max < e_plC ? (p.lambda_gate != 0 ? p.lambda_0 : lambda) : lambda;
 }
 
 /// sigma_s,max = (1 - omega) C_0 + lambda C_0 t / (t + (lambda + 1 - omega) F_t) (eq. 24) with
@@ -31,12 +31,15 @@ inline double sliding_coefficient(const LinkParams& p, double saturation, double
 /// F_t = E eps_0. The surface reaches zero exactly at t = -(1 - omega) F_t, where the denominator
 /// is still lambda F_t > 0; it stays closed (zero) for any larger tension, which also keeps the
 /// pole t = -(lambda + 1 - omega) F_t out of reach. Tends to (1 + lambda - omega) C_0.
+/// Written with selects only (every function here is), so that the force loop vectorises.
 inline double shear_cap(double C_0, double lambda, double omega, double F_t, double t) {
-  if (t <= -(1 - omega) * F_t) return 0;
-  double cap = (1 - omega) * C_0;
-  if (lambda > 0) cap += lambda * C_0 * t / (t + (lambda + 1 - omega) * F_t);  // eq. 24
-  return std::max(0.0, cap);
+  const double hyperbola = lambda > 0 ? lambda * C_0 * t / (t + (lambda + 1 - omega) * F_t) : 0.0;  // eq. 24
+  return t <= -(1 - omega) * F_t ? 0.0 : std::max(0.0, (1 - omega) * C_0 + hyperbola);
 }
+
+/// The factor the radial return scales the trial shear strain by: 1 inside the cap, cap/|G eps|
+/// above it (eq. 12). `norm` is |G eps_trial|.
+inline double radial_return_scale(double norm, double cap) { return norm <= cap ? 1.0 : cap / norm; }
 
 /// The shear state after the radial return onto the cap.
 struct ShearState {
@@ -45,6 +48,14 @@ struct ShearState {
   double slip = 0;             ///< plastic slip of this evaluation (strain), >= 0
   double dissipation = 0;      ///< energy density dissipated by the slip [J/m^3], >= 0
 };
+
+/// The slip and its dissipation density for a return by `scale` (radial_return_scale()) of a
+/// trial strain of length `eps_norm` whose stress is `norm`: slip (1 - scale) |eps|, dissipation
+/// the slip times the mean of the trial and final stress magnitudes. Both are 0 inside the cap.
+inline double radial_return_slip(double scale, double eps_norm) { return (1 - scale) * eps_norm; }
+inline double radial_return_dissipation(double norm, double cap, double slip) {
+  return 0.5 * (norm + cap) * slip;
+}
 
 /// Elastic trial G eps_s (eq. 12); above the cap the strain is scaled back onto it, keeping its
 /// direction. The dissipation is the slip times the mean of the trial and final stress
@@ -59,11 +70,11 @@ inline ShearState radial_return(const Vec3& eps_trial, double G, double cap) {
     s.strain = eps_trial;
     return s;
   }
-  const double scale = cap / norm;  // norm > cap >= 0
+  const double scale = radial_return_scale(norm, cap);  // norm > cap >= 0
   s.strain = eps_trial * scale;
   s.stress = trial * scale;
-  s.slip = (1 - scale) * eps_trial.norm();
-  s.dissipation = 0.5 * (norm + cap) * s.slip;
+  s.slip = radial_return_slip(scale, eps_trial.norm());
+  s.dissipation = radial_return_dissipation(norm, cap, s.slip);
   return s;
 }
 
