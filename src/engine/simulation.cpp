@@ -17,7 +17,11 @@ namespace satdem {
 
 namespace {
 
-constexpr std::size_t kLinkBlock = 32;  ///< interactions per SIMD block (two AVX-512 vectors)
+/// Interactions per SIMD block: four AVX-512 vectors. 32 against 16 made the saturated step 18 %
+/// faster (the law's long dependency chains overlap across more vectors, and the per-block set-up
+/// is shared by more links) and left the elastic one unchanged; 64 gained nothing more
+/// (bench/RESULTS.md, "Latest").
+constexpr std::size_t kLinkBlock = 32;
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 arrays are read as flat doubles");
 
 /// |(x, y, z)|, one expression for create_links() and the vectorised force loop, so that both
@@ -252,14 +256,9 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
 #pragma omp simd reduction(+ : poles)
     for (std::size_t j = 0; j < nb; ++j) {
       const double esx = blk.esx[j], esy = blk.esy[j], esz = blk.esz[j];
-#ifdef EXP_E1
-      model::SaturatedLinkState r; r.sigma_total = lp.E*blk.eps_n[j]; r.sigma_n = r.sigma_total; r.sx = lp.G*esx; r.sy=lp.G*esy; r.sz=lp.G*esz; r.ex=esx; r.ey=esy;r.ez=esz; r.mbx=blk.tbx[j]*lp.alpha_b; r.mby=blk.tby[j]*lp.alpha_b; r.mbz=blk.tbz[j]*lp.alpha_b; r.mt=blk.tt[j]*lp.alpha_t; r.kappa=std::max(blk.kap[j], blk.eps_n[j]); r.max_compaction=std::max(blk.emx[j], -blk.eps_n[j]);
-      (void)tan_phi;
-#else
       const model::SaturatedLinkState r = model::saturated_link_state(
           lp, tan_phi, blk.area[j], blk.d0[j], blk.sat[j], blk.eps_n[j], esx, esy, esz, blk.tbx[j],
           blk.tby[j], blk.tbz[j], blk.tt[j], blk.kap[j], blk.emx[j]);
-#endif
       blk.sig[j] = r.sigma_total;
       blk.skel[j] = r.sigma_n;
       blk.ssx[j] = r.sx;
