@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <optional>
 
 #include "core/error.hpp"
@@ -600,10 +601,30 @@ class Guards {
           return false;
       return true;
     };
+    // Every step, so first a pass that vectorises: 0 * x is 0 for a finite x and NaN otherwise, so
+    // the sum `probe` is 0 exactly when every value is finite, in any order of summation; `margin`
+    // is the smallest distance of a centre inside the walls. Only a failed pass looks for the first
+    // sphere at fault (3-4 % of a triaxial run before, with Eigen's allFinite per vector).
+    double probe = 0, margin = std::numeric_limits<double>::infinity();
+    const double* X = P.position.data()->data();
+    const double* V = P.velocity.data()->data();
+    const double* F = P.force.data()->data();
+    const double* W = P.spin.data()->data();
+    const double* T = P.torque.data()->data();
+    const double lo[3] = {sim.walls.at(0, 0).position, sim.walls.at(1, 0).position, sim.walls.at(2, 0).position};
+    const double hi[3] = {sim.walls.at(0, 1).position, sim.walls.at(1, 1).position, sim.walls.at(2, 1).position};
+#pragma omp parallel for simd schedule(static) reduction(+ : probe) reduction(min : margin) if (n > kParallelMin)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t a = 0; a < 3; ++a) {
+        const std::size_t k = 3 * i + a;
+        probe += 0 * X[k] + 0 * V[k] + 0 * F[k] + 0 * W[k] + 0 * T[k];
+        margin = std::min(margin, std::min(X[k] - lo[a], hi[a] - X[k]));
+      }
+    }
+    if (probe == 0 && (!walls || margin >= 0)) return std::nullopt;
     std::size_t first = n;
-#pragma omp parallel for schedule(static) reduction(min : first) if (n > kParallelMin)
-    for (std::size_t i = 0; i < n; ++i)
-      if (!finite(i) || !inside(i)) first = std::min(first, i);
+    for (std::size_t i = 0; i < n && first == n; ++i)
+      if (!finite(i) || !inside(i)) first = i;
     if (first == n) return std::nullopt;
     // the first sphere with a non-finite value, else the first outside the walls
     std::size_t i = first;
