@@ -91,7 +91,7 @@ struct LinkBlock {
   // the saturated link's history (in, then out) and its flags
   alignas(64) double sat[B];                  ///< S_r
   alignas(64) double kap[B], emx[B];          ///< kappa, largest compaction
-  alignas(64) double slip[B], skel[B];        ///< plastic slip of this step, skeleton sigma_n
+  alignas(64) double slip[B];                 ///< plastic slip of this step
   alignas(64) double pole[B];                 ///< 1: the water reached its EOS pole
   alignas(64) std::int64_t fresh[B];          ///< contact not touching at the last step
   alignas(64) std::int64_t separated[B];      ///< contact apart (no law, no force)
@@ -260,7 +260,6 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
           lp, tan_phi, blk.area[j], blk.d0[j], blk.sat[j], blk.eps_n[j], esx, esy, esz, blk.tbx[j],
           blk.tby[j], blk.tbz[j], blk.tt[j], blk.kap[j], blk.emx[j]);
       blk.sig[j] = r.sigma_total;
-      blk.skel[j] = r.sigma_n;
       blk.ssx[j] = r.sx;
       blk.ssy[j] = r.sy;
       blk.ssz[j] = r.sz;
@@ -290,8 +289,6 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       model::LinkHistory& h = hist[j];
       h.kappa = blk.kap[j];
       h.max_compaction = blk.emx[j];
-      h.eps_n_prev = blk.eps_n[j];
-      h.sigma_n_prev = blk.skel[j];
       h.plastic_slip += blk.slip[j];
     }
   } else if constexpr (!IsContact && Law::kLinks == LinkForm::Elastic) {
@@ -318,7 +315,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       blk.dmg[j] = 0;
       blk.state[j] = kActive;  // never breaks
     }
-    for (std::size_t j = 0; j < nb; ++j) model::elastic_link_history(hist[j], blk.eps_n[j], blk.sig[j]);
+    for (std::size_t j = 0; j < nb; ++j) model::elastic_link_history(hist[j], blk.eps_n[j]);
   } else {
     for (std::size_t j = 0; j < nb; ++j) {
       if (IsContact && blk.separated[j]) {

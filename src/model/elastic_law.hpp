@@ -49,12 +49,10 @@ inline ElasticLinkStress elastic_link_stress(const LinkParams& p, const Interact
   return r;
 }
 
-/// The history update of elastic_link(), in place, given its strain and stress.
-inline void elastic_link_history(LinkHistory& h, double eps_n, double sigma_n) {
+/// The history update of elastic_link(), in place, given its strain.
+inline void elastic_link_history(LinkHistory& h, double eps_n) {
   h.kappa = std::max(h.kappa, eps_n);
   h.max_compaction = std::max(h.max_compaction, -eps_n);
-  h.eps_n_prev = eps_n;
-  h.sigma_n_prev = sigma_n;
 }
 
 /// Linear elastic link: sigma_n = E eps_n, sigma_s = G eps_s, M = K theta. Never breaks.
@@ -64,7 +62,7 @@ inline LinkResponse elastic_link(const LinkParams& p, const InteractionGeometry&
   const ElasticLinkStress s = elastic_link_stress(p, g, k.eps_n, k.eps_s[0], k.eps_s[1], k.eps_s[2],
                                                   k.theta_b[0], k.theta_b[1], k.theta_b[2], k.theta_t);
   r.history = h;
-  elastic_link_history(r.history, k.eps_n, s.sigma_n);
+  elastic_link_history(r.history, k.eps_n);
   r.sigma_n = s.sigma_n;
   r.sigma_total = r.sigma_n;
   r.eps_s = k.eps_s;
@@ -99,8 +97,6 @@ inline LinkResponse elastic_contact(const LinkParams& p, const InteractionGeomet
     r.eps_s = k.eps_s;
     r.sigma_s = trial;
   }
-  r.history.eps_n_prev = k.eps_n;
-  r.history.sigma_n_prev = r.sigma_n;
   return r;
 }
 

@@ -35,8 +35,6 @@ struct LinkHistory {
                               ///< saturated link is broken for good once kappa >= eps_f
   double max_compaction = 0;  ///< largest compaction e_max = max(-eps_n) ever reached, >= 0 (MODEL.md 5);
                               ///< fixes the unloading line and the permanent strain (compression.hpp)
-  double eps_n_prev = 0;      ///< normal strain of the previous evaluation (for work increments)
-  double sigma_n_prev = 0;    ///< normal solid stress of the previous evaluation [Pa]
   double plastic_slip = 0;    ///< accumulated plastic shear slip (strain), >= 0
 };
 static_assert(std::is_trivially_copyable_v<LinkHistory>);

@@ -46,7 +46,7 @@ LinkResponse saturated_link(const LinkParams& p, const InteractionGeometry& g,
   r.damage = s.damage;
   r.dissipated = s.dissipated;
   r.broken = s.broken != 0;
-  r.history = saturated_link_history(h, k.eps_n, s);
+  r.history = saturated_link_history(h, s);
   return r;
 }
 
@@ -54,8 +54,6 @@ LinkResponse residual_contact(const LinkParams& p, const InteractionGeometry& g,
                               const InteractionStrain& k, const LinkHistory& h) {
   LinkResponse r;
   r.history = h;
-  r.history.eps_n_prev = k.eps_n;
-  r.history.sigma_n_prev = 0;
   const double volume = g.area * g.d0;
   if (k.eps_n >= 0) {  // apart: no tension, the shear spring lets its energy go
     r.dissipated = 0.5 * p.G * k.eps_s.squaredNorm() * volume;
@@ -75,7 +73,6 @@ LinkResponse residual_contact(const LinkParams& p, const InteractionGeometry& g,
   r.eps_s = s.strain;
   r.history.plastic_slip += s.slip;
   r.dissipated = (cp.dissipation + s.dissipation) * volume;
-  r.history.sigma_n_prev = r.sigma_n;
   return r;
 }
 

@@ -120,13 +120,11 @@ inline SaturatedLinkState saturated_link_state(const LinkParams& p, double tan_p
   return r;
 }
 
-/// The history after saturated_link_state() returned `s` for normal strain eps_n.
-inline LinkHistory saturated_link_history(const LinkHistory& h, double eps_n, const SaturatedLinkState& s) {
+/// The history after saturated_link_state() returned `s`.
+inline LinkHistory saturated_link_history(const LinkHistory& h, const SaturatedLinkState& s) {
   LinkHistory out = h;
   out.kappa = s.kappa;
   out.max_compaction = s.max_compaction;
-  out.eps_n_prev = eps_n;
-  out.sigma_n_prev = s.sigma_n;
   out.plastic_slip += s.slip;
   return out;
 }

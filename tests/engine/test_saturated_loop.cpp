@@ -61,8 +61,6 @@ Case make_case(std::uint64_t seed) {
     h.kappa = hk < 0.4 ? 0.0 : (hk < 0.9 ? p.eps_f * u01(rng) : p.eps_f * (1 + u01(rng)));
     h.max_compaction = u01(rng) < 0.5 ? 0.0 : 0.05 * u01(rng);  // up to past consolidation
     h.plastic_slip = 1e-4 * u01(rng);
-    h.eps_n_prev = 1e-3 * u(rng);
-    h.sigma_n_prev = 1e6 * u(rng);
     L.history[k] = h;
     c.history.push_back(h);
     model::InteractionStrain s;
@@ -126,8 +124,6 @@ TEST(SaturatedLoop, EveryLinkAsTheScalarLaw) {
     ASSERT_NEAR(h.kappa, r.history.kappa, 1e-15) << "link " << k;
     ASSERT_NEAR(h.max_compaction, r.history.max_compaction, 1e-15) << "link " << k;
     ASSERT_NEAR(h.plastic_slip, r.history.plastic_slip, 1e-15) << "link " << k;
-    ASSERT_NEAR(h.eps_n_prev, r.history.eps_n_prev, 1e-15) << "link " << k;
-    ASSERT_TRUE(close(h.sigma_n_prev, r.history.sigma_n_prev, std::abs(r.sigma_n) + 1e6)) << "link " << k;
     ASSERT_EQ(bool(L.state[k] & kBroken), r.broken) << "link " << k;
     ASSERT_EQ(bool(L.state[k] & kActive), !r.broken) << "link " << k;
     const bool returned = r.eps_s != c.strain[k].eps_s;
