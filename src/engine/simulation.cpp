@@ -759,27 +759,67 @@ bool Simulation::forces(bool check_neighbors) {
 }
 
 void Simulation::integrate() {
+  // Leapfrog with Cundall local damping (MODEL.md 9): a force opposing the velocity,
+  // proportional to |f|. Every degree of freedom is first advanced as if free, in one vectorised
+  // loop over the flat component arrays; then the few blocked ones get their prescribed velocity
+  // back (saved before), and the positions advance. Per component, the arithmetic is that of a
+  // loop over spheres (a branch per blocked bit kept the old loop scalar: 7 % of a step).
   const std::size_t n = particles.size();
   const double dt = settings.dt;
   const double c = settings.damping;
   auto& P = particles;
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t blocked = P.blocked[i];
-    for (int a = 0; a < 3; ++a) {
-      if (!(blocked & (1u << a))) {
-        double f = P.force[i][a];
-        // Cundall local damping: a force opposing the velocity, proportional to |f| (MODEL.md 9)
-        if (c > 0) f -= c * std::abs(f) * ((P.velocity[i][a] > 0) - (P.velocity[i][a] < 0));
-        P.velocity[i][a] += dt * f / P.mass[i];
+  blocked_saved_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (P.blocked[i]) blocked_saved_.push_back({static_cast<double>(i), P.velocity[i][0], P.velocity[i][1],
+                                                P.velocity[i][2], P.spin[i][0], P.spin[i][1], P.spin[i][2]});
+  double* V = P.velocity.data()->data();
+  double* W = P.spin.data()->data();
+  double* X = P.position.data()->data();
+  const double* F = P.force.data()->data();
+  const double* T = P.torque.data()->data();
+  const double* M = P.mass.data();
+  const double* I = P.inertia.data();
+  // f - c |f| sign(v); c = 0 leaves f as it is (the same test as before, hoisted out of the loop)
+  const bool damping = c > 0;
+  auto damped = [c](double f, double v) {
+    const double sign = v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0);
+    return f - c * std::abs(f) * sign;
+  };
+#pragma omp parallel if (n > kParallelMin)
+  {
+    if (damping) {
+#pragma omp for simd schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double m = M[i], in = I[i];
+        V[3 * i] += dt * damped(F[3 * i], V[3 * i]) / m;
+        V[3 * i + 1] += dt * damped(F[3 * i + 1], V[3 * i + 1]) / m;
+        V[3 * i + 2] += dt * damped(F[3 * i + 2], V[3 * i + 2]) / m;
+        W[3 * i] += dt * damped(T[3 * i], W[3 * i]) / in;
+        W[3 * i + 1] += dt * damped(T[3 * i + 1], W[3 * i + 1]) / in;
+        W[3 * i + 2] += dt * damped(T[3 * i + 2], W[3 * i + 2]) / in;
       }
-      if (!(blocked & (8u << a))) {
-        double t = P.torque[i][a];
-        if (c > 0) t -= c * std::abs(t) * ((P.spin[i][a] > 0) - (P.spin[i][a] < 0));
-        P.spin[i][a] += dt * t / P.inertia[i];
+    } else {
+#pragma omp for simd schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double m = M[i], in = I[i];
+        V[3 * i] += dt * F[3 * i] / m;
+        V[3 * i + 1] += dt * F[3 * i + 1] / m;
+        V[3 * i + 2] += dt * F[3 * i + 2] / m;
+        W[3 * i] += dt * T[3 * i] / in;
+        W[3 * i + 1] += dt * T[3 * i + 1] / in;
+        W[3 * i + 2] += dt * T[3 * i + 2] / in;
       }
     }
-    P.position[i] += dt * P.velocity[i];
+#pragma omp single
+    for (const auto& b : blocked_saved_) {
+      const auto i = static_cast<std::size_t>(b[0]);
+      for (int a = 0; a < 3; ++a) {
+        if (P.blocked[i] & (1u << a)) P.velocity[i][a] = b[1 + a];
+        if (P.blocked[i] & (8u << a)) P.spin[i][a] = b[4 + a];
+      }
+    }
+#pragma omp for simd schedule(static)
+    for (std::size_t k = 0; k < 3 * n; ++k) X[k] += dt * V[k];
   }
 }
 
