@@ -232,10 +232,9 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     blk.wp[j] = r.water_pressure;
     blk.dmg[j] = r.damage;
     hist[j] = r.history;
-    // at the cap: the law returned a shear strain other than the trial one (no short circuit,
-    // so that the loop stays free of branches)
-    const bool returned = (r.eps_s[0] != s.eps_s[0]) | (r.eps_s[1] != s.eps_s[1]) | (r.eps_s[2] != s.eps_s[2]);
-    const bool at_cap = (r.shear_cap < std::numeric_limits<double>::infinity()) & returned;
+    // at the cap: the law returned a shear strain other than the trial one
+    const bool returned = r.eps_s != s.eps_s;
+    const bool at_cap = r.shear_cap < std::numeric_limits<double>::infinity() && returned;
     blk.state[j] = r.broken ? kBroken : (at_cap ? kActive | kAtCap : kActive);
   };
   if constexpr (!IsContact && Law::kLinks == LinkForm::Saturated) {
