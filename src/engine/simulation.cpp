@@ -759,18 +759,17 @@ bool Simulation::forces(bool check_neighbors) {
 
 void Simulation::integrate() {
   // Leapfrog with Cundall local damping (MODEL.md 9): a force opposing the velocity,
-  // proportional to |f|. Every degree of freedom is first advanced as if free, in one vectorised
-  // loop over the flat component arrays; then the few blocked ones get their prescribed velocity
-  // back (saved before), and the positions advance. Per component, the arithmetic is that of a
-  // loop over spheres (a branch per blocked bit kept the old loop scalar: 7 % of a step).
+  // proportional to |f|. Per block of kIntegrateBlock spheres: every degree of freedom is advanced
+  // as if free, in a vectorised loop over the flat component arrays; the few blocked ones get
+  // their prescribed velocity back (saved before); then the positions advance. Per component the
+  // arithmetic is that of a loop over spheres (a branch per blocked bit kept the old loop
+  // scalar: 7 % of a step). One loop over the blocks: one barrier per step, as before.
+  constexpr std::size_t kIntegrateBlock = 64;
   const std::size_t n = particles.size();
+  const std::size_t blocks = (n + kIntegrateBlock - 1) / kIntegrateBlock;
   const double dt = settings.dt;
   const double c = settings.damping;
   auto& P = particles;
-  blocked_saved_.clear();
-  for (std::size_t i = 0; i < n; ++i)
-    if (P.blocked[i]) blocked_saved_.push_back({static_cast<double>(i), P.velocity[i][0], P.velocity[i][1],
-                                                P.velocity[i][2], P.spin[i][0], P.spin[i][1], P.spin[i][2]});
   double* V = P.velocity.data()->data();
   double* W = P.spin.data()->data();
   double* X = P.position.data()->data();
@@ -778,17 +777,26 @@ void Simulation::integrate() {
   const double* T = P.torque.data()->data();
   const double* M = P.mass.data();
   const double* I = P.inertia.data();
+  const std::uint8_t* blocked = P.blocked.data();
   // f - c |f| sign(v); c = 0 leaves f as it is (the same test as before, hoisted out of the loop)
   const bool damping = c > 0;
   auto damped = [c](double f, double v) {
     const double sign = v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0);
     return f - c * std::abs(f) * sign;
   };
-#pragma omp parallel if (n > kParallelMin)
-  {
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::size_t blk = 0; blk < blocks; ++blk) {
+    const std::size_t begin = blk * kIntegrateBlock, end = std::min(n, begin + kIntegrateBlock);
+    std::uint8_t any = 0;
+    for (std::size_t i = begin; i < end; ++i) any |= blocked[i];
+    std::array<double, 6 * kIntegrateBlock> saved;  // v and w of the block, if one is blocked
+    if (any) {
+      std::copy(V + 3 * begin, V + 3 * end, saved.begin());
+      std::copy(W + 3 * begin, W + 3 * end, saved.begin() + 3 * kIntegrateBlock);
+    }
     if (damping) {
-#pragma omp for simd schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
+#pragma omp simd
+      for (std::size_t i = begin; i < end; ++i) {
         const double m = M[i], in = I[i];
         V[3 * i] += dt * damped(F[3 * i], V[3 * i]) / m;
         V[3 * i + 1] += dt * damped(F[3 * i + 1], V[3 * i + 1]) / m;
@@ -798,8 +806,8 @@ void Simulation::integrate() {
         W[3 * i + 2] += dt * damped(T[3 * i + 2], W[3 * i + 2]) / in;
       }
     } else {
-#pragma omp for simd schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
+#pragma omp simd
+      for (std::size_t i = begin; i < end; ++i) {
         const double m = M[i], in = I[i];
         V[3 * i] += dt * F[3 * i] / m;
         V[3 * i + 1] += dt * F[3 * i + 1] / m;
@@ -809,16 +817,16 @@ void Simulation::integrate() {
         W[3 * i + 2] += dt * T[3 * i + 2] / in;
       }
     }
-#pragma omp single
-    for (const auto& b : blocked_saved_) {
-      const auto i = static_cast<std::size_t>(b[0]);
-      for (int a = 0; a < 3; ++a) {
-        if (P.blocked[i] & (1u << a)) P.velocity[i][a] = b[1 + a];
-        if (P.blocked[i] & (8u << a)) P.spin[i][a] = b[4 + a];
+    if (any) {
+      for (std::size_t i = begin; i < end; ++i) {
+        for (std::size_t a = 0; a < 3; ++a) {
+          if (blocked[i] & (1u << a)) V[3 * i + a] = saved[3 * (i - begin) + a];
+          if (blocked[i] & (8u << a)) W[3 * i + a] = saved[3 * kIntegrateBlock + 3 * (i - begin) + a];
+        }
       }
     }
-#pragma omp for simd schedule(static)
-    for (std::size_t k = 0; k < 3 * n; ++k) X[k] += dt * V[k];
+#pragma omp simd
+    for (std::size_t k = 3 * begin; k < 3 * end; ++k) X[k] += dt * V[k];
   }
 }
 

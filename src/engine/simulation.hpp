@@ -125,7 +125,6 @@ class Simulation {
   bool neighbors_valid_ = false;
   bool adjacency_valid_ = false;
   std::exception_ptr law_error_;  ///< an exception a law threw inside the force stage's region
-  std::vector<std::array<double, 7>> blocked_saved_;  ///< integrate(): index, v, w of blocked spheres
   std::vector<Vec3> position_at_rebuild_;
   // Per particle, the interactions it takes part in, in a fixed order (CSR): entry = 4 k + 2 kind + side.
   std::vector<std::int64_t> adjacency_offset_;
