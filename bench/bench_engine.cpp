@@ -2,11 +2,14 @@
 // default sample (elastic links with moments, six walls, local damping) and on larger ones.
 //   satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated]
 //                [--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N]
+//                [--rebuild-every N]
 //   satdem_bench --stream [--stream-mib M] [--reps R]     (memory bandwidth, see stream.cpp)
 // Prints one line per run, in the format of ../shared/anchors/yade_cpm_bench.py, so that
 // bench/compare_yade.sh can put both side by side; the fields after pack_s are satdem's own:
 // the interaction counts (links, contact candidates, touching contacts), the generation and
-// set-up times, peak memory and the bytes per sphere and per link of the engine's arrays.
+// set-up times, peak memory and the bytes per sphere and per link of the engine's arrays, and
+// the wall time per step of each stage of Simulation::step() (stage_*_us: neighbour updates,
+// the force stage, the integration, the walls; from Simulation::stage_times).
 //
 // "interactions" counts every entry the force loop visits (links + contact candidates of the
 // Verlet list, as before); "real" counts links + touching contacts, which is what YADE's
@@ -104,6 +107,7 @@ struct Options {
   std::string law = "elastic", sample_file, write_sample;
   bool forces_only = false;
   long observe_every = 0;  ///< also call Simulation::observe() every N steps (0: never), to time it
+  long rebuild_every = 0;  ///< force a full neighbour rebuild every N steps (0: never), to time it
   bool stream = false;
   double stream_mib = 256;
   int reps = 10;
@@ -128,13 +132,14 @@ Options parse(int argc, char** argv) {
     else if (a == "--write-sample") o.write_sample = value();
     else if (a == "--forces-only") o.forces_only = true;
     else if (a == "--observe-every") o.observe_every = std::stol(value());
+    else if (a == "--rebuild-every") o.rebuild_every = std::stol(value());
     else if (a == "--stream") o.stream = true;
     else if (a == "--stream-mib") o.stream_mib = std::stod(value());
     else if (a == "--reps") o.reps = std::stoi(value());
     else {
       fmt::print(stderr,
                  "usage: satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated] "
-                 "[--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N]\n"
+                 "[--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N] [--rebuild-every N]\n"
                  "       satdem_bench --stream [--stream-mib M] [--reps R]\n");
       std::exit(2);
     }
@@ -211,6 +216,7 @@ int main(int argc, char** argv) {
   std::uint64_t isteps = 0, rsteps = 0, samples = 0;
   double observed_energy = 0;
   const std::size_t rebuilds0 = sim.neighbor_rebuilds();
+  const StageTimes stages0 = sim.stage_times;
   const auto t1 = Clock::now();
   const double c1 = process_cpu_seconds();
   for (long i = 0; i < opt.steps; ++i) {
@@ -221,6 +227,9 @@ int main(int argc, char** argv) {
       rsteps += sim.links.size() + touching;
       ++samples;
     }
+    // A forced rebuild: the cell search for candidate pairs, the merge with the kept contacts and
+    // the per-sphere adjacency, as after a sphere moved more than half the skin.
+    if (opt.rebuild_every > 0 && i % opt.rebuild_every == 0) sim.invalidate_neighbors();
     if (opt.forces_only) {
       sim.compute_forces();  // links, contacts, gather, walls; no neighbour check, no integration
     } else {
@@ -231,6 +240,12 @@ int main(int argc, char** argv) {
   }
   const double dt = seconds_since(t1);
   const double cpu = process_cpu_seconds() - c1;
+  // wall time per step of each stage of Simulation::step() (0 with --forces-only)
+  const double per_step = 1e6 / double(opt.steps);
+  const double st_neighbors = per_step * (sim.stage_times.neighbors - stages0.neighbors);
+  const double st_forces = per_step * (sim.stage_times.forces - stages0.forces);
+  const double st_integrate = per_step * (sim.stage_times.integrate - stages0.integrate);
+  const double st_walls = per_step * (sim.stage_times.walls - stages0.walls);
   const double hwm_engine = proc_status_bytes("VmHWM");
   const double rss_after = proc_status_bytes("VmRSS");
 
@@ -250,8 +265,10 @@ int main(int argc, char** argv) {
              "rss_engine_delta_MiB={:.1f} engine_bytes_per_sphere={:.0f} array_bytes_per_sphere={:.0f} "
              "array_bytes_per_interaction={:.0f} cpu_s={:.3f} cpu_us_per_step={:.1f} Minteraction_steps_per_cpu_s={:.3f} "
              "Mreal_interaction_steps_per_cpu_s={:.3f} particles_MiB={:.1f} links_capacity_MiB={:.1f} "
-             "contacts_capacity_MiB={:.1f} contacts_capacity_entries={} observe_every={} observed_kinetic_energy_sum_J={:.17g} "
-             "final_wall_force_z_N={:.17g}\n",
+             "contacts_capacity_MiB={:.1f} contacts_capacity_entries={} observe_every={} rebuild_every={} "
+             "observed_kinetic_energy_sum_J={:.17g} "
+             "final_wall_force_z_N={:.17g} stage_neighbors_us={:.1f} stage_forces_us={:.1f} "
+             "stage_integrate_us={:.1f} stage_walls_us={:.1f}\n",
              opt.law, threads, sim.particles.size(), interactions, 2.0 * double(sim.links.size()) / n, opt.steps,
              dt, 1e6 * dt / double(opt.steps), double(isteps) / dt / 1e6, pack_s,
              opt.forces_only ? "forces" : "step", sim.links.size(), sim.contacts.size(), touching, real,
@@ -260,6 +277,7 @@ int main(int argc, char** argv) {
              (rss_after - rss_before) / 1048576.0, (rss_after - rss_before) / n, per_sphere, per_entry, cpu, 1e6 * cpu / double(opt.steps),
              double(isteps) / cpu / 1e6, real * double(opt.steps) / cpu / 1e6, particle_bytes(sim.particles) / 1048576.0,
              interactions_capacity_bytes(sim.links) / 1048576.0, interactions_capacity_bytes(sim.contacts) / 1048576.0,
-             sim.contacts.pair.capacity(), opt.observe_every, observed_energy, sim.walls.at(2, 1).force);
+             sim.contacts.pair.capacity(), opt.observe_every, opt.rebuild_every, observed_energy, sim.walls.at(2, 1).force,
+             st_neighbors, st_forces, st_integrate, st_walls);
   return 0;
 }

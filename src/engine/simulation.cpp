@@ -1,6 +1,7 @@
 #include "engine/simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <span>
@@ -836,14 +837,31 @@ void Simulation::move_walls() {
 }
 
 void Simulation::step(const Observer* observer) {
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point& t) {
+    const auto now = Clock::now();
+    const double s = std::chrono::duration<double>(now - t).count();
+    t = now;
+    return s;
+  };
+  auto t = Clock::now();
   // Usually the neighbour list holds: check it and compute the forces in one parallel region.
-  if (!(neighbors_valid_ && !links_broke_ && forces(true))) {
+  const bool held = neighbors_valid_ && !links_broke_ && forces(true);
+  stage_times.forces += since(t);
+  if (!held) {
     update_neighbors();
+    if (!adjacency_valid_) build_adjacency();  // part of the update's cost, not of the forces'
+    stage_times.neighbors += since(t);
     forces(false);
+    stage_times.forces += since(t);
   }
   if (observer) (*observer)(*this);  // state and forces of the same instant
+  t = Clock::now();                  // the observer's time is its caller's
   integrate();
+  stage_times.integrate += since(t);
   move_walls();
+  stage_times.walls += since(t);
+  ++stage_times.steps;
   time += settings.dt;
   ++step_count;
 }

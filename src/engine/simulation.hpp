@@ -37,6 +37,17 @@ struct Observation {
   std::size_t links_at_cap = 0;    ///< links sliding on their shear cap
 };
 
+/// Wall time spent in each stage of Simulation::step() [s], summed over the steps since the
+/// Simulation was made (timings, not state: a checkpoint does not carry them). Five clock reads
+/// per step, about 0.1 us against hundreds for the step itself.
+struct StageTimes {
+  double neighbors = 0;  ///< update_neighbors(): full rebuilds and the merge of broken links' pairs
+  double forces = 0;     ///< the force stage: Verlet check, links, contacts, gather, wall contacts
+  double integrate = 0;  ///< integrate(): velocities, positions, spins
+  double walls = 0;      ///< move_walls(): wall motion and servo
+  std::int64_t steps = 0;
+};
+
 class Simulation {
  public:
   Particles particles;
@@ -47,6 +58,7 @@ class Simulation {
   double time = 0;
   std::int64_t step_count = 0;
   double reference_volume = 0;  ///< volume for the stress average when there are no walls [m^3]
+  StageTimes stage_times;       ///< where step() spends its time (timing.json, bench/parts.sh)
 
   /// Sets masses and inertias from the density (times mass_scale, density scaling) and radii.
   void set_density(double density, double mass_scale = 1.0);

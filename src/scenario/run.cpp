@@ -863,6 +863,15 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
         st.earlier_loop_seconds + loop > 0 ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop) : 0.0;
     timing["segments"] = st.segments;
     timing["checkpoints_written"] = checkpoints_written;
+    // where the steps of this segment spent their wall time (Simulation::stage_times); "other"
+    // is the rest of the loop: measures, history rows, guards, outputs, checkpoints
+    const StageTimes& stg = sim.stage_times;
+    timing["stages_s"] = {{"neighbors", stg.neighbors},
+                          {"forces", stg.forces},
+                          {"integrate", stg.integrate},
+                          {"walls", stg.walls},
+                          {"other", std::max(0.0, loop - stg.neighbors - stg.forces - stg.integrate - stg.walls)},
+                          {"steps", stg.steps}};
     timing["guards"] = {{"max_time_step_over_critical_estimate", st.max_time_step_ratio},
                         {"max_kinetic_energy_over_external_work", st.max_kinetic_over_work}};
     if (files) io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");

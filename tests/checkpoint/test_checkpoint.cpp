@@ -156,6 +156,20 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
                    resumed = fresh_dir("resume_res_" + c.name);
     auto r = run_satdem("run " + c.scenario + " --out " + ref.string() + small + c.sets);
     ASSERT_EQ(r.status, 0) << r.output;
+    {  // timing.json's stage times cover every step of the run, and no more than the loop's time
+      const auto timing = read_json(ref / "timing.json");
+      const auto& st = timing["stages_s"];
+      EXPECT_EQ(st["steps"], read_json(ref / "summary.json")["steps"]) << c.name;
+      double sum = 0;
+      for (const char* k : {"neighbors", "forces", "integrate", "walls", "other"}) {
+        EXPECT_GE(st[k].get<double>(), 0.0) << c.name << " " << k;
+        sum += st[k].get<double>();
+      }
+      EXPECT_GT(st["forces"].get<double>(), 0.0) << c.name;
+      // "other" is defined as the rest, so the sum equals the loop time up to the clock reads
+      // made between the two (microseconds)
+      EXPECT_NEAR(sum, timing["loop_wall_time_s"].get<double>(), 1e-3) << c.name;
+    }
     r = run_satdem("run " + c.scenario + " --out " + ckpt.string() + small + c.sets + " --checkpoint-every " +
                    std::to_string(c.every));
     ASSERT_EQ(r.status, 0) << r.output;
