@@ -35,16 +35,16 @@ def by_saturation(d):
 
 def fig2(d, out):
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
-    eps = [e * 1e3 for e in d["eps_n"]]
+    eps = [e * 1e3 for e in d["eps_n_tension"]]
     a.plot(eps, d["damage"], color="k")
     a.set_xlabel("normal strain eps_n [1e-3] (tension +)")
     a.set_ylabel("damage omega [-]")
     a.set_title("a) damage")
-    b.plot(eps, [s / 1e6 for s in d["sigma_n_Pa"]], color="k")
+    b.plot(eps, [s / 1e6 for s in d["sigma_n_tension_Pa"]], color="k")
     b.set_xlabel("normal strain eps_n [1e-3] (tension +)")
     b.set_ylabel("normal stress sigma_n [MPa] (tension +)")
     b.set_title("b) tensile stress (secant unloading)")
-    peak = max(d["sigma_n_Pa"]) / 1e6
+    peak = max(d["sigma_n_tension_Pa"]) / 1e6
     b.axhline(peak, ls=":", color="gray")
     b.annotate(f"peak E eps_0 = {peak:.3g} MPa", (max(eps) * 0.35, peak * 0.93))
     for ax in (a, b):
@@ -56,8 +56,8 @@ def fig2(d, out):
 
 def fig3(d, out):
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5))
-    e = [-x * 1e2 for x in d["eps_n"]]
-    s = [-x / 1e6 for x in d["sigma_total_Pa"]]
+    e = [-x * 1e2 for x in d["eps_n_tension"]]
+    s = [-x / 1e6 for x in d["sigma_total_tension_Pa"]]
     for ax in (a, b):
         ax.plot(e, s, color="k", lw=1)
         ax.set_xlabel("compressive strain -eps_n [%] (compression +)")
@@ -78,13 +78,13 @@ def fig5(d, out):
     groups = by_saturation(d)
     styles = {0.0: "k", 0.44: "tab:blue"}
     for sr, g in groups.items():
-        e = [-x * 1e2 for x in g["eps_n"]]
+        e = [-x * 1e2 for x in g["eps_n_tension"]]
         c = styles.get(sr, None)
-        a.plot(e, [-x / 1e6 for x in g["sigma_total_Pa"]], color=c, label=f"total stress, S_r = {sr:.0%}")
+        a.plot(e, [-x / 1e6 for x in g["sigma_total_tension_Pa"]], color=c, label=f"total stress, S_r = {sr:.0%}")
         if sr > 0:
-            a.plot(e, [-x / 1e6 for x in g["sigma_n_Pa"]], color=c, ls="--",
+            a.plot(e, [-x / 1e6 for x in g["sigma_n_tension_Pa"]], color=c, ls="--",
                    label=f"skeleton stress, S_r = {sr:.0%}")
-            b.plot(e, [x / 1e6 for x in g["water_pressure_Pa"]], color="tab:red", ls="-.",
+            b.plot(e, [x / 1e6 for x in g["water_pressure_compression_Pa"]], color="tab:red", ls="-.",
                    label=f"water pressure p_w, S_r = {sr:.0%}")
     a.set_xlabel("compressive strain -eps_n [%] (compression +)")
     a.set_ylabel("compressive normal stress [MPa] (compression +)")
@@ -101,7 +101,7 @@ def fig5(d, out):
 def fig6(d, out):
     fig, a = plt.subplots(figsize=(7, 5))
     for sr, g in by_saturation(d).items():
-        s = [-x / 1e6 for x in g["sigma_n_Pa"]]
+        s = [-x / 1e6 for x in g["sigma_n_tension_Pa"]]
         a.plot(s, [x / 1e6 for x in g["shear_cap_Pa"]], label=f"S_r = {sr:.0%}")
     a.set_xlabel("normal stress of the skeleton -sigma_n [MPa] (compression +)")
     a.set_ylabel("maximum shear stress sigma_s,max [MPa]")

@@ -153,7 +153,8 @@ std::string num(double v) { return fmt::format("{:.10g}", v + 0.0); }
 std::string curve_csv(const std::vector<CurveRow>& rows, bool with_saturation) {
   std::string s;
   if (with_saturation) s += "S_r,";
-  s += "eps_n,eps_s,sigma_n_Pa,sigma_total_Pa,water_pressure_Pa,damage,sigma_s_Pa,shear_cap_Pa,"
+  s += "eps_n_tension,eps_s,sigma_n_tension_Pa,sigma_total_tension_Pa,water_pressure_compression_Pa,damage,"
+       "sigma_s_Pa,shear_cap_Pa,"
        "broken,eps_s_elastic,plastic_slip,kappa,max_compaction,dissipated_J\n";
   for (const CurveRow& c : rows) {
     if (with_saturation) s += fmt::format("{:g},", c.saturation);
@@ -292,8 +293,9 @@ void register_link_command(CLI::App& app, Context& ctx) {
   auto* sub = app.add_subcommand(
       "link",
       "Drive one unit link (D0 = 1, A = 1) of the saturated law along a strain path, or along the "
-      "paths of the paper's link figures. CSV columns are tension positive except "
-      "water_pressure_Pa (compression positive).");
+      "paths of the paper's link figures. The CSV keeps the law's signs and says so in its column "
+      "names: eps_n_tension, sigma_n_tension_Pa, sigma_total_tension_Pa (tension positive), "
+      "water_pressure_compression_Pa and max_compaction (compression positive).");
   auto opts = std::make_shared<Options>();
   auto* sr =
       sub->add_option("--sr", opts->saturation, "saturation ratio S_r of the link, in [0, 1]");

@@ -74,12 +74,12 @@ TEST_F(LinkCommand, UnitLinkAgainstHandValues) {
       satdem("link --sr 0.44 --path '" + path.string() + "' --out '" + out.string() + "'", err), 0)
       << err;
   auto c = read_csv(out);
-  ASSERT_EQ(c["eps_n"].size(), 4u);
+  ASSERT_EQ(c["eps_n_tension"].size(), 4u);
   // written with 10 significant digits: compare at 1e-9 relative
-  EXPECT_NEAR(c["sigma_n_Pa"][1], -448.8e6, 1.0);          // skeleton, S_r = 0.44
-  EXPECT_NEAR(c["sigma_total_Pa"][1], -459005692.1, 1.0);  // + 3 phi p_w
-  EXPECT_NEAR(c["water_pressure_Pa"][1], 56698289.54, 0.1);
-  EXPECT_NEAR(c["sigma_n_Pa"][2], 3e6, 1e-3);  // tension after compaction: E eps_0
+  EXPECT_NEAR(c["sigma_n_tension_Pa"][1], -448.8e6, 1.0);          // skeleton, S_r = 0.44
+  EXPECT_NEAR(c["sigma_total_tension_Pa"][1], -459005692.1, 1.0);  // + 3 phi p_w
+  EXPECT_NEAR(c["water_pressure_compression_Pa"][1], 56698289.54, 0.1);
+  EXPECT_NEAR(c["sigma_n_tension_Pa"][2], 3e6, 1e-3);  // tension after compaction: E eps_0
   EXPECT_EQ(c["broken"][2], 0);
   EXPECT_EQ(c["broken"][3], 1);
   EXPECT_EQ(c["damage"][3], 1);
@@ -98,7 +98,7 @@ TEST_F(LinkCommand, ParamsFileIsApplied) {
                    err),
             0)
       << err;
-  EXPECT_NEAR(read_csv(out)["sigma_n_Pa"][0], -1230e6, 1.0);  // 330 + 3 * 30e9 * 0.01 MPa
+  EXPECT_NEAR(read_csv(out)["sigma_n_tension_Pa"][0], -1230e6, 1.0);  // 330 + 3 * 30e9 * 0.01 MPa
 }
 
 TEST_F(LinkCommand, BadInputsAreRefusedWithAClearMessage) {
