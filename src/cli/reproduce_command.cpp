@@ -24,6 +24,10 @@ void register_reproduce_command(CLI::App& app, Context& ctx) {
   sub->add_option("--targets", opt->targets, "targets file")->capture_default_str();
   sub->add_option("--rate-scale", opt->rate_scale, "multiply every run's loading rate (quasi-static checks)")
       ->check(CLI::PositiveNumber);
+  sub->add_option("--set", opt->overrides,
+                  "dotted.key=value applied to every run after its own keys, e.g. "
+                  "sample.links_per_sphere=10 or material.params_file=FILE (relative to the working directory); "
+                  "repeatable");
   sub->callback([opt, &ctx] { ctx.exit_code = reproduce(*opt); });
 }
 

@@ -189,17 +189,49 @@ int reproduce(const CampaignOptions& opt) {
     throw InputError(fmt::format("--out '{}' already holds a campaign; choose another directory or pass --force",
                                  dir.string()));
   if (!fs::exists(opt.targets)) throw InputError(fmt::format("--targets: file '{}' does not exist", opt.targets.string()));
-  fs::create_directories(dir / "runs");
   const std::string self = "/proc/self/exe";
   const fs::path scen = opt.source_dir / "scenarios";
+  // The user's overrides: a relative parameter file is the user's, not the scenarios'; every
+  // scenario of the campaign must accept them, checked before anything runs.
+  std::vector<std::string> user_sets;
+  for (const auto& o : opt.overrides) {
+    const std::string key = "material.params_file=";
+    if (o.rfind(key, 0) == 0 && !o.substr(key.size()).empty() && fs::path(o.substr(key.size())).is_relative())
+      user_sets.push_back(key + fs::absolute(o.substr(key.size())).string());
+    else
+      user_sets.push_back(o);
+  }
+  if (!user_sets.empty()) {
+    std::vector<std::pair<std::string, std::vector<std::string>>> checks = {{"sample.toml", {}}};
+    for (const auto& r : campaign_runs(opt.quick)) {
+      std::vector<std::string> sets;
+      for (const auto& o : r.overrides)
+        if (o != "@half_rate") sets.push_back(o);
+      checks.emplace_back(r.scenario, sets);
+    }
+    for (auto& [file, sets] : checks) {
+      sets.insert(sets.end(), user_sets.begin(), user_sets.end());
+      try {
+        (void)load_scenario(scen / file, sets);
+      } catch (const InputError& e) {
+        throw InputError(fmt::format("reproduce --set: {}", e.what()));
+      }
+    }
+  }
+  fs::create_directories(dir / "runs");
 
   // 1. The sample, once: every run loads it.
   fmt::print("reproduce: sample ...\n");
   std::fflush(stdout);
   {
     const fs::path sdir = dir / "runs" / "sample";
-    const pid_t pid = spawn({self, "run", (scen / "sample.toml").string(), "--out", sdir.string(), "--force", "--quiet"},
-                            dir / "runs" / "sample.log");
+    std::vector<std::string> args = {self, "run", (scen / "sample.toml").string(), "--out", sdir.string(), "--force",
+                                     "--quiet"};
+    for (const auto& o : user_sets) {
+      args.push_back("--set");
+      args.push_back(o);
+    }
+    const pid_t pid = spawn(args, dir / "runs" / "sample.log");
     int st = 0;
     ::waitpid(pid, &st, 0);
     if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
@@ -242,6 +274,10 @@ int reproduce(const CampaignOptions& opt) {
       if (opt.quick) {
         args.push_back("--set");
         args.push_back("output.vtk_links=false");
+      }
+      for (const auto& o : user_sets) {
+        args.push_back("--set");
+        args.push_back(o);
       }
       fs::create_directories(dir / "runs");
       j.start = Clock::now();
@@ -335,6 +371,7 @@ int reproduce(const CampaignOptions& opt) {
   summary["interaction_steps_per_s"] = wall > 0 ? isteps / wall : 0.0;
   summary["jobs"] = opt.jobs;
   summary["rate_scale"] = opt.rate_scale;
+  summary["overrides"] = user_sets;
   nlohmann::json tl = nlohmann::json::array();
   int passed = 0, judged = 0;
   for (const auto& c : checks) {
@@ -364,6 +401,12 @@ int reproduce(const CampaignOptions& opt) {
                     "{} of {} judged targets pass.\n\n",
                     done.size() + 1, wall, opt.jobs, 1e-6 * summary["interaction_steps_per_s_per_core"].get<double>(),
                     passed, judged);
+  if (!user_sets.empty()) {
+    md += "Every run with `--set`:";
+    for (const auto& o : user_sets) md += fmt::format(" `{}`", o);
+    md += " (the calibration targets below were calibrated with the shipped parameters unless these "
+          "name a parameter file calibrated for them).\n\n";
+  }
   md += "Compression positive. *calibration*: the parameters were fitted to this target (by `satdem calibrate` "
         "or in the paper's Table 2); *prediction*: nothing was tuned to it; *sample*: a property of the packing; "
         "*bound*: a physical limit any credible simulation must respect.\n\n";

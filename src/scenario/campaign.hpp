@@ -24,6 +24,11 @@ struct CampaignOptions {
   bool force = false;
   int jobs = 2;
   double rate_scale = 1.0;             ///< multiplies every run's strain rate
+  /// "dotted.key=value" applied to the sample run and to every run, after the run's own keys
+  /// (e.g. another parameter file or another number of links per sphere); checked against every
+  /// scenario of the campaign before anything runs. A relative material.params_file is taken
+  /// relative to the working directory.
+  std::vector<std::string> overrides;
 };
 
 /// The runs of the campaign (the paper's Figs. 9 to 15), in the order they are started.

@@ -1,0 +1,53 @@
+// satdem reproduce --set: overrides checked before anything runs, and applied to every run.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_helpers.hpp"
+
+namespace fs = std::filesystem;
+using namespace satdem::testing;
+
+namespace {
+nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(read_file(p)); }
+}  // namespace
+
+TEST(Reproduce, SetIsCheckedBeforeAnythingRuns) {
+  const fs::path out = fresh_dir("reproduce_bad_set");
+  auto r = run_satdem("reproduce --quick --out " + out.string() + " --set sample.links_per_sphere=100");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("reproduce --set"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("sample.links_per_sphere"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("[1, 40]"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "runs")) << "nothing may run before the overrides are checked";
+
+  r = run_satdem("reproduce --quick --out " + out.string() + " --set test.no_such_key=1");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("no_such_key"), std::string::npos) << r.output;
+
+  // a relative parameter file is the user's: resolved against the working directory
+  r = run_satdem("reproduce --quick --out " + out.string() + " --set material.params_file=no_such_params.toml");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find((fs::current_path() / "no_such_params.toml").string()), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "runs"));
+}
+
+// A campaign run (named LabTests.* so that the sanitizer stage, which skips the long runs, skips it).
+TEST(LabTests, ReproduceSetReachesEveryRun) {
+  const fs::path out = fresh_dir("reproduce_set");
+  const auto r = run_satdem("reproduce --quick -j2 --out " + out.string() + " --set sample.links_per_sphere=10");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto summary = read_json(out / "summary.json");
+  ASSERT_EQ(summary["overrides"].size(), 1u);
+  EXPECT_EQ(summary["overrides"][0], "sample.links_per_sphere=10");
+  EXPECT_NE(read_file(out / "report.md").find("`sample.links_per_sphere=10`"), std::string::npos);
+  std::size_t runs = 0;
+  for (const auto& run : summary["runs"]) {
+    const auto s = read_json(out / "runs" / run["name"].get<std::string>() / "summary.json");
+    // I_r is searched for the target count; the sample's count is within a few hundredths of it
+    // (12.00 for the default target on this sample)
+    EXPECT_NEAR(s["links_per_sphere"].get<double>(), 10.0, 0.1) << run["name"];
+    ++runs;
+  }
+  EXPECT_GE(runs, 6u);
+}
