@@ -183,6 +183,31 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
   }
 }
 
+// Issue 6: the outputs of a run are byte-identical with 1 and 2 threads. The default sample, so
+// that every loop of the step runs in parallel (more than kParallelMin entries), in uniaxial
+// tension to failure: links break, contacts form, the neighbour list changes. Every file the run
+// writes is compared, except timing.json (wall times).
+TEST(Determinism, RunOutputsByteIdenticalWithOneAndTwoThreads) {
+  const fs::path one = fresh_dir("threads_1"), two = fresh_dir("threads_2");
+  const std::string args = " --quiet --set output.history_every=20 --set output.vtk_every=500";
+  auto r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " + one.string() + args + " -j1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " + two.string() + args + " -j2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto summary = read_json(one / "summary.json");
+  ASSERT_GT(summary["spheres"].get<int>(), 3000);       // the default sample
+  EXPECT_GT(summary["broken_links"].get<int>(), 100);   // breakage and its list updates ran
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(one)) {
+    const std::string name = e.path().filename().string();
+    if (name == "timing.json") continue;
+    ASSERT_TRUE(fs::exists(two / name)) << name;
+    EXPECT_TRUE(read_file(e.path()) == read_file(two / name)) << name << " differs between 1 and 2 threads";
+    ++files;
+  }
+  EXPECT_GE(files, 6u);  // history, summary, sample, pvd files and at least two VTK snapshots
+}
+
 // A checkpoint in the hydrostatic phase of a triaxial test (servo off, before the switch), and
 // one in the deviatoric phase, both resume to the same outputs.
 TEST(Resume, FromEitherPhaseOfATriaxialTest) {
