@@ -526,23 +526,30 @@ void Simulation::update_neighbors() {
                            std::span<const double>(particles.radius), 1.0, settings.skin);
   // Merge the new candidate list with the old contacts (both sorted by pair) to keep the history
   // of touching contacts, and skip the pairs that hold an intact link.
+  // Pairs compared as one 64-bit key, (a, b) -> a * 2^32 + b (indices are >= 0), which orders
+  // them as (a, b) does; std::array's operators compiled to calls to memcmp (8 % of a rebuild).
+  auto key = [](const std::array<Index, 2>& p) {
+    return (std::uint64_t(std::uint32_t(p[0])) << 32) | std::uint64_t(std::uint32_t(p[1]));
+  };
   // First count the candidates that hold no intact link, so the arrays get their size once.
   std::size_t count = 0;
   {
     std::size_t li = 0;
     for (const auto& pr : candidates) {
-      while (li < links.size() && links.pair[li] < pr) ++li;
-      count += (li < links.size() && links.pair[li] == pr) ? 0 : 1;
+      const std::uint64_t k = key(pr);
+      while (li < links.size() && key(links.pair[li]) < k) ++li;
+      count += (li < links.size() && key(links.pair[li]) == k) ? 0 : 1;
     }
   }
   Interactions next;
   next.resize(count);
   std::size_t out = 0, old = 0, li = 0;
   for (const auto& pr : candidates) {
-    while (li < links.size() && links.pair[li] < pr) ++li;
-    if (li < links.size() && links.pair[li] == pr) continue;
-    while (old < contacts.size() && contacts.pair[old] < pr) ++old;
-    if (old < contacts.size() && contacts.pair[old] == pr) {
+    const std::uint64_t k = key(pr);
+    while (li < links.size() && key(links.pair[li]) < k) ++li;
+    if (li < links.size() && key(links.pair[li]) == k) continue;
+    while (old < contacts.size() && key(contacts.pair[old]) < k) ++old;
+    if (old < contacts.size() && key(contacts.pair[old]) == k) {
       next.pair[out] = pr;
       next.geometry[out] = contacts.geometry[old];
       next.normal[out] = contacts.normal[old];

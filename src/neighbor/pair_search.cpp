@@ -109,8 +109,9 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
   }
 
   // Fixed blocks of particles, concatenated in order: the result does not depend on how the
-  // blocks are spread over threads.
-  constexpr Index kBlock = 1024;
+  // blocks are spread over threads. 256 particles, so that the default sample (3,237 spheres)
+  // is searched on every core too.
+  constexpr Index kBlock = 256;
   const Index nblock = (n + kBlock - 1) / kBlock;
   std::vector<std::vector<std::array<Index, 2>>> block_pairs(nblock);
   const auto dims = grid.dims();
@@ -131,18 +132,31 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
         const int iz = static_cast<int>(c / (static_cast<std::size_t>(dims[0]) * dims[1]));
         const Vec3 xi = x[i];
         const double ri = r[i];
+        // The three cells of a row along x are contiguous in cell order: 9 ranges of candidates.
+        const int x0 = std::max(ix - 1, 0);
+        const int x1 = std::min(ix + 1, dims[0] - 1);
+        std::array<std::array<Index, 2>, 9> rows{};
+        int nrows = 0;
+        Index candidates = 0;
         for (int z = std::max(iz - 1, 0); z <= std::min(iz + 1, dims[2] - 1); ++z)
           for (int y = std::max(iy - 1, 0); y <= std::min(iy + 1, dims[1] - 1); ++y) {
-            // The three cells of a row along x are contiguous in cell order.
-            const int x0 = std::max(ix - 1, 0);
-            const int x1 = std::min(ix + 1, dims[0] - 1);
             const Index k0 = grid.cell_start(grid.cell_index(x0, y, z));
             const Index k1 = grid.cell_start(grid.cell_index(x1, y, z) + 1);
-            for (Index k = k0; k < k1; ++k) {
-              const Index j = order[k];
-              if (j > i && within_cutoff(xi, xc[k], ri, rc[k], factor, margin)) found.push_back(j);
-            }
+            rows[nrows++] = {k0, k1};
+            candidates += k1 - k0;
           }
+        // Written without a branch on the outcome: "j > i" is true for half of the candidates
+        // in no predictable order, and a branch on it was mispredicted about once in two
+        // (bench/RESULTS.md, session 4). Each candidate is stored, the count moves on if it is one.
+        found.resize(static_cast<std::size_t>(candidates));
+        std::size_t count = 0;
+        for (int row = 0; row < nrows; ++row)
+          for (Index k = rows[row][0]; k < rows[row][1]; ++k) {
+            const Index j = order[k];
+            found[count] = j;
+            count += static_cast<std::size_t>((j > i) & within_cutoff(xi, xc[k], ri, rc[k], factor, margin));
+          }
+        found.resize(count);
         std::sort(found.begin(), found.end());
         for (const Index j : found) out.push_back({i, j});
       }
