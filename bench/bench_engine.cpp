@@ -17,8 +17,10 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <fstream>
 #include <string>
 #include <ctime>
@@ -124,18 +126,53 @@ Options parse(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (a == "--scale") o.scale = std::stod(value());
-    else if (a == "--steps") o.steps = std::stol(value());
-    else if (a == "--warmup") o.warmup = std::stol(value());
+    // a whole number, >= 0, or a positive number: anything else names the option and exits 2
+    auto whole = [&]() -> long {
+      const std::string v = value();
+      std::size_t used = 0;
+      long n = -1;
+      try {
+        n = std::stol(v, &used);
+      } catch (const std::exception&) {
+      }
+      if (used != v.size() || n < 0) {
+        fmt::print(stderr, "satdem_bench: {} needs a whole number >= 0, not '{}'\n", a, v);
+        std::exit(2);
+      }
+      return n;
+    };
+    auto positive = [&]() -> double {
+      const std::string v = value();
+      std::size_t used = 0;
+      double x = 0;
+      try {
+        x = std::stod(v, &used);
+      } catch (const std::exception&) {
+      }
+      if (used != v.size() || !(x > 0) || !std::isfinite(x)) {
+        fmt::print(stderr, "satdem_bench: {} needs a positive number, not '{}'\n", a, v);
+        std::exit(2);
+      }
+      return x;
+    };
+    if (a == "--scale") o.scale = positive();
+    else if (a == "--steps") {
+      o.steps = whole();
+      if (o.steps < 1) {
+        fmt::print(stderr, "satdem_bench: --steps needs at least 1\n");
+        std::exit(2);
+      }
+    }
+    else if (a == "--warmup") o.warmup = whole();
     else if (a == "--law") o.law = value();
     else if (a == "--sample") o.sample_file = value();
     else if (a == "--write-sample") o.write_sample = value();
     else if (a == "--forces-only") o.forces_only = true;
-    else if (a == "--observe-every") o.observe_every = std::stol(value());
-    else if (a == "--rebuild-every") o.rebuild_every = std::stol(value());
+    else if (a == "--observe-every") o.observe_every = whole();
+    else if (a == "--rebuild-every") o.rebuild_every = whole();
     else if (a == "--stream") o.stream = true;
-    else if (a == "--stream-mib") o.stream_mib = std::stod(value());
-    else if (a == "--reps") o.reps = std::stoi(value());
+    else if (a == "--stream-mib") o.stream_mib = positive();
+    else if (a == "--reps") o.reps = static_cast<int>(std::max(1L, std::min(whole(), 1000000L)));
     else {
       fmt::print(stderr,
                  "usage: satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated] "
@@ -153,8 +190,7 @@ Options parse(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const Options opt = parse(argc, argv);
+int bench_main(const Options& opt) {
   int threads = 1;
 #ifdef _OPENMP
   threads = omp_get_max_threads();
@@ -280,4 +316,13 @@ int main(int argc, char** argv) {
              sim.contacts.pair.capacity(), opt.observe_every, opt.rebuild_every, observed_energy, sim.walls.at(2, 1).force,
              st_neighbors, st_forces, st_integrate, st_walls);
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return bench_main(parse(argc, argv));
+  } catch (const std::exception& e) {  // bad input (a number, a sample that cannot be made, a file): a message, no abort
+    fmt::print(stderr, "satdem_bench: error: {}\n", e.what());
+    return 2;
+  }
 }

@@ -34,29 +34,15 @@ while [ $# -gt 0 ]; do
     *) echo "parts.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-if [ -z "$bench" ]; then
-  for b in "$root/build-bench/satdem_bench" "$root/build/satdem_bench"; do
-    if [ -x "$b" ]; then bench="$b"; break; fi
-  done
-fi
-[ -n "$bench" ] && [ -x "$bench" ] || { echo "parts.sh: satdem_bench not found (build it, or pass --bench)" >&2; exit 1; }
+source "$here/lib.sh"
+find_bench parts.sh
 mkdir -p "$here/results"
 [ -n "$csv" ] || csv="$here/results/parts_$(date +%Y%m%d_%H%M%S).csv"
-samples="${SATDEM_SAMPLE_CACHE:-/tmp/satdem_bench_samples}"
-mkdir -p "$samples"
-field() { echo "$2" | tr ' ' '\n' | sed -n "s/^$1=//p" | head -n1; }
-
-for scale in $scales; do
-  sfile="$samples/scale_${scale}.satdem"
-  if [ ! -f "$sfile" ]; then
-    echo "# generating sample at scale $scale -> $sfile" >&2
-    OMP_NUM_THREADS=2 "$bench" --scale "$scale" --write-sample "$sfile" >&2
-  fi
-done
+for scale in $scales; do ensure_sample "$scale" >&2; done
 echo "run,scale,part,steps,load1,spheres,links,neighbor_rebuilds,us_per_step,stage_forces_us,stage_integrate_us,stage_walls_us,stage_neighbors_us" >"$csv"
 for r in $(seq 1 "$runs"); do
   for scale in $scales; do
-    sfile="$samples/scale_${scale}.satdem"
+    sfile="$(sample_file "$scale")"
     # about 6e6 interaction-steps for the step runs, about 1e6 sphere-rebuilds for the rebuild
     # runs (at least 10 and 5 steps)
     n="$(python3 -c "import sys; print(max(10, int(6e6 / (6 * 3300 * float(sys.argv[1])**3))))" "$scale")"

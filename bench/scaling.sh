@@ -34,35 +34,22 @@ while [ $# -gt 0 ]; do
     *) echo "scaling.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-if [ -z "$bench" ]; then
-  for b in "$root/build-bench/satdem_bench" "$root/build/satdem_bench"; do
-    if [ -x "$b" ]; then bench="$b"; break; fi
-  done
-fi
-[ -n "$bench" ] && [ -x "$bench" ] || { echo "scaling.sh: satdem_bench not found (build it, or pass --bench)" >&2; exit 1; }
+source "$here/lib.sh"
+find_bench scaling.sh
 mkdir -p "$here/results"
 [ -n "$csv" ] || csv="$here/results/scaling_$(date +%Y%m%d_%H%M%S).csv"
-samples="${SATDEM_SAMPLE_CACHE:-/tmp/satdem_bench_samples}"
-mkdir -p "$samples"
-field() { echo "$2" | tr ' ' '\n' | sed -n "s/^$1=//p" | head -n1; }
 
 cols="spheres links us_per_step cpu_us_per_step ns_per_interaction_step peak_rss_engine_MiB engine_bytes_per_sphere particles_MiB links_capacity_MiB contacts_capacity_MiB setup_s interaction_radius_s"
 echo "run,scale,threads,law,steps,load1,omp_wait_policy,pack_s,$(echo $cols | tr ' ' ',')" >"$csv"
 declare -A pack
 for scale in $scales; do
-  sfile="$samples/scale_${scale}.satdem"
-  if [ ! -f "$sfile" ]; then
-    echo "# generating sample at scale $scale -> $sfile" >&2
-    out="$(OMP_NUM_THREADS=2 "$bench" --scale "$scale" --write-sample "$sfile")"
-    echo "$out" >&2
-    pack[$scale]="$(field pack_s "$out")"
-  else
-    pack[$scale]=""
-  fi
+  out="$(ensure_sample "$scale")"
+  [ -z "$out" ] || echo "$out" >&2
+  pack[$scale]="$(field pack_s "$out")"
 done
 for r in $(seq 1 "$runs"); do
   for scale in $scales; do
-    sfile="$samples/scale_${scale}.satdem"
+    sfile="$(sample_file "$scale")"
     n="$(python3 -c "import sys; print(max(10, int(6e6 / (6 * 3300 * float(sys.argv[1])**3))))" "$scale")"
     for t in $threads; do
       load="$(cut -d' ' -f1 /proc/loadavg)"
