@@ -39,7 +39,7 @@ struct Observation {
 
 /// Wall time spent in each stage of Simulation::step() [s], summed over the steps since the
 /// Simulation was made (timings, not state: a checkpoint does not carry them). Five clock reads
-/// per step, about 0.1 us against hundreds for the step itself.
+/// per step (seven on a rebuild), about 0.1 us against hundreds for the step itself.
 struct StageTimes {
   double neighbors = 0;  ///< update_neighbors(): full rebuilds and the merge of broken links' pairs
   double forces = 0;     ///< the force stage: Verlet check, links, contacts, gather, wall contacts

@@ -256,26 +256,21 @@ int reproduce(const CampaignOptions& opt) {
                                        (dir / "runs" / j.run.name).string(), "--force", "--quiet",
                                        "--set", "sample.file=" + sample_file.string()};
       double rate_scale = opt.rate_scale;
+      std::vector<std::string> sets;  // the run's own keys, then the user's
       for (const auto& o : j.run.overrides) {
-        if (o == "@half_rate") {
+        if (o == "@half_rate")
           rate_scale *= 0.5;
-          continue;
-        }
-        args.push_back("--set");
-        args.push_back(o);
+        else
+          sets.push_back(o);
       }
+      if (opt.quick) sets.push_back("output.vtk_links=false");
+      sets.insert(sets.end(), user_sets.begin(), user_sets.end());
       if (rate_scale != 1.0) {
-        // read the scenario's own rate to scale it
-        const toml::table st = toml::parse_file((scen / j.run.scenario).string());
-        const double rate = st["test"]["strain_rate_per_s"].value<double>().value_or(1.0);
-        args.push_back("--set");
-        args.push_back(fmt::format("test.strain_rate_per_s={:.9g}", rate * rate_scale));
+        // scale the rate the run would have (the scenario's, or the user's --set), last
+        const double rate = load_scenario(scen / j.run.scenario, sets).test.strain_rate;
+        sets.push_back(fmt::format("test.strain_rate_per_s={:.9g}", rate * rate_scale));
       }
-      if (opt.quick) {
-        args.push_back("--set");
-        args.push_back("output.vtk_links=false");
-      }
-      for (const auto& o : user_sets) {
+      for (const auto& o : sets) {
         args.push_back("--set");
         args.push_back(o);
       }
