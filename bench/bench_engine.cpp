@@ -22,6 +22,7 @@
 #include <cstring>
 #include <exception>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <ctime>
 
@@ -126,8 +127,8 @@ Options parse(int argc, char** argv) {
       }
       return argv[++i];
     };
-    // a whole number, >= 0, or a positive number: anything else names the option and exits 2
-    auto whole = [&]() -> long {
+    // a whole number in [least, most], or a positive number: anything else names the option and exits 2
+    auto whole = [&](long least, long most = std::numeric_limits<long>::max()) -> long {
       const std::string v = value();
       std::size_t used = 0;
       long n = -1;
@@ -135,8 +136,10 @@ Options parse(int argc, char** argv) {
         n = std::stol(v, &used);
       } catch (const std::exception&) {
       }
-      if (used != v.size() || n < 0) {
-        fmt::print(stderr, "satdem_bench: {} needs a whole number >= 0, not '{}'\n", a, v);
+      if (used != v.size() || n < least || n > most) {
+        const std::string range = most == std::numeric_limits<long>::max() ? fmt::format(">= {}", least)
+                                                                            : fmt::format("in [{}, {}]", least, most);
+        fmt::print(stderr, "satdem_bench: {} needs a whole number {}, not '{}'\n", a, range, v);
         std::exit(2);
       }
       return n;
@@ -156,23 +159,17 @@ Options parse(int argc, char** argv) {
       return x;
     };
     if (a == "--scale") o.scale = positive();
-    else if (a == "--steps") {
-      o.steps = whole();
-      if (o.steps < 1) {
-        fmt::print(stderr, "satdem_bench: --steps needs at least 1\n");
-        std::exit(2);
-      }
-    }
-    else if (a == "--warmup") o.warmup = whole();
+    else if (a == "--steps") o.steps = whole(1);
+    else if (a == "--warmup") o.warmup = whole(0);
     else if (a == "--law") o.law = value();
     else if (a == "--sample") o.sample_file = value();
     else if (a == "--write-sample") o.write_sample = value();
     else if (a == "--forces-only") o.forces_only = true;
-    else if (a == "--observe-every") o.observe_every = whole();
-    else if (a == "--rebuild-every") o.rebuild_every = whole();
+    else if (a == "--observe-every") o.observe_every = whole(0);
+    else if (a == "--rebuild-every") o.rebuild_every = whole(0);
     else if (a == "--stream") o.stream = true;
     else if (a == "--stream-mib") o.stream_mib = positive();
-    else if (a == "--reps") o.reps = static_cast<int>(std::max(1L, std::min(whole(), 1000000L)));
+    else if (a == "--reps") o.reps = static_cast<int>(whole(1, 1000000));
     else {
       fmt::print(stderr,
                  "usage: satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated] "

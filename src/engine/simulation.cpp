@@ -25,6 +25,34 @@ namespace {
 constexpr std::size_t kLinkBlock = 32;
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 arrays are read as flat doubles");
 
+/// A pair as one 64-bit key, (a, b) -> a * 2^32 + b (indices are >= 0), which orders pairs as
+/// (a, b) does. The merges of the contact lists compare with it: std::array's operators compiled
+/// to calls to memcmp (8 % of a rebuild, bench/RESULTS.md, session 4).
+std::uint64_t pair_key(const std::array<Index, 2>& p) {
+  return (std::uint64_t(std::uint32_t(p[0])) << 32) | std::uint64_t(std::uint32_t(p[1]));
+}
+
+/// Contact `k` of `from` into slot `out` of `to`, with its history (the merges of the contact list).
+void copy_contact(Interactions& to, std::size_t out, const Interactions& from, std::size_t k) {
+  to.pair[out] = from.pair[k];
+  to.geometry[out] = from.geometry[k];
+  to.normal[out] = from.normal[k];
+  to.eps_s[out] = from.eps_s[k];
+  to.history[out] = from.history[k];
+  to.state[out] = from.state[k];
+}
+
+/// A new contact candidate for pair `pr` in slot `out` of `to`: reference distance R_a + R_b,
+/// area pi min(R)^2, the pair's mean S_r (MODEL.md 8), no history.
+void new_contact(Interactions& to, std::size_t out, const std::array<Index, 2>& pr, const Particles& P) {
+  const auto [a, b] = pr;
+  const double ra = P.radius[a], rb = P.radius[b];
+  const double rmin = std::min(ra, rb);
+  to.pair[out] = pr;
+  to.geometry[out] = {kPi * rmin * rmin, ra + rb, 0.5 * (P.saturation[a] + P.saturation[b])};
+  to.state[out] = 0;
+}
+
 /// |(x, y, z)|, one expression for create_links() and the vectorised force loop, so that both
 /// round it the same way: a link at its creation distance has eps_n = 0 and no force, exactly.
 #pragma omp declare simd
@@ -526,45 +554,28 @@ void Simulation::update_neighbors() {
                            std::span<const double>(particles.radius), 1.0, settings.skin);
   // Merge the new candidate list with the old contacts (both sorted by pair) to keep the history
   // of touching contacts, and skip the pairs that hold an intact link.
-  // Pairs compared as one 64-bit key, (a, b) -> a * 2^32 + b (indices are >= 0), which orders
-  // them as (a, b) does; std::array's operators compiled to calls to memcmp (8 % of a rebuild).
-  auto key = [](const std::array<Index, 2>& p) {
-    return (std::uint64_t(std::uint32_t(p[0])) << 32) | std::uint64_t(std::uint32_t(p[1]));
-  };
   // First count the candidates that hold no intact link, so the arrays get their size once.
   std::size_t count = 0;
   {
     std::size_t li = 0;
     for (const auto& pr : candidates) {
-      const std::uint64_t k = key(pr);
-      while (li < links.size() && key(links.pair[li]) < k) ++li;
-      count += (li < links.size() && key(links.pair[li]) == k) ? 0 : 1;
+      const std::uint64_t k = pair_key(pr);
+      while (li < links.size() && pair_key(links.pair[li]) < k) ++li;
+      count += (li < links.size() && pair_key(links.pair[li]) == k) ? 0 : 1;
     }
   }
   Interactions next;
   next.resize(count);
   std::size_t out = 0, old = 0, li = 0;
   for (const auto& pr : candidates) {
-    const std::uint64_t k = key(pr);
-    while (li < links.size() && key(links.pair[li]) < k) ++li;
-    if (li < links.size() && key(links.pair[li]) == k) continue;
-    while (old < contacts.size() && key(contacts.pair[old]) < k) ++old;
-    if (old < contacts.size() && key(contacts.pair[old]) == k) {
-      next.pair[out] = pr;
-      next.geometry[out] = contacts.geometry[old];
-      next.normal[out] = contacts.normal[old];
-      next.eps_s[out] = contacts.eps_s[old];
-      next.history[out] = contacts.history[old];
-      next.state[out] = contacts.state[old];
-    } else {
-      const auto [a, b] = pr;
-      const double ra = particles.radius[a], rb = particles.radius[b];
-      const double rmin = std::min(ra, rb);
-      next.pair[out] = pr;
-      next.geometry[out] = {kPi * rmin * rmin, ra + rb,
-                            0.5 * (particles.saturation[a] + particles.saturation[b])};
-      next.state[out] = 0;
-    }
+    const std::uint64_t k = pair_key(pr);
+    while (li < links.size() && pair_key(links.pair[li]) < k) ++li;
+    if (li < links.size() && pair_key(links.pair[li]) == k) continue;
+    while (old < contacts.size() && pair_key(contacts.pair[old]) < k) ++old;
+    if (old < contacts.size() && pair_key(contacts.pair[old]) == k)
+      copy_contact(next, out, contacts, old);
+    else
+      new_contact(next, out, pr, particles);
     ++out;
   }
   contacts = std::move(next);
@@ -582,25 +593,14 @@ void Simulation::add_contact_candidates(const std::vector<std::array<Index, 2>>&
   Interactions next;
   next.resize(contacts.size() + pairs.size());
   std::size_t out = 0, old = 0;
-  auto keep_old = [&] {
-    next.pair[out] = contacts.pair[old];
-    next.geometry[out] = contacts.geometry[old];
-    next.normal[out] = contacts.normal[old];
-    next.eps_s[out] = contacts.eps_s[old];
-    next.history[out] = contacts.history[old];
-    next.state[out] = contacts.state[old];
-  };
   for (const auto& pr : pairs) {
-    for (; old < contacts.size() && contacts.pair[old] < pr; ++old, ++out) keep_old();
-    const auto [a, b] = pr;
-    const double ra = particles.radius[a], rb = particles.radius[b];
-    const double rmin = std::min(ra, rb);
-    next.pair[out] = pr;
-    next.geometry[out] = {kPi * rmin * rmin, ra + rb, 0.5 * (particles.saturation[a] + particles.saturation[b])};
-    next.state[out] = 0;
+    const std::uint64_t k = pair_key(pr);
+    for (; old < contacts.size() && pair_key(contacts.pair[old]) < k; ++old, ++out)
+      copy_contact(next, out, contacts, old);
+    new_contact(next, out, pr, particles);
     ++out;
   }
-  for (; old < contacts.size(); ++old, ++out) keep_old();
+  for (; old < contacts.size(); ++old, ++out) copy_contact(next, out, contacts, old);
   contacts = std::move(next);
   adjacency_valid_ = false;
   ++rebuilds_;  // the contact list changed (the time-step guard re-checks on this count)

@@ -73,6 +73,7 @@ nlohmann::json read_json(const fs::path& file) {
 
 struct Job {
   CampaignRun run;
+  std::vector<std::string> sets;  ///< every --set of its `satdem run`, in order (see reproduce())
   pid_t pid = -1;
   Clock::time_point start;
   double seconds = 0;
@@ -201,22 +202,33 @@ int reproduce(const CampaignOptions& opt) {
     else
       user_sets.push_back(o);
   }
-  if (!user_sets.empty()) {
-    std::vector<std::pair<std::string, std::vector<std::string>>> checks = {{"sample.toml", {}}};
-    for (const auto& r : campaign_runs(opt.quick)) {
-      std::vector<std::string> sets;
-      for (const auto& o : r.overrides)
-        if (o != "@half_rate") sets.push_back(o);
-      checks.emplace_back(r.scenario, sets);
+  // Every run's keys, in order: its own, the quick campaign's, the user's, then the loading rate
+  // scaled from the one the run would have (the scenario's, or the user's). Each run's scenario is
+  // loaded with them here, so that a bad key stops the campaign before anything runs.
+  auto checked = [&](const std::string& file, const std::vector<std::string>& sets) {
+    try {
+      return load_scenario(scen / file, sets);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("reproduce{}: {}", user_sets.empty() ? "" : " --set", e.what()));
     }
-    for (auto& [file, sets] : checks) {
-      sets.insert(sets.end(), user_sets.begin(), user_sets.end());
-      try {
-        (void)load_scenario(scen / file, sets);
-      } catch (const InputError& e) {
-        throw InputError(fmt::format("reproduce --set: {}", e.what()));
-      }
+  };
+  (void)checked("sample.toml", user_sets);
+  std::vector<Job> pending;
+  for (const auto& r : campaign_runs(opt.quick)) {
+    Job j;
+    j.run = r;
+    double rate_scale = opt.rate_scale;
+    for (const auto& o : r.overrides) {
+      if (o == "@half_rate")
+        rate_scale *= 0.5;
+      else
+        j.sets.push_back(o);
     }
+    if (opt.quick) j.sets.push_back("output.vtk_links=false");
+    j.sets.insert(j.sets.end(), user_sets.begin(), user_sets.end());
+    const double rate = checked(r.scenario, j.sets).test.strain_rate;
+    if (rate_scale != 1.0) j.sets.push_back(fmt::format("test.strain_rate_per_s={:.9g}", rate * rate_scale));
+    pending.push_back(j);
   }
   fs::create_directories(dir / "runs");
 
@@ -240,12 +252,6 @@ int reproduce(const CampaignOptions& opt) {
   const fs::path sample_file = fs::absolute(dir / "runs" / "sample" / "sample.satdem");
 
   // 2. Every run, `jobs` at a time.
-  std::vector<Job> pending;
-  for (const auto& r : campaign_runs(opt.quick)) {
-    Job j;
-    j.run = r;
-    pending.push_back(j);
-  }
   std::vector<Job> done, running;
   std::size_t next = 0;
   const std::size_t total = pending.size();
@@ -255,22 +261,7 @@ int reproduce(const CampaignOptions& opt) {
       std::vector<std::string> args = {self, "run", (scen / j.run.scenario).string(), "--out",
                                        (dir / "runs" / j.run.name).string(), "--force", "--quiet",
                                        "--set", "sample.file=" + sample_file.string()};
-      double rate_scale = opt.rate_scale;
-      std::vector<std::string> sets;  // the run's own keys, then the user's
-      for (const auto& o : j.run.overrides) {
-        if (o == "@half_rate")
-          rate_scale *= 0.5;
-        else
-          sets.push_back(o);
-      }
-      if (opt.quick) sets.push_back("output.vtk_links=false");
-      sets.insert(sets.end(), user_sets.begin(), user_sets.end());
-      if (rate_scale != 1.0) {
-        // scale the rate the run would have (the scenario's, or the user's --set), last
-        const double rate = load_scenario(scen / j.run.scenario, sets).test.strain_rate;
-        sets.push_back(fmt::format("test.strain_rate_per_s={:.9g}", rate * rate_scale));
-      }
-      for (const auto& o : sets) {
+      for (const auto& o : j.sets) {
         args.push_back("--set");
         args.push_back(o);
       }

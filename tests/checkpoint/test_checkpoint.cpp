@@ -156,19 +156,19 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
                    resumed = fresh_dir("resume_res_" + c.name);
     auto r = run_satdem("run " + c.scenario + " --out " + ref.string() + small + c.sets);
     ASSERT_EQ(r.status, 0) << r.output;
-    {  // timing.json's stage times cover every step of the run, and no more than the loop's time
+    {  // timing.json's stage times cover every step of the run, and fit in the loop's time
       const auto timing = read_json(ref / "timing.json");
       const auto& st = timing["stages_s"];
       EXPECT_EQ(st["steps"], read_json(ref / "summary.json")["steps"]) << c.name;
-      double sum = 0;
-      for (const char* k : {"neighbors", "forces", "integrate", "walls", "other"}) {
+      double measured = 0;  // the four timed stages; "other" is the rest of the loop, by definition
+      for (const char* k : {"neighbors", "forces", "integrate", "walls"}) {
         EXPECT_GE(st[k].get<double>(), 0.0) << c.name << " " << k;
-        sum += st[k].get<double>();
+        measured += st[k].get<double>();
       }
       EXPECT_GT(st["forces"].get<double>(), 0.0) << c.name;
-      // "other" is defined as the rest, so the sum equals the loop time up to the clock reads
-      // made between the two (microseconds)
-      EXPECT_NEAR(sum, timing["loop_wall_time_s"].get<double>(), 1e-3) << c.name;
+      const double loop = timing["loop_wall_time_s"].get<double>();
+      EXPECT_LE(measured, loop) << c.name << ": stages timed outside the loop";
+      EXPECT_NEAR(st["other"].get<double>(), loop - measured, 1e-9 * loop) << c.name;
     }
     r = run_satdem("run " + c.scenario + " --out " + ckpt.string() + small + c.sets + " --checkpoint-every " +
                    std::to_string(c.every));
@@ -189,7 +189,7 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
 // writes is compared, except timing.json (wall times).
 TEST(Determinism, RunOutputsByteIdenticalWithOneAndTwoThreads) {
   const fs::path one = fresh_dir("threads_1"), two = fresh_dir("threads_2");
-  const std::string args = " --quiet --set output.history_every=20 --set output.vtk_every=500";
+  const std::string args = " --quiet --set output.history_every=20 --set output.vtk_every=200";
   auto r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " + one.string() + args + " -j1");
   ASSERT_EQ(r.status, 0) << r.output;
   r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " + two.string() + args + " -j2");
@@ -205,7 +205,8 @@ TEST(Determinism, RunOutputsByteIdenticalWithOneAndTwoThreads) {
     EXPECT_TRUE(read_file(e.path()) == read_file(two / name)) << name << " differs between 1 and 2 threads";
     ++files;
   }
-  EXPECT_GE(files, 6u);  // history, summary, sample, pvd files and at least two VTK snapshots
+  // history, summary, sample, two .pvd and the spheres and links at steps 0, 200, 400 and the end
+  EXPECT_GE(files, 13u);
 }
 
 // A checkpoint in the hydrostatic phase of a triaxial test (servo off, before the switch), and
