@@ -5,6 +5,7 @@ Usage: /usr/bin/python3 scripts/plot_campaign.py OUT_DIR [TARGETS_TOML]
 Reads OUT_DIR/runs/<run>/history.csv (compression positive) and writes OUT_DIR/figNN_*.png.
 """
 import csv
+import json
 import os
 import sys
 import xml.etree.ElementTree as ET
@@ -162,7 +163,7 @@ else:
     plt.close(fig)
 
 
-# Fig. 10: damage of the spheres after the uniaxial tests, a slice through the middle
+# Fig. 10: damage of the spheres after the uniaxial tests, a cut through the mid-plane y = const
 def last_spheres(run):
     d = os.path.join(OUT, "runs", run)
     if not os.path.isdir(d):
@@ -173,26 +174,59 @@ def last_spheres(run):
     root = ET.parse(os.path.join(d, files[-1])).getroot()
     pts = [float(v) for v in root.find(".//Points/DataArray").text.split()]
     xyz = list(zip(pts[0::3], pts[1::3], pts[2::3]))
-    fields = {a.get("Name"): [float(v) for v in a.text.split()] for a in root.findall(".//PointData/DataArray")
-              if a.get("NumberOfComponents") in (None, "1")}
+    fields = {}
+    for a in root.findall(".//PointData/DataArray"):
+        v = [float(x) for x in a.text.split()]
+        n = int(a.get("NumberOfComponents") or 1)
+        fields[a.get("Name")] = v if n == 1 else list(zip(*[v[k::n] for k in range(n)]))
     return xyz, fields
+
+
+def summary_of(run):
+    path = os.path.join(OUT, "runs", run, "summary.json")
+    if not os.path.exists(path):
+        return {}
+    with open(path) as f:
+        return json.load(f)
 
 
 panels = [(r, t) for r, t in (("uniaxial_tension_sr0", "tension"), ("uniaxial_compression_sr0", "compression"))
           if last_spheres(r)]
 if panels:
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 6))
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 6.4))
     if len(panels) == 1:
         axes = [axes]
     for ax, (run, title) in zip(axes, panels):
         xyz, f = last_spheres(run)
-        ymid = sum(p[1] for p in xyz) / len(xyz)
-        sel = [i for i, p in enumerate(xyz) if abs(p[1] - ymid) < 0.012]
-        sc = ax.scatter([xyz[i][0] for i in sel], [xyz[i][2] for i in sel], c=[f["damage"][i] for i in sel],
-                        s=[(2.2e3 * f["radius"][i]) ** 2 for i in sel], cmap="coolwarm", vmin=0, vmax=1)
+        # initial positions: the cut is the same set of spheres as at the start
+        x0 = [(p[0] - u[0], p[1] - u[1], p[2] - u[2]) for p, u in zip(xyz, f["displacement"])]
+        ymid = 0.5 * (min(p[1] for p in x0) + max(p[1] for p in x0))
+        circles, values = [], []
+        for p, r, d in zip(x0, f["radius"], f["damage"]):
+            h = abs(p[1] - ymid)
+            if h < r:  # the sphere meets the plane: a disc of radius sqrt(r^2 - h^2)
+                circles.append(Circle((p[0], p[2]), (r * r - h * h) ** 0.5))
+                values.append(d)
+        pc = PatchCollection(circles, cmap="coolwarm")
+        pc.set_array(values)
+        pc.set_clim(0, 1)
+        ax.add_collection(pc)
+        ax.set_xlim(min(p[0] for p in x0) - 0.004, max(p[0] for p in x0) + 0.004)
+        ax.set_ylim(min(p[2] for p in x0) - 0.004, max(p[2] for p in x0) + 0.004)
+        loc = summary_of(run).get("localisation")
+        label = ""
+        if loc:
+            z0 = loc["band_low_m"]
+            ax.axhspan(z0, z0 + loc["band_thickness_m"], color="k", alpha=0.12, zorder=0)
+            label = f"\nmost damaged band (grey): {100 * loc['broken_share_in_band']:.0f} % of the broken links"
         ax.set_aspect("equal")
-        ax.set(xlabel="x [m]", ylabel="z [m]", title=f"damage after uniaxial {title} (Fig. 10)")
-    fig.colorbar(sc, ax=list(axes), label="sphere damage (broken + omega of its links) / initial links")
+        ax.set(xlabel="x [m] (initial positions)", ylabel="z [m]",
+               title=f"damage after uniaxial {title} (Fig. 10){label}")
+        ax.title.set_fontsize(9)
+    fig.colorbar(pc, ax=list(axes), label="sphere damage (broken + omega of its links) / initial links")
     fig.savefig(os.path.join(OUT, "fig10_damage.png"), dpi=110)
     plt.close(fig)
 print("plots written to", OUT)

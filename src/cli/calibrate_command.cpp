@@ -21,6 +21,7 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
   struct Args {
     std::string targets = default_targets_path();
     std::string scenario = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_compression.toml").string();
+    std::string tension = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_tension.toml").string();
     std::string out = (fs::path(SATDEM_SOURCE_DIR) / "params" / "r30a7.toml").string();
     std::vector<std::string> set;
     bool elastic_only = false;
@@ -35,7 +36,10 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
                                  "fit the link moduli (E, G) to the macroscopic E and nu, then eps_0 and C_0 to "
                                  "the tensile and compressive strengths, on the scenario's sample");
   cmd->add_option("--targets", a->targets, "targets file with a [uniaxial] table")->capture_default_str();
-  cmd->add_option("--scenario", a->scenario, "scenario giving the sample, rates, damping and starting parameters")
+  cmd->add_option("--scenario", a->scenario,
+                  "uniaxial compression scenario giving the sample, its rate, damping and the starting parameters")
+      ->capture_default_str();
+  cmd->add_option("--tension", a->tension, "uniaxial tension scenario giving the tension test's rate and ramp")
       ->capture_default_str();
   cmd->add_option("--set", a->set, "override a key of that scenario: dotted.key=value (repeatable)");
   cmd->add_option("--out,-o", a->out, "parameter file to write")->capture_default_str();
@@ -87,7 +91,9 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       if (a->confined_only) calibrate_confined(tx, smp, targets, opt, r);
       else calibrate_hydrostatic(tx, smp, targets, opt, r);
     } else {
-      r = calibrate(base, smp, targets, opt);
+      Scenario tension = load_scenario(a->tension, a->set);
+      tension.params = base.params;  // the starting parameters are the compression scenario's
+      r = calibrate(base, tension, smp, targets, opt);
       if (a->confined) {
         Scenario tx = load_scenario(a->triaxial, a->set);
         tx.params = r.params;

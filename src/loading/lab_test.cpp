@@ -20,6 +20,34 @@ const char* to_string(TestType t) {
   return "?";
 }
 
+double ramp_factor(double time, double ramp_time) {
+  if (!(ramp_time > 0) || time >= ramp_time) return 1.0;
+  return 0.5 * (1 - std::cos(kPi * std::max(0.0, time) / ramp_time));
+}
+
+void LabTest::derive_transit_time(const Simulation& sim) {
+  const double mass = deterministic_sum<double>(sim.particles.size(), 0.0,
+                                                [&](std::size_t i) { return sim.particles.mass[i]; });
+  const double volume = length0_[0] * length0_[1] * length0_[2];
+  const double longest = std::max({length0_[0], length0_[1], length0_[2]});
+  const double E = sim.settings.params.E;
+  transit_time_ = (volume > 0 && E > 0) ? longest * std::sqrt(mass / volume / E) : 0.0;
+}
+
+void LabTest::apply_ramp(Simulation& sim) {
+  const double f = ramp_factor(sim.time, ramp_time());
+  for (int a = 0; a < 3; ++a) {
+    if (sim.walls.at(a, 0).mode != WallMode::Velocity) continue;
+    const double v = 0.5 * spec_.strain_rate * length0_[a] * f;
+    sim.walls.at(a, 0).velocity = v;  // inward
+    sim.walls.at(a, 1).velocity = -v;
+  }
+  if (spec_.type == TestType::UniaxialCompression)
+    set_layer_velocity(sim, 0.5 * spec_.strain_rate * layer_length0_ * f);
+  else if (spec_.type == TestType::UniaxialTension)
+    set_layer_velocity(sim, -0.5 * spec_.strain_rate * layer_length0_ * f);
+}
+
 bool LabTest::uses_walls() const {
   return spec_.type == TestType::Hydrostatic || spec_.type == TestType::Triaxial ||
          spec_.type == TestType::Oedometric || spec_.type == TestType::Relax;
@@ -76,6 +104,8 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
     case TestType::UniaxialTension: set_layer_velocity(sim, -0.5 * spec_.strain_rate * layer_length0_); break;
     default: break;
   }
+  derive_transit_time(sim);
+  if (ramp_time() > 0) apply_ramp(sim);
 }
 
 void LabTest::set_wall_rates(Simulation& sim, std::array<bool, 3> moving) {
@@ -171,6 +201,9 @@ Measures LabTest::measure(const Simulation& sim) const {
 void LabTest::control(Simulation& sim, const Measures& m) {
   if (finished_) return;
   const int ax = spec_.axis;
+  if (transit_time_ == 0) derive_transit_time(sim);
+  // the smooth start: until the ramp is over (and at the step that ends it, which sets full speed)
+  if (ramp_time() > 0 && sim.time - sim.settings.dt < ramp_time()) apply_ramp(sim);
   auto finish = [&](const std::string& why) {
     finished_ = true;
     end_reason_ = why;

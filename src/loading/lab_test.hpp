@@ -34,7 +34,14 @@ struct LabTestSpec {
   double stop_fraction_of_peak = 0;  ///< uniaxial: stop when stress falls below this fraction of the peak; 0: off
   double servo_response_steps = 50;  ///< the servo removes a stress error in about this many steps
   double servo_modulus = 30e9;       ///< stiffness estimate that turns a stress error into a strain [Pa]
+  /// The driven walls and layers start at rest and reach their velocity smoothly over this many
+  /// wave transit times (ramp_factor()); 0: a jump to full speed at the first step.
+  double ramp_transits = 4;
 };
+
+/// Velocity factor of a smooth start over `ramp_time` [s]: (1 - cos(pi t / T)) / 2 for t < T, 1
+/// after; zero slope at both ends, so the boundary's acceleration has no jump either. T <= 0: 1.
+double ramp_factor(double time, double ramp_time);
 
 /// What a test reports at one instant (compression positive).
 struct Measures {
@@ -65,6 +72,12 @@ class LabTest {
   double peak_stress() const { return peak_; }
   bool uses_walls() const;
   bool uses_layers() const;
+  /// Time a compression wave takes to cross the longest edge of the sample, sqrt(rho_bulk / E)
+  /// L with the bulk density of the sample (masses over box volume, density scaling included)
+  /// and the link modulus E [s] (set by setup()).
+  double wave_transit_time() const { return transit_time_; }
+  /// spec().ramp_transits x wave_transit_time() [s].
+  double ramp_time() const { return spec_.ramp_transits * transit_time_; }
   const LabTestSpec& spec() const { return spec_; }
 
   // Controller state, exposed for checkpoints.
@@ -100,6 +113,8 @@ class LabTest {
  private:
   void set_wall_rates(Simulation& sim, std::array<bool, 3> moving);
   void set_layer_velocity(Simulation& sim, double v);
+  /// During the ramp: the walls in velocity mode and the layers get their velocity at sim.time.
+  void apply_ramp(Simulation& sim);
 
   LabTestSpec spec_;
   std::string phase_ = "setup";
@@ -111,6 +126,10 @@ class LabTest {
   double area0_ = 0;
   double peak_ = 0;
   std::array<ServoController, 6> servo_;
+  /// Derived from the masses and length0_ at the first setup() or control() (not state: a
+  /// resumed run derives the same value).
+  double transit_time_ = 0;
+  void derive_transit_time(const Simulation& sim);
 };
 
 }  // namespace satdem

@@ -131,13 +131,14 @@ Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& 
   switch (type) {
     case TestType::UniaxialCompression:
       if (law == LawKind::Elastic) {
-        // slow enough that the stress crosses the sample many times before the fit window
-        // (a wave crossing takes ~0.14 m / 3600 m/s = 4e-5 s = 4e-5 of strain at 1/s)
+        // at most the rate of the saturated runs and at most 1/s: the fit window (30-100 % of
+        // 1e-3) starts many wave transits (3e-5 s each) after the ramp
         s.test.strain_rate = std::min(s.test.strain_rate, 1.0);
         s.test.max_axial_strain = 1e-3;
         s.test.stop_fraction_of_peak = 0;
       } else {
-        s.test.max_axial_strain = 0.008;
+        // the peak is a plateau between about 0.2 and 0.35 % of strain: stop on the fall after it
+        s.test.max_axial_strain = 0.005;
         s.test.stop_fraction_of_peak = 0.85;
       }
       break;
@@ -165,8 +166,8 @@ double number(const nlohmann::json& j, const char* key) {
 
 }  // namespace
 
-CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, const CalibrationTargets& t,
-                            const CalibrationOptions& opt) {
+CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base, const sample::Sample& smp,
+                            const CalibrationTargets& t, const CalibrationOptions& opt) {
   CalibrationResult r;
   r.params = base.params;
   auto say = [&](const std::string& line) {
@@ -224,7 +225,7 @@ CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, con
     model::LinkParams p = r.params;
     p.eps_0 = eps0;
     p.eps_f = ductility * eps0;
-    const auto j = run(uniaxial(base, TestType::UniaxialTension, p, LawKind::Saturated));
+    const auto j = run(uniaxial(tension_base, TestType::UniaxialTension, p, LawKind::Saturated));
     const double ft = 1e6 * number(j, "tensile_strength_MPa");
     ++r.evaluations;
     say(fmt::format("tension: eps_0 = {:.4g} -> f_t = {:.3f} MPa", eps0, 1e-6 * ft));

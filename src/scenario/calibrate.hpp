@@ -50,9 +50,11 @@ struct CalibrationOptions {
   std::function<void(const std::string&)> progress;  ///< one line per evaluation
 };
 
-/// The scenario gives the loading rates, damping and starting parameters (its test keys are
-/// replaced by the calibration's own uniaxial tests).
-CalibrationResult calibrate(const Scenario& base, const sample::Sample& smp, const CalibrationTargets& targets,
+/// `compression` and `tension` (the campaign's uniaxial scenarios) give each test's loading rate,
+/// ramp and damping, and `compression` the starting parameters; the calibration sets its own ends
+/// of the tests (strain, stop fraction) and law.
+CalibrationResult calibrate(const Scenario& compression, const Scenario& tension, const sample::Sample& smp,
+                            const CalibrationTargets& targets,
                             const CalibrationOptions& opt);
 
 /// The confined stage (MODEL.md 11, paper Table 2): lambda_0 from the dry and lambda_100 from

@@ -18,6 +18,7 @@
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 #include "scenario/calibrate.hpp"
+#include "scenario/rate_check.hpp"
 
 extern char** environ;
 
@@ -43,19 +44,22 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
       add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=660"});
     return runs;
   }
-  // The long runs first, so that both cores stay busy to the end.
+  // The long runs first, so that both cores stay busy to the end. Each test type has one run at
+  // half its rate (quasi-static check, rate_check()): "<run>_half_rate".
+  add("uniaxial_compression_sr0_half_rate", "uniaxial_compression.toml", {sr(0), "@half_rate"});
   for (int s : {0, 100}) add(fmt::format("triaxial600_sr{}", s), "triaxial.toml", {sr(s), "test.confining_pressure_MPa=600"});
   add("triaxial600_sr0_half_rate", "triaxial.toml", {sr(0), "test.confining_pressure_MPa=600", "@half_rate"});
+  for (int s : {0, 100}) add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
   for (int pc : {100, 200})
     for (int s : {0, 44, 78, 100})
       add(fmt::format("triaxial{}_sr{}", pc, s), "triaxial.toml", {sr(s), fmt::format("test.confining_pressure_MPa={}", pc)});
   for (int s : {0, 44, 78, 100}) add(fmt::format("oedometric_sr{}", s), "oedometric.toml", {sr(s)});
+  add("oedometric_sr0_half_rate", "oedometric.toml", {sr(0), "@half_rate"});
+  add("uniaxial_tension_sr0_half_rate", "uniaxial_tension.toml", {sr(0), "@half_rate"});
   for (int s : {0, 44, 78, 93, 100})
     add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=660"});
-  for (int s : {0, 100}) {
-    add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
-    add(fmt::format("uniaxial_tension_sr{}", s), "uniaxial_tension.toml", {sr(s)});
-  }
+  add("hydrostatic_sr0_half_rate", "hydrostatic.toml", {sr(0), "test.max_mean_stress_MPa=660", "@half_rate"});
+  for (int s : {0, 100}) add(fmt::format("uniaxial_tension_sr{}", s), "uniaxial_tension.toml", {sr(s)});
   return runs;
 }
 
@@ -107,6 +111,12 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
 std::string fmt_value(double v) {
   if (!std::isfinite(v)) return "n/a";
   return fmt::format("{:.4g}", v);
+}
+
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+double json_number(const nlohmann::json& j, const char* key) {
+  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
 }
 
 }  // namespace
@@ -321,16 +331,13 @@ int reproduce(const CampaignOptions& opt) {
       fmt::format("hydrostatic_sr0 and _sr100 at 600 MPa (ev = {} and {})", fmt_value(ev0), fmt_value(ev1)));
   put("experiment.dry_volumetric_strain_at_650MPa_max", volumetric_strain_at_mean_stress(h0, 650.0), "hydrostatic_sr0 at 650 MPa");
   put("experiment.fc28_reference_concrete_MPa", num(uc0, "compressive_strength_MPa"), "uniaxial_compression_sr0");
-  double tx_peak = std::nan(""), tx_half = std::nan(""), max_unbalanced = 0;
   if (!opt.quick) {
-    tx_peak = num(summary_of("triaxial600_sr0"), "peak_deviatoric_stress_MPa");
-    tx_half = num(summary_of("triaxial600_sr0_half_rate"), "peak_deviatoric_stress_MPa");
-    put("triaxial_600MPa.peak_deviatoric_stress_dry_MPa", tx_peak, "triaxial600_sr0");
+    put("triaxial_600MPa.peak_deviatoric_stress_dry_MPa", num(summary_of("triaxial600_sr0"), "peak_deviatoric_stress_MPa"),
+        "triaxial600_sr0");
     put("triaxial_600MPa.peak_deviatoric_stress_saturated_MPa", num(summary_of("triaxial600_sr100"), "peak_deviatoric_stress_MPa"),
         "triaxial600_sr100");
     put("triaxial_100MPa.peak_deviatoric_stress_dry_MPa", num(summary_of("triaxial100_sr0"), "peak_deviatoric_stress_MPa"),
         "triaxial100_sr0");
-    max_unbalanced = num(summary_of("triaxial600_sr0"), "max_unbalanced_force_ratio");
   }
   const std::vector<TargetCheck> checks = check_targets(opt.targets, results);
 
@@ -375,11 +382,47 @@ int reproduce(const CampaignOptions& opt) {
   nlohmann::json runs = nlohmann::json::array();
   for (const auto& j : done) runs.push_back({{"name", j.run.name}, {"status", j.status}, {"seconds", j.seconds}});
   summary["runs"] = runs;
+  // Quasi-static honesty: each test type at half its rate (full campaign), and every run's own
+  // measure (summary.json's quasi_static), density scaling and damping.
+  std::vector<RateCheck> rate_checks;
   if (!opt.quick) {
-    summary["quasi_static"] = {{"peak_deviatoric_stress_600MPa_dry_MPa", tx_peak},
-                               {"same_at_half_rate_MPa", tx_half},
-                               {"relative_change", (tx_half - tx_peak) / tx_peak},
-                               {"max_unbalanced_force_ratio", max_unbalanced}};
+    for (const auto& [test, run] : std::vector<std::pair<std::string, std::string>>{
+             {"uniaxial_tension", "uniaxial_tension_sr0"},
+             {"uniaxial_compression", "uniaxial_compression_sr0"},
+             {"hydrostatic", "hydrostatic_sr0"},
+             {"oedometric", "oedometric_sr0"},
+             {"triaxial", "triaxial600_sr0"}})
+      rate_checks.push_back(rate_check(test, dir / "runs" / run, dir / "runs" / (run + "_half_rate")));
+  }
+  {
+    nlohmann::json qs;
+    nlohmann::json checks = nlohmann::json::array();
+    for (const auto& c : rate_checks) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (const auto& r : c.rows)
+        rows.push_back({{"quantity", r.quantity},
+                        {"at_rate", finite_or_null(r.at_rate)},
+                        {"at_half_rate", finite_or_null(r.at_half)},
+                        {"change", finite_or_null(r.change)},
+                        {"judged", r.judged},
+                        {"pass", r.pass}});
+      checks.push_back({{"test", c.test}, {"run", c.run}, {"half_rate_run", c.half_run},
+                        {"rate_per_s", finite_or_null(c.rate)}, {"half_rate_per_s", finite_or_null(c.half_rate)},
+                        {"rows", rows}, {"pass", c.pass}});
+    }
+    qs["rate_checks"] = checks;
+    qs["tolerance"] = kRateTolerance;
+    nlohmann::json per_run = nlohmann::json::object();
+    for (const auto& j : done) {
+      const auto s = summary_of(j.run.name);
+      if (!s.is_object() || !s.contains("quasi_static")) continue;
+      nlohmann::json e = s["quasi_static"];
+      for (const char* key : {"strain_rate_per_s", "ramp_time_s", "wave_transit_time_s", "density_scaling", "damping"})
+        e[key] = s.contains(key) ? s[key] : nlohmann::json();
+      per_run[j.run.name] = e;
+    }
+    qs["runs"] = per_run;
+    summary["quasi_static"] = qs;
   }
 
   std::string md = fmt::format("# satdem reproduce: {} campaign\n\n", opt.quick ? "quick" : "full");
@@ -445,15 +488,80 @@ int reproduce(const CampaignOptions& opt) {
             rows;
     }
   }
-  if (!opt.quick) {
-    md += "\n## Quasi-static honesty\n\n";
-    md += fmt::format("- Triaxial 600 MPa, dry: peak deviatoric stress {} MPa at the campaign's rate, {} MPa at half the "
-                      "rate: a change of {:+.2f} % (the criterion is 2 %).\n",
-                      fmt_value(tx_peak), fmt_value(tx_half), 100 * (tx_half - tx_peak) / tx_peak);
-    md += fmt::format("- Largest unbalanced-force ratio during the deviatoric loading of that test: {}.\n",
-                      fmt_value(max_unbalanced));
+  md += "\n## Quasi-static honesty\n\n";
+  if (!rate_checks.empty()) {
+    md += fmt::format("Each test type once more at half its rate (S_r = 0): a value is converged when halving the rate "
+                      "moves it by less than {:g} %. The strain at the largest stress moves along a flat top with any "
+                      "noise: the judged strain is the one where the curve first reaches 99 % of its peak, and only "
+                      "where the curve has a peak (the stress stays within 1 % of it over less than {:g} % of the "
+                      "strain at the peak); a plateau is judged by the curve's gap, the largest difference of the "
+                      "two curves' stresses at the same strain up to the peak over the peak. The argmax is shown for "
+                      "information.\n\n",
+                      100 * kRateTolerance, 100 * kFlatTop);
+    md += "| test | rate [1/s] | quantity | at the rate | at half | change | verdict |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& c : rate_checks) {
+      for (const auto& r : c.rows) {
+        const bool curve = r.quantity.rfind("curve", 0) == 0;
+        md += fmt::format("| {} | {} | {}{} | {} | {} | {} | {} |\n", c.test, fmt_value(c.rate), r.quantity,
+                          r.note.empty() ? "" : " (" + r.note + ")",
+                          curve ? "" : fmt_value(r.at_rate), curve ? "" : fmt_value(r.at_half),
+                          std::isfinite(r.change) ? fmt::format("{:+.2f} %", 100 * r.change) : "n/a",
+                          !r.judged ? "(information)" : (r.pass ? "converged" : "**NOT converged**"));
+      }
+    }
+    int converged = 0;
+    for (const auto& c : rate_checks) converged += c.pass ? 1 : 0;
+    md += fmt::format("\n{} of {} test types converged.\n\n", converged, rate_checks.size());
   }
-  md += "- Damping: Cundall local damping 0.4 on every run; no density scaling (time.density_scaling = 1).\n";
+  md += "Every run's own measure (summary.json, `quasi_static`): the median unbalanced-force ratio over its loading "
+        "(after the ramp, up to the peak; quasi-static at or below 0.01, docs/OUTPUTS.md), the inertial number "
+        "rate x d sqrt(rho / p) and the loading time in wave transits; the boundary ramp, density scaling and "
+        "damping each run used.\n\n"
+        "| run | rate [1/s] | median unbalanced-force ratio | quasi-static | inertial number | loading time [transits] "
+        "| ramp [s] | density scaling | damping |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& j : done) {
+    const auto s = summary_of(j.run.name);
+    if (!s.is_object() || !s.contains("quasi_static")) continue;
+    const auto& q = s["quasi_static"];
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", j.run.name,
+                      fmt_value(json_number(s, "strain_rate_per_s")),
+                      fmt_value(json_number(q, "unbalanced_force_ratio_median")),
+                      q.value("quasi_static", false) ? "yes" : "**no**", fmt_value(json_number(q, "inertial_number")),
+                      fmt_value(json_number(q, "loading_time_in_wave_transits")), fmt_value(json_number(s, "ramp_time_s")),
+                      fmt_value(json_number(s, "density_scaling")), fmt_value(json_number(s, "damping")));
+  }
+  md += "\nDensity scaling is not used: for this rate-independent law with non-viscous (Cundall) damping, masses "
+        "scaled by f at the rate r give the same positions step for step as no scaling at the rate r sqrt(f) "
+        "(the leapfrog moves each sphere by dt^2 F / m per step, and dt grows as sqrt(f)); it saves no step for the "
+        "same quasi-static quality (test `Engine.DensityScalingIsARateChange`, docs/CALIBRATION.md).\n";
+  // Failure patterns of the uniaxial tests (paper Fig. 10)
+  {
+    std::string rows;
+    for (const char* name : {"uniaxial_tension_sr0", "uniaxial_tension_sr100", "uniaxial_compression_sr0",
+                             "uniaxial_compression_sr100"}) {
+      const auto s = summary_of(name);
+      if (!s.is_object() || !s.contains("localisation")) continue;
+      const auto& l = s["localisation"];
+      std::string profile;
+      for (const auto& v : l.value("broken_links_per_tenth", nlohmann::json::array()))
+        profile += (profile.empty() ? "" : " ") + fmt::format("{:.0f}", v.get<double>());
+      rows += fmt::format("| {} | {:.0f} | {:.0f}-{:.0f} mm | {:.2f} | {:.2f} | {} |\n", name,
+                          json_number(l, "broken_links"), 1e3 * json_number(l, "band_low_m"),
+                          1e3 * (json_number(l, "band_low_m") + json_number(l, "band_thickness_m")),
+                          json_number(l, "broken_share_in_band"), json_number(l, "uniform_share"), profile);
+    }
+    if (!rows.empty()) {
+      md += "\n## Failure patterns (paper Fig. 10)\n\n"
+            "Broken links of the uniaxial tests by the spheres' initial height: the most damaged band two mean "
+            "diameters thick, the share of the broken links in it (a single crack gives most of them; a uniform "
+            "spread gives the band's share of the length), and the broken links per tenth of the height from the "
+            "bottom (the boundary layers are the first and last 8 mm). Pictures: fig10_damage.png (a cut through "
+            "the mid-plane) and the VTK files `runs/uniaxial_*_sr0/spheres.pvd` (field `damage`).\n\n"
+            "| run | broken links | most damaged band | share in it | uniform share | per tenth of the height |\n"
+            "|---|---|---|---|---|---|\n" +
+            rows;
+    }
+  }
   md += "\n## Figures\n\n";
   if (plot_rc == 0) {
     for (const auto& e : fs::directory_iterator(dir))

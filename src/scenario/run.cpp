@@ -23,6 +23,7 @@
 #include "sample/interaction_radius.hpp"
 #include "sample/sample_file.hpp"
 #include "sample/statistics.hpp"
+#include "scenario/diagnostics.hpp"
 
 namespace satdem {
 
@@ -129,6 +130,7 @@ struct LoopState {
   nlohmann::json summary;  ///< the part of summary.json written before the loop
   std::string history;     ///< history.csv so far (its header included)
   std::vector<double> h_strain, h_stress, h_lat;
+  std::vector<double> h_unbalanced;  ///< per history row: the unbalanced-force ratio (quasi-static measure)
   Measures m;
   double peak_q = -1e300, strain_at_peak_q = 0, peak_axial = -1e300, strain_at_peak_axial = 0;
   double max_mean = 0, max_unbalanced = 0;
@@ -376,6 +378,7 @@ void put_run(io::ByteWriter& w, const Scenario& s, const LoopState& st) {
   w.put_vector(st.h_strain);
   w.put_vector(st.h_stress);
   w.put_vector(st.h_lat);
+  w.put_vector(st.h_unbalanced);
   w.put(st.m);
   for (double v : {st.peak_q, st.strain_at_peak_q, st.peak_axial, st.strain_at_peak_axial, st.max_mean,
                    st.max_unbalanced, st.external_work, st.energy_floor})
@@ -410,6 +413,7 @@ void get_run(io::ByteReader& r, ScenarioSource& src, LoopState& st) {
   st.h_strain = r.get_vector<double>("history.axial_strain");
   st.h_stress = r.get_vector<double>("history.axial_stress", st.h_strain.size());
   st.h_lat = r.get_vector<double>("history.lateral_strain", st.h_strain.size());
+  st.h_unbalanced = r.get_vector<double>("history.unbalanced_force_ratio", st.h_strain.size());
   st.m = r.get<Measures>("measures");
   for (double* v : {&st.peak_q, &st.strain_at_peak_q, &st.peak_axial, &st.strain_at_peak_axial, &st.max_mean,
                     &st.max_unbalanced, &st.external_work, &st.energy_floor})
@@ -517,6 +521,13 @@ constexpr std::int64_t kSnapshotEvery = 1000;        ///< in-memory last good st
 /// Kinetic energy may not exceed this multiple of the work the loading has done: damping and
 /// plasticity only dissipate, so more kinetic energy than work means the integration creates it.
 constexpr double kEnergyFactor = 10;
+/// Quasi-static: the median unbalanced-force ratio over the loading (quasi_static_summary()). At
+/// or below it, halving the loading rate moved every judged value of the campaign's tests by less
+/// than 1 % (docs/CALIBRATION.md, "Rates"); `satdem run` warns above kQuasiStaticWarning.
+constexpr double kQuasiStaticLimit = 0.01;
+constexpr double kQuasiStaticWarning = 3 * kQuasiStaticLimit;
+/// History rows of the loading the warning waits for before it judges.
+constexpr std::size_t kQuasiStaticWarningRows = 20;
 
 struct Failure {
   std::string guard;  ///< non_finite, outside_walls, time_step, kinetic_energy
@@ -747,6 +758,83 @@ class Guards {
 
 // ---------------------------------------------------------------------------------------------
 
+/// The history rows of the loading that the quasi-static measure judges: after the ramp, up to
+/// the row of the largest axial stress (the peak) for the uniaxial and triaxial tests, to the end
+/// for the hydrostatic and oedometric ones. Rows are at steps 0, every, 2 every, ...
+std::size_t first_loading_row(const Scenario& s, const LabTest& test, double dt) {
+  // row 0 is the state before any loading; row k is at step k every
+  const double ramp_steps = test.ramp_time() / dt;
+  return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(ramp_steps / double(s.history_every))));
+}
+
+std::pair<std::size_t, std::size_t> loading_rows(const Scenario& s, const LabTest& test, const LoopState& st,
+                                                 double dt) {
+  const std::size_t rows = st.h_stress.size();
+  const std::size_t first = first_loading_row(s, test, dt);
+  std::size_t last = rows;
+  const TestType t = s.test.type;
+  if (t == TestType::UniaxialTension || t == TestType::UniaxialCompression || t == TestType::Triaxial) {
+    const double sign = t == TestType::UniaxialTension ? -1.0 : 1.0;
+    std::size_t peak = 0;
+    for (std::size_t i = 0; i < rows; ++i)
+      if (sign * st.h_stress[i] > sign * st.h_stress[peak]) peak = i;
+    last = std::min(rows, peak + 1);
+  }
+  return {std::min(first, last), last};
+}
+
+/// summary.json's "quasi_static": how far the loading was from static (docs/OUTPUTS.md). The
+/// judged measure is the median unbalanced-force ratio over the loading rows; the rate study of
+/// docs/CALIBRATION.md found that halving the rate changes every judged value by less than 1 %
+/// where it is at most kQuasiStaticLimit.
+nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, const LabTest& test, const LoopState& st) {
+  const auto [first, last] = loading_rows(s, test, st, sim.settings.dt);
+  const double median = median_of(st.h_unbalanced, first, last);
+  double peak_unbalanced = 0;
+  for (std::size_t i = first; i < last && i < st.h_unbalanced.size(); ++i)
+    peak_unbalanced = std::max(peak_unbalanced, st.h_unbalanced[i]);
+  // inertial number I = rate d sqrt(rho / p), p the largest mean stress magnitude of the loading
+  double p = 0;
+  for (std::size_t i = 0; i < last && i < st.h_stress.size(); ++i) p = std::max(p, std::abs(st.h_stress[i]) / 3);
+  if (test.uses_walls()) p = std::max(p, st.max_mean);
+  double diameter = 0, mass = 0;
+  const auto& P = sim.particles;
+  for (std::size_t i = 0; i < P.size(); ++i) diameter += 2 * P.radius[i], mass += P.mass[i];
+  diameter /= double(std::max<std::size_t>(1, P.size()));
+  const auto& l0 = test.state().length0;
+  const double bulk_density = mass / (l0[0] * l0[1] * l0[2]);
+  const double inertial = p > 0 ? s.test.strain_rate * diameter * std::sqrt(bulk_density / p) : 0.0;
+  const double loading_time = double(last > 0 ? last - 1 : 0) * double(s.history_every) * sim.settings.dt;
+  nlohmann::json q;
+  q["unbalanced_force_ratio_median"] = median;
+  q["unbalanced_force_ratio_max"] = peak_unbalanced;
+  q["accepted_median"] = kQuasiStaticLimit;
+  q["quasi_static"] = last > first && median <= kQuasiStaticLimit;
+  q["loading_rows"] = last - first;
+  q["inertial_number"] = inertial;
+  q["loading_time_in_wave_transits"] =
+      test.wave_transit_time() > 0 ? loading_time / test.wave_transit_time() : 0.0;
+  return q;
+}
+
+/// Once, when the loading has kQuasiStaticWarningRows history rows past the ramp: a warning on
+/// stderr if their median unbalanced-force ratio is above kQuasiStaticWarning (a rate set too
+/// fast by mistake), with the rate that would bring it to the accepted value.
+void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const LabTest& test, const LoopState& st) {
+  if (s.test.type == TestType::Relax) return;
+  const std::size_t first = first_loading_row(s, test, sim.settings.dt);
+  const std::size_t rows = st.h_unbalanced.size();
+  if (rows != first + kQuasiStaticWarningRows) return;
+  const double median = median_of(st.h_unbalanced, first, rows);
+  if (!(median > kQuasiStaticWarning)) return;
+  fmt::print(stderr,
+             "satdem: warning: step {}: the loading is far from quasi-static: the median unbalanced-force ratio of "
+             "the first {} history rows of the loading is {:.3g} (quasi-static: at most {:g}); results will depend "
+             "on the rate. Lower test.strain_rate_per_s (now {:g}) to about {:.3g}\n",
+             sim.step_count, kQuasiStaticWarningRows, median, kQuasiStaticLimit, s.test.strain_rate,
+             s.test.strain_rate * kQuasiStaticLimit / median);
+}
+
 /// summary.json: the part written before the loop plus the end of the run.
 nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTest& test, const LoopState& st,
                            const std::string& status, const std::string& end_reason) {
@@ -801,6 +889,20 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
     }
     summary["young_modulus_GPa"] = finite_or_null(1e-9 * young);
     summary["poisson_ratio"] = finite_or_null(nu);
+  }
+  if (s.test.type != TestType::Relax) summary["quasi_static"] = quasi_static_summary(s, sim, test, st);
+  if (test.uses_layers() && !st.vtk.initial_links.empty()) {
+    const int ax = s.test.axis;
+    const double lo = sim.walls.at(ax, 0).position;
+    const DamageLocalisation d = damage_localisation(sim.particles, sim.links, st.vtk.initial_links, ax, lo,
+                                                     test.state().length0[ax]);
+    summary["localisation"] = {{"band_thickness_m", d.band_thickness},
+                               {"band_low_m", d.band_low},
+                               {"broken_share_in_band", d.share},
+                               {"uniform_share", d.uniform_share},
+                               {"broken_links", d.broken_links},
+                               {"broken_links_per_tenth", d.broken_profile},
+                               {"damage_per_tenth", d.damage_profile}};
   }
   return summary;
 }
@@ -935,6 +1037,7 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
     st.h_strain.push_back(m.axial_strain);
     st.h_stress.push_back(m.stress[ax]);
     st.h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
+    st.h_unbalanced.push_back(o.unbalanced_force);
     last_row_step = step;
   };
 
@@ -955,9 +1058,14 @@ nlohmann::json run_loop(const Scenario& s, const RunOptions& opt, Simulation& si
     st.max_mean = std::max(st.max_mean, m.mean_stress);
     if (want_row) {
       if (test.phase() != "hydrostatic" || s.test.type == TestType::Hydrostatic)
-        st.max_unbalanced = std::max(st.max_unbalanced, steps_before > 10 * s.history_every ? obs.unbalanced_force : 0.0);
+        st.max_unbalanced = std::max(st.max_unbalanced,
+                                     double(steps_before) > std::max(10.0 * double(s.history_every),
+                                                                     test.ramp_time() / sim.settings.dt)
+                                         ? obs.unbalanced_force
+                                         : 0.0);
       append_row(m, obs, sim.step_count - 1, sim.time - sim.settings.dt);
     }
+    if (want_row) warn_if_not_quasi_static(s, sim, test, st);
     if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) write_vtk(st.vtk, sim, s.vtk_links);
     const auto now = Clock::now();
     if (files && now - last_flush > std::chrono::seconds(30)) {
@@ -1127,6 +1235,9 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   summary["safety_factor"] = s.safety_factor;
   summary["density_scaling"] = s.density_scaling;
   summary["damping"] = s.damping;
+  summary["strain_rate_per_s"] = s.test.strain_rate;
+  summary["wave_transit_time_s"] = test.wave_transit_time();
+  summary["ramp_time_s"] = test.ramp_time();
   summary["initial_links"] = sim.links.size();
   summary["interaction_radius"] = smp.interaction_radius;
   st.summary = std::move(summary);
@@ -1138,6 +1249,8 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   // the kinetic energy a sample at rest may show from round-off: E V (1e-15, a strain of 4e-8)
   const double volume = sim.walls.enabled ? sim.walls.volume() : sim.reference_volume;
   st.energy_floor = 1e-15 * sim.settings.params.E * std::abs(volume);
+  // the links each sphere starts with: the VTK damage field and the localisation measure
+  st.vtk.initial_links = intact_links_per_sphere(sim.links, sim.particles.size());
   if (files) write_vtk(st.vtk, sim, s.vtk_links);
   return run_loop(s, opt, sim, test, st, wall_start, false);
 }

@@ -91,6 +91,8 @@ const std::vector<KeyDecl>& declarations() {
         [](Scenario& s, double v) { s.test.layer_thickness = v; }, "0");
     num("test.stop_fraction_of_peak", "-", 0, 1, true, "uniaxial tests: stop when the stress falls below this fraction of its peak (0: off)",
         [](Scenario& s, double v) { s.test.stop_fraction_of_peak = v; }, "0");
+    num("test.ramp_transits", "-", 0, 1e4, true, "the driven walls and layers start at rest and reach their velocity smoothly ((1 - cos) / 2) over this many times the time a compression wave takes to cross the sample's longest edge (0: at once)",
+        [](Scenario& s, double v) { s.test.ramp_transits = v; }, "4");
     num("test.servo_response_steps", "-", 1, kInf, true, "servo walls remove a stress error in about this many steps",
         [](Scenario& s, double v) { s.test.servo_response_steps = v; }, "50");
 

@@ -149,7 +149,9 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
        " --set test.confining_pressure_MPa=20 --set test.max_axial_strain=0.003 --set test.strain_rate_per_s=50"
        " --set output.history_every=20",
        150},
-      {"tension", scenario_file("uniaxial_tension.toml").string(), " --set output.history_every=20", 100},
+      // 1/s instead of the shipped quasi-static 0.0625/s: the same code path in 16 times fewer steps
+      {"tension", scenario_file("uniaxial_tension.toml").string(),
+       " --set output.history_every=20 --set test.strain_rate_per_s=1", 100},
   };
   for (const auto& c : cases) {
     const fs::path ref = fresh_dir("resume_ref_" + c.name), ckpt = fresh_dir("resume_ckpt_" + c.name),
@@ -189,7 +191,9 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
 // writes is compared, except timing.json (wall times).
 TEST(Determinism, RunOutputsByteIdenticalWithOneAndTwoThreads) {
   const fs::path one = fresh_dir("threads_1"), two = fresh_dir("threads_2");
-  const std::string args = " --quiet --set output.history_every=20 --set output.vtk_every=200";
+  // 1/s instead of the shipped quasi-static rate: the same breakage, in 16 times fewer steps
+  const std::string args =
+      " --quiet --set output.history_every=20 --set output.vtk_every=200 --set test.strain_rate_per_s=1";
   auto r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " + one.string() + args + " -j1");
   ASSERT_EQ(r.status, 0) << r.output;
   r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " + two.string() + args + " -j2");

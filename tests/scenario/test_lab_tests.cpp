@@ -33,7 +33,9 @@ std::pair<nlohmann::json, History> run_small(const std::string& file, const std:
 }  // namespace
 
 TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
-  const auto [summary, h] = run_small("uniaxial_compression.toml", "uc", {"test.stop_fraction_of_peak=0.9"});
+  // past the shipped scenario's end (0.45 %): on this small sample the top is a plateau to about 0.6 %
+  const auto [summary, h] = run_small("uniaxial_compression.toml", "uc",
+                                      {"test.stop_fraction_of_peak=0.9", "test.max_axial_strain=0.012"});
   ASSERT_EQ(summary["status"], "completed");
   const auto eps = h.column("axial_strain"), sig = h.column("stress_z_MPa");
   const double peak = summary["compressive_strength_MPa"].get<double>();
@@ -117,10 +119,15 @@ TEST(LabTests, OedometricKeepsTheLateralWallsFixed) {
 // strengths agree to 1e-6 relative (rounding of the summary's decimal output only). Targets are
 // deliberately not R30A7's, so the test cannot pass on the shipped parameters.
 TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
+  // Faster than the shipped quasi-static rates (the test is about the calibration and the report
+  // measuring the same thing, which holds at any rate): compression 5/s, tension 1/s.
   const std::vector<std::string> small = {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55",
                                           "sample.seed=3", "output.vtk_links=false"};
+  std::vector<std::string> small_uc = small, small_ut = small;
+  small_uc.push_back("test.strain_rate_per_s=5");
+  small_ut.push_back("test.strain_rate_per_s=1");
   const fs::path scenarios = fs::path(SATDEM_SOURCE_DIR) / "scenarios";
-  const Scenario base = load_scenario(scenarios / "uniaxial_compression.toml", small);
+  const Scenario base = load_scenario(scenarios / "uniaxial_compression.toml", small_uc);
   const sample::Sample smp = build_sample(base);
   CalibrationTargets t;
   t.young_modulus = 24e9;
@@ -128,25 +135,26 @@ TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
   t.tensile_strength = 2.6e6;
   t.compressive_strength = 28e6;
   const CalibrationOptions opt;
-  const CalibrationResult r = calibrate(base, smp, t, opt);
+  const Scenario tension = load_scenario(scenarios / "uniaxial_tension.toml", small_ut);
+  const CalibrationResult r = calibrate(base, tension, smp, t, opt);
   EXPECT_NEAR(r.achieved.young_modulus / t.young_modulus, 1, opt.modulus_tolerance);
   EXPECT_NEAR(r.achieved.compressive_strength / t.compressive_strength, 1, opt.strength_tolerance);
   EXPECT_NEAR(r.achieved.tensile_strength / t.tensile_strength, 1, opt.strength_tolerance);
   // nu is fitted on the elastic law (stage 1) and only reported here: the report's tolerance
   EXPECT_NEAR(r.achieved.poisson_ratio, t.poisson_ratio, 0.03);
 
-  auto independent = [&](const char* file) {
-    Scenario s = load_scenario(scenarios / file, small);
+  auto independent = [&](const char* file, const std::vector<std::string>& sets) {
+    Scenario s = load_scenario(scenarios / file, sets);
     s.params = r.params;
     RunOptions o;
     o.out_dir = satdem::testing::fresh_dir(std::string("calib_") + file);
     o.quiet = true;
     return run_scenario(s, o);
   };
-  const nlohmann::json uc = independent("uniaxial_compression.toml");
+  const nlohmann::json uc = independent("uniaxial_compression.toml", small_uc);
   EXPECT_NEAR(1e9 * uc["young_modulus_GPa"].get<double>() / r.achieved.young_modulus, 1, 1e-6);
   EXPECT_NEAR(uc["poisson_ratio"].get<double>() / r.achieved.poisson_ratio, 1, 1e-6);
   EXPECT_NEAR(1e6 * uc["compressive_strength_MPa"].get<double>() / r.achieved.compressive_strength, 1, 1e-6);
-  const nlohmann::json ut = independent("uniaxial_tension.toml");
+  const nlohmann::json ut = independent("uniaxial_tension.toml", small_ut);
   EXPECT_NEAR(1e6 * ut["tensile_strength_MPa"].get<double>() / r.achieved.tensile_strength, 1, 1e-6);
 }
