@@ -196,7 +196,7 @@ if panels:
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Circle
 
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 6.4))
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.4 * len(panels), 7.0))
     if len(panels) == 1:
         axes = [axes]
     for ax, (run, title) in zip(axes, panels):
@@ -221,10 +221,10 @@ if panels:
         if loc:
             z0 = loc["band_low_m"]
             ax.axhspan(z0, z0 + loc["band_thickness_m"], color="k", alpha=0.12, zorder=0)
-            label = f"\nmost damaged band (grey): {100 * loc['broken_share_in_band']:.0f} % of the broken links"
+            label = f"\nband in grey: {100 * loc['broken_share_in_band']:.0f} % of the broken links"
         ax.set_aspect("equal")
         ax.set(xlabel="x [m] (initial positions)", ylabel="z [m]",
-               title=f"damage after uniaxial {title} (Fig. 10){label}")
+               title=f"uniaxial {title}, mid-plane cut (Fig. 10){label}")
         ax.title.set_fontsize(9)
     fig.colorbar(pc, ax=list(axes), label="sphere damage (broken + omega of its links) / initial links")
     fig.savefig(os.path.join(OUT, "fig10_damage.png"), dpi=110)
