@@ -30,7 +30,8 @@ rm -f "$BUILD/flags.rsp.new"
 
 # the library sources the parsers need (no CLI, no campaign or calibration drivers)
 SOURCES=$(ls src/core/*.cpp src/io/*.cpp src/model/*.cpp src/neighbor/*.cpp src/sample/*.cpp src/state/*.cpp \
-             src/engine/*.cpp src/loading/*.cpp src/scenario/scenario.cpp src/scenario/run.cpp)
+             src/engine/*.cpp src/loading/*.cpp src/scenario/scenario.cpp src/scenario/run.cpp \
+             src/scenario/diagnostics.cpp)
 object() { echo "$BUILD/obj/$(echo "$1" | tr / _).o"; }
 echo "== fuzz: building with $CXX ($JOBS jobs)"
 for src in $SOURCES; do
