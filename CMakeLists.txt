@@ -13,6 +13,7 @@ option(SATDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(SATDEM_NATIVE "Optimise for the build machine (-march=native)" ON)
 option(SATDEM_OPENMP "Use OpenMP for the per-step loops" ON)
 option(SATDEM_BENCH "Build the benchmarks in bench/" ON)
+option(SATDEM_FUZZ "Build the libFuzzer targets of fuzz/ (clang, with SATDEM_SANITIZE)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
@@ -28,6 +29,15 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 if(SATDEM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  if(SATDEM_FUZZ)
+    if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      message(FATAL_ERROR "SATDEM_FUZZ needs clang++ (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+    endif()
+    # coverage for libFuzzer in every object, so the sanitizer build's libraries serve the fuzzers
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
+elseif(SATDEM_FUZZ)
+  message(FATAL_ERROR "SATDEM_FUZZ needs SATDEM_SANITIZE=ON")
 elseif(SATDEM_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-march=native)
 endif()
@@ -65,6 +75,8 @@ else()
 endif()
 satdem_layer(satdem_model DIRS model DEPS satdem_core)
 satdem_layer(satdem_sample DIRS neighbor sample DEPS satdem_core)
+add_custom_command(TARGET satdem_sample POST_BUILD
+                   COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
 satdem_layer(satdem_engine DIRS state engine loading scenario DEPS satdem_model satdem_sample)
 
 file(GLOB_RECURSE SATDEM_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
@@ -84,7 +96,13 @@ function(satdem_tests name dir)
   target_compile_definitions(${name} PRIVATE SATDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests"
                              SATDEM_BINARY="$<TARGET_FILE:satdem>")
   add_dependencies(${name} satdem)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  # The tests that run scenarios on the default sample generate it once (SATDEM_SAMPLE_CACHE,
+  # docs/SAMPLE_FORMAT.md); the cache is emptied whenever the generator's layer is rebuilt. One
+  # OpenMP thread per test: ctest -j2 runs two at once on two cores, and two-thread runs beside
+  # each other would wait at every barrier for a thread the other test holds off the core (the
+  # tests of thread counts set theirs explicitly, -j or omp_set_num_threads).
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900
+                       ENVIRONMENT "SATDEM_SAMPLE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/sample-cache;OMP_NUM_THREADS=1")
 endfunction()
 satdem_tests(satdem_core_tests core satdem_core)
 satdem_tests(satdem_model_tests model satdem_model)
@@ -92,6 +110,16 @@ satdem_tests(satdem_sample_tests sample satdem_sample)
 satdem_tests(satdem_engine_tests engine satdem_engine)
 satdem_tests(satdem_scenario_tests scenario satdem_engine)
 satdem_tests(satdem_checkpoint_tests checkpoint satdem_engine)
+
+# The libFuzzer targets (fuzz/run.sh runs them; SATDEM_FUZZ_BINARIES=build-asan/fuzz uses these).
+if(SATDEM_FUZZ)
+  foreach(target scenario sample checkpoint)
+    add_executable(${target}_fuzzer fuzz/${target}_fuzzer.cpp)
+    target_link_libraries(${target}_fuzzer PRIVATE satdem_engine)
+    target_link_options(${target}_fuzzer PRIVATE -fsanitize=fuzzer)
+    set_target_properties(${target}_fuzzer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+  endforeach()
+endif()
 
 if(SATDEM_BENCH AND NOT SATDEM_SANITIZE)
   file(GLOB SATDEM_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)

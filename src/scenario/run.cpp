@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -21,6 +22,7 @@
 #include "loading/lab_test.hpp"
 #include "sample/generator.hpp"
 #include "sample/interaction_radius.hpp"
+#include "sample/sample_cache.hpp"
 #include "sample/sample_file.hpp"
 #include "sample/statistics.hpp"
 #include "scenario/diagnostics.hpp"
@@ -1158,7 +1160,9 @@ sample::Sample build_sample(const Scenario& s) {
     spec.compacity = s.compacity;
     spec.seed = s.seed;
     spec.target_links_per_sphere = s.links_per_sphere;
-    smp = sample::generate_sample(spec);
+    // SATDEM_SAMPLE_CACHE: a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache")
+    const char* cache = std::getenv("SATDEM_SAMPLE_CACHE");
+    smp = sample::cached_generate_sample(spec, cache ? std::filesystem::path(cache) : std::filesystem::path());
   }
   smp.interaction_radius = s.interaction_radius > 0 ? s.interaction_radius
                                                     : sample::find_interaction_radius(smp, s.links_per_sphere);

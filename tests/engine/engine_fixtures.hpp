@@ -1,12 +1,15 @@
 // Small builders shared by the engine tests.
 #pragma once
 
+#include <cstdlib>
+#include <filesystem>
 #include <vector>
 
 #include "engine/simulation.hpp"
 #include "loading/lab_test.hpp"
 #include "model/elastic_law.hpp"
 #include "sample/generator.hpp"
+#include "sample/sample_cache.hpp"
 
 namespace satdem::testing {
 
@@ -31,7 +34,10 @@ inline Simulation linked_pair(double ra = 0.003, double rb = 0.002, double d0 = 
 /// The default sample of the paper (70 x 70 x 140 mm, radii 2-4 mm), generated once per test
 /// program.
 inline const sample::Sample& default_sample() {
-  static const sample::Sample smp = sample::generate_sample(sample::PackingSpec{});
+  // through the suite's sample cache (SATDEM_SAMPLE_CACHE, set by ctest): generated once
+  const char* cache = std::getenv("SATDEM_SAMPLE_CACHE");
+  static const sample::Sample smp =
+      sample::cached_generate_sample(sample::PackingSpec{}, cache ? std::filesystem::path(cache) : std::filesystem::path());
   return smp;
 }
 

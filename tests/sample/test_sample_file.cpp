@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "core/error.hpp"
 #include "sample/generator.hpp"
+#include "sample/sample_cache.hpp"
 #include "sample/sample_file.hpp"
 
 using namespace satdem;
@@ -168,4 +170,40 @@ TEST(SampleFile, EveryPrefixIsRefusedWithoutCrashing) {
     EXPECT_THROW(sample::parse_sample(bad, "flip"), InputError) << i;
   }
   EXPECT_NO_THROW(sample::parse_sample(good, "good"));
+}
+
+// The sample cache gives the generator's sample bit for bit, from a fresh entry and from one it
+// wrote before; a damaged entry is replaced, and another spec has another entry.
+TEST(SampleCache, GivesTheGeneratedSampleAndReplacesADamagedEntry) {
+  sample::PackingSpec spec;
+  spec.size = {0.03, 0.03, 0.03};
+  spec.compacity = 0.5;
+  spec.seed = 77;
+  const fs::path dir = temp_path("cache");
+  fs::remove_all(dir);
+  const sample::Sample g = small_sample();  // the same spec, generated without the cache
+  const fs::path entry = dir / sample::sample_cache_name(spec);
+  for (int pass = 0; pass < 3; ++pass) {
+    if (pass == 2) {  // a damaged entry: one byte changed, the checksum no longer matches
+      std::string bytes = read(entry);
+      bytes[bytes.size() / 2] ^= 1;
+      std::ofstream(entry, std::ios::binary) << bytes;
+    }
+    const sample::Sample c = sample::cached_generate_sample(spec, dir);
+    EXPECT_EQ(c.centers, g.centers) << "pass " << pass;  // bitwise equal doubles
+    EXPECT_EQ(c.radii, g.radii) << "pass " << pass;
+    EXPECT_EQ(c.box_lo, g.box_lo);
+    EXPECT_EQ(c.box_hi, g.box_hi);
+    EXPECT_EQ(c.seed, g.seed);
+    ASSERT_TRUE(fs::exists(entry)) << "pass " << pass;
+    EXPECT_NO_THROW(sample::load_sample(entry)) << "pass " << pass;
+  }
+  sample::PackingSpec other = spec;
+  other.seed = 78;
+  EXPECT_NE(sample::sample_cache_name(other), sample::sample_cache_name(spec));
+  other = spec;
+  other.r_max = std::nextafter(spec.r_max, 1.0);  // one ulp is another packing
+  EXPECT_NE(sample::sample_cache_name(other), sample::sample_cache_name(spec));
+  // no folder: no cache, the same sample
+  EXPECT_EQ(sample::cached_generate_sample(spec, fs::path()).centers, g.centers);
 }

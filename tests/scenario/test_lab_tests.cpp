@@ -33,9 +33,13 @@ std::pair<nlohmann::json, History> run_small(const std::string& file, const std:
 }  // namespace
 
 TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
-  // past the shipped scenario's end (0.45 %): on this small sample the top is a plateau to about 0.6 %
+  // past the shipped scenario's end (0.45 %): on this small sample the top is a plateau to about
+  // 0.6 %. At 4 times the shipped rate: the shape, not the converged numbers, is what is checked
+  // here (the campaign's half-rate runs check the convergence), and the smaller sample's shorter
+  // wave transit keeps it about as quasi-static as the default sample at 1.25 /s.
   const auto [summary, h] = run_small("uniaxial_compression.toml", "uc",
-                                      {"test.stop_fraction_of_peak=0.9", "test.max_axial_strain=0.012"});
+                                      {"test.stop_fraction_of_peak=0.9", "test.max_axial_strain=0.012",
+                                       "test.strain_rate_per_s=2.5"});
   ASSERT_EQ(summary["status"], "completed");
   const auto eps = h.column("axial_strain"), sig = h.column("stress_z_MPa");
   const double peak = summary["compressive_strength_MPa"].get<double>();
@@ -56,7 +60,9 @@ TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
 }
 
 TEST(LabTests, UniaxialTensionPeaksAndSoftens) {
-  const auto [summary, h] = run_small("uniaxial_tension.toml", "ut", {"test.stop_fraction_of_peak=0.5"});
+  // 4 times the shipped rate, as above
+  const auto [summary, h] =
+      run_small("uniaxial_tension.toml", "ut", {"test.stop_fraction_of_peak=0.5", "test.strain_rate_per_s=0.25"});
   EXPECT_EQ(summary["end_reason"], "stress fell below stop_fraction_of_peak of the peak");
   EXPECT_GT(summary["tensile_strength_MPa"].get<double>(), 0.5);
   EXPECT_GT(summary["broken_links"].get<double>(), 0.0);

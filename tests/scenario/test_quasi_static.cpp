@@ -101,13 +101,15 @@ TEST(LabTests, DensityScalingIsARateChange) {
 // The quasi-static measure follows the rate (the net force on the spheres is their inertia), and
 // satdem run warns when it is far above the accepted value.
 TEST(LabTests, QuasiStaticMeasureAndWarning) {
-  const auto [slow, hs] = run_small("uniaxial_tension.toml", "slow", {});
+  // 0.125 /s: twice the shipped rate and still quasi-static (docs/CALIBRATION.md, "Rates": a
+  // median ratio of 0.0037 on the default sample; this smaller sample's shorter transit gives less)
+  const auto [slow, hs] = run_small("uniaxial_tension.toml", "slow", {"test.strain_rate_per_s=0.125"});
   const auto [fast, hf] = run_small("uniaxial_tension.toml", "fast", {"test.strain_rate_per_s=4"});
   const double m_slow = slow["quasi_static"]["unbalanced_force_ratio_median"].get<double>();
   const double m_fast = fast["quasi_static"]["unbalanced_force_ratio_median"].get<double>();
   EXPECT_TRUE(slow["quasi_static"]["quasi_static"].get<bool>()) << m_slow;
   EXPECT_FALSE(fast["quasi_static"]["quasi_static"].get<bool>()) << m_fast;
-  // 64 times the rate: the ratio grows roughly in proportion (well over 10 times)
+  // 32 times the rate: the ratio grows roughly in proportion (well over 10 times)
   EXPECT_GT(m_fast, 10 * m_slow);
   EXPECT_GT(slow["quasi_static"]["loading_time_in_wave_transits"].get<double>(),
             10 * fast["quasi_static"]["loading_time_in_wave_transits"].get<double>());
@@ -122,7 +124,7 @@ TEST(LabTests, QuasiStaticMeasureAndWarning) {
   EXPECT_NE(r.output.find("far from quasi-static"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("test.strain_rate_per_s"), std::string::npos) << r.output;
   args = "run " + (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_tension.toml").string() + " --out " +
-         (out / "slow").string() + " --quiet";
+         (out / "slow").string() + " --quiet --set test.strain_rate_per_s=0.125";
   for (const auto& k : kSmall) args += " --set '" + k + "'";
   const auto q = satdem::testing::run_satdem(args);
   EXPECT_EQ(q.output.find("quasi-static"), std::string::npos) << q.output;

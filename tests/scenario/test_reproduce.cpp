@@ -35,10 +35,14 @@ TEST(Reproduce, SetIsCheckedBeforeAnythingRuns) {
 // A campaign run (named LabTests.* so that the sanitizer stage, which skips the long runs, skips it).
 TEST(LabTests, ReproduceSetReachesEveryRun) {
   const fs::path out = fresh_dir("reproduce_set");
-  const auto r = run_satdem("reproduce --quick -j2 --out " + out.string() + " --set sample.links_per_sphere=10");
+  // Short runs: what is checked is that the overrides reach every run, not the targets; the
+  // strain, stress and rate keys apply to every run after its own (the hydrostatic runs' 660 MPa).
+  const auto r = run_satdem("reproduce --quick -j2 --out " + out.string() +
+                            " --set sample.links_per_sphere=10 --set test.strain_rate_per_s=20"
+                            " --set test.max_axial_strain=0.001 --set test.max_mean_stress_MPa=50");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto summary = read_json(out / "summary.json");
-  ASSERT_EQ(summary["overrides"].size(), 1u);
+  ASSERT_EQ(summary["overrides"].size(), 4u);
   EXPECT_EQ(summary["overrides"][0], "sample.links_per_sphere=10");
   EXPECT_NE(read_file(out / "report.md").find("`sample.links_per_sphere=10`"), std::string::npos);
   std::size_t runs = 0;
@@ -47,6 +51,7 @@ TEST(LabTests, ReproduceSetReachesEveryRun) {
     // I_r is searched for the target count; the sample's count is within a few hundredths of it
     // (12.00 for the default target on this sample)
     EXPECT_NEAR(s["links_per_sphere"].get<double>(), 10.0, 0.1) << run["name"];
+    EXPECT_NEAR(s["strain_rate_per_s"].get<double>(), 20.0, 1e-9) << run["name"];
     ++runs;
   }
   EXPECT_GE(runs, 6u);
