@@ -533,7 +533,7 @@ int reproduce(const CampaignOptions& opt) {
   md += "\nDensity scaling is not used: for this rate-independent law with non-viscous (Cundall) damping, masses "
         "scaled by f at the rate r give the same positions step for step as no scaling at the rate r sqrt(f) "
         "(the leapfrog moves each sphere by dt^2 F / m per step, and dt grows as sqrt(f)); it saves no step for the "
-        "same quasi-static quality (test `Engine.DensityScalingIsARateChange`, docs/CALIBRATION.md).\n";
+        "same quasi-static quality (test `LabTests.DensityScalingIsARateChange`, docs/CALIBRATION.md).\n";
   // Failure patterns of the uniaxial tests (paper Fig. 10)
   {
     std::string rows;
