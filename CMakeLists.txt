@@ -33,8 +33,9 @@ if(SATDEM_SANITIZE)
     if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
       message(FATAL_ERROR "SATDEM_FUZZ needs clang++ (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
     endif()
-    # coverage for libFuzzer in every object, so the sanitizer build's libraries serve the fuzzers
-    add_compile_options(-fsanitize=fuzzer-no-link)
+    # coverage for libFuzzer in every object, so the sanitizer build's libraries serve the fuzzers;
+    # the sanitizers keep clang from vectorising the `omp simd` loops, which it would report
+    add_compile_options(-fsanitize=fuzzer-no-link -Wno-pass-failed)
   endif()
 elseif(SATDEM_FUZZ)
   message(FATAL_ERROR "SATDEM_FUZZ needs SATDEM_SANITIZE=ON")

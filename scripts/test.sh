@@ -16,23 +16,34 @@ test -s build/reproduce-quick/report.md
 grep -q '"targets"' build/reproduce-quick/summary.json
 
 if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
-  echo "== AddressSanitizer + UndefinedBehaviorSanitizer tests"
-  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSATDEM_SANITIZE=ON \
-        -DSATDEM_BENCH=OFF > build-asan.log 2>&1 || { cat build-asan.log; exit 1; }
+  echo "== AddressSanitizer + UndefinedBehaviorSanitizer tests (clang++)"
+  # clang: a second compiler's warnings, and the same build gives the libFuzzer targets below
+  # (SATDEM_FUZZ), so the sources are compiled once for both
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+        -DSATDEM_SANITIZE=ON -DSATDEM_FUZZ=ON -DSATDEM_BENCH=OFF > build-asan.log 2>&1 ||
+    { cat build-asan.log; exit 1; }
   ninja -C build-asan -j"$(nproc)" >> build-asan.log 2>&1 || { tail -50 build-asan.log; exit 1; }
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-  # The long end-to-end runs (lab tests on a sample, Love-Weber on the default sample) run in the
-  # Release suite only: under the sanitizers they would take most of CI's time, and the code they
-  # drive is exercised under the sanitizers by the engine tests on small samples.
-  (cd build-asan && ctest --output-on-failure -j2 -E '^(LabTests|LoveWeber)\.')
+  # The long end-to-end runs (lab tests on a sample, Love-Weber, the generator's checks of the
+  # default sample, the byte comparisons of whole runs across thread counts and signals) run in
+  # the Release suite only: under the sanitizers they would take most of CI's time (the default
+  # sample's generation alone is about 3 minutes there), and the code they drive is exercised
+  # under the sanitizers by the tests on small samples (engine, checkpoints, resume, guards).
+  (cd build-asan && ctest --output-on-failure -j2 \
+     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Interrupt\.')
 fi
-# libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 60 by default in CI (CI=true),
-# 0 (skipped) by default elsewhere.
-FUZZ_SECONDS=${SATDEM_FUZZ_SECONDS:-$([ "${CI:-}" = "true" ] && echo 60 || echo 0)}
+# libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 30 by default in CI (CI=true),
+# 0 (skipped) by default elsewhere. Each CI run adds its own 30 s of fresh inputs per target to
+# the seed corpus and the regressions, which every build replays (FuzzRegressions.*).
+FUZZ_SECONDS=${SATDEM_FUZZ_SECONDS:-$([ "${CI:-}" = "true" ] && echo 30 || echo 0)}
 if [ "$FUZZ_SECONDS" -gt 0 ]; then
   echo "== fuzzing: $FUZZ_SECONDS s per target (fuzz/run.sh)"
-  fuzz/run.sh "$FUZZ_SECONDS"
+  if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
+    SATDEM_FUZZ_BINARIES=build-asan/fuzz fuzz/run.sh "$FUZZ_SECONDS"
+  else
+    fuzz/run.sh "$FUZZ_SECONDS"
+  fi
 else
   echo "== fuzzing skipped (SATDEM_FUZZ_SECONDS=60 scripts/test.sh runs it)"
 fi

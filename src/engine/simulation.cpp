@@ -642,7 +642,9 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
   // computed by the same code (the last, partial block by the same short loop), so the results
   // are independent of the number of threads. Called inside the parallel region of
   // compute_forces(); no barrier at the end (the next loop of the region has one).
-#pragma omp for schedule(static) reduction(|| : any_broken) nowait
+  // any_broken is the caller's shared flag: set by an atomic write (a reduction onto a reference
+  // parameter of an orphaned loop is refused by clang)
+#pragma omp for schedule(static) nowait
   for (std::size_t blk = 0; blk < blocks; ++blk) {
     const std::size_t base = blk * kLinkBlock;
     const std::size_t count = std::min<std::size_t>(kLinkBlock, m - base);
@@ -650,7 +652,10 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
       const bool broke = count == kLinkBlock
                              ? evaluate_block<Law, IsContact, true>(inter, particles, law, dt, base, count)
                              : evaluate_block<Law, IsContact, false>(inter, particles, law, dt, base, count);
-      any_broken = any_broken || broke;
+      if (broke) {
+#pragma omp atomic write
+        any_broken = true;
+      }
     } catch (...) {
       // a law's NumericalError (the water EOS pole) must not leave the parallel region, where it
       // would terminate the program: kept, and thrown by forces() after the region
