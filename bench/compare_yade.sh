@@ -6,8 +6,8 @@
 #
 # For each scale (1: the default 70x70x140 mm sample, radii 2-4 mm, about 3,300 spheres;
 # 2: every edge doubled, about 8x the spheres) and each thread count, runs N rounds; a round runs
-# satdem_bench once per law and the YADE anchor (/work/shared/anchors/yade_cpm_bench.py, or
-# $YADE_ANCHOR) once, alternated, so that both see the same load of this shared machine.
+# satdem_bench once per law and the YADE anchor ($YADE_ANCHOR, by default ../shared/anchors/yade_cpm_bench.py beside the
+# checkout) once, alternated, so that both see the same load of the machine.
 # Steps: S at scale 1 (default 1000) and max(100, S / scale^3) at larger scales, the same for both
 # engines. satdem's sample is generated once per scale (satdem_bench --write-sample) and loaded
 # by every run; YADE memoizes its packings in /tmp/yade_packings.sqlite (packing is not timed).
@@ -36,7 +36,7 @@ threads="1 2"
 laws="elastic saturated"
 bench="${SATDEM_BENCH:-}"
 csv=""
-anchor="${YADE_ANCHOR:-/work/shared/anchors/yade_cpm_bench.py}"
+anchor="${YADE_ANCHOR:-$root/../shared/anchors/yade_cpm_bench.py}"
 
 usage() { sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
