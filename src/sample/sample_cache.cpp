@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdlib>
 #include <system_error>
 
 #include "core/error.hpp"
@@ -36,6 +37,11 @@ Sample cached_generate_sample(const PackingSpec& spec, const std::filesystem::pa
     // a cache that cannot be written costs time, not results
   }
   return s;
+}
+
+std::filesystem::path sample_cache_dir_from_environment() {
+  const char* dir = std::getenv("SATDEM_SAMPLE_CACHE");
+  return dir ? std::filesystem::path(dir) : std::filesystem::path();
 }
 
 }  // namespace satdem::sample

@@ -22,4 +22,7 @@ std::string sample_cache_name(const PackingSpec& spec);
 /// not an error: the generated sample is returned all the same.
 Sample cached_generate_sample(const PackingSpec& spec, const std::filesystem::path& dir);
 
+/// The folder named by the environment variable SATDEM_SAMPLE_CACHE, or an empty path (no cache).
+std::filesystem::path sample_cache_dir_from_environment();
+
 }  // namespace satdem::sample

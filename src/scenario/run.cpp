@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -1161,8 +1160,7 @@ sample::Sample build_sample(const Scenario& s) {
     spec.seed = s.seed;
     spec.target_links_per_sphere = s.links_per_sphere;
     // SATDEM_SAMPLE_CACHE: a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache")
-    const char* cache = std::getenv("SATDEM_SAMPLE_CACHE");
-    smp = sample::cached_generate_sample(spec, cache ? std::filesystem::path(cache) : std::filesystem::path());
+    smp = sample::cached_generate_sample(spec, sample::sample_cache_dir_from_environment());
   }
   smp.interaction_radius = s.interaction_radius > 0 ? s.interaction_radius
                                                     : sample::find_interaction_radius(smp, s.links_per_sphere);

@@ -1,8 +1,6 @@
 // Small builders shared by the engine tests.
 #pragma once
 
-#include <cstdlib>
-#include <filesystem>
 #include <vector>
 
 #include "engine/simulation.hpp"
@@ -35,9 +33,8 @@ inline Simulation linked_pair(double ra = 0.003, double rb = 0.002, double d0 = 
 /// program.
 inline const sample::Sample& default_sample() {
   // through the suite's sample cache (SATDEM_SAMPLE_CACHE, set by ctest): generated once
-  const char* cache = std::getenv("SATDEM_SAMPLE_CACHE");
   static const sample::Sample smp =
-      sample::cached_generate_sample(sample::PackingSpec{}, cache ? std::filesystem::path(cache) : std::filesystem::path());
+      sample::cached_generate_sample(sample::PackingSpec{}, sample::sample_cache_dir_from_environment());
   return smp;
 }
 

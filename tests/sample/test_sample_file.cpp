@@ -198,6 +198,13 @@ TEST(SampleCache, GivesTheGeneratedSampleAndReplacesADamagedEntry) {
     ASSERT_TRUE(fs::exists(entry)) << "pass " << pass;
     EXPECT_NO_THROW(sample::load_sample(entry)) << "pass " << pass;
   }
+  // the entry is what is read: another valid sample planted under this spec's name comes back
+  sample::PackingSpec planted_spec = spec;
+  planted_spec.seed = 78;
+  const sample::Sample planted = sample::generate_sample(planted_spec);
+  ASSERT_NE(planted.centers, g.centers);
+  sample::save_sample(planted, entry);
+  EXPECT_EQ(sample::cached_generate_sample(spec, dir).centers, planted.centers);
   sample::PackingSpec other = spec;
   other.seed = 78;
   EXPECT_NE(sample::sample_cache_name(other), sample::sample_cache_name(spec));
