@@ -5,22 +5,27 @@
 #   SATDEM_NO_ASAN=1 scripts/test.sh   # Release tests only
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# each stage prints its elapsed time, so a CI log shows where the time goes
+START=$SECONDS
+stage() { echo "== [$((SECONDS - START)) s] $*"; }
 scripts/setup.sh
 
-echo "== Release tests"
+stage "Release tests"
 (cd build && ctest --output-on-failure -j2)
 
-echo "== quick campaign (satdem reproduce --quick)"
+stage "quick campaign (satdem reproduce --quick)"
 build/satdem reproduce --quick --out build/reproduce-quick --force
 test -s build/reproduce-quick/report.md
 grep -q '"targets"' build/reproduce-quick/summary.json
 
 if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
-  echo "== AddressSanitizer + UndefinedBehaviorSanitizer tests (clang++)"
+  stage "AddressSanitizer + UndefinedBehaviorSanitizer build and tests (clang++)"
   # clang: a second compiler's warnings, and the same build gives the libFuzzer targets below
   # (SATDEM_FUZZ), so the sources are compiled once for both
+  # -O1 -gline-tables-only: the sanitizers' usual level, with file:line in their reports; a fifth
+  # less compile time than -O2 -g (measured on src/scenario/run.cpp, the largest source)
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-        -DSATDEM_SANITIZE=ON -DSATDEM_FUZZ=ON -DSATDEM_BENCH=OFF > build-asan.log 2>&1 ||
+        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DSATDEM_SANITIZE=ON -DSATDEM_FUZZ=ON -DSATDEM_BENCH=OFF > build-asan.log 2>&1 ||
     { cat build-asan.log; exit 1; }
   ninja -C build-asan -j"$(nproc)" >> build-asan.log 2>&1 || { tail -50 build-asan.log; exit 1; }
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
@@ -38,7 +43,7 @@ fi
 # the seed corpus and the regressions, which every build replays (FuzzRegressions.*).
 FUZZ_SECONDS=${SATDEM_FUZZ_SECONDS:-$([ "${CI:-}" = "true" ] && echo 30 || echo 0)}
 if [ "$FUZZ_SECONDS" -gt 0 ]; then
-  echo "== fuzzing: $FUZZ_SECONDS s per target (fuzz/run.sh)"
+  stage "fuzzing: $FUZZ_SECONDS s per target (fuzz/run.sh)"
   if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
     SATDEM_FUZZ_BINARIES=build-asan/fuzz fuzz/run.sh "$FUZZ_SECONDS"
   else
@@ -47,4 +52,4 @@ if [ "$FUZZ_SECONDS" -gt 0 ]; then
 else
   echo "== fuzzing skipped (SATDEM_FUZZ_SECONDS=60 scripts/test.sh runs it)"
 fi
-echo "== all tests passed"
+stage "all tests passed"
