@@ -10,8 +10,9 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(SATDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(SATDEM_NATIVE "Optimise for the build machine (-march=native)" ON)
+option(SATDEM_NATIVE "Optimise for the build machine (-march=native); OFF: portable x86-64 (packages, clusters with mixed nodes; cost in bench/RESULTS.md)" ON)
 option(SATDEM_OPENMP "Use OpenMP for the per-step loops" ON)
+option(SATDEM_TESTS "Build the test suites (GoogleTest) and register them with ctest" ON)
 option(SATDEM_BENCH "Build the benchmarks in bench/" ON)
 option(SATDEM_FUZZ "Build the libFuzzer targets of fuzz/ (clang, with SATDEM_SANITIZE)" OFF)
 
@@ -20,7 +21,9 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
-find_package(GTest REQUIRED)
+if(SATDEM_TESTS)
+  find_package(GTest REQUIRED)
+endif()
 if(SATDEM_OPENMP)
   find_package(OpenMP REQUIRED)
 endif()
@@ -41,61 +44,92 @@ elseif(SATDEM_FUZZ)
   message(FATAL_ERROR "SATDEM_FUZZ needs SATDEM_SANITIZE=ON")
 elseif(SATDEM_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-march=native)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
+  # portable: the baseline x86-64 instruction set (SSE2), whatever the compiler's own default
+  add_compile_options(-march=x86-64 -mtune=generic)
 endif()
 # -fno-math-errno: the code never reads errno, and it lets the compiler treat tan, log, sqrt as
 # pure functions. (Link-time optimisation was measured: no gain on the saturated law's loop.)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
 
-# Layered libraries: each layer sees only the ones below it (core <- model <- engine; core <-
-# neighbor/sample <- engine <- cli), so the physics cannot grow a dependency on the engine.
-function(satdem_layer name)
-  cmake_parse_arguments(L "" "" "DIRS;DEPS" ${ARGN})
-  set(globs)
-  foreach(d ${L_DIRS})
-    list(APPEND globs src/${d}/*.cpp)
-  endforeach()
-  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${globs})
-  if(NOT srcs)  # a layer still being written
-    set(srcs ${CMAKE_CURRENT_BINARY_DIR}/empty_${name}.cpp)
-    file(WRITE ${srcs} "")
-  endif()
-  add_library(${name} STATIC ${srcs})
-  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(${name} PUBLIC ${L_DEPS})
+# Layered libraries: one static library per folder of src/, each linking only the layers below it
+# (core <- io, model, neighbor <- sample, state <- engine <- loading <- scenario <- cli), so the
+# physics cannot grow a dependency on the engine. Position-independent, so that they can be linked
+# into a shared object (a Python module, a user's plugin). Each has the alias satdem::<layer>, the
+# name an installed satdem exports (find_package(satdem), docs/ARCHITECTURE.md, "Build").
+# One explicit source list per layer: a new file is one line here.
+include(GNUInstallDirs)
+function(satdem_layer layer)
+  cmake_parse_arguments(L "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(satdem_${layer} STATIC ${L_SOURCES})
+  add_library(satdem::${layer} ALIAS satdem_${layer})
+  set_target_properties(satdem_${layer} PROPERTIES EXPORT_NAME ${layer} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(satdem_${layer} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/satdem>)
+  target_link_libraries(satdem_${layer} PUBLIC ${L_DEPS})
+  install(TARGETS satdem_${layer} EXPORT satdemTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY src/${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/satdem/${layer} FILES_MATCHING PATTERN "*.hpp")
 endfunction()
 
-satdem_layer(satdem_core DIRS core io DEPS Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt
-             nlohmann_json::nlohmann_json)
-target_compile_definitions(satdem_core PUBLIC SATDEM_VERSION="${PROJECT_VERSION}"
-                           SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+satdem_layer(core SOURCES src/core/param_spec.cpp
+             DEPS Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json)
+target_compile_definitions(satdem_core PUBLIC SATDEM_VERSION="${PROJECT_VERSION}")
 if(SATDEM_OPENMP)
   target_link_libraries(satdem_core PUBLIC OpenMP::OpenMP_CXX)
 else()
   # the force loop's `omp simd` loops still vectorise without the OpenMP runtime
   target_compile_options(satdem_core PUBLIC -fopenmp-simd)
 endif()
-satdem_layer(satdem_model DIRS model DEPS satdem_core)
-satdem_layer(satdem_sample DIRS neighbor sample DEPS satdem_core)
+satdem_layer(io SOURCES src/io/atomic_file.cpp src/io/checkpoint.cpp src/io/csv.cpp src/io/vtk.cpp
+             DEPS satdem_core)
+satdem_layer(model SOURCES src/model/link_params.cpp src/model/saturated_law.cpp DEPS satdem_core)
+satdem_layer(neighbor SOURCES src/neighbor/pair_search.cpp DEPS satdem_core)
+satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radius.cpp src/sample/sample_cache.cpp
+             src/sample/sample_file.cpp src/sample/statistics.cpp
+             DEPS satdem_io satdem_neighbor)
 add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
-satdem_layer(satdem_engine DIRS state engine loading scenario DEPS satdem_model satdem_sample)
+satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
+satdem_layer(engine SOURCES src/engine/simulation.cpp DEPS satdem_state satdem_neighbor)
+satdem_layer(loading SOURCES src/loading/lab_test.cpp DEPS satdem_engine)
+satdem_layer(scenario SOURCES src/scenario/calibrate.cpp src/scenario/campaign.cpp src/scenario/diagnostics.cpp
+             src/scenario/rate_check.cpp src/scenario/run.cpp src/scenario/scenario.cpp
+             DEPS satdem_loading satdem_sample satdem_io)
 
-file(GLOB_RECURSE SATDEM_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
-add_executable(satdem ${SATDEM_CLI_SOURCES})
-target_link_libraries(satdem PRIVATE satdem_engine CLI11::CLI11)
+# The command. It alone knows where its data are (src/cli/data_dir.cpp): SATDEM_DATA_DIR, else
+# <prefix>/share/satdem beside an installed binary, else this source tree for a build-tree binary.
+add_executable(satdem src/cli/calibrate_command.cpp src/cli/data_dir.cpp src/cli/link_command.cpp src/cli/main.cpp
+               src/cli/python_script.cpp src/cli/reproduce_command.cpp src/cli/resume_command.cpp
+               src/cli/run_command.cpp src/cli/sample_command.cpp)
+target_link_libraries(satdem PRIVATE satdem_scenario CLI11::CLI11)
+target_compile_definitions(satdem PRIVATE SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
+# Installation: the program, its data under share/satdem (what `satdem reproduce` and
+# `satdem calibrate` read: parameter files, targets, shipped scenarios, the plot scripts), and the
+# libraries with their headers and a CMake package (lib/cmake/satdem: find_package(satdem)).
+install(TARGETS satdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY params validation scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem)
+install(FILES scripts/plot_campaign.py scripts/plot_link.py scripts/plot_sample.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem/scripts)
+include(CMakePackageConfigHelpers)
+install(EXPORT satdemTargets NAMESPACE satdem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/satdem)
+configure_package_config_file(cmake/satdemConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/satdemConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/satdem)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/satdemConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/satdemConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/satdemConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/satdem)
+
+if(SATDEM_TESTS)
 # One test executable per layer, so a layer's tests build without the layers above it.
 enable_testing()
 include(GoogleTest)
-function(satdem_tests name dir)
-  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS tests/${dir}/*.cpp)
-  if(NOT srcs)
-    return()
-  endif()
-  add_executable(${name} ${srcs})
-  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+function(satdem_tests name)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE SATDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests"
-                             SATDEM_BINARY="$<TARGET_FILE:satdem>")
+                             SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" SATDEM_BINARY="$<TARGET_FILE:satdem>")
   add_dependencies(${name} satdem)
   # The tests that run scenarios on the default sample generate it once (SATDEM_SAMPLE_CACHE,
   # docs/SAMPLE_FORMAT.md); the cache is emptied whenever the generator's layer is rebuilt. One
@@ -105,27 +139,53 @@ function(satdem_tests name dir)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900
                        ENVIRONMENT "SATDEM_SAMPLE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/sample-cache;OMP_NUM_THREADS=1")
 endfunction()
-satdem_tests(satdem_core_tests core satdem_core)
-satdem_tests(satdem_model_tests model satdem_model)
-satdem_tests(satdem_sample_tests sample satdem_sample)
-satdem_tests(satdem_engine_tests engine satdem_engine)
-satdem_tests(satdem_scenario_tests scenario satdem_engine)
-satdem_tests(satdem_checkpoint_tests checkpoint satdem_engine)
+satdem_tests(satdem_core_tests SOURCES tests/core/test_log1p_small.cpp DEPS satdem_core)
+satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
+             tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
+satdem_tests(satdem_sample_tests SOURCES tests/sample/test_generator.cpp tests/sample/test_pair_search.cpp
+             tests/sample/test_sample_cli.cpp tests/sample/test_sample_file.cpp tests/sample/test_statistics.cpp
+             DEPS satdem_sample)
+satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/engine/test_compute_forces.cpp
+             tests/engine/test_conservation.cpp tests/engine/test_invariance.cpp
+             tests/engine/test_love_weber_interior.cpp tests/engine/test_neighbor_update.cpp tests/engine/test_pair.cpp
+             tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp
+             DEPS satdem_loading satdem_sample)
+satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_keys.cpp
+             tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp
+             tests/scenario/test_run_outputs.cpp DEPS satdem_scenario)
+satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp
+             tests/checkpoint/test_csv.cpp tests/checkpoint/test_fuzz_regressions.cpp tests/checkpoint/test_guards.cpp
+             DEPS satdem_scenario)
+
+# The install, checked from a temporary prefix: the installed binary finds its data under
+# <prefix>/share/satdem and runs a shipped scenario's check from another directory; a small C++
+# project finds the libraries with find_package(satdem) and links satdem::scenario.
+set(SATDEM_INSTALL_TEST_PREFIX ${CMAKE_CURRENT_BINARY_DIR}/install-test)
+add_test(NAME Install.Prefix
+         COMMAND ${CMAKE_COMMAND} --install ${CMAKE_CURRENT_BINARY_DIR} --prefix ${SATDEM_INSTALL_TEST_PREFIX})
+set_tests_properties(Install.Prefix PROPERTIES FIXTURES_SETUP satdem_install)
+add_test(NAME Install.ShippedScenario
+         COMMAND ${CMAKE_COMMAND} -DPREFIX=${SATDEM_INSTALL_TEST_PREFIX} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install-test-run
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install/installed_binary.cmake)
+add_test(NAME Install.FindPackage
+         COMMAND ${CMAKE_COMMAND} -DPREFIX=${SATDEM_INSTALL_TEST_PREFIX} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install-test-consumer
+                 -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/tests/install/consumer -DGENERATOR=${CMAKE_GENERATOR}
+                 -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install/consumer.cmake)
+set_tests_properties(Install.ShippedScenario Install.FindPackage PROPERTIES FIXTURES_REQUIRED satdem_install
+                     ENVIRONMENT "SATDEM_DATA_DIR=" TIMEOUT 300)
+endif()
 
 # The libFuzzer targets (fuzz/run.sh runs them; SATDEM_FUZZ_BINARIES=build-asan/fuzz uses these).
 if(SATDEM_FUZZ)
   foreach(target scenario sample checkpoint)
     add_executable(${target}_fuzzer fuzz/${target}_fuzzer.cpp)
-    target_link_libraries(${target}_fuzzer PRIVATE satdem_engine)
+    target_link_libraries(${target}_fuzzer PRIVATE satdem_scenario)
     target_link_options(${target}_fuzzer PRIVATE -fsanitize=fuzzer)
     set_target_properties(${target}_fuzzer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
   endforeach()
 endif()
 
 if(SATDEM_BENCH AND NOT SATDEM_SANITIZE)
-  file(GLOB SATDEM_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
-  if(SATDEM_BENCH_SOURCES)
-    add_executable(satdem_bench ${SATDEM_BENCH_SOURCES})
-    target_link_libraries(satdem_bench PRIVATE satdem_engine)
-  endif()
+  add_executable(satdem_bench bench/bench_engine.cpp bench/stream.cpp)
+  target_link_libraries(satdem_bench PRIVATE satdem_scenario)
 endif()

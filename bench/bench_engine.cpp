@@ -264,7 +264,7 @@ int bench_main(const Options& opt) {
     // the per-sphere adjacency, as after a sphere moved more than half the skin.
     if (opt.rebuild_every > 0 && i % opt.rebuild_every == 0) sim.invalidate_neighbors();
     if (opt.forces_only) {
-      sim.compute_forces();  // links, contacts, gather, walls; no neighbour check, no integration
+      sim.advance_interactions();  // links, contacts, gather, walls; no neighbour check, no integration
     } else {
       sim.step(&obs);
       test.control(sim, m);

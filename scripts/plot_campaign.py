@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Figures of `satdem reproduce` in the manner of the paper's Figs. 9 to 15.
 
-Usage: /usr/bin/python3 scripts/plot_campaign.py OUT_DIR [TARGETS_TOML]
+Usage: /usr/bin/python3 scripts/plot_campaign.py OUT_DIR [TARGETS_TOML]   (default: validation/targets.toml)
 Reads OUT_DIR/runs/<run>/history.csv (compression positive) and writes OUT_DIR/figNN_*.png.
 """
 import csv
@@ -22,7 +22,7 @@ except ImportError:  # Python < 3.11
 
 OUT = sys.argv[1]
 HERE = os.path.dirname(os.path.abspath(__file__))
-TARGETS = sys.argv[2] if len(sys.argv) > 2 else os.path.join(HERE, "..", "..", "shared", "validation", "targets.toml")
+TARGETS = sys.argv[2] if len(sys.argv) > 2 else os.path.join(HERE, "..", "validation", "targets.toml")
 targets = {}
 if tomllib and os.path.exists(TARGETS):
     with open(TARGETS, "rb") as f:

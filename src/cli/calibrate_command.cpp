@@ -4,6 +4,7 @@
 #include <toml++/toml.h>
 
 #include "cli/commands.hpp"
+#include "cli/data_dir.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "scenario/calibrate.hpp"
@@ -13,23 +14,19 @@ namespace satdem::cli {
 
 namespace fs = std::filesystem;
 
-std::string default_targets_path() {
-  return (fs::path(SATDEM_SOURCE_DIR) / ".." / "shared" / "validation" / "targets.toml").lexically_normal().string();
-}
-
 void register_calibrate_command(CLI::App& app, Context& ctx) {
   struct Args {
     std::string targets = default_targets_path();
-    std::string scenario = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_compression.toml").string();
-    std::string tension = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_tension.toml").string();
-    std::string out = (fs::path(SATDEM_SOURCE_DIR) / "params" / "r30a7.toml").string();
+    std::string scenario = (data_dir() / "scenarios" / "uniaxial_compression.toml").string();
+    std::string tension = (data_dir() / "scenarios" / "uniaxial_tension.toml").string();
+    std::string out = (data_dir() / "params" / "r30a7.toml").string();
     std::vector<std::string> set;
     bool elastic_only = false;
     bool confined = false;
     bool confined_only = false;
     bool hydrostatic_only = false;
-    std::string hydrostatic = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "hydrostatic.toml").string();
-    std::string triaxial = (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "triaxial.toml").string();
+    std::string hydrostatic = (data_dir() / "scenarios" / "hydrostatic.toml").string();
+    std::string triaxial = (data_dir() / "scenarios" / "triaxial.toml").string();
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("calibrate",

@@ -1,5 +1,7 @@
 #include "cli/python_script.hpp"
 
+#include "cli/data_dir.hpp"
+
 #include <spawn.h>
 #include <sys/wait.h>
 
@@ -11,9 +13,8 @@ extern char** environ;
 namespace satdem::cli {
 
 int run_python_script(const std::string& name, const std::vector<std::string>& args) {
-  const std::string script = std::string(SATDEM_SOURCE_DIR) + "/scripts/" + name;
-  const char* env_python = std::getenv("SATDEM_PYTHON");
-  const std::string python = env_python && *env_python ? env_python : "/usr/bin/python3";
+  const std::string script = (data_dir() / "scripts" / name).string();
+  const std::string python = python_interpreter();
   std::vector<std::string> all{python, script};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;

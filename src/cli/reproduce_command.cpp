@@ -3,16 +3,16 @@
 #include <filesystem>
 
 #include "cli/commands.hpp"
+#include "cli/data_dir.hpp"
 #include "scenario/campaign.hpp"
 
 namespace satdem::cli {
 
-std::string default_targets_path();
-
 void register_reproduce_command(CLI::App& app, Context& ctx) {
   auto opt = std::make_shared<CampaignOptions>();
   opt->targets = default_targets_path();
-  opt->source_dir = SATDEM_SOURCE_DIR;
+  opt->data_dir = data_dir();
+  opt->python = python_interpreter();
   opt->jobs = std::max(1, static_cast<int>(::sysconf(_SC_NPROCESSORS_ONLN)));
   auto* sub = app.add_subcommand("reproduce",
                                  "run the paper's campaign (uniaxial, hydrostatic, triaxial, oedometric for S_r = 0 "

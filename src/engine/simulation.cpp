@@ -665,9 +665,9 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
   }
 }
 
-void Simulation::count_broken(const Interactions& inter) {
+void Simulation::count_broken_links() {
   std::size_t count = 0;
-  for (std::size_t k = 0; k < inter.size(); ++k) count += (inter.state[k] & kBroken) ? 1 : 0;
+  for (std::size_t k = 0; k < links.size(); ++k) count += (links.state[k] & kBroken) ? 1 : 0;
   broken_total_ += count;  // compacted away at the next neighbour update
   links_broke_ = true;
 }
@@ -718,14 +718,54 @@ void Simulation::gather_and_walls() {
   }
 }
 
-void Simulation::compute_forces() { forces(false); }
+void Simulation::advance_interactions() { forces(false); }
+
+void Simulation::compute_forces() {
+  // The force stage writes each interaction's new state in place (its fastest form): keep what
+  // it writes, run it, and put it back; the forces, torques and the per-evaluation outputs
+  // (sigma_n, water pressure, damage) are those of the evaluation.
+  struct Kept {
+    std::vector<Vec3> normal, eps_s, theta_b;
+    std::vector<double> theta_t;
+    std::vector<model::LinkHistory> history;
+    std::vector<std::uint8_t> state;
+  };
+  auto keep = [](const Interactions& in) {
+    return Kept{in.normal, in.eps_s, in.theta_b, in.theta_t, in.history, in.state};
+  };
+  auto restore = [](Interactions& in, Kept& k) {
+    in.normal.swap(k.normal);
+    in.eps_s.swap(k.eps_s);
+    in.theta_b.swap(k.theta_b);
+    in.theta_t.swap(k.theta_t);
+    in.history.swap(k.history);
+    in.state.swap(k.state);
+  };
+  Kept kept_links = keep(links), kept_contacts = keep(contacts);
+  const std::size_t broken_total = broken_total_;
+  const bool links_broke = links_broke_;
+  auto put_back = [&] {
+    restore(links, kept_links);
+    restore(contacts, kept_contacts);
+    broken_total_ = broken_total;
+    links_broke_ = links_broke;
+  };
+  try {
+    forces(false);
+  } catch (...) {
+    put_back();
+    throw;
+  }
+  put_back();
+}
 
 bool Simulation::forces(bool check_neighbors) {
   if (!adjacency_valid_) build_adjacency();
   const std::size_t n = particles.size();
   wall_force_of_particle_.resize(n);
   wall_partial_.resize((n + kWallBlock - 1) / kWallBlock);
-  bool moved = false, links_broken = false, contacts_broken = false;
+  bool moved = false, links_broken = false;
+  bool contacts_broken = false;  // stays false: neither contact law breaks (LinkResponse::broken)
   const double limit = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
   const model::LinkParams& p = settings.params;
   // One parallel region for the whole stage: the neighbour check, links and contacts (no barrier
@@ -757,8 +797,7 @@ bool Simulation::forces(bool check_neighbors) {
   }
   if (law_error_) std::rethrow_exception(std::exchange(law_error_, nullptr));
   if (moved) return false;  // nothing computed: the caller rebuilds the neighbour list first
-  if (links_broken) count_broken(links);
-  if (contacts_broken) count_broken(contacts);
+  if (links_broken) count_broken_links();
   if (!walls.enabled) {
     for (auto& w : walls.wall) w.force = 0;
     return true;

@@ -78,9 +78,17 @@ class Simulation {
   /// Advances by one time step: neighbours, forces, observer, integration, walls.
   void step(const Observer* observer = nullptr);
 
-  /// Evaluates every interaction at the current state and gathers forces and torques on the
-  /// particles and the walls, without moving anything (also used by tests).
+  /// Evaluates every interaction at the current positions and half-step velocities and gathers
+  /// forces and torques on the particles and the walls, as the next step() would, without
+  /// changing anything else: the stored state of the interactions (normals, shear and bending
+  /// vectors, the law's history, flags) and the broken-link counters are kept, so calling it
+  /// twice gives the same forces and leaves the same state.
   void compute_forces();
+  /// The force stage of step() on its own: compute_forces(), then the interactions keep their
+  /// new state (this step's shear and bending increments, the law's history, broken links), as
+  /// step() does before it integrates; the particles do not move. Tests that drive the spheres
+  /// kinematically, and the benchmark of the force stage, call it once per step.
+  void advance_interactions();
 
   Observation observe() const;
 
@@ -125,7 +133,7 @@ class Simulation {
   void build_adjacency();
   template <class Law, bool IsContact>
   void evaluate(Interactions& inter, const Law& law, bool& any_broken);
-  void count_broken(const Interactions& inter);
+  void count_broken_links();
   /// compute_forces(); with check_neighbors, first checks that no sphere moved more than half
   /// the skin since the last rebuild, in the same parallel region, and returns false without
   /// computing anything if one did.

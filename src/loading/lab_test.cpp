@@ -245,6 +245,9 @@ void LabTest::control(Simulation& sim, const Measures& m) {
         finish("stress fell below stop_fraction_of_peak of the peak");
       break;
     }
+    case TestType::Relax:
+      if (spec_.duration_steps > 0 && sim.step_count >= spec_.duration_steps) finish("relaxed for time.max_steps steps");
+      break;
     default: break;
   }
   // servo-controlled walls: move outward when the stress exceeds the target

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 
 #include "engine/simulation.hpp"
@@ -13,7 +14,7 @@ namespace satdem {
 
 enum class TestType {
   Sample,               ///< build the sample and report its statistics; no loading
-  Relax,                ///< free run with fixed walls (or none): energy, stability checks
+  Relax,                ///< free run with fixed walls: energy, stability checks; over after duration_steps
   UniaxialTension,      ///< boundary layers pulled apart (paper 4.2.1)
   UniaxialCompression,  ///< boundary layers pushed together (paper 4.2.1)
   Hydrostatic,          ///< six walls move alike until the mean stress reaches the target
@@ -37,6 +38,9 @@ struct LabTestSpec {
   /// The driven walls and layers start at rest and reach their velocity smoothly over this many
   /// wave transit times (ramp_factor()); 0: a jump to full speed at the first step.
   double ramp_transits = 4;
+  /// Relax: the test is complete once the simulation has run this many steps (the scenario sets
+  /// it to time.max_steps, so a relax run ends "completed" there, not "max_steps reached"); 0: never.
+  std::int64_t duration_steps = 0;
 };
 
 /// Velocity factor of a smooth start over `ramp_time` [s]: (1 - cos(pi t / T)) / 2 for t < T, 1
@@ -79,9 +83,6 @@ class LabTest {
   /// spec().ramp_transits x wave_transit_time() [s].
   double ramp_time() const { return spec_.ramp_transits * transit_time_; }
   const LabTestSpec& spec() const { return spec_; }
-
-  // Controller state, exposed for checkpoints.
-  std::array<ServoController, 6>& servos() { return servo_; }
 
   /// Everything setup() and control() change, for checkpoints (the spec comes from the scenario).
   struct State {

@@ -25,7 +25,7 @@ struct CalibrationTargets {
   double hydro_600_relative_difference = 0.25;  ///< [hydrostatic_600MPa] (ev_dry - ev_sat) / ev_dry
 };
 
-/// Reads the [uniaxial] and [triaxial_600MPa] tables of a targets file (shared/validation/targets.toml layout).
+/// Reads the [uniaxial] and [triaxial_600MPa] tables of a targets file (validation/targets.toml layout).
 CalibrationTargets read_calibration_targets(const std::filesystem::path& file);
 
 struct MacroResponse {

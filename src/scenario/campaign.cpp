@@ -1,6 +1,7 @@
 #include "scenario/campaign.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -17,6 +18,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
+#include "model/shear_cap.hpp"
 #include "scenario/calibrate.hpp"
 #include "scenario/rate_check.hpp"
 
@@ -82,9 +84,12 @@ struct Job {
   Clock::time_point start;
   double seconds = 0;
   int status = -1;
+  double cap_asymptote = 0;  ///< (1 + lambda(S_r)) C_0 of its scenario with its keys [Pa] (report.md)
 };
 
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+/// Starts args[0] with args (the satdem binary itself when `self`, else a program looked up on
+/// PATH) with stdout and stderr into `log`, on one OpenMP thread. Returns its pid.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool self = true) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -102,9 +107,10 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
   for (auto& e : env_store) envp.push_back(e.data());
   envp.push_back(nullptr);
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), envp.data());
+  const int rc = self ? posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), envp.data())
+                      : posix_spawnp(&pid, args[0].c_str(), &fa, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw std::runtime_error(fmt::format("cannot start a run: {}", std::strerror(rc)));
+  if (rc != 0) throw std::runtime_error(fmt::format("cannot start {}: {}", self ? "a run" : args[0], std::strerror(rc)));
   return pid;
 }
 
@@ -201,7 +207,7 @@ int reproduce(const CampaignOptions& opt) {
                                  dir.string()));
   if (!fs::exists(opt.targets)) throw InputError(fmt::format("--targets: file '{}' does not exist", opt.targets.string()));
   const std::string self = "/proc/self/exe";
-  const fs::path scen = opt.source_dir / "scenarios";
+  const fs::path scen = opt.data_dir / "scenarios";
   // The user's overrides: a relative parameter file is the user's, not the scenarios'; every
   // scenario of the campaign must accept them, checked before anything runs.
   std::vector<std::string> user_sets;
@@ -236,7 +242,9 @@ int reproduce(const CampaignOptions& opt) {
     }
     if (opt.quick) j.sets.push_back("output.vtk_links=false");
     j.sets.insert(j.sets.end(), user_sets.begin(), user_sets.end());
-    const double rate = checked(r.scenario, j.sets).test.strain_rate;
+    const Scenario sc = checked(r.scenario, j.sets);
+    const double rate = sc.test.strain_rate;
+    j.cap_asymptote = (1 + model::sliding_coefficient(sc.params, sc.saturation)) * sc.params.C_0;
     if (rate_scale != 1.0) j.sets.push_back(fmt::format("test.strain_rate_per_s={:.9g}", rate * rate_scale));
     pending.push_back(j);
   }
@@ -342,10 +350,16 @@ int reproduce(const CampaignOptions& opt) {
   const std::vector<TargetCheck> checks = check_targets(opt.targets, results);
 
   // 4. Figures (python3-matplotlib from Debian).
-  const fs::path script = opt.source_dir / "scripts" / "plot_campaign.py";
-  const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}' > '{}' 2>&1", script.string(), dir.string(),
-                                      (dir / "plots.log").string());
-  const int plot_rc = std::system(cmd.c_str());
+  const fs::path script = opt.data_dir / "scripts" / "plot_campaign.py";
+  int plot_rc = -1;  // -1: the interpreter could not be started
+  try {
+    const pid_t pid =
+        spawn({opt.python, script.string(), dir.string(), opt.targets.string()}, dir / "plots.log", false);
+    int st = 0;
+    if (::waitpid(pid, &st, 0) == pid) plot_rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  } catch (const std::runtime_error& e) {
+    io::write_file_atomic(dir / "plots.log", std::string(e.what()) + "\n");
+  }
 
   // 5. Report and summary.
   double wall = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -460,7 +474,11 @@ int reproduce(const CampaignOptions& opt) {
   // the confined stage found"): read from the histories, so the report shows the mechanism.
   {
     std::string rows;
+    std::vector<std::string> caps;  // the cap's asymptote of each run, from the keys it ran with
     for (const char* name : {"triaxial600_sr0", "triaxial600_sr100"}) {
+      for (const auto& j : done)
+        if (j.run.name == name)
+          caps.push_back(fmt::format("{:.3g} MPa in {}", 1e-6 * j.cap_asymptote, name));
       const fs::path h = dir / "runs" / name / "history.csv";
       if (!fs::exists(h)) continue;
       try {
@@ -481,7 +499,9 @@ int reproduce(const CampaignOptions& opt) {
     if (!rows.empty()) {
       md += "\nAt the peak of the 600 MPa triaxial tests (history row of the largest deviatoric stress): links "
             "sliding on their shear cap, broken links and frictional contacts. With nearly every link at its cap, "
-            "whose asymptote (1 + lambda) C_0 is about 11 MPa dry and 4 MPa saturated with the shipped C_0 and lambda, the deviatoric stress is carried by the normal forces of "
+            "whose asymptote (1 + lambda(S_r)) C_0 is " +
+            fmt::format("{}", fmt::join(caps, " and ")) +
+            " with the C_0 and lambda these runs used, the deviatoric stress is carried by the normal forces of "
             "the link network, which lambda(S_r) does not change: see docs/CALIBRATION.md.\n\n"
             "| run | peak q [MPa] | deviatoric axial strain | links at cap | broken links | contacts |\n"
             "|---|---|---|---|---|---|\n" +
@@ -530,7 +550,24 @@ int reproduce(const CampaignOptions& opt) {
                       fmt_value(json_number(q, "loading_time_in_wave_transits")), fmt_value(json_number(s, "ramp_time_s")),
                       fmt_value(json_number(s, "density_scaling")), fmt_value(json_number(s, "damping")));
   }
-  md += "\nDensity scaling is not used: for this rate-independent law with non-viscous (Cundall) damping, masses "
+  {
+    // the values the runs used (their summary.json), not the shipped scenarios' defaults
+    double damping_lo = INFINITY, damping_hi = -INFINITY, scaling_lo = INFINITY, scaling_hi = -INFINITY;
+    for (const auto& j : done) {
+      const auto s = summary_of(j.run.name);
+      const double d = json_number(s, "damping"), f = json_number(s, "density_scaling");
+      if (std::isfinite(d)) damping_lo = std::min(damping_lo, d), damping_hi = std::max(damping_hi, d);
+      if (std::isfinite(f)) scaling_lo = std::min(scaling_lo, f), scaling_hi = std::max(scaling_hi, f);
+    }
+    auto span = [](double lo, double hi) {
+      if (!std::isfinite(lo)) return std::string("not reported");
+      return lo == hi ? fmt::format("{:g} on every run", lo) : fmt::format("from {:g} to {:g} (see the table)", lo, hi);
+    };
+    md += fmt::format("\nCundall local damping: {}. Density scaling: {}.\n", span(damping_lo, damping_hi),
+                      scaling_lo == 1 && scaling_hi == 1 ? std::string("none (1 on every run)")
+                                                         : span(scaling_lo, scaling_hi));
+  }
+  md += "\nDensity scaling is not needed: for this rate-independent law with non-viscous (Cundall) damping, masses "
         "scaled by f at the rate r give the same positions step for step as no scaling at the rate r sqrt(f) "
         "(the leapfrog moves each sphere by dt^2 F / m per step, and dt grows as sqrt(f)); it saves no step for the "
         "same quasi-static quality (test `LabTests.DensityScalingIsARateChange`, docs/CALIBRATION.md).\n";

@@ -19,7 +19,8 @@ struct CampaignRun {
 struct CampaignOptions {
   std::filesystem::path out_dir = "out/reproduce";
   std::filesystem::path targets;       ///< targets.toml
-  std::filesystem::path source_dir;    ///< the repository (scenarios/, params/, scripts/)
+  std::filesystem::path data_dir;      ///< holds scenarios/ and scripts/ (the CLI's data directory)
+  std::string python = "python3";      ///< interpreter of scripts/plot_campaign.py (the CLI passes $SATDEM_PYTHON)
   bool quick = false;
   bool force = false;
   int jobs = 2;

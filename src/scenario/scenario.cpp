@@ -11,6 +11,7 @@
 #include <variant>
 
 #include "core/error.hpp"
+#include "core/param_spec.hpp"
 
 namespace satdem {
 
@@ -31,6 +32,13 @@ struct KeyDecl {
   std::vector<std::string> choices;  ///< allowed strings (empty: any)
   std::function<void(Scenario&, const Value&)> apply;
   std::string default_text;
+  bool max_inclusive = true;
+
+  /// "[0, 1)", "(0, inf)": an infinite bound is open
+  std::string range_text() const {
+    ParamSpec p{key, unit, 0, min, max, min_inclusive, max_inclusive, doc};
+    return p.range_text();
+  }
 };
 
 const char* kind_name(Kind k) {
@@ -129,9 +137,10 @@ const std::vector<KeyDecl>& declarations() {
         [](Scenario& s, double v) { s.safety_factor = v; }, "0.7");
     num("time.damping", "-", 0, 1, true, "Cundall local damping coefficient (< 1)",
         [](Scenario& s, double v) { s.damping = v; }, "0.4");
+    d.back().max_inclusive = false;  // 1 would cancel every unbalanced force
     num("time.density_scaling", "-", 1, kInf, true, "mass multiplier for quasi-static tests (reported)",
         [](Scenario& s, double v) { s.density_scaling = v; }, "1");
-    integer("time.max_steps", 0, 9.0e18, "hard limit on the number of steps", [](Scenario& s, std::int64_t v) { s.max_steps = v; }, "2000000");
+    integer("time.max_steps", 0, 9.0e18, "hard limit on the number of steps (test.type = \"relax\": its length, the run completes there)", [](Scenario& s, std::int64_t v) { s.max_steps = v; }, "2000000");
     num("time.skin_fraction", "-", 0, 10, false, "Verlet skin as a fraction of r_min",
         [](Scenario& s, double v) { s.skin_fraction = v; }, "0.2");
 
@@ -150,6 +159,7 @@ const std::vector<KeyDecl>& declarations() {
       d.push_back({"link." + name, Kind::Number, p.unit, p.min, p.max, p.min_inclusive, p.doc, {},
                    [name](Scenario& s, const Value& v) { model::set_param(s.params, name, std::get<double>(v), "link"); },
                    fmt::format("{:g}", p.default_value)});
+      d.back().max_inclusive = p.max_inclusive;  // checked here, with the file and line (set_param checks again)
     }
     return d;
   }();
@@ -168,11 +178,11 @@ Value read_value(const KeyDecl& decl, const toml::node& node, const std::string&
                                  decl.doc, toml::impl::node_type_friendly_names[static_cast<int>(node.type())]));
   };
   auto check_range = [&](double v) {
-    const bool ok = std::isfinite(v) && (decl.min_inclusive ? v >= decl.min : v > decl.min) && v <= decl.max;
+    const bool ok = std::isfinite(v) && (decl.min_inclusive ? v >= decl.min : v > decl.min) &&
+                    (decl.max_inclusive ? v <= decl.max : v < decl.max);
     if (!ok) {
-      throw InputError(fmt::format("{}: key '{}' = {:g} is outside the allowed range {}{:g}, {:g}] ({}): {}", at,
-                                   decl.key, v, decl.min_inclusive ? "[" : "(", decl.min, decl.max, decl.unit,
-                                   decl.doc));
+      throw InputError(fmt::format("{}: key '{}' = {:g} is outside the allowed range {} ({}): {}", at, decl.key, v,
+                                   decl.range_text(), decl.unit, decl.doc));
     }
   };
   switch (decl.kind) {
@@ -397,6 +407,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   apply_table(s, root, "", origin, nullptr);
   if (s.test.layer_thickness == 0) s.test.layer_thickness = 2 * s.r_max;
   s.test.servo_modulus = s.params.E;
+  s.test.duration_steps = s.max_steps;  // the length of a relax test (LabTestSpec::duration_steps)
   if (!s.sample_file.empty() && !base_dir.empty() && std::filesystem::path(s.sample_file).is_relative())
     s.sample_file = (base_dir / s.sample_file).string();
   check_relations(s, origin);
@@ -420,13 +431,23 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 }
 
 std::string scenario_keys_markdown() {
-  std::string out = "| key | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|\n";
+  std::string out =
+      "# Scenario keys\n\n"
+      "Every key a scenario file may hold, generated from the declarations in `src/scenario/scenario.cpp`\n"
+      "and `src/model/link_params.cpp` by `satdem keys` (regenerate it with\n"
+      "`build/satdem keys > docs/SCENARIO_KEYS.md`; the test `Keys.DocumentIsGenerated` compares them).\n"
+      "Unknown keys are refused with a \"did you mean\"; every value is checked for its type and range\n"
+      "(`[a, b]` closed, `(a, b)` open: `[0, 1)` allows 0 but not 1), then the relations between keys\n"
+      "(r_min <= r_max, box > 2 r_max, I_r >= 1, eps_0 < eps_f, eps_el < eps_pl, lambda_0 >= lambda_100,\n"
+      "...). Any key can be overridden on the command line with `--set dotted.key=value` (TOML syntax\n"
+      "for the value).\n\n"
+      "| key | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|\n";
   for (const auto& d : declarations()) {
     std::string allowed;
     if (!d.choices.empty()) {
       for (const auto& c : d.choices) allowed += (allowed.empty() ? "" : ", ") + c;
     } else if (d.kind == Kind::Number || d.kind == Kind::Integer || d.kind == Kind::Vector3) {
-      allowed = fmt::format("{}{:g}, {:g}]", d.min_inclusive ? "[" : "(", d.min, d.max);
+      allowed = d.range_text();
     }
     out += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", d.key, kind_name(d.kind), d.unit, d.default_text,
                        allowed, d.doc);

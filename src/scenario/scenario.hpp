@@ -69,7 +69,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
                         const std::vector<std::string>& overrides,
                         const std::filesystem::path& base_dir = {});
 
-/// Markdown table of every scenario key (docs/SCENARIO_KEYS.md is generated from it).
+/// docs/SCENARIO_KEYS.md: a short header and the Markdown table of every scenario key with its
+/// type, unit, default and allowed range (`satdem keys` prints it).
 std::string scenario_keys_markdown();
 
 }  // namespace satdem

@@ -52,17 +52,6 @@ struct Interactions {
     state.resize(n, 0);
   }
 
-  /// Appends a fresh interaction (no history) and returns its index.
-  std::size_t add(Index a, Index b, const model::InteractionGeometry& g, const Vec3& n) {
-    const std::size_t k = size();
-    resize(k + 1);
-    pair[k] = {a, b};
-    geometry[k] = g;
-    normal[k] = n;
-    state[k] = 1;
-    return k;
-  }
-
   /// Keeps only the entries with keep[k] true, in order.
   void compact(const std::vector<std::uint8_t>& keep);
 };

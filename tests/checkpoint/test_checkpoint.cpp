@@ -156,21 +156,30 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
   for (const auto& c : cases) {
     const fs::path ref = fresh_dir("resume_ref_" + c.name), ckpt = fresh_dir("resume_ckpt_" + c.name),
                    resumed = fresh_dir("resume_res_" + c.name);
+    const auto started = std::chrono::steady_clock::now();
     auto r = run_satdem("run " + c.scenario + " --out " + ref.string() + small + c.sets);
+    const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     ASSERT_EQ(r.status, 0) << r.output;
-    {  // timing.json's stage times cover every step of the run, and fit in the loop's time
+    {  // timing.json's stage times, against clocks they do not come from
       const auto timing = read_json(ref / "timing.json");
       const auto& st = timing["stages_s"];
+      // the steps the stage timers counted are the steps the run made (summary.json)
       EXPECT_EQ(st["steps"], read_json(ref / "summary.json")["steps"]) << c.name;
-      double measured = 0;  // the four timed stages; "other" is the rest of the loop, by definition
+      double measured = 0;  // the four timed stages
       for (const char* k : {"neighbors", "forces", "integrate", "walls"}) {
         EXPECT_GE(st[k].get<double>(), 0.0) << c.name << " " << k;
         measured += st[k].get<double>();
       }
-      EXPECT_GT(st["forces"].get<double>(), 0.0) << c.name;
+      // the stages run inside the loop, whose time the run measures with its own clock, and the
+      // loop inside the process, timed here from outside
       const double loop = timing["loop_wall_time_s"].get<double>();
+      EXPECT_GT(measured, 0.0) << c.name;
       EXPECT_LE(measured, loop) << c.name << ": stages timed outside the loop";
-      EXPECT_NEAR(st["other"].get<double>(), loop - measured, 1e-9 * loop) << c.name;
+      EXPECT_LT(loop, process_s) << c.name << ": a loop longer than the process that ran it";
+      // the force stage does the work of every link and contact (tens of ns each) where the
+      // integration does a few ns per sphere, with 6 links per sphere: forces above integrate by
+      // a factor 5 or more on this sample, so any timer that swaps or drops a stage fails this
+      EXPECT_GT(st["forces"].get<double>(), st["integrate"].get<double>()) << c.name;
     }
     r = run_satdem("run " + c.scenario + " --out " + ckpt.string() + small + c.sets + " --checkpoint-every " +
                    std::to_string(c.every));

@@ -31,7 +31,7 @@ std::pair<double, double> rigid_motion(Simulation& sim, const Vec3& u, const Vec
       P.spin[i] = w;
       prev[i] = P.position[i];
     }
-    sim.compute_forces();
+    sim.advance_interactions();
     for (std::size_t i = 0; i < x0.size(); ++i) {
       max_f = std::max(max_f, P.force[i].norm());
       max_t = std::max(max_t, P.torque[i].norm());
@@ -73,17 +73,36 @@ TEST(RigidBodyMotion, SampleRotationGivesNoForce) {
   EXPECT_LT(t, 1e-9);
 }
 
-// The same check fails when the stored shear vector is not carried with the pair: a sanity check
-// that the test above can fail (rotation of 0.01 rad without carrying gives |eps_s| ~ 0.01 D/D0).
-TEST(RigidBodyMotion, DeliberatelyNonRigidMotionDoesGiveForce) {
+// The tests above start from a pair at rest: its stored shear is zero, and a zero vector is the
+// same carried or not. Here the pair is sheared first, then turned rigidly by 0.3 rad about an
+// axis that is neither the normal nor perpendicular to it (both parts of the carrying, the turn
+// of the normal and the twist about it, are used): the force on b must turn with the pair,
+// f = R f_0. Were the stored shear left fixed in space, or only its twist part skipped, the force
+// would be off R f_0 by about the angle times |f_0| (10 to 30 %). Carried, each step is exact to
+// O(dtheta^3) = 1e-15 in strain (dtheta = 1e-5), at most 3e-11 over the 30,000 steps, against a
+// stored shear strain of 1.7e-3: 2e-8 relative; the bound 1e-6 tells the two apart by 1e5.
+TEST(RigidBodyMotion, StoredShearTurnsWithThePair) {
   Simulation sim = satdem::testing::linked_pair();
-  const double dt = sim.settings.dt;
-  // spin without moving the centres: a relative rotation, not a rigid one
   auto& P = sim.particles;
-  P.spin[0] = Vec3(0, 0, 1e-5 / dt);
-  P.spin[1] = Vec3(0, 0, 1e-5 / dt);
-  for (int s = 0; s < 100; ++s) sim.compute_forces();
-  EXPECT_GT(P.force[1].norm(), 1e-6 * sim.settings.params.E * sim.links.geometry[0].area * 1e-3);
+  const double dt = sim.settings.dt;
+  // 1. shear: b moves 1e-5 m along y (1.7e-3 of D0; the elastic law has no cap), a stays
+  const int shear_steps = 100;
+  P.velocity[1] = Vec3(0, 1e-5 / (shear_steps * dt), 0);
+  for (int s = 0; s < shear_steps; ++s) {
+    P.position[1] += P.velocity[1] * dt;
+    sim.advance_interactions();
+  }
+  P.velocity[1].setZero();
+  const Vec3 f0 = P.force[1];
+  ASSERT_GT(std::abs(f0.y()), 0.99 * f0.norm()) << "the pair carries a shear force";
+  // 2. turn the sheared pair rigidly about its centre, 1e-5 rad per step
+  const int steps = 30000;
+  const Vec3 axis = Vec3(1.0, 0.5, 0.8).normalized();
+  const Vec3 w = axis * (1e-5 / dt);
+  (void)rigid_motion(sim, Vec3::Zero(), w, steps);
+  const Eigen::AngleAxisd rot(w.norm() * steps * dt, axis);
+  EXPECT_LT((P.force[1] - rot * f0).norm(), 1e-6 * f0.norm())
+      << "force " << P.force[1].transpose() << ", turned f_0 " << (rot * f0).transpose();
 }
 
 // A sample as linked (every link at its creation distance D0, nothing moving) carries no force

@@ -22,7 +22,7 @@ struct PairFixture {
     sim.particles.spin[1] = wb;
     for (int s = 0; s < steps; ++s) {
       sim.particles.position[1] += vb * sim.settings.dt;
-      sim.compute_forces();
+      sim.advance_interactions();
     }
   }
 };

@@ -85,7 +85,7 @@ TEST(SaturatedLoop, EveryLinkAsTheScalarLaw) {
   const model::LinkParams& p = sim.settings.params;
   auto& L = sim.links;
   ASSERT_GT(L.size(), 64u) << "several full blocks and a partial one";
-  sim.compute_forces();
+  sim.advance_interactions();  // the stored state below is the evaluation's
 
   // Tolerances. The strains differ from the test's by rounding only: ln(D/D0) through the
   // engine's series against std::log (<= 4.4e-16 absolute) and the stored vectors carried with

@@ -1,6 +1,8 @@
 // satdem reproduce --set: overrides checked before anything runs, and applied to every run.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "cli_helpers.hpp"
@@ -35,16 +37,34 @@ TEST(Reproduce, SetIsCheckedBeforeAnythingRuns) {
 // A campaign run (named LabTests.* so that the sanitizer stage, which skips the long runs, skips it).
 TEST(LabTests, ReproduceSetReachesEveryRun) {
   const fs::path out = fresh_dir("reproduce_set");
+  // The plot script is run with $SATDEM_PYTHON: here a stand-in that records its arguments and
+  // fails, so the report must say the plots failed with its status.
+  const fs::path fake = fresh_dir("reproduce_fake_python");
+  fs::create_directories(fake);
+  std::ofstream(fake / "python") << "#!/bin/sh\necho \"$@\" > '" << (fake / "args").string() << "'\nexit 3\n";
+  fs::permissions(fake / "python", fs::perms::owner_all);
+  ::setenv("SATDEM_PYTHON", (fake / "python").c_str(), 1);
   // Short runs: what is checked is that the overrides reach every run, not the targets; the
   // strain, stress and rate keys apply to every run after its own (the hydrostatic runs' 660 MPa).
   const auto r = run_satdem("reproduce --quick -j2 --out " + out.string() +
                             " --set sample.links_per_sphere=10 --set test.strain_rate_per_s=20"
-                            " --set test.max_axial_strain=0.001 --set test.max_mean_stress_MPa=50");
+                            " --set test.max_axial_strain=0.001 --set test.max_mean_stress_MPa=50"
+                            " --set time.damping=0.3");
+  ::unsetenv("SATDEM_PYTHON");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto summary = read_json(out / "summary.json");
-  ASSERT_EQ(summary["overrides"].size(), 4u);
+  ASSERT_EQ(summary["overrides"].size(), 5u);
   EXPECT_EQ(summary["overrides"][0], "sample.links_per_sphere=10");
-  EXPECT_NE(read_file(out / "report.md").find("`sample.links_per_sphere=10`"), std::string::npos);
+  const std::string report = read_file(out / "report.md");
+  EXPECT_NE(report.find("`sample.links_per_sphere=10`"), std::string::npos);
+  // the report states the damping the runs used, not the shipped scenarios' 0.4
+  EXPECT_NE(report.find("Cundall local damping: 0.3 on every run."), std::string::npos) << report;
+  EXPECT_EQ(report.find("0.4 on every run"), std::string::npos);
+  // the figures: the interpreter of SATDEM_PYTHON, given the script, the campaign and its targets
+  EXPECT_NE(report.find("The plot script failed (status 3)"), std::string::npos) << report;
+  const std::string args = read_file(fake / "args");
+  EXPECT_NE(args.find("scripts/plot_campaign.py " + out.string()), std::string::npos) << args;
+  EXPECT_NE(args.find("validation/targets.toml"), std::string::npos) << args;
   std::size_t runs = 0;
   for (const auto& run : summary["runs"]) {
     const auto s = read_json(out / "runs" / run["name"].get<std::string>() / "summary.json");
@@ -52,6 +72,7 @@ TEST(LabTests, ReproduceSetReachesEveryRun) {
     // (12.00 for the default target on this sample)
     EXPECT_NEAR(s["links_per_sphere"].get<double>(), 10.0, 0.1) << run["name"];
     EXPECT_NEAR(s["strain_rate_per_s"].get<double>(), 20.0, 1e-9) << run["name"];
+    EXPECT_EQ(s["damping"].get<double>(), 0.3) << run["name"];
     ++runs;
   }
   EXPECT_GE(runs, 6u);

@@ -1,0 +1,86 @@
+// The scenario keys: docs/SCENARIO_KEYS.md is what `satdem keys` prints; exclusive upper bounds
+// (time.damping, link.phi_i, link.Phi_c, link.Phi) are refused at the bound with the file, line,
+// key and range; a relax test completes at time.max_steps.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "cli_helpers.hpp"
+#include "core/error.hpp"
+#include "scenario/scenario.hpp"
+
+namespace fs = std::filesystem;
+using satdem::testing::fresh_dir;
+using satdem::testing::read_file;
+using satdem::testing::run_satdem;
+
+TEST(Keys, DocumentIsGenerated) {
+  const std::string doc = read_file(fs::path(SATDEM_SOURCE_DIR) / "docs" / "SCENARIO_KEYS.md");
+  ASSERT_FALSE(doc.empty());
+  EXPECT_EQ(doc, satdem::scenario_keys_markdown())
+      << "docs/SCENARIO_KEYS.md is stale: regenerate it with build/satdem keys > docs/SCENARIO_KEYS.md";
+  const auto r = run_satdem("keys");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.output, doc);
+}
+
+TEST(Keys, ExclusiveBoundsAreShownOpen) {
+  const std::string doc = satdem::scenario_keys_markdown();
+  for (const char* row : {"| `time.damping` | number | - | 0.4 | [0, 1) |", "| `link.phi_i` | number | - | 0.12 | [0, 1) |",
+                          "| `link.Phi_c` | number | rad | 0.8 | [0, 1.5708) |",
+                          "| `link.Phi` | number | rad | -1 | [-1, 1.5708) |",
+                          "| `test.strain_rate_per_s` | number | 1/s | 1.0 | (0, inf) |",
+                          "| `material.saturation` | number | - | 0 | [0, 1] |"})
+    EXPECT_NE(doc.find(row), std::string::npos) << row;
+}
+
+namespace {
+
+/// The message of the InputError a scenario text gives (empty if it loads).
+std::string error_of(const std::string& text, const std::string& origin) {
+  try {
+    (void)satdem::parse_scenario(text, origin, {});
+  } catch (const satdem::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Keys, ExclusiveUpperBoundRefusedWithFileAndLine) {
+  struct Case {
+    std::string table, key, value, range;
+  };
+  for (const Case& c : std::vector<Case>{{"time", "damping", "1.0", "[0, 1)"},
+                                          {"link", "phi_i", "1.0", "[0, 1)"},
+                                          {"link", "Phi_c", "1.5707963267948966", "[0, 1.5708)"},
+                                          {"link", "Phi", "1.5707963267948966", "[-1, 1.5708)"}}) {
+    const std::string text = "name = \"bound\"\n[" + c.table + "]\n" + c.key + " = " + c.value + "\n";
+    const std::string msg = error_of(text, "bound.toml");
+    const std::string expected = "bound.toml:3:" + std::to_string(c.key.size() + 4) + ": key '" + c.table + "." +
+                                 c.key + "' = ";
+    EXPECT_EQ(msg.rfind(expected, 0), 0u) << "expected '" << expected << "...', got: " << msg;
+    EXPECT_NE(msg.find("outside the allowed range " + c.range), std::string::npos) << msg;
+    // just inside the bound is accepted
+    const std::string inside = c.key == "damping" ? "0.999" : (c.key == "phi_i" ? "0.5" : "1.5");
+    EXPECT_EQ(error_of("[" + c.table + "]\n" + c.key + " = " + inside + "\n", "inside.toml"), "") << c.key;
+  }
+}
+
+// test.type = "relax" has no end condition of its own: it is over after time.max_steps steps and
+// ends "completed" (exit status 0), not "max_steps reached" (4).
+TEST(Keys, RelaxCompletesAtMaxSteps) {
+  const fs::path dir = fresh_dir("relax");
+  fs::create_directories(dir);
+  std::ofstream(dir / "relax.toml") << "[test]\ntype = \"relax\"\n[sample]\nsize_m = [0.03, 0.03, 0.06]\n"
+                                       "compacity = 0.55\n[time]\nmax_steps = 40\n[output]\nhistory_every = 10\n";
+  const auto r = run_satdem("run " + (dir / "relax.toml").string() + " --out " + (dir / "out").string() +
+                            " --quiet -j1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto summary = nlohmann::json::parse(read_file(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["status"], "completed");
+  EXPECT_EQ(summary["steps"], 40);
+}
