@@ -44,8 +44,9 @@ elseif(SATDEM_FUZZ)
   message(FATAL_ERROR "SATDEM_FUZZ needs SATDEM_SANITIZE=ON")
 elseif(SATDEM_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-march=native)
-elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
-  # portable: the baseline x86-64 instruction set (SSE2), whatever the compiler's own default
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND NOT CMAKE_CXX_FLAGS MATCHES "-march=")
+  # portable: the baseline x86-64 instruction set (SSE2), whatever the compiler's own default;
+  # a -march= of the user's (CMAKE_CXX_FLAGS, e.g. x86-64-v3 for a known family of nodes) is kept
   add_compile_options(-march=x86-64 -mtune=generic)
 endif()
 # -fno-math-errno: the code never reads errno, and it lets the compiler treat tan, log, sqrt as
