@@ -160,7 +160,9 @@ satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cp
 
 # The install, checked from a temporary prefix: the installed binary finds its data under
 # <prefix>/share/satdem and runs a shipped scenario's check from another directory; a small C++
-# project finds the libraries with find_package(satdem) and links satdem::scenario.
+# project finds the libraries with find_package(satdem) and links satdem::scenario. Not in the
+# sanitizer build: its libraries need the sanitizer runtimes, which the package does not export.
+if(NOT SATDEM_SANITIZE)
 set(SATDEM_INSTALL_TEST_PREFIX ${CMAKE_CURRENT_BINARY_DIR}/install-test)
 add_test(NAME Install.Prefix
          COMMAND ${CMAKE_COMMAND} --install ${CMAKE_CURRENT_BINARY_DIR} --prefix ${SATDEM_INSTALL_TEST_PREFIX})
@@ -174,6 +176,7 @@ add_test(NAME Install.FindPackage
                  -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install/consumer.cmake)
 set_tests_properties(Install.ShippedScenario Install.FindPackage PROPERTIES FIXTURES_REQUIRED satdem_install
                      ENVIRONMENT "SATDEM_DATA_DIR=" TIMEOUT 300)
+endif()
 endif()
 
 # The libFuzzer targets (fuzz/run.sh runs them; SATDEM_FUZZ_BINARIES=build-asan/fuzz uses these).
