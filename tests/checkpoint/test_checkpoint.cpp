@@ -298,7 +298,7 @@ TEST(Interrupt, SignalSavesACheckpointAndTheResumeMatches) {
     std::vector<std::string> a = {"run", short_compression().string(), "--out", dir.string(), "--checkpoint-every",
                                   "100000"};
     a.insert(a.end(), sets.begin(), sets.end());
-    const fs::path log = fs::temp_directory_path() / ("satdem_signal_" + std::to_string(sig) + ".log");
+    const fs::path log = fs::temp_directory_path() / ("satdem_signal_" + std::to_string(::getpid()) + "_" + std::to_string(sig) + ".log");
     const pid_t pid = spawn_satdem(a, log);
     ASSERT_GT(pid, 0);
     // the first checkpoint (step 0) is written as the loop starts; then let it run a little

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -24,7 +25,7 @@ sample::Sample small_sample() {
 }
 
 fs::path temp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / "satdem_sample_tests";
+  const fs::path dir = fs::temp_directory_path() / ("satdem_sample_tests_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir / name;
 }

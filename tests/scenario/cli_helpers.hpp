@@ -1,6 +1,8 @@
 // Runs the satdem binary from tests and captures what it prints.
 #pragma once
 
+#include <unistd.h>
+
 #include <sys/wait.h>
 
 #include <array>
@@ -37,8 +39,11 @@ inline std::string read_file(const std::filesystem::path& p) {
   return ss.str();
 }
 
+/// An empty directory of the system's temporary folder, private to this process (two suites run
+/// at once, from two build folders or checkouts, must not write into each other's outputs).
 inline std::filesystem::path fresh_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("satdem_test_" + name);
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("satdem_test_" + std::to_string(::getpid()) + "_" + name);
   std::filesystem::remove_all(dir);
   return dir;
 }
