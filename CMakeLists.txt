@@ -78,7 +78,7 @@ satdem_layer(satdem_model DIRS model DEPS satdem_core)
 satdem_layer(satdem_sample DIRS neighbor sample DEPS satdem_core)
 add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
-satdem_layer(satdem_engine DIRS state engine loading scenario DEPS satdem_model satdem_sample)
+satdem_layer(satdem_engine DIRS state engine loading run scenario DEPS satdem_model satdem_sample)
 
 file(GLOB_RECURSE SATDEM_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(satdem ${SATDEM_CLI_SOURCES})
@@ -111,6 +111,7 @@ satdem_tests(satdem_sample_tests sample satdem_sample)
 satdem_tests(satdem_engine_tests engine satdem_engine)
 satdem_tests(satdem_scenario_tests scenario satdem_engine)
 satdem_tests(satdem_checkpoint_tests checkpoint satdem_engine)
+satdem_tests(satdem_run_tests run satdem_engine)
 
 # The libFuzzer targets (fuzz/run.sh runs them; SATDEM_FUZZ_BINARIES=build-asan/fuzz uses these).
 if(SATDEM_FUZZ)
@@ -120,6 +121,12 @@ if(SATDEM_FUZZ)
     target_link_options(${target}_fuzzer PRIVATE -fsanitize=fuzzer)
     set_target_properties(${target}_fuzzer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
   endforeach()
+endif()
+
+# The Python module (python/, docs/PYTHON.md).
+option(SATDEM_PYTHON_MODULE "Build the Python module satdem (pybind11)" ON)
+if(SATDEM_PYTHON_MODULE)
+  add_subdirectory(python)
 endif()
 
 if(SATDEM_BENCH AND NOT SATDEM_SANITIZE)

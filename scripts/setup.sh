@@ -8,7 +8,8 @@ cd "$(dirname "$0")/.."
 PACKAGES=(build-essential cmake ninja-build pkg-config
           libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libbenchmark-dev libomp-dev
-          python3-matplotlib clang libclang-rt-14-dev)
+          python3-matplotlib clang libclang-rt-14-dev
+          python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest)
 
 if [ "${SATDEM_SKIP_APT:-0}" != "1" ]; then
   missing=()
@@ -26,4 +27,4 @@ fi
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release > build.log 2>&1 || { cat build.log; exit 1; }
 ninja -C build -j"$(nproc)" >> build.log 2>&1 || { tail -50 build.log; exit 1; }
-echo "setup: built build/satdem ($(build/satdem --version))"
+echo "setup: built build/satdem ($(build/satdem --version)) and the Python module in build/python"

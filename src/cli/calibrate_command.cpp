@@ -4,6 +4,7 @@
 #include <toml++/toml.h>
 
 #include "cli/commands.hpp"
+#include "sample/sample_cache.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "scenario/calibrate.hpp"
@@ -57,7 +58,7 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
     if (!fs::exists(a->targets)) throw InputError(fmt::format("--targets: file '{}' does not exist", a->targets));
     const CalibrationTargets targets = read_calibration_targets(a->targets);
     Scenario base = load_scenario(a->scenario, a->set);
-    const sample::Sample smp = build_sample(base);
+    const sample::Sample smp = build_sample(base, sample::sample_cache_dir_from_environment());
     fmt::print("calibrate: {} spheres, targets E = {:g} GPa, nu = {:g}, f_t = {:g} MPa, f_c = {:g} MPa\n",
                smp.centers.size(), 1e-9 * targets.young_modulus, targets.poisson_ratio,
                1e-6 * targets.tensile_strength, 1e-6 * targets.compressive_strength);

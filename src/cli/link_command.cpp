@@ -22,6 +22,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "model/link_params.hpp"
+#include "model/link_driver.hpp"
 #include "model/saturated_law.hpp"
 
 
@@ -30,47 +31,13 @@ namespace satdem::cli {
 namespace {
 
 namespace fs = std::filesystem;
+using model::CurveRow;
+using model::PathPoint;
+using model::curve_csv;
+using model::read_params;
 
-struct PathPoint {
-  double eps_n = 0;
-  double eps_s = 0;
-};
-
-struct CurveRow {
-  double saturation = 0;
-  PathPoint at;
-  model::LinkResponse r;
-};
-
-/// Reads the [link] table of a TOML file into the R30A7 preset; every key through set_param
-/// (range checks, did-you-mean), then the relations through validate().
-model::LinkParams read_params(const std::string& file) {
-  model::LinkParams p = model::r30a7();
-  if (file.empty()) return p;
-  if (!fs::exists(file)) throw InputError(fmt::format("{}: no such parameter file", file));
-  toml::table root;
-  try {
-    root = toml::parse_file(file);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", file, e.source().begin.line,
-                                 e.source().begin.column, e.description()));
-  }
-  const toml::table* link = root["link"].as_table();
-  if (!link) throw InputError(fmt::format("{}: no [link] table of link parameters", file));
-  for (const auto& [key, node] : *link) {
-    const std::string where = fmt::format("{}:{} [link]", file, node.source().begin.line);
-    double value = 0;
-    if (const auto* f = node.as_floating_point()) {
-      value = f->get();
-    } else if (const auto* i = node.as_integer()) {
-      value = static_cast<double>(i->get());
-    } else {
-      throw InputError(fmt::format("{}: key '{}' must be a number", where, key.str()));
-    }
-    model::set_param(p, key.str(), value, where);
-  }
-  model::validate(p, file);
-  return p;
+void drive(const model::LinkParams& p, double sr, const std::vector<PathPoint>& path, std::vector<CurveRow>& out) {
+  model::drive_link(p, sr, path, out);
 }
 
 std::string trim(std::string_view s) {
@@ -125,61 +92,6 @@ void check_saturation(double sr) {
   if (!(sr >= 0 && sr <= 1)) {
     throw InputError(fmt::format("--sr {:g}: the saturation ratio S_r must be in [0, 1]", sr));
   }
-}
-
-/// Runs the unit link along the path; the shear strain is driven in a fixed direction (x), its
-/// increments added to the stored (returned) strain as the engine does.
-void drive(const model::LinkParams& p, double sr, const std::vector<PathPoint>& path,
-           std::vector<CurveRow>& out) {
-  const model::InteractionGeometry g{1.0, 1.0, sr};
-  model::LinkHistory h;
-  Vec3 stored = Vec3::Zero();
-  double eps_s_prev = 0;
-  for (const PathPoint& pt : path) {
-    model::InteractionStrain k;
-    k.eps_n = pt.eps_n;
-    k.eps_s = stored + Vec3(pt.eps_s - eps_s_prev, 0, 0);
-    const model::LinkResponse r = model::saturated_link(p, g, k, h);
-    out.push_back({sr, pt, r});
-    h = r.history;
-    stored = r.eps_s;
-    eps_s_prev = pt.eps_s;
-  }
-}
-
-/// Number for the CSVs: 10 significant digits, and no "-0".
-std::string num(double v) { return fmt::format("{:.10g}", v + 0.0); }
-
-std::string curve_csv(const std::vector<CurveRow>& rows, bool with_saturation) {
-  std::string s;
-  if (with_saturation) s += "S_r,";
-  s += "eps_n_tension,eps_s,sigma_n_tension_Pa,sigma_total_tension_Pa,water_pressure_compression_Pa,damage,"
-       "sigma_s_Pa,shear_cap_Pa,"
-       "broken,eps_s_elastic,plastic_slip,kappa,max_compaction,dissipated_J\n";
-  for (const CurveRow& c : rows) {
-    if (with_saturation) s += fmt::format("{:g},", c.saturation);
-    const auto& r = c.r;
-    const double values[] = {c.at.eps_n,
-                             c.at.eps_s,
-                             r.sigma_n,
-                             r.sigma_total,
-                             r.water_pressure,
-                             r.damage,
-                             r.sigma_s.x(),
-                             r.shear_cap,
-                             r.broken ? 1.0 : 0.0,
-                             r.eps_s.x(),
-                             r.history.plastic_slip,
-                             r.history.kappa,
-                             r.history.max_compaction,
-                             r.dissipated};
-    for (std::size_t i = 0; i < std::size(values); ++i) {
-      if (i) s += ',';
-      s += num(values[i]);
-    }
-    s += '\n';
-  }
-  return s;
 }
 
 /// Appends a straight leg from the last point (or from 0) to `to` in steps of at most `step`.

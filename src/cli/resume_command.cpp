@@ -8,6 +8,7 @@
 #endif
 
 #include "cli/commands.hpp"
+#include "cli/stop_signals.hpp"
 #include "core/error.hpp"
 #include "io/checkpoint.hpp"
 #include "scenario/run.hpp"
@@ -50,6 +51,8 @@ void register_resume_command(CLI::App& app, Context& ctx) {
     RunOptions opt;
     opt.quiet = args->quiet;
     if (!args->checkpoint_every.empty()) opt.checkpoint_every = parse_checkpoint_every(args->checkpoint_every);
+    const StopSignals signals;
+    opt.stop_signal = StopSignals::flag();
     const nlohmann::json summary = resume_run(dir, opt, args->set);
     if (!args->quiet) {
       fmt::print("satdem resume: {} ({}) {} -> {}/summary.json\n", summary.value("name", "?"), summary.value("test", "?"),

@@ -5,6 +5,9 @@
 #endif
 
 #include "cli/commands.hpp"
+#include "cli/stop_signals.hpp"
+#include "sample/sample_cache.hpp"
+#include "engine/law_table.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"
 
@@ -48,6 +51,10 @@ void register_run_command(CLI::App& app, Context& ctx) {
     opt.force = args->force;
     opt.quiet = args->quiet;
     if (!args->checkpoint_every.empty()) opt.checkpoint_every = parse_checkpoint_every(args->checkpoint_every);
+    // SATDEM_SAMPLE_CACHE: a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache")
+    opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
+    const StopSignals signals;
+    opt.stop_signal = StopSignals::flag();
     const nlohmann::json summary = run_scenario(s, opt);
     if (!args->quiet) {
       fmt::print("satdem run: {} ({}) {} in {:.1f} s -> {}/summary.json\n", s.name,
@@ -64,7 +71,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
   check->callback([check_args, &ctx] {
     const Scenario s = load_scenario(check_args->scenario, check_args->set);
     fmt::print("{}: valid ({} test, {} law)\n", check_args->scenario, to_string(s.test.type),
-               s.law == LawKind::Elastic ? "elastic" : "saturated");
+               law_key(s.law));
     ctx.exit_code = 0;
   });
 

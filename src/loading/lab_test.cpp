@@ -256,4 +256,14 @@ void LabTest::control(Simulation& sim, const Measures& m) {
   }
 }
 
+void LabTest::set_confining_pressure(Simulation& sim, double pressure) {
+  spec_.confining_pressure = pressure;
+  if (phase_ != "deviatoric") return;
+  for (int a = 0; a < 3; ++a) {
+    if (a == spec_.axis) continue;
+    for (int s = 0; s < 2; ++s)
+      if (sim.walls.at(a, s).mode == WallMode::Stress) sim.walls.at(a, s).target_stress = pressure;
+  }
+}
+
 }  // namespace satdem

@@ -65,6 +65,9 @@ class LabTest {
   Measures measure(const Simulation& sim) const;
   /// After a step: sets the wall and layer velocities for the next one, switches phases.
   void control(Simulation& sim, const Measures& m);
+  /// A new confining pressure [Pa] from the next step on (triaxial): the hydrostatic stage ends
+  /// at it, and in the deviatoric stage the lateral walls under stress control follow it.
+  void set_confining_pressure(Simulation& sim, double pressure);
 
   bool finished() const { return finished_; }
   const std::string& phase() const { return phase_; }

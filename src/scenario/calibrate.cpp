@@ -353,7 +353,10 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, con
 
 double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv, double stress_mpa) {
   const io::CsvTable t = io::read_csv(history_csv);
-  const std::vector<double> p = t.column("mean_stress_MPa"), e = t.column("volumetric_strain");
+  return volumetric_strain_at_mean_stress(t.column("mean_stress_MPa"), t.column("volumetric_strain"), stress_mpa);
+}
+
+double volumetric_strain_at_mean_stress(const std::vector<double>& p, const std::vector<double>& e, double stress_mpa) {
   if (p.empty() || e.empty()) return std::nan("");
   for (std::size_t i = 1; i < p.size(); ++i)
     if (p[i - 1] < stress_mpa && p[i] >= stress_mpa)
@@ -363,8 +366,6 @@ double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv
 
 void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, const CalibrationTargets& t,
                            const CalibrationOptions& opt, CalibrationResult& r) {
-  const auto tmp = std::filesystem::temp_directory_path() / fmt::format("satdem_calibrate_{}", ::getpid());
-  int k = 0;
   auto ev600 = [&](const model::LinkParams& p, double saturation) {
     Scenario s = hydro;
     s.params = p;
@@ -376,14 +377,11 @@ void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, con
     s.vtk_every = 0;
     s.vtk_links = false;
     s.progress = false;
-    RunOptions ro;
-    ro.out_dir = tmp / std::to_string(k++);
-    ro.force = true;
-    ro.quiet = true;
-    ro.sample = &smp;
-    run_scenario(s, ro);
-    const double ev = volumetric_strain_at_mean_stress(ro.out_dir / "history.csv", 600);
-    std::filesystem::remove_all(ro.out_dir);
+    // in memory: the history's values, not their 9 digits in history.csv
+    Run run(s, summary_only(smp));
+    run.run_to_end();
+    const History& h = run.history();
+    const double ev = volumetric_strain_at_mean_stress(h.numbers("mean_stress_MPa"), h.numbers("volumetric_strain"), 600);
     ++r.evaluations;
     return ev;
   };
@@ -413,7 +411,6 @@ void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, con
   r.achieved.hydro_600_relative_difference = d;
   r.achieved.hydro_600_ev_saturated = ev_sat;
   r.achieved.hydro_600_ev_dry = ev_sat / (1 - d);
-  std::filesystem::remove_all(tmp);
 }
 
 std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp) {

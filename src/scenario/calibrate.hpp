@@ -73,6 +73,9 @@ void calibrate_hydrostatic(const Scenario& hydrostatic, const sample::Sample& sm
 /// Volumetric strain where the mean stress of a history.csv first reaches `stress_mpa`
 /// (linear interpolation); NaN if it never does.
 double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv, double stress_mpa);
+/// The same from the columns mean_stress_MPa and volumetric_strain of a history.
+double volumetric_strain_at_mean_stress(const std::vector<double>& mean_stress_mpa,
+                                        const std::vector<double>& volumetric_strain, double stress_mpa);
 
 /// A parameter file ([link] and a [calibration] record) that scenarios read via material.params_file.
 std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp);

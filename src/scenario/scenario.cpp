@@ -1,5 +1,7 @@
 #include "scenario/scenario.hpp"
 
+#include "engine/law_table.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -113,8 +115,8 @@ const std::vector<KeyDecl>& declarations() {
         [](Scenario& s, double v) { s.interaction_radius = v; }, "0");
 
     text("material.law", "interaction law: the saturated concrete law or plain elasticity",
-         {"saturated", "elastic"},
-         [](Scenario& s, const std::string& v) { s.law = v == "elastic" ? LawKind::Elastic : LawKind::Saturated; }, "\"saturated\"");
+         law_keys(),  // the law table, src/engine/law_table.hpp
+         [](Scenario& s, const std::string& v) { s.law = law_from_key(v).value_or(LawKind::Saturated); }, "\"saturated\"");
     num("material.density_kg_m3", "kg/m^3", 0, kInf, false, "density of the spheres",
         [](Scenario& s, double v) { s.density = v; }, "2300");
     num("material.saturation", "-", 0, 1, true, "saturation ratio S_r of the sample (of its core when a skin is set)",
@@ -432,6 +434,13 @@ std::string scenario_keys_markdown() {
                        allowed, d.doc);
   }
   return out;
+}
+
+std::vector<ScenarioKeyInfo> scenario_key_table() {
+  std::vector<ScenarioKeyInfo> table;
+  for (const auto& d : declarations())
+    table.push_back({d.key, kind_name(d.kind), d.unit, d.default_text, d.doc, d.choices, d.min, d.max, d.min_inclusive});
+  return table;
 }
 
 }  // namespace satdem

@@ -72,4 +72,13 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
 /// Markdown table of every scenario key (docs/SCENARIO_KEYS.md is generated from it).
 std::string scenario_keys_markdown();
 
+/// One scenario key as `satdem keys` lists it (the Python module's keys()).
+struct ScenarioKeyInfo {
+  std::string key, type, unit, default_text, doc;
+  std::vector<std::string> choices;  ///< the allowed strings (empty: any, or a number)
+  double min = 0, max = 0;           ///< the range of a number (infinite: unbounded)
+  bool min_inclusive = true;
+};
+std::vector<ScenarioKeyInfo> scenario_key_table();
+
 }  // namespace satdem

@@ -224,6 +224,7 @@ TEST(Resume, FromEitherPhaseOfATriaxialTest) {
                            "test.strain_rate_per_s=50", "output.history_every=20", "output.vtk_links=false"});
   const fs::path ref = fresh_dir("phase_ref");
   RunOptions opt;
+  opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
   opt.quiet = true;
   opt.out_dir = ref;
   opt.checkpoint_every.steps = 10;
@@ -243,6 +244,7 @@ TEST(Resume, FromEitherPhaseOfATriaxialTest) {
   EXPECT_NE(history.find(",deviatoric,"), std::string::npos);
   for (auto& [at, dir] : copies) {
     RunOptions r;
+    r.sample_cache_dir = sample::sample_cache_dir_from_environment();
     r.quiet = true;
     resume_run(dir, r);
     EXPECT_EQ(read_file(dir / "history.csv"), history) << "from step " << at;

@@ -34,6 +34,7 @@ Outcome run_with_fault(const std::string& name, const std::function<void(Simulat
   Outcome o;
   o.dir = fresh_dir("guard_" + name);
   RunOptions opt;
+  opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
   opt.quiet = true;
   opt.out_dir = o.dir;
   opt.checkpoint_every = every;
@@ -101,6 +102,7 @@ TEST(Guards, SpherePastAWall) {
   EXPECT_EQ(o.summary["failure"]["wall"], 0);
   // the last good state resumes, without the fault, to the end
   RunOptions r;
+  r.sample_cache_dir = sample::sample_cache_dir_from_environment();
   r.quiet = true;
   const auto summary = resume_run(o.dir, r);
   EXPECT_EQ(summary["status"], "completed");
@@ -140,6 +142,7 @@ TEST(Guards, QuietOnNormalRuns) {
            {scenario_file("triaxial.toml"),
             {"test.confining_pressure_MPa=20", "test.max_axial_strain=0.003", "test.strain_rate_per_s=50"}}}) {
     RunOptions opt;
+    opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
     opt.write_files = false;
     opt.quiet = true;
     const auto summary = run_scenario(load(file, extra), opt);

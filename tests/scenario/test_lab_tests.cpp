@@ -2,6 +2,8 @@
 // the shape of each curve (MODEL.md 9), not its numbers (those are the campaign's business).
 #include <gtest/gtest.h>
 
+#include "sample/sample_cache.hpp"
+
 #include <cmath>
 
 #include "cli_helpers.hpp"
@@ -24,6 +26,7 @@ std::pair<nlohmann::json, History> run_small(const std::string& file, const std:
                                      "output.history_every=10", "output.vtk_links=false"});
   const Scenario s = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
   RunOptions opt;
+  opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
   opt.out_dir = satdem::testing::fresh_dir("lab_" + name);
   opt.quiet = true;
   const nlohmann::json summary = run_scenario(s, opt);
@@ -134,7 +137,7 @@ TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
   small_ut.push_back("test.strain_rate_per_s=1");
   const fs::path scenarios = fs::path(SATDEM_SOURCE_DIR) / "scenarios";
   const Scenario base = load_scenario(scenarios / "uniaxial_compression.toml", small_uc);
-  const sample::Sample smp = build_sample(base);
+  const sample::Sample smp = build_sample(base, sample::sample_cache_dir_from_environment());
   CalibrationTargets t;
   t.young_modulus = 24e9;
   t.poisson_ratio = 0.2;
@@ -153,6 +156,7 @@ TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
     Scenario s = load_scenario(scenarios / file, sets);
     s.params = r.params;
     RunOptions o;
+    o.sample_cache_dir = sample::sample_cache_dir_from_environment();
     o.out_dir = satdem::testing::fresh_dir(std::string("calib_") + file);
     o.quiet = true;
     return run_scenario(s, o);

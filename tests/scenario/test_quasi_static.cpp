@@ -3,6 +3,8 @@
 // the equivalence of density scaling with a change of rate.
 #include <gtest/gtest.h>
 
+#include "sample/sample_cache.hpp"
+
 #include <cmath>
 #include <fstream>
 
@@ -27,6 +29,7 @@ std::pair<nlohmann::json, io::CsvTable> run_small(const std::string& file, const
   overrides.insert(overrides.begin(), kSmall.begin(), kSmall.end());
   const Scenario s = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
   RunOptions opt;
+  opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
   opt.out_dir = satdem::testing::fresh_dir("qs_" + name);
   opt.quiet = true;
   const nlohmann::json summary = run_scenario(s, opt);

@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Per-step cost of a run stepped from Python in chunks of 100 steps, against `satdem run`, on
+the same scenario, in one session, interleaved (bench/RESULTS.md, "Python").
+
+    PYTHONPATH=build/python /usr/bin/python3 bench/python_overhead.py [--runs 5] [--chunk 100]
+        [--binary build/satdem] [--set key=value ...]
+
+Both write the same files (the CLI's and the module's outputs are the same bytes) and both are
+timed the same way: the loop's wall time of their timing.json (from the end of the set-up to
+the end of the run, so the Python calls between chunks are inside it) over the steps. The
+Python side is also timed with perf_counter around its advance() loop. One thread each
+(-j1, threads=1). Prints the medians and the ratio Python / CLI.
+"""
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import satdem
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DEFAULT_SETS = ["test.confining_pressure_MPa=100", "test.max_axial_strain=0.004", "output.vtk_every=0",
+                "output.progress=false"]
+
+
+def value(text):
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return text
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--chunk", type=int, default=100)
+    ap.add_argument("--binary", default=str(ROOT / "build" / "satdem"))
+    ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "triaxial.toml"))
+    ap.add_argument("--set", action="append", default=None, help="key=value (default: %s)" % " ".join(DEFAULT_SETS))
+    a = ap.parse_args()
+    sets = a.set if a.set is not None else DEFAULT_SETS
+    cli_us, py_us, py_perf_us = [], [], []
+    steps = None
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(a.runs):
+            out_c = pathlib.Path(tmp) / f"cli{k}"
+            cmd = [a.binary, "run", a.scenario, "--out", str(out_c), "-q", "-j1"]
+            for s in sets:
+                cmd += ["--set", s]
+            subprocess.run(cmd, check=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+            t = json.loads((out_c / "timing.json").read_text())
+            n = json.loads((out_c / "summary.json").read_text())["steps"]
+            cli_us.append(1e6 * t["loop_wall_time_s"] / n)
+
+            out_p = pathlib.Path(tmp) / f"py{k}"
+            run = satdem.Run(a.scenario, out=out_p, set={s.split("=", 1)[0]: value(s.split("=", 1)[1]) for s in sets},
+                             threads=1)
+            t0 = time.perf_counter()
+            while not run.finished:
+                run.advance(a.chunk)
+            elapsed = time.perf_counter() - t0
+            t = json.loads((out_p / "timing.json").read_text())
+            if (out_p / "summary.json").read_bytes() != (out_c / "summary.json").read_bytes():
+                sys.exit("python_overhead: the two runs differ (summary.json)")
+            steps = run.step
+            py_us.append(1e6 * t["loop_wall_time_s"] / steps)
+            py_perf_us.append(1e6 * elapsed / steps)
+            print(f"run {k + 1}: {steps} steps; CLI {cli_us[-1]:.1f} us/step, Python {py_us[-1]:.1f} us/step "
+                  f"(perf_counter {py_perf_us[-1]:.1f})", flush=True)
+    c, p, q = statistics.median(cli_us), statistics.median(py_us), statistics.median(py_perf_us)
+    print(f"median of {a.runs}: CLI {c:.1f} us/step, Python in chunks of {a.chunk} {p:.1f} us/step "
+          f"(perf_counter {q:.1f}); Python / CLI = {p / c:.4f} ({100 * (p / c - 1):+.2f} %)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,99 @@
+#include "run/recorders.hpp"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "io/atomic_file.hpp"
+#include "io/vtk.hpp"
+
+namespace satdem {
+
+void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
+  const auto& P = sim.particles;
+  const std::size_t n = P.size();
+  std::vector<double> radius(P.radius), sat(P.saturation), intact(n, 0), damage(n, 0), group(n);
+  std::vector<Vec3> disp(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    disp[i] = P.position[i] - P.initial_position[i];
+    group[i] = P.group[i];
+  }
+  for (std::size_t k = 0; k < sim.links.size(); ++k) {
+    if (!(sim.links.state[k] & kActive)) continue;
+    for (Index i : sim.links.pair[k]) {
+      intact[i] += 1;
+      damage[i] += sim.links.damage[k];
+    }
+  }
+  if (series.initial_links.empty()) series.initial_links = intact;
+  // damage of a sphere: its broken links count 1, its intact ones their omega, over its initial links
+  std::vector<double> sphere_damage(n, 0.0), broken(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double initial = series.initial_links[i];
+    broken[i] = initial - intact[i];
+    sphere_damage[i] = initial > 0 ? (broken[i] + damage[i]) / initial : 0.0;
+    damage[i] = intact[i] > 0 ? damage[i] / intact[i] : 1.0;
+  }
+  const std::string step = fmt::format("{:09d}", sim.step_count);
+  const std::string sname = "spheres_" + step + ".vtp";
+  io::write_vtp_points(series.dir / sname, P.position,
+                       {{"radius", radius}, {"saturation", sat}, {"intact_links", intact},
+                        {"broken_links", broken}, {"damage", sphere_damage}, {"mean_intact_link_damage", damage}, {"boundary_group", group}},
+                       {{"displacement", disp}, {"velocity", P.velocity}, {"spin", P.spin}});
+  series.spheres.emplace_back(sim.time, sname);
+  io::write_pvd(series.dir / "spheres.pvd", series.spheres);
+  if (!with_links) return;
+  const std::size_t m = sim.links.size();
+  std::vector<std::array<Index, 2>> lines;
+  std::vector<double> dmg, sig, pw, cap, slip;
+  lines.reserve(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    if (!(sim.links.state[k] & kActive)) continue;
+    lines.push_back(sim.links.pair[k]);
+    dmg.push_back(sim.links.damage[k]);
+    sig.push_back(-1e-6 * sim.links.sigma_n[k]);
+    pw.push_back(1e-6 * sim.links.water_pressure[k]);
+    cap.push_back((sim.links.state[k] & kAtCap) ? 1.0 : 0.0);
+    slip.push_back(sim.links.history[k].plastic_slip);
+  }
+  const std::string lname = "links_" + step + ".vtp";
+  io::write_vtp_lines(series.dir / lname, P.position, lines,
+                      {{"damage", dmg}, {"normal_stress_compression_MPa", sig},
+                       {"water_pressure_MPa", pw}, {"at_shear_cap", cap}, {"plastic_slip", slip}});
+  series.links.emplace_back(sim.time, lname);
+  io::write_pvd(series.dir / "links.pvd", series.links);
+}
+
+/// Least-squares slope of y against x over the rows where lo <= y <= hi.
+
+void HistoryFileRecorder::maybe_flush(const History& h, RunClock::time_point now) {
+  if (now - last_ <= std::chrono::seconds(30)) return;
+  flush(h);
+  last_ = now;
+}
+
+void HistoryFileRecorder::flush(const History& h) { io::write_file_atomic(file_, h.csv()); }
+
+void ProgressLine::update(const Scenario& s, const Simulation& sim, const LabTest& test, const Measures& m,
+                          std::int64_t steps_before, RunClock::time_point now) {
+  if (!enabled_ || now - last_ <= std::chrono::milliseconds(500)) return;
+  double frac = double(steps_before) / double(s.max_steps);
+  if (s.test.max_axial_strain > 0) frac = std::max(frac, std::abs(m.axial_strain) / s.test.max_axial_strain);
+  if (s.test.max_mean_stress > 0 && test.phase() == "hydrostatic" && s.test.type != TestType::Triaxial)
+    frac = std::max(frac, m.mean_stress / s.test.max_mean_stress);
+  const double elapsed = std::chrono::duration<double>(now - loop_start_).count();
+  const double eta = frac > 1e-6 ? elapsed * (1 - frac) / frac : 0;
+  std::fprintf(stderr, "\r[%s] step %lld  axial strain %.4f  mean %.1f MPa  q %.1f MPa  %3.0f%%  ETA %.0f s   ",
+               test.phase().c_str(), static_cast<long long>(sim.step_count), m.axial_strain, 1e-6 * m.mean_stress,
+               1e-6 * m.deviatoric_stress, 100 * frac, eta);
+  last_ = now;
+}
+
+void ProgressLine::finish() const {
+  if (enabled_) std::fprintf(stderr, "\n");
+}
+
+}  // namespace satdem

@@ -1,0 +1,51 @@
+// Recorders: what a Run writes as it goes, each a piece the Run calls after a step. The history
+// file (history.csv flushed every 30 s of wall time, and at the end), the VTK series for
+// ParaView, and the progress line on a terminal. None of them changes the state.
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+
+#include "engine/simulation.hpp"
+#include "loading/lab_test.hpp"
+#include "run/run_state.hpp"
+#include "scenario/scenario.hpp"
+
+namespace satdem {
+
+using RunClock = std::chrono::steady_clock;
+
+/// Writes spheres_<step>.vtp (and links_<step>.vtp with `with_links`) into series.dir and
+/// updates spheres.pvd and links.pvd.
+void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links);
+
+/// history.csv in the output directory: rewritten whole (atomically) at most every 30 s.
+class HistoryFileRecorder {
+ public:
+  explicit HistoryFileRecorder(std::filesystem::path file) : file_(std::move(file)) {}
+  void maybe_flush(const History& h, RunClock::time_point now);
+  void flush(const History& h);
+
+ private:
+  std::filesystem::path file_;
+  RunClock::time_point last_ = RunClock::now();
+};
+
+/// The "[phase] step N  axial strain ...  ETA" line on stderr, at most twice a second, when it
+/// is a terminal and neither the options nor the scenario turn it off.
+class ProgressLine {
+ public:
+  ProgressLine(bool enabled, RunClock::time_point loop_start) : enabled_(enabled), loop_start_(loop_start) {}
+  bool enabled() const { return enabled_; }
+  void update(const Scenario& s, const Simulation& sim, const LabTest& test, const Measures& m,
+              std::int64_t steps_before, RunClock::time_point now);
+  /// Ends the line (before a message or at the end of the run).
+  void finish() const;
+
+ private:
+  bool enabled_;
+  RunClock::time_point loop_start_;
+  RunClock::time_point last_ = RunClock::now();
+};
+
+}  // namespace satdem

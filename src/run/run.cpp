@@ -1,0 +1,502 @@
+#include "run/run.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <limits>
+#include <optional>
+
+#include "core/error.hpp"
+#include "engine/law_table.hpp"
+#include "io/atomic_file.hpp"
+#include "io/checkpoint.hpp"
+#include "run/checkpoint_policy.hpp"
+#include "run/guards.hpp"
+#include "run/recorders.hpp"
+#include "run/run_state.hpp"
+#include "run/state_codec.hpp"
+#include "run/summary.hpp"
+#include "sample/interaction_radius.hpp"
+#include "sample/sample_cache.hpp"
+#include "sample/sample_file.hpp"
+#include "sample/statistics.hpp"
+#include "scenario/diagnostics.hpp"
+
+namespace satdem {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void prepare_out_dir(const fs::path& dir, bool force) {
+  if (dir.empty()) throw InputError("--out: an output directory is required");
+  if (fs::exists(dir) && !fs::is_directory(dir))
+    throw InputError(fmt::format("--out '{}' exists and is not a directory", dir.string()));
+  if (!force && (fs::exists(dir / "summary.json") || fs::exists(dir / "history.csv") ||
+                 fs::exists(dir / std::string(kCheckpointFileName))))
+    throw InputError(fmt::format("--out '{}' already holds a run (summary.json, history.csv or {}); "
+                                 "choose another directory, continue it with 'satdem resume {}', or pass --force "
+                                 "to overwrite it",
+                                 dir.string(), kCheckpointFileName, dir.string()));
+  fs::create_directories(dir);
+  // the checkpoint of an earlier run there would resume that run, not this one
+  fs::remove(dir / std::string(kCheckpointFileName));
+}
+
+const char* signal_name(int signal) {
+  return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "signal";
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+struct Run::Impl {
+  Scenario s;
+  RunOptions opt;
+  bool files = false;
+  Simulation sim;
+  LabTest test;
+  RunState st;
+  bool resumed = false;
+  bool sample_only = false;  ///< a "sample" scenario: no loop
+  bool done = false;         ///< the final outputs are written
+  nlohmann::json final_summary;
+  RunClock::time_point wall_start = RunClock::now();
+  RunClock::time_point loop_start = RunClock::now();
+  std::optional<Guards> guards;
+  std::optional<CheckpointPolicy> checkpoints;
+  std::optional<HistoryFileRecorder> history_file;
+  std::optional<ProgressLine> progress;
+  std::int64_t last_row_step = -1;  ///< the step of this segment's last history row
+  bool want_row = false;
+  Observation obs;
+  Simulation::Observer observer;
+
+  explicit Impl(const Scenario& scenario, const RunOptions& o) : s(scenario), opt(o), files(o.write_files), test(s.test) {}
+
+  fs::path checkpoint_file() const { return opt.out_dir / std::string(kCheckpointFileName); }
+
+  /// The pieces the loop calls, once the state is set up (a fresh run or a resumed one).
+  void start_loop() {
+    observer = [this](const Simulation& sm) {
+      st.m = test.measure(sm);
+      if (want_row) obs = sm.observe();
+    };
+    // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved
+    const bool can_save = files && !s.source_text.empty();
+    checkpoints.emplace(can_save, checkpoint_file(),
+                        [this](std::string&& buffer) { return encode_state(s, sim, test, st, std::move(buffer)); });
+    guards.emplace(s, sim, st);
+    if (files) history_file.emplace(opt.out_dir / "history.csv");
+    checkpoints->start(st.checkpoint_every, st.steps, resumed);
+    loop_start = RunClock::now();
+    progress.emplace(!opt.quiet && s.progress && ::isatty(STDERR_FILENO), loop_start);
+  }
+
+  bool loop_done() const { return !(st.steps < s.max_steps && !test.finished()); }
+
+  double loop_seconds() const { return std::chrono::duration<double>(RunClock::now() - loop_start).count(); }
+
+  nlohmann::json timing() const {
+    nlohmann::json timing;
+    const double loop = loop_seconds();
+    timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - wall_start).count();
+    timing["loop_wall_time_s"] = st.earlier_loop_seconds + loop;
+    timing["interaction_steps_per_s"] =
+        st.earlier_loop_seconds + loop > 0 ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop) : 0.0;
+    timing["segments"] = st.segments;
+    timing["checkpoints_written"] = checkpoints ? checkpoints->written() : 0;
+    // where the steps of this segment spent their wall time (Simulation::stage_times); "other"
+    // is the rest of the loop: measures, history rows, guards, outputs, checkpoints
+    const StageTimes& stg = sim.stage_times;
+    timing["stages_s"] = {{"neighbors", stg.neighbors},
+                          {"forces", stg.forces},
+                          {"integrate", stg.integrate},
+                          {"walls", stg.walls},
+                          {"other", std::max(0.0, loop - stg.neighbors - stg.forces - stg.integrate - stg.walls)},
+                          {"steps", stg.steps}};
+    timing["guards"] = {{"max_time_step_over_critical_estimate", st.max_time_step_ratio},
+                        {"max_kinetic_energy_over_external_work", st.max_kinetic_over_work}};
+    return timing;
+  }
+
+  nlohmann::json write_timing() const {
+    nlohmann::json t = timing();
+    if (files) io::write_file_atomic(opt.out_dir / "timing.json", t.dump(2) + "\n");
+    return t;
+  }
+
+  void write_summary(const nlohmann::json& summary) const {
+    if (files) io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+  }
+
+  [[noreturn]] void fail(const Failure& f) {
+    std::string saved;
+    const bool on_disk = checkpoints->keep_last_good();
+    if (on_disk)
+      saved = fmt::format("; the last good state (step {}) is saved in {}", checkpoints->last_good_step(),
+                          checkpoint_file().string());
+    if (files) {
+      history_file->flush(st.history);
+      nlohmann::json summary = end_summary(s, sim, test, st, "failed", "numerical failure: " + f.guard);
+      nlohmann::json failure = f.detail;
+      failure["guard"] = f.guard;
+      failure["step"] = sim.step_count;
+      failure["message"] = f.what;
+      failure["advice"] = f.advice;
+      failure["last_good_checkpoint"] = on_disk ? nlohmann::json(checkpoint_file().string()) : nlohmann::json();
+      failure["last_good_step"] = on_disk ? nlohmann::json(checkpoints->last_good_step()) : nlohmann::json();
+      summary["failure"] = failure;
+      write_summary(summary);
+      write_timing();
+    }
+    progress->finish();
+    throw NumericalError(fmt::format("{}. What to do: {}{}", f.what, f.advice, saved));
+  }
+
+  [[noreturn]] void interrupt(int signal) {
+    progress->finish();
+    const bool can_save = checkpoints->can_save();
+    checkpoints->save(st.steps);
+    if (files) {
+      history_file->flush(st.history);
+      nlohmann::json summary =
+          end_summary(s, sim, test, st, "interrupted", fmt::format("interrupted by {}", signal_name(signal)));
+      summary["interrupted"] = {{"signal", signal_name(signal)},
+                                {"step", st.steps},
+                                {"checkpoint", can_save ? nlohmann::json(checkpoint_file().string()) : nlohmann::json()}};
+      write_summary(summary);
+      write_timing();
+    }
+    throw RunInterrupted(signal, can_save ? fmt::format("interrupted at step {}; resume with: satdem resume {}",
+                                                        st.steps, opt.out_dir.string())
+                                          : fmt::format("interrupted at step {} (no checkpoint: the scenario was not "
+                                                        "read from a file)",
+                                                        st.steps));
+  }
+
+  /// One history row: the wall measures and the observation of one state, labelled with its
+  /// step and time; the elastic fit's per-row arrays follow the rows.
+  void append_row(const Measures& m, const Observation& o, std::int64_t step, double time) {
+    const int ax = s.test.axis;
+    HistoryRow row;
+    row.step = step;
+    row.time = time;
+    row.phase = &test.phase();
+    row.m = &m;
+    row.o = &o;
+    st.history.append(row);
+    st.h_strain.push_back(m.axial_strain);
+    st.h_stress.push_back(m.stress[ax]);
+    st.h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
+    st.h_unbalanced.push_back(o.unbalanced_force);
+    last_row_step = step;
+  }
+
+  /// One step of the loop and everything after it.
+  void step_once() {
+    const std::int64_t steps_before = st.steps;
+    want_row = sim.step_count % s.history_every == 0;
+    st.interaction_steps += sim.links.size() + sim.contacts.size();
+    sim.step(&observer);
+    ++st.steps;
+    if (opt.after_step) opt.after_step(sim, st.steps);
+    guards->add_work(sim, st);
+    if (auto f = guards->check(sim, st)) fail(*f);
+    test.control(sim, st.m);
+    const Measures& m = st.m;
+    const int ax = s.test.axis;
+    if (m.deviatoric_stress > st.peak_q) st.peak_q = m.deviatoric_stress, st.strain_at_peak_q = m.deviatoric_axial_strain;
+    if (m.stress[ax] > st.peak_axial) st.peak_axial = m.stress[ax], st.strain_at_peak_axial = m.axial_strain;
+    st.max_mean = std::max(st.max_mean, m.mean_stress);
+    if (want_row) {
+      if (test.phase() != "hydrostatic" || s.test.type == TestType::Hydrostatic)
+        st.max_unbalanced = std::max(st.max_unbalanced,
+                                     double(steps_before) > std::max(10.0 * double(s.history_every),
+                                                                     test.ramp_time() / sim.settings.dt)
+                                         ? obs.unbalanced_force
+                                         : 0.0);
+      append_row(m, obs, sim.step_count - 1, sim.time - sim.settings.dt);
+      warn_if_not_quasi_static(s, sim, test, st);
+    }
+    // recorders
+    if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) write_vtk(st.vtk, sim, s.vtk_links);
+    const auto now = RunClock::now();
+    if (files) history_file->maybe_flush(st.history, now);
+    progress->update(s, sim, test, m, steps_before, now);
+    checkpoints->after_step(st.checkpoint_every, st.steps, now);
+    if (opt.stop_signal != nullptr && *opt.stop_signal != 0) interrupt(*opt.stop_signal);
+  }
+
+  /// The end of the run: the final row, the last VTK files, history.csv and summary.json.
+  void finish() {
+    progress->finish();
+    // The last row is the final state, whatever history_every (a bound such as the campaign's
+    // volumetric strain at 650 MPa must not depend on where the rows fall): wall measures and
+    // observation after the last step. Its forces are those of the last evaluation, its
+    // positions one step later, a difference of O(v dt) that the in-loop rows do not have.
+    // summary.json's final values are those of this row.
+    if (sim.step_count != last_row_step) {
+      st.m = test.measure(sim);
+      append_row(st.m, sim.observe(), sim.step_count, sim.time);
+    }
+    const std::string status = test.finished() ? "completed" : "max_steps reached";
+    if (files) {
+      write_vtk(st.vtk, sim, s.vtk_links);
+      history_file->flush(st.history);
+    }
+    final_summary = end_summary(s, sim, test, st, status, test.finished() ? test.end_reason() : "time.max_steps reached");
+    write_summary(final_summary);
+    done = true;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+
+sample::Sample build_sample(const Scenario& s, const fs::path& cache_dir) {
+  sample::Sample smp;
+  if (!s.sample_file.empty()) {
+    smp = sample::load_sample(s.sample_file);
+  } else {
+    sample::PackingSpec spec;
+    spec.size = s.size;
+    spec.r_min = s.r_min;
+    spec.r_max = s.r_max;
+    spec.compacity = s.compacity;
+    spec.seed = s.seed;
+    spec.target_links_per_sphere = s.links_per_sphere;
+    // a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache"), from the front end
+    smp = sample::cached_generate_sample(spec, cache_dir);
+  }
+  smp.interaction_radius = s.interaction_radius > 0 ? s.interaction_radius
+                                                    : sample::find_interaction_radius(smp, s.links_per_sphere);
+  return smp;
+}
+
+void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp) {
+  const std::size_t n = smp.centers.size();
+  auto& P = sim.particles;
+  P.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    P.position[i] = smp.centers[i];
+    P.initial_position[i] = smp.centers[i];
+    P.radius[i] = smp.radii[i];
+    double sr = s.saturation;
+    if (s.skin_saturation >= 0) {
+      const Vec3 x = smp.centers[i];
+      double depth = std::numeric_limits<double>::infinity();
+      for (int a = 0; a < 3; ++a) depth = std::min({depth, x[a] - smp.box_lo[a], smp.box_hi[a] - x[a]});
+      if (depth < s.skin_thickness) sr = s.skin_saturation;
+    }
+    P.saturation[i] = sr;
+  }
+  sim.set_density(s.density, s.density_scaling);
+  sim.settings.law = s.law;
+  sim.settings.params = s.params;
+  sim.settings.damping = s.damping;
+  sim.settings.skin = s.skin_fraction * s.r_min;
+  sim.walls.stiffness_factor = s.wall_stiffness_factor;
+  sim.create_links(smp.interaction_radius);
+  sim.walls.enabled = true;  // for the time step estimate (walls add stiffness)
+  sim.settings.dt = s.safety_factor * sim.critical_time_step();
+}
+
+const std::vector<std::string>& resumable_keys() {
+  static const std::vector<std::string> keys = {"test.max_axial_strain", "test.max_mean_stress_MPa",
+                                                "test.stop_fraction_of_peak", "output.history_every",
+                                                "output.vtk_every", "output.progress"};
+  return keys;
+}
+
+Run::Run(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Run::Run(Run&&) noexcept = default;
+Run& Run::operator=(Run&&) noexcept = default;
+Run::~Run() = default;
+
+Run::Run(const Scenario& scenario, const RunOptions& opt) : impl_(std::make_unique<Impl>(scenario, opt)) {
+  Impl& r = *impl_;
+  const Scenario& s = r.s;
+  const bool files = r.files;
+  if (files && opt.checkpoint_every.enabled() && s.source_text.empty())
+    throw InputError("--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
+  if (files) prepare_out_dir(opt.out_dir, opt.force);
+  const sample::Sample smp = opt.sample ? *opt.sample : build_sample(s, opt.sample_cache_dir);
+  nlohmann::json summary;
+  summary["satdem_version"] = SATDEM_VERSION;
+  summary["name"] = s.name;
+  summary["scenario"] = s.file.string();
+  summary["test"] = to_string(s.test.type);
+  const sample::SampleStatistics stats = sample::compute_statistics(smp);
+  summary["sample"] = sample::to_json(stats);
+  for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"}) summary[key] = summary["sample"][key];
+  if (files) sample::save_sample(smp, opt.out_dir / "sample.satdem");
+
+  Simulation& sim = r.sim;
+  setup_simulation(sim, s, smp);
+  RunState& st = r.st;
+  st.vtk.dir = opt.out_dir;
+  if (s.test.type == TestType::Sample) {
+    summary["status"] = "completed";
+    nlohmann::json timing;
+    timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - r.wall_start).count();
+    if (files) {
+      write_vtk(st.vtk, sim, s.vtk_links);
+      io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
+      io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
+    }
+    r.final_summary = std::move(summary);
+    r.sample_only = true;
+    r.done = true;
+    return;
+  }
+
+  LabTest& test = r.test;
+  const double critical = sim.critical_time_step();
+  test.setup(sim, smp.box_lo, smp.box_hi);
+  summary["time_step_s"] = sim.settings.dt;
+  summary["critical_time_step_estimate_s"] = critical;
+  summary["safety_factor"] = s.safety_factor;
+  summary["density_scaling"] = s.density_scaling;
+  summary["damping"] = s.damping;
+  summary["strain_rate_per_s"] = s.test.strain_rate;
+  summary["wave_transit_time_s"] = test.wave_transit_time();
+  summary["ramp_time_s"] = test.ramp_time();
+  summary["initial_links"] = sim.links.size();
+  summary["interaction_radius"] = smp.interaction_radius;
+  st.summary = std::move(summary);
+  st.checkpoint_every = opt.checkpoint_every;
+  // the kinetic energy a sample at rest may show from round-off: E V (1e-15, a strain of 4e-8)
+  const double volume = sim.walls.enabled ? sim.walls.volume() : sim.reference_volume;
+  st.energy_floor = 1e-15 * sim.settings.params.E * std::abs(volume);
+  // the links each sphere starts with: the VTK damage field and the localisation measure
+  st.vtk.initial_links = intact_links_per_sphere(sim.links, sim.particles.size());
+  if (files) write_vtk(st.vtk, sim, s.vtk_links);
+  r.start_loop();
+}
+
+Run Run::resume(const fs::path& checkpoint, const RunOptions& opt, const std::vector<std::string>& changes) {
+  const auto wall_start = RunClock::now();
+  const fs::path file = fs::is_directory(checkpoint) ? checkpoint / std::string(kCheckpointFileName) : checkpoint;
+  for (const auto& c : changes) {
+    const std::string key = c.substr(0, c.find('='));
+    const auto& allowed = resumable_keys();
+    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
+      throw InputError(fmt::format("--set {}: a resumed run can change only where it stops and what it writes ({}); "
+                                   "start a new run to change '{}'",
+                                   c, fmt::join(allowed, ", "), key));
+  }
+  const std::string bytes = io::read_checkpoint_file(file);
+  DecodedState d = decode_state(bytes, file.string());
+  std::vector<std::string> overrides = d.source.overrides;
+  overrides.insert(overrides.end(), changes.begin(), changes.end());
+  Scenario s = parse_scenario(d.source.text, d.source.origin, overrides, d.source.dir);
+  s.file = d.source.file;
+  // The scenario's text is the stored one; a parameter file it names is read again: it must
+  // give the parameters the run had.
+  if (std::memcmp(&s.params, &d.sim.settings.params, sizeof(model::LinkParams)) != 0 || s.law != d.sim.settings.law)
+    throw InputError(fmt::format("{}: the scenario '{}' now gives other link parameters than when the checkpoint "
+                                 "was written (was its material.params_file changed?); restore it to resume",
+                                 file.string(), d.source.origin));
+  if (d.sim.particles.size() != d.st.summary.value("spheres", std::size_t{0}))
+    throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}", file.string(),
+                                 d.sim.particles.size(), d.st.summary.value("spheres", std::size_t{0})));
+  RunOptions o = opt;
+  if (o.write_files && o.out_dir.empty()) o.out_dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
+  auto impl = std::make_unique<Impl>(s, o);
+  impl->wall_start = wall_start;
+  impl->resumed = true;
+  LabTest::State state = d.test;
+  for (const auto& c : changes) {
+    d.st.summary["resumed_with"].push_back(c);
+    // a new end criterion (a test.* key): a test that had ended is judged again at the next step;
+    // output keys leave an ended test ended
+    if (c.rfind("test.", 0) == 0) {
+      state.finished = false;
+      state.end_reason.clear();
+    }
+  }
+  impl->test.set_state(state);
+  impl->sim = std::move(d.sim);
+  impl->st = std::move(d.st);
+  impl->st.vtk.dir = o.out_dir;
+  impl->st.segments += 1;
+  if (opt.checkpoint_every.enabled()) impl->st.checkpoint_every = opt.checkpoint_every;
+  impl->start_loop();
+  return Run(std::move(impl));
+}
+
+std::int64_t Run::advance(std::int64_t steps) {
+  Impl& r = *impl_;
+  if (r.done) return 0;
+  std::int64_t done = 0;
+  while (done < steps && !r.loop_done()) {
+    r.step_once();
+    ++done;
+  }
+  if (r.loop_done()) r.finish();
+  return done;
+}
+
+nlohmann::json Run::run_to_end() {
+  advance(std::numeric_limits<std::int64_t>::max());
+  nlohmann::json summary = impl_->final_summary;
+  // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
+  // same input, seed and thread count.
+  if (impl_->sample_only) {
+    nlohmann::json timing;
+    timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - impl_->wall_start).count();
+    summary["timing"] = timing;
+  } else {
+    summary["timing"] = impl_->write_timing();
+  }
+  return summary;
+}
+
+bool Run::finished() const { return impl_->done; }
+std::int64_t Run::step() const { return impl_->st.steps; }
+double Run::time() const { return impl_->sim.time; }
+const History& Run::history() const { return impl_->st.history; }
+const Scenario& Run::scenario() const { return impl_->s; }
+const Simulation& Run::simulation() const { return impl_->sim; }
+const LabTest& Run::test() const { return impl_->test; }
+nlohmann::json Run::timing() const { return impl_->timing(); }
+
+nlohmann::json Run::summary() const {
+  const Impl& r = *impl_;
+  if (r.done) return r.final_summary;
+  return end_summary(r.s, r.sim, r.test, r.st, "running", "");
+}
+
+void Run::set_confining_pressure(double pressure_mpa) {
+  Impl& r = *impl_;
+  if (r.s.test.type != TestType::Triaxial)
+    throw InputError(fmt::format("set_confining_pressure: the run is a {} test; only a triaxial test has a "
+                                 "confining pressure",
+                                 to_string(r.s.test.type)));
+  if (!(pressure_mpa > 0 && std::isfinite(pressure_mpa)))
+    throw InputError(fmt::format("set_confining_pressure: {:g} MPa; the confining pressure must be > 0", pressure_mpa));
+  // as the scenario key would set it, and recorded as one: a checkpoint rebuilds the test from it
+  const std::string change = fmt::format("test.confining_pressure_MPa={}", pressure_mpa);  // shortest exact text
+  r.s.source_overrides.push_back(change);
+  r.s.test.confining_pressure = pressure_mpa * 1e6;
+  r.test.set_confining_pressure(r.sim, r.s.test.confining_pressure);
+  r.st.summary["changed_during_run"].push_back({{"step", r.st.steps}, {"set", change}});
+}
+
+void Run::checkpoint(const fs::path& path) const {
+  const Impl& r = *impl_;
+  if (r.s.source_text.empty())
+    throw InputError("checkpoint: the scenario was built in code; a checkpoint needs its text (read it from a file "
+                     "or a TOML string)");
+  if (r.sample_only) throw InputError("checkpoint: a sample run has no state to continue");
+  io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, r.st));
+}
+
+}  // namespace satdem

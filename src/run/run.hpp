@@ -1,0 +1,92 @@
+// A steppable run (docs/ARCHITECTURE.md, "One run"): built from a Scenario, it owns the
+// Simulation, the LabTest and the RunState, and advances them step by step. After each step it
+// calls its pieces in a fixed order: the guards (guards.hpp), the test's control, the history
+// (history.hpp), the recorders (recorders.hpp) and the checkpoint policy
+// (checkpoint_policy.hpp). `satdem run`, `satdem resume`, calibration and the Python module
+// drive it; stepping in chunks gives the same bytes as running to the end at once.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "engine/simulation.hpp"
+#include "loading/lab_test.hpp"
+#include "run/history.hpp"
+#include "run/options.hpp"
+#include "sample/sample.hpp"
+#include "scenario/scenario.hpp"
+
+namespace satdem {
+
+/// Builds the sample (generated, through the cache directory if not empty, or loaded) with its
+/// links, as the scenario says.
+sample::Sample build_sample(const Scenario& s, const std::filesystem::path& cache_dir = {});
+
+/// Sets up a Simulation from a sample: particles, saturation field, masses, links, time step.
+void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp);
+
+/// The scenario keys a resumed run may change (`satdem resume --set`): where it stops and what it
+/// writes, never its physics.
+const std::vector<std::string>& resumable_keys();
+
+class Run {
+ public:
+  /// Builds the sample and the simulation, prepares the output directory (opt.write_files) and
+  /// writes the initial outputs. A "sample" scenario is finished at once.
+  Run(const Scenario& s, const RunOptions& opt);
+  /// Continues the run saved in `checkpoint` (a checkpoint file, or a run's directory holding
+  /// checkpoint.satdem-ckpt). Outputs go to opt.out_dir if opt.write_files (empty: the
+  /// directory of the checkpoint). `changes` ("key=value") may change only resumable_keys().
+  static Run resume(const std::filesystem::path& checkpoint, const RunOptions& opt,
+                    const std::vector<std::string>& changes = {});
+  Run(Run&&) noexcept;
+  Run& operator=(Run&&) noexcept;
+  ~Run();
+
+  /// Advances by up to `steps` steps, stopping early at the end of the test or at max_steps;
+  /// when the run reaches its end, writes its final outputs. Returns the steps done. A guard that
+  /// fails throws NumericalError (after writing summary.json with status "failed" and the last
+  /// good state); a stop signal throws RunInterrupted after a checkpoint.
+  std::int64_t advance(std::int64_t steps);
+  /// Advances to the end; returns summary.json's content with "timing" (timing.json) added.
+  nlohmann::json run_to_end();
+  /// The test ended or max_steps was reached, and the final outputs are written.
+  bool finished() const;
+  /// Steps of the loop done so far (resumes included).
+  std::int64_t step() const;
+  /// Simulated time [s].
+  double time() const;
+
+  const History& history() const;
+  /// summary.json as it is now: the final one when finished(), else with status "running".
+  nlohmann::json summary() const;
+  /// timing.json of the segment so far.
+  nlohmann::json timing() const;
+
+  const Scenario& scenario() const;
+  const Simulation& simulation() const;
+  const LabTest& test() const;
+  const Particles& particles() const { return simulation().particles; }
+  const Interactions& links() const { return simulation().links; }
+  const Interactions& contacts() const { return simulation().contacts; }
+
+  /// Changes the confining pressure of a triaxial test from the next step on [Pa] (the walls
+  /// under stress control follow it; before the deviatoric phase, the hydrostatic stage ends at
+  /// the new value). InputError for another test type or a pressure <= 0.
+  void set_confining_pressure(double pressure);
+
+  /// Writes the state to `path` (atomically); resume() continues from it. InputError if the
+  /// scenario was built in code (a checkpoint stores the scenario's text).
+  void checkpoint(const std::filesystem::path& path) const;
+
+ private:
+  struct Impl;
+  explicit Run(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace satdem

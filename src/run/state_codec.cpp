@@ -1,0 +1,339 @@
+#include "run/state_codec.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "engine/law_table.hpp"
+
+namespace satdem {
+
+namespace {
+
+void put_interactions(io::ByteWriter& w, const Interactions& I) {
+  w.put_vector(I.pair);
+  w.put_vector(I.geometry);
+  w.put_vector(I.normal);
+  w.put_vector(I.eps_s);
+  w.put_vector(I.theta_b);
+  w.put_vector(I.theta_t);
+  w.put_vector(I.history);
+  w.put_vector(I.force_b);
+  w.put_vector(I.torque_a);
+  w.put_vector(I.torque_b);
+  w.put_vector(I.sigma_n);
+  w.put_vector(I.water_pressure);
+  w.put_vector(I.damage);
+  w.put_vector(I.state);
+}
+
+Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std::string& which) {
+  Interactions I;
+  auto name = [&](const char* field) { return which + "." + field; };
+  I.pair = r.get_vector<std::array<Index, 2>>(name("pair"));
+  const std::size_t m = I.pair.size();
+  I.geometry = r.get_vector<model::InteractionGeometry>(name("geometry"), m);
+  I.normal = r.get_vector<Vec3>(name("normal"), m);
+  I.eps_s = r.get_vector<Vec3>(name("eps_s"), m);
+  I.theta_b = r.get_vector<Vec3>(name("theta_b"), m);
+  I.theta_t = r.get_vector<double>(name("theta_t"), m);
+  I.history = r.get_vector<model::LinkHistory>(name("history"), m);
+  I.force_b = r.get_vector<Vec3>(name("force_b"), m);
+  I.torque_a = r.get_vector<Vec3>(name("torque_a"), m);
+  I.torque_b = r.get_vector<Vec3>(name("torque_b"), m);
+  I.sigma_n = r.get_vector<float>(name("sigma_n"), m);
+  I.water_pressure = r.get_vector<float>(name("water_pressure"), m);
+  I.damage = r.get_vector<float>(name("damage"), m);
+  I.state = r.get_vector<std::uint8_t>(name("state"), m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto [a, b] = I.pair[k];
+    if (a < 0 || b <= a || static_cast<std::size_t>(b) >= spheres)
+      r.fail(fmt::format("damaged: {} {} joins spheres {} and {} (there are {} spheres; a < b is required)", which, k,
+                         a, b, spheres));
+    if (k > 0 && !(I.pair[k - 1] < I.pair[k]))
+      r.fail(fmt::format("damaged: {} {} is out of order (pairs must be sorted)", which, k));
+    if (I.state[k] > (kActive | kAtCap | kBroken))
+      r.fail(fmt::format("damaged: {} {} has state {}", which, k, I.state[k]));
+    if (!(I.geometry[k].d0 > 0) || !(I.geometry[k].area > 0))
+      r.fail(fmt::format("damaged: {} {} has a non-positive reference distance or area", which, k));
+  }
+  return I;
+}
+
+void put_simulation(io::ByteWriter& w, const Simulation& sim) {
+  const EngineSettings& e = sim.settings;
+  w.put_string(law_key(e.law));  // the law by its key (format 5)
+  w.put(e.params);
+  w.put(e.damping);
+  w.put(e.dt);
+  w.put(e.skin);
+  w.put(sim.time);
+  w.put(sim.step_count);
+  w.put(sim.reference_volume);
+  w.put_flag(sim.walls.enabled);
+  w.put(sim.walls.stiffness_factor);
+  for (const Wall& wall : sim.walls.wall) {
+    w.put(wall.position);
+    w.put(wall.velocity);
+    w.put<std::uint8_t>(static_cast<std::uint8_t>(wall.mode));
+    w.put(wall.target_stress);
+    w.put(wall.force);
+  }
+  const Particles& P = sim.particles;
+  w.put_vector(P.position);
+  w.put_vector(P.velocity);
+  w.put_vector(P.spin);
+  w.put_vector(P.force);
+  w.put_vector(P.torque);
+  w.put_vector(P.initial_position);
+  w.put_vector(P.radius);
+  w.put_vector(P.mass);
+  w.put_vector(P.inertia);
+  w.put_vector(P.saturation);
+  w.put_vector(P.blocked);
+  w.put_vector(P.group);
+  put_interactions(w, sim.links);
+  put_interactions(w, sim.contacts);
+  const Simulation::NeighborState ns = sim.neighbor_state();
+  w.put_flag(ns.valid);
+  w.put_vector(ns.position_at_rebuild);
+  w.put<std::uint64_t>(ns.rebuilds);
+  w.put<std::uint64_t>(ns.broken_total);
+  w.put_flag(ns.links_broke);
+}
+
+void get_simulation(io::ByteReader& r, Simulation& sim) {
+  EngineSettings& e = sim.settings;
+  const std::string law = r.get_string("settings.law");
+  const std::optional<LawKind> kind = law_from_key(law);
+  if (!kind) r.fail(fmt::format("damaged: unknown law '{}'", law));
+  e.law = *kind;
+  e.params = r.get<model::LinkParams>("settings.params");
+  e.damping = r.get<double>("settings.damping");
+  e.dt = r.get<double>("settings.dt");
+  e.skin = r.get<double>("settings.skin");
+  if (!(e.dt > 0 && std::isfinite(e.dt))) r.fail(fmt::format("damaged: time step {}", e.dt));
+  sim.time = r.get<double>("time");
+  sim.step_count = r.get<std::int64_t>("step_count");
+  if (sim.step_count < 0) r.fail(fmt::format("damaged: step count {}", sim.step_count));
+  sim.reference_volume = r.get<double>("reference_volume");
+  sim.walls.enabled = r.get_flag("walls.enabled");
+  sim.walls.stiffness_factor = r.get<double>("walls.stiffness_factor");
+  for (Wall& wall : sim.walls.wall) {
+    wall.position = r.get<double>("wall.position");
+    wall.velocity = r.get<double>("wall.velocity");
+    const auto mode = r.get<std::uint8_t>("wall.mode");
+    if (mode > static_cast<std::uint8_t>(WallMode::Stress)) r.fail(fmt::format("damaged: wall mode {}", mode));
+    wall.mode = static_cast<WallMode>(mode);
+    wall.target_stress = r.get<double>("wall.target_stress");
+    wall.force = r.get<double>("wall.force");
+  }
+  Particles& P = sim.particles;
+  P.position = r.get_vector<Vec3>("particles.position");
+  const std::size_t n = P.position.size();
+  if (n == 0 || n > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
+    r.fail(fmt::format("damaged: {} spheres", n));
+  P.velocity = r.get_vector<Vec3>("particles.velocity", n);
+  P.spin = r.get_vector<Vec3>("particles.spin", n);
+  P.force = r.get_vector<Vec3>("particles.force", n);
+  P.torque = r.get_vector<Vec3>("particles.torque", n);
+  P.initial_position = r.get_vector<Vec3>("particles.initial_position", n);
+  P.radius = r.get_vector<double>("particles.radius", n);
+  P.mass = r.get_vector<double>("particles.mass", n);
+  P.inertia = r.get_vector<double>("particles.inertia", n);
+  P.saturation = r.get_vector<double>("particles.saturation", n);
+  P.blocked = r.get_vector<std::uint8_t>("particles.blocked", n);
+  P.group = r.get_vector<std::uint8_t>("particles.group", n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(P.radius[i] > 0 && P.mass[i] > 0 && P.inertia[i] > 0))
+      r.fail(fmt::format("damaged: sphere {} has a non-positive radius, mass or inertia", i));
+  sim.links = get_interactions(r, n, "link");
+  sim.contacts = get_interactions(r, n, "contact");
+  Simulation::NeighborState ns;
+  ns.valid = r.get_flag("neighbors.valid");
+  ns.position_at_rebuild = r.get_vector<Vec3>("neighbors.position_at_rebuild");
+  if (ns.valid && ns.position_at_rebuild.size() != n)
+    r.fail(fmt::format("inconsistent sizes: {} positions at the last rebuild for {} spheres",
+                       ns.position_at_rebuild.size(), n));
+  ns.rebuilds = r.get<std::uint64_t>("neighbors.rebuilds");
+  ns.broken_total = r.get<std::uint64_t>("neighbors.broken_total");
+  ns.links_broke = r.get_flag("neighbors.links_broke");
+  sim.set_neighbor_state(std::move(ns));
+}
+
+void put_lab_test(io::ByteWriter& w, const LabTest::State& t) {
+  w.put_string(t.phase);
+  w.put_string(t.end_reason);
+  w.put_flag(t.finished);
+  w.put(t.length0);
+  w.put(t.layer_length0);
+  w.put(t.deviatoric_start_strain);
+  w.put(t.area0);
+  w.put(t.peak);
+  for (const ServoController& c : t.servo) {
+    w.put(c.gain());
+    w.put(c.integral_time());
+    w.put(c.max_speed());
+    w.put(c.integral());
+  }
+}
+
+LabTest::State get_lab_test(io::ByteReader& r) {
+  LabTest::State t;
+  t.phase = r.get_string("phase");
+  t.end_reason = r.get_string("end_reason");
+  t.finished = r.get_flag("finished");
+  t.length0 = r.get<std::array<double, 3>>("length0");
+  t.layer_length0 = r.get<double>("layer_length0");
+  t.deviatoric_start_strain = r.get<double>("deviatoric_start_strain");
+  t.area0 = r.get<double>("area0");
+  t.peak = r.get<double>("peak");
+  for (ServoController& c : t.servo) {
+    const double gain = r.get<double>("servo.gain");
+    const double integral_time = r.get<double>("servo.integral_time");
+    const double max_speed = r.get<double>("servo.max_speed");
+    c = ServoController(gain, integral_time, max_speed);
+    c.set_integral(r.get<double>("servo.integral"));
+  }
+  return t;
+}
+
+void put_series(io::ByteWriter& w, const std::vector<std::pair<double, std::string>>& series) {
+  w.put<std::uint64_t>(series.size());
+  for (const auto& [t, name] : series) {
+    w.put(t);
+    w.put_string(name);
+  }
+}
+
+std::vector<std::pair<double, std::string>> get_series(io::ByteReader& r, const char* what) {
+  const auto count = r.get<std::uint64_t>(what);
+  std::vector<std::pair<double, std::string>> series;
+  for (std::uint64_t k = 0; k < count; ++k) {
+    const double t = r.get<double>(what);
+    std::string name = r.get_string(what);
+    if (name.empty() || name.find('/') != std::string::npos || name.find("..") != std::string::npos)
+      r.fail(fmt::format("damaged: {} entry '{}' is not a plain file name", what, name));
+    series.emplace_back(t, std::move(name));
+  }
+  return series;
+}
+
+
+void put_run(io::ByteWriter& w, const Scenario& s, const RunState& st) {
+  w.put_string(SATDEM_VERSION);
+  w.put_string(s.source_text);
+  w.put_string(s.source_origin);
+  w.put_string(s.source_dir.string());
+  w.put_string(s.file.string());
+  w.put<std::uint64_t>(s.source_overrides.size());
+  for (const auto& o : s.source_overrides) w.put_string(o);
+  w.put_string(st.summary.dump());
+  st.history.put(w);
+  w.put_vector(st.h_strain);
+  w.put_vector(st.h_stress);
+  w.put_vector(st.h_lat);
+  w.put_vector(st.h_unbalanced);
+  w.put(st.m);
+  for (double v : {st.peak_q, st.strain_at_peak_q, st.peak_axial, st.strain_at_peak_axial, st.max_mean,
+                   st.max_unbalanced, st.external_work, st.energy_floor})
+    w.put(v);
+  w.put(st.steps);
+  w.put(st.interaction_steps);
+  w.put(st.rebuilds_checked);
+  w.put_flag(st.time_step_warned);
+  w.put(st.max_time_step_ratio);
+  w.put(st.max_kinetic_over_work);
+  put_series(w, st.vtk.spheres);
+  put_series(w, st.vtk.links);
+  w.put_vector(st.vtk.initial_links);
+  w.put(st.checkpoint_every.steps);
+  w.put(st.checkpoint_every.seconds);
+  w.put(st.earlier_loop_seconds);
+  w.put(st.segments);
+}
+
+void get_run(io::ByteReader& r, ScenarioSource& src, RunState& st) {
+  (void)r.get_string("satdem_version");
+  src.text = r.get_string("scenario.text");
+  src.origin = r.get_string("scenario.origin");
+  src.dir = r.get_string("scenario.dir");
+  src.file = r.get_string("scenario.file");
+  const auto overrides = r.get<std::uint64_t>("scenario.overrides");
+  for (std::uint64_t k = 0; k < overrides; ++k) src.overrides.push_back(r.get_string("scenario.override"));
+  const std::string summary = r.get_string("summary");
+  st.summary = nlohmann::json::parse(summary, nullptr, false);
+  if (st.summary.is_discarded() || !st.summary.is_object()) r.fail("damaged: the summary is not a JSON object");
+  st.history = History::get(r);
+  st.h_strain = r.get_vector<double>("history.axial_strain", st.history.rows());
+  st.h_stress = r.get_vector<double>("history.axial_stress", st.h_strain.size());
+  st.h_lat = r.get_vector<double>("history.lateral_strain", st.h_strain.size());
+  st.h_unbalanced = r.get_vector<double>("history.unbalanced_force_ratio", st.h_strain.size());
+  st.m = r.get<Measures>("measures");
+  for (double* v : {&st.peak_q, &st.strain_at_peak_q, &st.peak_axial, &st.strain_at_peak_axial, &st.max_mean,
+                    &st.max_unbalanced, &st.external_work, &st.energy_floor})
+    *v = r.get<double>("peaks");
+  st.steps = r.get<std::int64_t>("steps");
+  if (st.steps < 0) r.fail(fmt::format("damaged: {} steps", st.steps));
+  st.interaction_steps = r.get<std::uint64_t>("interaction_steps");
+  st.rebuilds_checked = r.get<std::uint64_t>("rebuilds_checked");
+  st.time_step_warned = r.get_flag("time_step_warned");
+  st.max_time_step_ratio = r.get<double>("max_time_step_ratio");
+  st.max_kinetic_over_work = r.get<double>("max_kinetic_over_work");
+  st.vtk.spheres = get_series(r, "vtk.spheres");
+  st.vtk.links = get_series(r, "vtk.links");
+  st.vtk.initial_links = r.get_vector<double>("vtk.initial_links");
+  st.checkpoint_every.steps = r.get<std::int64_t>("checkpoint_every.steps");
+  st.checkpoint_every.seconds = r.get<double>("checkpoint_every.seconds");
+  st.earlier_loop_seconds = r.get<double>("earlier_loop_seconds");
+  st.segments = r.get<std::int64_t>("segments");
+}
+
+}  // namespace
+
+/// The checkpoint file's bytes, built in `buffer` (whose capacity is reused: a state of the same
+/// size is serialised again without allocating).
+std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st,
+                         std::string buffer) {
+  io::CheckpointWriter w(std::move(buffer));
+  w.begin_section("run");
+  put_run(w.data(), s, st);
+  w.end_section();
+  w.begin_section("simulation");
+  put_simulation(w.data(), sim);
+  w.end_section();
+  w.begin_section("lab_test");
+  put_lab_test(w.data(), test.state());
+  w.end_section();
+  return w.finish();
+}
+
+
+DecodedState decode_state(std::string_view bytes, const std::string& name) {
+  const auto sections = io::decode_checkpoint(bytes, name);
+  DecodedState d;
+  io::ByteReader run = io::section_reader(sections, "run", name);
+  get_run(run, d.source, d.st);
+  run.expect_end();
+  io::ByteReader simulation = io::section_reader(sections, "simulation", name);
+  get_simulation(simulation, d.sim);
+  simulation.expect_end();
+  io::ByteReader lab = io::section_reader(sections, "lab_test", name);
+  d.test = get_lab_test(lab);
+  lab.expect_end();
+  const std::size_t n = d.sim.particles.size();
+  if (!d.st.vtk.initial_links.empty() && d.st.vtk.initial_links.size() != n)
+    run.fail(fmt::format("inconsistent sizes: initial links of {} spheres, the state has {}",
+                         d.st.vtk.initial_links.size(), n));
+  if (d.st.steps > d.sim.step_count)
+    run.fail(fmt::format("inconsistent: {} loop steps but {} simulation steps", d.st.steps, d.sim.step_count));
+  return d;
+}
+
+std::int64_t validate_checkpoint(std::string_view bytes, const std::string& name) {
+  return decode_state(bytes, name).st.steps;
+}
+
+}  // namespace satdem

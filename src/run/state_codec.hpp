@@ -1,0 +1,43 @@
+// A run's state as checkpoint bytes and back (docs/CHECKPOINTS.md): sections "run" (the
+// scenario's text, the RunState), "simulation" (the law by its key, particles, links, contacts,
+// walls, neighbour state) and "lab_test" (phase and servo state).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/simulation.hpp"
+#include "loading/lab_test.hpp"
+#include "run/run_state.hpp"
+#include "scenario/scenario.hpp"
+
+namespace satdem {
+
+/// The scenario as given: its text, where it came from, the overrides.
+struct ScenarioSource {
+  std::string text, origin, dir, file;
+  std::vector<std::string> overrides;
+};
+
+/// The checkpoint file's bytes, built in `buffer` (whose capacity is reused: a state of the same
+/// size is serialised again without allocating).
+std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st,
+                         std::string buffer = {});
+
+struct DecodedState {
+  ScenarioSource source;
+  Simulation sim;
+  LabTest::State test;
+  RunState st;
+};
+
+/// Reads and checks a checkpoint's bytes; InputError naming `name` and what is wrong.
+DecodedState decode_state(std::string_view bytes, const std::string& name);
+
+/// Reads a checkpoint's bytes down to the last field and checks their consistency (sizes,
+/// indices, flags), without running. Returns the step the checkpoint was written at.
+std::int64_t validate_checkpoint(std::string_view bytes, const std::string& name);
+
+}  // namespace satdem

@@ -1,0 +1,187 @@
+#include "run/summary.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "scenario/diagnostics.hpp"
+
+namespace satdem {
+
+namespace {
+
+/// Quasi-static: the median unbalanced-force ratio over the loading (quasi_static_summary()). At
+/// or below it, halving the loading rate moved every judged value of the campaign's tests by less
+/// than 1 % (docs/CALIBRATION.md, "Rates"); `satdem run` warns above kQuasiStaticWarning.
+constexpr double kQuasiStaticLimit = 0.01;
+constexpr double kQuasiStaticWarning = 3 * kQuasiStaticLimit;
+/// History rows of the loading the warning waits for before it judges.
+constexpr std::size_t kQuasiStaticWarningRows = 20;
+
+/// Least-squares slope of y against x over the rows where lo <= y <= hi.
+double slope(const std::vector<double>& x, const std::vector<double>& y, double lo, double hi) {
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (y[i] < lo || y[i] > hi) continue;
+    n += 1, sx += x[i], sy += y[i], sxx += x[i] * x[i], sxy += x[i] * y[i];
+  }
+  const double var = sxx - sx * sx / n;
+  return (n >= 3 && var > 0) ? (sxy - sx * sy / n) / var : std::nan("");
+}
+
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+/// The history rows of the loading that the quasi-static measure judges: after the ramp, up to
+/// the row of the largest axial stress (the peak) for the uniaxial and triaxial tests, to the end
+/// for the hydrostatic and oedometric ones. Rows are at steps 0, every, 2 every, ...
+std::size_t first_loading_row(const Scenario& s, const LabTest& test, double dt) {
+  // row 0 is the state before any loading; row k is at step k every
+  const double ramp_steps = test.ramp_time() / dt;
+  return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(ramp_steps / double(s.history_every))));
+}
+
+std::pair<std::size_t, std::size_t> loading_rows(const Scenario& s, const LabTest& test, const RunState& st,
+                                                 double dt) {
+  const std::size_t rows = st.h_stress.size();
+  const std::size_t first = first_loading_row(s, test, dt);
+  std::size_t last = rows;
+  const TestType t = s.test.type;
+  if (t == TestType::UniaxialTension || t == TestType::UniaxialCompression || t == TestType::Triaxial) {
+    const double sign = t == TestType::UniaxialTension ? -1.0 : 1.0;
+    std::size_t peak = 0;
+    for (std::size_t i = 0; i < rows; ++i)
+      if (sign * st.h_stress[i] > sign * st.h_stress[peak]) peak = i;
+    last = std::min(rows, peak + 1);
+  }
+  return {std::min(first, last), last};
+}
+
+/// summary.json's "quasi_static": how far the loading was from static (docs/OUTPUTS.md). The
+/// judged measure is the median unbalanced-force ratio over the loading rows; the rate study of
+/// docs/CALIBRATION.md found that halving the rate changes every judged value by less than 1 %
+/// where it is at most kQuasiStaticLimit.
+nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st) {
+  const auto [first, last] = loading_rows(s, test, st, sim.settings.dt);
+  const double median = median_of(st.h_unbalanced, first, last);
+  double peak_unbalanced = 0;
+  for (std::size_t i = first; i < last && i < st.h_unbalanced.size(); ++i)
+    peak_unbalanced = std::max(peak_unbalanced, st.h_unbalanced[i]);
+  // inertial number I = rate d sqrt(rho / p), p the largest mean stress magnitude of the loading
+  double p = 0;
+  for (std::size_t i = 0; i < last && i < st.h_stress.size(); ++i) p = std::max(p, std::abs(st.h_stress[i]) / 3);
+  if (test.uses_walls()) p = std::max(p, st.max_mean);
+  double diameter = 0, mass = 0;
+  const auto& P = sim.particles;
+  for (std::size_t i = 0; i < P.size(); ++i) diameter += 2 * P.radius[i], mass += P.mass[i];
+  diameter /= double(std::max<std::size_t>(1, P.size()));
+  const auto& l0 = test.state().length0;
+  const double bulk_density = mass / (l0[0] * l0[1] * l0[2]);
+  const double inertial = p > 0 ? s.test.strain_rate * diameter * std::sqrt(bulk_density / p) : 0.0;
+  const double loading_time = double(last > 0 ? last - 1 : 0) * double(s.history_every) * sim.settings.dt;
+  nlohmann::json q;
+  q["unbalanced_force_ratio_median"] = median;
+  q["unbalanced_force_ratio_max"] = peak_unbalanced;
+  q["accepted_median"] = kQuasiStaticLimit;
+  q["quasi_static"] = last > first && median <= kQuasiStaticLimit;
+  q["loading_rows"] = last - first;
+  q["inertial_number"] = inertial;
+  q["loading_time_in_wave_transits"] =
+      test.wave_transit_time() > 0 ? loading_time / test.wave_transit_time() : 0.0;
+  return q;
+}
+
+}  // namespace
+
+/// Once, when the loading has kQuasiStaticWarningRows history rows past the ramp: a warning on
+/// stderr if their median unbalanced-force ratio is above kQuasiStaticWarning (a rate set too
+/// fast by mistake), with the rate that would bring it to the accepted value.
+void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st) {
+  if (s.test.type == TestType::Relax) return;
+  const std::size_t first = first_loading_row(s, test, sim.settings.dt);
+  const std::size_t rows = st.h_unbalanced.size();
+  if (rows != first + kQuasiStaticWarningRows) return;
+  const double median = median_of(st.h_unbalanced, first, rows);
+  if (!(median > kQuasiStaticWarning)) return;
+  fmt::print(stderr,
+             "satdem: warning: step {}: the loading is far from quasi-static: the median unbalanced-force ratio of "
+             "the first {} history rows of the loading is {:.3g} (quasi-static: at most {:g}); results will depend "
+             "on the rate. Lower test.strain_rate_per_s (now {:g}) to about {:.3g}\n",
+             sim.step_count, kQuasiStaticWarningRows, median, kQuasiStaticLimit, s.test.strain_rate,
+             s.test.strain_rate * kQuasiStaticLimit / median);
+}
+
+/// summary.json: the part written before the loop plus the end of the run.
+nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st,
+                           const std::string& status, const std::string& end_reason) {
+  nlohmann::json summary = st.summary;
+  const Measures& m = st.m;
+  summary["status"] = status;
+  summary["end_reason"] = end_reason;
+  summary["steps"] = st.steps;
+  summary["simulated_time_s"] = sim.time;
+  summary["interaction_steps"] = st.interaction_steps;
+  summary["neighbor_rebuilds"] = sim.neighbor_rebuilds();
+  summary["broken_links"] = sim.total_broken_links();
+  summary["max_unbalanced_force_ratio"] = st.max_unbalanced;
+  summary["max_mean_stress_MPa"] = 1e-6 * st.max_mean;
+  summary["final_volumetric_strain"] = m.volumetric_strain;
+  summary["final_axial_strain"] = m.axial_strain;
+  const bool deviatoric = s.test.type == TestType::Triaxial || s.test.type == TestType::Oedometric ||
+                          s.test.type == TestType::UniaxialCompression;
+  if (deviatoric) summary["peak_deviatoric_stress_MPa"] = 1e-6 * st.peak_q;
+  // the strain at the peak: of q where walls load the sample (triaxial, oedometric), of the axial
+  // stress where layers do (uniaxial compression); written once
+  if (deviatoric && !test.uses_layers()) summary["axial_strain_at_peak"] = st.strain_at_peak_q;
+  if (test.uses_layers()) {
+    const bool tension = s.test.type == TestType::UniaxialTension;
+    const double peak = test.peak_stress();
+    summary[tension ? "tensile_strength_MPa" : "compressive_strength_MPa"] = 1e-6 * peak;
+    if (!tension) summary["axial_strain_at_peak"] = st.strain_at_peak_axial;
+    std::vector<double> sig = st.h_stress, eps = st.h_strain;
+    if (tension) {
+      for (auto& v : sig) v = -v;
+      for (auto& v : eps) v = -v;
+    }
+    // Elastic constants: a linear fit over the part of the curve between 5 % and 40 % of the
+    // peak (compression positive); an elastic law has no peak, so there the fit takes 30 % to
+    // 100 % of the final stress, after the start-up transient of the layers.
+    const bool elastic = s.law == LawKind::Elastic;
+    const double lo = (elastic ? 0.3 : 0.05) * peak, hi = (elastic ? 1.0 : 0.4) * peak;
+    // rows up to the peak row only: the softening branch also crosses the window
+    const std::size_t rising =
+        sig.empty() ? 0 : static_cast<std::size_t>(std::max_element(sig.begin(), sig.end()) - sig.begin()) + 1;
+    sig.resize(rising);
+    eps.resize(rising);
+    const double young = slope(eps, sig, lo, hi);
+    double nu = std::nan("");
+    {
+      double n = 0, sxy = 0, sxx = 0;
+      for (std::size_t i = 0; i < rising; ++i) {
+        if (sig[i] < lo || sig[i] > hi) continue;
+        n += 1, sxy += st.h_strain[i] * st.h_lat[i], sxx += st.h_strain[i] * st.h_strain[i];
+      }
+      if (n >= 3 && sxx > 0) nu = -sxy / sxx;
+    }
+    summary["young_modulus_GPa"] = finite_or_null(1e-9 * young);
+    summary["poisson_ratio"] = finite_or_null(nu);
+  }
+  if (s.test.type != TestType::Relax) summary["quasi_static"] = quasi_static_summary(s, sim, test, st);
+  if (test.uses_layers() && !st.vtk.initial_links.empty()) {
+    const int ax = s.test.axis;
+    const double lo = sim.walls.at(ax, 0).position;
+    const DamageLocalisation d = damage_localisation(sim.particles, sim.links, st.vtk.initial_links, ax, lo,
+                                                     test.state().length0[ax]);
+    summary["localisation"] = {{"band_thickness_m", d.band_thickness},
+                               {"band_low_m", d.band_low},
+                               {"broken_share_in_band", d.share},
+                               {"uniform_share", d.uniform_share},
+                               {"broken_links", d.broken_links},
+                               {"broken_links_per_tenth", d.broken_profile},
+                               {"damage_per_tenth", d.damage_profile}};
+  }
+  return summary;
+}
+
+}  // namespace satdem

@@ -1,0 +1,152 @@
+// satdem::Run, the steppable run: chunks give the run of one piece, the history table and its
+// CSV agree, the summary's peak strain, the confining pressure changed mid-run, checkpoints in
+// memory and on disk.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "io/checkpoint.hpp"
+#include "run/run.hpp"
+#include "sample/sample_cache.hpp"
+#include "scenario/scenario.hpp"
+
+namespace fs = std::filesystem;
+using namespace satdem;
+
+namespace {
+
+/// scenarios/<file> on a small sample (30 x 30 x 60 mm, ~400 spheres), with overrides.
+Scenario small(const std::string& file, std::vector<std::string> overrides) {
+  overrides.insert(overrides.begin(), {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55", "sample.seed=3",
+                                       "output.history_every=10", "output.progress=false"});
+  return load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
+}
+
+RunOptions in_memory() {
+  RunOptions o;
+  o.write_files = false;
+  o.quiet = true;
+  o.sample_cache_dir = sample::sample_cache_dir_from_environment();
+  return o;
+}
+
+const std::vector<std::string> kShortTriaxial = {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.003",
+                                                 "material.saturation=0.5"};
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST(Run, ChunksOfAnySizeGiveTheRunOfOnePiece) {
+  const Scenario s = small("triaxial.toml", kShortTriaxial);
+  Run whole(s, in_memory());
+  const nlohmann::json a = whole.run_to_end();
+  ASSERT_EQ(a["status"], "completed");
+  for (std::int64_t chunk : {1, 7, 100}) {
+    Run r(s, in_memory());
+    std::int64_t calls = 0;
+    while (!r.finished()) {
+      const std::int64_t done = r.advance(chunk);
+      EXPECT_LE(done, chunk);
+      ++calls;
+    }
+    EXPECT_GE(calls, whole.step() / chunk);
+    EXPECT_EQ(r.step(), whole.step()) << chunk;
+    EXPECT_EQ(r.history().csv(), whole.history().csv()) << chunk;
+    EXPECT_EQ(r.summary().dump(), whole.summary().dump()) << chunk;
+    EXPECT_EQ(r.advance(10), 0);  // finished: no more steps
+  }
+}
+
+TEST(Run, HistoryTableAndCsvAgree) {
+  Run r(small("triaxial.toml", kShortTriaxial), in_memory());
+  r.advance(205);
+  const History& h = r.history();
+  ASSERT_EQ(h.rows(), 21u);  // steps 0, 10, ..., 200
+  const auto& columns = history_columns();
+  std::istringstream csv(h.csv());
+  std::string line;
+  std::getline(csv, line);
+  std::string header;
+  for (const auto& c : columns) header += (header.empty() ? "" : ",") + std::string(c.name);
+  EXPECT_EQ(line, header);
+  std::size_t row = 0;
+  while (std::getline(csv, line)) {
+    std::istringstream cells(line);
+    std::string cell;
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      ASSERT_TRUE(std::getline(cells, cell, ',')) << row << " " << c;
+      if (columns[c].format == ColumnFormat::Text)
+        EXPECT_EQ(cell, h.texts(c)[row]);
+      else  // the CSV's 9 (6) significant digits of the value in memory
+        EXPECT_NEAR(std::stod(cell), h.numbers(c)[row], 1e-5 * std::abs(h.numbers(c)[row]) + 1e-300)
+            << columns[c].name << " row " << row;
+    }
+    ++row;
+  }
+  EXPECT_EQ(row, h.rows());
+  EXPECT_EQ(h.numbers("step").back(), 200);
+  EXPECT_THROW(h.numbers("phase"), std::out_of_range);
+  EXPECT_EQ(r.summary()["status"], "running");
+}
+
+TEST(Run, UniaxialAxialStrainAtPeakIsThatOfTheAxialStressPeak) {
+  // one value, the strain at the largest axial stress (layers load the sample), not that of q
+  Run r(small("uniaxial_compression.toml", {"test.max_axial_strain=0.004", "test.strain_rate_per_s=2.5",
+                                            "output.history_every=1"}),
+        in_memory());
+  const nlohmann::json s = r.run_to_end();
+  const History& h = r.history();
+  const auto& stress = h.numbers("stress_z_MPa");
+  const auto& strain = h.numbers("axial_strain");
+  const std::size_t k = static_cast<std::size_t>(std::max_element(stress.begin(), stress.end()) - stress.begin());
+  EXPECT_DOUBLE_EQ(s["axial_strain_at_peak"].get<double>(), strain[k]);
+}
+
+TEST(Run, ConfiningPressureChangedMidRun) {
+  Run r(small("triaxial.toml", {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.004"}), in_memory());
+  while (r.test().phase() != "deviatoric") r.advance(10);
+  r.advance(200);
+  r.set_confining_pressure(80);
+  r.run_to_end();
+  const History& h = r.history();
+  const double lateral = 0.5 * (h.numbers("stress_x_MPa").back() + h.numbers("stress_y_MPa").back());
+  // the servo holds the walls at the target within a few % (test.servo_response_steps)
+  EXPECT_NEAR(lateral, 80, 0.05 * 80);
+  EXPECT_EQ(r.summary()["changed_during_run"][0]["set"], "test.confining_pressure_MPa=80");
+  Run u(small("uniaxial_compression.toml", {}), in_memory());
+  EXPECT_THROW(u.set_confining_pressure(10), InputError);
+  EXPECT_THROW(r.set_confining_pressure(-1), InputError);
+}
+
+TEST(Run, CheckpointAndResumeGiveTheSameRun) {
+  const fs::path dir = fs::temp_directory_path() / "satdem_test_run_checkpoint";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const Scenario s = small("triaxial.toml", kShortTriaxial);
+  Run whole(s, in_memory());
+  whole.run_to_end();
+  Run part(s, in_memory());
+  part.advance(333);
+  part.set_confining_pressure(50);  // the same value: recorded, and replayed by the resume
+  part.checkpoint(dir / "state.satdem-ckpt");
+  Run resumed = Run::resume(dir / "state.satdem-ckpt", in_memory());
+  EXPECT_EQ(resumed.step(), 333);
+  EXPECT_EQ(resumed.scenario().test.confining_pressure, 50e6);
+  resumed.run_to_end();
+  EXPECT_EQ(resumed.history().csv(), whole.history().csv());
+  nlohmann::json a = resumed.summary(), b = whole.summary();
+  a.erase("changed_during_run");
+  EXPECT_EQ(a.dump(), b.dump());
+  EXPECT_EQ(io::read_checkpoint_file(dir / "state.satdem-ckpt").substr(0, 8), "SATDEMCK");
+  fs::remove_all(dir);
+}
