@@ -35,8 +35,8 @@ namespace {
 constexpr std::int64_t kSignalCheckSteps = 1000;
 
 py::object json_to_python(const nlohmann::json& j) {
-  static py::object loads = py::module_::import("json").attr("loads");
-  return loads(j.dump());
+  // json.loads of the text summary.json holds: the same dict as reading the file
+  return py::module_::import("json").attr("loads")(j.dump());
 }
 
 /// "key=value" as `--set` takes it: Python's str() of a number (the shortest text that reads
@@ -154,7 +154,7 @@ class PyRun {
         case satdem::ColumnFormat::Text: {
           py::list l;
           for (const auto& t : h.texts(c)) l.append(t);
-          d[name.c_str()] = py::module_::import("numpy").attr("array")(l);
+          d[name.c_str()] = py::module_::import("numpy").attr("array")(l, py::arg("dtype") = "str");
           break;
         }
         case satdem::ColumnFormat::Integer: {
@@ -315,17 +315,9 @@ py::list keys() {
 PYBIND11_MODULE(satdem, m) {
   m.doc() = "satdem: discrete elements for concrete under high stress, with free water (docs/PYTHON.md)";
   m.attr("__version__") = SATDEM_VERSION;
-  static py::exception<satdem::InputError> error(m, "Error", PyExc_ValueError);
-  static py::exception<satdem::NumericalError> numerical(m, "NumericalError", PyExc_RuntimeError);
-  py::register_exception_translator([](std::exception_ptr p) {
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const satdem::InputError& e) {
-      PyErr_SetString(error.ptr(), e.what());
-    } catch (const satdem::NumericalError& e) {
-      PyErr_SetString(numerical.ptr(), e.what());
-    }
-  });
+  // bad input: a ValueError with the message the CLI prints after "satdem: error: "
+  py::register_exception<satdem::InputError>(m, "Error", PyExc_ValueError);
+  py::register_exception<satdem::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
 
   py::class_<PyRun>(m, "Run", "One run of a scenario, stepped from Python (docs/PYTHON.md)")
       .def(py::init<const py::object&, const py::object&, const py::dict&, std::optional<int>, bool>(),

@@ -7,18 +7,33 @@
 
 namespace satdem {
 
-const char* to_string(TestType t) {
-  switch (t) {
-    case TestType::Sample: return "sample";
-    case TestType::Relax: return "relax";
-    case TestType::UniaxialTension: return "uniaxial_tension";
-    case TestType::UniaxialCompression: return "uniaxial_compression";
-    case TestType::Hydrostatic: return "hydrostatic";
-    case TestType::Triaxial: return "triaxial";
-    case TestType::Oedometric: return "oedometric";
-  }
-  return "?";
+const std::vector<TestTypeInfo>& test_type_table() {
+  // type, key, walls, layers, deviatoric, tension, loading, to_peak
+  static const std::vector<TestTypeInfo> table = {
+      {TestType::Sample, "sample", false, false, false, false, false, false},
+      {TestType::Relax, "relax", true, false, false, false, false, false},
+      {TestType::UniaxialTension, "uniaxial_tension", false, true, false, true, true, true},
+      {TestType::UniaxialCompression, "uniaxial_compression", false, true, true, false, true, true},
+      {TestType::Hydrostatic, "hydrostatic", true, false, false, false, true, false},
+      {TestType::Triaxial, "triaxial", true, false, true, false, true, true},
+      {TestType::Oedometric, "oedometric", true, false, true, false, true, false},
+  };
+  return table;
 }
+
+const TestTypeInfo& test_type_info(TestType t) {
+  for (const TestTypeInfo& e : test_type_table())
+    if (e.type == t) return e;
+  return test_type_table().front();
+}
+
+const TestTypeInfo* test_type_from_key(std::string_view key) {
+  for (const TestTypeInfo& e : test_type_table())
+    if (key == e.key) return &e;
+  return nullptr;
+}
+
+const char* to_string(TestType t) { return test_type_info(t).key; }
 
 double ramp_factor(double time, double ramp_time) {
   if (!(ramp_time > 0) || time >= ramp_time) return 1.0;
@@ -48,14 +63,9 @@ void LabTest::apply_ramp(Simulation& sim) {
     set_layer_velocity(sim, -0.5 * spec_.strain_rate * layer_length0_ * f);
 }
 
-bool LabTest::uses_walls() const {
-  return spec_.type == TestType::Hydrostatic || spec_.type == TestType::Triaxial ||
-         spec_.type == TestType::Oedometric || spec_.type == TestType::Relax;
-}
+bool LabTest::uses_walls() const { return test_type_info(spec_.type).walls; }
 
-bool LabTest::uses_layers() const {
-  return spec_.type == TestType::UniaxialTension || spec_.type == TestType::UniaxialCompression;
-}
+bool LabTest::uses_layers() const { return test_type_info(spec_.type).layers; }
 
 void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
   const int ax = spec_.axis;

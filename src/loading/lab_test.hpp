@@ -7,6 +7,9 @@
 #include <string>
 
 #include "engine/simulation.hpp"
+#include <string_view>
+#include <vector>
+
 #include "loading/servo.hpp"
 
 namespace satdem {
@@ -21,6 +24,24 @@ enum class TestType {
   Oedometric,           ///< axial walls move, lateral walls fixed (quasi-oedometric)
 };
 
+/// One row per test type: its key (scenario `test.type`, summary.json's `test`) and what it is
+/// made of. A new type is a row here and its motion in LabTest (setup(), control()).
+struct TestTypeInfo {
+  TestType type;
+  const char* key;
+  bool walls;       ///< loaded by the six walls
+  bool layers;      ///< loaded by boundary layers of spheres
+  bool deviatoric;  ///< reports the peak of q (peak_deviatoric_stress_MPa)
+  bool tension;     ///< loads in tension (its strength and curve are negated)
+  bool loading;     ///< has a loading the quasi-static measure judges (not sample, relax)
+  bool to_peak;     ///< the quasi-static measure judges the loading up to the axial stress peak
+};
+
+/// The table, in the order `satdem keys` lists the types.
+const std::vector<TestTypeInfo>& test_type_table();
+const TestTypeInfo& test_type_info(TestType t);
+/// The type of a key; nullptr if none.
+const TestTypeInfo* test_type_from_key(std::string_view key);
 const char* to_string(TestType t);
 
 struct LabTestSpec {

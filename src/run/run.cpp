@@ -409,6 +409,7 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt, const std::ve
                                  d.sim.particles.size(), d.st.summary.value("spheres", std::size_t{0})));
   RunOptions o = opt;
   if (o.write_files && o.out_dir.empty()) o.out_dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
+  if (o.write_files) fs::create_directories(o.out_dir);
   auto impl = std::make_unique<Impl>(s, o);
   impl->wall_start = wall_start;
   impl->resumed = true;

@@ -47,9 +47,9 @@ std::pair<std::size_t, std::size_t> loading_rows(const Scenario& s, const LabTes
   const std::size_t rows = st.h_stress.size();
   const std::size_t first = first_loading_row(s, test, dt);
   std::size_t last = rows;
-  const TestType t = s.test.type;
-  if (t == TestType::UniaxialTension || t == TestType::UniaxialCompression || t == TestType::Triaxial) {
-    const double sign = t == TestType::UniaxialTension ? -1.0 : 1.0;
+  const TestTypeInfo& type = test_type_info(s.test.type);
+  if (type.to_peak) {
+    const double sign = type.tension ? -1.0 : 1.0;
     std::size_t peak = 0;
     for (std::size_t i = 0; i < rows; ++i)
       if (sign * st.h_stress[i] > sign * st.h_stress[peak]) peak = i;
@@ -98,7 +98,7 @@ nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, co
 /// stderr if their median unbalanced-force ratio is above kQuasiStaticWarning (a rate set too
 /// fast by mistake), with the rate that would bring it to the accepted value.
 void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st) {
-  if (s.test.type == TestType::Relax) return;
+  if (!test_type_info(s.test.type).loading) return;
   const std::size_t first = first_loading_row(s, test, sim.settings.dt);
   const std::size_t rows = st.h_unbalanced.size();
   if (rows != first + kQuasiStaticWarningRows) return;
@@ -128,14 +128,14 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
   summary["max_mean_stress_MPa"] = 1e-6 * st.max_mean;
   summary["final_volumetric_strain"] = m.volumetric_strain;
   summary["final_axial_strain"] = m.axial_strain;
-  const bool deviatoric = s.test.type == TestType::Triaxial || s.test.type == TestType::Oedometric ||
-                          s.test.type == TestType::UniaxialCompression;
+  const TestTypeInfo& type = test_type_info(s.test.type);
+  const bool deviatoric = type.deviatoric;
   if (deviatoric) summary["peak_deviatoric_stress_MPa"] = 1e-6 * st.peak_q;
   // the strain at the peak: of q where walls load the sample (triaxial, oedometric), of the axial
   // stress where layers do (uniaxial compression); written once
   if (deviatoric && !test.uses_layers()) summary["axial_strain_at_peak"] = st.strain_at_peak_q;
   if (test.uses_layers()) {
-    const bool tension = s.test.type == TestType::UniaxialTension;
+    const bool tension = type.tension;
     const double peak = test.peak_stress();
     summary[tension ? "tensile_strength_MPa" : "compressive_strength_MPa"] = 1e-6 * peak;
     if (!tension) summary["axial_strain_at_peak"] = st.strain_at_peak_axial;
@@ -167,7 +167,7 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
     summary["young_modulus_GPa"] = finite_or_null(1e-9 * young);
     summary["poisson_ratio"] = finite_or_null(nu);
   }
-  if (s.test.type != TestType::Relax) summary["quasi_static"] = quasi_static_summary(s, sim, test, st);
+  if (type.loading) summary["quasi_static"] = quasi_static_summary(s, sim, test, st);
   if (test.uses_layers() && !st.vtk.initial_links.empty()) {
     const int ax = s.test.axis;
     const double lo = sim.walls.at(ax, 0).position;

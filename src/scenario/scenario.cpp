@@ -47,11 +47,15 @@ const char* kind_name(Kind k) {
 }
 
 TestType test_type_from(const std::string& s) {
-  for (TestType t : {TestType::Sample, TestType::Relax, TestType::UniaxialTension,
-                     TestType::UniaxialCompression, TestType::Hydrostatic, TestType::Triaxial,
-                     TestType::Oedometric})
-    if (s == to_string(t)) return t;
-  return TestType::Sample;
+  const TestTypeInfo* t = test_type_from_key(s);
+  return t ? t->type : TestType::Sample;
+}
+
+/// The keys of the test-type table (src/loading/lab_test.cpp), the choices of test.type.
+std::vector<std::string> test_type_keys() {
+  std::vector<std::string> keys;
+  for (const TestTypeInfo& t : test_type_table()) keys.emplace_back(t.key);
+  return keys;
 }
 
 const std::vector<KeyDecl>& declarations() {
@@ -79,7 +83,7 @@ const std::vector<KeyDecl>& declarations() {
     // clang-format off
     text("name", "name of the run, written into summary.json", {}, [](Scenario& s, const std::string& v) { s.name = v; }, "\"run\"");
     text("test.type", "the laboratory test to run (MODEL.md 9)",
-         {"sample", "relax", "uniaxial_tension", "uniaxial_compression", "hydrostatic", "triaxial", "oedometric"},
+         test_type_keys(),
          [](Scenario& s, const std::string& v) { s.test.type = test_type_from(v); }, "\"sample\"");
     num("test.strain_rate_per_s", "1/s", 0, kInf, false, "loading strain rate (axial; each axis for the hydrostatic phase)",
         [](Scenario& s, double v) { s.test.strain_rate = v; }, "1.0");

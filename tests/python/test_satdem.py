@@ -49,14 +49,17 @@ def test_chunks_are_bitwise_identical_to_the_cli(tmp_path, cli, short_scenario):
     h = run.history()
     assert list(h.keys()) == list(rows[0].keys())
     assert len(h["step"]) == len(rows)
+    six_digits = {"kinetic_energy_J", "unbalanced_force_ratio"}
     for name, values in h.items():
         for i, text in enumerate(r[name] for r in rows):
             v = values[i]
             if isinstance(v, str):
                 assert v == text
+            elif values.dtype.kind == "i":
+                assert str(v) == text, (name, i)
             else:
-                # history.csv has 9 (6) significant digits: the in-memory value prints to its text
-                assert float(text) == pytest.approx(float(v), rel=1e-8, abs=0), (name, i)
+                # the in-memory value prints to history.csv's text (9 or 6 significant digits)
+                assert format(v, ".6g" if name in six_digits else ".9g") == text, (name, i)
 
 
 def test_triaxial_with_sets_matches_the_cli(tmp_path, cli):
@@ -122,8 +125,8 @@ def test_errors(tmp_path, cli, short_scenario):
     assert r.stderr.strip() == f"satdem: error: {e.value}"
     with pytest.raises(satdem.Error, match="does not exist"):
         satdem.Run("no_such_file.toml")
-    with pytest.raises(satdem.Error, match="unknown"):
-        satdem.Run('[test]\ntype = "triaxial"\nnot_a_key = 1\n')
+    with pytest.raises(satdem.Error, match="not_a_key"):
+        satdem.Run('[test]\ntype = "oedometric"\nnot_a_key = 1\n')
     with pytest.raises(satdem.Error):
         satdem.Run(str(short_scenario)).set_confining_pressure(10)  # an oedometric test
     with pytest.raises(satdem.Error, match="S_r"):

@@ -114,7 +114,8 @@ TEST(Run, UniaxialAxialStrainAtPeakIsThatOfTheAxialStressPeak) {
 
 TEST(Run, ConfiningPressureChangedMidRun) {
   Run r(small("triaxial.toml", {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.004"}), in_memory());
-  while (r.test().phase() != "deviatoric") r.advance(10);
+  while (r.test().phase() != "deviatoric" && !r.finished()) r.advance(10);
+  ASSERT_FALSE(r.finished());
   r.advance(200);
   r.set_confining_pressure(80);
   r.run_to_end();
