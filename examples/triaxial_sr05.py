@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
 """A triaxial test at S_r = 0.5, stepped from Python: hydrostatic compression to 50 MPa, then
-axial loading; at 0.4 % axial strain the confining pressure goes up to 100 MPa; q against the
+axial loading; at 1 % axial strain the confining pressure goes up to 100 MPa; q against the
 axial strain of the deviatoric phase, into a PNG (matplotlib).
 
     PYTHONPATH=build/python /usr/bin/python3 examples/triaxial_sr05.py [out.png]
 
-A small sample (30 x 30 x 60 mm, about 400 spheres) keeps it to about a minute on one core; the
-default sample of the paper (70 x 70 x 140 mm) takes the sets out of SETTINGS below.
+On the default sample of the paper (70 x 70 x 140 mm, 3,237 spheres) and to 3 % axial strain, it
+takes 20 s to a minute on one core. For a quicker look, add
+"sample.size_m": [0.03, 0.03, 0.06] and "sample.compacity": 0.55 to SETTINGS (400 spheres).
 """
 import pathlib
 import sys
@@ -23,11 +24,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 SETTINGS = {
     "material.saturation": 0.5,
     "test.confining_pressure_MPa": 50,
-    "test.max_axial_strain": 0.012,
-    "sample.size_m": [0.03, 0.03, 0.06],
+    "test.max_axial_strain": 0.03,
     "output.history_every": 50,
 }
-RAISE_AT_STRAIN = 0.004  # deviatoric axial strain at which the confinement changes
+RAISE_AT_STRAIN = 0.01  # deviatoric axial strain at which the confinement changes
 NEW_PRESSURE_MPA = 100
 
 
@@ -36,7 +36,7 @@ def main(png):
     run = satdem.Run(ROOT / "scenarios" / "triaxial.toml", set=SETTINGS, threads=1)
     raised_at = None
     while not run.finished:
-        run.advance(500)
+        run.advance(100)
         h = run.history()
         if raised_at is None and len(h["step"]) and h["phase"][-1] == "deviatoric" \
                 and h["deviatoric_axial_strain"][-1] >= RAISE_AT_STRAIN:

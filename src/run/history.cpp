@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <stdexcept>
 
 namespace satdem {
@@ -9,6 +10,8 @@ namespace satdem {
 namespace {
 
 using F = ColumnFormat;
+/// Integers a double holds exactly (the integer columns are stored as doubles).
+constexpr double kMaxExactInteger = 9007199254740992.0;  // 2^53
 constexpr double MPa = 1e-6;
 
 HistoryColumn real9(std::string_view name, std::string_view unit, double (*get)(const HistoryRow&)) {
@@ -130,6 +133,10 @@ History History::get(io::ByteReader& r) {
       for (std::uint64_t k = 0; k < rows; ++k) h.texts_[c].push_back(r.get_string("history.text"));
     } else {
       h.numbers_[c] = r.get_vector<double>("history.values", rows);
+      if (columns[c].format == F::Integer)
+        for (const double v : h.numbers_[c])
+          if (!(std::abs(v) <= kMaxExactInteger) || v != std::floor(v))
+            r.fail(fmt::format("damaged: history column '{}' holds {:g}, not an integer", columns[c].name, v));
     }
   }
   h.rows_ = rows;

@@ -12,6 +12,7 @@
 #include "checkpoint_helpers.hpp"
 #include "core/error.hpp"
 #include "io/checkpoint.hpp"
+#include "sample/sample_cache.hpp"
 #include "sample/sample_file.hpp"
 
 #ifdef _OPENMP

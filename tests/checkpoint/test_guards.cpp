@@ -8,6 +8,7 @@
 #include "checkpoint_helpers.hpp"
 #include "core/error.hpp"
 #include "io/checkpoint.hpp"
+#include "sample/sample_cache.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>

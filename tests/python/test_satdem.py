@@ -77,6 +77,7 @@ def test_triaxial_with_sets_matches_the_cli(tmp_path, cli):
 
 def test_no_files_when_out_is_none(tmp_path, monkeypatch, short_scenario):
     monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("SATDEM_SAMPLE_CACHE", raising=False)  # a relative cache would be here
     run = satdem.Run(str(short_scenario))
     s = run.run()
     assert s["status"] == "completed" and run.finished

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -37,22 +36,15 @@ RunOptions in_memory() {
 const std::vector<std::string> kShortTriaxial = {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.003",
                                                  "material.saturation=0.5"};
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 }  // namespace
 
-TEST(Run, ChunksOfAnySizeGiveTheRunOfOnePiece) {
+TEST(SteppableRun, ChunksOfAnySizeGiveTheRunOfOnePiece) {
   const Scenario s = small("triaxial.toml", kShortTriaxial);
-  Run whole(s, in_memory());
+  satdem::Run whole(s, in_memory());
   const nlohmann::json a = whole.run_to_end();
   ASSERT_EQ(a["status"], "completed");
   for (std::int64_t chunk : {1, 7, 100}) {
-    Run r(s, in_memory());
+    satdem::Run r(s, in_memory());
     std::int64_t calls = 0;
     while (!r.finished()) {
       const std::int64_t done = r.advance(chunk);
@@ -67,8 +59,8 @@ TEST(Run, ChunksOfAnySizeGiveTheRunOfOnePiece) {
   }
 }
 
-TEST(Run, HistoryTableAndCsvAgree) {
-  Run r(small("triaxial.toml", kShortTriaxial), in_memory());
+TEST(SteppableRun, HistoryTableAndCsvAgree) {
+  satdem::Run r(small("triaxial.toml", kShortTriaxial), in_memory());
   r.advance(205);
   const History& h = r.history();
   ASSERT_EQ(h.rows(), 21u);  // steps 0, 10, ..., 200
@@ -99,9 +91,10 @@ TEST(Run, HistoryTableAndCsvAgree) {
   EXPECT_EQ(r.summary()["status"], "running");
 }
 
-TEST(Run, UniaxialAxialStrainAtPeakIsThatOfTheAxialStressPeak) {
-  // one value, the strain at the largest axial stress (layers load the sample), not that of q
-  Run r(small("uniaxial_compression.toml", {"test.max_axial_strain=0.004", "test.strain_rate_per_s=2.5",
+TEST(SteppableRun, UniaxialAxialStrainAtPeakIsThatOfTheAxialStressPeak) {
+  // one value, the strain at the largest axial stress (layers load the sample), not that of q;
+  // a fast rate (not quasi-static, which does not matter here) and a row at every step
+  satdem::Run r(small("uniaxial_compression.toml", {"test.max_axial_strain=0.004", "test.strain_rate_per_s=10",
                                             "output.history_every=1"}),
         in_memory());
   const nlohmann::json s = r.run_to_end();
@@ -112,8 +105,8 @@ TEST(Run, UniaxialAxialStrainAtPeakIsThatOfTheAxialStressPeak) {
   EXPECT_DOUBLE_EQ(s["axial_strain_at_peak"].get<double>(), strain[k]);
 }
 
-TEST(Run, ConfiningPressureChangedMidRun) {
-  Run r(small("triaxial.toml", {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.004"}), in_memory());
+TEST(SteppableRun, ConfiningPressureChangedMidRun) {
+  satdem::Run r(small("triaxial.toml", {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.004"}), in_memory());
   while (r.test().phase() != "deviatoric" && !r.finished()) r.advance(10);
   ASSERT_FALSE(r.finished());
   r.advance(200);
@@ -124,23 +117,23 @@ TEST(Run, ConfiningPressureChangedMidRun) {
   // the servo holds the walls at the target within a few % (test.servo_response_steps)
   EXPECT_NEAR(lateral, 80, 0.05 * 80);
   EXPECT_EQ(r.summary()["changed_during_run"][0]["set"], "test.confining_pressure_MPa=80");
-  Run u(small("uniaxial_compression.toml", {}), in_memory());
+  satdem::Run u(small("uniaxial_compression.toml", {}), in_memory());
   EXPECT_THROW(u.set_confining_pressure(10), InputError);
   EXPECT_THROW(r.set_confining_pressure(-1), InputError);
 }
 
-TEST(Run, CheckpointAndResumeGiveTheSameRun) {
+TEST(SteppableRun, CheckpointAndResumeGiveTheSameRun) {
   const fs::path dir = fs::temp_directory_path() / "satdem_test_run_checkpoint";
   fs::remove_all(dir);
   fs::create_directories(dir);
   const Scenario s = small("triaxial.toml", kShortTriaxial);
-  Run whole(s, in_memory());
+  satdem::Run whole(s, in_memory());
   whole.run_to_end();
-  Run part(s, in_memory());
+  satdem::Run part(s, in_memory());
   part.advance(333);
   part.set_confining_pressure(50);  // the same value: recorded, and replayed by the resume
   part.checkpoint(dir / "state.satdem-ckpt");
-  Run resumed = Run::resume(dir / "state.satdem-ckpt", in_memory());
+  satdem::Run resumed = satdem::Run::resume(dir / "state.satdem-ckpt", in_memory());
   EXPECT_EQ(resumed.step(), 333);
   EXPECT_EQ(resumed.scenario().test.confining_pressure, 50e6);
   resumed.run_to_end();

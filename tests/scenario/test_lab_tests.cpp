@@ -2,12 +2,11 @@
 // the shape of each curve (MODEL.md 9), not its numbers (those are the campaign's business).
 #include <gtest/gtest.h>
 
-#include "sample/sample_cache.hpp"
-
 #include <cmath>
 
 #include "cli_helpers.hpp"
 #include "io/csv.hpp"
+#include "sample/sample_cache.hpp"
 #include "scenario/calibrate.hpp"
 #include "scenario/run.hpp"
 #include "scenario/scenario.hpp"

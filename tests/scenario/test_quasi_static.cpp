@@ -3,14 +3,13 @@
 // the equivalence of density scaling with a change of rate.
 #include <gtest/gtest.h>
 
-#include "sample/sample_cache.hpp"
-
 #include <cmath>
 #include <fstream>
 
 #include "cli_helpers.hpp"
 #include "io/csv.hpp"
 #include "loading/lab_test.hpp"
+#include "sample/sample_cache.hpp"
 #include "scenario/diagnostics.hpp"
 #include "scenario/rate_check.hpp"
 #include "scenario/run.hpp"
