@@ -43,10 +43,12 @@ def main():
     ap.add_argument("--chunk", type=int, default=100)
     ap.add_argument("--binary", default=str(ROOT / "build" / "satdem"))
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "triaxial.toml"))
+    ap.add_argument("--baseline", default=None,
+                    help="another satdem binary to time the same way, interleaved (e.g. a build of an earlier commit)")
     ap.add_argument("--set", action="append", default=None, help="key=value (default: %s)" % " ".join(DEFAULT_SETS))
     a = ap.parse_args()
     sets = a.set if a.set is not None else DEFAULT_SETS
-    cli_us, py_us, py_perf_us = [], [], []
+    cli_us, py_us, py_perf_us, base_us = [], [], [], []
     steps = None
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(a.runs):
@@ -58,6 +60,12 @@ def main():
             t = json.loads((out_c / "timing.json").read_text())
             n = json.loads((out_c / "summary.json").read_text())["steps"]
             cli_us.append(1e6 * t["loop_wall_time_s"] / n)
+            if a.baseline:
+                out_b = pathlib.Path(tmp) / f"base{k}"
+                subprocess.run([a.baseline] + cmd[1:4] + [str(out_b)] + cmd[5:], check=True,
+                               env=dict(os.environ, OMP_NUM_THREADS="1"))
+                t = json.loads((out_b / "timing.json").read_text())
+                base_us.append(1e6 * t["loop_wall_time_s"] / n)
 
             out_p = pathlib.Path(tmp) / f"py{k}"
             run = satdem.Run(a.scenario, out=out_p, set={s.split("=", 1)[0]: value(s.split("=", 1)[1]) for s in sets},
@@ -73,10 +81,26 @@ def main():
             py_us.append(1e6 * t["loop_wall_time_s"] / steps)
             py_perf_us.append(1e6 * elapsed / steps)
             print(f"run {k + 1}: {steps} steps; CLI {cli_us[-1]:.1f} us/step, Python {py_us[-1]:.1f} us/step "
-                  f"(perf_counter {py_perf_us[-1]:.1f})", flush=True)
+                  f"(perf_counter {py_perf_us[-1]:.1f})" + (f", baseline CLI {base_us[-1]:.1f}" if base_us else ""),
+                  flush=True)
+    # the cost of one call from Python with no step in it (GIL released and taken back, the
+    # signal check): the overhead a chunk adds, whatever the load on the machine
+    run = satdem.Run(a.scenario, set={s.split("=", 1)[0]: value(s.split("=", 1)[1]) for s in sets}, threads=1)
+    calls = 20000
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        run.advance(0)
+    call_us = 1e6 * (time.perf_counter() - t0) / calls
     c, p, q = statistics.median(cli_us), statistics.median(py_us), statistics.median(py_perf_us)
+    print(f"one advance() call without a step: {call_us:.2f} us, {100 * call_us / (a.chunk * c):.4f} % of a chunk of "
+          f"{a.chunk} steps at the CLI's median step")
     print(f"median of {a.runs}: CLI {c:.1f} us/step, Python in chunks of {a.chunk} {p:.1f} us/step "
           f"(perf_counter {q:.1f}); Python / CLI = {p / c:.4f} ({100 * (p / c - 1):+.2f} %)")
+    ratios = sorted(py / cl for py, cl in zip(py_us, cli_us))
+    print(f"per-pair ratios Python / CLI: {', '.join(f'{r:.3f}' for r in ratios)}; median {statistics.median(ratios):.4f}")
+    if base_us:
+        b = statistics.median(base_us)
+        print(f"baseline CLI {b:.1f} us/step; CLI / baseline = {c / b:.4f} ({100 * (c / b - 1):+.2f} %)")
 
 
 if __name__ == "__main__":

@@ -68,6 +68,7 @@ struct Run::Impl {
   bool sample_only = false;  ///< a "sample" scenario: no loop
   bool done = false;         ///< the final outputs are written
   nlohmann::json final_summary;
+  nlohmann::json final_timing;  ///< timing.json as the end wrote it
   RunClock::time_point wall_start = RunClock::now();
   RunClock::time_point loop_start = RunClock::now();
   std::optional<Guards> guards;
@@ -254,6 +255,9 @@ struct Run::Impl {
     }
     final_summary = end_summary(s, sim, test, st, status, test.finished() ? test.end_reason() : "time.max_steps reached");
     write_summary(final_summary);
+    // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
+    // same input, seed and thread count.
+    final_timing = write_timing();
     done = true;
   }
 };
@@ -352,6 +356,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt) : impl_(std::make_uniq
       io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
     }
     r.final_summary = std::move(summary);
+    r.final_timing = std::move(timing);
     r.sample_only = true;
     r.done = true;
     return;
@@ -448,15 +453,7 @@ std::int64_t Run::advance(std::int64_t steps) {
 nlohmann::json Run::run_to_end() {
   advance(std::numeric_limits<std::int64_t>::max());
   nlohmann::json summary = impl_->final_summary;
-  // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
-  // same input, seed and thread count.
-  if (impl_->sample_only) {
-    nlohmann::json timing;
-    timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - impl_->wall_start).count();
-    summary["timing"] = timing;
-  } else {
-    summary["timing"] = impl_->write_timing();
-  }
+  summary["timing"] = impl_->final_timing;
   return summary;
 }
 

@@ -40,7 +40,9 @@ def test_chunks_are_bitwise_identical_to_the_cli(tmp_path, cli, short_scenario):
         run.advance(100)
         chunks += 1
     assert chunks > 3  # it did step in several chunks
-    for name in ("history.csv", "summary.json"):
+    # the same files (timing.json too, whose wall times differ), and the same bytes
+    assert sorted(p.name for p in (tmp_path / "py").iterdir()) == sorted(p.name for p in (tmp_path / "cli").iterdir())
+    for name in ("history.csv", "summary.json", "sample.satdem", "spheres.pvd"):
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
     # the API gives what the files hold
     assert run.summary() == json.loads((tmp_path / "cli" / "summary.json").read_text())
