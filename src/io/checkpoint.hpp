@@ -1,7 +1,7 @@
 // The checkpoint container (docs/CHECKPOINTS.md): a binary file of named sections behind a
 // header with a magic, a format version, the sizes and an FNV-1a 64 checksum of the payload.
 // This layer knows bytes only; what goes into the sections is the run loop's business
-// (scenario/run.cpp), so the format can be read, checked and fuzzed without an engine.
+// (run/state_codec.cpp), so the format can be read, checked and fuzzed without an engine.
 //
 //   offset  size  field
 //   0       8     magic "SATDEMCK"
