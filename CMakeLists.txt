@@ -83,7 +83,7 @@ else()
 endif()
 satdem_layer(io SOURCES src/io/atomic_file.cpp src/io/checkpoint.cpp src/io/csv.cpp src/io/vtk.cpp
              DEPS satdem_core)
-satdem_layer(model SOURCES src/model/link_params.cpp src/model/saturated_law.cpp DEPS satdem_core)
+satdem_layer(model SOURCES src/model/link_driver.cpp src/model/link_params.cpp src/model/saturated_law.cpp DEPS satdem_core)
 satdem_layer(neighbor SOURCES src/neighbor/pair_search.cpp DEPS satdem_core)
 satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radius.cpp src/sample/sample_cache.cpp
              src/sample/sample_file.cpp src/sample/statistics.cpp
@@ -93,16 +93,20 @@ add_custom_command(TARGET satdem_sample POST_BUILD
 satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
 satdem_layer(engine SOURCES src/engine/simulation.cpp DEPS satdem_state satdem_neighbor)
 satdem_layer(loading SOURCES src/loading/lab_test.cpp DEPS satdem_engine)
-satdem_layer(scenario SOURCES src/scenario/calibrate.cpp src/scenario/campaign.cpp src/scenario/diagnostics.cpp
-             src/scenario/rate_check.cpp src/scenario/run.cpp src/scenario/scenario.cpp
-             DEPS satdem_loading satdem_sample satdem_io)
+satdem_layer(scenario SOURCES src/scenario/scenario.cpp DEPS satdem_loading satdem_sample satdem_io)
+satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp src/run/guards.cpp
+             src/run/history.cpp src/run/recorders.cpp src/run/run.cpp src/run/run_scenario.cpp
+             src/run/state_codec.cpp src/run/summary.cpp
+             DEPS satdem_scenario)
+satdem_layer(campaign SOURCES src/campaign/calibrate.cpp src/campaign/campaign.cpp src/campaign/rate_check.cpp
+             DEPS satdem_run)
 
 # The command. It alone knows where its data are (src/cli/data_dir.cpp): SATDEM_DATA_DIR, else
 # <prefix>/share/satdem beside an installed binary, else this source tree for a build-tree binary.
 add_executable(satdem src/cli/calibrate_command.cpp src/cli/data_dir.cpp src/cli/link_command.cpp src/cli/main.cpp
                src/cli/python_script.cpp src/cli/reproduce_command.cpp src/cli/resume_command.cpp
                src/cli/run_command.cpp src/cli/sample_command.cpp)
-target_link_libraries(satdem PRIVATE satdem_scenario CLI11::CLI11)
+target_link_libraries(satdem PRIVATE satdem_campaign CLI11::CLI11)
 target_compile_definitions(satdem PRIVATE SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Installation: the program, its data under share/satdem (what `satdem reproduce` and
@@ -153,14 +157,15 @@ satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/en
              DEPS satdem_loading satdem_sample)
 satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_keys.cpp
              tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp
-             tests/scenario/test_run_outputs.cpp DEPS satdem_scenario)
+             tests/scenario/test_run_outputs.cpp DEPS satdem_campaign)
 satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp
              tests/checkpoint/test_csv.cpp tests/checkpoint/test_fuzz_regressions.cpp tests/checkpoint/test_guards.cpp
-             DEPS satdem_scenario)
+             DEPS satdem_run)
+satdem_tests(satdem_run_tests SOURCES tests/run/test_run.cpp DEPS satdem_run)
 
 # The install, checked from a temporary prefix: the installed binary finds its data under
 # <prefix>/share/satdem and runs a shipped scenario's check from another directory; a small C++
-# project finds the libraries with find_package(satdem) and links satdem::scenario. Not in the
+# project finds the libraries with find_package(satdem) and links satdem::campaign. Not in the
 # sanitizer build: its libraries need the sanitizer runtimes, which the package does not export.
 if(NOT SATDEM_SANITIZE)
 set(SATDEM_INSTALL_TEST_PREFIX ${CMAKE_CURRENT_BINARY_DIR}/install-test)
@@ -183,13 +188,19 @@ endif()
 if(SATDEM_FUZZ)
   foreach(target scenario sample checkpoint)
     add_executable(${target}_fuzzer fuzz/${target}_fuzzer.cpp)
-    target_link_libraries(${target}_fuzzer PRIVATE satdem_scenario)
+    target_link_libraries(${target}_fuzzer PRIVATE satdem_campaign)
     target_link_options(${target}_fuzzer PRIVATE -fsanitize=fuzzer)
     set_target_properties(${target}_fuzzer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
   endforeach()
 endif()
 
+# The Python module (python/, docs/PYTHON.md).
+option(SATDEM_PYTHON_MODULE "Build the Python module satdem (pybind11)" ON)
+if(SATDEM_PYTHON_MODULE)
+  add_subdirectory(python)
+endif()
+
 if(SATDEM_BENCH AND NOT SATDEM_SANITIZE)
   add_executable(satdem_bench bench/bench_engine.cpp bench/stream.cpp)
-  target_link_libraries(satdem_bench PRIVATE satdem_scenario)
+  target_link_libraries(satdem_bench PRIVATE satdem_campaign)
 endif()

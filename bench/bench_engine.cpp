@@ -35,7 +35,7 @@
 #include "sample/generator.hpp"
 #include "sample/interaction_radius.hpp"
 #include "sample/sample_file.hpp"
-#include "scenario/run.hpp"
+#include "run/run_scenario.hpp"
 
 using namespace satdem;
 

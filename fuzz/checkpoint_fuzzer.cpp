@@ -9,7 +9,7 @@
 
 #include "core/error.hpp"
 #include "io/checkpoint.hpp"
-#include "scenario/run.hpp"
+#include "run/run_scenario.hpp"
 
 namespace {
 void try_read(const std::string& bytes) {

@@ -5,7 +5,7 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
-#include "scenario/run.hpp"
+#include "run/run_scenario.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"satdem: discrete elements for concrete under high stress, with free water"};

@@ -4,7 +4,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/data_dir.hpp"
-#include "scenario/campaign.hpp"
+#include "campaign/campaign.hpp"
 
 namespace satdem::cli {
 

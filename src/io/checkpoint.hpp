@@ -1,7 +1,7 @@
 // The checkpoint container (docs/CHECKPOINTS.md): a binary file of named sections behind a
 // header with a magic, a format version, the sizes and an FNV-1a 64 checksum of the payload.
 // This layer knows bytes only; what goes into the sections is the run loop's business
-// (scenario/run.cpp), so the format can be read, checked and fuzzed without an engine.
+// (run/state_codec.cpp), so the format can be read, checked and fuzzed without an engine.
 //
 //   offset  size  field
 //   0       8     magic "SATDEMCK"
@@ -32,7 +32,7 @@ namespace satdem::io {
 static_assert(std::endian::native == std::endian::little, "checkpoints are little-endian");
 
 constexpr std::string_view kCheckpointMagic = "SATDEMCK";
-constexpr std::uint32_t kCheckpointVersion = 4;  // 2: LinkParams gained lambda_gate; 3: LinkHistory lost two unused fields (40 -> 24 bytes); 4: the run section keeps the unbalanced-force ratio of each history row
+constexpr std::uint32_t kCheckpointVersion = 5;  // 2: LinkParams gained lambda_gate; 3: LinkHistory lost two unused fields (40 -> 24 bytes); 4: the run section keeps the unbalanced-force ratio of each history row; 5: the law by its key (a string), the history as columns (names and values) instead of CSV text
 constexpr std::size_t kCheckpointHeaderSize = 32;
 
 /// FNV-1a, 64 bits (the same hash as the sample file's checksum, sample::fnv1a64).

@@ -1,5 +1,7 @@
 #include "scenario/scenario.hpp"
 
+#include "engine/law_table.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -53,11 +55,15 @@ const char* kind_name(Kind k) {
 }
 
 TestType test_type_from(const std::string& s) {
-  for (TestType t : {TestType::Sample, TestType::Relax, TestType::UniaxialTension,
-                     TestType::UniaxialCompression, TestType::Hydrostatic, TestType::Triaxial,
-                     TestType::Oedometric})
-    if (s == to_string(t)) return t;
-  return TestType::Sample;
+  const TestTypeInfo* t = test_type_from_key(s);
+  return t ? t->type : TestType::Sample;
+}
+
+/// The keys of the test-type table (src/loading/lab_test.cpp), the choices of test.type.
+std::vector<std::string> test_type_keys() {
+  std::vector<std::string> keys;
+  for (const TestTypeInfo& t : test_type_table()) keys.emplace_back(t.key);
+  return keys;
 }
 
 const std::vector<KeyDecl>& declarations() {
@@ -85,7 +91,7 @@ const std::vector<KeyDecl>& declarations() {
     // clang-format off
     text("name", "name of the run, written into summary.json", {}, [](Scenario& s, const std::string& v) { s.name = v; }, "\"run\"");
     text("test.type", "the laboratory test to run (MODEL.md 9)",
-         {"sample", "relax", "uniaxial_tension", "uniaxial_compression", "hydrostatic", "triaxial", "oedometric"},
+         test_type_keys(),
          [](Scenario& s, const std::string& v) { s.test.type = test_type_from(v); }, "\"sample\"");
     num("test.strain_rate_per_s", "1/s", 0, kInf, false, "loading strain rate (axial; each axis for the hydrostatic phase)",
         [](Scenario& s, double v) { s.test.strain_rate = v; }, "1.0");
@@ -121,8 +127,8 @@ const std::vector<KeyDecl>& declarations() {
         [](Scenario& s, double v) { s.interaction_radius = v; }, "0");
 
     text("material.law", "interaction law: the saturated concrete law or plain elasticity",
-         {"saturated", "elastic"},
-         [](Scenario& s, const std::string& v) { s.law = v == "elastic" ? LawKind::Elastic : LawKind::Saturated; }, "\"saturated\"");
+         law_keys(),  // the law table, src/engine/law_table.hpp
+         [](Scenario& s, const std::string& v) { s.law = law_from_key(v).value_or(LawKind::Saturated); }, "\"saturated\"");
     num("material.density_kg_m3", "kg/m^3", 0, kInf, false, "density of the spheres",
         [](Scenario& s, double v) { s.density = v; }, "2300");
     num("material.saturation", "-", 0, 1, true, "saturation ratio S_r of the sample (of its core when a skin is set)",
@@ -453,6 +459,13 @@ std::string scenario_keys_markdown() {
                        allowed, d.doc);
   }
   return out;
+}
+
+std::vector<ScenarioKeyInfo> scenario_key_table() {
+  std::vector<ScenarioKeyInfo> table;
+  for (const auto& d : declarations())
+    table.push_back({d.key, kind_name(d.kind), d.unit, d.default_text, d.doc, d.choices, d.min, d.max, d.min_inclusive});
+  return table;
 }
 
 }  // namespace satdem

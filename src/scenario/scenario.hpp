@@ -73,4 +73,13 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
 /// type, unit, default and allowed range (`satdem keys` prints it).
 std::string scenario_keys_markdown();
 
+/// One scenario key as `satdem keys` lists it (the Python module's keys()).
+struct ScenarioKeyInfo {
+  std::string key, type, unit, default_text, doc;
+  std::vector<std::string> choices;  ///< the allowed strings (empty: any, or a number)
+  double min = 0, max = 0;           ///< the range of a number (infinite: unbounded)
+  bool min_inclusive = true;
+};
+std::vector<ScenarioKeyInfo> scenario_key_table();
+
 }  // namespace satdem

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "../scenario/cli_helpers.hpp"
-#include "scenario/run.hpp"
+#include "run/run_scenario.hpp"
 #include "scenario/scenario.hpp"
 
 namespace satdem::testing {

@@ -9,9 +9,10 @@
 #include "cli_helpers.hpp"
 #include "io/csv.hpp"
 #include "loading/lab_test.hpp"
-#include "scenario/diagnostics.hpp"
-#include "scenario/rate_check.hpp"
-#include "scenario/run.hpp"
+#include "sample/sample_cache.hpp"
+#include "run/diagnostics.hpp"
+#include "campaign/rate_check.hpp"
+#include "run/run_scenario.hpp"
 #include "scenario/scenario.hpp"
 
 namespace fs = std::filesystem;
@@ -27,6 +28,7 @@ std::pair<nlohmann::json, io::CsvTable> run_small(const std::string& file, const
   overrides.insert(overrides.begin(), kSmall.begin(), kSmall.end());
   const Scenario s = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
   RunOptions opt;
+  opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
   opt.out_dir = satdem::testing::fresh_dir("qs_" + name);
   opt.quiet = true;
   const nlohmann::json summary = run_scenario(s, opt);

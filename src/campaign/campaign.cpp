@@ -1,4 +1,4 @@
-#include "scenario/campaign.hpp"
+#include "campaign/campaign.hpp"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -19,8 +19,8 @@
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 #include "model/shear_cap.hpp"
-#include "scenario/calibrate.hpp"
-#include "scenario/rate_check.hpp"
+#include "campaign/calibrate.hpp"
+#include "campaign/rate_check.hpp"
 
 extern char** environ;
 

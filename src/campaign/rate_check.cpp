@@ -1,4 +1,4 @@
-#include "scenario/rate_check.hpp"
+#include "campaign/rate_check.hpp"
 
 #include <fmt/format.h>
 

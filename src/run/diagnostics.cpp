@@ -1,4 +1,4 @@
-#include "scenario/diagnostics.hpp"
+#include "run/diagnostics.hpp"
 
 #include <algorithm>
 #include <numeric>
