@@ -204,14 +204,7 @@ int bench_main(const Options& opt) {
   if (!opt.sample_file.empty()) {
     smp = sample::load_sample(opt.sample_file);
   } else {
-    sample::PackingSpec spec;
-    spec.size = sc.size;
-    spec.r_min = sc.r_min;
-    spec.r_max = sc.r_max;
-    spec.compacity = sc.compacity;
-    spec.seed = sc.seed;
-    spec.target_links_per_sphere = sc.links_per_sphere;
-    smp = sample::generate_sample(spec);
+    smp = sample::generate_sample(packing_spec(sc));
   }
   const double pack_s = seconds_since(t0);
   t0 = Clock::now();

@@ -264,20 +264,24 @@ struct Run::Impl {
 
 // ---------------------------------------------------------------------------------------------
 
+sample::PackingSpec packing_spec(const Scenario& s) {
+  sample::PackingSpec spec;
+  spec.size = s.size;
+  spec.r_min = s.r_min;
+  spec.r_max = s.r_max;
+  spec.compacity = s.compacity;
+  spec.seed = s.seed;
+  spec.target_links_per_sphere = s.links_per_sphere;
+  return spec;
+}
+
 sample::Sample build_sample(const Scenario& s, const fs::path& cache_dir) {
   sample::Sample smp;
   if (!s.sample_file.empty()) {
     smp = sample::load_sample(s.sample_file);
   } else {
-    sample::PackingSpec spec;
-    spec.size = s.size;
-    spec.r_min = s.r_min;
-    spec.r_max = s.r_max;
-    spec.compacity = s.compacity;
-    spec.seed = s.seed;
-    spec.target_links_per_sphere = s.links_per_sphere;
     // a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache"), from the front end
-    smp = sample::cached_generate_sample(spec, cache_dir);
+    smp = sample::cached_generate_sample(packing_spec(s), cache_dir);
   }
   smp.interaction_radius = s.interaction_radius > 0 ? s.interaction_radius
                                                     : sample::find_interaction_radius(smp, s.links_per_sphere);

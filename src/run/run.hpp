@@ -17,10 +17,14 @@
 #include "loading/lab_test.hpp"
 #include "run/history.hpp"
 #include "run/options.hpp"
+#include "sample/generator.hpp"
 #include "sample/sample.hpp"
 #include "scenario/scenario.hpp"
 
 namespace satdem {
+
+/// The generator's input for the scenario's sample.* keys.
+sample::PackingSpec packing_spec(const Scenario& s);
 
 /// Builds the sample (generated, through the cache directory if not empty, or loaded) with its
 /// links, as the scenario says.
