@@ -141,8 +141,13 @@ function(satdem_tests name)
   # OpenMP thread per test: ctest -j2 runs two at once on two cores, and two-thread runs beside
   # each other would wait at every barrier for a thread the other test holds off the core (the
   # tests of thread counts set theirs explicitly, -j or omp_set_num_threads).
+  # (Two variables cannot go in one ENVIRONMENT here: gtest_discover_tests splits the list, and
+  # the second became a property name, so OMP_NUM_THREADS=1 was never set and a test beside
+  # another ran on two threads that waited at every barrier: the calibration test took 479 s
+  # instead of 12 s. Hence one variable per property.)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900
-                       ENVIRONMENT "SATDEM_SAMPLE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/sample-cache;OMP_NUM_THREADS=1")
+                       ENVIRONMENT "SATDEM_SAMPLE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/sample-cache"
+                       ENVIRONMENT_MODIFICATION "OMP_NUM_THREADS=set:1")
 endfunction()
 satdem_tests(satdem_core_tests SOURCES tests/core/test_log1p_small.cpp DEPS satdem_core)
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
