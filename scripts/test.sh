@@ -35,10 +35,10 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   # the Release suite only: under the sanitizers they would take most of CI's time (the default
   # sample's generation alone is about 3 minutes there), and the code they drive is exercised
   # under the sanitizers by the tests on small samples (engine, checkpoints, resume, guards).
-  # So do the guards' quiet runs of three shipped scenarios and the thread-count comparison on the
-  # default sample (206 s and 162 s of the 862 s the stage's tests took under the sanitizers).
+  # So do the guards' quiet runs of three shipped scenarios on the default sample (190 s under the
+  # sanitizers, against 183 s for the other 125 tests together, ctest -j2).
   (cd build-asan && ctest --output-on-failure -j2 \
-     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Interrupt\.|^Guards\.QuietOnNormalRuns$|^Determinism\.SameResultsWithOneAndTwoThreads$')
+     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Interrupt\.|^Guards\.QuietOnNormalRuns$')
 fi
 # libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 30 by default in CI (CI=true),
 # 0 (skipped) by default elsewhere. Each CI run adds its own 30 s of fresh inputs per target to
