@@ -15,6 +15,7 @@
 // Verlet list, as before); "real" counts links + touching contacts, which is what YADE's
 // countReal() counts (YADE's collider also holds potential, non-touching pairs, not counted).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <chrono>
 #include <cmath>
@@ -35,6 +36,7 @@
 #include "sample/generator.hpp"
 #include "sample/interaction_radius.hpp"
 #include "sample/sample_file.hpp"
+#include "engine/law_table.hpp"
 #include "run/run_scenario.hpp"
 
 using namespace satdem;
@@ -178,8 +180,8 @@ Options parse(int argc, char** argv) {
       std::exit(2);
     }
   }
-  if (o.law != "elastic" && o.law != "saturated") {
-    fmt::print(stderr, "satdem_bench: --law must be elastic or saturated, not '{}'\n", o.law);
+  if (!law_from_key(o.law)) {
+    fmt::print(stderr, "satdem_bench: --law must be one of {}, not '{}'\n", fmt::join(law_keys(), ", "), o.law);
     std::exit(2);
   }
   return o;
@@ -196,7 +198,7 @@ int bench_main(const Options& opt) {
 
   Scenario sc;
   sc.size *= opt.scale;
-  sc.law = opt.law == "saturated" ? LawKind::Saturated : LawKind::Elastic;
+  sc.law = *law_from_key(opt.law);  // checked when the options were read
   sc.sample_file = opt.sample_file;
   // build_sample(), split so that generation and the search for I_r are timed apart
   auto t0 = Clock::now();
