@@ -21,30 +21,32 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <exception>
 #include <fstream>
 #include <limits>
 #include <string>
-#include <ctime>
 
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 
 #include "bench_common.hpp"
+#include "engine/law_table.hpp"
 #include "loading/lab_test.hpp"
+#include "run/run_scenario.hpp"
 #include "sample/generator.hpp"
 #include "sample/interaction_radius.hpp"
 #include "sample/sample_file.hpp"
-#include "engine/law_table.hpp"
-#include "run/run_scenario.hpp"
 
 using namespace satdem;
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 /// CPU time of the whole process (all threads) [s]. On a loaded machine the wall time of a
 /// one-thread run includes the time it waited for a core; its CPU time does not.
@@ -84,25 +86,26 @@ double bytes_of(const std::vector<T>& v) {
 /// (position_at_rebuild_ 24 B, adjacency_offset_ 8 B, wall_force_of_particle_ 48 B), counted from
 /// their declared types in engine/simulation.hpp.
 double particle_bytes(const Particles& P) {
-  const double pub = bytes_of(P.position) + bytes_of(P.velocity) + bytes_of(P.spin) + bytes_of(P.force) +
-                     bytes_of(P.torque) + bytes_of(P.initial_position) + bytes_of(P.radius) + bytes_of(P.mass) +
-                     bytes_of(P.inertia) + bytes_of(P.saturation) + bytes_of(P.blocked) + bytes_of(P.group);
+  const double pub = bytes_of(P.position) + bytes_of(P.velocity) + bytes_of(P.spin) +
+                     bytes_of(P.force) + bytes_of(P.torque) + bytes_of(P.initial_position) +
+                     bytes_of(P.radius) + bytes_of(P.mass) + bytes_of(P.inertia) +
+                     bytes_of(P.saturation) + bytes_of(P.blocked) + bytes_of(P.group);
   return pub + double(P.size()) * (sizeof(Vec3) + sizeof(std::int64_t) + 6 * sizeof(double));
 }
 
 /// Bytes held by the 14 arrays of an Interactions, by capacity (what is allocated, not size()).
 double interactions_capacity_bytes(const Interactions& I) {
-  return bytes_of(I.pair) + bytes_of(I.geometry) + bytes_of(I.normal) + bytes_of(I.eps_s) + bytes_of(I.theta_b) +
-         bytes_of(I.theta_t) + bytes_of(I.history) + bytes_of(I.force_b) + bytes_of(I.torque_a) +
-         bytes_of(I.torque_b) + bytes_of(I.sigma_n) + bytes_of(I.water_pressure) + bytes_of(I.damage) +
-         bytes_of(I.state);
+  return bytes_of(I.pair) + bytes_of(I.geometry) + bytes_of(I.normal) + bytes_of(I.eps_s) +
+         bytes_of(I.theta_b) + bytes_of(I.theta_t) + bytes_of(I.history) + bytes_of(I.force_b) +
+         bytes_of(I.torque_a) + bytes_of(I.torque_b) + bytes_of(I.sigma_n) +
+         bytes_of(I.water_pressure) + bytes_of(I.damage) + bytes_of(I.state);
 }
 
 /// Bytes per entry of an Interactions (all 14 arrays), plus its two adjacency entries (2 x 8 B).
 double interaction_entry_bytes() {
-  return sizeof(std::array<Index, 2>) + sizeof(model::InteractionGeometry) + 3 * sizeof(Vec3) + sizeof(double) +
-         sizeof(model::LinkHistory) + 3 * sizeof(Vec3) + 3 * sizeof(float) + sizeof(std::uint8_t) +
-         2 * sizeof(std::int64_t);
+  return sizeof(std::array<Index, 2>) + sizeof(model::InteractionGeometry) + 3 * sizeof(Vec3) +
+         sizeof(double) + sizeof(model::LinkHistory) + 3 * sizeof(Vec3) + 3 * sizeof(float) +
+         sizeof(std::uint8_t) + 2 * sizeof(std::int64_t);
 }
 
 struct Options {
@@ -129,7 +132,8 @@ Options parse(int argc, char** argv) {
       }
       return argv[++i];
     };
-    // a whole number in [least, most], or a positive number: anything else names the option and exits 2
+    // a whole number in [least, most], or a positive number: anything else names the option and
+    // exits 2
     auto whole = [&](long least, long most = std::numeric_limits<long>::max()) -> long {
       const std::string v = value();
       std::size_t used = 0;
@@ -139,8 +143,9 @@ Options parse(int argc, char** argv) {
       } catch (const std::exception&) {
       }
       if (used != v.size() || n < least || n > most) {
-        const std::string range = most == std::numeric_limits<long>::max() ? fmt::format(">= {}", least)
-                                                                            : fmt::format("in [{}, {}]", least, most);
+        const std::string range = most == std::numeric_limits<long>::max()
+                                      ? fmt::format(">= {}", least)
+                                      : fmt::format("in [{}, {}]", least, most);
         fmt::print(stderr, "satdem_bench: {} needs a whole number {}, not '{}'\n", a, range, v);
         std::exit(2);
       }
@@ -160,28 +165,43 @@ Options parse(int argc, char** argv) {
       }
       return x;
     };
-    if (a == "--scale") o.scale = positive();
-    else if (a == "--steps") o.steps = whole(1);
-    else if (a == "--warmup") o.warmup = whole(0);
-    else if (a == "--law") o.law = value();
-    else if (a == "--sample") o.sample_file = value();
-    else if (a == "--write-sample") o.write_sample = value();
-    else if (a == "--forces-only") o.forces_only = true;
-    else if (a == "--observe-every") o.observe_every = whole(0);
-    else if (a == "--rebuild-every") o.rebuild_every = whole(0);
-    else if (a == "--stream") o.stream = true;
-    else if (a == "--stream-mib") o.stream_mib = positive();
-    else if (a == "--reps") o.reps = static_cast<int>(whole(1, 1000000));
+    if (a == "--scale")
+      o.scale = positive();
+    else if (a == "--steps")
+      o.steps = whole(1);
+    else if (a == "--warmup")
+      o.warmup = whole(0);
+    else if (a == "--law")
+      o.law = value();
+    else if (a == "--sample")
+      o.sample_file = value();
+    else if (a == "--write-sample")
+      o.write_sample = value();
+    else if (a == "--forces-only")
+      o.forces_only = true;
+    else if (a == "--observe-every")
+      o.observe_every = whole(0);
+    else if (a == "--rebuild-every")
+      o.rebuild_every = whole(0);
+    else if (a == "--stream")
+      o.stream = true;
+    else if (a == "--stream-mib")
+      o.stream_mib = positive();
+    else if (a == "--reps")
+      o.reps = static_cast<int>(whole(1, 1000000));
     else {
-      fmt::print(stderr,
-                 "usage: satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated] "
-                 "[--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N] [--rebuild-every N]\n"
-                 "       satdem_bench --stream [--stream-mib M] [--reps R]\n");
+      fmt::print(
+          stderr,
+          "usage: satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated] "
+          "[--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N] "
+          "[--rebuild-every N]\n"
+          "       satdem_bench --stream [--stream-mib M] [--reps R]\n");
       std::exit(2);
     }
   }
   if (!law_from_key(o.law)) {
-    fmt::print(stderr, "satdem_bench: --law must be one of {}, not '{}'\n", fmt::join(law_keys(), ", "), o.law);
+    fmt::print(stderr, "satdem_bench: --law must be one of {}, not '{}'\n",
+               fmt::join(law_keys(), ", "), o.law);
     std::exit(2);
   }
   return o;
@@ -210,13 +230,14 @@ int bench_main(const Options& opt) {
   }
   const double pack_s = seconds_since(t0);
   t0 = Clock::now();
-  smp.interaction_radius = sc.interaction_radius > 0 ? sc.interaction_radius
-                                                     : sample::find_interaction_radius(smp, sc.links_per_sphere);
+  smp.interaction_radius = sc.interaction_radius > 0
+                               ? sc.interaction_radius
+                               : sample::find_interaction_radius(smp, sc.links_per_sphere);
   const double ir_s = seconds_since(t0);
   if (!opt.write_sample.empty()) {
     sample::save_sample(smp, opt.write_sample);
-    fmt::print("SATDEM_SAMPLE file={} spheres={} pack_s={:.1f} interaction_radius_s={:.2f}\n", opt.write_sample,
-               smp.size(), pack_s, ir_s);
+    fmt::print("SATDEM_SAMPLE file={} spheres={} pack_s={:.1f} interaction_radius_s={:.2f}\n",
+               opt.write_sample, smp.size(), pack_s, ir_s);
     return 0;
   }
   const double hwm_sample = proc_status_bytes("VmHWM");
@@ -259,12 +280,14 @@ int bench_main(const Options& opt) {
     // the per-sphere adjacency, as after a sphere moved more than half the skin.
     if (opt.rebuild_every > 0 && i % opt.rebuild_every == 0) sim.invalidate_neighbors();
     if (opt.forces_only) {
-      sim.advance_interactions();  // links, contacts, gather, walls; no neighbour check, no integration
+      sim.advance_interactions();  // links, contacts, gather, walls; no neighbour check, no
+                                   // integration
     } else {
       sim.step(&obs);
       test.control(sim, m);
     }
-    if (opt.observe_every > 0 && i % opt.observe_every == 0) observed_energy += sim.observe().kinetic_energy;
+    if (opt.observe_every > 0 && i % opt.observe_every == 0)
+      observed_energy += sim.observe().kinetic_energy;
   }
   const double dt = seconds_since(t1);
   const double cpu = process_cpu_seconds() - c1;
@@ -284,36 +307,42 @@ int bench_main(const Options& opt) {
   for (std::uint8_t st : sim.contacts.state) touching += st & kActive;
   const double per_sphere = particle_bytes(sim.particles) / n;
   const double per_entry = interaction_entry_bytes();
-  fmt::print("SATDEM law={} threads={} spheres={} interactions={:.0f} links_per_sphere={:.2f} steps={} wall_s={:.3f} "
-             "us_per_step={:.1f} Minteraction_steps_per_s={:.3f} pack_s={:.1f} "
-             "mode={} links={} contact_candidates={} contacts_touching={} real_interactions={:.0f} "
-             "Mreal_interaction_steps_per_s={:.3f} ns_per_interaction_step={:.2f} neighbor_rebuilds={} "
-             "interaction_radius_s={:.2f} setup_s={:.2f} warmup_s={:.2f} "
-             "rss_before_engine_MiB={:.1f} peak_rss_sample_MiB={:.1f} peak_rss_engine_MiB={:.1f} "
-             "rss_engine_delta_MiB={:.1f} engine_bytes_per_sphere={:.0f} array_bytes_per_sphere={:.0f} "
-             "array_bytes_per_interaction={:.0f} cpu_s={:.3f} cpu_us_per_step={:.1f} Minteraction_steps_per_cpu_s={:.3f} "
-             "Mreal_interaction_steps_per_cpu_s={:.3f} particles_MiB={:.1f} links_capacity_MiB={:.1f} "
-             "contacts_capacity_MiB={:.1f} contacts_capacity_entries={} observe_every={} rebuild_every={} "
-             "observed_kinetic_energy_sum_J={:.17g} "
-             "final_wall_force_z_N={:.17g} stage_neighbors_us={:.1f} stage_forces_us={:.1f} "
-             "stage_integrate_us={:.1f} stage_walls_us={:.1f}\n",
-             opt.law, threads, sim.particles.size(), interactions, 2.0 * double(sim.links.size()) / n, opt.steps,
-             dt, 1e6 * dt / double(opt.steps), double(isteps) / dt / 1e6, pack_s,
-             opt.forces_only ? "forces" : "step", sim.links.size(), sim.contacts.size(), touching, real,
-             real * double(opt.steps) / dt / 1e6, 1e9 * dt / double(isteps), sim.neighbor_rebuilds() - rebuilds0, ir_s,
-             setup_s, warmup_s, rss_before / 1048576.0, hwm_sample / 1048576.0, hwm_engine / 1048576.0,
-             (rss_after - rss_before) / 1048576.0, (rss_after - rss_before) / n, per_sphere, per_entry, cpu, 1e6 * cpu / double(opt.steps),
-             double(isteps) / cpu / 1e6, real * double(opt.steps) / cpu / 1e6, particle_bytes(sim.particles) / 1048576.0,
-             interactions_capacity_bytes(sim.links) / 1048576.0, interactions_capacity_bytes(sim.contacts) / 1048576.0,
-             sim.contacts.pair.capacity(), opt.observe_every, opt.rebuild_every, observed_energy, sim.walls.at(2, 1).force,
-             st_neighbors, st_forces, st_integrate, st_walls);
+  fmt::print(
+      "SATDEM law={} threads={} spheres={} interactions={:.0f} links_per_sphere={:.2f} steps={} "
+      "wall_s={:.3f} "
+      "us_per_step={:.1f} Minteraction_steps_per_s={:.3f} pack_s={:.1f} "
+      "mode={} links={} contact_candidates={} contacts_touching={} real_interactions={:.0f} "
+      "Mreal_interaction_steps_per_s={:.3f} ns_per_interaction_step={:.2f} neighbor_rebuilds={} "
+      "interaction_radius_s={:.2f} setup_s={:.2f} warmup_s={:.2f} "
+      "rss_before_engine_MiB={:.1f} peak_rss_sample_MiB={:.1f} peak_rss_engine_MiB={:.1f} "
+      "rss_engine_delta_MiB={:.1f} engine_bytes_per_sphere={:.0f} array_bytes_per_sphere={:.0f} "
+      "array_bytes_per_interaction={:.0f} cpu_s={:.3f} cpu_us_per_step={:.1f} "
+      "Minteraction_steps_per_cpu_s={:.3f} "
+      "Mreal_interaction_steps_per_cpu_s={:.3f} particles_MiB={:.1f} links_capacity_MiB={:.1f} "
+      "contacts_capacity_MiB={:.1f} contacts_capacity_entries={} observe_every={} rebuild_every={} "
+      "observed_kinetic_energy_sum_J={:.17g} "
+      "final_wall_force_z_N={:.17g} stage_neighbors_us={:.1f} stage_forces_us={:.1f} "
+      "stage_integrate_us={:.1f} stage_walls_us={:.1f}\n",
+      opt.law, threads, sim.particles.size(), interactions, 2.0 * double(sim.links.size()) / n,
+      opt.steps, dt, 1e6 * dt / double(opt.steps), double(isteps) / dt / 1e6, pack_s,
+      opt.forces_only ? "forces" : "step", sim.links.size(), sim.contacts.size(), touching, real,
+      real * double(opt.steps) / dt / 1e6, 1e9 * dt / double(isteps),
+      sim.neighbor_rebuilds() - rebuilds0, ir_s, setup_s, warmup_s, rss_before / 1048576.0,
+      hwm_sample / 1048576.0, hwm_engine / 1048576.0, (rss_after - rss_before) / 1048576.0,
+      (rss_after - rss_before) / n, per_sphere, per_entry, cpu, 1e6 * cpu / double(opt.steps),
+      double(isteps) / cpu / 1e6, real * double(opt.steps) / cpu / 1e6,
+      particle_bytes(sim.particles) / 1048576.0, interactions_capacity_bytes(sim.links) / 1048576.0,
+      interactions_capacity_bytes(sim.contacts) / 1048576.0, sim.contacts.pair.capacity(),
+      opt.observe_every, opt.rebuild_every, observed_energy, sim.walls.at(2, 1).force, st_neighbors,
+      st_forces, st_integrate, st_walls);
   return 0;
 }
 
 int main(int argc, char** argv) {
   try {
     return bench_main(parse(argc, argv));
-  } catch (const std::exception& e) {  // bad input (a number, a sample that cannot be made, a file): a message, no abort
+  } catch (const std::exception& e) {  // bad input (a number, a sample that cannot be made, a
+                                       // file): a message, no abort
     fmt::print(stderr, "satdem_bench: error: {}\n", e.what());
     return 2;
   }

@@ -60,10 +60,13 @@ int run_stream(double mib, int reps, int threads) {
     sink += sum;
   }
   const double bytes[5] = {16.0 * n, 16.0 * n, 24.0 * n, 24.0 * n, 8.0 * n};
-  fmt::print("SATDEM_STREAM threads={} array_MiB={:.0f} reps={} copy_GBs={:.2f} scale_GBs={:.2f} add_GBs={:.2f} "
-             "triad_GBs={:.2f} sum_GBs={:.2f} check={:g}\n",
-             threads, mib, reps, 1e-9 * bytes[0] / best[0], 1e-9 * bytes[1] / best[1], 1e-9 * bytes[2] / best[2],
-             1e-9 * bytes[3] / best[3], 1e-9 * bytes[4] / best[4], sink / std::max(1, reps) / double(n));
+  fmt::print(
+      "SATDEM_STREAM threads={} array_MiB={:.0f} reps={} copy_GBs={:.2f} scale_GBs={:.2f} "
+      "add_GBs={:.2f} "
+      "triad_GBs={:.2f} sum_GBs={:.2f} check={:g}\n",
+      threads, mib, reps, 1e-9 * bytes[0] / best[0], 1e-9 * bytes[1] / best[1],
+      1e-9 * bytes[2] / best[2], 1e-9 * bytes[3] / best[3], 1e-9 * bytes[4] / best[4],
+      sink / std::max(1, reps) / double(n));
   return 0;
 }
 

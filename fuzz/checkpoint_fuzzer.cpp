@@ -25,7 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try_read(bytes);
   if (bytes.size() >= satdem::io::kCheckpointHeaderSize) {
     const std::uint64_t payload = bytes.size() - satdem::io::kCheckpointHeaderSize;
-    const std::uint64_t sum = satdem::io::fnv1a64(std::string_view(bytes).substr(satdem::io::kCheckpointHeaderSize));
+    const std::uint64_t sum =
+        satdem::io::fnv1a64(std::string_view(bytes).substr(satdem::io::kCheckpointHeaderSize));
     std::memcpy(bytes.data(), satdem::io::kCheckpointMagic.data(), 8);
     std::memcpy(bytes.data() + 16, &payload, 8);
     std::memcpy(bytes.data() + 24, &sum, 8);

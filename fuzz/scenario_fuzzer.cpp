@@ -10,7 +10,8 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    // relative file names (sample.file, material.params_file) resolve under a folder that does not exist
+    // relative file names (sample.file, material.params_file) resolve under a folder that does not
+    // exist
     (void)satdem::parse_scenario(text, "fuzz.toml", {}, "/nonexistent-satdem-fuzz");
   } catch (const satdem::InputError&) {
   }

@@ -58,7 +58,8 @@ std::string override_text(const std::string& key, const py::handle& value) {
     }
     v += "]";
   } else
-    throw satdem::InputError(fmt::format("--set {}: a value must be a number, a bool, a string or a list", key));
+    throw satdem::InputError(
+        fmt::format("--set {}: a value must be a number, a bool, a string or a list", key));
   return key + "=" + v;
 }
 
@@ -72,12 +73,16 @@ void set_threads(const std::optional<int>& threads) {
 
 class PyRun {
  public:
-  PyRun(const py::object& scenario, const py::object& out, const py::dict& set, std::optional<int> threads, bool force)
+  PyRun(const py::object& scenario, const py::object& out, const py::dict& set,
+        std::optional<int> threads, bool force)
       : threads_(threads) {
-    if (threads && *threads < 0) throw satdem::InputError(fmt::format("threads = {}: must be >= 1", *threads));
+    if (threads && *threads < 0)
+      throw satdem::InputError(fmt::format("threads = {}: must be >= 1", *threads));
     std::vector<std::string> overrides;
-    for (const auto& [k, v] : set) overrides.push_back(override_text(py::str(k).cast<std::string>(), v));
-    const std::string text = py::str(py::module_::import("os").attr("fspath")(scenario)).cast<std::string>();
+    for (const auto& [k, v] : set)
+      overrides.push_back(override_text(py::str(k).cast<std::string>(), v));
+    const std::string text =
+        py::str(py::module_::import("os").attr("fspath")(scenario)).cast<std::string>();
     satdem::Scenario s;
     // a TOML string has a newline or an '=' where a file name has none
     if (text.find('\n') != std::string::npos || text.find('=') != std::string::npos)
@@ -90,21 +95,24 @@ class PyRun {
     run_ = std::make_unique<satdem::Run>(s, opt);
   }
 
-  PyRun(std::unique_ptr<satdem::Run> run, std::optional<int> threads) : threads_(threads), run_(std::move(run)) {}
+  PyRun(std::unique_ptr<satdem::Run> run, std::optional<int> threads)
+      : threads_(threads), run_(std::move(run)) {}
 
   static satdem::RunOptions options(const py::object& out, bool force) {
     satdem::RunOptions opt;
     opt.quiet = true;
     opt.force = force;
     opt.write_files = !out.is_none();
-    if (opt.write_files) opt.out_dir = py::str(py::module_::import("os").attr("fspath")(out)).cast<std::string>();
+    if (opt.write_files)
+      opt.out_dir = py::str(py::module_::import("os").attr("fspath")(out)).cast<std::string>();
     // SATDEM_SAMPLE_CACHE: a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache")
     opt.sample_cache_dir = satdem::sample::sample_cache_dir_from_environment();
     return opt;
   }
 
   static PyRun resume(const py::object& path, const py::object& out, std::optional<int> threads) {
-    const fs::path file = py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>();
+    const fs::path file =
+        py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>();
     satdem::RunOptions opt = options(out, true);
     set_threads(threads);
     std::unique_ptr<satdem::Run> run;
@@ -116,7 +124,8 @@ class PyRun {
   }
 
   std::int64_t advance(std::int64_t steps) {
-    if (steps < 0) throw satdem::InputError(fmt::format("advance({}): the number of steps must be >= 0", steps));
+    if (steps < 0)
+      throw satdem::InputError(fmt::format("advance({}): the number of steps must be >= 0", steps));
     set_threads(threads_);
     std::int64_t done = 0;
     while (!run_->finished() && done < steps) {
@@ -161,7 +170,8 @@ class PyRun {
           const auto& v = h.numbers(c);
           py::array_t<std::int64_t> a(static_cast<py::ssize_t>(v.size()));
           auto m = a.mutable_unchecked<1>();
-          for (std::size_t i = 0; i < v.size(); ++i) m(static_cast<py::ssize_t>(i)) = static_cast<std::int64_t>(v[i]);
+          for (std::size_t i = 0; i < v.size(); ++i)
+            m(static_cast<py::ssize_t>(i)) = static_cast<std::int64_t>(v[i]);
           d[name.c_str()] = a;
           break;
         }
@@ -180,7 +190,8 @@ class PyRun {
     const auto n = static_cast<py::ssize_t>(P.size());
     static_assert(sizeof(satdem::Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
     auto view3 = [&](const std::vector<satdem::Vec3>& v) {
-      py::array_t<double> a({n, py::ssize_t{3}}, {py::ssize_t{sizeof(satdem::Vec3)}, py::ssize_t{sizeof(double)}},
+      py::array_t<double> a({n, py::ssize_t{3}},
+                            {py::ssize_t{sizeof(satdem::Vec3)}, py::ssize_t{sizeof(double)}},
                             v.data()->data(), self);
       py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
       return a;
@@ -254,17 +265,22 @@ satdem::model::LinkParams link_params(const py::object& params) {
     satdem::model::validate(p, "params");
     return p;
   }
-  return satdem::model::read_params(py::str(py::module_::import("os").attr("fspath")(params)).cast<std::string>());
+  return satdem::model::read_params(
+      py::str(py::module_::import("os").attr("fspath")(params)).cast<std::string>());
 }
 
-py::dict link_response(double sr, py::array_t<double, py::array::c_style | py::array::forcecast> eps_n,
-                       py::array_t<double, py::array::c_style | py::array::forcecast> eps_s, const py::object& params) {
+py::dict link_response(double sr,
+                       py::array_t<double, py::array::c_style | py::array::forcecast> eps_n,
+                       py::array_t<double, py::array::c_style | py::array::forcecast> eps_s,
+                       const py::object& params) {
   if (!(sr >= 0 && sr <= 1))
-    throw satdem::InputError(fmt::format("--sr {:g}: the saturation ratio S_r must be in [0, 1]", sr));
+    throw satdem::InputError(
+        fmt::format("--sr {:g}: the saturation ratio S_r must be in [0, 1]", sr));
   if (eps_n.ndim() != 1 || eps_s.ndim() != 1 || eps_n.size() != eps_s.size())
-    throw satdem::InputError(fmt::format("link_response: eps_n and eps_s must be 1-d arrays of the same length "
-                                         "(got {} and {} values)",
-                                         eps_n.size(), eps_s.size()));
+    throw satdem::InputError(
+        fmt::format("link_response: eps_n and eps_s must be 1-d arrays of the same length "
+                    "(got {} and {} values)",
+                    eps_n.size(), eps_s.size()));
   const satdem::model::LinkParams p = link_params(params);
   std::vector<satdem::model::PathPoint> path(static_cast<std::size_t>(eps_n.size()));
   auto en = eps_n.unchecked<1>();
@@ -272,16 +288,19 @@ py::dict link_response(double sr, py::array_t<double, py::array::c_style | py::a
   for (std::size_t i = 0; i < path.size(); ++i) {
     path[i] = {en(static_cast<py::ssize_t>(i)), es(static_cast<py::ssize_t>(i))};
     if (!std::isfinite(path[i].eps_n) || !std::isfinite(path[i].eps_s))
-      throw satdem::InputError(fmt::format("link_response: row {}: the strains must be finite numbers", i + 1));
+      throw satdem::InputError(
+          fmt::format("link_response: row {}: the strains must be finite numbers", i + 1));
   }
   std::vector<satdem::model::CurveRow> rows;
   satdem::model::drive_link(p, sr, path, rows);
   const auto& columns = satdem::model::link_curve_columns();
   std::vector<py::array_t<double>> out;
-  for (std::size_t c = 0; c < columns.size(); ++c) out.emplace_back(static_cast<py::ssize_t>(rows.size()));
+  for (std::size_t c = 0; c < columns.size(); ++c)
+    out.emplace_back(static_cast<py::ssize_t>(rows.size()));
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const std::vector<double> v = satdem::model::link_curve_values(rows[i]);
-    for (std::size_t c = 0; c < columns.size(); ++c) out[c].mutable_at(static_cast<py::ssize_t>(i)) = v[c];
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      out[c].mutable_at(static_cast<py::ssize_t>(i)) = v[c];
   }
   py::dict d;
   for (std::size_t c = 0; c < columns.size(); ++c) d[std::string(columns[c]).c_str()] = out[c];
@@ -313,38 +332,48 @@ py::list keys() {
 }  // namespace
 
 PYBIND11_MODULE(satdem, m) {
-  m.doc() = "satdem: discrete elements for concrete under high stress, with free water (docs/PYTHON.md)";
+  m.doc() =
+      "satdem: discrete elements for concrete under high stress, with free water (docs/PYTHON.md)";
   m.attr("__version__") = SATDEM_VERSION;
   // bad input: a ValueError with the message the CLI prints after "satdem: error: "
   py::register_exception<satdem::InputError>(m, "Error", PyExc_ValueError);
   py::register_exception<satdem::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
 
   py::class_<PyRun>(m, "Run", "One run of a scenario, stepped from Python (docs/PYTHON.md)")
-      .def(py::init<const py::object&, const py::object&, const py::dict&, std::optional<int>, bool>(),
+      .def(py::init<const py::object&, const py::object&, const py::dict&, std::optional<int>,
+                    bool>(),
            py::arg("scenario"), py::arg("out") = py::none(), py::arg("set") = py::dict(),
            py::arg("threads") = py::none(), py::kw_only(), py::arg("force") = false,
-           "scenario: a scenario file or TOML text; out: the output folder (None: no files); set: key -> value "
+           "scenario: a scenario file or TOML text; out: the output folder (None: no files); set: "
+           "key -> value "
            "as --set; threads: OpenMP threads (None: as OpenMP decides)")
       .def("advance", &PyRun::advance, py::arg("steps"),
            "advance by up to `steps` steps (fewer at the end of the run); returns the steps done")
-      .def("run", &PyRun::run_to_end, "advance to the end; returns the summary (summary.json as a dict)")
+      .def("run", &PyRun::run_to_end,
+           "advance to the end; returns the summary (summary.json as a dict)")
       .def_property_readonly("finished", &PyRun::finished)
       .def_property_readonly("step", &PyRun::step)
       .def_property_readonly("time", &PyRun::time)
-      .def("history", &PyRun::history, "the history rows so far: column name -> numpy array, as history.csv")
+      .def("history", &PyRun::history,
+           "the history rows so far: column name -> numpy array, as history.csv")
       .def("summary", &PyRun::summary, "summary.json as a dict (status 'running' before the end)")
-      .def_property_readonly("particles", &PyRun::particles,
-                             "numpy views (no copy, read-only) of positions, velocities, radii, saturation")
-      .def_property_readonly("links", &PyRun::links,
-                             "indices, damage, broken, normal_stress (tension positive) and shear_stress [Pa]")
+      .def_property_readonly(
+          "particles", &PyRun::particles,
+          "numpy views (no copy, read-only) of positions, velocities, radii, saturation")
+      .def_property_readonly(
+          "links", &PyRun::links,
+          "indices, damage, broken, normal_stress (tension positive) and shear_stress [Pa]")
       .def("set_confining_pressure", &PyRun::set_confining_pressure, py::arg("mpa"),
            "a new confining pressure of a triaxial test [MPa], from the next step on")
-      .def("checkpoint", &PyRun::checkpoint, py::arg("path"), "save the state; Run.resume(path) continues it")
+      .def("checkpoint", &PyRun::checkpoint, py::arg("path"),
+           "save the state; Run.resume(path) continues it")
       .def_static("resume", &PyRun::resume, py::arg("path"), py::arg("out") = py::none(),
-                  py::arg("threads") = py::none(), "continue a run from a checkpoint file (or a run's folder)");
+                  py::arg("threads") = py::none(),
+                  "continue a run from a checkpoint file (or a run's folder)");
 
   m.def("link_response", &link_response, py::arg("sr"), py::arg("eps_n"), py::arg("eps_s"),
         py::arg("params") = py::none(),
-        "one unit link of the saturated law along a strain path (tension positive): the columns of `satdem link`");
+        "one unit link of the saturated law along a strain path (tension positive): the columns of "
+        "`satdem link`");
   m.def("keys", &keys, "every scenario key with its type, unit, default and range");
 }

@@ -10,6 +10,9 @@ START=$SECONDS
 stage() { echo "== [$((SECONDS - START)) s] $*"; }
 scripts/setup.sh
 
+stage "source format (scripts/format.sh --check)"
+scripts/format.sh --check
+
 stage "Release tests"
 (cd build && ctest --output-on-failure -j2)
 

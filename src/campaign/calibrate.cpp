@@ -2,19 +2,19 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <map>
-#include <algorithm>
-#include <unistd.h>
 #include <mutex>
 #include <thread>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
+#include <toml++/toml.h>
 #include <tuple>
 #include <utility>
 #include <vector>
-#include <toml++/toml.h>
 
 #include "core/error.hpp"
 #include "io/csv.hpp"
@@ -32,23 +32,28 @@ CalibrationTargets read_calibration_targets(const std::filesystem::path& file) {
   CalibrationTargets c;
   auto get = [&](const char* key, double& out, double scale) {
     const auto v = t["uniaxial"][key]["value"].value<double>();
-    if (!v) throw InputError(fmt::format("{}: missing [uniaxial] {} = {{ value = ... }}", file.string(), key));
+    if (!v)
+      throw InputError(
+          fmt::format("{}: missing [uniaxial] {} = {{ value = ... }}", file.string(), key));
     out = *v * scale;
   };
   get("young_modulus_GPa", c.young_modulus, 1e9);
   get("poisson_ratio", c.poisson_ratio, 1);
   get("tensile_strength_MPa", c.tensile_strength, 1e6);
   get("compressive_strength_MPa", c.compressive_strength, 1e6);
-  if (auto v = t["hydrostatic_600MPa"]["relative_volumetric_strain_difference"]["value"].value<double>())
+  if (auto v =
+          t["hydrostatic_600MPa"]["relative_volumetric_strain_difference"]["value"].value<double>())
     c.hydro_600_relative_difference = *v;
-  if (auto v = t["triaxial_600MPa"]["peak_deviatoric_stress_dry_MPa"]["value"].value<double>()) c.peak_q_600_dry = *v * 1e6;
-  if (auto v = t["triaxial_600MPa"]["peak_deviatoric_stress_saturated_MPa"]["value"].value<double>())
+  if (auto v = t["triaxial_600MPa"]["peak_deviatoric_stress_dry_MPa"]["value"].value<double>())
+    c.peak_q_600_dry = *v * 1e6;
+  if (auto v =
+          t["triaxial_600MPa"]["peak_deviatoric_stress_saturated_MPa"]["value"].value<double>())
     c.peak_q_600_saturated = *v * 1e6;
   return c;
 }
 
-double solve_monotone(const std::function<double(double)>& f, double x0, double x1, double target, double tol,
-                      int max_evals, int* evals) {
+double solve_monotone(const std::function<double(double)>& f, double x0, double x1, double target,
+                      double tol, int max_evals, int* evals) {
   int n = 0;
   std::vector<std::pair<double, double>> seen;  // each point is simulated once
   auto g = [&](double x) {
@@ -146,7 +151,8 @@ Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& 
       s.test.max_axial_strain = 3e-3;
       s.test.stop_fraction_of_peak = 0.5;
       break;
-    default: break;
+    default:
+      break;
   }
   return s;
 }
@@ -166,8 +172,9 @@ double number(const nlohmann::json& j, const char* key) {
 
 }  // namespace
 
-CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base, const sample::Sample& smp,
-                            const CalibrationTargets& t, const CalibrationOptions& opt) {
+CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
+                            const sample::Sample& smp, const CalibrationTargets& t,
+                            const CalibrationOptions& opt) {
   CalibrationResult r;
   r.params = base.params;
   auto say = [&](const std::string& line) {
@@ -186,15 +193,17 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base, 
     e_macro = 1e9 * number(j, "young_modulus_GPa");
     nu = number(j, "poisson_ratio");
     ++r.evaluations;
-    say(fmt::format("elastic: E_link = {:.4g} GPa, G/E = {:.4f} -> E = {:.3f} GPa, nu = {:.4f}", 1e-9 * p.E,
-                    g_over_e, 1e-9 * e_macro, nu));
+    say(fmt::format("elastic: E_link = {:.4g} GPa, G/E = {:.4f} -> E = {:.3f} GPa, nu = {:.4f}",
+                    1e-9 * p.E, g_over_e, 1e-9 * e_macro, nu));
     if (!std::isfinite(nu) || !std::isfinite(e_macro))
-      throw NumericalError("calibration: the elastic test gave no modulus (check the sample and the rates)");
+      throw NumericalError(
+          "calibration: the elastic test gave no modulus (check the sample and the rates)");
     return -nu;  // nu decreases as G/E grows: solve on -nu, increasing
   };
   const double ratio0 = r.params.G / r.params.E;
   int n = 0;
-  const double ratio = solve_monotone(elastic, ratio0, ratio0 * 0.7, -t.poisson_ratio, opt.poisson_tolerance, 8, &n);
+  const double ratio =
+      solve_monotone(elastic, ratio0, ratio0 * 0.7, -t.poisson_ratio, opt.poisson_tolerance, 8, &n);
   r.params.G = ratio * r.params.E;
   elastic(ratio);  // the state of the chosen ratio (the solver's last evaluation may differ)
   for (int k = 0; k < 3 && std::abs(e_macro / t.young_modulus - 1) > opt.modulus_tolerance; ++k) {
@@ -216,7 +225,9 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base, 
   const double ductility = r.params.eps_f / r.params.eps_0;  // eps_f/eps_0 kept (Table 1: 20)
   // strengths already simulated, keyed by the parameters that change: each set runs once
   using Key = std::tuple<double, double, double>;  // (E_link, eps_0, C_0)
-  struct Compression { double fc, young, nu; };
+  struct Compression {
+    double fc, young, nu;
+  };
   std::map<Key, double> ft_seen;
   std::map<Key, Compression> fc_seen;
   auto tension = [&](double eps0) {
@@ -238,14 +249,17 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base, 
     model::LinkParams p = r.params;
     p.C_0 = c0;
     const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, LawKind::Saturated));
-    const Compression out{1e6 * number(j, "compressive_strength_MPa"), 1e9 * number(j, "young_modulus_GPa"),
-                          number(j, "poisson_ratio")};
+    const Compression out{1e6 * number(j, "compressive_strength_MPa"),
+                          1e9 * number(j, "young_modulus_GPa"), number(j, "poisson_ratio")};
     ++r.evaluations;
-    say(fmt::format("compression: C_0 = {:.4g} MPa -> f_c = {:.3f} MPa (E = {:.3f} GPa, nu = {:.4f} over 5-40 % of "
+    say(
+        fmt::format("compression: C_0 = {:.4g} MPa -> f_c = {:.3f} MPa (E = {:.3f} GPa, nu = "
+                    "{:.4f} over 5-40 % of "
                     "the peak)",
                     1e-6 * c0, 1e-6 * out.fc, 1e-9 * out.young, out.nu));
     if (!std::isfinite(out.young))
-      throw NumericalError("calibration: the uniaxial compression gave no modulus (check the sample and the rates)");
+      throw NumericalError(
+          "calibration: the uniaxial compression gave no modulus (check the sample and the rates)");
     fc_seen[key] = out;
     return out;
   };
@@ -253,14 +267,16 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base, 
   for (int pass = 1;; ++pass) {
     // 2. Tension: f_t grows with eps_0.
     const double ft_start = tension(r.params.eps_0);
-    const double eps0 = solve_monotone(tension, r.params.eps_0, r.params.eps_0 * t.tensile_strength / ft_start,
-                                       t.tensile_strength, opt.strength_tolerance * t.tensile_strength, 8, &n);
+    const double eps0 =
+        solve_monotone(tension, r.params.eps_0, r.params.eps_0 * t.tensile_strength / ft_start,
+                       t.tensile_strength, opt.strength_tolerance * t.tensile_strength, 8, &n);
     r.params.eps_0 = eps0;
     r.params.eps_f = ductility * eps0;
     // 3. Compression: f_c grows with the cohesion C_0.
     const double fc0 = compression(r.params.C_0);
-    r.params.C_0 = solve_monotone(compression, r.params.C_0, r.params.C_0 * t.compressive_strength / fc0,
-                                  t.compressive_strength, opt.strength_tolerance * t.compressive_strength, 8, &n);
+    r.params.C_0 = solve_monotone(
+        compression, r.params.C_0, r.params.C_0 * t.compressive_strength / fc0,
+        t.compressive_strength, opt.strength_tolerance * t.compressive_strength, 8, &n);
     // 4. Check everything with the chosen parameters (f_t may move a little with C_0).
     const Compression c = compression_run(r.params.C_0);
     r.achieved.tensile_strength = tension(r.params.eps_0);
@@ -270,13 +286,16 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base, 
     const bool modulus_ok = std::abs(c.young / t.young_modulus - 1) <= opt.modulus_tolerance;
     const bool strengths_ok =
         std::abs(r.achieved.tensile_strength / t.tensile_strength - 1) <= opt.strength_tolerance &&
-        std::abs(r.achieved.compressive_strength / t.compressive_strength - 1) <= opt.strength_tolerance;
-    say(fmt::format("pass {}: E = {:.3f} GPa, nu = {:.4f}, f_t = {:.3f} MPa, f_c = {:.3f} MPa (saturated law, "
-                    "E and nu over 5-40 % of the peak)",
-                    pass, 1e-9 * c.young, c.nu, 1e-6 * r.achieved.tensile_strength,
-                    1e-6 * r.achieved.compressive_strength));
+        std::abs(r.achieved.compressive_strength / t.compressive_strength - 1) <=
+            opt.strength_tolerance;
+    say(fmt::format(
+        "pass {}: E = {:.3f} GPa, nu = {:.4f}, f_t = {:.3f} MPa, f_c = {:.3f} MPa (saturated law, "
+        "E and nu over 5-40 % of the peak)",
+        pass, 1e-9 * c.young, c.nu, 1e-6 * r.achieved.tensile_strength,
+        1e-6 * r.achieved.compressive_strength));
     if ((modulus_ok && strengths_ok) || pass == opt.max_passes) {
-      if (!(modulus_ok && strengths_ok)) say(fmt::format("stopped after {} passes, not every target within tolerance", pass));
+      if (!(modulus_ok && strengths_ok))
+        say(fmt::format("stopped after {} passes, not every target within tolerance", pass));
       break;
     }
     const double scale = t.young_modulus / c.young;
@@ -288,8 +307,9 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base, 
   return r;
 }
 
-void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, const CalibrationTargets& t,
-                        const CalibrationOptions& opt, CalibrationResult& r) {
+void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
+                        const CalibrationTargets& t, const CalibrationOptions& opt,
+                        CalibrationResult& r) {
   std::mutex log_mutex;
   auto say = [&](const std::string& line) {
     const std::lock_guard<std::mutex> lock(log_mutex);
@@ -321,13 +341,14 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, con
 #endif
     const auto j = run_scenario(s, ro);
     const double q = 1e6 * number(j, "peak_deviatoric_stress_MPa");
-    say(fmt::format("triaxial 600 MPa, S_r = {}: lambda = {:.4g} -> peak q = {:.1f} MPa", saturated ? 1 : 0, lambda,
-                    1e-6 * q));
+    say(fmt::format("triaxial 600 MPa, S_r = {}: lambda = {:.4g} -> peak q = {:.1f} MPa",
+                    saturated ? 1 : 0, lambda, 1e-6 * q));
     return q;
   };
   // The peak grows with lambda; (1 + lambda) scales the cap's asymptote (eq. 24), so the second
   // guess rescales 1 + lambda by the ratio of the target to the first peak.
-  auto fit = [&](bool saturated, double lambda0, double target, double& lambda_out, double& achieved, int& evals) {
+  auto fit = [&](bool saturated, double lambda0, double target, double& lambda_out,
+                 double& achieved, int& evals) {
     const double q0 = peak(lambda0, saturated);
     const double guess = std::max(0.05, (1 + lambda0) * target / q0 - 1);
     std::map<double, double> seen{{lambda0, q0}};
@@ -335,7 +356,8 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, con
       if (const auto it = seen.find(lambda); it != seen.end()) return it->second;
       return seen[lambda] = peak(lambda, saturated);
     };
-    lambda_out = solve_monotone(f, lambda0, guess, target, opt.strength_tolerance * target, 6, &evals);
+    lambda_out =
+        solve_monotone(f, lambda0, guess, target, opt.strength_tolerance * target, 6, &evals);
     achieved = f(lambda_out);
     evals = static_cast<int>(seen.size());
   };
@@ -351,12 +373,15 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, con
   r.evaluations += n0 + n100;
 }
 
-double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv, double stress_mpa) {
+double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv,
+                                        double stress_mpa) {
   const io::CsvTable t = io::read_csv(history_csv);
-  return volumetric_strain_at_mean_stress(t.column("mean_stress_MPa"), t.column("volumetric_strain"), stress_mpa);
+  return volumetric_strain_at_mean_stress(t.column("mean_stress_MPa"),
+                                          t.column("volumetric_strain"), stress_mpa);
 }
 
-double volumetric_strain_at_mean_stress(const std::vector<double>& p, const std::vector<double>& e, double stress_mpa) {
+double volumetric_strain_at_mean_stress(const std::vector<double>& p, const std::vector<double>& e,
+                                        double stress_mpa) {
   if (p.empty() || e.empty()) return std::nan("");
   for (std::size_t i = 1; i < p.size(); ++i)
     if (p[i - 1] < stress_mpa && p[i] >= stress_mpa)
@@ -364,8 +389,9 @@ double volumetric_strain_at_mean_stress(const std::vector<double>& p, const std:
   return std::nan("");
 }
 
-void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, const CalibrationTargets& t,
-                           const CalibrationOptions& opt, CalibrationResult& r) {
+void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp,
+                           const CalibrationTargets& t, const CalibrationOptions& opt,
+                           CalibrationResult& r) {
   auto ev600 = [&](const model::LinkParams& p, double saturation) {
     Scenario s = hydro;
     s.params = p;
@@ -381,7 +407,8 @@ void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, con
     Run run(s, summary_only(smp));
     run.run_to_end();
     const History& h = run.history();
-    const double ev = volumetric_strain_at_mean_stress(h.numbers("mean_stress_MPa"), h.numbers("volumetric_strain"), 600);
+    const double ev = volumetric_strain_at_mean_stress(h.numbers("mean_stress_MPa"),
+                                                       h.numbers("volumetric_strain"), 600);
     ++r.evaluations;
     return ev;
   };
@@ -392,9 +419,12 @@ void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, con
     const double ev_dry = ev600(p, 0.0);
     const double d = (ev_dry - ev_sat) / ev_dry;
     if (opt.progress)
-      opt.progress(fmt::format("hydrostatic 600 MPa: eps_pl = {:.4g} -> ev dry {:.4f}, saturated {:.4f}, "
-                               "relative difference {:.3f}", eps_pl, ev_dry, ev_sat, d));
-    r.log.push_back(fmt::format("hydrostatic: eps_pl = {:.4g} -> relative difference {:.3f}", eps_pl, d));
+      opt.progress(
+          fmt::format("hydrostatic 600 MPa: eps_pl = {:.4g} -> ev dry {:.4f}, saturated {:.4f}, "
+                      "relative difference {:.3f}",
+                      eps_pl, ev_dry, ev_sat, d));
+    r.log.push_back(
+        fmt::format("hydrostatic: eps_pl = {:.4g} -> relative difference {:.3f}", eps_pl, d));
     return d;
   };
   std::map<double, double> seen;
@@ -403,7 +433,8 @@ void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, con
     return seen[x] = difference(x);
   };
   // keep eps_pl > eps_el (MODEL.md 5): the second guess shrinks the compaction range by half
-  const double x0 = r.params.eps_pl, x1 = r.params.eps_el + 0.5 * (r.params.eps_pl - r.params.eps_el);
+  const double x0 = r.params.eps_pl,
+               x1 = r.params.eps_el + 0.5 * (r.params.eps_pl - r.params.eps_el);
   double eps_pl = solve_monotone(f, x0, x1, t.hydro_600_relative_difference, 0.01, 7);
   eps_pl = std::max(eps_pl, 1.05 * r.params.eps_el);
   r.params.eps_pl = eps_pl;
@@ -413,34 +444,46 @@ void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp, con
   r.achieved.hydro_600_ev_dry = ev_sat / (1 - d);
 }
 
-std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp) {
+std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t,
+                             const sample::Sample& smp) {
   std::string out =
-      "# Link parameters of the R30A7 concrete, calibrated by `satdem calibrate` on the default sample\n"
-      "# (paper Tables 1 and 2 for everything not calibrated). Rerun it to recalibrate; see docs/CALIBRATION.md.\n"
+      "# Link parameters of the R30A7 concrete, calibrated by `satdem calibrate` on the default "
+      "sample\n"
+      "# (paper Tables 1 and 2 for everything not calibrated). Rerun it to recalibrate; see "
+      "docs/CALIBRATION.md.\n"
       "[link]\n";
   for (const ParamSpec& spec : model::link_param_specs())
     out += fmt::format("{} = {:.9g}\n", spec.name, model::get_param(r.params, spec.name));
   out += "\n[calibration]\n";
-  out += fmt::format("sample_spheres = {}\nsample_seed = {}\nevaluations = {}\n", smp.centers.size(), smp.seed, r.evaluations);
-  out += fmt::format("target_young_modulus_GPa = {:.6g}\nachieved_young_modulus_GPa = {:.6g}\n", 1e-9 * t.young_modulus,
-                     1e-9 * r.achieved.young_modulus);
-  out += fmt::format("target_poisson_ratio = {:.6g}\nachieved_poisson_ratio = {:.6g}\n", t.poisson_ratio, r.achieved.poisson_ratio);
-  out += fmt::format("target_tensile_strength_MPa = {:.6g}\nachieved_tensile_strength_MPa = {:.6g}\n",
-                     1e-6 * t.tensile_strength, 1e-6 * r.achieved.tensile_strength);
-  out += fmt::format("target_compressive_strength_MPa = {:.6g}\nachieved_compressive_strength_MPa = {:.6g}\n",
-                     1e-6 * t.compressive_strength, 1e-6 * r.achieved.compressive_strength);
+  out += fmt::format("sample_spheres = {}\nsample_seed = {}\nevaluations = {}\n",
+                     smp.centers.size(), smp.seed, r.evaluations);
+  out += fmt::format("target_young_modulus_GPa = {:.6g}\nachieved_young_modulus_GPa = {:.6g}\n",
+                     1e-9 * t.young_modulus, 1e-9 * r.achieved.young_modulus);
+  out += fmt::format("target_poisson_ratio = {:.6g}\nachieved_poisson_ratio = {:.6g}\n",
+                     t.poisson_ratio, r.achieved.poisson_ratio);
+  out +=
+      fmt::format("target_tensile_strength_MPa = {:.6g}\nachieved_tensile_strength_MPa = {:.6g}\n",
+                  1e-6 * t.tensile_strength, 1e-6 * r.achieved.tensile_strength);
+  out += fmt::format(
+      "target_compressive_strength_MPa = {:.6g}\nachieved_compressive_strength_MPa = {:.6g}\n",
+      1e-6 * t.compressive_strength, 1e-6 * r.achieved.compressive_strength);
   if (r.achieved.hydro_600_relative_difference > 0) {
-    out += fmt::format("target_hydrostatic_600MPa_relative_difference = {:.6g}\n"
-                       "achieved_hydrostatic_600MPa_relative_difference = {:.6g}\n",
-                       t.hydro_600_relative_difference, r.achieved.hydro_600_relative_difference);
-    out += fmt::format("hydrostatic_600MPa_ev_dry = {:.6g}\nhydrostatic_600MPa_ev_saturated = {:.6g}\n",
-                       r.achieved.hydro_600_ev_dry, r.achieved.hydro_600_ev_saturated);
+    out += fmt::format(
+        "target_hydrostatic_600MPa_relative_difference = {:.6g}\n"
+        "achieved_hydrostatic_600MPa_relative_difference = {:.6g}\n",
+        t.hydro_600_relative_difference, r.achieved.hydro_600_relative_difference);
+    out += fmt::format(
+        "hydrostatic_600MPa_ev_dry = {:.6g}\nhydrostatic_600MPa_ev_saturated = {:.6g}\n",
+        r.achieved.hydro_600_ev_dry, r.achieved.hydro_600_ev_saturated);
   }
   if (r.achieved.peak_q_600_dry > 0) {
-    out += fmt::format("target_peak_q_600MPa_dry_MPa = {:.6g}\nachieved_peak_q_600MPa_dry_MPa = {:.6g}\n",
-                       1e-6 * t.peak_q_600_dry, 1e-6 * r.achieved.peak_q_600_dry);
-    out += fmt::format("target_peak_q_600MPa_saturated_MPa = {:.6g}\nachieved_peak_q_600MPa_saturated_MPa = {:.6g}\n",
-                       1e-6 * t.peak_q_600_saturated, 1e-6 * r.achieved.peak_q_600_saturated);
+    out += fmt::format(
+        "target_peak_q_600MPa_dry_MPa = {:.6g}\nachieved_peak_q_600MPa_dry_MPa = {:.6g}\n",
+        1e-6 * t.peak_q_600_dry, 1e-6 * r.achieved.peak_q_600_dry);
+    out += fmt::format(
+        "target_peak_q_600MPa_saturated_MPa = {:.6g}\nachieved_peak_q_600MPa_saturated_MPa = "
+        "{:.6g}\n",
+        1e-6 * t.peak_q_600_saturated, 1e-6 * r.achieved.peak_q_600_saturated);
   }
   return out;
 }

@@ -16,16 +16,17 @@
 namespace satdem {
 
 struct CalibrationTargets {
-  double young_modulus = 30e9;       ///< [Pa]
+  double young_modulus = 30e9;  ///< [Pa]
   double poisson_ratio = 0.20;
-  double tensile_strength = 3.2e6;   ///< [Pa]
-  double compressive_strength = 34e6;///< [Pa]
-  double peak_q_600_dry = 800e6;       ///< [triaxial_600MPa] peak deviatoric stress, dry [Pa]
-  double peak_q_600_saturated = 250e6; ///< same, saturated [Pa]
+  double tensile_strength = 3.2e6;      ///< [Pa]
+  double compressive_strength = 34e6;   ///< [Pa]
+  double peak_q_600_dry = 800e6;        ///< [triaxial_600MPa] peak deviatoric stress, dry [Pa]
+  double peak_q_600_saturated = 250e6;  ///< same, saturated [Pa]
   double hydro_600_relative_difference = 0.25;  ///< [hydrostatic_600MPa] (ev_dry - ev_sat) / ev_dry
 };
 
-/// Reads the [uniaxial] and [triaxial_600MPa] tables of a targets file (validation/targets.toml layout).
+/// Reads the [uniaxial] and [triaxial_600MPa] tables of a targets file (validation/targets.toml
+/// layout).
 CalibrationTargets read_calibration_targets(const std::filesystem::path& file);
 
 struct MacroResponse {
@@ -42,48 +43,54 @@ struct CalibrationResult {
 };
 
 struct CalibrationOptions {
-  bool strength = true;          ///< also fit eps_0 (f_t) and C_0 (f_c)
+  bool strength = true;  ///< also fit eps_0 (f_t) and C_0 (f_c)
   double poisson_tolerance = 0.005;
   double modulus_tolerance = 0.01;   ///< relative
   double strength_tolerance = 0.02;  ///< relative
-  int max_passes = 4;                ///< passes of the E / f_t / f_c loop (calibrate.cpp, stages 2-4)
+  int max_passes = 4;  ///< passes of the E / f_t / f_c loop (calibrate.cpp, stages 2-4)
   std::function<void(const std::string&)> progress;  ///< one line per evaluation
 };
 
 /// `compression` and `tension` (the campaign's uniaxial scenarios) give each test's loading rate,
 /// ramp and damping, and `compression` the starting parameters; the calibration sets its own ends
 /// of the tests (strain, stop fraction) and law.
-CalibrationResult calibrate(const Scenario& compression, const Scenario& tension, const sample::Sample& smp,
-                            const CalibrationTargets& targets,
+CalibrationResult calibrate(const Scenario& compression, const Scenario& tension,
+                            const sample::Sample& smp, const CalibrationTargets& targets,
                             const CalibrationOptions& opt);
 
 /// The confined stage (MODEL.md 11, paper Table 2): lambda_0 from the dry and lambda_100 from
 /// the saturated triaxial test at 600 MPa (the two fits run side by side on two threads).
 /// `triaxial` gives the test (rate, servo); its parameters are the starting point.
-void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp, const CalibrationTargets& targets,
-                        const CalibrationOptions& opt, CalibrationResult& result);
+void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
+                        const CalibrationTargets& targets, const CalibrationOptions& opt,
+                        CalibrationResult& result);
 
 /// The hydrostatic stage (MODEL.md 11, paper Table 2): eps_pl, the dry consolidation strain, from
 /// the relative difference of the volumetric strains of the dry and saturated samples at 600 MPa
 /// (the saturated one consolidates at eps_el whatever eps_pl, eq. 25, so the difference moves
 /// with eps_pl only). `hydrostatic` gives the test (rate); its parameters are the starting point.
-void calibrate_hydrostatic(const Scenario& hydrostatic, const sample::Sample& smp, const CalibrationTargets& targets,
-                           const CalibrationOptions& opt, CalibrationResult& result);
+void calibrate_hydrostatic(const Scenario& hydrostatic, const sample::Sample& smp,
+                           const CalibrationTargets& targets, const CalibrationOptions& opt,
+                           CalibrationResult& result);
 
 /// Volumetric strain where the mean stress of a history.csv first reaches `stress_mpa`
 /// (linear interpolation); NaN if it never does.
-double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv, double stress_mpa);
+double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv,
+                                        double stress_mpa);
 /// The same from the columns mean_stress_MPa and volumetric_strain of a history.
 double volumetric_strain_at_mean_stress(const std::vector<double>& mean_stress_mpa,
-                                        const std::vector<double>& volumetric_strain, double stress_mpa);
+                                        const std::vector<double>& volumetric_strain,
+                                        double stress_mpa);
 
-/// A parameter file ([link] and a [calibration] record) that scenarios read via material.params_file.
-std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t, const sample::Sample& smp);
+/// A parameter file ([link] and a [calibration] record) that scenarios read via
+/// material.params_file.
+std::string calibration_toml(const CalibrationResult& r, const CalibrationTargets& t,
+                             const sample::Sample& smp);
 
 /// Finds x with f(x) = target for a monotone f, starting from the bracket guess [x0, x1]
 /// (expanded geometrically until it brackets), then Illinois false position in log(x).
 /// Stops when |f - target| <= tol (absolute) or after max_evals evaluations.
-double solve_monotone(const std::function<double(double)>& f, double x0, double x1, double target, double tol,
-                      int max_evals, int* evals = nullptr);
+double solve_monotone(const std::function<double(double)>& f, double x0, double x1, double target,
+                      double tol, int max_evals, int* evals = nullptr);
 
 }  // namespace satdem

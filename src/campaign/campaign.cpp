@@ -1,26 +1,26 @@
 #include "campaign/campaign.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <toml++/toml.h>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <toml++/toml.h>
 
+#include "campaign/calibrate.hpp"
+#include "campaign/rate_check.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 #include "model/shear_cap.hpp"
-#include "campaign/calibrate.hpp"
-#include "campaign/rate_check.hpp"
 
 extern char** environ;
 
@@ -43,25 +43,34 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
       add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
     }
     for (int s : {0, 100})
-      add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=660"});
+      add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml",
+          {sr(s), "test.max_mean_stress_MPa=660"});
     return runs;
   }
   // The long runs first, so that both cores stay busy to the end. Each test type has one run at
   // half its rate (quasi-static check, rate_check()): "<run>_half_rate".
   add("uniaxial_compression_sr0_half_rate", "uniaxial_compression.toml", {sr(0), "@half_rate"});
-  for (int s : {0, 100}) add(fmt::format("triaxial600_sr{}", s), "triaxial.toml", {sr(s), "test.confining_pressure_MPa=600"});
-  add("triaxial600_sr0_half_rate", "triaxial.toml", {sr(0), "test.confining_pressure_MPa=600", "@half_rate"});
-  for (int s : {0, 100}) add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
+  for (int s : {0, 100})
+    add(fmt::format("triaxial600_sr{}", s), "triaxial.toml",
+        {sr(s), "test.confining_pressure_MPa=600"});
+  add("triaxial600_sr0_half_rate", "triaxial.toml",
+      {sr(0), "test.confining_pressure_MPa=600", "@half_rate"});
+  for (int s : {0, 100})
+    add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
   for (int pc : {100, 200})
     for (int s : {0, 44, 78, 100})
-      add(fmt::format("triaxial{}_sr{}", pc, s), "triaxial.toml", {sr(s), fmt::format("test.confining_pressure_MPa={}", pc)});
+      add(fmt::format("triaxial{}_sr{}", pc, s), "triaxial.toml",
+          {sr(s), fmt::format("test.confining_pressure_MPa={}", pc)});
   for (int s : {0, 44, 78, 100}) add(fmt::format("oedometric_sr{}", s), "oedometric.toml", {sr(s)});
   add("oedometric_sr0_half_rate", "oedometric.toml", {sr(0), "@half_rate"});
   add("uniaxial_tension_sr0_half_rate", "uniaxial_tension.toml", {sr(0), "@half_rate"});
   for (int s : {0, 44, 78, 93, 100})
-    add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml", {sr(s), "test.max_mean_stress_MPa=660"});
-  add("hydrostatic_sr0_half_rate", "hydrostatic.toml", {sr(0), "test.max_mean_stress_MPa=660", "@half_rate"});
-  for (int s : {0, 100}) add(fmt::format("uniaxial_tension_sr{}", s), "uniaxial_tension.toml", {sr(s)});
+    add(fmt::format("hydrostatic_sr{}", s), "hydrostatic.toml",
+        {sr(s), "test.max_mean_stress_MPa=660"});
+  add("hydrostatic_sr0_half_rate", "hydrostatic.toml",
+      {sr(0), "test.max_mean_stress_MPa=660", "@half_rate"});
+  for (int s : {0, 100})
+    add(fmt::format("uniaxial_tension_sr{}", s), "uniaxial_tension.toml", {sr(s)});
   return runs;
 }
 
@@ -84,7 +93,8 @@ struct Job {
   Clock::time_point start;
   double seconds = 0;
   int status = -1;
-  double cap_asymptote = 0;  ///< (1 + lambda(S_r)) C_0 of its scenario with its keys [Pa] (report.md)
+  double cap_asymptote =
+      0;  ///< (1 + lambda(S_r)) C_0 of its scenario with its keys [Pa] (report.md)
 };
 
 /// Starts args[0] with args (the satdem binary itself when `self`, else a program looked up on
@@ -92,7 +102,8 @@ struct Job {
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool self = true) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
   posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
   posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   std::vector<char*> argv;
@@ -110,7 +121,9 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool self
   const int rc = self ? posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), envp.data())
                       : posix_spawnp(&pid, args[0].c_str(), &fa, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw std::runtime_error(fmt::format("cannot start {}: {}", self ? "a run" : args[0], std::strerror(rc)));
+  if (rc != 0)
+    throw std::runtime_error(
+        fmt::format("cannot start {}: {}", self ? "a run" : args[0], std::strerror(rc)));
   return pid;
 }
 
@@ -119,15 +132,19 @@ std::string fmt_value(double v) {
   return fmt::format("{:.4g}", v);
 }
 
-nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+nlohmann::json finite_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 double json_number(const nlohmann::json& j, const char* key) {
-  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>()
+                                                                : std::nan("");
 }
 
 }  // namespace
 
-std::vector<TargetCheck> check_targets(const fs::path& targets_file, const nlohmann::json& results) {
+std::vector<TargetCheck> check_targets(const fs::path& targets_file,
+                                       const nlohmann::json& results) {
   toml::table t;
   try {
     t = toml::parse_file(targets_file.string());
@@ -156,8 +173,10 @@ std::vector<TargetCheck> check_targets(const fs::path& targets_file, const nlohm
       TargetCheck c;
       c.name = std::string(section.str()) + "." + std::string(key.str());
       const auto kit = kinds.find(c.name);
-      c.kind = kit != kinds.end() ? kit->second : (section.str() == "sample" ? "sample" : "prediction");
-      if (results.contains(c.name) && results[c.name].contains("value") && results[c.name]["value"].is_number()) {
+      c.kind =
+          kit != kinds.end() ? kit->second : (section.str() == "sample" ? "sample" : "prediction");
+      if (results.contains(c.name) && results[c.name].contains("value") &&
+          results[c.name]["value"].is_number()) {
         c.value = results[c.name]["value"].get<double>();
         c.has_value = std::isfinite(c.value);
         c.source = results[c.name].value("source", "");
@@ -203,9 +222,11 @@ int reproduce(const CampaignOptions& opt) {
   const auto t0 = Clock::now();
   const fs::path dir = opt.out_dir;
   if (fs::exists(dir / "summary.json") && !opt.force)
-    throw InputError(fmt::format("--out '{}' already holds a campaign; choose another directory or pass --force",
-                                 dir.string()));
-  if (!fs::exists(opt.targets)) throw InputError(fmt::format("--targets: file '{}' does not exist", opt.targets.string()));
+    throw InputError(
+        fmt::format("--out '{}' already holds a campaign; choose another directory or pass --force",
+                    dir.string()));
+  if (!fs::exists(opt.targets))
+    throw InputError(fmt::format("--targets: file '{}' does not exist", opt.targets.string()));
   const std::string self = "/proc/self/exe";
   const fs::path scen = opt.data_dir / "scenarios";
   // The user's overrides: a relative parameter file is the user's, not the scenarios'; every
@@ -213,7 +234,8 @@ int reproduce(const CampaignOptions& opt) {
   std::vector<std::string> user_sets;
   for (const auto& o : opt.overrides) {
     const std::string key = "material.params_file=";
-    if (o.rfind(key, 0) == 0 && !o.substr(key.size()).empty() && fs::path(o.substr(key.size())).is_relative())
+    if (o.rfind(key, 0) == 0 && !o.substr(key.size()).empty() &&
+        fs::path(o.substr(key.size())).is_relative())
       user_sets.push_back(key + fs::absolute(o.substr(key.size())).string());
     else
       user_sets.push_back(o);
@@ -245,7 +267,8 @@ int reproduce(const CampaignOptions& opt) {
     const Scenario sc = checked(r.scenario, j.sets);
     const double rate = sc.test.strain_rate;
     j.cap_asymptote = (1 + model::sliding_coefficient(sc.params, sc.saturation)) * sc.params.C_0;
-    if (rate_scale != 1.0) j.sets.push_back(fmt::format("test.strain_rate_per_s={:.9g}", rate * rate_scale));
+    if (rate_scale != 1.0)
+      j.sets.push_back(fmt::format("test.strain_rate_per_s={:.9g}", rate * rate_scale));
     pending.push_back(j);
   }
   fs::create_directories(dir / "runs");
@@ -255,8 +278,8 @@ int reproduce(const CampaignOptions& opt) {
   std::fflush(stdout);
   {
     const fs::path sdir = dir / "runs" / "sample";
-    std::vector<std::string> args = {self, "run", (scen / "sample.toml").string(), "--out", sdir.string(), "--force",
-                                     "--quiet"};
+    std::vector<std::string> args = {
+        self, "run", (scen / "sample.toml").string(), "--out", sdir.string(), "--force", "--quiet"};
     for (const auto& o : user_sets) {
       args.push_back("--set");
       args.push_back(o);
@@ -265,7 +288,8 @@ int reproduce(const CampaignOptions& opt) {
     int st = 0;
     ::waitpid(pid, &st, 0);
     if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
-      throw std::runtime_error(fmt::format("the sample run failed: see {}", (dir / "runs" / "sample.log").string()));
+      throw std::runtime_error(
+          fmt::format("the sample run failed: see {}", (dir / "runs" / "sample.log").string()));
   }
   const fs::path sample_file = fs::absolute(dir / "runs" / "sample" / "sample.satdem");
 
@@ -276,9 +300,15 @@ int reproduce(const CampaignOptions& opt) {
   while (next < total || !running.empty()) {
     while (next < total && static_cast<int>(running.size()) < std::max(1, opt.jobs)) {
       Job j = pending[next++];
-      std::vector<std::string> args = {self, "run", (scen / j.run.scenario).string(), "--out",
-                                       (dir / "runs" / j.run.name).string(), "--force", "--quiet",
-                                       "--set", "sample.file=" + sample_file.string()};
+      std::vector<std::string> args = {self,
+                                       "run",
+                                       (scen / j.run.scenario).string(),
+                                       "--out",
+                                       (dir / "runs" / j.run.name).string(),
+                                       "--force",
+                                       "--quiet",
+                                       "--set",
+                                       "sample.file=" + sample_file.string()};
       for (const auto& o : j.sets) {
         args.push_back("--set");
         args.push_back(o);
@@ -298,9 +328,10 @@ int reproduce(const CampaignOptions& opt) {
       done.push_back(*it);
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       const double eta = elapsed / double(done.size()) * double(total - done.size());
-      fmt::print("reproduce: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} s)\n", done.size(), total,
-                 it->run.name, it->status == 0 ? "done" : fmt::format("FAILED (status {})", it->status), it->seconds,
-                 elapsed, eta);
+      fmt::print("reproduce: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} s)\n",
+                 done.size(), total, it->run.name,
+                 it->status == 0 ? "done" : fmt::format("FAILED (status {})", it->status),
+                 it->seconds, elapsed, eta);
       std::fflush(stdout);
       running.erase(it);
       break;
@@ -308,44 +339,58 @@ int reproduce(const CampaignOptions& opt) {
   }
 
   // 3. Results.
-  auto summary_of = [&](const std::string& name) { return read_json(dir / "runs" / name / "summary.json"); };
+  auto summary_of = [&](const std::string& name) {
+    return read_json(dir / "runs" / name / "summary.json");
+  };
   auto num = [](const nlohmann::json& j, const char* key) {
-    return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+    return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>()
+                                                                  : std::nan("");
   };
   nlohmann::json results;
   auto put = [&](const std::string& name, double v, const std::string& src) {
-    results[name] = {{"value", std::isfinite(v) ? nlohmann::json(v) : nlohmann::json()}, {"source", src}};
+    results[name] = {{"value", std::isfinite(v) ? nlohmann::json(v) : nlohmann::json()},
+                     {"source", src}};
   };
   const nlohmann::json sample = read_json(dir / "runs" / "sample" / "summary.json");
   put("sample.compacity", num(sample, "compacity"), "sample");
   put("sample.links_per_sphere", num(sample, "links_per_sphere"), "sample");
   put("sample.spheres", num(sample, "spheres"), "sample");
   const auto uc0 = summary_of("uniaxial_compression_sr0"), ut0 = summary_of("uniaxial_tension_sr0");
-  put("uniaxial.compressive_strength_MPa", num(uc0, "compressive_strength_MPa"), "uniaxial_compression_sr0");
+  put("uniaxial.compressive_strength_MPa", num(uc0, "compressive_strength_MPa"),
+      "uniaxial_compression_sr0");
   put("uniaxial.tensile_strength_MPa", num(ut0, "tensile_strength_MPa"), "uniaxial_tension_sr0");
-  put("uniaxial.young_modulus_GPa", num(uc0, "young_modulus_GPa"), "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
-  put("uniaxial.poisson_ratio", num(uc0, "poisson_ratio"), "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
+  put("uniaxial.young_modulus_GPa", num(uc0, "young_modulus_GPa"),
+      "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
+  put("uniaxial.poisson_ratio", num(uc0, "poisson_ratio"),
+      "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
   {
-    const auto uc1 = summary_of("uniaxial_compression_sr100"), ut1 = summary_of("uniaxial_tension_sr100");
-    const double dc = num(uc1, "compressive_strength_MPa") / num(uc0, "compressive_strength_MPa") - 1;
+    const auto uc1 = summary_of("uniaxial_compression_sr100"),
+               ut1 = summary_of("uniaxial_tension_sr100");
+    const double dc =
+        num(uc1, "compressive_strength_MPa") / num(uc0, "compressive_strength_MPa") - 1;
     const double dt = num(ut1, "tensile_strength_MPa") / num(ut0, "tensile_strength_MPa") - 1;
     put("uniaxial.strength_change_dry_to_saturated", std::abs(dc) > std::abs(dt) ? dc : dt,
-        fmt::format("uniaxial_*_sr0 and _sr100 (f_c {:+.3f}, f_t {:+.3f}; the larger change)", dc, dt));
+        fmt::format("uniaxial_*_sr0 and _sr100 (f_c {:+.3f}, f_t {:+.3f}; the larger change)", dc,
+                    dt));
   }
   const fs::path h0 = dir / "runs" / "hydrostatic_sr0" / "history.csv";
   const fs::path h1 = dir / "runs" / "hydrostatic_sr100" / "history.csv";
-  const double ev0 = volumetric_strain_at_mean_stress(h0, 600), ev1 = volumetric_strain_at_mean_stress(h1, 600);
+  const double ev0 = volumetric_strain_at_mean_stress(h0, 600),
+               ev1 = volumetric_strain_at_mean_stress(h1, 600);
   put("hydrostatic_600MPa.relative_volumetric_strain_difference", (ev0 - ev1) / ev0,
-      fmt::format("hydrostatic_sr0 and _sr100 at 600 MPa (ev = {} and {})", fmt_value(ev0), fmt_value(ev1)));
-  put("experiment.dry_volumetric_strain_at_650MPa_max", volumetric_strain_at_mean_stress(h0, 650.0), "hydrostatic_sr0 at 650 MPa");
-  put("experiment.fc28_reference_concrete_MPa", num(uc0, "compressive_strength_MPa"), "uniaxial_compression_sr0");
+      fmt::format("hydrostatic_sr0 and _sr100 at 600 MPa (ev = {} and {})", fmt_value(ev0),
+                  fmt_value(ev1)));
+  put("experiment.dry_volumetric_strain_at_650MPa_max", volumetric_strain_at_mean_stress(h0, 650.0),
+      "hydrostatic_sr0 at 650 MPa");
+  put("experiment.fc28_reference_concrete_MPa", num(uc0, "compressive_strength_MPa"),
+      "uniaxial_compression_sr0");
   if (!opt.quick) {
-    put("triaxial_600MPa.peak_deviatoric_stress_dry_MPa", num(summary_of("triaxial600_sr0"), "peak_deviatoric_stress_MPa"),
-        "triaxial600_sr0");
-    put("triaxial_600MPa.peak_deviatoric_stress_saturated_MPa", num(summary_of("triaxial600_sr100"), "peak_deviatoric_stress_MPa"),
-        "triaxial600_sr100");
-    put("triaxial_100MPa.peak_deviatoric_stress_dry_MPa", num(summary_of("triaxial100_sr0"), "peak_deviatoric_stress_MPa"),
-        "triaxial100_sr0");
+    put("triaxial_600MPa.peak_deviatoric_stress_dry_MPa",
+        num(summary_of("triaxial600_sr0"), "peak_deviatoric_stress_MPa"), "triaxial600_sr0");
+    put("triaxial_600MPa.peak_deviatoric_stress_saturated_MPa",
+        num(summary_of("triaxial600_sr100"), "peak_deviatoric_stress_MPa"), "triaxial600_sr100");
+    put("triaxial_100MPa.peak_deviatoric_stress_dry_MPa",
+        num(summary_of("triaxial100_sr0"), "peak_deviatoric_stress_MPa"), "triaxial100_sr0");
   }
   const std::vector<TargetCheck> checks = check_targets(opt.targets, results);
 
@@ -353,10 +398,11 @@ int reproduce(const CampaignOptions& opt) {
   const fs::path script = opt.data_dir / "scripts" / "plot_campaign.py";
   int plot_rc = -1;  // -1: the interpreter could not be started
   try {
-    const pid_t pid =
-        spawn({opt.python, script.string(), dir.string(), opt.targets.string()}, dir / "plots.log", false);
+    const pid_t pid = spawn({opt.python, script.string(), dir.string(), opt.targets.string()},
+                            dir / "plots.log", false);
     int st = 0;
-    if (::waitpid(pid, &st, 0) == pid) plot_rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    if (::waitpid(pid, &st, 0) == pid)
+      plot_rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
   } catch (const std::runtime_error& e) {
     io::write_file_atomic(dir / "plots.log", std::string(e.what()) + "\n");
   }
@@ -382,7 +428,10 @@ int reproduce(const CampaignOptions& opt) {
   nlohmann::json tl = nlohmann::json::array();
   int passed = 0, judged = 0;
   for (const auto& c : checks) {
-    nlohmann::json e = {{"name", c.name}, {"kind", c.kind}, {"target", c.target}, {"tolerance", c.tolerance},
+    nlohmann::json e = {{"name", c.name},
+                        {"kind", c.kind},
+                        {"target", c.target},
+                        {"tolerance", c.tolerance},
                         {"source", c.source}};
     e["value"] = c.has_value ? nlohmann::json(c.value) : nlohmann::json();
     e["pass"] = c.judged ? nlohmann::json(c.pass) : nlohmann::json();
@@ -394,7 +443,8 @@ int reproduce(const CampaignOptions& opt) {
   }
   summary["targets"] = tl;
   nlohmann::json runs = nlohmann::json::array();
-  for (const auto& j : done) runs.push_back({{"name", j.run.name}, {"status", j.status}, {"seconds", j.seconds}});
+  for (const auto& j : done)
+    runs.push_back({{"name", j.run.name}, {"status", j.status}, {"seconds", j.seconds}});
   summary["runs"] = runs;
   // Quasi-static honesty: each test type at half its rate (full campaign), and every run's own
   // measure (summary.json's quasi_static), density scaling and damping.
@@ -406,7 +456,8 @@ int reproduce(const CampaignOptions& opt) {
              {"hydrostatic", "hydrostatic_sr0"},
              {"oedometric", "oedometric_sr0"},
              {"triaxial", "triaxial600_sr0"}})
-      rate_checks.push_back(rate_check(test, dir / "runs" / run, dir / "runs" / (run + "_half_rate")));
+      rate_checks.push_back(
+          rate_check(test, dir / "runs" / run, dir / "runs" / (run + "_half_rate")));
   }
   {
     nlohmann::json qs;
@@ -420,9 +471,13 @@ int reproduce(const CampaignOptions& opt) {
                         {"change", finite_or_null(r.change)},
                         {"judged", r.judged},
                         {"pass", r.pass}});
-      checks.push_back({{"test", c.test}, {"run", c.run}, {"half_rate_run", c.half_run},
-                        {"rate_per_s", finite_or_null(c.rate)}, {"half_rate_per_s", finite_or_null(c.half_rate)},
-                        {"rows", rows}, {"pass", c.pass}});
+      checks.push_back({{"test", c.test},
+                        {"run", c.run},
+                        {"half_rate_run", c.half_run},
+                        {"rate_per_s", finite_or_null(c.rate)},
+                        {"half_rate_per_s", finite_or_null(c.half_rate)},
+                        {"rows", rows},
+                        {"pass", c.pass}});
     }
     qs["rate_checks"] = checks;
     qs["tolerance"] = kRateTolerance;
@@ -431,7 +486,8 @@ int reproduce(const CampaignOptions& opt) {
       const auto s = summary_of(j.run.name);
       if (!s.is_object() || !s.contains("quasi_static")) continue;
       nlohmann::json e = s["quasi_static"];
-      for (const char* key : {"strain_rate_per_s", "ramp_time_s", "wave_transit_time_s", "density_scaling", "damping"})
+      for (const char* key : {"strain_rate_per_s", "ramp_time_s", "wave_transit_time_s",
+                              "density_scaling", "damping"})
         e[key] = s.contains(key) ? s[key] : nlohmann::json();
       per_run[j.run.name] = e;
     }
@@ -440,34 +496,44 @@ int reproduce(const CampaignOptions& opt) {
   }
 
   std::string md = fmt::format("# satdem reproduce: {} campaign\n\n", opt.quick ? "quick" : "full");
-  md += fmt::format("{} runs in {:.0f} s on {} cores ({:.3g} million interaction-steps per second per core). "
-                    "{} of {} judged targets pass.\n\n",
-                    done.size() + 1, wall, opt.jobs, 1e-6 * summary["interaction_steps_per_s_per_core"].get<double>(),
-                    passed, judged);
+  md += fmt::format(
+      "{} runs in {:.0f} s on {} cores ({:.3g} million interaction-steps per second per core). "
+      "{} of {} judged targets pass.\n\n",
+      done.size() + 1, wall, opt.jobs,
+      1e-6 * summary["interaction_steps_per_s_per_core"].get<double>(), passed, judged);
   if (!user_sets.empty()) {
     md += "Every run with `--set`:";
     for (const auto& o : user_sets) md += fmt::format(" `{}`", o);
-    md += " (the calibration targets below were calibrated with the shipped parameters unless these "
-          "name a parameter file calibrated for them).\n\n";
+    md +=
+        " (the calibration targets below were calibrated with the shipped parameters unless these "
+        "name a parameter file calibrated for them).\n\n";
   }
-  md += "Compression positive. *calibration*: the parameters were fitted to this target (by `satdem calibrate` "
-        "or in the paper's Table 2); *prediction*: nothing was tuned to it; *sample*: a property of the packing; "
-        "*bound*: a physical limit any credible simulation must respect.\n\n";
-  md += "| target | kind | simulated | target | tolerance | pass | from |\n|---|---|---|---|---|---|---|\n";
+  md +=
+      "Compression positive. *calibration*: the parameters were fitted to this target (by `satdem "
+      "calibrate` "
+      "or in the paper's Table 2); *prediction*: nothing was tuned to it; *sample*: a property of "
+      "the packing; "
+      "*bound*: a physical limit any credible simulation must respect.\n\n";
+  md +=
+      "| target | kind | simulated | target | tolerance | pass | from "
+      "|\n|---|---|---|---|---|---|---|\n";
   for (const auto& c : checks) {
-    md += fmt::format("| `{}` | {} | {} | {:g} | {} | {} | {} |\n", c.name, c.kind, c.has_value ? fmt_value(c.value) : "not run",
-                      c.target, c.tolerance, !c.judged ? "-" : (!c.has_value ? "not run" : (c.pass ? "**pass**" : "**FAIL**")),
-                      c.source);
+    md += fmt::format(
+        "| `{}` | {} | {} | {:g} | {} | {} | {} |\n", c.name, c.kind,
+        c.has_value ? fmt_value(c.value) : "not run", c.target, c.tolerance,
+        !c.judged ? "-" : (!c.has_value ? "not run" : (c.pass ? "**pass**" : "**FAIL**")),
+        c.source);
   }
   md += "\n## Misses\n\n";
   bool any_miss = false;
   for (const auto& c : checks) {
     if (!c.judged || !c.has_value || c.pass) continue;
     any_miss = true;
-    const std::string off = c.target != 0 ? fmt::format("{:+.1f} %", 100 * (c.value - c.target) / std::abs(c.target))
-                                          : fmt::format("{:+.4g}", c.value - c.target);
-    md += fmt::format("- `{}` ({}): simulated {}, target {:g} ({}): off by {}.\n", c.name, c.kind, fmt_value(c.value),
-                      c.target, c.tolerance, off);
+    const std::string off =
+        c.target != 0 ? fmt::format("{:+.1f} %", 100 * (c.value - c.target) / std::abs(c.target))
+                      : fmt::format("{:+.4g}", c.value - c.target);
+    md += fmt::format("- `{}` ({}): simulated {}, target {:g} ({}): off by {}.\n", c.name, c.kind,
+                      fmt_value(c.value), c.target, c.tolerance, off);
   }
   if (!any_miss) md += "None among the targets this campaign ran.\n";
   // What carries the load at the peak of the 600 MPa triaxial tests (docs/CALIBRATION.md, "What
@@ -484,61 +550,83 @@ int reproduce(const CampaignOptions& opt) {
       try {
         const io::CsvTable t = io::read_csv(h);
         const auto q = t.column("deviatoric_stress_MPa"), ea = t.column("deviatoric_axial_strain"),
-                   cap = t.column("links_at_cap"), intact = t.column("intact_links"), broken = t.column("broken_links"),
-                   contacts = t.column("contacts");
+                   cap = t.column("links_at_cap"), intact = t.column("intact_links"),
+                   broken = t.column("broken_links"), contacts = t.column("contacts");
         const auto phase = t.text("phase");
         std::size_t k = q.size();
         for (std::size_t i = 0; i < q.size(); ++i)
           if (phase[i] == "deviatoric" && (k == q.size() || q[i] > q[k])) k = i;
         if (k == q.size() || cap.empty()) continue;
-        rows += fmt::format("| {} | {:.0f} | {:.4f} | {:.0f} of {:.0f} ({:.0f} %) | {:.0f} | {:.0f} |\n", name, q[k], ea[k],
-                            cap[k], intact[k], 100 * cap[k] / std::max(1.0, intact[k]), broken[k], contacts[k]);
+        rows += fmt::format(
+            "| {} | {:.0f} | {:.4f} | {:.0f} of {:.0f} ({:.0f} %) | {:.0f} | {:.0f} |\n", name,
+            q[k], ea[k], cap[k], intact[k], 100 * cap[k] / std::max(1.0, intact[k]), broken[k],
+            contacts[k]);
       } catch (const InputError&) {
       }
     }
     if (!rows.empty()) {
-      md += "\nAt the peak of the 600 MPa triaxial tests (history row of the largest deviatoric stress): links "
-            "sliding on their shear cap, broken links and frictional contacts. With nearly every link at its cap, "
-            "whose asymptote (1 + lambda(S_r)) C_0 is " +
-            fmt::format("{}", fmt::join(caps, " and ")) +
-            " with the C_0 and lambda these runs used, the deviatoric stress is carried by the normal forces of "
-            "the link network, which lambda(S_r) does not change: see docs/CALIBRATION.md.\n\n"
-            "| run | peak q [MPa] | deviatoric axial strain | links at cap | broken links | contacts |\n"
-            "|---|---|---|---|---|---|\n" +
-            rows;
+      md +=
+          "\nAt the peak of the 600 MPa triaxial tests (history row of the largest deviatoric "
+          "stress): links "
+          "sliding on their shear cap, broken links and frictional contacts. With nearly every "
+          "link at its cap, "
+          "whose asymptote (1 + lambda(S_r)) C_0 is " +
+          fmt::format("{}", fmt::join(caps, " and ")) +
+          " with the C_0 and lambda these runs used, the deviatoric stress is carried by the "
+          "normal forces of "
+          "the link network, which lambda(S_r) does not change: see docs/CALIBRATION.md.\n\n"
+          "| run | peak q [MPa] | deviatoric axial strain | links at cap | broken links | contacts "
+          "|\n"
+          "|---|---|---|---|---|---|\n" +
+          rows;
     }
   }
   md += "\n## Quasi-static honesty\n\n";
   if (!rate_checks.empty()) {
-    md += fmt::format("Each test type once more at half its rate (S_r = 0): a value is converged when halving the rate "
-                      "moves it by less than {:g} %. The strain at the largest stress moves along a flat top with any "
-                      "noise: the judged strain is the one where the curve first reaches 99 % of its peak, and only "
-                      "where the curve has a peak (the stress stays within 1 % of it over less than {:g} % of the "
-                      "strain at the peak); a plateau is judged by the curve's gap, the largest difference of the "
-                      "two curves' stresses at the same strain up to the peak over the peak. The argmax is shown for "
-                      "information.\n\n",
-                      100 * kRateTolerance, 100 * kFlatTop);
-    md += "| test | rate [1/s] | quantity | at the rate | at half | change | verdict |\n|---|---|---|---|---|---|---|\n";
+    md += fmt::format(
+        "Each test type once more at half its rate (S_r = 0): a value is converged when halving "
+        "the rate "
+        "moves it by less than {:g} %. The strain at the largest stress moves along a flat top "
+        "with any "
+        "noise: the judged strain is the one where the curve first reaches 99 % of its peak, and "
+        "only "
+        "where the curve has a peak (the stress stays within 1 % of it over less than {:g} % of "
+        "the "
+        "strain at the peak); a plateau is judged by the curve's gap, the largest difference of "
+        "the "
+        "two curves' stresses at the same strain up to the peak over the peak. The argmax is shown "
+        "for "
+        "information.\n\n",
+        100 * kRateTolerance, 100 * kFlatTop);
+    md +=
+        "| test | rate [1/s] | quantity | at the rate | at half | change | verdict "
+        "|\n|---|---|---|---|---|---|---|\n";
     for (const auto& c : rate_checks) {
       for (const auto& r : c.rows) {
         const bool curve = r.quantity.rfind("curve", 0) == 0;
-        md += fmt::format("| {} | {} | {}{} | {} | {} | {} | {} |\n", c.test, fmt_value(c.rate), r.quantity,
-                          r.note.empty() ? "" : " (" + r.note + ")",
-                          curve ? "" : fmt_value(r.at_rate), curve ? "" : fmt_value(r.at_half),
-                          std::isfinite(r.change) ? fmt::format("{:+.2f} %", 100 * r.change) : "n/a",
-                          !r.judged ? "(information)" : (r.pass ? "converged" : "**NOT converged**"));
+        md +=
+            fmt::format("| {} | {} | {}{} | {} | {} | {} | {} |\n", c.test, fmt_value(c.rate),
+                        r.quantity, r.note.empty() ? "" : " (" + r.note + ")",
+                        curve ? "" : fmt_value(r.at_rate), curve ? "" : fmt_value(r.at_half),
+                        std::isfinite(r.change) ? fmt::format("{:+.2f} %", 100 * r.change) : "n/a",
+                        !r.judged ? "(information)" : (r.pass ? "converged" : "**NOT converged**"));
       }
     }
     int converged = 0;
     for (const auto& c : rate_checks) converged += c.pass ? 1 : 0;
     md += fmt::format("\n{} of {} test types converged.\n\n", converged, rate_checks.size());
   }
-  md += "Every run's own measure (summary.json, `quasi_static`): the median unbalanced-force ratio over its loading "
-        "(after the ramp, up to the peak; quasi-static at or below 0.01, docs/OUTPUTS.md), the inertial number "
-        "rate x d sqrt(rho / p) and the loading time in wave transits; the boundary ramp, density scaling and "
-        "damping each run used.\n\n"
-        "| run | rate [1/s] | median unbalanced-force ratio | quasi-static | inertial number | loading time [transits] "
-        "| ramp [s] | density scaling | damping |\n|---|---|---|---|---|---|---|---|---|\n";
+  md +=
+      "Every run's own measure (summary.json, `quasi_static`): the median unbalanced-force ratio "
+      "over its loading "
+      "(after the ramp, up to the peak; quasi-static at or below 0.01, docs/OUTPUTS.md), the "
+      "inertial number "
+      "rate x d sqrt(rho / p) and the loading time in wave transits; the boundary ramp, density "
+      "scaling and "
+      "damping each run used.\n\n"
+      "| run | rate [1/s] | median unbalanced-force ratio | quasi-static | inertial number | "
+      "loading time [transits] "
+      "| ramp [s] | density scaling | damping |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& j : done) {
     const auto s = summary_of(j.run.name);
     if (!s.is_object() || !s.contains("quasi_static")) continue;
@@ -546,36 +634,49 @@ int reproduce(const CampaignOptions& opt) {
     md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", j.run.name,
                       fmt_value(json_number(s, "strain_rate_per_s")),
                       fmt_value(json_number(q, "unbalanced_force_ratio_median")),
-                      q.value("quasi_static", false) ? "yes" : "**no**", fmt_value(json_number(q, "inertial_number")),
-                      fmt_value(json_number(q, "loading_time_in_wave_transits")), fmt_value(json_number(s, "ramp_time_s")),
-                      fmt_value(json_number(s, "density_scaling")), fmt_value(json_number(s, "damping")));
+                      q.value("quasi_static", false) ? "yes" : "**no**",
+                      fmt_value(json_number(q, "inertial_number")),
+                      fmt_value(json_number(q, "loading_time_in_wave_transits")),
+                      fmt_value(json_number(s, "ramp_time_s")),
+                      fmt_value(json_number(s, "density_scaling")),
+                      fmt_value(json_number(s, "damping")));
   }
   {
     // the values the runs used (their summary.json), not the shipped scenarios' defaults
-    double damping_lo = INFINITY, damping_hi = -INFINITY, scaling_lo = INFINITY, scaling_hi = -INFINITY;
+    double damping_lo = INFINITY, damping_hi = -INFINITY, scaling_lo = INFINITY,
+           scaling_hi = -INFINITY;
     for (const auto& j : done) {
       const auto s = summary_of(j.run.name);
       const double d = json_number(s, "damping"), f = json_number(s, "density_scaling");
-      if (std::isfinite(d)) damping_lo = std::min(damping_lo, d), damping_hi = std::max(damping_hi, d);
-      if (std::isfinite(f)) scaling_lo = std::min(scaling_lo, f), scaling_hi = std::max(scaling_hi, f);
+      if (std::isfinite(d))
+        damping_lo = std::min(damping_lo, d), damping_hi = std::max(damping_hi, d);
+      if (std::isfinite(f))
+        scaling_lo = std::min(scaling_lo, f), scaling_hi = std::max(scaling_hi, f);
     }
     auto span = [](double lo, double hi) {
       if (!std::isfinite(lo)) return std::string("not reported");
-      return lo == hi ? fmt::format("{:g} on every run", lo) : fmt::format("from {:g} to {:g} (see the table)", lo, hi);
+      return lo == hi ? fmt::format("{:g} on every run", lo)
+                      : fmt::format("from {:g} to {:g} (see the table)", lo, hi);
     };
-    md += fmt::format("\nCundall local damping: {}. Density scaling: {}.\n", span(damping_lo, damping_hi),
+    md += fmt::format("\nCundall local damping: {}. Density scaling: {}.\n",
+                      span(damping_lo, damping_hi),
                       scaling_lo == 1 && scaling_hi == 1 ? std::string("none (1 on every run)")
                                                          : span(scaling_lo, scaling_hi));
   }
-  md += "\nDensity scaling is not needed: for this rate-independent law with non-viscous (Cundall) damping, masses "
-        "scaled by f at the rate r give the same positions step for step as no scaling at the rate r sqrt(f) "
-        "(the leapfrog moves each sphere by dt^2 F / m per step, and dt grows as sqrt(f)); it saves no step for the "
-        "same quasi-static quality (test `LabTests.DensityScalingIsARateChange`, docs/CALIBRATION.md).\n";
+  md +=
+      "\nDensity scaling is not needed: for this rate-independent law with non-viscous (Cundall) "
+      "damping, masses "
+      "scaled by f at the rate r give the same positions step for step as no scaling at the rate r "
+      "sqrt(f) "
+      "(the leapfrog moves each sphere by dt^2 F / m per step, and dt grows as sqrt(f)); it saves "
+      "no step for the "
+      "same quasi-static quality (test `LabTests.DensityScalingIsARateChange`, "
+      "docs/CALIBRATION.md).\n";
   // Failure patterns of the uniaxial tests (paper Fig. 10)
   {
     std::string rows;
-    for (const char* name : {"uniaxial_tension_sr0", "uniaxial_tension_sr100", "uniaxial_compression_sr0",
-                             "uniaxial_compression_sr100"}) {
+    for (const char* name : {"uniaxial_tension_sr0", "uniaxial_tension_sr100",
+                             "uniaxial_compression_sr0", "uniaxial_compression_sr100"}) {
       const auto s = summary_of(name);
       if (!s.is_object() || !s.contains("localisation")) continue;
       const auto& l = s["localisation"];
@@ -585,36 +686,51 @@ int reproduce(const CampaignOptions& opt) {
       rows += fmt::format("| {} | {:.0f} | {:.0f}-{:.0f} mm | {:.2f} | {:.2f} | {} |\n", name,
                           json_number(l, "broken_links"), 1e3 * json_number(l, "band_low_m"),
                           1e3 * (json_number(l, "band_low_m") + json_number(l, "band_thickness_m")),
-                          json_number(l, "broken_share_in_band"), json_number(l, "uniform_share"), profile);
+                          json_number(l, "broken_share_in_band"), json_number(l, "uniform_share"),
+                          profile);
     }
     if (!rows.empty()) {
-      md += "\n## Failure patterns (paper Fig. 10)\n\n"
-            "Broken links of the uniaxial tests by the spheres' initial height: the most damaged band two mean "
-            "diameters thick, the share of the broken links in it (a single crack gives most of them; a uniform "
-            "spread gives the band's share of the length), and the broken links per tenth of the height from the "
-            "bottom (the boundary layers are the first and last 8 mm). Pictures: fig10_damage.png (a cut through "
-            "the mid-plane) and the VTK files `runs/uniaxial_*_sr0/spheres.pvd` (field `damage`).\n\n"
-            "| run | broken links | most damaged band | share in it | uniform share | per tenth of the height |\n"
-            "|---|---|---|---|---|---|\n" +
-            rows;
+      md +=
+          "\n## Failure patterns (paper Fig. 10)\n\n"
+          "Broken links of the uniaxial tests by the spheres' initial height: the most damaged "
+          "band two mean "
+          "diameters thick, the share of the broken links in it (a single crack gives most of "
+          "them; a uniform "
+          "spread gives the band's share of the length), and the broken links per tenth of the "
+          "height from the "
+          "bottom (the boundary layers are the first and last 8 mm). Pictures: fig10_damage.png (a "
+          "cut through "
+          "the mid-plane) and the VTK files `runs/uniaxial_*_sr0/spheres.pvd` (field `damage`).\n\n"
+          "| run | broken links | most damaged band | share in it | uniform share | per tenth of "
+          "the height |\n"
+          "|---|---|---|---|---|---|\n" +
+          rows;
     }
   }
   md += "\n## Figures\n\n";
   if (plot_rc == 0) {
     for (const auto& e : fs::directory_iterator(dir))
-      if (e.path().extension() == ".png") md += fmt::format("![{}]({})\n", e.path().stem().string(), e.path().filename().string());
+      if (e.path().extension() == ".png")
+        md += fmt::format("![{}]({})\n", e.path().stem().string(), e.path().filename().string());
   } else {
-    md += fmt::format("The plot script failed (status {}): see plots.log; the CSV histories are in runs/.\n", plot_rc);
+    md += fmt::format(
+        "The plot script failed (status {}): see plots.log; the CSV histories are in runs/.\n",
+        plot_rc);
   }
-  md += "\nVTK damage fields of the uniaxial tests (paper Fig. 10): `runs/uniaxial_tension_sr0/spheres.pvd` and "
-        "`runs/uniaxial_compression_sr0/spheres.pvd` (field `damage`).\n";
+  md +=
+      "\nVTK damage fields of the uniaxial tests (paper Fig. 10): "
+      "`runs/uniaxial_tension_sr0/spheres.pvd` and "
+      "`runs/uniaxial_compression_sr0/spheres.pvd` (field `damage`).\n";
   md += "\n## Runs\n\n| run | status | seconds |\n|---|---|---|\n";
-  for (const auto& j : done) md += fmt::format("| {} | {} | {:.0f} |\n", j.run.name, j.status == 0 ? "ok" : "FAILED", j.seconds);
+  for (const auto& j : done)
+    md += fmt::format("| {} | {} | {:.0f} |\n", j.run.name, j.status == 0 ? "ok" : "FAILED",
+                      j.seconds);
   wall = std::chrono::duration<double>(Clock::now() - t0).count();
   summary["wall_time_s"] = wall;
   io::write_file_atomic(dir / "report.md", md);
   io::write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");
-  fmt::print("reproduce: {} of {} judged targets pass; {:.0f} s -> {}/report.md\n", passed, judged, wall, dir.string());
+  fmt::print("reproduce: {} of {} judged targets pass; {:.0f} s -> {}/report.md\n", passed, judged,
+             wall, dir.string());
   int failed = 0;
   for (const auto& j : done) failed += j.status != 0 ? 1 : 0;
   return failed == 0 ? 0 : 4;

@@ -18,13 +18,14 @@ struct CampaignRun {
 
 struct CampaignOptions {
   std::filesystem::path out_dir = "out/reproduce";
-  std::filesystem::path targets;       ///< targets.toml
-  std::filesystem::path data_dir;      ///< holds scenarios/ and scripts/ (the CLI's data directory)
-  std::string python = "python3";      ///< interpreter of scripts/plot_campaign.py (the CLI passes $SATDEM_PYTHON)
+  std::filesystem::path targets;   ///< targets.toml
+  std::filesystem::path data_dir;  ///< holds scenarios/ and scripts/ (the CLI's data directory)
+  std::string python =
+      "python3";  ///< interpreter of scripts/plot_campaign.py (the CLI passes $SATDEM_PYTHON)
   bool quick = false;
   bool force = false;
   int jobs = 2;
-  double rate_scale = 1.0;             ///< multiplies every run's strain rate
+  double rate_scale = 1.0;  ///< multiplies every run's strain rate
   /// "dotted.key=value" applied to the sample run and to every run, after the run's own keys
   /// (e.g. another parameter file or another number of links per sphere); checked against every
   /// scenario of the campaign before anything runs. A relative material.params_file is taken
@@ -41,19 +42,20 @@ int reproduce(const CampaignOptions& opt);
 
 /// One row of the report.
 struct TargetCheck {
-  std::string name;      ///< "section.key" of targets.toml
-  std::string kind;      ///< calibration | prediction | sample | bound | information
-  double value = 0;      ///< simulated
+  std::string name;  ///< "section.key" of targets.toml
+  std::string kind;  ///< calibration | prediction | sample | bound | information
+  double value = 0;  ///< simulated
   double target = 0;
-  std::string tolerance; ///< as written ("rel 10 %", "abs 0.03", "[3000, 4500]", "<= 0.14")
+  std::string tolerance;  ///< as written ("rel 10 %", "abs 0.03", "[3000, 4500]", "<= 0.14")
   bool has_value = false;
   bool pass = false;
-  bool judged = true;    ///< false for information rows
-  std::string source;    ///< which runs gave the value
+  bool judged = true;  ///< false for information rows
+  std::string source;  ///< which runs gave the value
 };
 
 /// Compares the campaign's results with the targets file. `results` maps names such as
 /// "uniaxial.compressive_strength_MPa" to simulated values (missing: not simulated).
-std::vector<TargetCheck> check_targets(const std::filesystem::path& targets_file, const nlohmann::json& results);
+std::vector<TargetCheck> check_targets(const std::filesystem::path& targets_file,
+                                       const nlohmann::json& results);
 
 }  // namespace satdem

@@ -75,11 +75,13 @@ RunData read_run(const std::string& test, const fs::path& dir) {
 }
 
 double number(const nlohmann::json& j, const char* key) {
-  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>()
+                                                                : std::nan("");
 }
 
 /// The last x where y is at or above `fraction` of its largest value; NaN for an empty curve.
-double last_strain_above(const std::vector<double>& x, const std::vector<double>& y, double fraction) {
+double last_strain_above(const std::vector<double>& x, const std::vector<double>& y,
+                         double fraction) {
   if (y.empty()) return std::nan("");
   const double level = fraction * y[argmax(y)];
   for (std::size_t i = y.size(); i-- > 0;)
@@ -89,7 +91,8 @@ double last_strain_above(const std::vector<double>& x, const std::vector<double>
 
 }  // namespace
 
-double strain_at_fraction_of_peak(const std::vector<double>& x, const std::vector<double>& y, double fraction) {
+double strain_at_fraction_of_peak(const std::vector<double>& x, const std::vector<double>& y,
+                                  double fraction) {
   if (y.empty()) return std::nan("");
   return first_crossing(x, y, fraction * y[argmax(y)]);
 }
@@ -98,8 +101,8 @@ double strain_at_peak(const std::vector<double>& x, const std::vector<double>& y
   return y.empty() || x.size() != y.size() ? std::nan("") : x[argmax(y)];
 }
 
-double curve_gap(const std::vector<double>& xa, const std::vector<double>& ya, const std::vector<double>& xb,
-                 const std::vector<double>& yb) {
+double curve_gap(const std::vector<double>& xa, const std::vector<double>& ya,
+                 const std::vector<double>& xb, const std::vector<double>& yb) {
   if (ya.empty() || yb.empty()) return std::nan("");
   const std::size_t end = argmax(ya) + 1;
   const double scale = std::abs(ya[end - 1]);
@@ -135,36 +138,40 @@ RateCheck rate_check(const std::string& test, const fs::path& dir, const fs::pat
   auto from_summary = [&](const char* key, std::string quantity) {
     add(std::move(quantity), number(a.summary, key), number(b.summary, key), true);
   };
-  const bool strain_driven = test == "uniaxial_tension" || test == "uniaxial_compression" || test == "triaxial";
+  const bool strain_driven =
+      test == "uniaxial_tension" || test == "uniaxial_compression" || test == "triaxial";
   if (test == "uniaxial_tension") from_summary("tensile_strength_MPa", "f_t [MPa]");
   if (test == "uniaxial_compression") {
     from_summary("young_modulus_GPa", "E [GPa] (fit over 5-40 % of the peak)");
     from_summary("poisson_ratio", "nu");
     from_summary("compressive_strength_MPa", "f_c [MPa]");
   }
-  if (test == "triaxial") from_summary("peak_deviatoric_stress_MPa", "peak deviatoric stress [MPa]");
+  if (test == "triaxial")
+    from_summary("peak_deviatoric_stress_MPa", "peak deviatoric stress [MPa]");
   if (strain_driven) {
     // The strain at the peak is well defined only where the curve has a peak: where the stress
     // stays within 1 % of its largest value over a strain range wider than kFlatTop of the strain
     // at the peak, the top is a plateau, any strain along it is the peak's within noise, and the
     // curve's gap (below) judges its shape instead.
-    const double first99 = strain_at_fraction_of_peak(a.x, a.y, 0.99), last99 = last_strain_above(a.x, a.y, 0.99);
+    const double first99 = strain_at_fraction_of_peak(a.x, a.y, 0.99),
+                 last99 = last_strain_above(a.x, a.y, 0.99);
     const double at = strain_at_peak(a.x, a.y);
     const bool flat = !(last99 - first99 <= kFlatTop * at);
-    const std::string top = fmt::format("the stress is within 1 % of its peak from a strain of {:.4g} to {:.4g}{}",
-                                        first99, last99, flat ? ": a plateau, the shape is judged by the curve's gap" : "");
-    add("strain where the curve first reaches 99 % of its peak", first99, strain_at_fraction_of_peak(b.x, b.y, 0.99),
-        !flat, top);
+    const std::string top = fmt::format(
+        "the stress is within 1 % of its peak from a strain of {:.4g} to {:.4g}{}", first99, last99,
+        flat ? ": a plateau, the shape is judged by the curve's gap" : "");
+    add("strain where the curve first reaches 99 % of its peak", first99,
+        strain_at_fraction_of_peak(b.x, b.y, 0.99), !flat, top);
     // the argmax moves along the top with any noise: shown, not judged
     add("strain at the peak (largest stress)", at, strain_at_peak(b.x, b.y), false, top);
   } else {
     for (double p : {300.0, 600.0})
-      add(fmt::format("volumetric strain at a mean stress of {:g} MPa", p), first_crossing(a.y, a.x, p),
-          first_crossing(b.y, b.x, p), true);
+      add(fmt::format("volumetric strain at a mean stress of {:g} MPa", p),
+          first_crossing(a.y, a.x, p), first_crossing(b.y, b.x, p), true);
   }
   RateCheckRow gap;
-  gap.quantity = strain_driven ? "curve: largest stress gap up to the peak, over the peak" :
-                                 "curve: largest volumetric-strain gap, over the largest";
+  gap.quantity = strain_driven ? "curve: largest stress gap up to the peak, over the peak"
+                               : "curve: largest volumetric-strain gap, over the largest";
   gap.at_rate = 0;
   gap.at_half = 0;
   gap.change = curve_gap(a.x, a.y, b.x, b.y);

@@ -1,15 +1,15 @@
 #include <fmt/format.h>
 
-#include <filesystem>
 #include <toml++/toml.h>
+#include <filesystem>
 
+#include "campaign/calibrate.hpp"
 #include "cli/commands.hpp"
 #include "cli/data_dir.hpp"
-#include "sample/sample_cache.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
-#include "campaign/calibrate.hpp"
 #include "run/run_scenario.hpp"
+#include "sample/sample_cache.hpp"
 
 namespace satdem::cli {
 
@@ -30,35 +30,46 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
     std::string triaxial = (data_dir() / "scenarios" / "triaxial.toml").string();
   };
   auto a = std::make_shared<Args>();
-  auto* cmd = app.add_subcommand("calibrate",
-                                 "fit the link moduli (E, G) to the macroscopic E and nu, then eps_0 and C_0 to "
-                                 "the tensile and compressive strengths, on the scenario's sample");
-  cmd->add_option("--targets", a->targets, "targets file with a [uniaxial] table")->capture_default_str();
+  auto* cmd = app.add_subcommand(
+      "calibrate",
+      "fit the link moduli (E, G) to the macroscopic E and nu, then eps_0 and C_0 to "
+      "the tensile and compressive strengths, on the scenario's sample");
+  cmd->add_option("--targets", a->targets, "targets file with a [uniaxial] table")
+      ->capture_default_str();
   cmd->add_option("--scenario", a->scenario,
-                  "uniaxial compression scenario giving the sample, its rate, damping and the starting parameters")
+                  "uniaxial compression scenario giving the sample, its rate, damping and the "
+                  "starting parameters")
       ->capture_default_str();
-  cmd->add_option("--tension", a->tension, "uniaxial tension scenario giving the tension test's rate and ramp")
+  cmd->add_option("--tension", a->tension,
+                  "uniaxial tension scenario giving the tension test's rate and ramp")
       ->capture_default_str();
-  cmd->add_option("--set", a->set, "override a key of that scenario: dotted.key=value (repeatable)");
+  cmd->add_option("--set", a->set,
+                  "override a key of that scenario: dotted.key=value (repeatable)");
   cmd->add_option("--out,-o", a->out, "parameter file to write")->capture_default_str();
   cmd->add_flag("--elastic-only", a->elastic_only, "fit E and G only");
   cmd->add_flag("--confined", a->confined,
                 "then fit lambda_0 and lambda_100 to the 600 MPa triaxial peaks (dry, saturated)");
-  cmd->add_flag("--confined-only", a->confined_only,
-                "fit only lambda_0 and lambda_100, starting from the parameters of --triaxial's scenario");
+  cmd->add_flag(
+      "--confined-only", a->confined_only,
+      "fit only lambda_0 and lambda_100, starting from the parameters of --triaxial's scenario");
   cmd->add_flag("--hydrostatic-only", a->hydrostatic_only,
-                "fit only eps_pl to the 600 MPa hydrostatic dry/saturated difference, starting from the parameters "
+                "fit only eps_pl to the 600 MPa hydrostatic dry/saturated difference, starting "
+                "from the parameters "
                 "of --hydrostatic's scenario");
-  cmd->add_option("--hydrostatic", a->hydrostatic, "hydrostatic scenario for that stage")->capture_default_str();
-  cmd->add_option("--triaxial", a->triaxial, "triaxial scenario for the confined stage")->capture_default_str();
+  cmd->add_option("--hydrostatic", a->hydrostatic, "hydrostatic scenario for that stage")
+      ->capture_default_str();
+  cmd->add_option("--triaxial", a->triaxial, "triaxial scenario for the confined stage")
+      ->capture_default_str();
   cmd->callback([a, &ctx] {
-    if (!fs::exists(a->targets)) throw InputError(fmt::format("--targets: file '{}' does not exist", a->targets));
+    if (!fs::exists(a->targets))
+      throw InputError(fmt::format("--targets: file '{}' does not exist", a->targets));
     const CalibrationTargets targets = read_calibration_targets(a->targets);
     Scenario base = load_scenario(a->scenario, a->set);
     const sample::Sample smp = build_sample(base, sample::sample_cache_dir_from_environment());
-    fmt::print("calibrate: {} spheres, targets E = {:g} GPa, nu = {:g}, f_t = {:g} MPa, f_c = {:g} MPa\n",
-               smp.centers.size(), 1e-9 * targets.young_modulus, targets.poisson_ratio,
-               1e-6 * targets.tensile_strength, 1e-6 * targets.compressive_strength);
+    fmt::print(
+        "calibrate: {} spheres, targets E = {:g} GPa, nu = {:g}, f_t = {:g} MPa, f_c = {:g} MPa\n",
+        smp.centers.size(), 1e-9 * targets.young_modulus, targets.poisson_ratio,
+        1e-6 * targets.tensile_strength, 1e-6 * targets.compressive_strength);
     CalibrationOptions opt;
     opt.strength = !a->elastic_only;
     opt.progress = [](const std::string& line) {
@@ -71,7 +82,9 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       r.params = tx.params;
       // keep the record of the earlier stages from the parameter file being refined
       if (!tx.params_file.empty()) {
-        const fs::path pf = fs::path(a->confined_only ? a->triaxial : a->hydrostatic).parent_path() / tx.params_file;
+        const fs::path pf =
+            fs::path(a->confined_only ? a->triaxial : a->hydrostatic).parent_path() /
+            tx.params_file;
         try {
           const toml::table old = toml::parse_file(pf.string());
           auto prev = [&](const char* key, double scale) {
@@ -81,13 +94,16 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
           r.achieved.poisson_ratio = prev("achieved_poisson_ratio", 1);
           r.achieved.tensile_strength = prev("achieved_tensile_strength_MPa", 1e6);
           r.achieved.compressive_strength = prev("achieved_compressive_strength_MPa", 1e6);
-          r.evaluations = static_cast<int>(old["calibration"]["evaluations"].value<std::int64_t>().value_or(0));
+          r.evaluations =
+              static_cast<int>(old["calibration"]["evaluations"].value<std::int64_t>().value_or(0));
         } catch (const toml::parse_error&) {
         }
       }
       opt.strength = false;
-      if (a->confined_only) calibrate_confined(tx, smp, targets, opt, r);
-      else calibrate_hydrostatic(tx, smp, targets, opt, r);
+      if (a->confined_only)
+        calibrate_confined(tx, smp, targets, opt, r);
+      else
+        calibrate_hydrostatic(tx, smp, targets, opt, r);
     } else {
       Scenario tension = load_scenario(a->tension, a->set);
       tension.params = base.params;  // the starting parameters are the compression scenario's
@@ -99,14 +115,16 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       }
     }
     io::write_file_atomic(a->out, calibration_toml(r, targets, smp));
-    fmt::print("calibrate: E = {:.3f} GPa, nu = {:.4f}", 1e-9 * r.achieved.young_modulus, r.achieved.poisson_ratio);
+    fmt::print("calibrate: E = {:.3f} GPa, nu = {:.4f}", 1e-9 * r.achieved.young_modulus,
+               r.achieved.poisson_ratio);
     if (opt.strength)
       fmt::print(", f_t = {:.3f} MPa, f_c = {:.3f} MPa", 1e-6 * r.achieved.tensile_strength,
                  1e-6 * r.achieved.compressive_strength);
     if (r.achieved.peak_q_600_dry > 0)
-      fmt::print(", lambda_0 = {:.4g} (peak q dry {:.1f} MPa), lambda_100 = {:.4g} (saturated {:.1f} MPa)",
-                 r.params.lambda_0, 1e-6 * r.achieved.peak_q_600_dry, r.params.lambda_100,
-                 1e-6 * r.achieved.peak_q_600_saturated);
+      fmt::print(
+          ", lambda_0 = {:.4g} (peak q dry {:.1f} MPa), lambda_100 = {:.4g} (saturated {:.1f} MPa)",
+          r.params.lambda_0, 1e-6 * r.achieved.peak_q_600_dry, r.params.lambda_100,
+          1e-6 * r.achieved.peak_q_600_saturated);
     fmt::print(" ({} runs) -> {}\n", r.evaluations, a->out);
     ctx.exit_code = 0;
   });

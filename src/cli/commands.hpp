@@ -11,11 +11,11 @@ struct Context {
   int exit_code = 0;
 };
 
-void register_run_command(CLI::App& app, Context& ctx);     // satdem run SCENARIO --out DIR
-void register_link_command(CLI::App& app, Context& ctx);    // satdem link (single-link driver)
-void register_sample_command(CLI::App& app, Context& ctx);  // satdem sample (generate / stats)
+void register_run_command(CLI::App& app, Context& ctx);        // satdem run SCENARIO --out DIR
+void register_link_command(CLI::App& app, Context& ctx);       // satdem link (single-link driver)
+void register_sample_command(CLI::App& app, Context& ctx);     // satdem sample (generate / stats)
 void register_calibrate_command(CLI::App& app, Context& ctx);  // satdem calibrate
 void register_reproduce_command(CLI::App& app, Context& ctx);  // satdem reproduce (the campaign)
-void register_resume_command(CLI::App& app, Context& ctx);     // satdem resume DIR (from a checkpoint)
+void register_resume_command(CLI::App& app, Context& ctx);  // satdem resume DIR (from a checkpoint)
 
 }  // namespace satdem::cli

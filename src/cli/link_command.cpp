@@ -21,22 +21,22 @@
 #include "cli/python_script.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
-#include "model/link_params.hpp"
 #include "model/link_driver.hpp"
+#include "model/link_params.hpp"
 #include "model/saturated_law.hpp"
-
 
 namespace satdem::cli {
 
 namespace {
 
 namespace fs = std::filesystem;
+using model::curve_csv;
 using model::CurveRow;
 using model::PathPoint;
-using model::curve_csv;
 using model::read_params;
 
-void drive(const model::LinkParams& p, double sr, const std::vector<PathPoint>& path, std::vector<CurveRow>& out) {
+void drive(const model::LinkParams& p, double sr, const std::vector<PathPoint>& path,
+           std::vector<CurveRow>& out) {
   model::drive_link(p, sr, path, out);
 }
 
@@ -148,7 +148,8 @@ std::vector<CurveRow> figure_rows(const std::string& name, const model::LinkPara
 
 /// Runs `python3 scripts/plot_link.py`; returns its exit status (or -1 if it could not start).
 int plot(const std::string& name, const fs::path& csv, const fs::path& png) {
-  return run_python_script("plot_link.py", {"--figure", name, "--csv", csv.string(), "--out", png.string()});
+  return run_python_script("plot_link.py",
+                           {"--figure", name, "--csv", csv.string(), "--out", png.string()});
 }
 
 struct Options {

@@ -25,17 +25,21 @@ void register_resume_command(CLI::App& app, Context& ctx) {
     std::vector<std::string> set;
   };
   auto args = std::make_shared<Args>();
-  auto* resume = app.add_subcommand("resume", "continue an interrupted run from DIR/checkpoint.satdem-ckpt");
+  auto* resume =
+      app.add_subcommand("resume", "continue an interrupted run from DIR/checkpoint.satdem-ckpt");
   resume->add_option("dir", args->dir, "output directory of the run")->required();
-  resume->add_option("--checkpoint-every", args->checkpoint_every,
-                     "checkpoint every N steps, or every N seconds with Ns (default: as the run had)");
-  resume->add_option("--set", args->set,
-                     "change where the run stops or what it writes: key=value (repeatable), for one of " +
-                         fmt::format("{}", fmt::join(resumable_keys(), ", ")) +
-                         "; e.g. --set test.max_axial_strain=0.2 continues a finished triaxial test");
+  resume->add_option(
+      "--checkpoint-every", args->checkpoint_every,
+      "checkpoint every N steps, or every N seconds with Ns (default: as the run had)");
+  resume->add_option(
+      "--set", args->set,
+      "change where the run stops or what it writes: key=value (repeatable), for one of " +
+          fmt::format("{}", fmt::join(resumable_keys(), ", ")) +
+          "; e.g. --set test.max_axial_strain=0.2 continues a finished triaxial test");
   resume->add_flag("--check", args->check, "only read and check the checkpoint");
   resume->add_flag("--quiet,-q", args->quiet, "no progress line");
-  resume->add_option("--threads,-j", args->threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  resume->add_option("--threads,-j", args->threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   resume->callback([args, &ctx] {
 #ifdef _OPENMP
     if (args->threads > 0) omp_set_num_threads(args->threads);
@@ -50,13 +54,14 @@ void register_resume_command(CLI::App& app, Context& ctx) {
     }
     RunOptions opt;
     opt.quiet = args->quiet;
-    if (!args->checkpoint_every.empty()) opt.checkpoint_every = parse_checkpoint_every(args->checkpoint_every);
+    if (!args->checkpoint_every.empty())
+      opt.checkpoint_every = parse_checkpoint_every(args->checkpoint_every);
     const StopSignals signals;
     opt.stop_signal = StopSignals::flag();
     const nlohmann::json summary = resume_run(dir, opt, args->set);
     if (!args->quiet) {
-      fmt::print("satdem resume: {} ({}) {} -> {}/summary.json\n", summary.value("name", "?"), summary.value("test", "?"),
-                 summary.value("status", "?"), args->dir);
+      fmt::print("satdem resume: {} ({}) {} -> {}/summary.json\n", summary.value("name", "?"),
+                 summary.value("test", "?"), summary.value("status", "?"), args->dir);
     }
     ctx.exit_code = summary.value("status", "") == "completed" ? 0 : 4;
   });

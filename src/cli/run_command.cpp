@@ -6,9 +6,9 @@
 
 #include "cli/commands.hpp"
 #include "cli/stop_signals.hpp"
-#include "sample/sample_cache.hpp"
 #include "engine/law_table.hpp"
 #include "run/run_scenario.hpp"
+#include "sample/sample_cache.hpp"
 #include "scenario/scenario.hpp"
 
 namespace satdem::cli {
@@ -40,9 +40,11 @@ void register_run_command(CLI::App& app, Context& ctx) {
   run->add_option("--set", args->set, "override a scenario key: dotted.key=value (repeatable)");
   run->add_flag("--force", args->force, "overwrite an output directory that already holds a run");
   run->add_flag("--quiet,-q", args->quiet, "no progress line");
-  run->add_option("--threads,-j", args->threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  run->add_option("--threads,-j", args->threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   run->add_option("--checkpoint-every", args->checkpoint_every,
-                  "write DIR/checkpoint.satdem-ckpt every N steps, or every N wall seconds with Ns (e.g. 300s)");
+                  "write DIR/checkpoint.satdem-ckpt every N steps, or every N wall seconds with Ns "
+                  "(e.g. 300s)");
   run->callback([args, &ctx] {
     set_threads(args->threads);
     const Scenario s = load_scenario(args->scenario, args->set);
@@ -50,7 +52,8 @@ void register_run_command(CLI::App& app, Context& ctx) {
     opt.out_dir = args->out;
     opt.force = args->force;
     opt.quiet = args->quiet;
-    if (!args->checkpoint_every.empty()) opt.checkpoint_every = parse_checkpoint_every(args->checkpoint_every);
+    if (!args->checkpoint_every.empty())
+      opt.checkpoint_every = parse_checkpoint_every(args->checkpoint_every);
     // SATDEM_SAMPLE_CACHE: a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache")
     opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
     const StopSignals signals;
@@ -67,7 +70,8 @@ void register_run_command(CLI::App& app, Context& ctx) {
   auto check_args = std::make_shared<Args>();
   auto* check = app.add_subcommand("check", "validate a scenario file without running it");
   check->add_option("scenario", check_args->scenario, "scenario file (TOML)")->required();
-  check->add_option("--set", check_args->set, "override a scenario key: dotted.key=value (repeatable)");
+  check->add_option("--set", check_args->set,
+                    "override a scenario key: dotted.key=value (repeatable)");
   check->callback([check_args, &ctx] {
     const Scenario s = load_scenario(check_args->scenario, check_args->set);
     fmt::print("{}: valid ({} test, {} law)\n", check_args->scenario, to_string(s.test.type),
@@ -75,7 +79,8 @@ void register_run_command(CLI::App& app, Context& ctx) {
     ctx.exit_code = 0;
   });
 
-  auto* keys = app.add_subcommand("keys", "print every scenario key with its unit, default and range (Markdown)");
+  auto* keys = app.add_subcommand(
+      "keys", "print every scenario key with its unit, default and range (Markdown)");
   keys->callback([&ctx] {
     fmt::print("{}", scenario_keys_markdown());
     ctx.exit_code = 0;

@@ -17,7 +17,6 @@
 #include "sample/sample_file.hpp"
 #include "sample/statistics.hpp"
 
-
 namespace satdem::cli {
 
 namespace {

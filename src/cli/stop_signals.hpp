@@ -33,7 +33,8 @@ class StopSignals {
   static const volatile std::sig_atomic_t* flag() { return &g_stop_signal; }
 
  private:
-  struct sigaction old_int_ {}, old_term_ {};
+  struct sigaction old_int_ {
+  }, old_term_{};
 };
 
 }  // namespace satdem::cli

@@ -11,8 +11,8 @@
 namespace satdem {
 
 struct ParamSpec {
-  std::string name;     ///< key as written in files, e.g. "eps_0"
-  std::string unit;     ///< SI unit or "-" for dimensionless
+  std::string name;  ///< key as written in files, e.g. "eps_0"
+  std::string unit;  ///< SI unit or "-" for dimensionless
   double default_value;
   double min = -std::numeric_limits<double>::infinity();
   double max = std::numeric_limits<double>::infinity();

@@ -32,7 +32,8 @@ std::uint64_t pair_key(const std::array<Index, 2>& p) {
   return (std::uint64_t(std::uint32_t(p[0])) << 32) | std::uint64_t(std::uint32_t(p[1]));
 }
 
-/// Contact `k` of `from` into slot `out` of `to`, with its history (the merges of the contact list).
+/// Contact `k` of `from` into slot `out` of `to`, with its history (the merges of the contact
+/// list).
 void copy_contact(Interactions& to, std::size_t out, const Interactions& from, std::size_t k) {
   to.pair[out] = from.pair[k];
   to.geometry[out] = from.geometry[k];
@@ -44,7 +45,8 @@ void copy_contact(Interactions& to, std::size_t out, const Interactions& from, s
 
 /// A new contact candidate for pair `pr` in slot `out` of `to`: reference distance R_a + R_b,
 /// area pi min(R)^2, the pair's mean S_r (MODEL.md 8), no history.
-void new_contact(Interactions& to, std::size_t out, const std::array<Index, 2>& pr, const Particles& P) {
+void new_contact(Interactions& to, std::size_t out, const std::array<Index, 2>& pr,
+                 const Particles& P) {
   const auto [a, b] = pr;
   const double ra = P.radius[a], rb = P.radius[b];
   const double rmin = std::min(ra, rb);
@@ -118,20 +120,20 @@ struct LinkBlock {
   alignas(64) double mt[B];                   ///< twisting moment
   alignas(64) double wp[B], dmg[B];           ///< water pressure, damage
   // the saturated link's history (in, then out) and its flags
-  alignas(64) double sat[B];                  ///< S_r
-  alignas(64) double kap[B], emx[B];          ///< kappa, largest compaction
-  alignas(64) double slip[B];                 ///< plastic slip of this step
-  alignas(64) double pole[B];                 ///< 1: the water reached its EOS pole
-  alignas(64) std::int64_t fresh[B];          ///< contact not touching at the last step
-  alignas(64) std::int64_t separated[B];      ///< contact apart (no law, no force)
-  alignas(64) std::int64_t state[B];          ///< state bits to store (64 bits wide, as the doubles)
+  alignas(64) double sat[B];              ///< S_r
+  alignas(64) double kap[B], emx[B];      ///< kappa, largest compaction
+  alignas(64) double slip[B];             ///< plastic slip of this step
+  alignas(64) double pole[B];             ///< 1: the water reached its EOS pole
+  alignas(64) std::int64_t fresh[B];      ///< contact not touching at the last step
+  alignas(64) std::int64_t separated[B];  ///< contact apart (no law, no force)
+  alignas(64) std::int64_t state[B];      ///< state bits to store (64 bits wide, as the doubles)
 };
 
 /// Evaluates the entries [base, base + count) of `inter`: kinematics, law, forces and torques
 /// written into their slots. Returns whether one of them broke.
 template <class Law, bool IsContact, bool Full>
-bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, double dt, std::size_t base,
-                    std::size_t count) {
+bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, double dt,
+                    std::size_t base, std::size_t count) {
   // A full block has a compile-time trip count (vector code only); the last, partial block of
   // the array runs the same arithmetic in a short loop.
   const std::size_t nb = Full ? kLinkBlock : count;
@@ -246,7 +248,8 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     s.eps_s = Vec3(blk.esx[j], blk.esy[j], blk.esz[j]);
     s.theta_b = Vec3(blk.tbx[j], blk.tby[j], blk.tbz[j]);
     s.theta_t = blk.tt[j];
-    const model::LinkResponse r = IsContact ? law.contact(geo[j], s, hist[j]) : law.link(geo[j], s, hist[j]);
+    const model::LinkResponse r =
+        IsContact ? law.contact(geo[j], s, hist[j]) : law.link(geo[j], s, hist[j]);
     blk.sig[j] = r.sigma_total;
     blk.ssx[j] = r.sigma_s[0];
     blk.ssy[j] = r.sigma_s[1];
@@ -326,8 +329,8 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     for (std::size_t j = 0; j < nb; ++j) {
       const model::InteractionGeometry g{blk.area[j], blk.d0[j], 0.0};
       const model::ElasticLinkStress r =
-          model::elastic_link_stress(law.p, g, blk.eps_n[j], blk.esx[j], blk.esy[j], blk.esz[j], blk.tbx[j],
-                                     blk.tby[j], blk.tbz[j], blk.tt[j]);
+          model::elastic_link_stress(law.p, g, blk.eps_n[j], blk.esx[j], blk.esy[j], blk.esz[j],
+                                     blk.tbx[j], blk.tby[j], blk.tbz[j], blk.tt[j]);
       blk.sig[j] = r.sigma_n;
       blk.ssx[j] = r.sx;
       blk.ssy[j] = r.sy;
@@ -433,7 +436,8 @@ struct ElasticLaw {
     return model::elastic_link(p, g, k, h);
   }
   model::LinkResponse contact(const model::InteractionGeometry& g,
-                              const model::InteractionStrain& k, const model::LinkHistory& h) const {
+                              const model::InteractionStrain& k,
+                              const model::LinkHistory& h) const {
     return model::elastic_contact(p, g, k, h);
   }
 };
@@ -447,7 +451,8 @@ struct SaturatedLaw {
     return model::saturated_link(p, g, k, h);
   }
   model::LinkResponse contact(const model::InteractionGeometry& g,
-                              const model::InteractionStrain& k, const model::LinkHistory& h) const {
+                              const model::InteractionStrain& k,
+                              const model::LinkHistory& h) const {
     return model::residual_contact(p, g, k, h);
   }
 };
@@ -465,8 +470,8 @@ void Simulation::set_density(double density, double mass_scale) {
 
 void Simulation::create_links(double interaction_radius) {
   const auto& x = particles.position;
-  const auto pairs = neighbor::find_pairs(std::span<const Vec3>(x), std::span<const double>(particles.radius),
-                                          interaction_radius, 0.0);
+  const auto pairs = neighbor::find_pairs(
+      std::span<const Vec3>(x), std::span<const double>(particles.radius), interaction_radius, 0.0);
   links.clear();
   links.resize(pairs.size());
   for (std::size_t k = 0; k < pairs.size(); ++k) {
@@ -475,7 +480,8 @@ void Simulation::create_links(double interaction_radius) {
     const double rmin = std::min(particles.radius[a], particles.radius[b]);
     links.pair[k] = {a, b};
     const double dist = length3(d[0], d[1], d[2]);  // as evaluate() measures it
-    links.geometry[k] = {kPi * rmin * rmin, dist, 0.5 * (particles.saturation[a] + particles.saturation[b])};
+    links.geometry[k] = {kPi * rmin * rmin, dist,
+                         0.5 * (particles.saturation[a] + particles.saturation[b])};
     const double inv_dist = 1.0 / dist;
     links.normal[k] = Vec3(d[0] * inv_dist, d[1] * inv_dist, d[2] * inv_dist);
     links.state[k] = kActive;
@@ -501,10 +507,10 @@ double Simulation::critical_time_step() const {
       const double kn = stiff * p.E * g.area / g.d0;
       const double ks = p.G * g.area / g.d0;
       const double arm = 0.5 * g.d0;
-      const double kr = (with_moments ? std::max(model::bending_stiffness(p, g),
-                                                 model::twisting_stiffness(p, g))
-                                      : 0.0) +
-                        ks * arm * arm;
+      const double kr =
+          (with_moments ? std::max(model::bending_stiffness(p, g), model::twisting_stiffness(p, g))
+                        : 0.0) +
+          ks * arm * arm;
       for (Index i : inter.pair[k]) {
         k_trans[i] += std::max(kn, ks);
         k_rot[i] += kr;
@@ -649,9 +655,10 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
     const std::size_t base = blk * kLinkBlock;
     const std::size_t count = std::min<std::size_t>(kLinkBlock, m - base);
     try {
-      const bool broke = count == kLinkBlock
-                             ? evaluate_block<Law, IsContact, true>(inter, particles, law, dt, base, count)
-                             : evaluate_block<Law, IsContact, false>(inter, particles, law, dt, base, count);
+      const bool broke =
+          count == kLinkBlock
+              ? evaluate_block<Law, IsContact, true>(inter, particles, law, dt, base, count)
+              : evaluate_block<Law, IsContact, false>(inter, particles, law, dt, base, count);
       if (broke) {
 #pragma omp atomic write
         any_broken = true;
@@ -792,8 +799,12 @@ bool Simulation::forces(bool check_neighbors) {
   };
   law_error_ = nullptr;
   switch (settings.law) {
-    case LawKind::Elastic: stage(ElasticLaw{p}); break;
-    case LawKind::Saturated: stage(SaturatedLaw{p}); break;
+    case LawKind::Elastic:
+      stage(ElasticLaw{p});
+      break;
+    case LawKind::Saturated:
+      stage(SaturatedLaw{p});
+      break;
   }
   if (law_error_) std::rethrow_exception(std::exchange(law_error_, nullptr));
   if (moved) return false;  // nothing computed: the caller rebuilds the neighbour list first
@@ -873,7 +884,8 @@ void Simulation::integrate() {
       for (std::size_t i = begin; i < end; ++i) {
         for (std::size_t a = 0; a < 3; ++a) {
           if (blocked[i] & (1u << a)) V[3 * i + a] = saved[3 * (i - begin) + a];
-          if (blocked[i] & (8u << a)) W[3 * i + a] = saved[3 * kIntegrateBlock + 3 * (i - begin) + a];
+          if (blocked[i] & (8u << a))
+            W[3 * i + a] = saved[3 * kIntegrateBlock + 3 * (i - begin) + a];
         }
       }
     }
@@ -922,7 +934,8 @@ Observation Simulation::observe() const {
   const auto& P = particles;
   const std::size_t n = P.size();
   o.kinetic_energy = deterministic_sum<double>(n, 0.0, [&](std::size_t i) {
-    return 0.5 * P.mass[i] * P.velocity[i].squaredNorm() + 0.5 * P.inertia[i] * P.spin[i].squaredNorm();
+    return 0.5 * P.mass[i] * P.velocity[i].squaredNorm() +
+           0.5 * P.inertia[i] * P.spin[i].squaredNorm();
   });
   // Love-Weber: sigma = (1/V) sum over interactions of f_on_a (x) (x_b - x_a) ... written with the
   // force on b: -(1/V) sum f_b (x) l, plus the wall contacts f_w (x) (contact point - centre).
@@ -940,8 +953,9 @@ Observation Simulation::observe() const {
         // force +f e_axis at the low wall's plane, -f e_axis at the high one's; the arm is the
         // centre's distance to the plane, so that the sum is exactly the walls' virial
         const double xi = P.position[i][axis];
-        m(axis, axis) -= wall_force_of_particle_[i][2 * axis] * (xi - walls.at(axis, 0).position) +
-                         wall_force_of_particle_[i][2 * axis + 1] * (walls.at(axis, 1).position - xi);
+        m(axis, axis) -=
+            wall_force_of_particle_[i][2 * axis] * (xi - walls.at(axis, 0).position) +
+            wall_force_of_particle_[i][2 * axis + 1] * (walls.at(axis, 1).position - xi);
       }
       return m;
     });
@@ -949,11 +963,11 @@ Observation Simulation::observe() const {
   const double volume = walls.enabled ? walls.volume() : reference_volume;
   if (volume > 0) o.stress = 0.5 * (sum + sum.transpose()) / volume;
 
-  const double net = deterministic_sum<double>(n, 0.0, [&](std::size_t i) {
-    return P.blocked[i] ? 0.0 : P.force[i].norm();
-  });
+  const double net = deterministic_sum<double>(
+      n, 0.0, [&](std::size_t i) { return P.blocked[i] ? 0.0 : P.force[i].norm(); });
   const std::size_t free_count = deterministic_sum<std::size_t>(
-      n, std::size_t{0}, [&](std::size_t i) { return P.blocked[i] ? std::size_t{0} : std::size_t{1}; });
+      n, std::size_t{0},
+      [&](std::size_t i) { return P.blocked[i] ? std::size_t{0} : std::size_t{1}; });
   auto force_sum = [&](const Interactions& inter, std::size_t& active, std::size_t& at_cap) {
     active = 0;
     at_cap = 0;

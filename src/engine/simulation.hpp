@@ -21,20 +21,20 @@ enum class LawKind { Elastic, Saturated };
 struct EngineSettings {
   LawKind law = LawKind::Elastic;
   model::LinkParams params;
-  double damping = 0;         ///< Cundall local non-viscous damping coefficient in [0, 1)
-  double dt = 0;              ///< time step [s]
-  double skin = 0;            ///< Verlet skin [m]; the contact list is rebuilt when a sphere moved > skin/2
+  double damping = 0;  ///< Cundall local non-viscous damping coefficient in [0, 1)
+  double dt = 0;       ///< time step [s]
+  double skin = 0;  ///< Verlet skin [m]; the contact list is rebuilt when a sphere moved > skin/2
 };
 
 /// What observers see after a force evaluation. Stresses tension positive unless named otherwise.
 struct Observation {
-  Mat3 stress = Mat3::Zero();  ///< Love-Weber average over links, contacts and wall contacts [Pa]
-  double kinetic_energy = 0;   ///< translational + rotational [J]
-  double unbalanced_force = 0; ///< mean |net force| on free spheres / mean |interaction force|
+  Mat3 stress = Mat3::Zero();   ///< Love-Weber average over links, contacts and wall contacts [Pa]
+  double kinetic_energy = 0;    ///< translational + rotational [J]
+  double unbalanced_force = 0;  ///< mean |net force| on free spheres / mean |interaction force|
   std::size_t intact_links = 0;
-  std::size_t broken_links = 0;    ///< links broken since the start
-  std::size_t active_contacts = 0; ///< residual contacts currently touching
-  std::size_t links_at_cap = 0;    ///< links sliding on their shear cap
+  std::size_t broken_links = 0;     ///< links broken since the start
+  std::size_t active_contacts = 0;  ///< residual contacts currently touching
+  std::size_t links_at_cap = 0;     ///< links sliding on their shear cap
 };
 
 /// Wall time spent in each stage of Simulation::step() [s], summed over the steps since the
@@ -146,7 +146,8 @@ class Simulation {
   bool adjacency_valid_ = false;
   std::exception_ptr law_error_;  ///< an exception a law threw inside the force stage's region
   std::vector<Vec3> position_at_rebuild_;
-  // Per particle, the interactions it takes part in, in a fixed order (CSR): entry = 4 k + 2 kind + side.
+  // Per particle, the interactions it takes part in, in a fixed order (CSR): entry = 4 k + 2 kind +
+  // side.
   std::vector<std::int64_t> adjacency_offset_;
   std::vector<std::int64_t> adjacency_;
   std::vector<std::array<double, 6>> wall_force_of_particle_;

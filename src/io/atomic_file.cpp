@@ -8,9 +8,9 @@
 #include <fmt/format.h>
 
 #include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <sstream>
-#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -19,8 +19,8 @@ namespace satdem::io {
 void write_file_atomic(const std::filesystem::path& path, std::string_view content) {
   const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
   auto fail = [&](const char* what) {
-    const std::string msg = std::string("cannot write '") + path.string() + "' (" + what +
-                            "): " + std::strerror(errno);
+    const std::string msg =
+        std::string("cannot write '") + path.string() + "' (" + what + "): " + std::strerror(errno);
     ::unlink(tmp.c_str());
     throw std::runtime_error(msg);
   };
@@ -46,7 +46,8 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view conte
   if (::rename(tmp.c_str(), path.c_str()) != 0) fail("rename");
   // the rename lives in the directory: flush it too (best effort: some file systems refuse to
   // open or sync a directory, and the file itself is already safe on disk)
-  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  const std::filesystem::path dir =
+      path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {
     (void)::fsync(dfd);

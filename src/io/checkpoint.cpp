@@ -5,8 +5,8 @@
 #include <fmt/format.h>
 
 #include <fstream>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 
 #include "core/error.hpp"
 
@@ -21,7 +21,9 @@ std::uint64_t fnv1a64(std::string_view bytes) {
   return h;
 }
 
-void ByteReader::fail(const std::string& what) const { throw InputError(fmt::format("{}: {}", context_, what)); }
+void ByteReader::fail(const std::string& what) const {
+  throw InputError(fmt::format("{}: {}", context_, what));
+}
 
 void ByteReader::need(std::size_t bytes, std::string_view what) const {
   if (bytes > data_.size() - pos_)
@@ -30,11 +32,13 @@ void ByteReader::need(std::size_t bytes, std::string_view what) const {
 }
 
 void ByteReader::need_elements(std::uint64_t count, std::size_t size, std::string_view what) const {
-  fail(fmt::format("truncated or damaged: '{}' declares {} elements of {} bytes, only {} bytes left", what, count,
-                   size, data_.size() - pos_));
+  fail(
+      fmt::format("truncated or damaged: '{}' declares {} elements of {} bytes, only {} bytes left",
+                  what, count, size, data_.size() - pos_));
 }
 
-void ByteReader::count_mismatch(std::string_view what, std::uint64_t count, std::size_t expected) const {
+void ByteReader::count_mismatch(std::string_view what, std::uint64_t count,
+                                std::size_t expected) const {
   fail(fmt::format("inconsistent sizes: '{}' has {} elements, expected {}", what, count, expected));
 }
 
@@ -101,34 +105,42 @@ std::string encode_checkpoint(const std::vector<CheckpointSection>& sections) {
   return w.finish();
 }
 
-std::vector<std::pair<std::string, std::string_view>> decode_checkpoint(std::string_view file, std::string_view name) {
+std::vector<std::pair<std::string, std::string_view>> decode_checkpoint(std::string_view file,
+                                                                        std::string_view name) {
   auto fail = [&](const std::string& what) -> void {
-    throw InputError(fmt::format("{}: {}; the checkpoint cannot be used (resume from another one or rerun)", name,
-                                 what));
+    throw InputError(fmt::format(
+        "{}: {}; the checkpoint cannot be used (resume from another one or rerun)", name, what));
   };
-  if (file.size() < kCheckpointMagic.size() || file.substr(0, kCheckpointMagic.size()) != kCheckpointMagic)
-    fail(fmt::format("not a satdem checkpoint (wrong magic: the file must start with '{}')", kCheckpointMagic));
+  if (file.size() < kCheckpointMagic.size() ||
+      file.substr(0, kCheckpointMagic.size()) != kCheckpointMagic)
+    fail(fmt::format("not a satdem checkpoint (wrong magic: the file must start with '{}')",
+                     kCheckpointMagic));
   if (file.size() < kCheckpointHeaderSize)
-    fail(fmt::format("truncated: {} bytes, shorter than the {}-byte header", file.size(), kCheckpointHeaderSize));
-  ByteReader h(file.substr(kCheckpointMagic.size(), kCheckpointHeaderSize - kCheckpointMagic.size()),
-               std::string(name) + ": header");
+    fail(fmt::format("truncated: {} bytes, shorter than the {}-byte header", file.size(),
+                     kCheckpointHeaderSize));
+  ByteReader h(
+      file.substr(kCheckpointMagic.size(), kCheckpointHeaderSize - kCheckpointMagic.size()),
+      std::string(name) + ": header");
   const auto version = h.get<std::uint32_t>("version");
   const auto count = h.get<std::uint32_t>("section count");
   const auto size = h.get<std::uint64_t>("payload size");
   const auto stored = h.get<std::uint64_t>("checksum");
   if (version != kCheckpointVersion)
-    fail(fmt::format("unsupported checkpoint format version {} (this satdem {} reads version {})", version,
-                     SATDEM_VERSION, kCheckpointVersion));
+    fail(fmt::format("unsupported checkpoint format version {} (this satdem {} reads version {})",
+                     version, SATDEM_VERSION, kCheckpointVersion));
   const std::uint64_t present = file.size() - kCheckpointHeaderSize;
   if (size > present)
-    fail(fmt::format("truncated: the header declares a payload of {} bytes, the file holds {}", size, present));
+    fail(fmt::format("truncated: the header declares a payload of {} bytes, the file holds {}",
+                     size, present));
   if (size < present)
-    fail(fmt::format("damaged: {} bytes after the declared payload of {} bytes", present - size, size));
+    fail(fmt::format("damaged: {} bytes after the declared payload of {} bytes", present - size,
+                     size));
   const std::string_view payload = file.substr(kCheckpointHeaderSize);
   const std::uint64_t actual = fnv1a64(payload);
   if (actual != stored)
-    fail(fmt::format("checksum mismatch (stored {:016x}, payload gives {:016x}): the file is corrupted", stored,
-                     actual));
+    fail(fmt::format(
+        "checksum mismatch (stored {:016x}, payload gives {:016x}): the file is corrupted", stored,
+        actual));
   std::vector<std::pair<std::string, std::string_view>> sections;
   std::size_t offset = 0;
   for (std::uint32_t i = 0; i < count; ++i) {
@@ -147,11 +159,13 @@ std::vector<std::pair<std::string, std::string_view>> decode_checkpoint(std::str
       sz.fail(fmt::format("truncated: declares {} bytes, {} left", bytes, payload.size() - offset));
     for (const auto& s : sections)
       if (s.first == section_name) sz.fail("damaged: the section appears twice");
-    sections.emplace_back(std::move(section_name), payload.substr(offset, static_cast<std::size_t>(bytes)));
+    sections.emplace_back(std::move(section_name),
+                          payload.substr(offset, static_cast<std::size_t>(bytes)));
     offset += static_cast<std::size_t>(bytes);
   }
   if (offset != payload.size())
-    fail(fmt::format("damaged: {} bytes after the last of {} sections", payload.size() - offset, count));
+    fail(fmt::format("damaged: {} bytes after the last of {} sections", payload.size() - offset,
+                     count));
   return sections;
 }
 
@@ -165,9 +179,10 @@ ByteReader section_reader(const std::vector<std::pair<std::string, std::string_v
 std::string read_checkpoint_file(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))
-    throw InputError(fmt::format("{}: no checkpoint there (run with --checkpoint-every, or was the run "
-                                 "interrupted before its first checkpoint?)",
-                                 path.string()));
+    throw InputError(
+        fmt::format("{}: no checkpoint there (run with --checkpoint-every, or was the run "
+                    "interrupted before its first checkpoint?)",
+                    path.string()));
   return read_regular_file(path, "checkpoint");
 }
 

@@ -32,7 +32,10 @@ namespace satdem::io {
 static_assert(std::endian::native == std::endian::little, "checkpoints are little-endian");
 
 constexpr std::string_view kCheckpointMagic = "SATDEMCK";
-constexpr std::uint32_t kCheckpointVersion = 5;  // 2: LinkParams gained lambda_gate; 3: LinkHistory lost two unused fields (40 -> 24 bytes); 4: the run section keeps the unbalanced-force ratio of each history row; 5: the law by its key (a string), the history as columns (names and values) instead of CSV text
+constexpr std::uint32_t kCheckpointVersion =
+    5;  // 2: LinkParams gained lambda_gate; 3: LinkHistory lost two unused fields (40 -> 24 bytes);
+        // 4: the run section keeps the unbalanced-force ratio of each history row; 5: the law by
+        // its key (a string), the history as columns (names and values) instead of CSV text
 constexpr std::size_t kCheckpointHeaderSize = 32;
 
 /// FNV-1a, 64 bits (the same hash as the sample file's checksum, sample::fnv1a64).
@@ -91,7 +94,8 @@ class ByteWriter {
 /// an InputError "<context>: <what> ...", context naming the file and the section.
 class ByteReader {
  public:
-  ByteReader(std::string_view data, std::string context) : data_(data), context_(std::move(context)) {}
+  ByteReader(std::string_view data, std::string context)
+      : data_(data), context_(std::move(context)) {}
 
   template <class T>
   T get(std::string_view what) {
@@ -110,7 +114,8 @@ class ByteReader {
     if (expected != kAnyCount && count != expected) count_mismatch(what, count, expected);
     if (count > (data_.size() - pos_) / sizeof(T)) need_elements(count, sizeof(T), what);
     std::vector<T> v(static_cast<std::size_t>(count));
-    if (count > 0) std::memcpy(static_cast<void*>(v.data()), data_.data() + pos_, v.size() * sizeof(T));
+    if (count > 0)
+      std::memcpy(static_cast<void*>(v.data()), data_.data() + pos_, v.size() * sizeof(T));
     pos_ += v.size() * sizeof(T);
     return v;
   }
@@ -125,8 +130,10 @@ class ByteReader {
 
  private:
   void need(std::size_t bytes, std::string_view what) const;
-  [[noreturn]] void need_elements(std::uint64_t count, std::size_t size, std::string_view what) const;
-  [[noreturn]] void count_mismatch(std::string_view what, std::uint64_t count, std::size_t expected) const;
+  [[noreturn]] void need_elements(std::uint64_t count, std::size_t size,
+                                  std::string_view what) const;
+  [[noreturn]] void count_mismatch(std::string_view what, std::uint64_t count,
+                                   std::size_t expected) const;
 
   std::string_view data_;
   std::size_t pos_ = 0;
@@ -163,7 +170,8 @@ std::string encode_checkpoint(const std::vector<CheckpointSection>& sections);
 /// Checks the header (magic, version, sizes, checksum) and splits the payload into its
 /// sections (views into `file`). `name` (the file's path) starts every message. Throws
 /// InputError on any defect; nothing of a damaged file is returned.
-std::vector<std::pair<std::string, std::string_view>> decode_checkpoint(std::string_view file, std::string_view name);
+std::vector<std::pair<std::string, std::string_view>> decode_checkpoint(std::string_view file,
+                                                                        std::string_view name);
 
 /// The section named `section` as a reader; InputError naming the file if it is missing.
 ByteReader section_reader(const std::vector<std::pair<std::string, std::string_view>>& sections,

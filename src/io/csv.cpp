@@ -17,7 +17,8 @@ std::vector<std::string> split(std::string_view line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
-    cells.emplace_back(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
+    cells.emplace_back(line.substr(
+        start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
     if (comma == std::string_view::npos) return cells;
     start = comma + 1;
   }
@@ -39,7 +40,8 @@ std::vector<double> CsvTable::column(std::string_view name) const {
     double v = 0;
     const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
     if (ec != std::errc() || end != cell.data() + cell.size())
-      throw InputError(fmt::format("CSV row {}, column '{}': '{}' is not a number", i + 2, name, cell));
+      throw InputError(
+          fmt::format("CSV row {}, column '{}': '{}' is not a number", i + 2, name, cell));
     out.push_back(v);
   }
   return out;
@@ -72,6 +74,8 @@ CsvTable parse_csv(std::string_view content) {
   return t;
 }
 
-CsvTable read_csv(const std::filesystem::path& path) { return parse_csv(read_regular_file(path, "CSV file")); }
+CsvTable read_csv(const std::filesystem::path& path) {
+  return parse_csv(read_regular_file(path, "CSV file"));
+}
 
 }  // namespace satdem::io

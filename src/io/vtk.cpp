@@ -29,17 +29,24 @@ void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>
                       const std::vector<VtkVectorField>& vectors) {
   std::string out;
   out.reserve(points.size() * 120);
-  out += "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n";
-  out += fmt::format("<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\">\n", points.size(), points.size());
+  out +=
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+      "byte_order=\"LittleEndian\">\n<PolyData>\n";
+  out += fmt::format("<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\">\n", points.size(),
+                     points.size());
   append_points(out, points);
   out += "<PointData Scalars=\"radius\">\n";
   append_scalars(out, scalars);
   for (const auto& f : vectors) {
-    out += fmt::format("<DataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"3\" format=\"ascii\">\n", f.name);
-    for (const Vec3& v : f.values) out += fmt::format("{:.7g} {:.7g} {:.7g}\n", v.x(), v.y(), v.z());
+    out += fmt::format(
+        "<DataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+        f.name);
+    for (const Vec3& v : f.values)
+      out += fmt::format("{:.7g} {:.7g} {:.7g}\n", v.x(), v.y(), v.z());
     out += "</DataArray>\n";
   }
-  out += "</PointData>\n<Verts>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  out +=
+      "</PointData>\n<Verts>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
   for (std::size_t i = 0; i < points.size(); ++i) out += fmt::format("{}\n", i);
   out += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
   for (std::size_t i = 0; i < points.size(); ++i) out += fmt::format("{}\n", i + 1);
@@ -52,12 +59,16 @@ void write_vtp_lines(const std::filesystem::path& path, const std::vector<Vec3>&
                      const std::vector<VtkScalarField>& cell_scalars) {
   std::string out;
   out.reserve(points.size() * 60 + lines.size() * 60);
-  out += "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n";
-  out += fmt::format("<Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", points.size(), lines.size());
+  out +=
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+      "byte_order=\"LittleEndian\">\n<PolyData>\n";
+  out += fmt::format("<Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", points.size(),
+                     lines.size());
   append_points(out, points);
   out += "<CellData>\n";
   append_scalars(out, cell_scalars);
-  out += "</CellData>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  out +=
+      "</CellData>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
   for (const auto& l : lines) out += fmt::format("{} {}\n", l[0], l[1]);
   out += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
   for (std::size_t k = 0; k < lines.size(); ++k) out += fmt::format("{}\n", 2 * (k + 1));
@@ -67,7 +78,8 @@ void write_vtp_lines(const std::filesystem::path& path, const std::vector<Vec3>&
 
 void write_pvd(const std::filesystem::path& path,
                const std::vector<std::pair<double, std::string>>& entries) {
-  std::string out = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
+  std::string out =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
   for (const auto& [t, file] : entries)
     out += fmt::format("<DataSet timestep=\"{:.9g}\" part=\"0\" file=\"{}\"/>\n", t, file);
   out += "</Collection>\n</VTKFile>\n";

@@ -41,8 +41,8 @@ double ramp_factor(double time, double ramp_time) {
 }
 
 void LabTest::derive_transit_time(const Simulation& sim) {
-  const double mass = deterministic_sum<double>(sim.particles.size(), 0.0,
-                                                [&](std::size_t i) { return sim.particles.mass[i]; });
+  const double mass = deterministic_sum<double>(
+      sim.particles.size(), 0.0, [&](std::size_t i) { return sim.particles.mass[i]; });
   const double volume = length0_[0] * length0_[1] * length0_[2];
   const double longest = std::max({length0_[0], length0_[1], length0_[2]});
   const double E = sim.settings.params.E;
@@ -81,7 +81,8 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
     auto& P = sim.particles;
     for (std::size_t i = 0; i < P.size(); ++i) {
       const double z = P.position[i][ax];
-      P.group[i] = z - lo[ax] < spec_.layer_thickness ? 1 : (hi[ax] - z < spec_.layer_thickness ? 2 : 0);
+      P.group[i] =
+          z - lo[ax] < spec_.layer_thickness ? 1 : (hi[ax] - z < spec_.layer_thickness ? 2 : 0);
       if (P.group[i]) P.blocked[i] = kBlockAll;
     }
     double zl = 0, zh = 0;
@@ -98,21 +99,30 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
     // proportional gain: a stress error e moves the wall by the strain e / E in about tau; the
     // integral term (time 4 tau) removes the steady error of a wall that must keep moving
     // (the sample dilates in the deviatoric phase)
-    servo_[w] = ServoController(length / (spec_.servo_modulus * tau), 4 * tau, 2.0 * spec_.strain_rate * length);
+    servo_[w] = ServoController(length / (spec_.servo_modulus * tau), 4 * tau,
+                                2.0 * spec_.strain_rate * length);
   }
   phase_ = to_string(spec_.type);
   switch (spec_.type) {
     case TestType::Hydrostatic:
-    case TestType::Triaxial: set_wall_rates(sim, {true, true, true}); phase_ = "hydrostatic"; break;
+    case TestType::Triaxial:
+      set_wall_rates(sim, {true, true, true});
+      phase_ = "hydrostatic";
+      break;
     case TestType::Oedometric: {
       std::array<bool, 3> m{false, false, false};
       m[ax] = true;
       set_wall_rates(sim, m);
       break;
     }
-    case TestType::UniaxialCompression: set_layer_velocity(sim, 0.5 * spec_.strain_rate * layer_length0_); break;
-    case TestType::UniaxialTension: set_layer_velocity(sim, -0.5 * spec_.strain_rate * layer_length0_); break;
-    default: break;
+    case TestType::UniaxialCompression:
+      set_layer_velocity(sim, 0.5 * spec_.strain_rate * layer_length0_);
+      break;
+    case TestType::UniaxialTension:
+      set_layer_velocity(sim, -0.5 * spec_.strain_rate * layer_length0_);
+      break;
+    default:
+      break;
   }
   derive_transit_time(sim);
   if (ramp_time() > 0) apply_ramp(sim);
@@ -123,7 +133,7 @@ void LabTest::set_wall_rates(Simulation& sim, std::array<bool, 3> moving) {
     const double v = moving[a] ? 0.5 * spec_.strain_rate * length0_[a] : 0.0;
     sim.walls.at(a, 0).mode = moving[a] ? WallMode::Velocity : WallMode::Fixed;
     sim.walls.at(a, 1).mode = sim.walls.at(a, 0).mode;
-    sim.walls.at(a, 0).velocity = v;    // inward
+    sim.walls.at(a, 0).velocity = v;  // inward
     sim.walls.at(a, 1).velocity = -v;
   }
 }
@@ -199,12 +209,13 @@ Measures LabTest::measure(const Simulation& sim) const {
     }
   }
   m.axial_strain = m.strain[ax];
-  if (spec_.type != TestType::Triaxial) m.deviatoric_axial_strain = m.axial_strain;
-  else if (phase_ == "deviatoric") m.deviatoric_axial_strain = m.axial_strain - deviatoric_start_strain_;
+  if (spec_.type != TestType::Triaxial)
+    m.deviatoric_axial_strain = m.axial_strain;
+  else if (phase_ == "deviatoric")
+    m.deviatoric_axial_strain = m.axial_strain - deviatoric_start_strain_;
   m.volumetric_strain = m.strain[0] + m.strain[1] + m.strain[2];
   m.mean_stress = (m.stress[0] + m.stress[1] + m.stress[2]) / 3.0;
-  m.deviatoric_stress =
-      m.stress[ax] - 0.5 * (m.stress[(ax + 1) % 3] + m.stress[(ax + 2) % 3]);
+  m.deviatoric_stress = m.stress[ax] - 0.5 * (m.stress[(ax + 1) % 3] + m.stress[(ax + 2) % 3]);
   return m;
 }
 
@@ -220,7 +231,8 @@ void LabTest::control(Simulation& sim, const Measures& m) {
   };
   switch (spec_.type) {
     case TestType::Hydrostatic:
-      if (spec_.max_mean_stress > 0 && m.mean_stress >= spec_.max_mean_stress) finish("max_mean_stress reached");
+      if (spec_.max_mean_stress > 0 && m.mean_stress >= spec_.max_mean_stress)
+        finish("max_mean_stress reached");
       break;
     case TestType::Triaxial:
       if (phase_ == "hydrostatic" && m.mean_stress >= spec_.confining_pressure) {
@@ -243,7 +255,8 @@ void LabTest::control(Simulation& sim, const Measures& m) {
       }
       break;
     case TestType::Oedometric:
-      if (spec_.max_mean_stress > 0 && m.mean_stress >= spec_.max_mean_stress) finish("max_mean_stress reached");
+      if (spec_.max_mean_stress > 0 && m.mean_stress >= spec_.max_mean_stress)
+        finish("max_mean_stress reached");
       if (m.axial_strain >= spec_.max_axial_strain) finish("max_axial_strain reached");
       break;
     case TestType::UniaxialCompression:
@@ -256,9 +269,11 @@ void LabTest::control(Simulation& sim, const Measures& m) {
       break;
     }
     case TestType::Relax:
-      if (spec_.duration_steps > 0 && sim.step_count >= spec_.duration_steps) finish("relaxed for time.max_steps steps");
+      if (spec_.duration_steps > 0 && sim.step_count >= spec_.duration_steps)
+        finish("relaxed for time.max_steps steps");
       break;
-    default: break;
+    default:
+      break;
   }
   // servo-controlled walls: move outward when the stress exceeds the target
   for (int w = 0; w < 6; ++w) {

@@ -7,22 +7,22 @@
 #include <cstdint>
 #include <string>
 
-#include "engine/simulation.hpp"
 #include <string_view>
 #include <vector>
+#include "engine/simulation.hpp"
 
 #include "loading/servo.hpp"
 
 namespace satdem {
 
 enum class TestType {
-  Sample,               ///< build the sample and report its statistics; no loading
-  Relax,                ///< free run with fixed walls: energy, stability checks; over after duration_steps
+  Sample,  ///< build the sample and report its statistics; no loading
+  Relax,   ///< free run with fixed walls: energy, stability checks; over after duration_steps
   UniaxialTension,      ///< boundary layers pulled apart (paper 4.2.1)
   UniaxialCompression,  ///< boundary layers pushed together (paper 4.2.1)
   Hydrostatic,          ///< six walls move alike until the mean stress reaches the target
-  Triaxial,             ///< hydrostatic to P_c, then axial strain with servo-controlled lateral walls
-  Oedometric,           ///< axial walls move, lateral walls fixed (quasi-oedometric)
+  Triaxial,    ///< hydrostatic to P_c, then axial strain with servo-controlled lateral walls
+  Oedometric,  ///< axial walls move, lateral walls fixed (quasi-oedometric)
 };
 
 /// One row per test type: its key (scenario `test.type`, summary.json's `test`) and what it is
@@ -47,20 +47,22 @@ const char* to_string(TestType t);
 
 struct LabTestSpec {
   TestType type = TestType::Sample;
-  int axis = 2;                      ///< loading axis (z)
-  double strain_rate = 1.0;          ///< axial (or volumetric / 3) strain rate magnitude [1/s]
-  double confining_pressure = 0;     ///< P_c for the triaxial test [Pa]
-  double max_mean_stress = 0;        ///< end of the hydrostatic test; 0: none [Pa]
-  double max_axial_strain = 0.12;    ///< end of strain-driven tests (compression positive)
-  double layer_thickness = 0;        ///< boundary layers: spheres with centre within it of an end [m]
-  double stop_fraction_of_peak = 0;  ///< uniaxial: stop when stress falls below this fraction of the peak; 0: off
+  int axis = 2;                    ///< loading axis (z)
+  double strain_rate = 1.0;        ///< axial (or volumetric / 3) strain rate magnitude [1/s]
+  double confining_pressure = 0;   ///< P_c for the triaxial test [Pa]
+  double max_mean_stress = 0;      ///< end of the hydrostatic test; 0: none [Pa]
+  double max_axial_strain = 0.12;  ///< end of strain-driven tests (compression positive)
+  double layer_thickness = 0;      ///< boundary layers: spheres with centre within it of an end [m]
+  double stop_fraction_of_peak =
+      0;  ///< uniaxial: stop when stress falls below this fraction of the peak; 0: off
   double servo_response_steps = 50;  ///< the servo removes a stress error in about this many steps
-  double servo_modulus = 30e9;       ///< stiffness estimate that turns a stress error into a strain [Pa]
+  double servo_modulus = 30e9;  ///< stiffness estimate that turns a stress error into a strain [Pa]
   /// The driven walls and layers start at rest and reach their velocity smoothly over this many
   /// wave transit times (ramp_factor()); 0: a jump to full speed at the first step.
   double ramp_transits = 4;
   /// Relax: the test is complete once the simulation has run this many steps (the scenario sets
-  /// it to time.max_steps, so a relax run ends "completed" there, not "max_steps reached"); 0: never.
+  /// it to time.max_steps, so a relax run ends "completed" there, not "max_steps reached"); 0:
+  /// never.
   std::int64_t duration_steps = 0;
 };
 
@@ -121,7 +123,8 @@ class LabTest {
     std::array<ServoController, 6> servo;
   };
   State state() const {
-    return {phase_, end_reason_, finished_, length0_, layer_length0_, deviatoric_start_strain_, area0_, peak_, servo_};
+    return {phase_, end_reason_, finished_, length0_, layer_length0_, deviatoric_start_strain_,
+            area0_, peak_,       servo_};
   }
   void set_state(const State& s) {
     phase_ = s.phase;

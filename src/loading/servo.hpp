@@ -25,7 +25,8 @@ class ServoController {
     double v = gain_ * (error + integral_term);
     if (std::abs(v) > max_speed_) {
       v = std::copysign(max_speed_, v);
-      if (integral_time_ > 0) integral_ -= error * dt;  // anti wind-up: no integration while saturated
+      if (integral_time_ > 0)
+        integral_ -= error * dt;  // anti wind-up: no integration while saturated
     }
     return v;
   }

@@ -39,7 +39,7 @@ inline CompressionEnvelope compression_envelope(const LinkParams& p, double satu
   c.e_el = p.eps_el;
   c.e_plC = consolidation_strain(p, saturation);
   c.e_pl = p.eps_pl;
-  c.s_el = p.E * p.eps_el;                              // eq. 21 at B
+  c.s_el = p.E * p.eps_el;                        // eq. 21 at B
   c.s_plC = c.s_el + c.E_p * (c.e_plC - c.e_el);  // eq. 22 at C
   c.w_el = 0.5 * c.s_el * c.e_el;
   c.w_plC = c.w_el + 0.5 * (c.s_el + c.s_plC) * (c.e_plC - c.e_el);
@@ -48,8 +48,8 @@ inline CompressionEnvelope compression_envelope(const LinkParams& p, double satu
 
 /// Envelope stress s(e) for monotonic compaction, e >= 0.
 inline double envelope_stress(const CompressionEnvelope& c, double e) {
-  const double ab = c.E * e;                               // eq. 21
-  const double bc = c.s_el + c.E_p * (e - c.e_el);  // eq. 22
+  const double ab = c.E * e;                                // eq. 21
+  const double bc = c.s_el + c.E_p * (e - c.e_el);          // eq. 22
   const double cd = c.s_plC + c.k_h * c.E * (e - c.e_plC);  // eq. 23
   return e <= c.e_el ? ab : (e <= c.e_plC ? bc : cd);
 }

@@ -24,18 +24,18 @@ inline double twisting_stiffness(const LinkParams& p, const InteractionGeometry&
 
 /// The stresses and moments of the elastic link, component by component (see elastic_link()).
 struct ElasticLinkStress {
-  double sigma_n = 0;               ///< E eps_n (eq. 11) [Pa]
-  double sx = 0, sy = 0, sz = 0;    ///< sigma_s = G eps_s (eq. 12) [Pa]
-  double mbx = 0, mby = 0, mbz = 0; ///< M_b = K_b theta_b (eq. 15, 17) [N m]
-  double mt = 0;                    ///< M_t = K_t theta_t (eq. 16, 18) [N m]
+  double sigma_n = 0;                ///< E eps_n (eq. 11) [Pa]
+  double sx = 0, sy = 0, sz = 0;     ///< sigma_s = G eps_s (eq. 12) [Pa]
+  double mbx = 0, mby = 0, mbz = 0;  ///< M_b = K_b theta_b (eq. 15, 17) [N m]
+  double mt = 0;                     ///< M_t = K_t theta_t (eq. 16, 18) [N m]
 };
 
 /// The stresses and moments of elastic_link() on plain doubles (no Eigen temporaries, no
 /// history), so that the engine can evaluate many links in one vectorised loop. The elastic link
 /// never slides (the shear strain to store is the trial one) and never breaks.
-inline ElasticLinkStress elastic_link_stress(const LinkParams& p, const InteractionGeometry& g, double eps_n,
-                                             double esx, double esy, double esz, double tbx, double tby,
-                                             double tbz, double theta_t) {
+inline ElasticLinkStress elastic_link_stress(const LinkParams& p, const InteractionGeometry& g,
+                                             double eps_n, double esx, double esy, double esz,
+                                             double tbx, double tby, double tbz, double theta_t) {
   const double kb = bending_stiffness(p, g), kt = twisting_stiffness(p, g);
   ElasticLinkStress r;
   r.sigma_n = p.E * eps_n;  // eq. 11
@@ -59,8 +59,9 @@ inline void elastic_link_history(LinkHistory& h, double eps_n) {
 inline LinkResponse elastic_link(const LinkParams& p, const InteractionGeometry& g,
                                  const InteractionStrain& k, const LinkHistory& h) {
   LinkResponse r;
-  const ElasticLinkStress s = elastic_link_stress(p, g, k.eps_n, k.eps_s[0], k.eps_s[1], k.eps_s[2],
-                                                  k.theta_b[0], k.theta_b[1], k.theta_b[2], k.theta_t);
+  const ElasticLinkStress s =
+      elastic_link_stress(p, g, k.eps_n, k.eps_s[0], k.eps_s[1], k.eps_s[2], k.theta_b[0],
+                          k.theta_b[1], k.theta_b[2], k.theta_t);
   r.history = h;
   elastic_link_history(r.history, k.eps_n);
   r.sigma_n = s.sigma_n;

@@ -22,32 +22,35 @@ struct InteractionGeometry {
 
 /// The kinematics the engine measured this step (tension positive).
 struct InteractionStrain {
-  double eps_n = 0;          ///< ln(D / D0) (eq. 14, MODEL.md 2)
-  Vec3 eps_s = Vec3::Zero(); ///< trial shear strain: stored vector carried with the pair + increment, perpendicular to n
-  Vec3 theta_b = Vec3::Zero(); ///< accumulated bending rotation of b relative to a, perpendicular to n [rad]
-  double theta_t = 0;          ///< accumulated twisting rotation of b relative to a about n [rad]
+  double eps_n = 0;           ///< ln(D / D0) (eq. 14, MODEL.md 2)
+  Vec3 eps_s = Vec3::Zero();  ///< trial shear strain: stored vector carried with the pair +
+                              ///< increment, perpendicular to n
+  Vec3 theta_b =
+      Vec3::Zero();  ///< accumulated bending rotation of b relative to a, perpendicular to n [rad]
+  double theta_t = 0;  ///< accumulated twisting rotation of b relative to a about n [rad]
 };
 
 /// Per-interaction history of the laws. Trivially copyable: stored as a flat array, written to
 /// checkpoints as bytes.
 struct LinkHistory {
-  double kappa = 0;           ///< largest normal strain ever reached, >= 0 (eq. 19); the
-                              ///< saturated link is broken for good once kappa >= eps_f
-  double max_compaction = 0;  ///< largest compaction e_max = max(-eps_n) ever reached, >= 0 (MODEL.md 5);
-                              ///< fixes the unloading line and the permanent strain (compression.hpp)
-  double plastic_slip = 0;    ///< accumulated plastic shear slip (strain), >= 0
+  double kappa = 0;  ///< largest normal strain ever reached, >= 0 (eq. 19); the
+                     ///< saturated link is broken for good once kappa >= eps_f
+  double max_compaction =
+      0;  ///< largest compaction e_max = max(-eps_n) ever reached, >= 0 (MODEL.md 5);
+          ///< fixes the unloading line and the permanent strain (compression.hpp)
+  double plastic_slip = 0;  ///< accumulated plastic shear slip (strain), >= 0
 };
 static_assert(std::is_trivially_copyable_v<LinkHistory>);
 
 /// What a law returns. Stresses tension positive; the engine turns them into forces:
 /// force on b = -(sigma_total A) n - sigma_s A; moments on b = -moment_b - moment_t n.
 struct LinkResponse {
-  double sigma_n = 0;         ///< normal stress of the solid skeleton [Pa]
-  double water_pressure = 0;  ///< pore water pressure p_w >= 0 (compression positive) [Pa]
-  double sigma_total = 0;     ///< total normal stress including the water term (eq. 26) [Pa]
-  Vec3 sigma_s = Vec3::Zero();///< shear stress vector [Pa]
-  Vec3 eps_s = Vec3::Zero();  ///< shear strain to store (after plastic return)
-  double shear_cap = 0;       ///< sigma_s,max at this state (eq. 24) [Pa]
+  double sigma_n = 0;            ///< normal stress of the solid skeleton [Pa]
+  double water_pressure = 0;     ///< pore water pressure p_w >= 0 (compression positive) [Pa]
+  double sigma_total = 0;        ///< total normal stress including the water term (eq. 26) [Pa]
+  Vec3 sigma_s = Vec3::Zero();   ///< shear stress vector [Pa]
+  Vec3 eps_s = Vec3::Zero();     ///< shear strain to store (after plastic return)
+  double shear_cap = 0;          ///< sigma_s,max at this state (eq. 24) [Pa]
   Vec3 moment_b = Vec3::Zero();  ///< bending moment K_b theta_b [N m]
   double moment_t = 0;           ///< twisting moment K_t theta_t [N m]
   double damage = 0;             ///< omega in [0, 1]

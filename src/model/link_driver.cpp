@@ -43,7 +43,8 @@ LinkParams read_params(const std::string& file) {
   return p;
 }
 
-void drive_link(const LinkParams& p, double sr, const std::vector<PathPoint>& path, std::vector<CurveRow>& out) {
+void drive_link(const LinkParams& p, double sr, const std::vector<PathPoint>& path,
+                std::vector<CurveRow>& out) {
   const InteractionGeometry g{1.0, 1.0, sr};
   LinkHistory h;
   Vec3 stored = Vec3::Zero();
@@ -61,10 +62,20 @@ void drive_link(const LinkParams& p, double sr, const std::vector<PathPoint>& pa
 }
 
 const std::vector<std::string_view>& link_curve_columns() {
-  static const std::vector<std::string_view> columns = {
-      "eps_n_tension", "eps_s", "sigma_n_tension_Pa", "sigma_total_tension_Pa", "water_pressure_compression_Pa",
-      "damage", "sigma_s_Pa", "shear_cap_Pa", "broken", "eps_s_elastic", "plastic_slip", "kappa",
-      "max_compaction", "dissipated_J"};
+  static const std::vector<std::string_view> columns = {"eps_n_tension",
+                                                        "eps_s",
+                                                        "sigma_n_tension_Pa",
+                                                        "sigma_total_tension_Pa",
+                                                        "water_pressure_compression_Pa",
+                                                        "damage",
+                                                        "sigma_s_Pa",
+                                                        "shear_cap_Pa",
+                                                        "broken",
+                                                        "eps_s_elastic",
+                                                        "plastic_slip",
+                                                        "kappa",
+                                                        "max_compaction",
+                                                        "dissipated_J"};
   return columns;
 }
 

@@ -30,7 +30,8 @@ LinkParams read_params(const std::string& file);
 
 /// Runs the unit link along the path; the shear strain is driven in a fixed direction (x), its
 /// increments added to the stored (returned) strain as the engine does.
-void drive_link(const LinkParams& p, double sr, const std::vector<PathPoint>& path, std::vector<CurveRow>& out);
+void drive_link(const LinkParams& p, double sr, const std::vector<PathPoint>& path,
+                std::vector<CurveRow>& out);
 
 /// The columns of a link curve, in order (after "S_r" where the curve has several).
 const std::vector<std::string_view>& link_curve_columns();

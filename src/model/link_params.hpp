@@ -12,9 +12,10 @@
 namespace satdem::model {
 
 struct LinkParams {
-  double E = 30e9;            ///< link Young modulus [Pa] (eq. 6, 11)
-  double G = 12.5e9;          ///< link shear modulus [Pa] (eq. 7, 12)
-  double alpha_b = 0.190986;  ///< bending coefficient (eq. 17); (1 + nu)/(2 pi) for a circular beam, nu = 0.2
+  double E = 30e9;    ///< link Young modulus [Pa] (eq. 6, 11)
+  double G = 12.5e9;  ///< link shear modulus [Pa] (eq. 7, 12)
+  double alpha_b =
+      0.190986;  ///< bending coefficient (eq. 17); (1 + nu)/(2 pi) for a circular beam, nu = 0.2
   double alpha_t = 0.159155;  ///< twisting coefficient (eq. 18); 1/(2 pi) for a circular beam
   double eps_0 = 1e-4;        ///< tensile elastic limit strain (eq. 19)
   double eps_f = 2e-3;        ///< tensile failure strain (eq. 20)
@@ -32,9 +33,10 @@ struct LinkParams {
   double C_w = 1483;          ///< water sound speed C_w0 [m/s] (eq. 27)
   double s_w = 1.75;          ///< Mie-Grueneisen slope s (eq. 27)
   double Gamma_w = 0.28;      ///< Grueneisen coefficient Gamma_0 (eq. 27)
-  double lambda_gate = 1;     ///< 1: lambda(S_r) of eq. 28 acts once the link has reached its
-                              ///< consolidation point (free pores closed), lambda_0 before;
-                              ///< 0: lambda(S_r) always (docs/MODEL.md, "When the water lowers the cap")
+  double lambda_gate =
+      1;  ///< 1: lambda(S_r) of eq. 28 acts once the link has reached its
+          ///< consolidation point (free pores closed), lambda_0 before;
+          ///< 0: lambda(S_r) always (docs/MODEL.md, "When the water lowers the cap")
 
   double link_friction_angle() const { return Phi >= 0 ? Phi : Phi_c; }
 };
@@ -57,7 +59,8 @@ const std::vector<ParamSpec>& link_param_specs();
 /// The R30A7 preset of MODEL.md 10 (link moduli equal to the macroscopic targets; calibrate them).
 LinkParams r30a7();
 
-/// Sets a parameter by its key. Throws InputError naming `where` and the key if unknown or out of range.
+/// Sets a parameter by its key. Throws InputError naming `where` and the key if unknown or out of
+/// range.
 void set_param(LinkParams& p, std::string_view key, double value, std::string_view where);
 double get_param(const LinkParams& p, std::string_view key);
 

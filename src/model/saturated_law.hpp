@@ -50,13 +50,13 @@ struct SaturatedLinkState {
 #if defined(__GNUC__)
 [[gnu::always_inline]]
 #endif
-inline SaturatedLinkState saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0,
-                                               double saturation, double eps_n, double esx, double esy,
-                                               double esz, double tbx, double tby, double tbz, double theta_t,
-                                               double kappa_old, double e_max_old) {
+inline SaturatedLinkState
+saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0, double saturation,
+                     double eps_n, double esx, double esy, double esz, double tbx, double tby,
+                     double tbz, double theta_t, double kappa_old, double e_max_old) {
   SaturatedLinkState r;
   const InteractionGeometry g{area, d0, saturation};
-  const double volume = area * d0;                   // energies: stress x strain x A x D0
+  const double volume = area * d0;                  // energies: stress x strain x A x D0
   const double kappa = std::max(kappa_old, eps_n);  // eq. 19: largest normal strain
   const bool broken = kappa >= p.eps_f;             // eq. 20: omega = 1, gone for good
   const double kb = bending_stiffness(p, g), kt = twisting_stiffness(p, g);
@@ -64,14 +64,17 @@ inline SaturatedLinkState saturated_link_state(const LinkParams& p, double tan_p
 
   const double omega = tension_damage(p, kappa);  // eq. 20
   const CompressionEnvelope c = compression_envelope(p, saturation);
-  const double density_t = std::max(0.0, tension_dissipation(p, kappa) - tension_dissipation(p, kappa_old));
+  const double density_t =
+      std::max(0.0, tension_dissipation(p, kappa) - tension_dissipation(p, kappa_old));
   // compression (eq. 21-23): damage acts on tension only, a cracked link closes with its intact law
   const bool compressed = eps_n < 0;
   const double e = -eps_n;
   const double e_max = compressed ? std::max(e_max_old, e) : e_max_old;
   const double sigma_c = -compressive_stress(c, e, e_max);
   const double density_c =
-      compressed ? std::max(0.0, compaction_dissipation(c, e_max) - compaction_dissipation(c, e_max_old)) : 0.0;
+      compressed
+          ? std::max(0.0, compaction_dissipation(c, e_max) - compaction_dissipation(c, e_max_old))
+          : 0.0;
   const double sigma_n = compressed ? sigma_c : tensile_stress(p, omega, eps_n);  // eq. 19, secant
 
   const PoreWater w = pore_water_unchecked(p, saturation, c.e_plC, eps_n);  // eq. 27
@@ -89,7 +92,8 @@ inline SaturatedLinkState saturated_link_state(const LinkParams& p, double tan_p
 
   // breaking now: damage up to eps_f, and the stored shear and rotation energy goes with the link
   const double breaking_work =
-      (std::max(0.0, tension_dissipation(p, p.eps_f) - tension_dissipation(p, kappa_old)) + 0.5 * p.G * es2) *
+      (std::max(0.0, tension_dissipation(p, p.eps_f) - tension_dissipation(p, kappa_old)) +
+       0.5 * p.G * es2) *
           volume +
       0.5 * kb * (tbx * tbx + tby * tby + tbz * tbz) + 0.5 * kt * theta_t * theta_t;
 

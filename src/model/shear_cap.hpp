@@ -33,13 +33,16 @@ inline double sliding_coefficient(const LinkParams& p, double saturation, double
 /// pole t = -(lambda + 1 - omega) F_t out of reach. Tends to (1 + lambda - omega) C_0.
 /// Written with selects only (every function here is), so that the force loop vectorises.
 inline double shear_cap(double C_0, double lambda, double omega, double F_t, double t) {
-  const double hyperbola = lambda > 0 ? lambda * C_0 * t / (t + (lambda + 1 - omega) * F_t) : 0.0;  // eq. 24
+  const double hyperbola =
+      lambda > 0 ? lambda * C_0 * t / (t + (lambda + 1 - omega) * F_t) : 0.0;  // eq. 24
   return t <= -(1 - omega) * F_t ? 0.0 : std::max(0.0, (1 - omega) * C_0 + hyperbola);
 }
 
 /// The factor the radial return scales the trial shear strain by: 1 inside the cap, cap/|G eps|
 /// above it (eq. 12). `norm` is |G eps_trial|.
-inline double radial_return_scale(double norm, double cap) { return norm <= cap ? 1.0 : cap / norm; }
+inline double radial_return_scale(double norm, double cap) {
+  return norm <= cap ? 1.0 : cap / norm;
+}
 
 /// The shear state after the radial return onto the cap.
 struct ShearState {

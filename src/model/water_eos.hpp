@@ -50,7 +50,8 @@ struct PoreWater {
 /// (MODEL.md 6). Dry links (S_r = 0) carry no water at all. Branch free and unchecked (nested
 /// selects on doubles only, so that a loop over links vectorises): `pole` is 1 (and the pressure
 /// meaningless) when the water reached the pole of eq. 27; pore_water() throws then.
-inline PoreWater pore_water_unchecked(const LinkParams& p, double saturation, double e_plC, double eps_n) {
+inline PoreWater pore_water_unchecked(const LinkParams& p, double saturation, double e_plC,
+                                      double eps_n) {
   PoreWater w;
   const double eps_v = 3 * eps_n;
   w.porosity = std::max(0.0, p.phi_i + eps_v);

@@ -154,7 +154,8 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
           for (Index k = rows[row][0]; k < rows[row][1]; ++k) {
             const Index j = order[k];
             found[count] = j;
-            count += static_cast<std::size_t>((j > i) & within_cutoff(xi, xc[k], ri, rc[k], factor, margin));
+            count += static_cast<std::size_t>((j > i) &
+                                              within_cutoff(xi, xc[k], ri, rc[k], factor, margin));
           }
         found.resize(count);
         std::sort(found.begin(), found.end());

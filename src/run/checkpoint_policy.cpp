@@ -31,11 +31,13 @@ void CheckpointPolicy::save(std::int64_t steps) {
   last_save_ = RunClock::now();
 }
 
-void CheckpointPolicy::after_step(const CheckpointEvery& every, std::int64_t steps, RunClock::time_point now) {
+void CheckpointPolicy::after_step(const CheckpointEvery& every, std::int64_t steps,
+                                  RunClock::time_point now) {
   if (!can_save_) return;
   if (every.enabled()) {
     if ((every.steps > 0 && steps % every.steps == 0) ||
-        (every.seconds > 0 && std::chrono::duration<double>(now - last_save_).count() >= every.seconds))
+        (every.seconds > 0 &&
+         std::chrono::duration<double>(now - last_save_).count() >= every.seconds))
       save(steps);
   } else if (steps % kSnapshotEvery == 0) {
     last_good_ = encode_(std::move(last_good_));

@@ -15,8 +15,8 @@ std::vector<double> intact_links_per_sphere(const Interactions& links, std::size
 }
 
 DamageLocalisation damage_localisation(const Particles& P, const Interactions& links,
-                                       const std::vector<double>& initial_links, int axis, double lo,
-                                       double length) {
+                                       const std::vector<double>& initial_links, int axis,
+                                       double lo, double length) {
   DamageLocalisation out;
   const std::size_t n = P.size();
   if (n == 0 || initial_links.size() != n || !(length > 0)) return out;
@@ -38,7 +38,8 @@ DamageLocalisation damage_localisation(const Particles& P, const Interactions& l
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t{0});
   auto z = [&](std::size_t i) { return P.initial_position[i][axis] - lo; };
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return z(a) < z(b); });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return z(a) < z(b); });
   std::vector<double> broken(n);
   double total = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -57,7 +58,8 @@ DamageLocalisation damage_localisation(const Particles& P, const Interactions& l
     out.damage_profile[b] += initial_links[i] > 0 ? (broken[i] + omega[i]) / initial_links[i] : 0.0;
     count[b] += 1;
   }
-  for (int b = 0; b < kBands; ++b) out.damage_profile[b] = count[b] > 0 ? out.damage_profile[b] / count[b] : 0.0;
+  for (int b = 0; b < kBands; ++b)
+    out.damage_profile[b] = count[b] > 0 ? out.damage_profile[b] / count[b] : 0.0;
   if (total <= 0) return out;
 
   // the band [z_j, z_j + thickness) with the most broken link ends, over every sphere j as its
@@ -80,7 +82,8 @@ DamageLocalisation damage_localisation(const Particles& P, const Interactions& l
 double median_of(const std::vector<double>& v, std::size_t first, std::size_t last) {
   last = std::min(last, v.size());
   if (first >= last) return 0;
-  std::vector<double> w(v.begin() + static_cast<std::ptrdiff_t>(first), v.begin() + static_cast<std::ptrdiff_t>(last));
+  std::vector<double> w(v.begin() + static_cast<std::ptrdiff_t>(first),
+                        v.begin() + static_cast<std::ptrdiff_t>(last));
   std::sort(w.begin(), w.end());
   const std::size_t m = w.size() / 2;
   return w.size() % 2 ? w[m] : 0.5 * (w[m - 1] + w[m]);

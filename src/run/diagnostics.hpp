@@ -15,10 +15,10 @@ namespace satdem {
 /// positions (a broken link counts one half at each of its two spheres).
 struct DamageLocalisation {
   double band_thickness = 0;  ///< two mean sphere diameters [m]
-  double band_low = 0;        ///< the most damaged band starts here, from the low end of the box [m]
-  double share = 0;           ///< broken links in that band / all broken links (0 without any)
-  double uniform_share = 0;   ///< what a uniform spread gives: band_thickness / length
-  double broken_links = 0;    ///< links broken since the start
+  double band_low = 0;       ///< the most damaged band starts here, from the low end of the box [m]
+  double share = 0;          ///< broken links in that band / all broken links (0 without any)
+  double uniform_share = 0;  ///< what a uniform spread gives: band_thickness / length
+  double broken_links = 0;   ///< links broken since the start
   /// Ten equal bands along the axis, low end first: broken links in each, and the mean damage of
   /// its spheres (broken links count 1, intact ones their omega, over the sphere's initial links).
   std::vector<double> broken_profile, damage_profile;
@@ -26,8 +26,8 @@ struct DamageLocalisation {
 
 /// `initial_links[i]`: links of sphere i at the start; `lo`, `length`: the box along `axis`.
 DamageLocalisation damage_localisation(const Particles& P, const Interactions& links,
-                                       const std::vector<double>& initial_links, int axis, double lo,
-                                       double length);
+                                       const std::vector<double>& initial_links, int axis,
+                                       double lo, double length);
 
 /// Links of each sphere that are intact now (what damage_localisation() compares to the start).
 std::vector<double> intact_links_per_sphere(const Interactions& links, std::size_t spheres);

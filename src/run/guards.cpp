@@ -18,11 +18,14 @@ constexpr std::int64_t kTimeStepCheckEvery = 10000;  ///< besides every neighbou
 /// plasticity only dissipate, so more kinetic energy than work means the integration creates it.
 constexpr double kEnergyFactor = 10;
 
-std::string vec_text(const Vec3& v) { return fmt::format("[{:.6g}, {:.6g}, {:.6g}]", v[0], v[1], v[2]); }
+std::string vec_text(const Vec3& v) {
+  return fmt::format("[{:.6g}, {:.6g}, {:.6g}]", v[0], v[1], v[2]);
+}
 
 }  // namespace
 
-Guards::Guards(const Scenario& s, const Simulation& sim, const RunState& st) : s_(s), energy_floor_(st.energy_floor) {
+Guards::Guards(const Scenario& s, const Simulation& sim, const RunState& st)
+    : s_(s), energy_floor_(st.energy_floor) {
   for (std::size_t i = 0; i < sim.particles.size(); ++i)
     if (sim.particles.blocked[i]) blocked_.push_back(i);
   // Leapfrog on the stiffest sphere is stable up to about sqrt(2) times the estimate (the
@@ -35,7 +38,8 @@ void Guards::add_work(const Simulation& sim, RunState& st) const {
   double w = 0;
   if (sim.walls.enabled)
     for (int a = 0; a < 3; ++a)
-      w += sim.walls.at(a, 0).force * sim.walls.at(a, 0).velocity - sim.walls.at(a, 1).force * sim.walls.at(a, 1).velocity;
+      w += sim.walls.at(a, 0).force * sim.walls.at(a, 0).velocity -
+           sim.walls.at(a, 1).force * sim.walls.at(a, 1).velocity;
   const auto& P = sim.particles;
   for (std::size_t i : blocked_)
     for (int a = 0; a < 3; ++a) {
@@ -60,20 +64,22 @@ std::string Guards::step_text(const Simulation& sim) const {
   return fmt::format("step {} (time {:.6g} s)", sim.step_count, sim.time);
 }
 std::string Guards::stability_advice() const {
-  return fmt::format("lower time.safety_factor (now {:g}), or raise time.damping (now {:g})", s_.safety_factor,
-                     s_.damping);
+  return fmt::format("lower time.safety_factor (now {:g}), or raise time.damping (now {:g})",
+                     s_.safety_factor, s_.damping);
 }
 
 std::optional<Failure> Guards::check_state(const Simulation& sim) const {
   for (int w = 0; w < 6; ++w) {
     const Wall& wall = sim.walls.wall[w];
-    if (std::isfinite(wall.position) && std::isfinite(wall.velocity) && std::isfinite(wall.force)) continue;
+    if (std::isfinite(wall.position) && std::isfinite(wall.velocity) && std::isfinite(wall.force))
+      continue;
     Failure f;
     f.guard = "non_finite";
-    f.what = fmt::format("{}: wall {} ({} {}) has a non-finite position, velocity or force (position {:g}, velocity "
-                         "{:g}, force {:g}): the servo or the sample became unstable",
-                         step_text(sim), w, w % 2 ? "high" : "low", "xyz"[w / 2], wall.position, wall.velocity,
-                         wall.force);
+    f.what = fmt::format(
+        "{}: wall {} ({} {}) has a non-finite position, velocity or force (position {:g}, velocity "
+        "{:g}, force {:g}): the servo or the sample became unstable",
+        step_text(sim), w, w % 2 ? "high" : "low", "xyz"[w / 2], wall.position, wall.velocity,
+        wall.force);
     f.advice = stability_advice() + fmt::format(", or raise test.servo_response_steps (now {:g})",
                                                 s_.test.servo_response_steps);
     f.detail["wall"] = w;
@@ -89,7 +95,8 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
   auto inside = [&](std::size_t i) {
     if (!walls) return true;
     for (int a = 0; a < 3; ++a)
-      if (P.position[i][a] < sim.walls.at(a, 0).position || P.position[i][a] > sim.walls.at(a, 1).position)
+      if (P.position[i][a] < sim.walls.at(a, 0).position ||
+          P.position[i][a] > sim.walls.at(a, 1).position)
         return false;
     return true;
   };
@@ -103,8 +110,10 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
   const double* F = P.force.data()->data();
   const double* W = P.spin.data()->data();
   const double* T = P.torque.data()->data();
-  const double lo[3] = {sim.walls.at(0, 0).position, sim.walls.at(1, 0).position, sim.walls.at(2, 0).position};
-  const double hi[3] = {sim.walls.at(0, 1).position, sim.walls.at(1, 1).position, sim.walls.at(2, 1).position};
+  const double lo[3] = {sim.walls.at(0, 0).position, sim.walls.at(1, 0).position,
+                        sim.walls.at(2, 0).position};
+  const double hi[3] = {sim.walls.at(0, 1).position, sim.walls.at(1, 1).position,
+                        sim.walls.at(2, 1).position};
 #pragma omp parallel for simd schedule(static) reduction(+ : probe) reduction(min : margin) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t a = 0; a < 3; ++a) {
@@ -123,7 +132,7 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
   while (i < n && finite(i)) ++i;
   Failure f;
   if (i < n) {
-    const char* quantity = !P.position[i].allFinite() ? "position"
+    const char* quantity = !P.position[i].allFinite()   ? "position"
                            : !P.velocity[i].allFinite() ? "velocity"
                            : !P.force[i].allFinite()    ? "force"
                            : !P.spin[i].allFinite()     ? "spin"
@@ -136,18 +145,20 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
       for (std::size_t k = 0; k < inter->size() && link.empty(); ++k) {
         const auto [a, b] = inter->pair[k];
         if ((static_cast<std::size_t>(a) != i && static_cast<std::size_t>(b) != i) ||
-            (inter->force_b[k].allFinite() && inter->torque_a[k].allFinite() && inter->torque_b[k].allFinite()))
+            (inter->force_b[k].allFinite() && inter->torque_a[k].allFinite() &&
+             inter->torque_b[k].allFinite()))
           continue;
         const char* kind = inter == &sim.links ? "link" : "contact";
         link = fmt::format("; its {} {} (spheres {} and {}) has a non-finite force", kind, k, a, b);
         f.detail[kind] = k;
       }
     }
-    f.what = fmt::format("{}: sphere {} has a non-finite {} (position {}, velocity {}, force {}){}: the state "
-                         "is no longer usable, usually after an instability (time step too large for the "
-                         "stiffness) or from parameters the law cannot evaluate",
-                         step_text(sim), i, quantity, vec_text(P.position[i]), vec_text(P.velocity[i]),
-                         vec_text(P.force[i]), link);
+    f.what = fmt::format(
+        "{}: sphere {} has a non-finite {} (position {}, velocity {}, force {}){}: the state "
+        "is no longer usable, usually after an instability (time step too large for the "
+        "stiffness) or from parameters the law cannot evaluate",
+        step_text(sim), i, quantity, vec_text(P.position[i]), vec_text(P.velocity[i]),
+        vec_text(P.force[i]), link);
     f.advice = stability_advice() + "; check the [link] parameters";
     return f;
   }
@@ -160,15 +171,17 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
   f.guard = "outside_walls";
   f.detail["sphere"] = i;
   f.detail["wall"] = 2 * axis + side;
-  f.what = fmt::format("{}: sphere {} (centre {}, radius {:g} m) is outside the walls: {} = {:.6g} m is {} the {} "
-                       "{} wall at {:.6g} m; it passed through the wall (too soft for the load, or moved too "
-                       "far in one step)",
-                       step_text(sim), i, vec_text(P.position[i]), P.radius[i], "xyz"[axis], P.position[i][axis],
-                       side ? "above" : "below", side ? "high" : "low", "xyz"[axis],
-                       sim.walls.at(axis, side).position);
-  f.advice = fmt::format("raise walls.stiffness_factor (now {:g}), lower test.strain_rate_per_s (now {:g}) or "
-                         "time.safety_factor (now {:g})",
-                         s_.wall_stiffness_factor, s_.test.strain_rate, s_.safety_factor);
+  f.what = fmt::format(
+      "{}: sphere {} (centre {}, radius {:g} m) is outside the walls: {} = {:.6g} m is {} the {} "
+      "{} wall at {:.6g} m; it passed through the wall (too soft for the load, or moved too "
+      "far in one step)",
+      step_text(sim), i, vec_text(P.position[i]), P.radius[i], "xyz"[axis], P.position[i][axis],
+      side ? "above" : "below", side ? "high" : "low", "xyz"[axis],
+      sim.walls.at(axis, side).position);
+  f.advice = fmt::format(
+      "raise walls.stiffness_factor (now {:g}), lower test.strain_rate_per_s (now {:g}) or "
+      "time.safety_factor (now {:g})",
+      s_.wall_stiffness_factor, s_.test.strain_rate, s_.safety_factor);
   return f;
 }
 
@@ -182,8 +195,10 @@ std::optional<Failure> Guards::check_time_step(const Simulation& sim, RunState& 
   if (ratio <= time_step_limit_) {
     if (!st.time_step_warned)
       fmt::print(stderr,
-                 "satdem: warning: {}: the time step is {:.3f} times the critical estimate (the contacts added "
-                 "stiffness); the run goes on, and stops above {:.3f} (time.safety_factor <= {:.2g} avoids it)\n",
+                 "satdem: warning: {}: the time step is {:.3f} times the critical estimate (the "
+                 "contacts added "
+                 "stiffness); the run goes on, and stops above {:.3f} (time.safety_factor <= "
+                 "{:.2g} avoids it)\n",
                  step_text(sim), ratio, time_step_limit_, suggestion);
     st.time_step_warned = true;
     return std::nullopt;
@@ -193,12 +208,14 @@ std::optional<Failure> Guards::check_time_step(const Simulation& sim, RunState& 
   f.detail["time_step_s"] = sim.settings.dt;
   f.detail["critical_time_step_estimate_s"] = critical;
   f.detail["ratio"] = ratio;
-  f.what = fmt::format("{}: the time step {:.4g} s is {:.3f} times the critical estimate {:.4g} s recomputed at "
-                       "neighbour rebuild {} ({} links, {} contact candidates add their stiffness); above {:.3f} "
-                       "times it the integration is not stable",
-                       step_text(sim), sim.settings.dt, ratio, critical, sim.neighbor_rebuilds(), sim.links.size(),
-                       sim.contacts.size(), time_step_limit_);
-  f.advice = fmt::format("lower time.safety_factor (now {:g}) to {:.2g} or less", s_.safety_factor, suggestion);
+  f.what = fmt::format(
+      "{}: the time step {:.4g} s is {:.3f} times the critical estimate {:.4g} s recomputed at "
+      "neighbour rebuild {} ({} links, {} contact candidates add their stiffness); above {:.3f} "
+      "times it the integration is not stable",
+      step_text(sim), sim.settings.dt, ratio, critical, sim.neighbor_rebuilds(), sim.links.size(),
+      sim.contacts.size(), time_step_limit_);
+  f.advice = fmt::format("lower time.safety_factor (now {:g}) to {:.2g} or less", s_.safety_factor,
+                         suggestion);
   return f;
 }
 
@@ -223,15 +240,15 @@ std::optional<Failure> Guards::check_energy(const Simulation& sim, RunState& st)
   f.detail["kinetic_energy_J"] = kinetic;
   f.detail["external_work_J"] = st.external_work;
   f.detail["sphere"] = fastest;
-  f.what = fmt::format("{}: the kinetic energy of the free spheres ({:.4g} J) exceeds {:g} times the work the "
-                       "loading has done on the sample ({:.4g} J): the integration creates energy, it is unstable "
-                       "(fastest sphere {}, |v| = {:.4g} m/s)",
-                       step_text(sim), kinetic, kEnergyFactor, st.external_work, fastest, P.velocity[fastest].norm());
+  f.what = fmt::format(
+      "{}: the kinetic energy of the free spheres ({:.4g} J) exceeds {:g} times the work the "
+      "loading has done on the sample ({:.4g} J): the integration creates energy, it is unstable "
+      "(fastest sphere {}, |v| = {:.4g} m/s)",
+      step_text(sim), kinetic, kEnergyFactor, st.external_work, fastest,
+      P.velocity[fastest].norm());
   f.advice = stability_advice();
   return f;
 }
-
-
 
 // ---------------------------------------------------------------------------------------------
 

@@ -17,9 +17,9 @@
 namespace satdem {
 
 struct Failure {
-  std::string guard;  ///< non_finite, outside_walls, time_step, kinetic_energy
-  std::string what;   ///< the diagnostic
-  std::string advice; ///< what to change
+  std::string guard;   ///< non_finite, outside_walls, time_step, kinetic_energy
+  std::string what;    ///< the diagnostic
+  std::string advice;  ///< what to change
   nlohmann::json detail = nlohmann::json::object();
 };
 

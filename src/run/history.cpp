@@ -14,10 +14,12 @@ using F = ColumnFormat;
 constexpr double kMaxExactInteger = 9007199254740992.0;  // 2^53
 constexpr double MPa = 1e-6;
 
-HistoryColumn real9(std::string_view name, std::string_view unit, double (*get)(const HistoryRow&)) {
+HistoryColumn real9(std::string_view name, std::string_view unit,
+                    double (*get)(const HistoryRow&)) {
   return {name, unit, F::Real9, get, nullptr};
 }
-HistoryColumn real6(std::string_view name, std::string_view unit, double (*get)(const HistoryRow&)) {
+HistoryColumn real6(std::string_view name, std::string_view unit,
+                    double (*get)(const HistoryRow&)) {
   return {name, unit, F::Real6, get, nullptr};
 }
 HistoryColumn integer(std::string_view name, double (*get)(const HistoryRow&)) {
@@ -27,13 +29,15 @@ HistoryColumn integer(std::string_view name, double (*get)(const HistoryRow&)) {
 }  // namespace
 
 const std::vector<HistoryColumn>& history_columns() {
-  // compression positive: the wall stresses are, the Love-Weber tensor (tension positive) is negated
+  // compression positive: the wall stresses are, the Love-Weber tensor (tension positive) is
+  // negated
   static const std::vector<HistoryColumn> columns = {
       integer("step", [](const HistoryRow& r) { return double(r.step); }),
       real9("time_s", "s", [](const HistoryRow& r) { return r.time; }),
       {"phase", "", F::Text, nullptr, [](const HistoryRow& r) { return *r.phase; }},
       real9("axial_strain", "1", [](const HistoryRow& r) { return r.m->axial_strain; }),
-      real9("deviatoric_axial_strain", "1", [](const HistoryRow& r) { return r.m->deviatoric_axial_strain; }),
+      real9("deviatoric_axial_strain", "1",
+            [](const HistoryRow& r) { return r.m->deviatoric_axial_strain; }),
       real9("strain_x", "1", [](const HistoryRow& r) { return r.m->strain[0]; }),
       real9("strain_y", "1", [](const HistoryRow& r) { return r.m->strain[1]; }),
       real9("strain_z", "1", [](const HistoryRow& r) { return r.m->strain[2]; }),
@@ -42,12 +46,17 @@ const std::vector<HistoryColumn>& history_columns() {
       real9("stress_y_MPa", "MPa", [](const HistoryRow& r) { return MPa * r.m->stress[1]; }),
       real9("stress_z_MPa", "MPa", [](const HistoryRow& r) { return MPa * r.m->stress[2]; }),
       real9("mean_stress_MPa", "MPa", [](const HistoryRow& r) { return MPa * r.m->mean_stress; }),
-      real9("deviatoric_stress_MPa", "MPa", [](const HistoryRow& r) { return MPa * r.m->deviatoric_stress; }),
-      real9("lw_stress_xx_MPa", "MPa", [](const HistoryRow& r) { return -MPa * r.o->stress(0, 0); }),
-      real9("lw_stress_yy_MPa", "MPa", [](const HistoryRow& r) { return -MPa * r.o->stress(1, 1); }),
-      real9("lw_stress_zz_MPa", "MPa", [](const HistoryRow& r) { return -MPa * r.o->stress(2, 2); }),
+      real9("deviatoric_stress_MPa", "MPa",
+            [](const HistoryRow& r) { return MPa * r.m->deviatoric_stress; }),
+      real9("lw_stress_xx_MPa", "MPa",
+            [](const HistoryRow& r) { return -MPa * r.o->stress(0, 0); }),
+      real9("lw_stress_yy_MPa", "MPa",
+            [](const HistoryRow& r) { return -MPa * r.o->stress(1, 1); }),
+      real9("lw_stress_zz_MPa", "MPa",
+            [](const HistoryRow& r) { return -MPa * r.o->stress(2, 2); }),
       real6("kinetic_energy_J", "J", [](const HistoryRow& r) { return r.o->kinetic_energy; }),
-      real6("unbalanced_force_ratio", "1", [](const HistoryRow& r) { return r.o->unbalanced_force; }),
+      real6("unbalanced_force_ratio", "1",
+            [](const HistoryRow& r) { return r.o->unbalanced_force; }),
       integer("intact_links", [](const HistoryRow& r) { return double(r.o->intact_links); }),
       integer("broken_links", [](const HistoryRow& r) { return double(r.o->broken_links); }),
       integer("contacts", [](const HistoryRow& r) { return double(r.o->active_contacts); }),
@@ -88,10 +97,18 @@ void History::append_csv_line(std::size_t row) {
   for (std::size_t c = 0; c < columns.size(); ++c) {
     if (c > 0) csv_ += ',';
     switch (columns[c].format) {
-      case F::Integer: fmt::format_to(std::back_inserter(csv_), "{}", static_cast<long long>(numbers_[c][row])); break;
-      case F::Real9: fmt::format_to(std::back_inserter(csv_), "{:.9g}", numbers_[c][row]); break;
-      case F::Real6: fmt::format_to(std::back_inserter(csv_), "{:.6g}", numbers_[c][row]); break;
-      case F::Text: csv_ += texts_[c][row]; break;
+      case F::Integer:
+        fmt::format_to(std::back_inserter(csv_), "{}", static_cast<long long>(numbers_[c][row]));
+        break;
+      case F::Real9:
+        fmt::format_to(std::back_inserter(csv_), "{:.9g}", numbers_[c][row]);
+        break;
+      case F::Real6:
+        fmt::format_to(std::back_inserter(csv_), "{:.6g}", numbers_[c][row]);
+        break;
+      case F::Text:
+        csv_ += texts_[c][row];
+        break;
     }
   }
   csv_ += '\n';
@@ -123,12 +140,14 @@ History History::get(io::ByteReader& r) {
   History h;
   const auto count = r.get<std::uint64_t>("history.columns");
   if (count != columns.size())
-    r.fail(fmt::format("damaged: the history has {} columns, this version writes {}", count, columns.size()));
+    r.fail(fmt::format("damaged: the history has {} columns, this version writes {}", count,
+                       columns.size()));
   const auto rows = r.get<std::uint64_t>("history.rows");
   for (std::size_t c = 0; c < columns.size(); ++c) {
     const std::string name = r.get_string("history.column");
     if (name != columns[c].name)
-      r.fail(fmt::format("damaged: history column {} is '{}', expected '{}'", c, name, columns[c].name));
+      r.fail(fmt::format("damaged: history column {} is '{}', expected '{}'", c, name,
+                         columns[c].name));
     if (columns[c].format == F::Text) {
       for (std::uint64_t k = 0; k < rows; ++k) h.texts_[c].push_back(r.get_string("history.text"));
     } else {
@@ -136,7 +155,8 @@ History History::get(io::ByteReader& r) {
       if (columns[c].format == F::Integer)
         for (const double v : h.numbers_[c])
           if (!(std::abs(v) <= kMaxExactInteger) || v != std::floor(v))
-            r.fail(fmt::format("damaged: history column '{}' holds {:g}, not an integer", columns[c].name, v));
+            r.fail(fmt::format("damaged: history column '{}' holds {:g}, not an integer",
+                               columns[c].name, v));
     }
   }
   h.rows_ = rows;

@@ -34,8 +34,8 @@ struct HistoryColumn {
   std::string_view name;  ///< as in history.csv's header, unit included ("stress_x_MPa")
   std::string_view unit;  ///< "1" for a dimensionless quantity, "" for a count or text
   ColumnFormat format;
-  double (*number)(const HistoryRow&);        ///< the value (not Text); an integer is exact below 2^53
-  std::string (*text)(const HistoryRow&);     ///< the value (Text only)
+  double (*number)(const HistoryRow&);     ///< the value (not Text); an integer is exact below 2^53
+  std::string (*text)(const HistoryRow&);  ///< the value (Text only)
 };
 
 /// Every column of history.csv, in order.

@@ -30,10 +30,10 @@ CheckpointEvery parse_checkpoint_every(const std::string& text);
 
 struct RunOptions {
   std::filesystem::path out_dir;
-  bool force = false;  ///< overwrite a directory that already holds a run
-  bool quiet = false;  ///< no progress line even on a terminal
-  bool write_files = true;                ///< false: keep everything in memory (calibration, Python)
-  const sample::Sample* sample = nullptr; ///< use this sample instead of building one
+  bool force = false;       ///< overwrite a directory that already holds a run
+  bool quiet = false;       ///< no progress line even on a terminal
+  bool write_files = true;  ///< false: keep everything in memory (calibration, Python)
+  const sample::Sample* sample = nullptr;  ///< use this sample instead of building one
   /// A folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache"); empty: none. The
   /// front ends fill it from SATDEM_SAMPLE_CACHE.
   std::filesystem::path sample_cache_dir;
@@ -55,7 +55,8 @@ inline constexpr std::string_view kCheckpointFileName = "checkpoint.satdem-ckpt"
 /// resume with: satdem resume DIR". The CLI exits with 128 + signal (130, 143).
 class RunInterrupted : public std::runtime_error {
  public:
-  RunInterrupted(int signal, const std::string& message) : std::runtime_error(message), signal_(signal) {}
+  RunInterrupted(int signal, const std::string& message)
+      : std::runtime_error(message), signal_(signal) {}
   int signal() const { return signal_; }
   int exit_status() const { return 128 + signal_; }
 

@@ -29,7 +29,8 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
     }
   }
   if (series.initial_links.empty()) series.initial_links = intact;
-  // damage of a sphere: its broken links count 1, its intact ones their omega, over its initial links
+  // damage of a sphere: its broken links count 1, its intact ones their omega, over its initial
+  // links
   std::vector<double> sphere_damage(n, 0.0), broken(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const double initial = series.initial_links[i];
@@ -40,8 +41,13 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
   const std::string step = fmt::format("{:09d}", sim.step_count);
   const std::string sname = "spheres_" + step + ".vtp";
   io::write_vtp_points(series.dir / sname, P.position,
-                       {{"radius", radius}, {"saturation", sat}, {"intact_links", intact},
-                        {"broken_links", broken}, {"damage", sphere_damage}, {"mean_intact_link_damage", damage}, {"boundary_group", group}},
+                       {{"radius", radius},
+                        {"saturation", sat},
+                        {"intact_links", intact},
+                        {"broken_links", broken},
+                        {"damage", sphere_damage},
+                        {"mean_intact_link_damage", damage},
+                        {"boundary_group", group}},
                        {{"displacement", disp}, {"velocity", P.velocity}, {"spin", P.spin}});
   series.spheres.emplace_back(sim.time, sname);
   io::write_pvd(series.dir / "spheres.pvd", series.spheres);
@@ -61,8 +67,11 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
   }
   const std::string lname = "links_" + step + ".vtp";
   io::write_vtp_lines(series.dir / lname, P.position, lines,
-                      {{"damage", dmg}, {"normal_stress_compression_MPa", sig},
-                       {"water_pressure_MPa", pw}, {"at_shear_cap", cap}, {"plastic_slip", slip}});
+                      {{"damage", dmg},
+                       {"normal_stress_compression_MPa", sig},
+                       {"water_pressure_MPa", pw},
+                       {"at_shear_cap", cap},
+                       {"plastic_slip", slip}});
   series.links.emplace_back(sim.time, lname);
   io::write_pvd(series.dir / "links.pvd", series.links);
 }
@@ -77,18 +86,22 @@ void HistoryFileRecorder::maybe_flush(const History& h, RunClock::time_point now
 
 void HistoryFileRecorder::flush(const History& h) { io::write_file_atomic(file_, h.csv()); }
 
-void ProgressLine::update(const Scenario& s, const Simulation& sim, const LabTest& test, const Measures& m,
-                          std::int64_t steps_before, RunClock::time_point now) {
+void ProgressLine::update(const Scenario& s, const Simulation& sim, const LabTest& test,
+                          const Measures& m, std::int64_t steps_before, RunClock::time_point now) {
   if (!enabled_ || now - last_ <= std::chrono::milliseconds(500)) return;
   double frac = double(steps_before) / double(s.max_steps);
-  if (s.test.max_axial_strain > 0) frac = std::max(frac, std::abs(m.axial_strain) / s.test.max_axial_strain);
-  if (s.test.max_mean_stress > 0 && test.phase() == "hydrostatic" && s.test.type != TestType::Triaxial)
+  if (s.test.max_axial_strain > 0)
+    frac = std::max(frac, std::abs(m.axial_strain) / s.test.max_axial_strain);
+  if (s.test.max_mean_stress > 0 && test.phase() == "hydrostatic" &&
+      s.test.type != TestType::Triaxial)
     frac = std::max(frac, m.mean_stress / s.test.max_mean_stress);
   const double elapsed = std::chrono::duration<double>(now - loop_start_).count();
   const double eta = frac > 1e-6 ? elapsed * (1 - frac) / frac : 0;
-  std::fprintf(stderr, "\r[%s] step %lld  axial strain %.4f  mean %.1f MPa  q %.1f MPa  %3.0f%%  ETA %.0f s   ",
-               test.phase().c_str(), static_cast<long long>(sim.step_count), m.axial_strain, 1e-6 * m.mean_stress,
-               1e-6 * m.deviatoric_stress, 100 * frac, eta);
+  std::fprintf(
+      stderr,
+      "\r[%s] step %lld  axial strain %.4f  mean %.1f MPa  q %.1f MPa  %3.0f%%  ETA %.0f s   ",
+      test.phase().c_str(), static_cast<long long>(sim.step_count), m.axial_strain,
+      1e-6 * m.mean_stress, 1e-6 * m.deviatoric_stress, 100 * frac, eta);
   last_ = now;
 }
 

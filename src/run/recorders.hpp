@@ -35,7 +35,8 @@ class HistoryFileRecorder {
 /// is a terminal and neither the options nor the scenario turn it off.
 class ProgressLine {
  public:
-  ProgressLine(bool enabled, RunClock::time_point loop_start) : enabled_(enabled), loop_start_(loop_start) {}
+  ProgressLine(bool enabled, RunClock::time_point loop_start)
+      : enabled_(enabled), loop_start_(loop_start) {}
   bool enabled() const { return enabled_; }
   void update(const Scenario& s, const Simulation& sim, const LabTest& test, const Measures& m,
               std::int64_t steps_before, RunClock::time_point now);

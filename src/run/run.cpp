@@ -17,6 +17,7 @@
 #include "io/atomic_file.hpp"
 #include "io/checkpoint.hpp"
 #include "run/checkpoint_policy.hpp"
+#include "run/diagnostics.hpp"
 #include "run/guards.hpp"
 #include "run/recorders.hpp"
 #include "run/run_state.hpp"
@@ -26,7 +27,6 @@
 #include "sample/sample_cache.hpp"
 #include "sample/sample_file.hpp"
 #include "sample/statistics.hpp"
-#include "run/diagnostics.hpp"
 
 namespace satdem {
 
@@ -40,10 +40,11 @@ void prepare_out_dir(const fs::path& dir, bool force) {
     throw InputError(fmt::format("--out '{}' exists and is not a directory", dir.string()));
   if (!force && (fs::exists(dir / "summary.json") || fs::exists(dir / "history.csv") ||
                  fs::exists(dir / std::string(kCheckpointFileName))))
-    throw InputError(fmt::format("--out '{}' already holds a run (summary.json, history.csv or {}); "
-                                 "choose another directory, continue it with 'satdem resume {}', or pass --force "
-                                 "to overwrite it",
-                                 dir.string(), kCheckpointFileName, dir.string()));
+    throw InputError(fmt::format(
+        "--out '{}' already holds a run (summary.json, history.csv or {}); "
+        "choose another directory, continue it with 'satdem resume {}', or pass --force "
+        "to overwrite it",
+        dir.string(), kCheckpointFileName, dir.string()));
   fs::create_directories(dir);
   // the checkpoint of an earlier run there would resume that run, not this one
   fs::remove(dir / std::string(kCheckpointFileName));
@@ -80,7 +81,8 @@ struct Run::Impl {
   Observation obs;
   Simulation::Observer observer;
 
-  explicit Impl(const Scenario& scenario, const RunOptions& o) : s(scenario), opt(o), files(o.write_files), test(s.test) {}
+  explicit Impl(const Scenario& scenario, const RunOptions& o)
+      : s(scenario), opt(o), files(o.write_files), test(s.test) {}
 
   fs::path checkpoint_file() const { return opt.out_dir / std::string(kCheckpointFileName); }
 
@@ -92,8 +94,9 @@ struct Run::Impl {
     };
     // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved
     const bool can_save = files && !s.source_text.empty();
-    checkpoints.emplace(can_save, checkpoint_file(),
-                        [this](std::string&& buffer) { return encode_state(s, sim, test, st, std::move(buffer)); });
+    checkpoints.emplace(can_save, checkpoint_file(), [this](std::string&& buffer) {
+      return encode_state(s, sim, test, st, std::move(buffer));
+    });
     guards.emplace(s, sim, st);
     if (files) history_file.emplace(opt.out_dir / "history.csv");
     checkpoints->start(st.checkpoint_every, st.steps, resumed);
@@ -103,7 +106,9 @@ struct Run::Impl {
 
   bool loop_done() const { return !(st.steps < s.max_steps && !test.finished()); }
 
-  double loop_seconds() const { return std::chrono::duration<double>(RunClock::now() - loop_start).count(); }
+  double loop_seconds() const {
+    return std::chrono::duration<double>(RunClock::now() - loop_start).count();
+  }
 
   nlohmann::json timing() const {
     nlohmann::json timing;
@@ -111,18 +116,21 @@ struct Run::Impl {
     timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - wall_start).count();
     timing["loop_wall_time_s"] = st.earlier_loop_seconds + loop;
     timing["interaction_steps_per_s"] =
-        st.earlier_loop_seconds + loop > 0 ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop) : 0.0;
+        st.earlier_loop_seconds + loop > 0
+            ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop)
+            : 0.0;
     timing["segments"] = st.segments;
     timing["checkpoints_written"] = checkpoints ? checkpoints->written() : 0;
     // where the steps of this segment spent their wall time (Simulation::stage_times); "other"
     // is the rest of the loop: measures, history rows, guards, outputs, checkpoints
     const StageTimes& stg = sim.stage_times;
-    timing["stages_s"] = {{"neighbors", stg.neighbors},
-                          {"forces", stg.forces},
-                          {"integrate", stg.integrate},
-                          {"walls", stg.walls},
-                          {"other", std::max(0.0, loop - stg.neighbors - stg.forces - stg.integrate - stg.walls)},
-                          {"steps", stg.steps}};
+    timing["stages_s"] = {
+        {"neighbors", stg.neighbors},
+        {"forces", stg.forces},
+        {"integrate", stg.integrate},
+        {"walls", stg.walls},
+        {"other", std::max(0.0, loop - stg.neighbors - stg.forces - stg.integrate - stg.walls)},
+        {"steps", stg.steps}};
     timing["guards"] = {{"max_time_step_over_critical_estimate", st.max_time_step_ratio},
                         {"max_kinetic_energy_over_external_work", st.max_kinetic_over_work}};
     return timing;
@@ -142,18 +150,21 @@ struct Run::Impl {
     std::string saved;
     const bool on_disk = checkpoints->keep_last_good();
     if (on_disk)
-      saved = fmt::format("; the last good state (step {}) is saved in {}", checkpoints->last_good_step(),
-                          checkpoint_file().string());
+      saved = fmt::format("; the last good state (step {}) is saved in {}",
+                          checkpoints->last_good_step(), checkpoint_file().string());
     if (files) {
       history_file->flush(st.history);
-      nlohmann::json summary = end_summary(s, sim, test, st, "failed", "numerical failure: " + f.guard);
+      nlohmann::json summary =
+          end_summary(s, sim, test, st, "failed", "numerical failure: " + f.guard);
       nlohmann::json failure = f.detail;
       failure["guard"] = f.guard;
       failure["step"] = sim.step_count;
       failure["message"] = f.what;
       failure["advice"] = f.advice;
-      failure["last_good_checkpoint"] = on_disk ? nlohmann::json(checkpoint_file().string()) : nlohmann::json();
-      failure["last_good_step"] = on_disk ? nlohmann::json(checkpoints->last_good_step()) : nlohmann::json();
+      failure["last_good_checkpoint"] =
+          on_disk ? nlohmann::json(checkpoint_file().string()) : nlohmann::json();
+      failure["last_good_step"] =
+          on_disk ? nlohmann::json(checkpoints->last_good_step()) : nlohmann::json();
       summary["failure"] = failure;
       write_summary(summary);
       write_timing();
@@ -168,19 +179,22 @@ struct Run::Impl {
     checkpoints->save(st.steps);
     if (files) {
       history_file->flush(st.history);
-      nlohmann::json summary =
-          end_summary(s, sim, test, st, "interrupted", fmt::format("interrupted by {}", signal_name(signal)));
-      summary["interrupted"] = {{"signal", signal_name(signal)},
-                                {"step", st.steps},
-                                {"checkpoint", can_save ? nlohmann::json(checkpoint_file().string()) : nlohmann::json()}};
+      nlohmann::json summary = end_summary(s, sim, test, st, "interrupted",
+                                           fmt::format("interrupted by {}", signal_name(signal)));
+      summary["interrupted"] = {
+          {"signal", signal_name(signal)},
+          {"step", st.steps},
+          {"checkpoint", can_save ? nlohmann::json(checkpoint_file().string()) : nlohmann::json()}};
       write_summary(summary);
       write_timing();
     }
-    throw RunInterrupted(signal, can_save ? fmt::format("interrupted at step {}; resume with: satdem resume {}",
-                                                        st.steps, opt.out_dir.string())
-                                          : fmt::format("interrupted at step {} (no checkpoint: the scenario was not "
-                                                        "read from a file)",
-                                                        st.steps));
+    throw RunInterrupted(
+        signal, can_save
+                    ? fmt::format("interrupted at step {}; resume with: satdem resume {}", st.steps,
+                                  opt.out_dir.string())
+                    : fmt::format("interrupted at step {} (no checkpoint: the scenario was not "
+                                  "read from a file)",
+                                  st.steps));
   }
 
   /// One history row: the wall measures and the observation of one state, labelled with its
@@ -214,21 +228,24 @@ struct Run::Impl {
     test.control(sim, st.m);
     const Measures& m = st.m;
     const int ax = s.test.axis;
-    if (m.deviatoric_stress > st.peak_q) st.peak_q = m.deviatoric_stress, st.strain_at_peak_q = m.deviatoric_axial_strain;
-    if (m.stress[ax] > st.peak_axial) st.peak_axial = m.stress[ax], st.strain_at_peak_axial = m.axial_strain;
+    if (m.deviatoric_stress > st.peak_q)
+      st.peak_q = m.deviatoric_stress, st.strain_at_peak_q = m.deviatoric_axial_strain;
+    if (m.stress[ax] > st.peak_axial)
+      st.peak_axial = m.stress[ax], st.strain_at_peak_axial = m.axial_strain;
     st.max_mean = std::max(st.max_mean, m.mean_stress);
     if (want_row) {
       if (test.phase() != "hydrostatic" || s.test.type == TestType::Hydrostatic)
-        st.max_unbalanced = std::max(st.max_unbalanced,
-                                     double(steps_before) > std::max(10.0 * double(s.history_every),
-                                                                     test.ramp_time() / sim.settings.dt)
-                                         ? obs.unbalanced_force
-                                         : 0.0);
+        st.max_unbalanced = std::max(
+            st.max_unbalanced, double(steps_before) > std::max(10.0 * double(s.history_every),
+                                                               test.ramp_time() / sim.settings.dt)
+                                   ? obs.unbalanced_force
+                                   : 0.0);
       append_row(m, obs, sim.step_count - 1, sim.time - sim.settings.dt);
       warn_if_not_quasi_static(s, sim, test, st);
     }
     // recorders
-    if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) write_vtk(st.vtk, sim, s.vtk_links);
+    if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0)
+      write_vtk(st.vtk, sim, s.vtk_links);
     const auto now = RunClock::now();
     if (files) history_file->maybe_flush(st.history, now);
     progress->update(s, sim, test, m, steps_before, now);
@@ -253,7 +270,8 @@ struct Run::Impl {
       write_vtk(st.vtk, sim, s.vtk_links);
       history_file->flush(st.history);
     }
-    final_summary = end_summary(s, sim, test, st, status, test.finished() ? test.end_reason() : "time.max_steps reached");
+    final_summary = end_summary(s, sim, test, st, status,
+                                test.finished() ? test.end_reason() : "time.max_steps reached");
     write_summary(final_summary);
     // Timings vary from run to run: they live apart, so summary.json is byte-identical for the
     // same input, seed and thread count.
@@ -283,8 +301,9 @@ sample::Sample build_sample(const Scenario& s, const fs::path& cache_dir) {
     // a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache"), from the front end
     smp = sample::cached_generate_sample(packing_spec(s), cache_dir);
   }
-  smp.interaction_radius = s.interaction_radius > 0 ? s.interaction_radius
-                                                    : sample::find_interaction_radius(smp, s.links_per_sphere);
+  smp.interaction_radius = s.interaction_radius > 0
+                               ? s.interaction_radius
+                               : sample::find_interaction_radius(smp, s.links_per_sphere);
   return smp;
 }
 
@@ -300,7 +319,8 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     if (s.skin_saturation >= 0) {
       const Vec3 x = smp.centers[i];
       double depth = std::numeric_limits<double>::infinity();
-      for (int a = 0; a < 3; ++a) depth = std::min({depth, x[a] - smp.box_lo[a], smp.box_hi[a] - x[a]});
+      for (int a = 0; a < 3; ++a)
+        depth = std::min({depth, x[a] - smp.box_lo[a], smp.box_hi[a] - x[a]});
       if (depth < s.skin_thickness) sr = s.skin_saturation;
     }
     P.saturation[i] = sr;
@@ -317,9 +337,9 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
 }
 
 const std::vector<std::string>& resumable_keys() {
-  static const std::vector<std::string> keys = {"test.max_axial_strain", "test.max_mean_stress_MPa",
-                                                "test.stop_fraction_of_peak", "output.history_every",
-                                                "output.vtk_every", "output.progress"};
+  static const std::vector<std::string> keys = {
+      "test.max_axial_strain", "test.max_mean_stress_MPa", "test.stop_fraction_of_peak",
+      "output.history_every",  "output.vtk_every",         "output.progress"};
   return keys;
 }
 
@@ -328,12 +348,14 @@ Run::Run(Run&&) noexcept = default;
 Run& Run::operator=(Run&&) noexcept = default;
 Run::~Run() = default;
 
-Run::Run(const Scenario& scenario, const RunOptions& opt) : impl_(std::make_unique<Impl>(scenario, opt)) {
+Run::Run(const Scenario& scenario, const RunOptions& opt)
+    : impl_(std::make_unique<Impl>(scenario, opt)) {
   Impl& r = *impl_;
   const Scenario& s = r.s;
   const bool files = r.files;
   if (files && opt.checkpoint_every.enabled() && s.source_text.empty())
-    throw InputError("--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
+    throw InputError(
+        "--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
   if (files) prepare_out_dir(opt.out_dir, opt.force);
   const sample::Sample smp = opt.sample ? *opt.sample : build_sample(s, opt.sample_cache_dir);
   nlohmann::json summary;
@@ -343,7 +365,8 @@ Run::Run(const Scenario& scenario, const RunOptions& opt) : impl_(std::make_uniq
   summary["test"] = to_string(s.test.type);
   const sample::SampleStatistics stats = sample::compute_statistics(smp);
   summary["sample"] = sample::to_json(stats);
-  for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"}) summary[key] = summary["sample"][key];
+  for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"})
+    summary[key] = summary["sample"][key];
   if (files) sample::save_sample(smp, opt.out_dir / "sample.satdem");
 
   Simulation& sim = r.sim;
@@ -390,16 +413,19 @@ Run::Run(const Scenario& scenario, const RunOptions& opt) : impl_(std::make_uniq
   r.start_loop();
 }
 
-Run Run::resume(const fs::path& checkpoint, const RunOptions& opt, const std::vector<std::string>& changes) {
+Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
+                const std::vector<std::string>& changes) {
   const auto wall_start = RunClock::now();
-  const fs::path file = fs::is_directory(checkpoint) ? checkpoint / std::string(kCheckpointFileName) : checkpoint;
+  const fs::path file =
+      fs::is_directory(checkpoint) ? checkpoint / std::string(kCheckpointFileName) : checkpoint;
   for (const auto& c : changes) {
     const std::string key = c.substr(0, c.find('='));
     const auto& allowed = resumable_keys();
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
-      throw InputError(fmt::format("--set {}: a resumed run can change only where it stops and what it writes ({}); "
-                                   "start a new run to change '{}'",
-                                   c, fmt::join(allowed, ", "), key));
+      throw InputError(fmt::format(
+          "--set {}: a resumed run can change only where it stops and what it writes ({}); "
+          "start a new run to change '{}'",
+          c, fmt::join(allowed, ", "), key));
   }
   const std::string bytes = io::read_checkpoint_file(file);
   DecodedState d = decode_state(bytes, file.string());
@@ -409,15 +435,19 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt, const std::ve
   s.file = d.source.file;
   // The scenario's text is the stored one; a parameter file it names is read again: it must
   // give the parameters the run had.
-  if (std::memcmp(&s.params, &d.sim.settings.params, sizeof(model::LinkParams)) != 0 || s.law != d.sim.settings.law)
-    throw InputError(fmt::format("{}: the scenario '{}' now gives other link parameters than when the checkpoint "
-                                 "was written (was its material.params_file changed?); restore it to resume",
-                                 file.string(), d.source.origin));
+  if (std::memcmp(&s.params, &d.sim.settings.params, sizeof(model::LinkParams)) != 0 ||
+      s.law != d.sim.settings.law)
+    throw InputError(fmt::format(
+        "{}: the scenario '{}' now gives other link parameters than when the checkpoint "
+        "was written (was its material.params_file changed?); restore it to resume",
+        file.string(), d.source.origin));
   if (d.sim.particles.size() != d.st.summary.value("spheres", std::size_t{0}))
-    throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}", file.string(),
-                                 d.sim.particles.size(), d.st.summary.value("spheres", std::size_t{0})));
+    throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}",
+                                 file.string(), d.sim.particles.size(),
+                                 d.st.summary.value("spheres", std::size_t{0})));
   RunOptions o = opt;
-  if (o.write_files && o.out_dir.empty()) o.out_dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
+  if (o.write_files && o.out_dir.empty())
+    o.out_dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
   if (o.write_files) fs::create_directories(o.out_dir);
   auto impl = std::make_unique<Impl>(s, o);
   impl->wall_start = wall_start;
@@ -479,13 +509,16 @@ nlohmann::json Run::summary() const {
 void Run::set_confining_pressure(double pressure_mpa) {
   Impl& r = *impl_;
   if (r.s.test.type != TestType::Triaxial)
-    throw InputError(fmt::format("set_confining_pressure: the run is a {} test; only a triaxial test has a "
-                                 "confining pressure",
-                                 to_string(r.s.test.type)));
+    throw InputError(
+        fmt::format("set_confining_pressure: the run is a {} test; only a triaxial test has a "
+                    "confining pressure",
+                    to_string(r.s.test.type)));
   if (!(pressure_mpa > 0 && std::isfinite(pressure_mpa)))
-    throw InputError(fmt::format("set_confining_pressure: {:g} MPa; the confining pressure must be > 0", pressure_mpa));
+    throw InputError(fmt::format(
+        "set_confining_pressure: {:g} MPa; the confining pressure must be > 0", pressure_mpa));
   // as the scenario key would set it, and recorded as one: a checkpoint rebuilds the test from it
-  const std::string change = fmt::format("test.confining_pressure_MPa={}", pressure_mpa);  // shortest exact text
+  const std::string change =
+      fmt::format("test.confining_pressure_MPa={}", pressure_mpa);  // shortest exact text
   r.s.source_overrides.push_back(change);
   r.s.test.confining_pressure = pressure_mpa * 1e6;
   r.test.set_confining_pressure(r.sim, r.s.test.confining_pressure);
@@ -495,8 +528,10 @@ void Run::set_confining_pressure(double pressure_mpa) {
 void Run::checkpoint(const fs::path& path) const {
   const Impl& r = *impl_;
   if (r.s.source_text.empty())
-    throw InputError("checkpoint: the scenario was built in code; a checkpoint needs its text (read it from a file "
-                     "or a TOML string)");
+    throw InputError(
+        "checkpoint: the scenario was built in code; a checkpoint needs its text (read it from a "
+        "file "
+        "or a TOML string)");
   if (r.sample_only) throw InputError("checkpoint: a sample run has no state to continue");
   io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, r.st));
 }

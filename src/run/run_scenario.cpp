@@ -14,9 +14,10 @@ namespace fs = std::filesystem;
 CheckpointEvery parse_checkpoint_every(const std::string& text) {
   CheckpointEvery every;
   auto bad = [&]() -> CheckpointEvery {
-    throw InputError(fmt::format("--checkpoint-every '{}': expected a number of steps (e.g. 10000), a number of "
-                                 "wall-clock seconds (e.g. 300s), or 0 for none",
-                                 text));
+    throw InputError(
+        fmt::format("--checkpoint-every '{}': expected a number of steps (e.g. 10000), a number of "
+                    "wall-clock seconds (e.g. 300s), or 0 for none",
+                    text));
   };
   if (text.empty()) return bad();
   const bool seconds = text.back() == 's';
@@ -34,9 +35,12 @@ CheckpointEvery parse_checkpoint_every(const std::string& text) {
   return every;
 }
 
-nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) { return Run(s, opt).run_to_end(); }
+nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
+  return Run(s, opt).run_to_end();
+}
 
-nlohmann::json resume_run(const fs::path& dir, const RunOptions& opt, const std::vector<std::string>& changes) {
+nlohmann::json resume_run(const fs::path& dir, const RunOptions& opt,
+                          const std::vector<std::string>& changes) {
   RunOptions o = opt;
   o.out_dir = dir;
   o.write_files = true;

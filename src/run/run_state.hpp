@@ -32,16 +32,17 @@ struct RunState {
   double max_mean = 0, max_unbalanced = 0;
   std::int64_t steps = 0;
   std::uint64_t interaction_steps = 0;
-  double external_work = 0;          ///< work of the walls and layers on the sample so far [J]
-  double energy_floor = 0;           ///< kinetic energy always tolerated by the guard [J]
+  double external_work = 0;            ///< work of the walls and layers on the sample so far [J]
+  double energy_floor = 0;             ///< kinetic energy always tolerated by the guard [J]
   std::uint64_t rebuilds_checked = 0;  ///< neighbour rebuilds seen by the time-step guard
   bool time_step_warned = false;
-  double max_time_step_ratio = 0;     ///< largest dt / critical estimate seen (timing.json)
-  double max_kinetic_over_work = 0;   ///< largest kinetic energy / (work + floor) seen (timing.json)
+  double max_time_step_ratio = 0;    ///< largest dt / critical estimate seen (timing.json)
+  double max_kinetic_over_work = 0;  ///< largest kinetic energy / (work + floor) seen (timing.json)
   VtkSeries vtk;
   CheckpointEvery checkpoint_every;
-  double earlier_loop_seconds = 0;  ///< loop wall time of the segments before this one (timing.json)
-  std::int64_t segments = 1;        ///< 1 + the number of resumes (timing.json)
+  double earlier_loop_seconds =
+      0;                      ///< loop wall time of the segments before this one (timing.json)
+  std::int64_t segments = 1;  ///< 1 + the number of resumes (timing.json)
 };
 
 }  // namespace satdem

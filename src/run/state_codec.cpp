@@ -50,8 +50,9 @@ Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std:
   for (std::size_t k = 0; k < m; ++k) {
     const auto [a, b] = I.pair[k];
     if (a < 0 || b <= a || static_cast<std::size_t>(b) >= spheres)
-      r.fail(fmt::format("damaged: {} {} joins spheres {} and {} (there are {} spheres; a < b is required)", which, k,
-                         a, b, spheres));
+      r.fail(fmt::format(
+          "damaged: {} {} joins spheres {} and {} (there are {} spheres; a < b is required)", which,
+          k, a, b, spheres));
     if (k > 0 && !(I.pair[k - 1] < I.pair[k]))
       r.fail(fmt::format("damaged: {} {} is out of order (pairs must be sorted)", which, k));
     if (I.state[k] > (kActive | kAtCap | kBroken))
@@ -125,7 +126,8 @@ void get_simulation(io::ByteReader& r, Simulation& sim) {
     wall.position = r.get<double>("wall.position");
     wall.velocity = r.get<double>("wall.velocity");
     const auto mode = r.get<std::uint8_t>("wall.mode");
-    if (mode > static_cast<std::uint8_t>(WallMode::Stress)) r.fail(fmt::format("damaged: wall mode {}", mode));
+    if (mode > static_cast<std::uint8_t>(WallMode::Stress))
+      r.fail(fmt::format("damaged: wall mode {}", mode));
     wall.mode = static_cast<WallMode>(mode);
     wall.target_stress = r.get<double>("wall.target_stress");
     wall.force = r.get<double>("wall.force");
@@ -221,7 +223,6 @@ std::vector<std::pair<double, std::string>> get_series(io::ByteReader& r, const 
   return series;
 }
 
-
 void put_run(io::ByteWriter& w, const Scenario& s, const RunState& st) {
   w.put_string(SATDEM_VERSION);
   w.put_string(s.source_text);
@@ -237,8 +238,8 @@ void put_run(io::ByteWriter& w, const Scenario& s, const RunState& st) {
   w.put_vector(st.h_lat);
   w.put_vector(st.h_unbalanced);
   w.put(st.m);
-  for (double v : {st.peak_q, st.strain_at_peak_q, st.peak_axial, st.strain_at_peak_axial, st.max_mean,
-                   st.max_unbalanced, st.external_work, st.energy_floor})
+  for (double v : {st.peak_q, st.strain_at_peak_q, st.peak_axial, st.strain_at_peak_axial,
+                   st.max_mean, st.max_unbalanced, st.external_work, st.energy_floor})
     w.put(v);
   w.put(st.steps);
   w.put(st.interaction_steps);
@@ -262,18 +263,20 @@ void get_run(io::ByteReader& r, ScenarioSource& src, RunState& st) {
   src.dir = r.get_string("scenario.dir");
   src.file = r.get_string("scenario.file");
   const auto overrides = r.get<std::uint64_t>("scenario.overrides");
-  for (std::uint64_t k = 0; k < overrides; ++k) src.overrides.push_back(r.get_string("scenario.override"));
+  for (std::uint64_t k = 0; k < overrides; ++k)
+    src.overrides.push_back(r.get_string("scenario.override"));
   const std::string summary = r.get_string("summary");
   st.summary = nlohmann::json::parse(summary, nullptr, false);
-  if (st.summary.is_discarded() || !st.summary.is_object()) r.fail("damaged: the summary is not a JSON object");
+  if (st.summary.is_discarded() || !st.summary.is_object())
+    r.fail("damaged: the summary is not a JSON object");
   st.history = History::get(r);
   st.h_strain = r.get_vector<double>("history.axial_strain", st.history.rows());
   st.h_stress = r.get_vector<double>("history.axial_stress", st.h_strain.size());
   st.h_lat = r.get_vector<double>("history.lateral_strain", st.h_strain.size());
   st.h_unbalanced = r.get_vector<double>("history.unbalanced_force_ratio", st.h_strain.size());
   st.m = r.get<Measures>("measures");
-  for (double* v : {&st.peak_q, &st.strain_at_peak_q, &st.peak_axial, &st.strain_at_peak_axial, &st.max_mean,
-                    &st.max_unbalanced, &st.external_work, &st.energy_floor})
+  for (double* v : {&st.peak_q, &st.strain_at_peak_q, &st.peak_axial, &st.strain_at_peak_axial,
+                    &st.max_mean, &st.max_unbalanced, &st.external_work, &st.energy_floor})
     *v = r.get<double>("peaks");
   st.steps = r.get<std::int64_t>("steps");
   if (st.steps < 0) r.fail(fmt::format("damaged: {} steps", st.steps));
@@ -295,8 +298,8 @@ void get_run(io::ByteReader& r, ScenarioSource& src, RunState& st) {
 
 /// The checkpoint file's bytes, built in `buffer` (whose capacity is reused: a state of the same
 /// size is serialised again without allocating).
-std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st,
-                         std::string buffer) {
+std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test,
+                         const RunState& st, std::string buffer) {
   io::CheckpointWriter w(std::move(buffer));
   w.begin_section("run");
   put_run(w.data(), s, st);
@@ -309,7 +312,6 @@ std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest
   w.end_section();
   return w.finish();
 }
-
 
 DecodedState decode_state(std::string_view bytes, const std::string& name) {
   const auto sections = io::decode_checkpoint(bytes, name);
@@ -328,7 +330,8 @@ DecodedState decode_state(std::string_view bytes, const std::string& name) {
     run.fail(fmt::format("inconsistent sizes: initial links of {} spheres, the state has {}",
                          d.st.vtk.initial_links.size(), n));
   if (d.st.steps > d.sim.step_count)
-    run.fail(fmt::format("inconsistent: {} loop steps but {} simulation steps", d.st.steps, d.sim.step_count));
+    run.fail(fmt::format("inconsistent: {} loop steps but {} simulation steps", d.st.steps,
+                         d.sim.step_count));
   return d;
 }
 

@@ -23,8 +23,8 @@ struct ScenarioSource {
 
 /// The checkpoint file's bytes, built in `buffer` (whose capacity is reused: a state of the same
 /// size is serialised again without allocating).
-std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st,
-                         std::string buffer = {});
+std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test,
+                         const RunState& st, std::string buffer = {});
 
 struct DecodedState {
   ScenarioSource source;

@@ -31,7 +31,9 @@ double slope(const std::vector<double>& x, const std::vector<double>& y, double 
   return (n >= 3 && var > 0) ? (sxy - sx * sy / n) / var : std::nan("");
 }
 
-nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+nlohmann::json finite_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 /// The history rows of the loading that the quasi-static measure judges: after the ramp, up to
 /// the row of the largest axial stress (the peak) for the uniaxial and triaxial tests, to the end
@@ -39,11 +41,12 @@ nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::js
 std::size_t first_loading_row(const Scenario& s, const LabTest& test, double dt) {
   // row 0 is the state before any loading; row k is at step k every
   const double ramp_steps = test.ramp_time() / dt;
-  return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(ramp_steps / double(s.history_every))));
+  return std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::ceil(ramp_steps / double(s.history_every))));
 }
 
-std::pair<std::size_t, std::size_t> loading_rows(const Scenario& s, const LabTest& test, const RunState& st,
-                                                 double dt) {
+std::pair<std::size_t, std::size_t> loading_rows(const Scenario& s, const LabTest& test,
+                                                 const RunState& st, double dt) {
   const std::size_t rows = st.h_stress.size();
   const std::size_t first = first_loading_row(s, test, dt);
   std::size_t last = rows;
@@ -62,7 +65,8 @@ std::pair<std::size_t, std::size_t> loading_rows(const Scenario& s, const LabTes
 /// judged measure is the median unbalanced-force ratio over the loading rows; the rate study of
 /// docs/CALIBRATION.md found that halving the rate changes every judged value by less than 1 %
 /// where it is at most kQuasiStaticLimit.
-nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st) {
+nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, const LabTest& test,
+                                    const RunState& st) {
   const auto [first, last] = loading_rows(s, test, st, sim.settings.dt);
   const double median = median_of(st.h_unbalanced, first, last);
   double peak_unbalanced = 0;
@@ -70,7 +74,8 @@ nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, co
     peak_unbalanced = std::max(peak_unbalanced, st.h_unbalanced[i]);
   // inertial number I = rate d sqrt(rho / p), p the largest mean stress magnitude of the loading
   double p = 0;
-  for (std::size_t i = 0; i < last && i < st.h_stress.size(); ++i) p = std::max(p, std::abs(st.h_stress[i]) / 3);
+  for (std::size_t i = 0; i < last && i < st.h_stress.size(); ++i)
+    p = std::max(p, std::abs(st.h_stress[i]) / 3);
   if (test.uses_walls()) p = std::max(p, st.max_mean);
   double diameter = 0, mass = 0;
   const auto& P = sim.particles;
@@ -79,7 +84,8 @@ nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, co
   const auto& l0 = test.state().length0;
   const double bulk_density = mass / (l0[0] * l0[1] * l0[2]);
   const double inertial = p > 0 ? s.test.strain_rate * diameter * std::sqrt(bulk_density / p) : 0.0;
-  const double loading_time = double(last > 0 ? last - 1 : 0) * double(s.history_every) * sim.settings.dt;
+  const double loading_time =
+      double(last > 0 ? last - 1 : 0) * double(s.history_every) * sim.settings.dt;
   nlohmann::json q;
   q["unbalanced_force_ratio_median"] = median;
   q["unbalanced_force_ratio_max"] = peak_unbalanced;
@@ -97,7 +103,8 @@ nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, co
 /// Once, when the loading has kQuasiStaticWarningRows history rows past the ramp: a warning on
 /// stderr if their median unbalanced-force ratio is above kQuasiStaticWarning (a rate set too
 /// fast by mistake), with the rate that would bring it to the accepted value.
-void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st) {
+void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const LabTest& test,
+                              const RunState& st) {
   if (!test_type_info(s.test.type).loading) return;
   const std::size_t first = first_loading_row(s, test, sim.settings.dt);
   const std::size_t rows = st.h_unbalanced.size();
@@ -105,16 +112,19 @@ void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const La
   const double median = median_of(st.h_unbalanced, first, rows);
   if (!(median > kQuasiStaticWarning)) return;
   fmt::print(stderr,
-             "satdem: warning: step {}: the loading is far from quasi-static: the median unbalanced-force ratio of "
-             "the first {} history rows of the loading is {:.3g} (quasi-static: at most {:g}); results will depend "
+             "satdem: warning: step {}: the loading is far from quasi-static: the median "
+             "unbalanced-force ratio of "
+             "the first {} history rows of the loading is {:.3g} (quasi-static: at most {:g}); "
+             "results will depend "
              "on the rate. Lower test.strain_rate_per_s (now {:g}) to about {:.3g}\n",
              sim.step_count, kQuasiStaticWarningRows, median, kQuasiStaticLimit, s.test.strain_rate,
              s.test.strain_rate * kQuasiStaticLimit / median);
 }
 
 /// summary.json: the part written before the loop plus the end of the run.
-nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st,
-                           const std::string& status, const std::string& end_reason) {
+nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTest& test,
+                           const RunState& st, const std::string& status,
+                           const std::string& end_reason) {
   nlohmann::json summary = st.summary;
   const Measures& m = st.m;
   summary["status"] = status;
@@ -151,7 +161,9 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
     const double lo = (elastic ? 0.3 : 0.05) * peak, hi = (elastic ? 1.0 : 0.4) * peak;
     // rows up to the peak row only: the softening branch also crosses the window
     const std::size_t rising =
-        sig.empty() ? 0 : static_cast<std::size_t>(std::max_element(sig.begin(), sig.end()) - sig.begin()) + 1;
+        sig.empty()
+            ? 0
+            : static_cast<std::size_t>(std::max_element(sig.begin(), sig.end()) - sig.begin()) + 1;
     sig.resize(rising);
     eps.resize(rising);
     const double young = slope(eps, sig, lo, hi);
@@ -171,15 +183,13 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
   if (test.uses_layers() && !st.vtk.initial_links.empty()) {
     const int ax = s.test.axis;
     const double lo = sim.walls.at(ax, 0).position;
-    const DamageLocalisation d = damage_localisation(sim.particles, sim.links, st.vtk.initial_links, ax, lo,
-                                                     test.state().length0[ax]);
-    summary["localisation"] = {{"band_thickness_m", d.band_thickness},
-                               {"band_low_m", d.band_low},
-                               {"broken_share_in_band", d.share},
-                               {"uniform_share", d.uniform_share},
-                               {"broken_links", d.broken_links},
-                               {"broken_links_per_tenth", d.broken_profile},
-                               {"damage_per_tenth", d.damage_profile}};
+    const DamageLocalisation d = damage_localisation(sim.particles, sim.links, st.vtk.initial_links,
+                                                     ax, lo, test.state().length0[ax]);
+    summary["localisation"] = {
+        {"band_thickness_m", d.band_thickness}, {"band_low_m", d.band_low},
+        {"broken_share_in_band", d.share},      {"uniform_share", d.uniform_share},
+        {"broken_links", d.broken_links},       {"broken_links_per_tenth", d.broken_profile},
+        {"damage_per_tenth", d.damage_profile}};
   }
   return summary;
 }

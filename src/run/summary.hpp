@@ -13,11 +13,13 @@
 namespace satdem {
 
 /// summary.json: the part written before the loop plus the end of the run.
-nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st,
-                           const std::string& status, const std::string& end_reason);
+nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTest& test,
+                           const RunState& st, const std::string& status,
+                           const std::string& end_reason);
 
 /// Once, when the loading has enough history rows past the ramp: a warning on stderr if their
 /// median unbalanced-force ratio shows a rate set too fast by mistake.
-void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const LabTest& test, const RunState& st);
+void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const LabTest& test,
+                              const RunState& st);
 
 }  // namespace satdem

@@ -11,10 +11,11 @@
 namespace satdem::sample {
 
 std::string sample_cache_name(const PackingSpec& spec) {
-  const std::string key =
-      fmt::format("satdem {} sample-format {} size {:a} {:a} {:a} r {:a} {:a} compacity {:a} seed {} links {:a}",
-                  SATDEM_VERSION, kSampleFormatVersion, spec.size[0], spec.size[1], spec.size[2], spec.r_min,
-                  spec.r_max, spec.compacity, spec.seed, spec.target_links_per_sphere);
+  const std::string key = fmt::format(
+      "satdem {} sample-format {} size {:a} {:a} {:a} r {:a} {:a} compacity {:a} seed {} links "
+      "{:a}",
+      SATDEM_VERSION, kSampleFormatVersion, spec.size[0], spec.size[1], spec.size[2], spec.r_min,
+      spec.r_max, spec.compacity, spec.seed, spec.target_links_per_sphere);
   return fmt::format("sample-{:016x}.satdem", fnv1a64(key));
 }
 

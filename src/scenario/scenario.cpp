@@ -4,12 +4,12 @@
 
 #include <fmt/format.h>
 
+#include <toml++/toml.h>
 #include <cmath>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <sstream>
-#include <toml++/toml.h>
 #include <variant>
 
 #include "core/error.hpp"
@@ -45,11 +45,16 @@ struct KeyDecl {
 
 const char* kind_name(Kind k) {
   switch (k) {
-    case Kind::Number: return "number";
-    case Kind::Integer: return "integer";
-    case Kind::Bool: return "boolean";
-    case Kind::String: return "string";
-    case Kind::Vector3: return "array of 3 numbers";
+    case Kind::Number:
+      return "number";
+    case Kind::Integer:
+      return "integer";
+    case Kind::Bool:
+      return "boolean";
+    case Kind::String:
+      return "string";
+    case Kind::Vector3:
+      return "array of 3 numbers";
   }
   return "?";
 }
@@ -69,24 +74,50 @@ std::vector<std::string> test_type_keys() {
 const std::vector<KeyDecl>& declarations() {
   static const std::vector<KeyDecl> table = [] {
     std::vector<KeyDecl> d;
-    auto num = [&](std::string key, std::string unit, double lo, double hi, bool lo_incl, std::string doc,
-                   std::function<void(Scenario&, double)> f, std::string def) {
-      d.push_back({std::move(key), Kind::Number, std::move(unit), lo, hi, lo_incl, std::move(doc), {},
-                   [f](Scenario& s, const Value& v) { f(s, std::get<double>(v)); }, std::move(def)});
+    auto num = [&](std::string key, std::string unit, double lo, double hi, bool lo_incl,
+                   std::string doc, std::function<void(Scenario&, double)> f, std::string def) {
+      d.push_back({std::move(key),
+                   Kind::Number,
+                   std::move(unit),
+                   lo,
+                   hi,
+                   lo_incl,
+                   std::move(doc),
+                   {},
+                   [f](Scenario& s, const Value& v) { f(s, std::get<double>(v)); },
+                   std::move(def)});
     };
     auto integer = [&](std::string key, double lo, double hi, std::string doc,
                        std::function<void(Scenario&, std::int64_t)> f, std::string def) {
-      d.push_back({std::move(key), Kind::Integer, "-", lo, hi, true, std::move(doc), {},
-                   [f](Scenario& s, const Value& v) { f(s, std::get<std::int64_t>(v)); }, std::move(def)});
+      d.push_back({std::move(key),
+                   Kind::Integer,
+                   "-",
+                   lo,
+                   hi,
+                   true,
+                   std::move(doc),
+                   {},
+                   [f](Scenario& s, const Value& v) { f(s, std::get<std::int64_t>(v)); },
+                   std::move(def)});
     };
     auto text = [&](std::string key, std::string doc, std::vector<std::string> choices,
                     std::function<void(Scenario&, const std::string&)> f, std::string def) {
-      d.push_back({std::move(key), Kind::String, "-", -kInf, kInf, true, std::move(doc), std::move(choices),
-                   [f](Scenario& s, const Value& v) { f(s, std::get<std::string>(v)); }, std::move(def)});
+      d.push_back(
+          {std::move(key), Kind::String, "-", -kInf, kInf, true, std::move(doc), std::move(choices),
+           [f](Scenario& s, const Value& v) { f(s, std::get<std::string>(v)); }, std::move(def)});
     };
-    auto flag = [&](std::string key, std::string doc, std::function<void(Scenario&, bool)> f, std::string def) {
-      d.push_back({std::move(key), Kind::Bool, "-", -kInf, kInf, true, std::move(doc), {},
-                   [f](Scenario& s, const Value& v) { f(s, std::get<bool>(v)); }, std::move(def)});
+    auto flag = [&](std::string key, std::string doc, std::function<void(Scenario&, bool)> f,
+                    std::string def) {
+      d.push_back({std::move(key),
+                   Kind::Bool,
+                   "-",
+                   -kInf,
+                   kInf,
+                   true,
+                   std::move(doc),
+                   {},
+                   [f](Scenario& s, const Value& v) { f(s, std::get<bool>(v)); },
+                   std::move(def)});
     };
     // clang-format off
     text("name", "name of the run, written into summary.json", {}, [](Scenario& s, const std::string& v) { s.name = v; }, "\"run\"");
@@ -162,10 +193,20 @@ const std::vector<KeyDecl>& declarations() {
     // clang-format on
     for (const ParamSpec& p : model::link_param_specs()) {
       const std::string name = p.name;
-      d.push_back({"link." + name, Kind::Number, p.unit, p.min, p.max, p.min_inclusive, p.doc, {},
-                   [name](Scenario& s, const Value& v) { model::set_param(s.params, name, std::get<double>(v), "link"); },
+      d.push_back({"link." + name,
+                   Kind::Number,
+                   p.unit,
+                   p.min,
+                   p.max,
+                   p.min_inclusive,
+                   p.doc,
+                   {},
+                   [name](Scenario& s, const Value& v) {
+                     model::set_param(s.params, name, std::get<double>(v), "link");
+                   },
                    fmt::format("{:g}", p.default_value)});
-      d.back().max_inclusive = p.max_inclusive;  // checked here, with the file and line (set_param checks again)
+      d.back().max_inclusive =
+          p.max_inclusive;  // checked here, with the file and line (set_param checks again)
     }
     return d;
   }();
@@ -180,23 +221,27 @@ std::string where(const std::string& origin, const toml::node& node) {
 
 Value read_value(const KeyDecl& decl, const toml::node& node, const std::string& at) {
   auto type_error = [&]() -> Value {
-    throw InputError(fmt::format("{}: key '{}' must be a {} ({}), got {}", at, decl.key, kind_name(decl.kind),
-                                 decl.doc, toml::impl::node_type_friendly_names[static_cast<int>(node.type())]));
+    throw InputError(
+        fmt::format("{}: key '{}' must be a {} ({}), got {}", at, decl.key, kind_name(decl.kind),
+                    decl.doc, toml::impl::node_type_friendly_names[static_cast<int>(node.type())]));
   };
   auto check_range = [&](double v) {
     const bool ok = std::isfinite(v) && (decl.min_inclusive ? v >= decl.min : v > decl.min) &&
                     (decl.max_inclusive ? v <= decl.max : v < decl.max);
     if (!ok) {
-      throw InputError(fmt::format("{}: key '{}' = {:g} is outside the allowed range {} ({}): {}", at, decl.key, v,
-                                   decl.range_text(), decl.unit, decl.doc));
+      throw InputError(fmt::format("{}: key '{}' = {:g} is outside the allowed range {} ({}): {}",
+                                   at, decl.key, v, decl.range_text(), decl.unit, decl.doc));
     }
   };
   switch (decl.kind) {
     case Kind::Number: {
       double v;
-      if (auto f = node.value_exact<double>()) v = *f;
-      else if (auto i = node.value_exact<std::int64_t>()) v = static_cast<double>(*i);
-      else return type_error();
+      if (auto f = node.value_exact<double>())
+        v = *f;
+      else if (auto i = node.value_exact<std::int64_t>())
+        v = static_cast<double>(*i);
+      else
+        return type_error();
       check_range(v);
       return v;
     }
@@ -218,7 +263,8 @@ Value read_value(const KeyDecl& decl, const toml::node& node, const std::string&
           std::find(decl.choices.begin(), decl.choices.end(), *s) == decl.choices.end()) {
         std::string list;
         for (const auto& c : decl.choices) list += (list.empty() ? "" : ", ") + c;
-        throw InputError(fmt::format("{}: key '{}' = \"{}\" is not one of: {}", at, decl.key, *s, list));
+        throw InputError(
+            fmt::format("{}: key '{}' = \"{}\" is not one of: {}", at, decl.key, *s, list));
       }
       return *s;
     }
@@ -228,9 +274,12 @@ Value read_value(const KeyDecl& decl, const toml::node& node, const std::string&
       Vec3 v;
       for (int k = 0; k < 3; ++k) {
         const toml::node& e = *arr->get(static_cast<std::size_t>(k));
-        if (auto f = e.value_exact<double>()) v[k] = *f;
-        else if (auto i = e.value_exact<std::int64_t>()) v[k] = static_cast<double>(*i);
-        else return type_error();
+        if (auto f = e.value_exact<double>())
+          v[k] = *f;
+        else if (auto i = e.value_exact<std::int64_t>())
+          v[k] = static_cast<double>(*i);
+        else
+          return type_error();
         check_range(v[k]);
       }
       return v;
@@ -244,17 +293,20 @@ std::string unknown_key_message(const std::string& at, const std::string& key) {
   for (const auto& d : declarations()) names.push_back(d.key);
   const std::string guess = closest_name(key, names);
   return fmt::format("{}: unknown key '{}'{}", at, key,
-                     guess.empty() ? std::string(" (see docs/SCENARIO_KEYS.md)") : fmt::format(" (did you mean '{}'?)", guess));
+                     guess.empty() ? std::string(" (see docs/SCENARIO_KEYS.md)")
+                                   : fmt::format(" (did you mean '{}'?)", guess));
 }
 
 /// Applies every leaf of `table` (recursively) to the scenario, in document order.
-void apply_table(Scenario& s, const toml::table& table, const std::string& prefix, const std::string& origin,
-                 std::vector<std::string>* seen) {
+void apply_table(Scenario& s, const toml::table& table, const std::string& prefix,
+                 const std::string& origin, std::vector<std::string>* seen) {
   for (const auto& [k, node] : table) {
-    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    const std::string key =
+        prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     const toml::table* sub = node.as_table();
     for (const auto& d : declarations())
-      if (sub && d.key == key) (void)read_value(d, node, where(origin, node));  // a table for a value: type error
+      if (sub && d.key == key)
+        (void)read_value(d, node, where(origin, node));  // a table for a value: type error
     if (sub) {
       bool is_section = false;
       for (const auto& d : declarations())
@@ -278,8 +330,8 @@ toml::table parse_toml(const std::string& text, const std::string& origin) {
     return toml::parse(std::string_view(text), std::string_view(origin));
   } catch (const toml::parse_error& e) {
     const auto& src = e.source();
-    throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", origin, src.begin.line, src.begin.column,
-                                 e.description()));
+    throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", origin, src.begin.line,
+                                 src.begin.column, e.description()));
   }
 }
 
@@ -313,7 +365,8 @@ void apply_override(toml::table& root, const std::string& item) {
   std::size_t start = 0;
   while (true) {
     const auto dot = key.find('.', start);
-    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    const std::string part =
+        key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     if (part.empty()) throw InputError(fmt::format("--set '{}': empty key part", item));
     if (dot == std::string::npos) {
       t->insert_or_assign(part, *parsed.get("v"));
@@ -321,7 +374,8 @@ void apply_override(toml::table& root, const std::string& item) {
     }
     toml::node* next = t->get(part);
     if (!next) next = &t->insert_or_assign(part, toml::table{}).first->second;
-    if (!next->is_table()) throw InputError(fmt::format("--set '{}': '{}' is not a table", item, part));
+    if (!next->is_table())
+      throw InputError(fmt::format("--set '{}': '{}' is not a table", item, part));
     t = next->as_table();
     start = dot + 1;
   }
@@ -332,44 +386,55 @@ void check_relations(const Scenario& s, const std::string& origin) {
     throw InputError(fmt::format("{}: key '{}': {}", origin, key, what));
   };
   if (s.r_max < s.r_min)
-    fail("sample.r_max_m", fmt::format("must be >= sample.r_min_m, got r_min = {:g} m, r_max = {:g} m", s.r_min, s.r_max));
+    fail("sample.r_max_m",
+         fmt::format("must be >= sample.r_min_m, got r_min = {:g} m, r_max = {:g} m", s.r_min,
+                     s.r_max));
   if (s.sample_file.empty()) {
     for (int a = 0; a < 3; ++a)
       if (s.size[a] <= 2 * s.r_max)
-        fail("sample.size_m", fmt::format("edge {} = {:g} m leaves no room between the walls for a sphere of radius {:g} m "
-                                          "(walls would cross); it must exceed 2 r_max", "xyz"[a], s.size[a], s.r_max));
+        fail("sample.size_m",
+             fmt::format(
+                 "edge {} = {:g} m leaves no room between the walls for a sphere of radius {:g} m "
+                 "(walls would cross); it must exceed 2 r_max",
+                 "xyz"[a], s.size[a], s.r_max));
   }
   if (s.interaction_radius != 0 && s.interaction_radius < 1)
-    fail("sample.interaction_radius", fmt::format("I_r = {:g} must be >= 1 (eq. 2), or 0 to find it automatically",
-                                                  s.interaction_radius));
+    fail("sample.interaction_radius",
+         fmt::format("I_r = {:g} must be >= 1 (eq. 2), or 0 to find it automatically",
+                     s.interaction_radius));
   // About c (2 I_r)^3 links per sphere: I_r = 3 already gives more than a hundred at a compacity
   // of 0.6, well past the 40 sample.links_per_sphere allows; more only exhausts the memory.
   if (s.interaction_radius > 3)
-    fail("sample.interaction_radius", fmt::format("I_r = {:g} would link each sphere to about {:.0f} others; it must "
-                                                  "be at most 3 (or 0 to find it from sample.links_per_sphere)",
-                                                  s.interaction_radius,
-                                                  s.compacity * std::pow(2 * s.interaction_radius, 3)));
+    fail("sample.interaction_radius",
+         fmt::format("I_r = {:g} would link each sphere to about {:.0f} others; it must "
+                     "be at most 3 (or 0 to find it from sample.links_per_sphere)",
+                     s.interaction_radius, s.compacity * std::pow(2 * s.interaction_radius, 3)));
   if (s.sample_file.empty() && s.r_min > 0 && s.r_max >= s.r_min) {
     // mean sphere volume for radii uniform in [r_min, r_max]: (4/3) pi E[r^3]
-    const double r4 = s.r_max > s.r_min ? (std::pow(s.r_max, 4) - std::pow(s.r_min, 4)) / (4 * (s.r_max - s.r_min))
+    const double r4 = s.r_max > s.r_min ? (std::pow(s.r_max, 4) - std::pow(s.r_min, 4)) /
+                                              (4 * (s.r_max - s.r_min))
                                         : std::pow(s.r_min, 3);
-    const double spheres = s.compacity * s.size[0] * s.size[1] * s.size[2] / (4.0 / 3.0 * 3.14159265358979 * r4);
+    const double spheres =
+        s.compacity * s.size[0] * s.size[1] * s.size[2] / (4.0 / 3.0 * 3.14159265358979 * r4);
     constexpr double kMaxSpheres = 2e7;
     if (spheres > kMaxSpheres)
-      fail("sample.size_m", fmt::format("a box of {:g} x {:g} x {:g} m with radii {:g} to {:g} m would hold about "
-                                        "{:.3g} spheres, more than the {:g} satdem accepts; use a smaller box or "
-                                        "larger spheres",
-                                        s.size[0], s.size[1], s.size[2], s.r_min, s.r_max, spheres, kMaxSpheres));
+      fail("sample.size_m",
+           fmt::format("a box of {:g} x {:g} x {:g} m with radii {:g} to {:g} m would hold about "
+                       "{:.3g} spheres, more than the {:g} satdem accepts; use a smaller box or "
+                       "larger spheres",
+                       s.size[0], s.size[1], s.size[2], s.r_min, s.r_max, spheres, kMaxSpheres));
   }
   if (s.test.type == TestType::UniaxialTension || s.test.type == TestType::UniaxialCompression) {
     const double length = s.size[s.test.axis];
     if (s.sample_file.empty() && 2 * s.test.layer_thickness >= length)
-      fail("test.layer_thickness_m", fmt::format("the two boundary layers ({:g} m each) would take the whole sample "
-                                                 "({:g} m along the loading axis), leaving no free spheres",
-                                                 s.test.layer_thickness, length));
+      fail("test.layer_thickness_m",
+           fmt::format("the two boundary layers ({:g} m each) would take the whole sample "
+                       "({:g} m along the loading axis), leaving no free spheres",
+                       s.test.layer_thickness, length));
   }
   if (s.skin_thickness > 0 && s.skin_saturation < 0)
-    fail("material.skin_thickness_m", "a skin thickness has no effect without material.skin_saturation (>= 0)");
+    fail("material.skin_thickness_m",
+         "a skin thickness has no effect without material.skin_saturation (>= 0)");
   if (s.test.type == TestType::Triaxial && s.test.confining_pressure <= 0)
     fail("test.confining_pressure_MPa", "a triaxial test needs a confining pressure > 0");
   if (s.test.type == TestType::Hydrostatic && s.test.max_mean_stress <= 0)
@@ -382,7 +447,8 @@ void check_relations(const Scenario& s, const std::string& origin) {
 }  // namespace
 
 Scenario parse_scenario(const std::string& text, const std::string& origin,
-                        const std::vector<std::string>& overrides, const std::filesystem::path& base_dir) {
+                        const std::vector<std::string>& overrides,
+                        const std::filesystem::path& base_dir) {
   toml::table root = parse_toml(text, origin);
   for (const auto& o : overrides) apply_override(root, o);
   Scenario s;
@@ -391,17 +457,19 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
     if (const auto pf = (*mat)["params_file"].value<std::string>(); pf && !pf->empty()) {
       const std::filesystem::path path = base_dir / *pf;
       if (!std::filesystem::exists(path))
-        throw InputError(fmt::format("{}: key 'material.params_file': cannot open parameter file '{}'", origin,
-                                     path.string()));
+        throw InputError(
+            fmt::format("{}: key 'material.params_file': cannot open parameter file '{}'", origin,
+                        path.string()));
       if (std::error_code ec; !std::filesystem::is_regular_file(path, ec))
-        throw InputError(fmt::format("{}: key 'material.params_file': '{}' is not a regular file", origin,
-                                     path.string()));
+        throw InputError(fmt::format("{}: key 'material.params_file': '{}' is not a regular file",
+                                     origin, path.string()));
       const std::string ptext = read_text(path, "parameter file (material.params_file)");
       const toml::table ptable = parse_toml(ptext, path.string());
       for (const auto& [k, node] : ptable) {
         if (k.str() != "link" && k.str() != "calibration")
-          throw InputError(fmt::format("{}: unknown table '{}' (a parameter file holds a [link] table)",
-                                       where(path.string(), node), k.str()));
+          throw InputError(
+              fmt::format("{}: unknown table '{}' (a parameter file holds a [link] table)",
+                          where(path.string(), node), k.str()));
       }
       if (const auto* link = ptable["link"].as_table()) {
         toml::table wrapper;
@@ -414,13 +482,17 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   if (s.test.layer_thickness == 0) s.test.layer_thickness = 2 * s.r_max;
   s.test.servo_modulus = s.params.E;
   s.test.duration_steps = s.max_steps;  // the length of a relax test (LabTestSpec::duration_steps)
-  if (!s.sample_file.empty() && !base_dir.empty() && std::filesystem::path(s.sample_file).is_relative())
+  if (!s.sample_file.empty() && !base_dir.empty() &&
+      std::filesystem::path(s.sample_file).is_relative())
     s.sample_file = (base_dir / s.sample_file).string();
   check_relations(s, origin);
   if (!s.sample_file.empty() && !std::filesystem::exists(s.sample_file))
-    throw InputError(fmt::format("{}: key 'sample.file': sample file '{}' does not exist", origin, s.sample_file));
-  if (std::error_code ec; !s.sample_file.empty() && !std::filesystem::is_regular_file(s.sample_file, ec))
-    throw InputError(fmt::format("{}: key 'sample.file': '{}' is not a regular file", origin, s.sample_file));
+    throw InputError(fmt::format("{}: key 'sample.file': sample file '{}' does not exist", origin,
+                                 s.sample_file));
+  if (std::error_code ec;
+      !s.sample_file.empty() && !std::filesystem::is_regular_file(s.sample_file, ec))
+    throw InputError(
+        fmt::format("{}: key 'sample.file': '{}' is not a regular file", origin, s.sample_file));
   s.source_text = text;
   s.source_origin = origin;
   s.source_dir = base_dir;
@@ -428,8 +500,10 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   return s;
 }
 
-Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
-  if (!std::filesystem::exists(file)) throw InputError(fmt::format("scenario file '{}' does not exist", file.string()));
+Scenario load_scenario(const std::filesystem::path& file,
+                       const std::vector<std::string>& overrides) {
+  if (!std::filesystem::exists(file))
+    throw InputError(fmt::format("scenario file '{}' does not exist", file.string()));
   const std::string text = read_text(file, "scenario file");
   Scenario s = parse_scenario(text, file.string(), overrides, file.parent_path());
   s.file = file;
@@ -439,13 +513,19 @@ Scenario load_scenario(const std::filesystem::path& file, const std::vector<std:
 std::string scenario_keys_markdown() {
   std::string out =
       "# Scenario keys\n\n"
-      "Every key a scenario file may hold, generated from the declarations in `src/scenario/scenario.cpp`\n"
+      "Every key a scenario file may hold, generated from the declarations in "
+      "`src/scenario/scenario.cpp`\n"
       "and `src/model/link_params.cpp` by `satdem keys` (regenerate it with\n"
-      "`build/satdem keys > docs/SCENARIO_KEYS.md`; the test `Keys.DocumentIsGenerated` compares them).\n"
-      "Unknown keys are refused with a \"did you mean\"; every value is checked for its type and range\n"
-      "(`[a, b]` closed, `(a, b)` open: `[0, 1)` allows 0 but not 1), then the relations between keys\n"
-      "(r_min <= r_max, box > 2 r_max, I_r >= 1, eps_0 < eps_f, eps_el < eps_pl, lambda_0 >= lambda_100,\n"
-      "...). Any key can be overridden on the command line with `--set dotted.key=value` (TOML syntax\n"
+      "`build/satdem keys > docs/SCENARIO_KEYS.md`; the test `Keys.DocumentIsGenerated` compares "
+      "them).\n"
+      "Unknown keys are refused with a \"did you mean\"; every value is checked for its type and "
+      "range\n"
+      "(`[a, b]` closed, `(a, b)` open: `[0, 1)` allows 0 but not 1), then the relations between "
+      "keys\n"
+      "(r_min <= r_max, box > 2 r_max, I_r >= 1, eps_0 < eps_f, eps_el < eps_pl, lambda_0 >= "
+      "lambda_100,\n"
+      "...). Any key can be overridden on the command line with `--set dotted.key=value` (TOML "
+      "syntax\n"
       "for the value).\n\n"
       "| key | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|\n";
   for (const auto& d : declarations()) {
@@ -455,8 +535,8 @@ std::string scenario_keys_markdown() {
     } else if (d.kind == Kind::Number || d.kind == Kind::Integer || d.kind == Kind::Vector3) {
       allowed = d.range_text();
     }
-    out += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", d.key, kind_name(d.kind), d.unit, d.default_text,
-                       allowed, d.doc);
+    out += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", d.key, kind_name(d.kind), d.unit,
+                       d.default_text, allowed, d.doc);
   }
   return out;
 }
@@ -464,7 +544,8 @@ std::string scenario_keys_markdown() {
 std::vector<ScenarioKeyInfo> scenario_key_table() {
   std::vector<ScenarioKeyInfo> table;
   for (const auto& d : declarations())
-    table.push_back({d.key, kind_name(d.kind), d.unit, d.default_text, d.doc, d.choices, d.min, d.max, d.min_inclusive});
+    table.push_back({d.key, kind_name(d.kind), d.unit, d.default_text, d.doc, d.choices, d.min,
+                     d.max, d.min_inclusive});
   return table;
 }
 

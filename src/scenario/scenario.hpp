@@ -31,38 +31,39 @@ struct Scenario {
   // [material]
   LawKind law = LawKind::Saturated;
   double density = 2300;
-  double saturation = 0;  ///< S_r of the whole sample (or of the core with a skin)
+  double saturation = 0;        ///< S_r of the whole sample (or of the core with a skin)
   double skin_saturation = -1;  ///< S_r within skin_thickness of the faces; < 0: no skin
   double skin_thickness = 0;    ///< [m]
   std::string params_file;      ///< TOML with a [link] table (calibrated parameters)
   model::LinkParams params;
 
   // [time]
-  double safety_factor = 0.7;   ///< dt = safety_factor x critical estimate
-  double damping = 0.4;         ///< Cundall local damping
-  double density_scaling = 1;   ///< masses multiplied by this (quasi-static tests only; reported)
+  double safety_factor = 0.7;  ///< dt = safety_factor x critical estimate
+  double damping = 0.4;        ///< Cundall local damping
+  double density_scaling = 1;  ///< masses multiplied by this (quasi-static tests only; reported)
   std::int64_t max_steps = 2'000'000;
-  double skin_fraction = 0.2;   ///< Verlet skin as a fraction of r_min
+  double skin_fraction = 0.2;  ///< Verlet skin as a fraction of r_min
 
   // [walls]
   double wall_stiffness_factor = 1.0;
 
   // [output]
   std::int64_t history_every = 100;
-  std::int64_t vtk_every = 0;   ///< 0: only the first and last state
+  std::int64_t vtk_every = 0;  ///< 0: only the first and last state
   bool vtk_links = true;
   bool progress = true;
 
   // Where it came from, so that a checkpoint can rebuild it (parse_scenario fills these).
-  std::string source_text;                ///< the TOML text as read
-  std::string source_origin;              ///< its name in messages (the file path)
-  std::filesystem::path source_dir;       ///< base for relative paths in it
+  std::string source_text;                    ///< the TOML text as read
+  std::string source_origin;                  ///< its name in messages (the file path)
+  std::filesystem::path source_dir;           ///< base for relative paths in it
   std::vector<std::string> source_overrides;  ///< the --set items, in order
 };
 
 /// Reads and validates a scenario. `overrides` are "dotted.key=value" strings (values in TOML
 /// syntax; a bare word is taken as a string). Throws InputError naming the file, line and key.
-Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides);
+Scenario load_scenario(const std::filesystem::path& file,
+                       const std::vector<std::string>& overrides);
 
 /// The same, from TOML text (`origin` names it in messages).
 Scenario parse_scenario(const std::string& text, const std::string& origin,

@@ -17,19 +17,20 @@ struct Interactions {
   std::vector<std::array<Index, 2>> pair;            ///< (a, b), a < b
   std::vector<model::InteractionGeometry> geometry;  ///< A_eq, D0, S_r
   // kinematic history, carried with the pair
-  std::vector<Vec3> normal;    ///< n at the previous step (to rotate the stored vectors)
-  std::vector<Vec3> eps_s;     ///< stored shear strain vector, perpendicular to n
-  std::vector<Vec3> theta_b;   ///< accumulated bending rotation, perpendicular to n [rad]
-  std::vector<double> theta_t; ///< accumulated twist [rad]
+  std::vector<Vec3> normal;     ///< n at the previous step (to rotate the stored vectors)
+  std::vector<Vec3> eps_s;      ///< stored shear strain vector, perpendicular to n
+  std::vector<Vec3> theta_b;    ///< accumulated bending rotation, perpendicular to n [rad]
+  std::vector<double> theta_t;  ///< accumulated twist [rad]
   std::vector<model::LinkHistory> history;  ///< the law's own history (opaque here)
   // results of the last force evaluation
-  std::vector<Vec3> force_b;   ///< force on b (force on a is its opposite) [N]
-  std::vector<Vec3> torque_a;  ///< torque on a [N m]
-  std::vector<Vec3> torque_b;  ///< torque on b [N m]
+  std::vector<Vec3> force_b;          ///< force on b (force on a is its opposite) [N]
+  std::vector<Vec3> torque_a;         ///< torque on a [N m]
+  std::vector<Vec3> torque_b;         ///< torque on b [N m]
   std::vector<float> sigma_n;         ///< total normal stress, tension positive [Pa]
   std::vector<float> water_pressure;  ///< p_w [Pa]
   std::vector<float> damage;          ///< omega
-  std::vector<std::uint8_t> state;    ///< bit 0: active (contact touching / link intact); bit 1: at shear cap; bit 2: broken
+  std::vector<std::uint8_t> state;    ///< bit 0: active (contact touching / link intact); bit 1: at
+                                      ///< shear cap; bit 2: broken
 
   std::size_t size() const { return pair.size(); }
 

@@ -10,8 +10,15 @@ namespace satdem {
 
 /// Bits of Particles::blocked: a blocked degree of freedom keeps its prescribed velocity.
 enum BlockedDof : std::uint8_t {
-  kBlockX = 1, kBlockY = 2, kBlockZ = 4, kBlockRotX = 8, kBlockRotY = 16, kBlockRotZ = 32,
-  kBlockTranslation = 7, kBlockRotation = 56, kBlockAll = 63,
+  kBlockX = 1,
+  kBlockY = 2,
+  kBlockZ = 4,
+  kBlockRotX = 8,
+  kBlockRotY = 16,
+  kBlockRotZ = 32,
+  kBlockTranslation = 7,
+  kBlockRotation = 56,
+  kBlockAll = 63,
 };
 
 struct Particles {

@@ -78,15 +78,17 @@ TEST(BadCheckpoints, EachIsRefusedWithWhatIsWrong) {
   std::string flipped = good;
   flipped[good.size() / 2] ^= 0x01;
   cases.push_back({"flipped_byte", flipped, "checksum mismatch"});
-  cases.push_back({"truncated", good.substr(0, good.size() / 3), "truncated: the header declares a payload of"});
+  cases.push_back({"truncated", good.substr(0, good.size() / 3),
+                   "truncated: the header declares a payload of"});
   cases.push_back({"header_only", good.substr(0, 32), "truncated"});
   std::string magic = good;
   magic.replace(0, 8, "SATDEMCX");
   cases.push_back({"wrong_magic", magic, "not a satdem checkpoint (wrong magic"});
   std::string version = good;
   version[8] = static_cast<char>(io::kCheckpointVersion + 1);
-  cases.push_back({"wrong_version", version,
-                   fmt::format("unsupported checkpoint format version {}", io::kCheckpointVersion + 1)});
+  cases.push_back(
+      {"wrong_version", version,
+       fmt::format("unsupported checkpoint format version {}", io::kCheckpointVersion + 1)});
   cases.push_back({"sample_file_instead", read_file(source / "sample.satdem"), "wrong magic"});
   cases.push_back({"empty", "", "wrong magic"});
   // damage inside a section, behind a valid checksum: the sizes are checked field by field
@@ -109,8 +111,10 @@ TEST(BadCheckpoints, EachIsRefusedWithWhatIsWrong) {
     }
     r = run_satdem("resume " + dir.string() + " --quiet");
     EXPECT_EQ(r.status, 2) << c.name << ": " << r.output;
-    EXPECT_NE(r.output.find((dir / "checkpoint.satdem-ckpt").string()), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find((dir / "checkpoint.satdem-ckpt").string()), std::string::npos)
+        << c.name << ": " << r.output;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.name << ": " << r.output;
-    EXPECT_FALSE(fs::exists(dir / "summary.json")) << c.name << ": a refused checkpoint must not start a run";
+    EXPECT_FALSE(fs::exists(dir / "summary.json"))
+        << c.name << ": a refused checkpoint must not start a run";
   }
 }

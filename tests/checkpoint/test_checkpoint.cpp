@@ -87,13 +87,17 @@ TEST(CheckpointContainer, RoundTrip) {
   a.expect_end();
   io::ByteReader b = io::section_reader(sections, "b", "x.ckpt");
   EXPECT_TRUE(b.get_flag("f"));
-  EXPECT_NE(expect_input_error([&] { b.get<double>("beyond"); }).find("truncated"), std::string::npos);
-  EXPECT_NE(expect_input_error([&] { io::section_reader(sections, "c", "x.ckpt"); }).find("no section 'c'"),
+  EXPECT_NE(expect_input_error([&] { b.get<double>("beyond"); }).find("truncated"),
+            std::string::npos);
+  EXPECT_NE(expect_input_error([&] {
+              io::section_reader(sections, "c", "x.ckpt");
+            }).find("no section 'c'"),
             std::string::npos);
 }
 
 TEST(CheckpointContainer, SameHashAsTheSampleFile) {
-  for (const std::string& s : std::vector<std::string>{"", "a", "satdem", std::string(1000, '\xff')})
+  for (const std::string& s :
+       std::vector<std::string>{"", "a", "satdem", std::string(1000, '\xff')})
     EXPECT_EQ(io::fnv1a64(s), sample::fnv1a64(s));
 }
 
@@ -120,7 +124,8 @@ TEST(CheckpointContainer, DamagedFilesAreRefusedWithWhatIsWrong) {
   sections[12] = 3;  // declares three sections, holds two
   cases.push_back({"section count", sections, "truncated"});
   for (const auto& c : cases) {
-    const std::string what = expect_input_error([&] { io::decode_checkpoint(c.bytes, "run/x.ckpt"); });
+    const std::string what =
+        expect_input_error([&] { io::decode_checkpoint(c.bytes, "run/x.ckpt"); });
     EXPECT_NE(what.find("run/x.ckpt"), std::string::npos) << c.name << ": " << what;
     EXPECT_NE(what.find(c.message), std::string::npos) << c.name << ": " << what;
   }
@@ -132,7 +137,8 @@ TEST(CheckpointEveryOption, StepsOrSeconds) {
   EXPECT_EQ(parse_checkpoint_every("0.5s").seconds, 0.5);
   EXPECT_FALSE(parse_checkpoint_every("0").enabled());
   for (const char* bad : {"", "s", "abc", "-5", "5m", "1e3", "0s", "1.5", "99999999999999999999"})
-    EXPECT_NE(expect_input_error([&] { parse_checkpoint_every(bad); }).find("--checkpoint-every"), std::string::npos)
+    EXPECT_NE(expect_input_error([&] { parse_checkpoint_every(bad); }).find("--checkpoint-every"),
+              std::string::npos)
         << bad;
 }
 
@@ -143,23 +149,28 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
     std::string name, scenario, sets;
     int every;
   };
-  const std::string small = " --set sample.size_m=[0.03,0.03,0.06] --set sample.compacity=0.55 --quiet -j1";
+  const std::string small =
+      " --set sample.size_m=[0.03,0.03,0.06] --set sample.compacity=0.55 --quiet -j1";
   const std::vector<Case> cases = {
       {"oedometric", short_compression().string(), "", 500},
       {"triaxial", scenario_file("triaxial.toml").string(),
-       " --set test.confining_pressure_MPa=20 --set test.max_axial_strain=0.003 --set test.strain_rate_per_s=50"
+       " --set test.confining_pressure_MPa=20 --set test.max_axial_strain=0.003 --set "
+       "test.strain_rate_per_s=50"
        " --set output.history_every=20",
        150},
-      // 1/s instead of the shipped quasi-static 0.0625/s: the same code path in 16 times fewer steps
+      // 1/s instead of the shipped quasi-static 0.0625/s: the same code path in 16 times fewer
+      // steps
       {"tension", scenario_file("uniaxial_tension.toml").string(),
        " --set output.history_every=20 --set test.strain_rate_per_s=1", 100},
   };
   for (const auto& c : cases) {
-    const fs::path ref = fresh_dir("resume_ref_" + c.name), ckpt = fresh_dir("resume_ckpt_" + c.name),
+    const fs::path ref = fresh_dir("resume_ref_" + c.name),
+                   ckpt = fresh_dir("resume_ckpt_" + c.name),
                    resumed = fresh_dir("resume_res_" + c.name);
     const auto started = std::chrono::steady_clock::now();
     auto r = run_satdem("run " + c.scenario + " --out " + ref.string() + small + c.sets);
-    const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    const double process_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     ASSERT_EQ(r.status, 0) << r.output;
     {  // timing.json's stage times, against clocks they do not come from
       const auto timing = read_json(ref / "timing.json");
@@ -182,8 +193,8 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
       // a factor 5 or more on this sample, so any timer that swaps or drops a stage fails this
       EXPECT_GT(st["forces"].get<double>(), st["integrate"].get<double>()) << c.name;
     }
-    r = run_satdem("run " + c.scenario + " --out " + ckpt.string() + small + c.sets + " --checkpoint-every " +
-                   std::to_string(c.every));
+    r = run_satdem("run " + c.scenario + " --out " + ckpt.string() + small + c.sets +
+                   " --checkpoint-every " + std::to_string(c.every));
     ASSERT_EQ(r.status, 0) << r.output;
     expect_same_outputs(ref, ckpt);  // checkpoints change nothing
     fs::create_directories(resumed);
@@ -203,20 +214,24 @@ TEST(Determinism, RunOutputsByteIdenticalWithOneAndTwoThreads) {
   const fs::path one = fresh_dir("threads_1"), two = fresh_dir("threads_2");
   // 1/s instead of the shipped quasi-static rate: the same breakage, in 16 times fewer steps
   const std::string args =
-      " --quiet --set output.history_every=20 --set output.vtk_every=200 --set test.strain_rate_per_s=1";
-  auto r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " + one.string() + args + " -j1");
+      " --quiet --set output.history_every=20 --set output.vtk_every=200 --set "
+      "test.strain_rate_per_s=1";
+  auto r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " +
+                      one.string() + args + " -j1");
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " + two.string() + args + " -j2");
+  r = run_satdem("run " + scenario_file("uniaxial_tension.toml").string() + " --out " +
+                 two.string() + args + " -j2");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto summary = read_json(one / "summary.json");
-  ASSERT_GT(summary["spheres"].get<int>(), 3000);       // the default sample
-  EXPECT_GT(summary["broken_links"].get<int>(), 100);   // breakage and its list updates ran
+  ASSERT_GT(summary["spheres"].get<int>(), 3000);      // the default sample
+  EXPECT_GT(summary["broken_links"].get<int>(), 100);  // breakage and its list updates ran
   std::size_t files = 0;
   for (const auto& e : fs::directory_iterator(one)) {
     const std::string name = e.path().filename().string();
     if (name == "timing.json") continue;
     ASSERT_TRUE(fs::exists(two / name)) << name;
-    EXPECT_TRUE(read_file(e.path()) == read_file(two / name)) << name << " differs between 1 and 2 threads";
+    EXPECT_TRUE(read_file(e.path()) == read_file(two / name))
+        << name << " differs between 1 and 2 threads";
     ++files;
   }
   // history, summary, sample, two .pvd and the spheres and links at steps 0, 200, 400 and the end
@@ -229,16 +244,18 @@ TEST(Resume, FromEitherPhaseOfATriaxialTest) {
 #ifdef _OPENMP
   omp_set_num_threads(1);
 #endif
-  const Scenario s = load(scenario_file("triaxial.toml"),
-                          {"test.confining_pressure_MPa=20", "test.max_axial_strain=0.003",
-                           "test.strain_rate_per_s=50", "output.history_every=20", "output.vtk_links=false"});
+  const Scenario s =
+      load(scenario_file("triaxial.toml"),
+           {"test.confining_pressure_MPa=20", "test.max_axial_strain=0.003",
+            "test.strain_rate_per_s=50", "output.history_every=20", "output.vtk_links=false"});
   const fs::path ref = fresh_dir("phase_ref");
   RunOptions opt;
   opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
   opt.quiet = true;
   opt.out_dir = ref;
   opt.checkpoint_every.steps = 10;
-  std::vector<std::pair<std::int64_t, fs::path>> copies = {{30, fresh_dir("phase_hydro")}, {250, fresh_dir("phase_dev")}};
+  std::vector<std::pair<std::int64_t, fs::path>> copies = {{30, fresh_dir("phase_hydro")},
+                                                           {250, fresh_dir("phase_dev")}};
   std::vector<std::string> phases;
   opt.after_step = [&](Simulation&, std::int64_t step) {
     // the checkpoint of step - 1 is on disk (written at the end of the previous step)
@@ -258,7 +275,8 @@ TEST(Resume, FromEitherPhaseOfATriaxialTest) {
     r.quiet = true;
     resume_run(dir, r);
     EXPECT_EQ(read_file(dir / "history.csv"), history) << "from step " << at;
-    EXPECT_EQ(read_file(dir / "summary.json"), read_file(ref / "summary.json")) << "from step " << at;
+    EXPECT_EQ(read_file(dir / "summary.json"), read_file(ref / "summary.json"))
+        << "from step " << at;
   }
 }
 
@@ -298,10 +316,12 @@ TEST(Interrupt, SignalSavesACheckpointAndTheResumeMatches) {
   ASSERT_EQ(r.status, 0) << r.output;
   for (const int sig : {SIGINT, SIGTERM}) {
     const fs::path dir = fresh_dir("signal_" + std::to_string(sig));
-    std::vector<std::string> a = {"run", short_compression().string(), "--out", dir.string(), "--checkpoint-every",
-                                  "100000"};
+    std::vector<std::string> a = {"run",        short_compression().string(), "--out",
+                                  dir.string(), "--checkpoint-every",         "100000"};
     a.insert(a.end(), sets.begin(), sets.end());
-    const fs::path log = fs::temp_directory_path() / ("satdem_signal_" + std::to_string(::getpid()) + "_" + std::to_string(sig) + ".log");
+    const fs::path log =
+        fs::temp_directory_path() /
+        ("satdem_signal_" + std::to_string(::getpid()) + "_" + std::to_string(sig) + ".log");
     const pid_t pid = spawn_satdem(a, log);
     ASSERT_GT(pid, 0);
     // the first checkpoint (step 0) is written as the loop starts; then let it run a little
@@ -322,7 +342,8 @@ TEST(Interrupt, SignalSavesACheckpointAndTheResumeMatches) {
     const auto step = summary["interrupted"]["step"].get<std::int64_t>();
     EXPECT_GT(step, 0);
     r = run_satdem("resume " + dir.string() + " --check");
-    EXPECT_NE(r.output.find("valid checkpoint at step " + std::to_string(step)), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("valid checkpoint at step " + std::to_string(step)), std::string::npos)
+        << r.output;
     r = run_satdem("resume " + dir.string() + " --quiet -j1");
     ASSERT_EQ(r.status, 0) << r.output;
     expect_same_outputs(ref, dir);
@@ -334,7 +355,8 @@ TEST(Interrupt, SignalSavesACheckpointAndTheResumeMatches) {
 // 0.004 from the start, byte for byte (the state at the checkpoint is the same, the rest is the
 // same deterministic computation with the new end). Physics keys are refused, naming the key.
 TEST(Resume, SetMovesTheEndAndNothingElse) {
-  const std::string common = " --quiet -j1 --set output.history_every=20 --set test.strain_rate_per_s=20";
+  const std::string common =
+      " --quiet -j1 --set output.history_every=20 --set test.strain_rate_per_s=20";
   const fs::path longer = fresh_dir("resume_set_ref"), dir = fresh_dir("resume_set");
   auto r = run_satdem("run " + short_compression().string() + " --out " + longer.string() + common +
                       " --set test.max_axial_strain=0.004");
@@ -349,11 +371,13 @@ TEST(Resume, SetMovesTheEndAndNothingElse) {
   EXPECT_TRUE(read_file(dir / "history.csv") == read_file(longer / "history.csv"));
   const auto summary = read_json(dir / "summary.json");
   EXPECT_EQ(summary["resumed_with"][0], "test.max_axial_strain=0.004");
-  EXPECT_EQ(summary["final_axial_strain"], read_json(longer / "summary.json")["final_axial_strain"]);
+  EXPECT_EQ(summary["final_axial_strain"],
+            read_json(longer / "summary.json")["final_axial_strain"]);
 
   r = run_satdem("resume " + dir.string() + " --quiet --set material.saturation=1");
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("--set material.saturation=1: a resumed run can change only"), std::string::npos)
+  EXPECT_NE(r.output.find("--set material.saturation=1: a resumed run can change only"),
+            std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("test.max_axial_strain"), std::string::npos) << r.output;
 }

@@ -7,7 +7,8 @@
 using namespace satdem;
 
 TEST(Csv, ColumnsByNameTextAndNumbers) {
-  const io::CsvTable t = io::parse_csv("step,phase,stress_MPa\n0,hydrostatic,1.5\r\n10,deviatoric,-2e3\n\n");
+  const io::CsvTable t =
+      io::parse_csv("step,phase,stress_MPa\n0,hydrostatic,1.5\r\n10,deviatoric,-2e3\n\n");
   ASSERT_EQ(t.header.size(), 3u);
   ASSERT_EQ(t.rows.size(), 2u);
   EXPECT_EQ(t.text("phase"), (std::vector<std::string>{"hydrostatic", "deviatoric"}));

@@ -43,7 +43,9 @@ void replay(const std::string& target, F read) {
 }  // namespace
 
 TEST(FuzzRegressions, EachInputIsHandled) {
-  replay("scenario", [](const std::string& b) { parse_scenario(b, "fuzz.toml", {}, "/nonexistent-satdem-fuzz"); });
+  replay("scenario", [](const std::string& b) {
+    parse_scenario(b, "fuzz.toml", {}, "/nonexistent-satdem-fuzz");
+  });
   replay("sample", [](const std::string& b) { sample::parse_sample(b, "fuzz.satdem"); });
   replay("checkpoint", [](const std::string& b) { validate_checkpoint(b, "fuzz.satdem-ckpt"); });
 }

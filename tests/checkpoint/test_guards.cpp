@@ -26,8 +26,8 @@ struct Outcome {
   fs::path dir;
 };
 
-Outcome run_with_fault(const std::string& name, const std::function<void(Simulation&)>& fault, std::int64_t at,
-                       CheckpointEvery every = {}) {
+Outcome run_with_fault(const std::string& name, const std::function<void(Simulation&)>& fault,
+                       std::int64_t at, CheckpointEvery every = {}) {
 #ifdef _OPENMP
   omp_set_num_threads(1);
 #endif
@@ -52,7 +52,8 @@ Outcome run_with_fault(const std::string& name, const std::function<void(Simulat
   return o;
 }
 
-void expect_failure(const Outcome& o, const std::string& guard, std::int64_t step, std::int64_t good_step) {
+void expect_failure(const Outcome& o, const std::string& guard, std::int64_t step,
+                    std::int64_t good_step) {
   EXPECT_EQ(o.summary["status"], "failed") << o.message;
   const auto& f = o.summary["failure"];
   EXPECT_EQ(f["guard"], guard) << o.message;
@@ -64,7 +65,8 @@ void expect_failure(const Outcome& o, const std::string& guard, std::int64_t ste
   EXPECT_EQ(f["last_good_step"], good_step) << o.message;
   const fs::path ckpt = o.dir / "checkpoint.satdem-ckpt";
   EXPECT_EQ(validate_checkpoint(io::read_checkpoint_file(ckpt), ckpt.string()), good_step);
-  EXPECT_NE(o.message.find("last good state (step " + std::to_string(good_step) + ")"), std::string::npos)
+  EXPECT_NE(o.message.find("last good state (step " + std::to_string(good_step) + ")"),
+            std::string::npos)
       << o.message;
   EXPECT_TRUE(fs::exists(o.dir / "history.csv"));
 }
@@ -72,9 +74,12 @@ void expect_failure(const Outcome& o, const std::string& guard, std::int64_t ste
 }  // namespace
 
 TEST(Guards, NonFinitePositionNamesTheSphereAndTheStep) {
-  const auto o = run_with_fault("nan", [](Simulation& sim) {
-    sim.particles.position[7][1] = std::numeric_limits<double>::quiet_NaN();
-  }, 120);
+  const auto o = run_with_fault(
+      "nan",
+      [](Simulation& sim) {
+        sim.particles.position[7][1] = std::numeric_limits<double>::quiet_NaN();
+      },
+      120);
   expect_failure(o, "non_finite", 120, 0);
   EXPECT_NE(o.message.find("sphere 7 has a non-finite position"), std::string::npos) << o.message;
   EXPECT_EQ(o.summary["failure"]["sphere"], 7);
@@ -82,20 +87,27 @@ TEST(Guards, NonFinitePositionNamesTheSphereAndTheStep) {
 }
 
 TEST(Guards, NonFiniteForceNamesTheLink) {
-  const auto o = run_with_fault("nan_force", [](Simulation& sim) {
-    sim.links.force_b[3].setConstant(std::numeric_limits<double>::infinity());
-    const Index a = sim.links.pair[3][0];
-    sim.particles.force[a].setConstant(std::numeric_limits<double>::infinity());
-  }, 50);
+  const auto o = run_with_fault(
+      "nan_force",
+      [](Simulation& sim) {
+        sim.links.force_b[3].setConstant(std::numeric_limits<double>::infinity());
+        const Index a = sim.links.pair[3][0];
+        sim.particles.force[a].setConstant(std::numeric_limits<double>::infinity());
+      },
+      50);
   EXPECT_NE(o.message.find("has a non-finite force"), std::string::npos) << o.message;
   EXPECT_NE(o.message.find("its link 3 (spheres"), std::string::npos) << o.message;
   EXPECT_EQ(o.summary["failure"]["link"], 3);
 }
 
 TEST(Guards, SpherePastAWall) {
-  const auto o = run_with_fault("wall", [](Simulation& sim) {
-    sim.particles.position[3][0] = sim.walls.at(0, 0).position - 1e-3;  // teleported past the low x wall
-  }, 200, CheckpointEvery{50, 0});
+  const auto o = run_with_fault(
+      "wall",
+      [](Simulation& sim) {
+        sim.particles.position[3][0] =
+            sim.walls.at(0, 0).position - 1e-3;  // teleported past the low x wall
+      },
+      200, CheckpointEvery{50, 0});
   expect_failure(o, "outside_walls", 200, 150);
   EXPECT_NE(o.message.find("sphere 3 (centre"), std::string::npos) << o.message;
   EXPECT_NE(o.message.find("below the low x wall"), std::string::npos) << o.message;
@@ -111,21 +123,30 @@ TEST(Guards, SpherePastAWall) {
 
 TEST(Guards, TimeStepAboveTheCriticalEstimate) {
   // as if the contacts had made the sample three times stiffer than the step was chosen for
-  const auto o = run_with_fault("dt", [](Simulation& sim) {
-    sim.settings.dt *= 3;
-    sim.invalidate_neighbors();
-  }, 100);
+  const auto o = run_with_fault(
+      "dt",
+      [](Simulation& sim) {
+        sim.settings.dt *= 3;
+        sim.invalidate_neighbors();
+      },
+      100);
   EXPECT_EQ(o.summary["failure"]["guard"], "time_step") << o.message;
   EXPECT_NE(o.message.find("times the critical estimate"), std::string::npos) << o.message;
-  EXPECT_NE(o.message.find("lower time.safety_factor (now 0.7) to"), std::string::npos) << o.message;
+  EXPECT_NE(o.message.find("lower time.safety_factor (now 0.7) to"), std::string::npos)
+      << o.message;
   EXPECT_GT(o.summary["failure"]["ratio"].get<double>(), 1.414);
 }
 
 TEST(Guards, KineticEnergyFromNowhere) {
-  // energy the loading never supplied: every free sphere kicked at 5 m/s (the work so far is ~0.01 J)
-  const auto o = run_with_fault("energy", [](Simulation& sim) {
-    for (std::size_t i = 0; i < sim.particles.size(); ++i) sim.particles.velocity[i] = Vec3(3.0, -4.0, 0.0);
-  }, 300);
+  // energy the loading never supplied: every free sphere kicked at 5 m/s (the work so far is ~0.01
+  // J)
+  const auto o = run_with_fault(
+      "energy",
+      [](Simulation& sim) {
+        for (std::size_t i = 0; i < sim.particles.size(); ++i)
+          sim.particles.velocity[i] = Vec3(3.0, -4.0, 0.0);
+      },
+      300);
   expect_failure(o, "kinetic_energy", 300, 0);
   EXPECT_NE(o.message.find("the integration creates energy"), std::string::npos) << o.message;
   EXPECT_GT(o.summary["failure"]["kinetic_energy_J"].get<double>(),
@@ -141,7 +162,8 @@ TEST(Guards, QuietOnNormalRuns) {
            {short_compression(), {}},
            {scenario_file("uniaxial_tension.toml"), {"output.vtk_links=false"}},
            {scenario_file("triaxial.toml"),
-            {"test.confining_pressure_MPa=20", "test.max_axial_strain=0.003", "test.strain_rate_per_s=50"}}}) {
+            {"test.confining_pressure_MPa=20", "test.max_axial_strain=0.003",
+             "test.strain_rate_per_s=50"}}}) {
     RunOptions opt;
     opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
     opt.write_files = false;

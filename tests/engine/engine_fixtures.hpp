@@ -33,8 +33,8 @@ inline Simulation linked_pair(double ra = 0.003, double rb = 0.002, double d0 = 
 /// program.
 inline const sample::Sample& default_sample() {
   // through the suite's sample cache (SATDEM_SAMPLE_CACHE, set by ctest): generated once
-  static const sample::Sample smp =
-      sample::cached_generate_sample(sample::PackingSpec{}, sample::sample_cache_dir_from_environment());
+  static const sample::Sample smp = sample::cached_generate_sample(
+      sample::PackingSpec{}, sample::sample_cache_dir_from_environment());
   return smp;
 }
 
@@ -58,7 +58,8 @@ inline Simulation simulation_of(const sample::Sample& smp) {
 }
 
 /// A small random packing with its links (elastic law, no walls, no damping).
-inline Simulation small_sample(double edge = 0.03, double compacity = 0.55, std::uint64_t seed = 3) {
+inline Simulation small_sample(double edge = 0.03, double compacity = 0.55,
+                               std::uint64_t seed = 3) {
   sample::PackingSpec spec;
   spec.size = Vec3(edge, edge, edge);
   spec.compacity = compacity;

@@ -25,7 +25,8 @@ TEST(Breakage, BrokenLinkBecomesAResidualContactOnTouch) {
     if (sim.total_broken_links() == 1) {
       broke = true;
       EXPECT_GE(strain_before, eps_f) << "broke before eps_f";
-      EXPECT_LT(strain_before, eps_f + 0.05 * sim.settings.dt / d0 + 1e-12) << "broke later than one step past eps_f";
+      EXPECT_LT(strain_before, eps_f + 0.05 * sim.settings.dt / d0 + 1e-12)
+          << "broke later than one step past eps_f";
     }
   }
   ASSERT_TRUE(broke);

@@ -18,14 +18,19 @@ struct Stored {
   std::vector<model::LinkHistory> history;
   std::vector<std::uint8_t> state;
   explicit Stored(const Interactions& in)
-      : normal(in.normal), eps_s(in.eps_s), theta_b(in.theta_b), theta_t(in.theta_t), history(in.history),
+      : normal(in.normal),
+        eps_s(in.eps_s),
+        theta_b(in.theta_b),
+        theta_t(in.theta_t),
+        history(in.history),
         state(in.state) {}
   bool operator==(const Stored& o) const {
     auto same = [](const auto& a, const auto& b) {
-      return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0);
+      return a.size() == b.size() &&
+             (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0);
     };
-    return same(normal, o.normal) && same(eps_s, o.eps_s) && same(theta_b, o.theta_b) && same(theta_t, o.theta_t) &&
-           same(history, o.history) && same(state, o.state);
+    return same(normal, o.normal) && same(eps_s, o.eps_s) && same(theta_b, o.theta_b) &&
+           same(theta_t, o.theta_t) && same(history, o.history) && same(state, o.state);
   }
 };
 
@@ -52,7 +57,8 @@ TEST(ComputeForces, TwiceGivesTheSameForcesAndState) {
   sim.compute_forces();
   const std::vector<Vec3> f1 = sim.particles.force, t1 = sim.particles.torque;
   EXPECT_TRUE(Stored(sim.links) == links0) << "compute_forces() changed the links' stored state";
-  EXPECT_TRUE(Stored(sim.contacts) == contacts0) << "compute_forces() changed the contacts' stored state";
+  EXPECT_TRUE(Stored(sim.contacts) == contacts0)
+      << "compute_forces() changed the contacts' stored state";
   sim.compute_forces();
   EXPECT_TRUE(Stored(sim.links) == links0);
   std::size_t nonzero = 0;
@@ -70,6 +76,8 @@ TEST(ComputeForces, SameForcesAsTheForceStageOfAStep) {
   const std::vector<Vec3> f = sim.particles.force;
   const Stored before(sim.links);
   sim.advance_interactions();  // the same evaluation, which keeps the new state
-  for (std::size_t i = 0; i < f.size(); ++i) ASSERT_EQ(sim.particles.force[i], f[i]) << "sphere " << i;
-  EXPECT_FALSE(Stored(sim.links) == before) << "the step's evaluation stores this step's increments";
+  for (std::size_t i = 0; i < f.size(); ++i)
+    ASSERT_EQ(sim.particles.force[i], f[i]) << "sphere " << i;
+  EXPECT_FALSE(Stored(sim.links) == before)
+      << "the step's evaluation stores this step's increments";
 }

@@ -16,7 +16,9 @@ using namespace satdem;
 
 namespace {
 
-double total_energy(const Simulation& sim) { return sim.observe().kinetic_energy + sim.elastic_energy(); }
+double total_energy(const Simulation& sim) {
+  return sim.observe().kinetic_energy + sim.elastic_energy();
+}
 
 /// Gives every sphere a small random velocity and spin (seeded): a vibrating sample.
 void shake(Simulation& sim, double speed, std::uint64_t seed) {
@@ -97,6 +99,7 @@ TEST(Determinism, SameResultsWithOneAndTwoThreads) {
   const auto two = run(2);
   omp_set_num_threads(omp_get_num_procs());
   ASSERT_EQ(one.size(), two.size());
-  for (std::size_t i = 0; i < one.size(); ++i) ASSERT_EQ(one[i], two[i]) << "sphere " << i;  // bitwise
+  for (std::size_t i = 0; i < one.size(); ++i)
+    ASSERT_EQ(one[i], two[i]) << "sphere " << i;  // bitwise
 }
 #endif

@@ -19,13 +19,15 @@ using namespace satdem;
 // each link is counted whole or not at all at the two faces of the slab, an error of the order of
 // (links cut by a face) / (links in the slab) times the fluctuation of the per-link term, about
 // 2 % at most (measured: 0.1-0.4 %); the tolerance is 2 %. The shear components over the same
-// slabs must stay below 2 % of the mean stress. (A central box instead of a slab reads 8-14 % more: the looser packing near the
-// walls carries less, so the stress is not homogeneous across the section.)
+// slabs must stay below 2 % of the mean stress. (A central box instead of a slab reads 8-14 % more:
+// the looser packing near the walls carries less, so the stress is not homogeneous across the
+// section.)
 TEST(LoveWeber, InteriorLinksCarryTheWallStress) {
   const sample::Sample& smp = satdem::testing::default_sample();
   Simulation sim = satdem::testing::simulation_of(smp);
   const Measures m = satdem::testing::load_hold_and_settle(sim, smp, TestType::Oedometric);
-  ASSERT_EQ(sim.observe().active_contacts, 0u) << "elastic and small strain: the links carry everything";
+  ASSERT_EQ(sim.observe().active_contacts, 0u)
+      << "elastic and small strain: the links carry everything";
   ASSERT_GT(m.stress[2], 1.2 * m.stress[0]) << "the test is meant to be anisotropic";
   const double mean = (m.stress[0] + m.stress[1] + m.stress[2]) / 3;
 
@@ -44,7 +46,8 @@ TEST(LoveWeber, InteriorLinksCarryTheWallStress) {
     }
     ASSERT_GT(n, 5000u);
     const Mat3 sigma = sum / (0.5 * size.prod());
-    EXPECT_NEAR(sigma(a, a), m.stress[a], 0.02 * m.stress[a]) << "axis " << a << ", " << n << " links";
+    EXPECT_NEAR(sigma(a, a), m.stress[a], 0.02 * m.stress[a])
+        << "axis " << a << ", " << n << " links";
     for (int c = 0; c < 3; ++c) {
       if (c == a) continue;
       EXPECT_LT(std::abs(sigma(a, c)), 0.02 * mean) << "component " << a << c;

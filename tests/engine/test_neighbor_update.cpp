@@ -51,10 +51,12 @@ TEST(NeighborUpdate, BreakageWithoutARebuildGivesTheSameResultAsFullRebuilds) {
   ASSERT_GT(touching, 5u) << "and to bring broken pairs back into contact";
   EXPECT_EQ(verlet.total_broken_links(), full.total_broken_links());
   // measured: 101 links broken, 14 contacts touching at the end, 99 list updates against 6,000
-  EXPECT_LT(verlet.neighbor_rebuilds(), full.neighbor_rebuilds() / 2) << "the Verlet list should hold most steps";
+  EXPECT_LT(verlet.neighbor_rebuilds(), full.neighbor_rebuilds() / 2)
+      << "the Verlet list should hold most steps";
   ASSERT_EQ(verlet.particles.size(), full.particles.size());
   for (std::size_t i = 0; i < verlet.particles.size(); ++i) {
-    ASSERT_EQ(verlet.particles.position[i], full.particles.position[i]) << "sphere " << i;  // bitwise
+    ASSERT_EQ(verlet.particles.position[i], full.particles.position[i])
+        << "sphere " << i;  // bitwise
     ASSERT_EQ(verlet.particles.spin[i], full.particles.spin[i]) << "sphere " << i;
   }
 }

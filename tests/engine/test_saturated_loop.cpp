@@ -95,7 +95,9 @@ TEST(SaturatedLoop, EveryLinkAsTheScalarLaw) {
   // by < 1e11 x 1e-15 = 1e-4 Pa from the strains, plus 1e-15 relative from the arithmetic.
   // Allow 1e-3 Pa absolute plus 1e-12 relative, against stresses of 1e5 to 1e9 Pa: a wrong
   // branch, a history not carried or a swapped component is off by far more.
-  auto close = [](double a, double b, double scale) { return std::abs(a - b) <= 1e-3 + 1e-12 * scale; };
+  auto close = [](double a, double b, double scale) {
+    return std::abs(a - b) <= 1e-3 + 1e-12 * scale;
+  };
   int broken = 0, at_cap = 0, wet = 0, compacted = 0, damaged = 0;
   for (std::size_t k = 0; k < L.size(); ++k) {
     const model::InteractionGeometry g = L.geometry[k];
@@ -111,7 +113,8 @@ TEST(SaturatedLoop, EveryLinkAsTheScalarLaw) {
     }
     // the torques: the arm is half the distance, and the moments are K theta
     const Vec3 moment_on_b = active ? Vec3(-(r.moment_b + r.moment_t * n)) : Vec3::Zero();
-    const Vec3 arm = 0.5 * (sim.particles.position[L.pair[k][1]] - sim.particles.position[L.pair[k][0]]);
+    const Vec3 arm =
+        0.5 * (sim.particles.position[L.pair[k][1]] - sim.particles.position[L.pair[k][0]]);
     const Vec3 ta = arm.cross(-f) - moment_on_b, tb = (-arm).cross(f) + moment_on_b;
     const double scale_t = scale_f * arm.norm() + r.moment_b.norm() + std::abs(r.moment_t) + 1e-12;
     for (int i = 0; i < 3; ++i) {
@@ -128,8 +131,9 @@ TEST(SaturatedLoop, EveryLinkAsTheScalarLaw) {
     ASSERT_EQ(bool(L.state[k] & kActive), !r.broken) << "link " << k;
     const bool returned = r.eps_s != c.strain[k].eps_s;
     ASSERT_EQ(bool(L.state[k] & kAtCap), !r.broken && returned) << "link " << k;
-    ASSERT_NEAR(L.water_pressure[k], r.water_pressure, 1e-6 * r.water_pressure + 1e-3) << "link " << k;  // float
-    ASSERT_NEAR(L.damage[k], r.damage, 1e-6) << "link " << k;                                             // float
+    ASSERT_NEAR(L.water_pressure[k], r.water_pressure, 1e-6 * r.water_pressure + 1e-3)
+        << "link " << k;                                       // float
+    ASSERT_NEAR(L.damage[k], r.damage, 1e-6) << "link " << k;  // float
     broken += r.broken;
     at_cap += !r.broken && returned;
     wet += r.water_pressure > 0;

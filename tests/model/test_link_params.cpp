@@ -78,6 +78,14 @@ TEST(ParamSpec, EveryRangeAndRelationIsChecked) {
   expect_rejected(with([](LinkParams& p) { p.phi_i = 0.7; }), "phi_i");
   expect_rejected(with([](LinkParams& p) { p.Gamma_w = 20; }), "Gamma_w");
   // and the edges that are allowed
-  EXPECT_NO_THROW(model::validate(with([](LinkParams& p) { p.k_h = 1; p.lambda_0 = 1; }), "ok"));
-  EXPECT_NO_THROW(model::validate(with([](LinkParams& p) { p.phi_i = 0; p.alpha_b = 0; }), "ok"));
+  EXPECT_NO_THROW(model::validate(with([](LinkParams& p) {
+                                    p.k_h = 1;
+                                    p.lambda_0 = 1;
+                                  }),
+                                  "ok"));
+  EXPECT_NO_THROW(model::validate(with([](LinkParams& p) {
+                                    p.phi_i = 0;
+                                    p.alpha_b = 0;
+                                  }),
+                                  "ok"));
 }

@@ -20,8 +20,9 @@ namespace {
 
 /// scenarios/<file> on a small sample (30 x 30 x 60 mm, ~400 spheres), with overrides.
 Scenario small(const std::string& file, std::vector<std::string> overrides) {
-  overrides.insert(overrides.begin(), {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55", "sample.seed=3",
-                                       "output.history_every=10", "output.progress=false"});
+  overrides.insert(overrides.begin(),
+                   {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55", "sample.seed=3",
+                    "output.history_every=10", "output.progress=false"});
   return load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
 }
 
@@ -33,8 +34,8 @@ RunOptions in_memory() {
   return o;
 }
 
-const std::vector<std::string> kShortTriaxial = {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.003",
-                                                 "material.saturation=0.5"};
+const std::vector<std::string> kShortTriaxial = {
+    "test.confining_pressure_MPa=50", "test.max_axial_strain=0.003", "material.saturation=0.5"};
 
 }  // namespace
 
@@ -94,26 +95,31 @@ TEST(SteppableRun, HistoryTableAndCsvAgree) {
 TEST(SteppableRun, UniaxialAxialStrainAtPeakIsThatOfTheAxialStressPeak) {
   // one value, the strain at the largest axial stress (layers load the sample), not that of q;
   // a fast rate (not quasi-static, which does not matter here) and a row at every step
-  satdem::Run r(small("uniaxial_compression.toml", {"test.max_axial_strain=0.004", "test.strain_rate_per_s=10",
-                                            "output.history_every=1"}),
-        in_memory());
+  satdem::Run r(
+      small("uniaxial_compression.toml",
+            {"test.max_axial_strain=0.004", "test.strain_rate_per_s=10", "output.history_every=1"}),
+      in_memory());
   const nlohmann::json s = r.run_to_end();
   const History& h = r.history();
   const auto& stress = h.numbers("stress_z_MPa");
   const auto& strain = h.numbers("axial_strain");
-  const std::size_t k = static_cast<std::size_t>(std::max_element(stress.begin(), stress.end()) - stress.begin());
+  const std::size_t k =
+      static_cast<std::size_t>(std::max_element(stress.begin(), stress.end()) - stress.begin());
   EXPECT_DOUBLE_EQ(s["axial_strain_at_peak"].get<double>(), strain[k]);
 }
 
 TEST(SteppableRun, ConfiningPressureChangedMidRun) {
-  satdem::Run r(small("triaxial.toml", {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.004"}), in_memory());
+  satdem::Run r(
+      small("triaxial.toml", {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.004"}),
+      in_memory());
   while (r.test().phase() != "deviatoric" && !r.finished()) r.advance(10);
   ASSERT_FALSE(r.finished());
   r.advance(200);
   r.set_confining_pressure(80);
   r.run_to_end();
   const History& h = r.history();
-  const double lateral = 0.5 * (h.numbers("stress_x_MPa").back() + h.numbers("stress_y_MPa").back());
+  const double lateral =
+      0.5 * (h.numbers("stress_x_MPa").back() + h.numbers("stress_y_MPa").back());
   // the servo holds the walls at the target within a few % (test.servo_response_steps)
   EXPECT_NEAR(lateral, 80, 0.05 * 80);
   EXPECT_EQ(r.summary()["changed_during_run"][0]["set"], "test.confining_pressure_MPa=80");

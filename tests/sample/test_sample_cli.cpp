@@ -23,7 +23,8 @@ int run(const std::string& args) {
 }  // namespace
 
 TEST(SampleCli, GenerateThenStats) {
-  const fs::path dir = fs::temp_directory_path() / ("satdem_sample_cli_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("satdem_sample_cli_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path file = dir / "small.sample", json = dir / "small.json";
   ASSERT_EQ(run("sample generate --size 0.03 0.03 0.04 --radii 0.002 0.003 --compacity 0.5 "
@@ -46,7 +47,8 @@ TEST(SampleCli, GenerateThenStats) {
 }
 
 TEST(SampleCli, BadInputsExitWithStatusTwo) {
-  const fs::path dir = fs::temp_directory_path() / ("satdem_sample_cli_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("satdem_sample_cli_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   EXPECT_EQ(run("sample generate --radii 0.004 0.002 --out " + (dir / "x.sample").string()), 2);
   EXPECT_EQ(run("sample generate --compacity 0.9 --out " + (dir / "x.sample").string()), 2);

@@ -25,7 +25,8 @@ sample::Sample small_sample() {
 }
 
 fs::path temp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("satdem_sample_tests_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("satdem_sample_tests_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir / name;
 }

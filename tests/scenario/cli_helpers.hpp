@@ -15,7 +15,7 @@
 namespace satdem::testing {
 
 struct CommandResult {
-  int status = -1;  ///< exit status
+  int status = -1;     ///< exit status
   std::string output;  ///< stdout and stderr together
 };
 

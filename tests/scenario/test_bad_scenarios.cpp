@@ -28,9 +28,11 @@ TEST(BadScenarios, EachIsRefusedWithItsMessage) {
     const auto r = run_satdem("check " + f.string());
     EXPECT_EQ(r.status, 2) << f.filename() << ": " << r.output;
     EXPECT_NE(r.output.find(expected), std::string::npos)
-        << f.filename() << ": expected '" << expected << "' in:\n" << r.output;
+        << f.filename() << ": expected '" << expected << "' in:\n"
+        << r.output;
     EXPECT_NE(r.output.find(f.filename().string()), std::string::npos)
-        << f.filename() << ": the message does not name the file:\n" << r.output;
+        << f.filename() << ": the message does not name the file:\n"
+        << r.output;
   }
 }
 

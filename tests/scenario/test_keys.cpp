@@ -20,7 +20,8 @@ TEST(Keys, DocumentIsGenerated) {
   const std::string doc = read_file(fs::path(SATDEM_SOURCE_DIR) / "docs" / "SCENARIO_KEYS.md");
   ASSERT_FALSE(doc.empty());
   EXPECT_EQ(doc, satdem::scenario_keys_markdown())
-      << "docs/SCENARIO_KEYS.md is stale: regenerate it with build/satdem keys > docs/SCENARIO_KEYS.md";
+      << "docs/SCENARIO_KEYS.md is stale: regenerate it with build/satdem keys > "
+         "docs/SCENARIO_KEYS.md";
   const auto r = run_satdem("keys");
   EXPECT_EQ(r.status, 0);
   EXPECT_EQ(r.output, doc);
@@ -28,7 +29,8 @@ TEST(Keys, DocumentIsGenerated) {
 
 TEST(Keys, ExclusiveBoundsAreShownOpen) {
   const std::string doc = satdem::scenario_keys_markdown();
-  for (const char* row : {"| `time.damping` | number | - | 0.4 | [0, 1) |", "| `link.phi_i` | number | - | 0.12 | [0, 1) |",
+  for (const char* row : {"| `time.damping` | number | - | 0.4 | [0, 1) |",
+                          "| `link.phi_i` | number | - | 0.12 | [0, 1) |",
                           "| `link.Phi_c` | number | rad | 0.8 | [0, 1.5708) |",
                           "| `link.Phi` | number | rad | -1 | [-1, 1.5708) |",
                           "| `test.strain_rate_per_s` | number | 1/s | 1.0 | (0, inf) |",
@@ -55,18 +57,20 @@ TEST(Keys, ExclusiveUpperBoundRefusedWithFileAndLine) {
     std::string table, key, value, range;
   };
   for (const Case& c : std::vector<Case>{{"time", "damping", "1.0", "[0, 1)"},
-                                          {"link", "phi_i", "1.0", "[0, 1)"},
-                                          {"link", "Phi_c", "1.5707963267948966", "[0, 1.5708)"},
-                                          {"link", "Phi", "1.5707963267948966", "[-1, 1.5708)"}}) {
-    const std::string text = "name = \"bound\"\n[" + c.table + "]\n" + c.key + " = " + c.value + "\n";
+                                         {"link", "phi_i", "1.0", "[0, 1)"},
+                                         {"link", "Phi_c", "1.5707963267948966", "[0, 1.5708)"},
+                                         {"link", "Phi", "1.5707963267948966", "[-1, 1.5708)"}}) {
+    const std::string text =
+        "name = \"bound\"\n[" + c.table + "]\n" + c.key + " = " + c.value + "\n";
     const std::string msg = error_of(text, "bound.toml");
-    const std::string expected = "bound.toml:3:" + std::to_string(c.key.size() + 4) + ": key '" + c.table + "." +
-                                 c.key + "' = ";
+    const std::string expected = "bound.toml:3:" + std::to_string(c.key.size() + 4) + ": key '" +
+                                 c.table + "." + c.key + "' = ";
     EXPECT_EQ(msg.rfind(expected, 0), 0u) << "expected '" << expected << "...', got: " << msg;
     EXPECT_NE(msg.find("outside the allowed range " + c.range), std::string::npos) << msg;
     // just inside the bound is accepted
     const std::string inside = c.key == "damping" ? "0.999" : (c.key == "phi_i" ? "0.5" : "1.5");
-    EXPECT_EQ(error_of("[" + c.table + "]\n" + c.key + " = " + inside + "\n", "inside.toml"), "") << c.key;
+    EXPECT_EQ(error_of("[" + c.table + "]\n" + c.key + " = " + inside + "\n", "inside.toml"), "")
+        << c.key;
   }
 }
 
@@ -75,10 +79,11 @@ TEST(Keys, ExclusiveUpperBoundRefusedWithFileAndLine) {
 TEST(Keys, RelaxCompletesAtMaxSteps) {
   const fs::path dir = fresh_dir("relax");
   fs::create_directories(dir);
-  std::ofstream(dir / "relax.toml") << "[test]\ntype = \"relax\"\n[sample]\nsize_m = [0.03, 0.03, 0.06]\n"
-                                       "compacity = 0.55\n[time]\nmax_steps = 40\n[output]\nhistory_every = 10\n";
-  const auto r = run_satdem("run " + (dir / "relax.toml").string() + " --out " + (dir / "out").string() +
-                            " --quiet -j1");
+  std::ofstream(dir / "relax.toml")
+      << "[test]\ntype = \"relax\"\n[sample]\nsize_m = [0.03, 0.03, 0.06]\n"
+         "compacity = 0.55\n[time]\nmax_steps = 40\n[output]\nhistory_every = 10\n";
+  const auto r = run_satdem("run " + (dir / "relax.toml").string() + " --out " +
+                            (dir / "out").string() + " --quiet -j1");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto summary = nlohmann::json::parse(read_file(dir / "out" / "summary.json"));
   EXPECT_EQ(summary["status"], "completed");

@@ -4,11 +4,11 @@
 
 #include <cmath>
 
+#include "campaign/calibrate.hpp"
 #include "cli_helpers.hpp"
 #include "io/csv.hpp"
-#include "sample/sample_cache.hpp"
-#include "campaign/calibrate.hpp"
 #include "run/run_scenario.hpp"
+#include "sample/sample_cache.hpp"
 #include "scenario/scenario.hpp"
 
 namespace fs = std::filesystem;
@@ -21,8 +21,9 @@ using History = io::CsvTable;
 /// Runs scenarios/<file> on a small sample (30 x 30 x 60 mm, ~400 spheres) with overrides.
 std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& name,
                                              std::vector<std::string> overrides) {
-  overrides.insert(overrides.end(), {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55", "sample.seed=3",
-                                     "output.history_every=10", "output.vtk_links=false"});
+  overrides.insert(overrides.end(),
+                   {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55", "sample.seed=3",
+                    "output.history_every=10", "output.vtk_links=false"});
   const Scenario s = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
   RunOptions opt;
   opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
@@ -39,9 +40,10 @@ TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
   // 0.6 %. At 4 times the shipped rate: the shape, not the converged numbers, is what is checked
   // here (the campaign's half-rate runs check the convergence), and the smaller sample's shorter
   // wave transit keeps it about as quasi-static as the default sample at 1.25 /s.
-  const auto [summary, h] = run_small("uniaxial_compression.toml", "uc",
-                                      {"test.stop_fraction_of_peak=0.9", "test.max_axial_strain=0.012",
-                                       "test.strain_rate_per_s=2.5"});
+  const auto [summary, h] =
+      run_small("uniaxial_compression.toml", "uc",
+                {"test.stop_fraction_of_peak=0.9", "test.max_axial_strain=0.012",
+                 "test.strain_rate_per_s=2.5"});
   ASSERT_EQ(summary["status"], "completed");
   const auto eps = h.column("axial_strain"), sig = h.column("stress_z_MPa");
   const double peak = summary["compressive_strength_MPa"].get<double>();
@@ -64,14 +66,16 @@ TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
 TEST(LabTests, UniaxialTensionPeaksAndSoftens) {
   // 4 times the shipped rate, as above
   const auto [summary, h] =
-      run_small("uniaxial_tension.toml", "ut", {"test.stop_fraction_of_peak=0.5", "test.strain_rate_per_s=0.25"});
+      run_small("uniaxial_tension.toml", "ut",
+                {"test.stop_fraction_of_peak=0.5", "test.strain_rate_per_s=0.25"});
   EXPECT_EQ(summary["end_reason"], "stress fell below stop_fraction_of_peak of the peak");
   EXPECT_GT(summary["tensile_strength_MPa"].get<double>(), 0.5);
   EXPECT_GT(summary["broken_links"].get<double>(), 0.0);
 }
 
 TEST(LabTests, HydrostaticCurveIsMonotone) {
-  const auto [summary, h] = run_small("hydrostatic.toml", "hy", {"test.max_mean_stress_MPa=200", "test.strain_rate_per_s=20"});
+  const auto [summary, h] = run_small(
+      "hydrostatic.toml", "hy", {"test.max_mean_stress_MPa=200", "test.strain_rate_per_s=20"});
   EXPECT_EQ(summary["end_reason"], "max_mean_stress reached");
   const auto p = h.column("mean_stress_MPa"), ev = h.column("volumetric_strain");
   ASSERT_GT(p.size(), 20u);
@@ -88,11 +92,12 @@ TEST(LabTests, HydrostaticCurveIsMonotone) {
 TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
   const double pc = 50;
   const auto [summary, h] = run_small("triaxial.toml", "tx",
-                                      {"test.confining_pressure_MPa=50", "test.strain_rate_per_s=20",
-                                       "test.max_axial_strain=0.01"});
+                                      {"test.confining_pressure_MPa=50",
+                                       "test.strain_rate_per_s=20", "test.max_axial_strain=0.01"});
   EXPECT_EQ(summary["end_reason"], "max_axial_strain reached");
   const auto phase = h.text("phase");
-  const auto sx = h.column("stress_x_MPa"), sy = h.column("stress_y_MPa"), q = h.column("deviatoric_stress_MPa"),
+  const auto sx = h.column("stress_x_MPa"), sy = h.column("stress_y_MPa"),
+             q = h.column("deviatoric_stress_MPa"),
              dev_strain = h.column("deviatoric_axial_strain");
   int checked = 0;
   for (std::size_t i = 0; i < phase.size(); ++i) {
@@ -107,7 +112,8 @@ TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
 }
 
 TEST(LabTests, OedometricKeepsTheLateralWallsFixed) {
-  const auto [summary, h] = run_small("oedometric.toml", "oe", {"test.max_axial_strain=0.01", "test.strain_rate_per_s=20"});
+  const auto [summary, h] = run_small("oedometric.toml", "oe",
+                                      {"test.max_axial_strain=0.01", "test.strain_rate_per_s=20"});
   const auto ex = h.column("strain_x"), ey = h.column("strain_y"), p = h.column("mean_stress_MPa");
   for (std::size_t i = 0; i < ex.size(); ++i) {
     EXPECT_EQ(ex[i], 0.0);
@@ -163,7 +169,9 @@ TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
   const nlohmann::json uc = independent("uniaxial_compression.toml", small_uc);
   EXPECT_NEAR(1e9 * uc["young_modulus_GPa"].get<double>() / r.achieved.young_modulus, 1, 1e-6);
   EXPECT_NEAR(uc["poisson_ratio"].get<double>() / r.achieved.poisson_ratio, 1, 1e-6);
-  EXPECT_NEAR(1e6 * uc["compressive_strength_MPa"].get<double>() / r.achieved.compressive_strength, 1, 1e-6);
+  EXPECT_NEAR(1e6 * uc["compressive_strength_MPa"].get<double>() / r.achieved.compressive_strength,
+              1, 1e-6);
   const nlohmann::json ut = independent("uniaxial_tension.toml", small_ut);
-  EXPECT_NEAR(1e6 * ut["tensile_strength_MPa"].get<double>() / r.achieved.tensile_strength, 1, 1e-6);
+  EXPECT_NEAR(1e6 * ut["tensile_strength_MPa"].get<double>() / r.achieved.tensile_strength, 1,
+              1e-6);
 }

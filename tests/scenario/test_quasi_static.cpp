@@ -6,13 +6,13 @@
 #include <cmath>
 #include <fstream>
 
+#include "campaign/rate_check.hpp"
 #include "cli_helpers.hpp"
 #include "io/csv.hpp"
 #include "loading/lab_test.hpp"
-#include "sample/sample_cache.hpp"
 #include "run/diagnostics.hpp"
-#include "campaign/rate_check.hpp"
 #include "run/run_scenario.hpp"
+#include "sample/sample_cache.hpp"
 #include "scenario/scenario.hpp"
 
 namespace fs = std::filesystem;
@@ -20,8 +20,9 @@ using namespace satdem;
 
 namespace {
 
-const std::vector<std::string> kSmall = {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55", "sample.seed=3",
-                                         "output.vtk_links=false", "output.history_every=5"};
+const std::vector<std::string> kSmall = {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55",
+                                         "sample.seed=3", "output.vtk_links=false",
+                                         "output.history_every=5"};
 
 std::pair<nlohmann::json, io::CsvTable> run_small(const std::string& file, const std::string& name,
                                                   std::vector<std::string> overrides) {
@@ -65,9 +66,10 @@ TEST(Ramp, FactorIsSmoothFromZeroToOne) {
 // where the layers still accelerate and the few spheres next to them carry a little more).
 TEST(Ramp, RemovesTheStartingWaveOfTheUniaxialTest) {
   auto curve = [](const std::string& ramp) {
-    const auto [summary, h] = run_small("uniaxial_tension.toml", "ramp" + ramp,
-                                        {"test.strain_rate_per_s=5", "test.ramp_transits=" + ramp,
-                                         "test.max_axial_strain=4e-5", "test.stop_fraction_of_peak=0"});
+    const auto [summary, h] =
+        run_small("uniaxial_tension.toml", "ramp" + ramp,
+                  {"test.strain_rate_per_s=5", "test.ramp_transits=" + ramp,
+                   "test.max_axial_strain=4e-5", "test.stop_fraction_of_peak=0"});
     return std::pair{h.column("axial_strain"), h.column("stress_z_MPa")};
   };
   const auto [eps4, sig4] = curve("4");
@@ -94,10 +96,12 @@ TEST(LabTests, DensityScalingIsARateChange) {
                                   {"time.density_scaling=1", "test.strain_rate_per_s=0.5"});
   ASSERT_EQ(sa["steps"], sb["steps"]);
   EXPECT_EQ(sa["time_step_s"].get<double>(), 2 * sb["time_step_s"].get<double>());
-  for (const char* col : {"axial_strain", "stress_z_MPa", "strain_x", "broken_links", "unbalanced_force_ratio"})
+  for (const char* col :
+       {"axial_strain", "stress_z_MPa", "strain_x", "broken_links", "unbalanced_force_ratio"})
     EXPECT_EQ(ha.column(col), hb.column(col)) << col;
   EXPECT_EQ(sa["tensile_strength_MPa"], sb["tensile_strength_MPa"]);
-  EXPECT_EQ(sa["quasi_static"]["unbalanced_force_ratio_median"], sb["quasi_static"]["unbalanced_force_ratio_median"]);
+  EXPECT_EQ(sa["quasi_static"]["unbalanced_force_ratio_median"],
+            sb["quasi_static"]["unbalanced_force_ratio_median"]);
 }
 
 // The quasi-static measure follows the rate (the net force on the spheres is their inertia), and
@@ -105,7 +109,8 @@ TEST(LabTests, DensityScalingIsARateChange) {
 TEST(LabTests, QuasiStaticMeasureAndWarning) {
   // 0.125 /s: twice the shipped rate and still quasi-static (docs/CALIBRATION.md, "Rates": a
   // median ratio of 0.0037 on the default sample; this smaller sample's shorter transit gives less)
-  const auto [slow, hs] = run_small("uniaxial_tension.toml", "slow", {"test.strain_rate_per_s=0.125"});
+  const auto [slow, hs] =
+      run_small("uniaxial_tension.toml", "slow", {"test.strain_rate_per_s=0.125"});
   const auto [fast, hf] = run_small("uniaxial_tension.toml", "fast", {"test.strain_rate_per_s=4"});
   const double m_slow = slow["quasi_static"]["unbalanced_force_ratio_median"].get<double>();
   const double m_fast = fast["quasi_static"]["unbalanced_force_ratio_median"].get<double>();
@@ -117,16 +122,17 @@ TEST(LabTests, QuasiStaticMeasureAndWarning) {
             10 * fast["quasi_static"]["loading_time_in_wave_transits"].get<double>());
 
   const fs::path out = satdem::testing::fresh_dir("qs_warn");
-  std::string args = "run " + (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_tension.toml").string() +
-                     " --out " + out.string() + " --quiet --set test.strain_rate_per_s=4";
+  std::string args =
+      "run " + (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_tension.toml").string() +
+      " --out " + out.string() + " --quiet --set test.strain_rate_per_s=4";
   for (const auto& k : kSmall) args += " --set '" + k + "'";
   const auto r = satdem::testing::run_satdem(args);
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("warning"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("far from quasi-static"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("test.strain_rate_per_s"), std::string::npos) << r.output;
-  args = "run " + (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_tension.toml").string() + " --out " +
-         (out / "slow").string() + " --quiet --set test.strain_rate_per_s=0.125";
+  args = "run " + (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "uniaxial_tension.toml").string() +
+         " --out " + (out / "slow").string() + " --quiet --set test.strain_rate_per_s=0.125";
   for (const auto& k : kSmall) args += " --set '" + k + "'";
   const auto q = satdem::testing::run_satdem(args);
   EXPECT_EQ(q.output.find("quasi-static"), std::string::npos) << q.output;
@@ -190,7 +196,8 @@ TEST(RateCheck, StrainAtAFractionOfThePeakAndCurveGap) {
   for (int i = 0; i <= 200; ++i) {
     const double e = 1e-5 * i;
     x.push_back(e);
-    y.push_back(std::min(e, 1e-3) * 3e4 - (e > 1.5e-3 ? (e - 1.5e-3) * 1e4 : 0));  // rise, flat top, fall
+    y.push_back(std::min(e, 1e-3) * 3e4 -
+                (e > 1.5e-3 ? (e - 1.5e-3) * 1e4 : 0));  // rise, flat top, fall
     y2.push_back(1.005 * y.back());
   }
   EXPECT_NEAR(strain_at_fraction_of_peak(x, y, 0.99), 0.99e-3, 1e-12);
@@ -209,14 +216,19 @@ TEST(RateCheck, APlateauIsJudgedByItsShapeNotByItsPeakStrain) {
     h << "step,axial_strain,stress_z_MPa\n";
     for (int i = 0; i <= 400; ++i) {
       const double e = 1e-5 * i;  // rise to 30 MPa at 1e-3, flat to top_end, then a fall
-      const double s = e <= 1e-3 ? 3e4 * e : (e <= top_end ? 30 + 1e2 * (e - 1e-3) : 30 + 1e2 * (top_end - 1e-3) - 1e4 * (e - top_end));
+      const double s = e <= 1e-3
+                           ? 3e4 * e
+                           : (e <= top_end ? 30 + 1e2 * (e - 1e-3)
+                                           : 30 + 1e2 * (top_end - 1e-3) - 1e4 * (e - top_end));
       h << i << "," << e << "," << scale * s << "\n";
     }
     std::ofstream(dir / "summary.json") << "{\"compressive_strength_MPa\": " << scale * 30 << "}";
     return dir;
   };
-  const RateCheck peaked = rate_check("uniaxial_compression", write_run("peak_a", 1.05e-3, 1.0), write_run("peak_b", 1.05e-3, 0.998));
-  const RateCheck flat = rate_check("uniaxial_compression", write_run("flat_a", 3e-3, 1.0), write_run("flat_b", 3e-3, 0.998));
+  const RateCheck peaked = rate_check("uniaxial_compression", write_run("peak_a", 1.05e-3, 1.0),
+                                      write_run("peak_b", 1.05e-3, 0.998));
+  const RateCheck flat = rate_check("uniaxial_compression", write_run("flat_a", 3e-3, 1.0),
+                                    write_run("flat_b", 3e-3, 0.998));
   auto row = [](const RateCheck& c, const std::string& start) {
     for (const auto& r : c.rows)
       if (r.quantity.rfind(start, 0) == 0) return r;

@@ -16,7 +16,8 @@ nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(read_
 
 TEST(Reproduce, SetIsCheckedBeforeAnythingRuns) {
   const fs::path out = fresh_dir("reproduce_bad_set");
-  auto r = run_satdem("reproduce --quick --out " + out.string() + " --set sample.links_per_sphere=100");
+  auto r =
+      run_satdem("reproduce --quick --out " + out.string() + " --set sample.links_per_sphere=100");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("reproduce --set"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("sample.links_per_sphere"), std::string::npos) << r.output;
@@ -28,20 +29,24 @@ TEST(Reproduce, SetIsCheckedBeforeAnythingRuns) {
   EXPECT_NE(r.output.find("no_such_key"), std::string::npos) << r.output;
 
   // a relative parameter file is the user's: resolved against the working directory
-  r = run_satdem("reproduce --quick --out " + out.string() + " --set material.params_file=no_such_params.toml");
+  r = run_satdem("reproduce --quick --out " + out.string() +
+                 " --set material.params_file=no_such_params.toml");
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find((fs::current_path() / "no_such_params.toml").string()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find((fs::current_path() / "no_such_params.toml").string()), std::string::npos)
+      << r.output;
   EXPECT_FALSE(fs::exists(out / "runs"));
 }
 
-// A campaign run (named LabTests.* so that the sanitizer stage, which skips the long runs, skips it).
+// A campaign run (named LabTests.* so that the sanitizer stage, which skips the long runs, skips
+// it).
 TEST(LabTests, ReproduceSetReachesEveryRun) {
   const fs::path out = fresh_dir("reproduce_set");
   // The plot script is run with $SATDEM_PYTHON: here a stand-in that records its arguments and
   // fails, so the report must say the plots failed with its status.
   const fs::path fake = fresh_dir("reproduce_fake_python");
   fs::create_directories(fake);
-  std::ofstream(fake / "python") << "#!/bin/sh\necho \"$@\" > '" << (fake / "args").string() << "'\nexit 3\n";
+  std::ofstream(fake / "python") << "#!/bin/sh\necho \"$@\" > '" << (fake / "args").string()
+                                 << "'\nexit 3\n";
   fs::permissions(fake / "python", fs::perms::owner_all);
   ::setenv("SATDEM_PYTHON", (fake / "python").c_str(), 1);
   // Short runs: what is checked is that the overrides reach every run, not the targets; the

@@ -13,7 +13,7 @@ namespace {
 // A small sample and a short elastic compression: seconds, not minutes.
 const std::string kSmall =
     " --set sample.size_m=[0.03,0.03,0.06] --set sample.compacity=0.55 --quiet";
-}
+}  // namespace
 
 TEST(RunOutputs, SampleScenarioWritesItsStatistics) {
   const fs::path out = fresh_dir("sample_stats");
@@ -21,7 +21,8 @@ TEST(RunOutputs, SampleScenarioWritesItsStatistics) {
   const auto r = run_satdem("run " + scenario.string() + " --out " + out.string() + kSmall);
   ASSERT_EQ(r.status, 0) << r.output;
   const auto summary = nlohmann::json::parse(read_file(out / "summary.json"));
-  for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"}) EXPECT_TRUE(summary.contains(key)) << key;
+  for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"})
+    EXPECT_TRUE(summary.contains(key)) << key;
   EXPECT_NEAR(summary["links_per_sphere"].get<double>(), 12.0, 0.5);
   EXPECT_TRUE(fs::exists(out / "sample.satdem"));
   EXPECT_TRUE(fs::exists(out / "spheres.pvd"));
@@ -43,7 +44,8 @@ TEST(RunOutputs, SameSeedGivesByteIdenticalOutputs) {
   for (int f = 0; f < 3; ++f) EXPECT_EQ(outputs[0][f], outputs[1][f]) << "file " << f;
   // ... and a different seed gives a different run
   const fs::path out = fresh_dir("repeat_seed");
-  const auto r = run_satdem("run " + scenario.string() + " --out " + out.string() + " --quiet --set sample.seed=99");
+  const auto r = run_satdem("run " + scenario.string() + " --out " + out.string() +
+                            " --quiet --set sample.seed=99");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(read_file(out / "history.csv"), outputs[0][0]);
 }
@@ -53,11 +55,13 @@ TEST(RunOutputs, ExistingRunIsNotOverwrittenWithoutForce) {
   const fs::path out = fresh_dir("no_overwrite");
   ASSERT_EQ(run_satdem("run " + scenario.string() + " --out " + out.string() + kSmall).status, 0);
   const std::string before = read_file(out / "summary.json");
-  auto r = run_satdem("run " + scenario.string() + " --out " + out.string() + kSmall + " --set sample.seed=5");
+  auto r = run_satdem("run " + scenario.string() + " --out " + out.string() + kSmall +
+                      " --set sample.seed=5");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("--force"), std::string::npos) << r.output;
   EXPECT_EQ(read_file(out / "summary.json"), before);
-  r = run_satdem("run " + scenario.string() + " --out " + out.string() + kSmall + " --set sample.seed=5 --force");
+  r = run_satdem("run " + scenario.string() + " --out " + out.string() + kSmall +
+                 " --set sample.seed=5 --force");
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(read_file(out / "summary.json"), before);
 }
@@ -73,10 +77,12 @@ TEST(RunOutputs, HistoryEndsWithTheFinalState) {
   ASSERT_EQ(r.status, 0) << r.output;
   const std::string h = read_file(out / "history.csv");
   std::vector<std::string> lines;
-  for (std::size_t a = 0, b; (b = h.find('\n', a)) != std::string::npos; a = b + 1) lines.push_back(h.substr(a, b - a));
+  for (std::size_t a = 0, b; (b = h.find('\n', a)) != std::string::npos; a = b + 1)
+    lines.push_back(h.substr(a, b - a));
   ASSERT_EQ(lines.size(), 3u) << h;  // header, step 0, final state
   const auto summary = nlohmann::json::parse(read_file(out / "summary.json"));
-  EXPECT_EQ(lines[2].substr(0, lines[2].find(',')), std::to_string(summary["steps"].get<long long>()));
+  EXPECT_EQ(lines[2].substr(0, lines[2].find(',')),
+            std::to_string(summary["steps"].get<long long>()));
   // axial_strain is the 4th column
   std::size_t p = 0;
   for (int k = 0; k < 3; ++k) p = lines[2].find(',', p) + 1;
