@@ -151,14 +151,14 @@ function(satdem_tests name)
 endfunction()
 satdem_tests(satdem_core_tests SOURCES tests/core/test_log1p_small.cpp DEPS satdem_core)
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
-             tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
+             tests/model/test_pore_pressure.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
 satdem_tests(satdem_sample_tests SOURCES tests/sample/test_generator.cpp tests/sample/test_pair_search.cpp
              tests/sample/test_sample_cli.cpp tests/sample/test_sample_file.cpp tests/sample/test_statistics.cpp
              DEPS satdem_sample)
 satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/engine/test_compute_forces.cpp
              tests/engine/test_conservation.cpp tests/engine/test_invariance.cpp
              tests/engine/test_love_weber_interior.cpp tests/engine/test_neighbor_update.cpp tests/engine/test_pair.cpp
-             tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp
+             tests/engine/test_pore_pressure_engine.cpp tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp
              DEPS satdem_loading satdem_sample)
 satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_keys.cpp
              tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp

@@ -121,6 +121,7 @@ struct LinkBlock {
   alignas(64) double wp[B], dmg[B];           ///< water pressure, damage
   // the saturated link's history (in, then out) and its flags
   alignas(64) double sat[B];              ///< S_r
+  alignas(64) double lam[B];              ///< lambda of eq. 24 to use; < 0: the printed eq. 28
   alignas(64) double kap[B], emx[B];      ///< kappa, largest compaction
   alignas(64) double slip[B];             ///< plastic slip of this step
   alignas(64) double pole[B];             ///< 1: the water reached its EOS pole
@@ -273,11 +274,26 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     // the saturated link on plain doubles (model::saturated_link_state, the function behind
     // model::saturated_link): the history values in (scalar: a 40-byte struct), the law
     // vectorised, the history out
-    for (std::size_t j = 0; j < nb; ++j) {
-      blk.sat[j] = geo[j].saturation;
-      blk.kap[j] = hist[j].kappa;
-      blk.emx[j] = hist[j].max_compaction;
-      __asm__ __volatile__("");
+    if (law.pore_u == nullptr) {
+      for (std::size_t j = 0; j < nb; ++j) {
+        blk.sat[j] = geo[j].saturation;
+        blk.lam[j] = -1;
+        blk.kap[j] = hist[j].kappa;
+        blk.emx[j] = hist[j].max_compaction;
+        __asm__ __volatile__("");
+      }
+    } else {
+      // the per-sphere pore pressure: the skeleton has the dry envelope and no water of its own
+      // (S_r = 0 in the law); lambda(S_r) of eq. 28 where either sphere's water carries pressure,
+      // lambda_0 elsewhere
+      for (std::size_t j = 0; j < nb; ++j) {
+        const double u = law.pore_u[pair[j][0]] + law.pore_u[pair[j][1]];
+        blk.sat[j] = 0;
+        blk.lam[j] = u > 0 ? model::sliding_coefficient(law.p, geo[j].saturation) : law.p.lambda_0;
+        blk.kap[j] = hist[j].kappa;
+        blk.emx[j] = hist[j].max_compaction;
+        __asm__ __volatile__("");
+      }
     }
     // a local copy of the parameters: the law reads some of them in the arms of its selects, and
     // from memory that the loop's stores might alias GCC makes those reads masked gathers
@@ -289,7 +305,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       const double esx = blk.esx[j], esy = blk.esy[j], esz = blk.esz[j];
       const model::SaturatedLinkState r = model::saturated_link_state(
           lp, tan_phi, blk.area[j], blk.d0[j], blk.sat[j], blk.eps_n[j], esx, esy, esz, blk.tbx[j],
-          blk.tby[j], blk.tbz[j], blk.tt[j], blk.kap[j], blk.emx[j]);
+          blk.tby[j], blk.tbz[j], blk.tt[j], blk.kap[j], blk.emx[j], blk.lam[j]);
       blk.sig[j] = r.sigma_total;
       blk.ssx[j] = r.sx;
       blk.ssy[j] = r.sy;
@@ -446,16 +462,39 @@ struct SaturatedLaw {
   static constexpr LinkForm kLinks = LinkForm::Saturated;
   const model::LinkParams& p;
   double tan_phi = std::tan(p.link_friction_angle());  ///< eq. 24, once per stage
+  /// The per-sphere pore pressure (material.water_model = "pore_pressure"), or null: the printed
+  /// water of eq. 26-27. With it the law sees S_r = 0 (dry envelope, no water term of its own).
+  const double* pore_u = nullptr;
+  model::InteractionGeometry skeleton(const model::InteractionGeometry& g) const {
+    return pore_u == nullptr ? g : model::InteractionGeometry{g.area, g.d0, 0.0};
+  }
   model::LinkResponse link(const model::InteractionGeometry& g, const model::InteractionStrain& k,
                            const model::LinkHistory& h) const {
-    return model::saturated_link(p, g, k, h);
+    return model::saturated_link(p, skeleton(g), k, h);
   }
   model::LinkResponse contact(const model::InteractionGeometry& g,
                               const model::InteractionStrain& k,
                               const model::LinkHistory& h) const {
-    return model::residual_contact(p, g, k, h);
+    return model::residual_contact(p, skeleton(g), k, h);
   }
 };
+
+/// Adds the pore water's normal force to every active entry of `inter` (force on b
+/// -(A s_w) n, compression positive s_w = 1.5 (u_a + u_b) / rho_l): a force along the line of
+/// centres, so no torque. Also into the stored total normal stress and water pressure.
+void add_pore_water(Interactions& inter, const std::vector<double>& u, double link_density) {
+  const std::size_t m = inter.size();
+#pragma omp for schedule(static) nowait
+  for (std::size_t k = 0; k < m; ++k) {
+    if (!(inter.state[k] & kActive)) continue;
+    const auto [a, b] = inter.pair[k];
+    const double sw = model::pore_link_stress(u[a], u[b], link_density);
+    if (sw == 0) continue;
+    inter.force_b[k] -= (inter.geometry[k].area * sw) * inter.normal[k];
+    inter.sigma_n[k] = static_cast<float>(inter.sigma_n[k] - sw);
+    inter.water_pressure[k] = static_cast<float>(0.5 * (u[a] + u[b]));
+  }
+}
 
 }  // namespace
 
@@ -519,6 +558,25 @@ double Simulation::critical_time_step() const {
   };
   add(links, true);
   add(contacts, false);
+  if (settings.law == LawKind::Saturated &&
+      settings.water_model == model::WaterModel::PorePressure) {
+    // the water's undrained stiffness (model::pore_water_stiffness) with the EOS tangent at the
+    // design pressure, the largest of model::capped_water_pressure()
+    const double tangent = model::mie_gruneisen_tangent(
+        p, model::mie_gruneisen_compression_at(p, settings.pore.design_pressure));
+    auto add_water = [&](const Interactions& inter) {
+      for (std::size_t k = 0; k < inter.size(); ++k) {
+        const auto& g = inter.geometry[k];
+        const auto [a, b] = inter.pair[k];
+        const double kw = model::pore_water_stiffness(g.area, g.d0, tangent, g.saturation, p.phi_i,
+                                                      settings.link_density);
+        k_trans[a] += kw;
+        k_trans[b] += kw;
+      }
+    };
+    add_water(links);
+    add_water(contacts);
+  }
   double dt = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
     const double kw = walls.enabled ? 2.0 * wall_stiffness(static_cast<Index>(i)) : 0.0;
@@ -527,6 +585,120 @@ double Simulation::critical_time_step() const {
     if (k_rot[i] > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / k_rot[i]));
   }
   return dt;
+}
+
+void Simulation::update_pore_pressure() {
+  const std::size_t n = particles.size();
+  const auto& P = particles;
+  const auto& p = settings.params;
+  // per sphere: sum of w eps_n and of w (w = A D0) over its intact links and touching contacts
+  std::vector<double>& sums = pore_scratch_;
+  sums.assign(4 * n, 0.0);  // [w eps, w, compaction, next compaction]
+  auto accumulate = [&](const Interactions& inter, bool is_contact) {
+    for (std::size_t k = 0; k < inter.size(); ++k) {
+      if (!is_contact && (inter.state[k] & kBroken)) continue;
+      const auto [a, b] = inter.pair[k];
+      const auto& g = inter.geometry[k];
+      const Vec3 d = P.position[b] - P.position[a];
+      const double dist = length3(d[0], d[1], d[2]);
+      if (is_contact && !(dist < g.d0)) continue;  // apart: no contact
+      const double eps = std::log(dist / g.d0);
+      const double w = g.area * g.d0;
+      for (Index i : inter.pair[k]) {
+        sums[4 * i] += w * eps;
+        sums[4 * i + 1] += w;
+      }
+    }
+  };
+  const bool initial = settings.pore.pairs == model::PorePairs::Initial;
+  if (initial) {
+    if (pore_pairs_.empty()) {  // the links as they are at the first evaluation: the start
+      for (std::size_t k = 0; k < links.size(); ++k) {
+        if (links.state[k] & kBroken) continue;
+        pore_pairs_.push_back(links.pair[k]);
+        pore_d0_.push_back(links.geometry[k].d0);
+        pore_w_.push_back(links.geometry[k].area * links.geometry[k].d0);
+      }
+    }
+    for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
+      const auto [a, b] = pore_pairs_[k];
+      const Vec3 d = P.position[b] - P.position[a];
+      const double eps = std::log(length3(d[0], d[1], d[2]) / pore_d0_[k]);
+      sums[4 * a] += pore_w_[k] * eps;
+      sums[4 * a + 1] += pore_w_[k];
+      sums[4 * b] += pore_w_[k] * eps;
+      sums[4 * b + 1] += pore_w_[k];
+    }
+  } else {
+    accumulate(links, false);
+    accumulate(contacts, true);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    sums[4 * i + 2] = model::sphere_compaction(sums[4 * i], sums[4 * i + 1]);
+  // neighbour averages: each sphere's compaction becomes the weight-averaged compaction of itself
+  // and the spheres it is linked to (weights: their W), so a uniform field stays as it is
+  for (int pass = 0; pass < settings.pore.smoothing; ++pass) {
+    for (std::size_t i = 0; i < n; ++i) {
+      sums[4 * i] = sums[4 * i + 1] * sums[4 * i + 2];  // reused: sum of W e
+      sums[4 * i + 3] = sums[4 * i + 1];                // sum of W
+    }
+    auto spread = [&](Index a, Index b) {
+      sums[4 * a] += sums[4 * b + 1] * sums[4 * b + 2];
+      sums[4 * a + 3] += sums[4 * b + 1];
+      sums[4 * b] += sums[4 * a + 1] * sums[4 * a + 2];
+      sums[4 * b + 3] += sums[4 * a + 1];
+    };
+    if (initial) {
+      for (const auto& pr : pore_pairs_) spread(pr[0], pr[1]);
+    } else {
+      for (std::size_t k = 0; k < links.size(); ++k)
+        if (!(links.state[k] & kBroken)) spread(links.pair[k][0], links.pair[k][1]);
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      sums[4 * i + 2] = sums[4 * i + 3] > 0 ? sums[4 * i] / sums[4 * i + 3] : sums[4 * i + 2];
+  }
+  pore_u_.assign(n, 0.0);
+  pore_eta_.assign(n, 0.0);
+  const double eta_cap = model::mie_gruneisen_compression_at(p, settings.pore.design_pressure);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double eta = model::pore_water_compression(sums[4 * i + 2], settings.pore.closure,
+                                                     P.saturation[i], p.phi_i);
+    pore_eta_[i] = eta;
+    pore_u_[i] = model::capped_water_pressure(p, eta, eta_cap);
+  }
+  if (!initial) return;
+  // PorePairs::Initial: the forces are those of the potential sum_i V_i Phi(e_i) (Phi' = u,
+  // V_i = W_i / (2 rho_l), e the averaged compaction): each pair carries
+  // 1.5 w_k (ub_a + ub_b) / (rho_l D), where ub is u averaged back through the transpose of the
+  // neighbour average, ub_j = sum over i in {j and its neighbours} of (W_i / S_i) ub_i per pass
+  // (S_i the weight sum of sphere i's average). Stored in slot 0 of the scratch for
+  // add_pore_pair_forces().
+  for (std::size_t i = 0; i < n; ++i) sums[4 * i] = pore_u_[i];
+  for (int pass = 0; pass < settings.pore.smoothing; ++pass) {
+    for (std::size_t i = 0; i < n; ++i)  // t_i = W_i ub_i / S_i into slot 2 (no longer needed)
+      sums[4 * i + 2] = sums[4 * i + 3] > 0 ? sums[4 * i + 1] * sums[4 * i] / sums[4 * i + 3] : 0;
+    for (std::size_t i = 0; i < n; ++i) sums[4 * i] = sums[4 * i + 2];
+    for (const auto& pr : pore_pairs_) {
+      sums[4 * pr[0]] += sums[4 * pr[1] + 2];
+      sums[4 * pr[1]] += sums[4 * pr[0] + 2];
+    }
+  }
+}
+
+void Simulation::add_pore_pair_forces() {
+  const auto& ub = pore_scratch_;
+  const double rho = settings.link_density;
+  if (!(rho > 0)) return;
+  for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
+    const auto [a, b] = pore_pairs_[k];
+    const double u = ub[4 * a] + ub[4 * b];
+    if (u == 0) continue;
+    const Vec3 d = particles.position[b] - particles.position[a];
+    const double dist = length3(d[0], d[1], d[2]);
+    const Vec3 f = (1.5 * pore_w_[k] * u / (rho * dist * dist)) * d;  // repulsive, along n
+    particles.force[a] -= f;
+    particles.force[b] += f;
+  }
 }
 
 void Simulation::update_neighbors() {
@@ -775,6 +947,11 @@ bool Simulation::forces(bool check_neighbors) {
   bool contacts_broken = false;  // stays false: neither contact law breaks (LinkResponse::broken)
   const double limit = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
   const model::LinkParams& p = settings.params;
+  // the per-sphere pore pressure from the positions the interactions are evaluated at (the
+  // saturated law only: elasticity has no water)
+  const bool pore =
+      settings.law == LawKind::Saturated && settings.water_model == model::WaterModel::PorePressure;
+  if (pore) update_pore_pressure();
   // One parallel region for the whole stage: the neighbour check, links and contacts (no barrier
   // between them), then the spheres. A region costs a wake-up of the other threads, and with
   // OMP_WAIT_POLICY=passive that is several microseconds (bench/RESULTS.md).
@@ -793,6 +970,13 @@ bool Simulation::forces(bool check_neighbors) {
 #ifdef _OPENMP
 #pragma omp barrier
 #endif
+        if (pore && settings.pore.pairs == model::PorePairs::Intact) {
+          add_pore_water(links, pore_u_, settings.link_density);
+          add_pore_water(contacts, pore_u_, settings.link_density);
+#ifdef _OPENMP
+#pragma omp barrier
+#endif
+        }
         gather_and_walls();
       }
     }
@@ -803,11 +987,15 @@ bool Simulation::forces(bool check_neighbors) {
       stage(ElasticLaw{p});
       break;
     case LawKind::Saturated:
-      stage(SaturatedLaw{p});
+      if (pore)
+        stage(SaturatedLaw{p, std::tan(p.link_friction_angle()), pore_u_.data()});
+      else
+        stage(SaturatedLaw{p});
       break;
   }
   if (law_error_) std::rethrow_exception(std::exchange(law_error_, nullptr));
   if (moved) return false;  // nothing computed: the caller rebuilds the neighbour list first
+  if (pore && settings.pore.pairs == model::PorePairs::Initial) add_pore_pair_forces();
   if (links_broken) count_broken_links();
   if (!walls.enabled) {
     for (auto& w : walls.wall) w.force = 0;

@@ -10,6 +10,7 @@
 
 #include "core/types.hpp"
 #include "model/link_params.hpp"
+#include "model/pore_pressure.hpp"
 #include "state/interactions.hpp"
 #include "state/particles.hpp"
 #include "state/walls.hpp"
@@ -24,6 +25,11 @@ struct EngineSettings {
   double damping = 0;  ///< Cundall local non-viscous damping coefficient in [0, 1)
   double dt = 0;       ///< time step [s]
   double skin = 0;  ///< Verlet skin [m]; the contact list is rebuilt when a sphere moved > skin/2
+  /// The pore water (material.water_model): Printed is eq. 26-27 inside the link law;
+  /// PorePressure replaces it by a per-sphere pressure (src/model/pore_pressure.hpp).
+  model::WaterModel water_model = model::WaterModel::Printed;
+  model::PorePressureParams pore;
+  double link_density = 0;  ///< rho_l = sum(A D0) / V of the links at the start (PorePressure)
 };
 
 /// What observers see after a force evaluation. Stresses tension positive unless named otherwise.
@@ -92,6 +98,17 @@ class Simulation {
 
   Observation observe() const;
 
+  /// The pore pressure u of each sphere at the last force evaluation [Pa] (PorePressure; empty
+  /// with the printed water).
+  const std::vector<double>& pore_pressure() const { return pore_u_; }
+  /// Computes the pore pressure of every sphere from the current positions (PorePressure): the
+  /// compaction of its intact links and touching contacts, `pore.smoothing` neighbour averages,
+  /// eq. 27 beyond the closure. Called by the force stage; public for the tests.
+  void update_pore_pressure();
+  /// PorePairs::Initial: adds the water's pair forces (of the potential, update_pore_pressure())
+  /// to the spheres' forces.
+  void add_pore_pair_forces();
+
   /// Stored elastic energy of the links and contacts evaluated as linear elastic springs
   /// (exact for LawKind::Elastic) plus the wall springs [J].
   double elastic_energy() const;
@@ -154,6 +171,11 @@ class Simulation {
   /// Wall forces summed per block of kWallBlock spheres, in order (then the blocks, in order).
   static constexpr std::size_t kWallBlock = 64;
   std::vector<std::array<double, 6>> wall_partial_;
+  std::vector<std::array<Index, 2>> pore_pairs_;  ///< the links at the start (PorePairs::Initial)
+  std::vector<double> pore_d0_, pore_w_;          ///< their D0 and weight A D0
+  std::vector<double> pore_u_;                    ///< pore pressure per sphere [Pa]
+  std::vector<double> pore_eta_;                  ///< the water's compression eta per sphere
+  std::vector<double> pore_scratch_;              ///< compaction sums and averages
   std::size_t rebuilds_ = 0;
   std::size_t broken_total_ = 0;
   bool links_broke_ = false;

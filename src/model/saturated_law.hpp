@@ -45,6 +45,7 @@ struct SaturatedLinkState {
 /// Eigen type is used, so that the engine evaluates it in a vectorised loop over links; terms the
 /// caller does not use (the dissipation) are removed by the compiler. saturated_link() is this
 /// function, so the analytic tests of the law test it. tan_phi = tan(link_friction_angle()).
+/// lambda_override < 0 (the default) is the printed law; >= 0 is the lambda of eq. 24 to use.
 /// Always inlined: GCC's heuristics keep a function this size out of line, and a call in the loop
 /// stops its vectorisation.
 #if defined(__GNUC__)
@@ -53,7 +54,8 @@ struct SaturatedLinkState {
 inline SaturatedLinkState
 saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0, double saturation,
                      double eps_n, double esx, double esy, double esz, double tbx, double tby,
-                     double tbz, double theta_t, double kappa_old, double e_max_old) {
+                     double tbz, double theta_t, double kappa_old, double e_max_old,
+                     double lambda_override = -1) {
   SaturatedLinkState r;
   const InteractionGeometry g{area, d0, saturation};
   const double volume = area * d0;                  // energies: stress x strain x A x D0
@@ -81,7 +83,10 @@ saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0
 
   // eq. 24 with the skeleton's compressive stress (effective stress), eq. 28 for lambda
   const double t = -sigma_n * tan_phi;
-  const double lambda = sliding_coefficient(p, saturation, e_max, c.e_plC);  // eq. 28
+  // eq. 28; lambda_override >= 0 replaces it (material.water_model = "pore_pressure": the engine
+  // gives lambda(S_r) where the sphere water carries pressure, lambda_0 elsewhere)
+  const double lambda_printed = sliding_coefficient(p, saturation, e_max, c.e_plC);
+  const double lambda = lambda_override >= 0 ? lambda_override : lambda_printed;
   const double cap = shear_cap(p.C_0, lambda, omega, p.E * p.eps_0, t);
   const double gx = p.G * esx, gy = p.G * esy, gz = p.G * esz;  // elastic trial (eq. 12)
   const double eps_norm = std::sqrt(es2);

@@ -40,14 +40,16 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
   }
   const std::string step = fmt::format("{:09d}", sim.step_count);
   const std::string sname = "spheres_" + step + ".vtp";
-  io::write_vtp_points(series.dir / sname, P.position,
-                       {{"radius", radius},
-                        {"saturation", sat},
-                        {"intact_links", intact},
-                        {"broken_links", broken},
-                        {"damage", sphere_damage},
-                        {"mean_intact_link_damage", damage},
-                        {"boundary_group", group}},
+  std::vector<io::VtkScalarField> scalars = {
+      {"radius", radius},       {"saturation", sat},       {"intact_links", intact},
+      {"broken_links", broken}, {"damage", sphere_damage}, {"mean_intact_link_damage", damage},
+      {"boundary_group", group}};
+  std::vector<double> pore;
+  if (sim.pore_pressure().size() == n) {  // material.water_model = "pore_pressure"
+    for (double u : sim.pore_pressure()) pore.push_back(1e-6 * u);
+    scalars.push_back({"pore_pressure_MPa", pore});
+  }
+  io::write_vtp_points(series.dir / sname, P.position, scalars,
                        {{"displacement", disp}, {"velocity", P.velocity}, {"spin", P.spin}});
   series.spheres.emplace_back(sim.time, sname);
   io::write_pvd(series.dir / "spheres.pvd", series.spheres);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <optional>
 
@@ -213,6 +214,44 @@ struct Run::Impl {
     st.h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
     st.h_unbalanced.push_back(o.unbalanced_force);
     last_row_step = step;
+    if (files && sim.settings.water_model == model::WaterModel::PorePressure)
+      append_pore_row(m, step);
+  }
+
+  /// pore_pressure.csv (material.water_model = "pore_pressure"): the spheres' pore pressure at
+  /// each history row, appended as the run goes.
+  void append_pore_row(const Measures& m, std::int64_t step) {
+    const auto& u = sim.pore_pressure();
+    double sum = 0, top = 0, w = 0;
+    std::size_t wet = 0, where = 0;
+    for (std::size_t i = 0; i < u.size(); ++i) {
+      const double v = sim.particles.mass[i];  // mass-weighted: proportional to the volume
+      sum += v * u[i];
+      w += v;
+      if (u[i] > top) where = i;
+      top = std::max(top, u[i]);
+      wet += u[i] > 0 ? 1 : 0;
+    }
+    // how far the sphere of the largest pressure is from the nearest wall, in its radii
+    double depth = 0;
+    if (!u.empty() && sim.walls.enabled) {
+      depth = std::numeric_limits<double>::infinity();
+      const Vec3& x = sim.particles.position[where];
+      for (int a = 0; a < 3; ++a)
+        depth = std::min(
+            {depth, x[a] - sim.walls.at(a, 0).position, sim.walls.at(a, 1).position - x[a]});
+      depth /= sim.particles.radius[where];
+    }
+    const fs::path file = opt.out_dir / "pore_pressure.csv";
+    std::ofstream out(file, step == 0 ? std::ios::trunc : std::ios::app);
+    if (step == 0)
+      out << "step,axial_strain_compression,volumetric_strain_compression,mean_pore_pressure_MPa,"
+             "max_pore_pressure_MPa,wet_sphere_fraction,deviatoric_stress_MPa,mean_stress_MPa,"
+             "max_pressure_sphere,its_wall_distance_in_radii\n";
+    out << fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.6g},{:.6g},{},{:.3g}\n", step,
+                       m.axial_strain, m.volumetric_strain, w > 0 ? 1e-6 * sum / w : 0.0,
+                       1e-6 * top, u.empty() ? 0.0 : double(wet) / double(u.size()),
+                       1e-6 * m.deviatoric_stress, 1e-6 * m.mean_stress, where, depth);
   }
 
   /// One step of the loop and everything after it.
@@ -332,6 +371,16 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
   sim.settings.skin = s.skin_fraction * s.r_min;
   sim.walls.stiffness_factor = s.wall_stiffness_factor;
   sim.create_links(smp.interaction_radius);
+  sim.settings.water_model = s.water_model;
+  sim.settings.pore = s.pore;
+  if (s.water_model == model::WaterModel::PorePressure) {
+    // rho_l = sum(A D0) / V over the links at the start, V the box of the sample
+    double sum = 0;
+    for (const auto& g : sim.links.geometry) sum += g.area * g.d0;
+    const Vec3 edge = smp.box_hi - smp.box_lo;
+    const double volume = edge[0] * edge[1] * edge[2];
+    sim.settings.link_density = volume > 0 ? sum / volume : 0.0;
+  }
   sim.walls.enabled = true;  // for the time step estimate (walls add stiffness)
   sim.settings.dt = s.safety_factor * sim.critical_time_step();
 }
@@ -353,6 +402,10 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   Impl& r = *impl_;
   const Scenario& s = r.s;
   const bool files = r.files;
+  if (files && opt.checkpoint_every.enabled() && s.water_model != model::WaterModel::Printed)
+    throw InputError(
+        "--checkpoint-every: material.water_model = \"pore_pressure\" runs cannot be resumed yet; "
+        "run it without checkpoints");
   if (files && opt.checkpoint_every.enabled() && s.source_text.empty())
     throw InputError(
         "--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
@@ -397,6 +450,14 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   summary["safety_factor"] = s.safety_factor;
   summary["density_scaling"] = s.density_scaling;
   summary["damping"] = s.damping;
+  if (s.water_model == model::WaterModel::PorePressure)
+    summary["pore_water"] = {
+        {"water_model", "pore_pressure"},
+        {"water_pairs", s.pore.pairs == model::PorePairs::Initial ? "initial" : "intact"},
+        {"water_closure", s.pore.closure},
+        {"water_smoothing", s.pore.smoothing},
+        {"water_design_pressure_MPa", 1e-6 * s.pore.design_pressure},
+        {"link_volume_density", sim.settings.link_density}};
   summary["strain_rate_per_s"] = s.test.strain_rate;
   summary["wave_transit_time_s"] = test.wave_transit_time();
   summary["ramp_time_s"] = test.ramp_time();
@@ -433,6 +494,12 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   overrides.insert(overrides.end(), changes.begin(), changes.end());
   Scenario s = parse_scenario(d.source.text, d.source.origin, overrides, d.source.dir);
   s.file = d.source.file;
+  if (s.water_model != model::WaterModel::Printed)
+    throw InputError(fmt::format(
+        "{}: material.water_model = \"pore_pressure\" is a prototype whose runs cannot be "
+        "resumed yet (its checkpoint does not carry the links' volume density); start the run "
+        "again",
+        file.string()));
   // The scenario's text is the stored one; a parameter file it names is read again: it must
   // give the parameters the run had.
   if (std::memcmp(&s.params, &d.sim.settings.params, sizeof(model::LinkParams)) != 0 ||

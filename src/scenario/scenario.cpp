@@ -160,6 +160,19 @@ const std::vector<KeyDecl>& declarations() {
     text("material.law", "interaction law: the saturated concrete law or plain elasticity",
          law_keys(),  // the law table, src/engine/law_table.hpp
          [](Scenario& s, const std::string& v) { s.law = law_from_key(v).value_or(LawKind::Saturated); }, "\"saturated\"");
+    text("material.water_model", "pore water: \"printed\", eq. 26-27 inside each link (3 phi p_w); \"pore_pressure\", a pressure per sphere from the compaction of its links beyond material.water_closure, eq. 27 for the water (S_r phi_i of the volume), carried by every link and contact as 1.5 (u_a + u_b) / rho_l, the skeleton dry, lambda(S_r) where u > 0 (docs/CALIBRATION.md, \"Saturation\")",
+         {"printed", "pore_pressure"},
+         [](Scenario& s, const std::string& v) { s.water_model = v == "pore_pressure" ? model::WaterModel::PorePressure : model::WaterModel::Printed; }, "\"printed\"");
+    text("material.water_pairs", "water_model = \"pore_pressure\": the pairs whose strain measures a sphere's compaction: \"intact\", its intact links and touching contacts; \"initial\", the links it had at the start, broken or not",
+         {"intact", "initial"},
+         [](Scenario& s, const std::string& v) { s.pore.pairs = v == "initial" ? model::PorePairs::Initial : model::PorePairs::Intact; }, "\"intact\"");
+    num("material.water_closure", "-", 0, 0.12, true, "water_model = \"pore_pressure\": the sphere's volumetric compaction at which its free porosity is closed and the water starts to carry pressure (calibrated on the 600 MPa hydrostatic test only)",
+        [](Scenario& s, double v) { s.pore.closure = v; }, "0.025");
+    d.back().max_inclusive = false;
+    integer("material.water_smoothing", 0, 20, "water_model = \"pore_pressure\": passes of the neighbour average of the sphere compaction before eq. 27 (0: purely local)",
+            [](Scenario& s, std::int64_t v) { s.pore.smoothing = static_cast<int>(v); }, "1");
+    num("material.water_design_pressure_MPa", "MPa", 0, 1e5, false, "water_model = \"pore_pressure\": the water follows eq. 27 up to this pressure and its tangent there beyond (a bounded stiffness for the explicit integration); the time step includes that undrained stiffness",
+        [](Scenario& s, double v) { s.pore.design_pressure = v * 1e6; }, "1000");
     num("material.density_kg_m3", "kg/m^3", 0, kInf, false, "density of the spheres",
         [](Scenario& s, double v) { s.density = v; }, "2300");
     num("material.saturation", "-", 0, 1, true, "saturation ratio S_r of the sample (of its core when a skin is set)",

@@ -11,6 +11,7 @@
 #include "engine/simulation.hpp"
 #include "loading/lab_test.hpp"
 #include "model/link_params.hpp"
+#include "model/pore_pressure.hpp"
 
 namespace satdem {
 
@@ -36,6 +37,8 @@ struct Scenario {
   double skin_thickness = 0;    ///< [m]
   std::string params_file;      ///< TOML with a [link] table (calibrated parameters)
   model::LinkParams params;
+  model::WaterModel water_model = model::WaterModel::Printed;  ///< material.water_model
+  model::PorePressureParams pore;  ///< material.water_closure, _smoothing, _design_pressure_MPa
 
   // [time]
   double safety_factor = 0.7;  ///< dt = safety_factor x critical estimate
