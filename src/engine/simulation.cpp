@@ -480,8 +480,8 @@ struct SaturatedLaw {
 };
 
 /// Adds the pore water's normal force to every active entry of `inter` (force on b
-/// -(A s_w) n, compression positive s_w = 1.5 (u_a + u_b) / rho_l): a force along the line of
-/// centres, so no torque. Also into the stored total normal stress and water pressure.
+/// +(A s_w) n, away from a, compression positive s_w = 1.5 (u_a + u_b) / rho_l): a force along the
+/// line of centres, so no torque. Also into the stored total normal stress and water pressure.
 void add_pore_water(Interactions& inter, const std::vector<double>& u, double link_density) {
   const std::size_t m = inter.size();
 #pragma omp for schedule(static) nowait
@@ -490,7 +490,7 @@ void add_pore_water(Interactions& inter, const std::vector<double>& u, double li
     const auto [a, b] = inter.pair[k];
     const double sw = model::pore_link_stress(u[a], u[b], link_density);
     if (sw == 0) continue;
-    inter.force_b[k] -= (inter.geometry[k].area * sw) * inter.normal[k];
+    inter.force_b[k] += (inter.geometry[k].area * sw) * inter.normal[k];  // pushes b away
     inter.sigma_n[k] = static_cast<float>(inter.sigma_n[k] - sw);
     inter.water_pressure[k] = static_cast<float>(0.5 * (u[a] + u[b]));
   }

@@ -24,9 +24,10 @@ enum class WaterModel { Printed, PorePressure };
 enum class PorePairs { Intact, Initial };
 
 struct PorePressureParams {
-  PorePairs pairs = PorePairs::Intact;
-  double closure = 0.025;          ///< compaction at which the free porosity is closed [-]
-  int smoothing = 1;               ///< neighbour averages of the compaction (0: purely local)
+  PorePairs pairs = PorePairs::Initial;  ///< Intact: the earlier prototype's (not a potential)
+  double closure = 0.020;  ///< compaction at which the free porosity is closed [-], calibrated on
+                           ///< the 600 MPa hydrostatic test (docs/CALIBRATION.md, "Saturation")
+  int smoothing = 1;       ///< neighbour averages of the compaction (0: purely local)
   double design_pressure = 1.0e9;  ///< eq. 27 up to this pressure, its tangent beyond; that
                                    ///< tangent enters the time step [Pa]
 };

@@ -18,7 +18,7 @@ namespace {
 /// A small sample, saturated, saturated law with the pore pressure, every position scaled by
 /// `scale` about the centre (a homogeneous compaction of -3 ln(scale)).
 Simulation compacted_sample(double scale, int smoothing) {
-  Simulation sim = satdem::testing::small_sample(0.03, 0.55, 3);
+  Simulation sim = satdem::testing::small_sample(0.025, 0.5, 5);
   sim.settings.law = LawKind::Saturated;
   sim.settings.water_model = model::WaterModel::PorePressure;
   sim.settings.pore.closure = 0.025;
@@ -50,7 +50,8 @@ TEST(PorePressureEngine, HomogeneousCompactionGivesTheAnalyticPressureEverywhere
     for (std::size_t i = 0; i < u.size(); ++i) {
       // a sphere without links has no compaction (none in this packing, but keep it general)
       bool linked = false;
-      for (const auto& pr : sim.links.pair) linked = linked || pr[0] == Index(i) || pr[1] == Index(i);
+      for (const auto& pr : sim.links.pair)
+        linked = linked || pr[0] == Index(i) || pr[1] == Index(i);
       if (!linked) continue;
       ASSERT_NEAR(u[i], expected, 1e-9 * expected) << "sphere " << i << ", smoothing " << smoothing;
     }
@@ -82,13 +83,16 @@ TEST(PorePressureEngine, NeighbourAverageSpreadsALocalCompactionAndLowersItsPeak
 
 TEST(PorePressureEngine, WaterForceOnALinkIsThePressureOverTheLinkDensity) {
   // a linked pair compacted by 1 %: each sphere has one link, compaction -3 ln(0.99) = 0.0302,
-  // eta = (0.0302 - 0.025) / 0.12, below the design pressure; the force on b differs from the dry skeleton's by A s_w along
-  // -n, s_w = 1.5 (u + u) / rho_l. Forces are sums of a few doubles: 1e-9 relative.
-  auto make = [](bool pore) {
+  // eta = (0.0302 - 0.025) / 0.12, below the design pressure; the force on b differs from the dry
+  // skeleton's by A s_w along -n, s_w = 1.5 (u + u) / rho_l. Forces are sums of a few doubles: 1e-9
+  // relative.
+  auto make = [](bool pore, model::PorePairs pairs) {
     Simulation sim = satdem::testing::linked_pair();
     sim.settings.law = LawKind::Saturated;
     if (pore) {
       sim.settings.water_model = model::WaterModel::PorePressure;
+      sim.settings.pore.pairs = pairs;
+      sim.settings.pore.closure = 0.025;
       sim.settings.pore.smoothing = 1;
       sim.settings.link_density = 4.0;
       for (auto& s : sim.particles.saturation) s = 1.0;
@@ -99,7 +103,9 @@ TEST(PorePressureEngine, WaterForceOnALinkIsThePressureOverTheLinkDensity) {
     sim.compute_forces();
     return sim;
   };
-  const Simulation dry = make(false), wet = make(true);
+  const Simulation dry = make(false, model::PorePairs::Intact);
+  const Simulation wet = make(true, model::PorePairs::Intact);
+  const Simulation initial = make(true, model::PorePairs::Initial);
   const model::LinkParams p = model::r30a7();
   const double compaction = -3 * std::log(0.99);
   const double u = model::mie_gruneisen_pressure(p, (compaction - 0.025) / p.phi_i);
@@ -113,6 +119,12 @@ TEST(PorePressureEngine, WaterForceOnALinkIsThePressureOverTheLinkDensity) {
   EXPECT_NEAR(df[2], 0.0, 1e-12 * A * sw);
   EXPECT_NEAR(wet.pore_pressure()[0], u, 1e-9 * u);
   EXPECT_NEAR(wet.links.water_pressure[0], u, 1e-6 * u);  // stored as float
+  // the initial pairs carry the potential's force 1.5 A D0 (ub_a + ub_b) / (rho_l D): with one
+  // pair and one pass, ub = (W / 2W) u + (W / 2W) u = u, and D0 / D = 1 / 0.99
+  const Vec3 di = initial.particles.force[1] - dry.particles.force[1];
+  EXPECT_NEAR(di[0], A * sw / 0.99, 1e-9 * A * sw);
+  EXPECT_NEAR(di[1], 0.0, 1e-12 * A * sw);
+  EXPECT_NEAR(di[2], 0.0, 1e-12 * A * sw);
 }
 
 TEST(PorePressureEngine, CriticalTimeStepIncludesTheWaterStiffness) {
@@ -158,7 +170,8 @@ double water_energy(Simulation& sim, const std::vector<double>& weight) {
     const int m = 2000;
     const double h = eta / m;
     double integral = model::mie_gruneisen_pressure(p, 0) + model::mie_gruneisen_pressure(p, eta);
-    for (int j = 1; j < m; ++j) integral += (j % 2 ? 4 : 2) * model::mie_gruneisen_pressure(p, j * h);
+    for (int j = 1; j < m; ++j)
+      integral += (j % 2 ? 4 : 2) * model::mie_gruneisen_pressure(p, j * h);
     integral *= h / 3;
     e += weight[i] / (2 * sim.settings.link_density) * sim.particles.saturation[i] * p.phi_i *
          integral;

@@ -96,7 +96,8 @@ TEST(PorePressure, CappedCurveIsEq27BelowTheDesignPressureAndItsTangentBeyond) {
   EXPECT_EQ(capped_water_pressure(p, 0.0, cap), 0.0);
   EXPECT_EQ(capped_water_pressure(p, -0.1, cap), 0.0);
   const double at = mie_gruneisen_pressure(p, cap), slope = mie_gruneisen_tangent(p, cap);
-  EXPECT_NEAR(capped_water_pressure(p, cap + 0.1, cap), at + 0.1 * slope, kRel * (at + 0.1 * slope));
+  EXPECT_NEAR(capped_water_pressure(p, cap + 0.1, cap), at + 0.1 * slope,
+              kRel * (at + 0.1 * slope));
   // beyond the pole of eq. 27 it stays finite and increasing
   const double far = capped_water_pressure(p, 2.0 / p.s_w, cap);
   EXPECT_TRUE(std::isfinite(far));
