@@ -81,7 +81,7 @@ else()
   # the force loop's `omp simd` loops still vectorise without the OpenMP runtime
   target_compile_options(satdem_core PUBLIC -fopenmp-simd)
 endif()
-satdem_layer(io SOURCES src/io/atomic_file.cpp src/io/checkpoint.cpp src/io/csv.cpp src/io/vtk.cpp
+satdem_layer(io SOURCES src/io/atomic_file.cpp src/io/checkpoint.cpp src/io/vtk.cpp
              DEPS satdem_core)
 satdem_layer(model SOURCES src/model/link_driver.cpp src/model/link_params.cpp src/model/saturated_law.cpp DEPS satdem_core)
 satdem_layer(neighbor SOURCES src/neighbor/pair_search.cpp DEPS satdem_core)
@@ -91,8 +91,11 @@ satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radi
 add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
 satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
-satdem_layer(engine SOURCES src/engine/simulation.cpp DEPS satdem_state satdem_neighbor)
-satdem_layer(loading SOURCES src/loading/lab_test.cpp DEPS satdem_engine)
+satdem_layer(engine SOURCES src/engine/law_table.cpp src/engine/simulation.cpp DEPS satdem_state satdem_neighbor)
+satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hydrostatic.cpp
+             src/loading/test_types/oedometric.cpp src/loading/test_types/relax.cpp src/loading/test_types/sample.cpp
+             src/loading/test_types/triaxial.cpp src/loading/test_types/uniaxial_compression.cpp
+             src/loading/test_types/uniaxial_tension.cpp DEPS satdem_engine)
 satdem_layer(scenario SOURCES src/scenario/scenario.cpp DEPS satdem_loading satdem_sample satdem_io)
 satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp src/run/guards.cpp
              src/run/history.cpp src/run/recorders.cpp src/run/run.cpp src/run/run_scenario.cpp
@@ -158,15 +161,15 @@ satdem_tests(satdem_sample_tests SOURCES tests/sample/test_generator.cpp tests/s
 satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/engine/test_compute_forces.cpp
              tests/engine/test_conservation.cpp tests/engine/test_invariance.cpp
              tests/engine/test_love_weber_interior.cpp tests/engine/test_neighbor_update.cpp tests/engine/test_pair.cpp
-             tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp
+             tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp tests/engine/test_tables.cpp
              DEPS satdem_loading satdem_sample)
 satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_keys.cpp
              tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp
              tests/scenario/test_run_outputs.cpp DEPS satdem_campaign)
 satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp
-             tests/checkpoint/test_csv.cpp tests/checkpoint/test_fuzz_regressions.cpp tests/checkpoint/test_guards.cpp
+             tests/checkpoint/test_fuzz_regressions.cpp tests/checkpoint/test_guards.cpp
              DEPS satdem_run)
-satdem_tests(satdem_run_tests SOURCES tests/run/test_run.cpp DEPS satdem_run)
+satdem_tests(satdem_run_tests SOURCES tests/run/test_history_csv.cpp tests/run/test_run.cpp DEPS satdem_run)
 
 # The install, checked from a temporary prefix: the installed binary finds its data under
 # <prefix>/share/satdem and runs a shipped scenario's check from another directory; a small C++

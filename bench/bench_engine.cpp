@@ -199,7 +199,7 @@ Options parse(int argc, char** argv) {
       std::exit(2);
     }
   }
-  if (!law_from_key(o.law)) {
+  if (!find_law(o.law)) {
     fmt::print(stderr, "satdem_bench: --law must be one of {}, not '{}'\n",
                fmt::join(law_keys(), ", "), o.law);
     std::exit(2);
@@ -218,7 +218,7 @@ int bench_main(const Options& opt) {
 
   Scenario sc;
   sc.size *= opt.scale;
-  sc.law = *law_from_key(opt.law);  // checked when the options were read
+  sc.law = opt.law;  // checked when the options were read
   sc.sample_file = opt.sample_file;
   // build_sample(), split so that generation and the search for I_r are timed apart
   auto t0 = Clock::now();

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "io/csv.hpp"
+#include "run/history.hpp"
 #include "run/run_scenario.hpp"
 
 namespace satdem {
@@ -124,7 +124,8 @@ double solve_monotone(const std::function<double(double)>& f, double x0, double 
 
 namespace {
 
-Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& p, LawKind law) {
+Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& p,
+                  const std::string& law) {
   Scenario s = base;
   s.params = p;
   s.law = law;
@@ -135,7 +136,7 @@ Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& 
   s.progress = false;
   switch (type) {
     case TestType::UniaxialCompression:
-      if (law == LawKind::Elastic) {
+      if (law == "elastic") {
         // at most the rate of the saturated runs and at most 1/s: the fit window (30-100 % of
         // 1e-3) starts many wave transits (3e-5 s each) after the ramp
         s.test.strain_rate = std::min(s.test.strain_rate, 1.0);
@@ -189,7 +190,7 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
   auto elastic = [&](double g_over_e) {
     model::LinkParams p = r.params;
     p.G = g_over_e * p.E;
-    const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, LawKind::Elastic));
+    const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, "elastic"));
     e_macro = 1e9 * number(j, "young_modulus_GPa");
     nu = number(j, "poisson_ratio");
     ++r.evaluations;
@@ -236,7 +237,7 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
     model::LinkParams p = r.params;
     p.eps_0 = eps0;
     p.eps_f = ductility * eps0;
-    const auto j = run(uniaxial(tension_base, TestType::UniaxialTension, p, LawKind::Saturated));
+    const auto j = run(uniaxial(tension_base, TestType::UniaxialTension, p, "saturated"));
     const double ft = 1e6 * number(j, "tensile_strength_MPa");
     ++r.evaluations;
     say(fmt::format("tension: eps_0 = {:.4g} -> f_t = {:.3f} MPa", eps0, 1e-6 * ft));
@@ -248,7 +249,7 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
     if (const auto it = fc_seen.find(key); it != fc_seen.end()) return it->second;
     model::LinkParams p = r.params;
     p.C_0 = c0;
-    const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, LawKind::Saturated));
+    const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, "saturated"));
     const Compression out{1e6 * number(j, "compressive_strength_MPa"),
                           1e9 * number(j, "young_modulus_GPa"), number(j, "poisson_ratio")};
     ++r.evaluations;
@@ -375,9 +376,9 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
 
 double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv,
                                         double stress_mpa) {
-  const io::CsvTable t = io::read_csv(history_csv);
-  return volumetric_strain_at_mean_stress(t.column("mean_stress_MPa"),
-                                          t.column("volumetric_strain"), stress_mpa);
+  const History t = History::read_csv(history_csv);
+  return volumetric_strain_at_mean_stress(t.numbers("mean_stress_MPa"),
+                                          t.numbers("volumetric_strain"), stress_mpa);
 }
 
 double volumetric_strain_at_mean_stress(const std::vector<double>& p, const std::vector<double>& e,

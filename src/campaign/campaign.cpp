@@ -19,8 +19,8 @@
 #include "campaign/rate_check.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
-#include "io/csv.hpp"
 #include "model/shear_cap.hpp"
+#include "run/history.hpp"
 
 extern char** environ;
 
@@ -548,11 +548,12 @@ int reproduce(const CampaignOptions& opt) {
       const fs::path h = dir / "runs" / name / "history.csv";
       if (!fs::exists(h)) continue;
       try {
-        const io::CsvTable t = io::read_csv(h);
-        const auto q = t.column("deviatoric_stress_MPa"), ea = t.column("deviatoric_axial_strain"),
-                   cap = t.column("links_at_cap"), intact = t.column("intact_links"),
-                   broken = t.column("broken_links"), contacts = t.column("contacts");
-        const auto phase = t.text("phase");
+        const History t = History::read_csv(h);
+        const auto &q = t.numbers("deviatoric_stress_MPa"),
+                   &ea = t.numbers("deviatoric_axial_strain"), &cap = t.numbers("links_at_cap"),
+                   &intact = t.numbers("intact_links"), &broken = t.numbers("broken_links"),
+                   &contacts = t.numbers("contacts");
+        const auto& phase = t.texts("phase");
         std::size_t k = q.size();
         for (std::size_t i = 0; i < q.size(); ++i)
           if (phase[i] == "deviatoric" && (k == q.size() || q[i] > q[k])) k = i;

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
-#include "io/csv.hpp"
+#include "run/history.hpp"
 
 namespace satdem {
 
@@ -51,21 +51,21 @@ RunData read_run(const std::string& test, const fs::path& dir) {
     std::ifstream in(dir / "summary.json");
     if (in) r.summary = nlohmann::json::parse(in, nullptr, false);
     if (r.summary.is_discarded()) r.summary = nlohmann::json();
-    const io::CsvTable t = io::read_csv(dir / "history.csv");
+    const History t = History::read_csv(dir / "history.csv");
     if (test == "uniaxial_tension" || test == "uniaxial_compression") {
       const double sign = test == "uniaxial_tension" ? -1.0 : 1.0;
-      r.x = t.column("axial_strain");
-      r.y = t.column("stress_z_MPa");
+      r.x = t.numbers("axial_strain");
+      r.y = t.numbers("stress_z_MPa");
       for (auto& v : r.x) v *= sign;
       for (auto& v : r.y) v *= sign;
     } else if (test == "triaxial") {
-      const auto phase = t.text("phase");
-      const auto e = t.column("deviatoric_axial_strain"), q = t.column("deviatoric_stress_MPa");
+      const auto& phase = t.texts("phase");
+      const auto &e = t.numbers("deviatoric_axial_strain"), &q = t.numbers("deviatoric_stress_MPa");
       for (std::size_t i = 0; i < phase.size(); ++i)
         if (phase[i] == "deviatoric") r.x.push_back(e[i]), r.y.push_back(q[i]);
     } else {
-      r.x = t.column("mean_stress_MPa");
-      r.y = t.column("volumetric_strain");
+      r.x = t.numbers("mean_stress_MPa");
+      r.y = t.numbers("volumetric_strain");
     }
   } catch (const InputError&) {
     r.x.clear();

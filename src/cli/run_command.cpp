@@ -75,7 +75,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
   check->callback([check_args, &ctx] {
     const Scenario s = load_scenario(check_args->scenario, check_args->set);
     fmt::print("{}: valid ({} test, {} law)\n", check_args->scenario, to_string(s.test.type),
-               law_key(s.law));
+               s.law);
     ctx.exit_code = 0;
   });
 

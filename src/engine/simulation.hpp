@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "core/types.hpp"
@@ -16,10 +17,10 @@
 
 namespace satdem {
 
-enum class LawKind { Elastic, Saturated };
-
 struct EngineSettings {
-  LawKind law = LawKind::Elastic;
+  /// The interaction law by its key in the law table (engine/law_table.hpp): "elastic",
+  /// "saturated"; an unknown key makes the force stage throw std::invalid_argument.
+  std::string law = "elastic";
   model::LinkParams params;
   double damping = 0;  ///< Cundall local non-viscous damping coefficient in [0, 1)
   double dt = 0;       ///< time step [s]
@@ -93,7 +94,7 @@ class Simulation {
   Observation observe() const;
 
   /// Stored elastic energy of the links and contacts evaluated as linear elastic springs
-  /// (exact for LawKind::Elastic) plus the wall springs [J].
+  /// (exact for the "elastic" law) plus the wall springs [J].
   double elastic_energy() const;
 
   /// Forces a rebuild of the contact list at the next step.
@@ -133,6 +134,13 @@ class Simulation {
   void build_adjacency();
   template <class Law, bool IsContact>
   void evaluate(Interactions& inter, const Law& law, bool& any_broken);
+  /// The parallel region of the force stage for one law (engine/force_loop.hpp): the neighbour
+  /// check, links, contacts, then the spheres. Returns whether a sphere moved more than half the
+  /// skin (then nothing was computed).
+  template <class Law>
+  bool force_region(const Law& law, bool check_neighbors, bool& links_broken);
+  template <class Law>
+  friend bool force_stage(Simulation& sim, bool check_neighbors, bool& links_broken);
   void count_broken_links();
   /// compute_forces(); with check_neighbors, first checks that no sphere moved more than half
   /// the skin since the last rebuild, in the same parallel region, and returns false without

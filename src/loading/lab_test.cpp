@@ -7,16 +7,14 @@
 
 namespace satdem {
 
+// The rows, one file each under src/loading/test_types/.
+extern const TestTypeInfo kSampleType, kRelaxType, kUniaxialTensionType, kUniaxialCompressionType,
+    kHydrostaticType, kTriaxialType, kOedometricType;
+
 const std::vector<TestTypeInfo>& test_type_table() {
-  // type, key, walls, layers, deviatoric, tension, loading, to_peak
   static const std::vector<TestTypeInfo> table = {
-      {TestType::Sample, "sample", false, false, false, false, false, false},
-      {TestType::Relax, "relax", true, false, false, false, false, false},
-      {TestType::UniaxialTension, "uniaxial_tension", false, true, false, true, true, true},
-      {TestType::UniaxialCompression, "uniaxial_compression", false, true, true, false, true, true},
-      {TestType::Hydrostatic, "hydrostatic", true, false, false, false, true, false},
-      {TestType::Triaxial, "triaxial", true, false, true, false, true, true},
-      {TestType::Oedometric, "oedometric", true, false, true, false, true, false},
+      kSampleType,      kRelaxType,    kUniaxialTensionType, kUniaxialCompressionType,
+      kHydrostaticType, kTriaxialType, kOedometricType,
   };
   return table;
 }
@@ -57,10 +55,8 @@ void LabTest::apply_ramp(Simulation& sim) {
     sim.walls.at(a, 0).velocity = v;  // inward
     sim.walls.at(a, 1).velocity = -v;
   }
-  if (spec_.type == TestType::UniaxialCompression)
-    set_layer_velocity(sim, 0.5 * spec_.strain_rate * layer_length0_ * f);
-  else if (spec_.type == TestType::UniaxialTension)
-    set_layer_velocity(sim, -0.5 * spec_.strain_rate * layer_length0_ * f);
+  const int direction = test_type_info(spec_.type).layer_direction;
+  if (direction != 0) set_layer_velocity(sim, direction * layer_speed() * f);
 }
 
 bool LabTest::uses_walls() const { return test_type_info(spec_.type).walls; }
@@ -103,27 +99,7 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
                                 2.0 * spec_.strain_rate * length);
   }
   phase_ = to_string(spec_.type);
-  switch (spec_.type) {
-    case TestType::Hydrostatic:
-    case TestType::Triaxial:
-      set_wall_rates(sim, {true, true, true});
-      phase_ = "hydrostatic";
-      break;
-    case TestType::Oedometric: {
-      std::array<bool, 3> m{false, false, false};
-      m[ax] = true;
-      set_wall_rates(sim, m);
-      break;
-    }
-    case TestType::UniaxialCompression:
-      set_layer_velocity(sim, 0.5 * spec_.strain_rate * layer_length0_);
-      break;
-    case TestType::UniaxialTension:
-      set_layer_velocity(sim, -0.5 * spec_.strain_rate * layer_length0_);
-      break;
-    default:
-      break;
-  }
+  test_type_info(spec_.type).start(*this, sim);
   derive_transit_time(sim);
   if (ramp_time() > 0) apply_ramp(sim);
 }
@@ -209,7 +185,7 @@ Measures LabTest::measure(const Simulation& sim) const {
     }
   }
   m.axial_strain = m.strain[ax];
-  if (spec_.type != TestType::Triaxial)
+  if (!test_type_info(spec_.type).staged)
     m.deviatoric_axial_strain = m.axial_strain;
   else if (phase_ == "deviatoric")
     m.deviatoric_axial_strain = m.axial_strain - deviatoric_start_strain_;
@@ -221,66 +197,32 @@ Measures LabTest::measure(const Simulation& sim) const {
 
 void LabTest::control(Simulation& sim, const Measures& m) {
   if (finished_) return;
-  const int ax = spec_.axis;
   if (transit_time_ == 0) derive_transit_time(sim);
   // the smooth start: until the ramp is over (and at the step that ends it, which sets full speed)
   if (ramp_time() > 0 && sim.time - sim.settings.dt < ramp_time()) apply_ramp(sim);
-  auto finish = [&](const std::string& why) {
-    finished_ = true;
-    end_reason_ = why;
-  };
-  switch (spec_.type) {
-    case TestType::Hydrostatic:
-      if (spec_.max_mean_stress > 0 && m.mean_stress >= spec_.max_mean_stress)
-        finish("max_mean_stress reached");
-      break;
-    case TestType::Triaxial:
-      if (phase_ == "hydrostatic" && m.mean_stress >= spec_.confining_pressure) {
-        phase_ = "deviatoric";
-        deviatoric_start_strain_ = m.axial_strain;
-        std::array<bool, 3> moving{false, false, false};
-        moving[ax] = true;
-        set_wall_rates(sim, moving);
-        for (int a = 0; a < 3; ++a) {
-          if (a == ax) continue;
-          for (int s = 0; s < 2; ++s) {
-            sim.walls.at(a, s).mode = WallMode::Stress;
-            sim.walls.at(a, s).target_stress = spec_.confining_pressure;
-          }
-        }
-      }
-      if (phase_ == "deviatoric") {
-        peak_ = std::max(peak_, m.deviatoric_stress);
-        if (m.deviatoric_axial_strain >= spec_.max_axial_strain) finish("max_axial_strain reached");
-      }
-      break;
-    case TestType::Oedometric:
-      if (spec_.max_mean_stress > 0 && m.mean_stress >= spec_.max_mean_stress)
-        finish("max_mean_stress reached");
-      if (m.axial_strain >= spec_.max_axial_strain) finish("max_axial_strain reached");
-      break;
-    case TestType::UniaxialCompression:
-    case TestType::UniaxialTension: {
-      const double s = spec_.type == TestType::UniaxialCompression ? m.stress[ax] : -m.stress[ax];
-      peak_ = std::max(peak_, s);
-      if (std::abs(m.axial_strain) >= spec_.max_axial_strain) finish("max_axial_strain reached");
-      if (spec_.stop_fraction_of_peak > 0 && peak_ > 0 && s < spec_.stop_fraction_of_peak * peak_)
-        finish("stress fell below stop_fraction_of_peak of the peak");
-      break;
-    }
-    case TestType::Relax:
-      if (spec_.duration_steps > 0 && sim.step_count >= spec_.duration_steps)
-        finish("relaxed for time.max_steps steps");
-      break;
-    default:
-      break;
-  }
+  test_type_info(spec_.type).control(*this, sim, m);
   // servo-controlled walls: move outward when the stress exceeds the target
   for (int w = 0; w < 6; ++w) {
     Wall& wall = sim.walls.wall[w];
     if (wall.mode != WallMode::Stress) continue;
     const double out = servo_[w].update(m.stress[w / 2] - wall.target_stress, sim.settings.dt);
     wall.velocity = (w % 2 == 0) ? -out : out;
+  }
+}
+
+void LabTest::start_deviatoric(Simulation& sim, double axial_strain) {
+  const int ax = spec_.axis;
+  phase_ = "deviatoric";
+  deviatoric_start_strain_ = axial_strain;
+  std::array<bool, 3> moving{false, false, false};
+  moving[ax] = true;
+  set_wall_rates(sim, moving);
+  for (int a = 0; a < 3; ++a) {
+    if (a == ax) continue;
+    for (int s = 0; s < 2; ++s) {
+      sim.walls.at(a, s).mode = WallMode::Stress;
+      sim.walls.at(a, s).target_stress = spec_.confining_pressure;
+    }
   }
 }
 

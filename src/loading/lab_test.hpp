@@ -3,6 +3,7 @@
 // compression positive for strains and stresses.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -25,8 +26,14 @@ enum class TestType {
   Oedometric,  ///< axial walls move, lateral walls fixed (quasi-oedometric)
 };
 
-/// One row per test type: its key (scenario `test.type`, summary.json's `test`) and what it is
-/// made of. A new type is a row here and its motion in LabTest (setup(), control()).
+class LabTest;
+struct Measures;
+
+/// One row per test type: its key (scenario `test.type`, summary.json's `test`), what it is
+/// made of, and its motion. Each type's row is defined in its own file under
+/// src/loading/test_types/ with the two functions of its motion; test_type_table() lists them. A
+/// new type is that file, its line in the table (lab_test.cpp) and its name in TestType (which
+/// scenarios and the campaign use to name a type in C++).
 struct TestTypeInfo {
   TestType type;
   const char* key;
@@ -36,6 +43,16 @@ struct TestTypeInfo {
   bool tension;     ///< loads in tension (its strength and curve are negated)
   bool loading;     ///< has a loading the quasi-static measure judges (not sample, relax)
   bool to_peak;     ///< the quasi-static measure judges the loading up to the axial stress peak
+  /// Boundary layers: +1 pushed together (compression), -1 pulled apart, 0 no layers.
+  int layer_direction;
+  /// A hydrostatic stage before the deviatoric one: deviatoric_axial_strain counts from the
+  /// switch (0 before it); otherwise it is the axial strain.
+  bool staged;
+  /// At setup(), after the common part (walls on the box faces, layers tagged, servos made):
+  /// the type's motion and first phase.
+  void (*start)(LabTest& test, Simulation& sim);
+  /// After each step, before the servos act: phase switches, the peak, the end of the test.
+  void (*control)(LabTest& test, Simulation& sim, const Measures& m);
 };
 
 /// The table, in the order `satdem keys` lists the types.
@@ -110,6 +127,26 @@ class LabTest {
   double ramp_time() const { return spec_.ramp_transits * transit_time_; }
   const LabTestSpec& spec() const { return spec_; }
 
+  // What a test type's start() and control() (src/loading/test_types/) do to the test.
+  /// The walls of the axes with `moving` set move inward at the strain rate (velocity mode),
+  /// the others are fixed.
+  void set_wall_rates(Simulation& sim, std::array<bool, 3> moving);
+  /// v > 0: the layers move towards each other at v each [m/s].
+  void set_layer_velocity(Simulation& sim, double v);
+  /// Half the strain rate times the initial distance of the layers' centres [m/s].
+  double layer_speed() const { return 0.5 * spec_.strain_rate * layer_length0_; }
+  void set_phase(const std::string& phase) { phase_ = phase; }
+  /// Ends the test for `why` (summary.json's end_reason).
+  void finish(const std::string& why) {
+    finished_ = true;
+    end_reason_ = why;
+  }
+  /// The peak stress is the largest `value` seen.
+  void record_peak(double value) { peak_ = std::max(peak_, value); }
+  /// Starts the deviatoric stage at this axial strain: the lateral walls go under stress control
+  /// at the confining pressure, the axial walls keep moving.
+  void start_deviatoric(Simulation& sim, double axial_strain);
+
   /// Everything setup() and control() change, for checkpoints (the spec comes from the scenario).
   struct State {
     std::string phase;
@@ -139,8 +176,6 @@ class LabTest {
   }
 
  private:
-  void set_wall_rates(Simulation& sim, std::array<bool, 3> moving);
-  void set_layer_velocity(Simulation& sim, double v);
   /// During the ramp: the walls in velocity mode and the layers get their velocity at sim.time.
   void apply_ramp(Simulation& sim);
 

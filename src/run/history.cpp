@@ -2,8 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <charconv>
 #include <cmath>
 #include <stdexcept>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
 
 namespace satdem {
 
@@ -119,6 +123,75 @@ const std::vector<double>& History::numbers(std::string_view name) const {
   if (c == std::string_view::npos || history_columns()[c].format == F::Text)
     throw std::out_of_range(fmt::format("history: no numeric column '{}'", name));
   return numbers_[c];
+}
+
+const std::vector<std::string>& History::texts(std::string_view name) const {
+  const std::size_t c = history_column_index(name);
+  if (c == std::string_view::npos || history_columns()[c].format != F::Text)
+    throw std::out_of_range(fmt::format("history: no text column '{}'", name));
+  return texts_[c];
+}
+
+History History::parse_csv(std::string_view content, const std::string& source) {
+  const auto& columns = history_columns();
+  History h;
+  std::size_t line_no = 0, pos = 0;
+  auto next_cells = [&](std::vector<std::string_view>& cells) {
+    const std::size_t end = content.find('\n', pos);
+    if (end == std::string_view::npos) return false;  // none left, or a cut last line
+    std::string_view line = content.substr(pos, end - pos);
+    pos = end + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);  // a copy with CRLF ends
+    cells.clear();
+    for (std::size_t start = 0;;) {
+      const std::size_t comma = line.find(',', start);
+      cells.push_back(line.substr(start, comma == std::string_view::npos ? comma : comma - start));
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+    return true;
+  };
+  std::vector<std::string_view> cells;
+  if (!next_cells(cells))
+    throw InputError(fmt::format("{}: no header line (an empty or cut history)", source));
+  for (std::size_t c = 0; c < std::max(cells.size(), columns.size()); ++c) {
+    const std::string_view want = c < columns.size() ? columns[c].name : "(none)";
+    const std::string_view got = c < cells.size() ? cells[c] : "(none)";
+    if (want != got)
+      throw InputError(fmt::format(
+          "{}: column {} of the header is '{}', this version writes '{}' (a history of another "
+          "version of satdem, or not a history.csv)",
+          source, c + 1, got, want));
+  }
+  while (next_cells(cells)) {
+    if (cells.size() == 1 && cells[0].empty()) continue;  // a blank line
+    if (cells.size() != columns.size())
+      throw InputError(fmt::format("{}: line {} has {} cells, the header {}", source, line_no,
+                                   cells.size(), columns.size()));
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      const std::string_view cell = cells[c];
+      if (columns[c].format == F::Text) {
+        h.texts_[c].emplace_back(cell);
+        continue;
+      }
+      double v = 0;
+      const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+      const bool number = ec == std::errc() && end == cell.data() + cell.size() && !cell.empty();
+      if (!number || (columns[c].format == F::Integer &&
+                      (!(std::abs(v) <= kMaxExactInteger) || v != std::floor(v))))
+        throw InputError(fmt::format("{}: line {}, column '{}': '{}' is not {}", source, line_no,
+                                     columns[c].name, cell,
+                                     columns[c].format == F::Integer ? "an integer" : "a number"));
+      h.numbers_[c].push_back(v);
+    }
+    h.append_csv_line(h.rows_++);
+  }
+  return h;
+}
+
+History History::read_csv(const std::filesystem::path& path) {
+  return parse_csv(io::read_regular_file(path, "history file"), path.string());
 }
 
 void History::put(io::ByteWriter& w) const {

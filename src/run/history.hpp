@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -56,8 +57,18 @@ class History {
   const std::vector<std::string>& texts(std::size_t column) const { return texts_[column]; }
   /// The numbers of the column named `name`; throws std::out_of_range if there is none.
   const std::vector<double>& numbers(std::string_view name) const;
+  /// The texts of the Text column named `name` ("phase"); throws std::out_of_range if none.
+  const std::vector<std::string>& texts(std::string_view name) const;
   /// history.csv: its header and every row.
   const std::string& csv() const { return csv_; }
+
+  /// Reads a history.csv back through history_columns(): the header must name this version's
+  /// columns in order, each cell is read by its column's format. A last line without its newline
+  /// (a file cut while a run was killed) is left out. Throws InputError naming `source`, the line
+  /// and the column for anything else. The rows read give the same CSV text again.
+  static History parse_csv(std::string_view content, const std::string& source);
+  /// parse_csv() of a file; throws InputError if it cannot be read.
+  static History read_csv(const std::filesystem::path& path);
 
   /// Checkpoint section part: the column names and values (the CSV text is derived again).
   void put(io::ByteWriter& w) const;

@@ -12,6 +12,28 @@
 
 namespace satdem {
 
+void rebase_vtk_names(VtkSeries& series, const std::filesystem::path& from,
+                      const std::filesystem::path& to) {
+  namespace fs = std::filesystem;
+  const fs::path old_dir = fs::weakly_canonical(fs::absolute(from));
+  const fs::path new_dir = fs::weakly_canonical(fs::absolute(to));
+  if (old_dir == new_dir) return;
+  for (auto* list : {&series.spheres, &series.links}) {
+    std::vector<std::pair<double, std::string>> kept;
+    for (const auto& [time, name] : *list) {
+      const fs::path file = (old_dir / name).lexically_normal();
+      if (fs::is_regular_file(file))
+        kept.emplace_back(time, file.lexically_relative(new_dir).generic_string());
+    }
+    *list = std::move(kept);
+  }
+}
+
+void write_vtk_collections(const VtkSeries& series) {
+  if (!series.spheres.empty()) io::write_pvd(series.dir / "spheres.pvd", series.spheres);
+  if (!series.links.empty()) io::write_pvd(series.dir / "links.pvd", series.links);
+}
+
 void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
   const auto& P = sim.particles;
   const std::size_t n = P.size();

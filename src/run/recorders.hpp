@@ -19,6 +19,16 @@ using RunClock = std::chrono::steady_clock;
 /// updates spheres.pvd and links.pvd.
 void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links);
 
+/// The series' file names, relative to the folder `from`, made relative to the folder `to`;
+/// a file no longer there is left out. Nothing changes when the two folders are the same. A
+/// checkpoint stores the names relative to its own folder (Run::checkpoint()), so a run resumed
+/// into another folder names the earlier segments' files where they are.
+void rebase_vtk_names(VtkSeries& series, const std::filesystem::path& from,
+                      const std::filesystem::path& to);
+
+/// spheres.pvd and links.pvd in series.dir, for the files the series names so far.
+void write_vtk_collections(const VtkSeries& series);
+
 /// history.csv in the output directory: rewritten whole (atomically) at most every 30 s.
 class HistoryFileRecorder {
  public:

@@ -466,6 +466,11 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   impl->sim = std::move(d.sim);
   impl->st = std::move(d.st);
   impl->st.vtk.dir = o.out_dir;
+  // the VTK files of the earlier segments: the checkpoint names them relative to its folder
+  if (o.write_files) {
+    rebase_vtk_names(impl->st.vtk, fs::absolute(file).parent_path(), o.out_dir);
+    write_vtk_collections(impl->st.vtk);
+  }
   impl->st.segments += 1;
   if (opt.checkpoint_every.enabled()) impl->st.checkpoint_every = opt.checkpoint_every;
   impl->start_loop();
@@ -533,7 +538,14 @@ void Run::checkpoint(const fs::path& path) const {
         "file "
         "or a TOML string)");
   if (r.sample_only) throw InputError("checkpoint: a sample run has no state to continue");
-  io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, r.st));
+  if (!r.files) {
+    io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, r.st));
+    return;
+  }
+  // the VTK series named relative to the checkpoint's folder (rebase_vtk_names)
+  RunState st = r.st;
+  rebase_vtk_names(st.vtk, st.vtk.dir, fs::absolute(path).parent_path());
+  io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, st));
 }
 
 }  // namespace satdem

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -65,7 +66,7 @@ Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std:
 
 void put_simulation(io::ByteWriter& w, const Simulation& sim) {
   const EngineSettings& e = sim.settings;
-  w.put_string(law_key(e.law));  // the law by its key (format 5)
+  w.put_string(e.law);  // the law by its key (format 5)
   w.put(e.params);
   w.put(e.damping);
   w.put(e.dt);
@@ -108,9 +109,8 @@ void put_simulation(io::ByteWriter& w, const Simulation& sim) {
 void get_simulation(io::ByteReader& r, Simulation& sim) {
   EngineSettings& e = sim.settings;
   const std::string law = r.get_string("settings.law");
-  const std::optional<LawKind> kind = law_from_key(law);
-  if (!kind) r.fail(fmt::format("damaged: unknown law '{}'", law));
-  e.law = *kind;
+  if (!find_law(law)) r.fail(fmt::format("damaged: unknown law '{}'", law));
+  e.law = law;
   e.params = r.get<model::LinkParams>("settings.params");
   e.damping = r.get<double>("settings.damping");
   e.dt = r.get<double>("settings.dt");
@@ -216,8 +216,14 @@ std::vector<std::pair<double, std::string>> get_series(io::ByteReader& r, const 
   for (std::uint64_t k = 0; k < count; ++k) {
     const double t = r.get<double>(what);
     std::string name = r.get_string(what);
-    if (name.empty() || name.find('/') != std::string::npos || name.find("..") != std::string::npos)
-      r.fail(fmt::format("damaged: {} entry '{}' is not a plain file name", what, name));
+    // a name relative to the checkpoint's folder ("spheres_000000100.vtp", or
+    // "../first/spheres_000000100.vtp" for an earlier segment written elsewhere), written into a
+    // ParaView collection as it is: nothing absolute, nothing XML would read as markup
+    const bool markup = name.find_first_of("\"<>&\\") != std::string::npos;
+    const bool control = std::any_of(name.begin(), name.end(),
+                                     [](char c) { return static_cast<unsigned char>(c) < 0x20; });
+    if (name.empty() || name.front() == '/' || markup || control)
+      r.fail(fmt::format("damaged: {} entry '{}' is not a relative file name", what, name));
     series.emplace_back(t, std::move(name));
   }
   return series;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "engine/law_table.hpp"
 #include "run/diagnostics.hpp"
 
 namespace satdem {
@@ -157,7 +158,7 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
     // Elastic constants: a linear fit over the part of the curve between 5 % and 40 % of the
     // peak (compression positive); an elastic law has no peak, so there the fit takes 30 % to
     // 100 % of the final stress, after the start-up transient of the layers.
-    const bool elastic = s.law == LawKind::Elastic;
+    const bool elastic = !law_entry(s.law).breaks;
     const double lo = (elastic ? 0.3 : 0.05) * peak, hi = (elastic ? 1.0 : 0.4) * peak;
     // rows up to the peak row only: the softening branch also crosses the window
     const std::size_t rising =

@@ -159,7 +159,7 @@ const std::vector<KeyDecl>& declarations() {
 
     text("material.law", "interaction law: the saturated concrete law or plain elasticity",
          law_keys(),  // the law table, src/engine/law_table.hpp
-         [](Scenario& s, const std::string& v) { s.law = law_from_key(v).value_or(LawKind::Saturated); }, "\"saturated\"");
+         [](Scenario& s, const std::string& v) { s.law = v; }, "\"saturated\"");
     num("material.density_kg_m3", "kg/m^3", 0, kInf, false, "density of the spheres",
         [](Scenario& s, double v) { s.density = v; }, "2300");
     num("material.saturation", "-", 0, 1, true, "saturation ratio S_r of the sample (of its core when a skin is set)",

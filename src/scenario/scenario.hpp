@@ -29,7 +29,7 @@ struct Scenario {
   double interaction_radius = 0;  ///< I_r; 0: found for links_per_sphere
 
   // [material]
-  LawKind law = LawKind::Saturated;
+  std::string law = "saturated";  ///< a key of the law table (engine/law_table.hpp)
   double density = 2300;
   double saturation = 0;        ///< S_r of the whole sample (or of the core with a skin)
   double skin_saturation = -1;  ///< S_r within skin_thickness of the faces; < 0: no skin

@@ -21,7 +21,7 @@ inline Simulation linked_pair(double ra = 0.003, double rb = 0.002, double d0 = 
   sim.particles.radius[1] = rb;
   sim.particles.initial_position = sim.particles.position;
   sim.set_density(2300);
-  sim.settings.law = LawKind::Elastic;
+  sim.settings.law = "elastic";
   sim.settings.params = model::r30a7();
   sim.settings.skin = 0.0004;
   sim.create_links(1.5);
@@ -47,7 +47,7 @@ inline Simulation simulation_of(const sample::Sample& smp) {
   }
   sim.particles.initial_position = sim.particles.position;
   sim.set_density(2300);
-  sim.settings.law = LawKind::Elastic;
+  sim.settings.law = "elastic";
   sim.settings.params = model::r30a7();
   sim.settings.skin = 0.0004;
   sim.create_links(smp.interaction_radius);

@@ -10,7 +10,7 @@ using namespace satdem;
 
 TEST(Breakage, BrokenLinkBecomesAResidualContactOnTouch) {
   Simulation sim = satdem::testing::linked_pair(0.003, 0.003, 0.0062);  // a gap of 0.2 mm
-  sim.settings.law = LawKind::Saturated;
+  sim.settings.law = "saturated";
   auto& P = sim.particles;
   const double d0 = 0.0062;
   const double eps_f = sim.settings.params.eps_f;

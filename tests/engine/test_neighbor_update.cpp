@@ -18,7 +18,7 @@ namespace {
 /// `rebuild_every_step`, the candidate list is rebuilt from scratch before every step.
 Simulation stretched(bool rebuild_every_step, int steps) {
   Simulation sim = satdem::testing::small_sample(0.025, 0.5, 5);
-  sim.settings.law = LawKind::Saturated;
+  sim.settings.law = "saturated";
   sim.settings.damping = 0.2;
   auto& P = sim.particles;
   double lo = 1e300, hi = -1e300;

@@ -37,7 +37,7 @@ struct Case {
 Case make_case(std::uint64_t seed) {
   Case c;
   Simulation& sim = c.sim;
-  sim.settings.law = LawKind::Saturated;
+  sim.settings.law = "saturated";
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
   for (std::size_t i = 0; i < sim.particles.size(); ++i)

@@ -152,6 +152,13 @@ def test_checkpoint_resume_round_trip(tmp_path, short_scenario):
         if name == "summary.json":
             a, b = json.loads(a), json.loads(b)
         assert a == b, name
+    # the collections of the resumed folder name the first segment's VTK files in part/, where
+    # they stay, and the resumed segment's own: every entry is a file, read from resumed/
+    import re
+    for pvd in ("spheres.pvd", "links.pvd"):
+        files = re.findall(r'file="([^"]+)"', (tmp_path / "resumed" / pvd).read_text())
+        assert any(f.startswith("../part/") for f in files), (pvd, files)
+        assert all((tmp_path / "resumed" / f).is_file() for f in files), (pvd, files)
     with pytest.raises(satdem.Error, match="not a satdem checkpoint|no such|cannot"):
         (tmp_path / "junk").write_bytes(b"junk" * 20)
         satdem.Run.resume(tmp_path / "junk")

@@ -3,8 +3,11 @@
 // memory and on disk.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -149,4 +152,65 @@ TEST(SteppableRun, CheckpointAndResumeGiveTheSameRun) {
   EXPECT_EQ(a.dump(), b.dump());
   EXPECT_EQ(io::read_checkpoint_file(dir / "state.satdem-ckpt").substr(0, 8), "SATDEMCK");
   fs::remove_all(dir);
+}
+
+namespace {
+
+/// The file="..." entries of a ParaView collection.
+std::vector<std::string> pvd_files(const fs::path& pvd) {
+  std::ifstream in(pvd);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::vector<std::string> files;
+  const std::string s = text.str(), key = "file=\"";
+  for (std::size_t at = s.find(key); at != std::string::npos; at = s.find(key, at + 1)) {
+    const std::size_t start = at + key.size();
+    files.push_back(s.substr(start, s.find('"', start) - start));
+  }
+  return files;
+}
+
+fs::path test_dir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("satdem_test_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+}  // namespace
+
+TEST(SteppableRun, ResumedIntoAnotherFolderItsCollectionsNameEveryFile) {
+  // A run writes VTK files into a/, is checkpointed into c/ (another folder, as Python's
+  // run.checkpoint(path) allows) and resumed into b/: b/spheres.pvd and b/links.pvd must name
+  // the files of both segments where they are, in time order.
+  const fs::path root = test_dir("resume_vtk"), a = root / "a", b = root / "b", c = root / "c";
+  fs::create_directories(c);
+  const Scenario s = small(
+      "triaxial.toml",
+      {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.002", "output.vtk_every=200"});
+  RunOptions oa = in_memory();
+  oa.write_files = true;
+  oa.out_dir = a;
+  satdem::Run first(s, oa);
+  first.advance(450);  // VTK files at steps 0, 200, 400
+  first.checkpoint(c / "state.satdem-ckpt");
+  const auto before = pvd_files(a / "spheres.pvd");
+  ASSERT_EQ(before.size(), 3u);
+  RunOptions ob = oa;
+  ob.out_dir = b;
+  satdem::Run resumed = satdem::Run::resume(c / "state.satdem-ckpt", ob);
+  // at once, before any new file: the earlier ones, named from b/
+  const auto at_resume = pvd_files(b / "spheres.pvd");
+  ASSERT_EQ(at_resume.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(at_resume[k], "../a/" + before[k]);
+    EXPECT_TRUE(fs::is_regular_file(b / at_resume[k])) << at_resume[k];
+  }
+  resumed.run_to_end();
+  for (const char* pvd : {"spheres.pvd", "links.pvd"}) {
+    const auto files = pvd_files(b / pvd);
+    EXPECT_GT(files.size(), 3u) << pvd;  // the resumed segment's files too
+    for (const auto& f : files) EXPECT_TRUE(fs::is_regular_file(b / f)) << pvd << ": " << f;
+  }
+  fs::remove_all(root);
 }

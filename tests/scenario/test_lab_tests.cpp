@@ -6,7 +6,7 @@
 
 #include "campaign/calibrate.hpp"
 #include "cli_helpers.hpp"
-#include "io/csv.hpp"
+#include "run/history.hpp"
 #include "run/run_scenario.hpp"
 #include "sample/sample_cache.hpp"
 #include "scenario/scenario.hpp"
@@ -15,8 +15,6 @@ namespace fs = std::filesystem;
 using namespace satdem;
 
 namespace {
-
-using History = io::CsvTable;
 
 /// Runs scenarios/<file> on a small sample (30 x 30 x 60 mm, ~400 spheres) with overrides.
 std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& name,
@@ -30,7 +28,7 @@ std::pair<nlohmann::json, History> run_small(const std::string& file, const std:
   opt.out_dir = satdem::testing::fresh_dir("lab_" + name);
   opt.quiet = true;
   const nlohmann::json summary = run_scenario(s, opt);
-  return {summary, io::read_csv(opt.out_dir / "history.csv")};
+  return {summary, History::read_csv(opt.out_dir / "history.csv")};
 }
 
 }  // namespace
@@ -45,7 +43,7 @@ TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
                 {"test.stop_fraction_of_peak=0.9", "test.max_axial_strain=0.012",
                  "test.strain_rate_per_s=2.5"});
   ASSERT_EQ(summary["status"], "completed");
-  const auto eps = h.column("axial_strain"), sig = h.column("stress_z_MPa");
+  const auto eps = h.numbers("axial_strain"), sig = h.numbers("stress_z_MPa");
   const double peak = summary["compressive_strength_MPa"].get<double>();
   ASSERT_GT(peak, 1.0);
   // a peak, then softening: the run ends on the fall, or at least well below the peak
@@ -60,7 +58,7 @@ TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
   };
   EXPECT_NEAR(secant_at(0.1), secant_at(0.3), 0.1 * secant_at(0.3));
   // the sample dilates laterally: strain_x (compression positive) goes negative
-  EXPECT_LT(h.column("strain_x").back(), 0.0);
+  EXPECT_LT(h.numbers("strain_x").back(), 0.0);
 }
 
 TEST(LabTests, UniaxialTensionPeaksAndSoftens) {
@@ -77,7 +75,7 @@ TEST(LabTests, HydrostaticCurveIsMonotone) {
   const auto [summary, h] = run_small(
       "hydrostatic.toml", "hy", {"test.max_mean_stress_MPa=200", "test.strain_rate_per_s=20"});
   EXPECT_EQ(summary["end_reason"], "max_mean_stress reached");
-  const auto p = h.column("mean_stress_MPa"), ev = h.column("volumetric_strain");
+  const auto p = h.numbers("mean_stress_MPa"), ev = h.numbers("volumetric_strain");
   ASSERT_GT(p.size(), 20u);
   for (std::size_t i = 1; i < p.size(); ++i) {
     EXPECT_GE(ev[i], ev[i - 1]);
@@ -85,7 +83,7 @@ TEST(LabTests, HydrostaticCurveIsMonotone) {
     EXPECT_GE(p[i], p[i - 1] - 1.0) << "row " << i;
   }
   // the three axes are loaded alike
-  const auto sx = h.column("stress_x_MPa"), sz = h.column("stress_z_MPa");
+  const auto sx = h.numbers("stress_x_MPa"), sz = h.numbers("stress_z_MPa");
   EXPECT_NEAR(sx.back(), sz.back(), 0.1 * sz.back());
 }
 
@@ -95,10 +93,10 @@ TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
                                       {"test.confining_pressure_MPa=50",
                                        "test.strain_rate_per_s=20", "test.max_axial_strain=0.01"});
   EXPECT_EQ(summary["end_reason"], "max_axial_strain reached");
-  const auto phase = h.text("phase");
-  const auto sx = h.column("stress_x_MPa"), sy = h.column("stress_y_MPa"),
-             q = h.column("deviatoric_stress_MPa"),
-             dev_strain = h.column("deviatoric_axial_strain");
+  const auto phase = h.texts("phase");
+  const auto sx = h.numbers("stress_x_MPa"), sy = h.numbers("stress_y_MPa"),
+             q = h.numbers("deviatoric_stress_MPa"),
+             dev_strain = h.numbers("deviatoric_axial_strain");
   int checked = 0;
   for (std::size_t i = 0; i < phase.size(); ++i) {
     if (phase[i] != "deviatoric" || dev_strain[i] < 0.001) continue;  // the servo's first response
@@ -114,14 +112,15 @@ TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
 TEST(LabTests, OedometricKeepsTheLateralWallsFixed) {
   const auto [summary, h] = run_small("oedometric.toml", "oe",
                                       {"test.max_axial_strain=0.01", "test.strain_rate_per_s=20"});
-  const auto ex = h.column("strain_x"), ey = h.column("strain_y"), p = h.column("mean_stress_MPa");
+  const auto ex = h.numbers("strain_x"), ey = h.numbers("strain_y"),
+             p = h.numbers("mean_stress_MPa");
   for (std::size_t i = 0; i < ex.size(); ++i) {
     EXPECT_EQ(ex[i], 0.0);
     EXPECT_EQ(ey[i], 0.0);
   }
   EXPECT_GT(p.back(), p[p.size() / 2]);
   // uniaxial strain: the axial stress exceeds the lateral ones
-  EXPECT_GT(h.column("stress_z_MPa").back(), h.column("stress_x_MPa").back());
+  EXPECT_GT(h.numbers("stress_z_MPa").back(), h.numbers("stress_x_MPa").back());
 }
 
 // satdem calibrate on a small sample: the parameters it writes must make an independent run of

@@ -8,9 +8,9 @@
 
 #include "campaign/rate_check.hpp"
 #include "cli_helpers.hpp"
-#include "io/csv.hpp"
 #include "loading/lab_test.hpp"
 #include "run/diagnostics.hpp"
+#include "run/history.hpp"
 #include "run/run_scenario.hpp"
 #include "sample/sample_cache.hpp"
 #include "scenario/scenario.hpp"
@@ -24,8 +24,8 @@ const std::vector<std::string> kSmall = {"sample.size_m=[0.03,0.03,0.06]", "samp
                                          "sample.seed=3", "output.vtk_links=false",
                                          "output.history_every=5"};
 
-std::pair<nlohmann::json, io::CsvTable> run_small(const std::string& file, const std::string& name,
-                                                  std::vector<std::string> overrides) {
+std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& name,
+                                             std::vector<std::string> overrides) {
   overrides.insert(overrides.begin(), kSmall.begin(), kSmall.end());
   const Scenario s = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
   RunOptions opt;
@@ -33,7 +33,7 @@ std::pair<nlohmann::json, io::CsvTable> run_small(const std::string& file, const
   opt.out_dir = satdem::testing::fresh_dir("qs_" + name);
   opt.quiet = true;
   const nlohmann::json summary = run_scenario(s, opt);
-  return {summary, io::read_csv(opt.out_dir / "history.csv")};
+  return {summary, History::read_csv(opt.out_dir / "history.csv")};
 }
 
 }  // namespace
@@ -70,7 +70,7 @@ TEST(Ramp, RemovesTheStartingWaveOfTheUniaxialTest) {
         run_small("uniaxial_tension.toml", "ramp" + ramp,
                   {"test.strain_rate_per_s=5", "test.ramp_transits=" + ramp,
                    "test.max_axial_strain=4e-5", "test.stop_fraction_of_peak=0"});
-    return std::pair{h.column("axial_strain"), h.column("stress_z_MPa")};
+    return std::pair{h.numbers("axial_strain"), h.numbers("stress_z_MPa")};
   };
   const auto [eps4, sig4] = curve("4");
   const auto [eps0, sig0] = curve("0");
@@ -98,7 +98,7 @@ TEST(LabTests, DensityScalingIsARateChange) {
   EXPECT_EQ(sa["time_step_s"].get<double>(), 2 * sb["time_step_s"].get<double>());
   for (const char* col :
        {"axial_strain", "stress_z_MPa", "strain_x", "broken_links", "unbalanced_force_ratio"})
-    EXPECT_EQ(ha.column(col), hb.column(col)) << col;
+    EXPECT_EQ(ha.numbers(col), hb.numbers(col)) << col;
   EXPECT_EQ(sa["tensile_strength_MPa"], sb["tensile_strength_MPa"]);
   EXPECT_EQ(sa["quasi_static"]["unbalanced_force_ratio_median"],
             sb["quasi_static"]["unbalanced_force_ratio_median"]);
@@ -212,16 +212,21 @@ TEST(RateCheck, APlateauIsJudgedByItsShapeNotByItsPeakStrain) {
   auto write_run = [](const std::string& name, double top_end, double scale) {
     const fs::path dir = satdem::testing::fresh_dir("ratecheck_" + name);
     fs::create_directories(dir);
-    std::ofstream h(dir / "history.csv");
-    h << "step,axial_strain,stress_z_MPa\n";
+    History h;
+    const std::string phase = "uniaxial_compression";
+    const Observation o;
     for (int i = 0; i <= 400; ++i) {
       const double e = 1e-5 * i;  // rise to 30 MPa at 1e-3, flat to top_end, then a fall
       const double s = e <= 1e-3
                            ? 3e4 * e
                            : (e <= top_end ? 30 + 1e2 * (e - 1e-3)
                                            : 30 + 1e2 * (top_end - 1e-3) - 1e4 * (e - top_end));
-      h << i << "," << e << "," << scale * s << "\n";
+      Measures m;
+      m.axial_strain = m.strain[2] = e;
+      m.stress[2] = 1e6 * scale * s;
+      h.append({i, 0.0, &phase, &m, &o});
     }
+    std::ofstream(dir / "history.csv") << h.csv();
     std::ofstream(dir / "summary.json") << "{\"compressive_strength_MPa\": " << scale * 30 << "}";
     return dir;
   };

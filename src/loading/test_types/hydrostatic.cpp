@@ -1,0 +1,33 @@
+// test.type = "hydrostatic": the six walls move inward alike until the mean stress reaches
+// test.max_mean_stress_MPa.
+#include "engine/simulation.hpp"
+#include "loading/lab_test.hpp"
+
+namespace satdem {
+
+namespace {
+void start(LabTest& test, Simulation& sim) {
+  test.set_wall_rates(sim, {true, true, true});
+  test.set_phase("hydrostatic");
+}
+void control(LabTest& test, Simulation&, const Measures& m) {
+  if (test.spec().max_mean_stress > 0 && m.mean_stress >= test.spec().max_mean_stress)
+    test.finish("max_mean_stress reached");
+}
+}  // namespace
+
+// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
+extern const TestTypeInfo kHydrostaticType = {TestType::Hydrostatic,
+                                              "hydrostatic",
+                                              true,
+                                              false,
+                                              false,
+                                              false,
+                                              true,
+                                              false,
+                                              0,
+                                              false,
+                                              start,
+                                              control};
+
+}  // namespace satdem

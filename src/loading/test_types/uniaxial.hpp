@@ -1,0 +1,29 @@
+// What the two uniaxial tests share (src/loading/test_types/uniaxial_*.cpp): the boundary layers
+// move at the strain rate, the peak of the axial stress, the ends.
+#pragma once
+
+#include <cmath>
+
+#include "engine/simulation.hpp"
+#include "loading/lab_test.hpp"
+
+namespace satdem::uniaxial {
+
+/// direction +1: compression (the layers pushed together), -1: tension (pulled apart).
+inline void start(LabTest& test, Simulation& sim, int direction) {
+  test.set_layer_velocity(sim, direction * test.layer_speed());
+}
+
+/// The axial stress of the loading's sign is the peak's measure; over at max_axial_strain, or
+/// once the stress fell below stop_fraction_of_peak of the peak.
+inline void control(LabTest& test, const Measures& m, int direction) {
+  const LabTestSpec& spec = test.spec();
+  const double s = direction * m.stress[spec.axis];
+  test.record_peak(s);
+  if (std::abs(m.axial_strain) >= spec.max_axial_strain) test.finish("max_axial_strain reached");
+  const double peak = test.peak_stress();
+  if (spec.stop_fraction_of_peak > 0 && peak > 0 && s < spec.stop_fraction_of_peak * peak)
+    test.finish("stress fell below stop_fraction_of_peak of the peak");
+}
+
+}  // namespace satdem::uniaxial

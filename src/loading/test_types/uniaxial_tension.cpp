@@ -1,0 +1,28 @@
+// test.type = "uniaxial_tension": the boundary layers pulled apart (paper 4.2.1).
+#include "loading/test_types/uniaxial.hpp"
+
+namespace satdem {
+
+namespace {
+constexpr int kDirection = -1;
+void start(LabTest& test, Simulation& sim) { uniaxial::start(test, sim, kDirection); }
+void control(LabTest& test, Simulation&, const Measures& m) {
+  uniaxial::control(test, m, kDirection);
+}
+}  // namespace
+
+// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
+extern const TestTypeInfo kUniaxialTensionType = {TestType::UniaxialTension,
+                                                  "uniaxial_tension",
+                                                  false,
+                                                  true,
+                                                  false,
+                                                  true,
+                                                  true,
+                                                  true,
+                                                  kDirection,
+                                                  false,
+                                                  start,
+                                                  control};
+
+}  // namespace satdem
