@@ -6,10 +6,12 @@ the same scenario, in one session, interleaved (bench/RESULTS.md, "Python").
         [--binary build/satdem] [--set key=value ...]
 
 Both write the same files (the CLI's and the module's outputs are the same bytes) and both are
-timed the same way: the loop's wall time of their timing.json (from the end of the set-up to
-the end of the run, so the Python calls between chunks are inside it) over the steps. The
-Python side is also timed with perf_counter around its advance() loop. One thread each
-(-j1, threads=1). Prints the medians and the ratio Python / CLI.
+timed the same way, from their timing.json (from the end of the set-up to the end of the run, so
+the Python calls between chunks are inside it), over the steps: the loop's CPU time
+(`loop_cpu_time_s`, the process's, which the other programs on a shared machine do not
+inflate as they do the wall time) and its wall time. The Python side is also timed with
+perf_counter around its advance() loop. One thread each (-j1, threads=1). Prints the medians and
+the per-pair ratios Python / CLI; the CPU-time ratio is the one to quote.
 """
 import argparse
 import json
@@ -49,6 +51,7 @@ def main():
     a = ap.parse_args()
     sets = a.set if a.set is not None else DEFAULT_SETS
     cli_us, py_us, py_perf_us, base_us = [], [], [], []
+    cli_cpu, py_cpu = [], []
     steps = None
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(a.runs):
@@ -60,6 +63,7 @@ def main():
             t = json.loads((out_c / "timing.json").read_text())
             n = json.loads((out_c / "summary.json").read_text())["steps"]
             cli_us.append(1e6 * t["loop_wall_time_s"] / n)
+            cli_cpu.append(1e6 * t["loop_cpu_time_s"] / n)
             if a.baseline:
                 out_b = pathlib.Path(tmp) / f"base{k}"
                 subprocess.run([a.baseline] + cmd[1:4] + [str(out_b)] + cmd[5:], check=True,
@@ -79,8 +83,10 @@ def main():
                 sys.exit("python_overhead: the two runs differ (summary.json)")
             steps = run.step
             py_us.append(1e6 * t["loop_wall_time_s"] / steps)
+            py_cpu.append(1e6 * t["loop_cpu_time_s"] / steps)
             py_perf_us.append(1e6 * elapsed / steps)
-            print(f"run {k + 1}: {steps} steps; CLI {cli_us[-1]:.1f} us/step, Python {py_us[-1]:.1f} us/step "
+            print(f"run {k + 1}: {steps} steps; CPU: CLI {cli_cpu[-1]:.1f} us/step, Python {py_cpu[-1]:.1f} us/step; "
+                  f"wall: CLI {cli_us[-1]:.1f} us/step, Python {py_us[-1]:.1f} us/step "
                   f"(perf_counter {py_perf_us[-1]:.1f})" + (f", baseline CLI {base_us[-1]:.1f}" if base_us else ""),
                   flush=True)
     # the cost of one call from Python with no step in it (GIL released and taken back, the
@@ -97,7 +103,13 @@ def main():
     print(f"median of {a.runs}: CLI {c:.1f} us/step, Python in chunks of {a.chunk} {p:.1f} us/step "
           f"(perf_counter {q:.1f}); Python / CLI = {p / c:.4f} ({100 * (p / c - 1):+.2f} %)")
     ratios = sorted(py / cl for py, cl in zip(py_us, cli_us))
-    print(f"per-pair ratios Python / CLI: {', '.join(f'{r:.3f}' for r in ratios)}; median {statistics.median(ratios):.4f}")
+    print(f"per-pair wall-time ratios Python / CLI: {', '.join(f'{r:.3f}' for r in ratios)}; "
+          f"median {statistics.median(ratios):.4f}")
+    cpu_ratios = sorted(py / cl for py, cl in zip(py_cpu, cli_cpu))
+    cc, pc = statistics.median(cli_cpu), statistics.median(py_cpu)
+    print(f"CPU time: median CLI {cc:.1f} us/step, Python {pc:.1f} us/step; per-pair ratios Python / CLI: "
+          f"{', '.join(f'{r:.3f}' for r in cpu_ratios)}; median {statistics.median(cpu_ratios):.4f} "
+          f"({100 * (statistics.median(cpu_ratios) - 1):+.2f} %)")
     if base_us:
         b = statistics.median(base_us)
         print(f"baseline CLI {b:.1f} us/step; CLI / baseline = {c / b:.4f} ({100 * (c / b - 1):+.2f} %)")

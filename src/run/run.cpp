@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <ctime>
 #include <limits>
 #include <optional>
 
@@ -54,6 +55,13 @@ const char* signal_name(int signal) {
   return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "signal";
 }
 
+/// CPU time of this process so far, all threads [s].
+double process_cpu_seconds() {
+  timespec t{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -72,6 +80,7 @@ struct Run::Impl {
   nlohmann::json final_timing;  ///< timing.json as the end wrote it
   RunClock::time_point wall_start = RunClock::now();
   RunClock::time_point loop_start = RunClock::now();
+  double loop_start_cpu = process_cpu_seconds();
   std::optional<Guards> guards;
   std::optional<CheckpointPolicy> checkpoints;
   std::optional<HistoryFileRecorder> history_file;
@@ -101,6 +110,7 @@ struct Run::Impl {
     if (files) history_file.emplace(opt.out_dir / "history.csv");
     checkpoints->start(st.checkpoint_every, st.steps, resumed);
     loop_start = RunClock::now();
+    loop_start_cpu = process_cpu_seconds();
     progress.emplace(!opt.quiet && s.progress && ::isatty(STDERR_FILENO), loop_start);
   }
 
@@ -115,6 +125,9 @@ struct Run::Impl {
     const double loop = loop_seconds();
     timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - wall_start).count();
     timing["loop_wall_time_s"] = st.earlier_loop_seconds + loop;
+    // the process's CPU time over this segment's loop, all threads: unlike the wall time, it
+    // does not count the time other programs held the cores (bench/python_overhead.py)
+    timing["loop_cpu_time_s"] = process_cpu_seconds() - loop_start_cpu;
     timing["interaction_steps_per_s"] =
         st.earlier_loop_seconds + loop > 0
             ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop)

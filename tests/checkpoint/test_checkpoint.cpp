@@ -188,6 +188,11 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
       EXPECT_GT(measured, 0.0) << c.name;
       EXPECT_LE(measured, loop) << c.name << ": stages timed outside the loop";
       EXPECT_LT(loop, process_s) << c.name << ": a loop longer than the process that ran it";
+      // one thread (-j1): its CPU time over the loop cannot exceed the loop's wall time (10 ms
+      // for the two clocks read one after the other), and the loop does work
+      const double cpu = timing["loop_cpu_time_s"].get<double>();
+      EXPECT_GT(cpu, 0.0) << c.name;
+      EXPECT_LE(cpu, loop + 0.01) << c.name << ": CPU time from outside the loop";
       // the force stage does the work of every link and contact (tens of ns each) where the
       // integration does a few ns per sphere, with 6 links per sphere: forces above integrate by
       // a factor 5 or more on this sample, so any timer that swaps or drops a stage fails this
