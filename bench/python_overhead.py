@@ -4,6 +4,8 @@ the same scenario, in one session, interleaved (bench/RESULTS.md, "Python").
 
     PYTHONPATH=build/python /usr/bin/python3 bench/python_overhead.py [--runs 5] [--chunk 100]
         [--binary build/satdem] [--set key=value ...]
+    PYTHONPATH=build/python /usr/bin/python3 bench/python_overhead.py --paired 500 [--chunk 100]
+        (one process, two identical runs side by side: see paired())
 
 Both write the same files (the CLI's and the module's outputs are the same bytes) and both are
 timed the same way, from their timing.json (from the end of the set-up to the end of the run, so
@@ -48,8 +50,13 @@ def main():
     ap.add_argument("--baseline", default=None,
                     help="another satdem binary to time the same way, interleaved (e.g. a build of an earlier commit)")
     ap.add_argument("--set", action="append", default=None, help="key=value (default: %s)" % " ".join(DEFAULT_SETS))
+    ap.add_argument("--paired", type=int, default=0, metavar="STEPS",
+                    help="instead: one process, two identical runs stepped alternately, STEPS steps in "
+                         "one advance() call for one (as `satdem run` steps) and in chunks for the other")
     a = ap.parse_args()
     sets = a.set if a.set is not None else DEFAULT_SETS
+    if a.paired:
+        return paired(a, sets)
     cli_us, py_us, py_perf_us, base_us = [], [], [], []
     cli_cpu, py_cpu = [], []
     steps = None
@@ -113,6 +120,38 @@ def main():
     if base_us:
         b = statistics.median(base_us)
         print(f"baseline CLI {b:.1f} us/step; CLI / baseline = {c / b:.4f} ({100 * (c / b - 1):+.2f} %)")
+
+
+def paired(a, sets):
+    """Two runs of the same scenario in this process, deterministic, so that their step k costs
+    the same: run A advances `a.paired` steps in one call (the CLI's `satdem run` is one call of
+    the same Run::advance), then run B the same steps in chunks of `a.chunk`, and again, to the
+    end. Each pair of segments runs the same steps a few seconds apart, so the load of a shared
+    machine, which moves single runs by +-20 %, cancels in the ratio of the pair; the code is the
+    same library, so what the ratio measures is the stepping from Python in chunks."""
+    kv = {s.split("=", 1)[0]: value(s.split("=", 1)[1]) for s in sets}
+    one, chunked = satdem.Run(a.scenario, set=kv, threads=1), satdem.Run(a.scenario, set=kv, threads=1)
+    # CPU time of the process (one thread): it leaves out the time other programs held the core
+    clock = time.process_time
+    t_one, t_chunked, ratios = 0.0, 0.0, []
+    while not one.finished:
+        t0 = clock()
+        done = one.advance(a.paired)
+        t1 = clock()
+        left = done
+        while left > 0:
+            left -= chunked.advance(min(a.chunk, left))
+        t2 = clock()
+        if done == a.paired:  # whole segments only (the last one is shorter)
+            t_one += t1 - t0
+            t_chunked += t2 - t1
+            ratios.append((t2 - t1) / (t1 - t0))
+    assert chunked.step == one.step and chunked.summary() == one.summary(), "the two runs differ"
+    print(f"CPU time, {len(ratios)} segments of {a.paired} steps: one call {1e6 * t_one / (len(ratios) * a.paired):.1f} us/step, "
+          f"chunks of {a.chunk} {1e6 * t_chunked / (len(ratios) * a.paired):.1f} us/step; "
+          f"total ratio chunked / one call = {t_chunked / t_one:.4f} ({100 * (t_chunked / t_one - 1):+.2f} %)")
+    print(f"per-segment ratios: median {statistics.median(ratios):.4f}, "
+          f"range {min(ratios):.3f}-{max(ratios):.3f}")
 
 
 if __name__ == "__main__":
