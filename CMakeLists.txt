@@ -86,7 +86,7 @@ satdem_layer(io SOURCES src/io/atomic_file.cpp src/io/checkpoint.cpp src/io/vtk.
 satdem_layer(model SOURCES src/model/link_driver.cpp src/model/link_params.cpp src/model/saturated_law.cpp DEPS satdem_core)
 satdem_layer(neighbor SOURCES src/neighbor/pair_search.cpp DEPS satdem_core)
 satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radius.cpp src/sample/sample_cache.cpp
-             src/sample/sample_file.cpp src/sample/statistics.cpp
+             src/sample/sample_file.cpp src/sample/saturation_field.cpp src/sample/statistics.cpp
              DEPS satdem_io satdem_neighbor)
 add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
@@ -156,7 +156,7 @@ satdem_tests(satdem_core_tests SOURCES tests/core/test_log1p_small.cpp DEPS satd
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
              tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
 satdem_tests(satdem_sample_tests SOURCES tests/sample/test_generator.cpp tests/sample/test_pair_search.cpp
-             tests/sample/test_sample_cli.cpp tests/sample/test_sample_file.cpp tests/sample/test_statistics.cpp
+             tests/sample/test_sample_cli.cpp tests/sample/test_sample_file.cpp tests/sample/test_saturation_field.cpp tests/sample/test_statistics.cpp
              DEPS satdem_sample)
 satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/engine/test_compute_forces.cpp
              tests/engine/test_conservation.cpp tests/engine/test_invariance.cpp

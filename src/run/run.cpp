@@ -324,19 +324,12 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
   const std::size_t n = smp.centers.size();
   auto& P = sim.particles;
   P.resize(n);
+  const sample::SaturationField field = saturation_field_of(s);
   for (std::size_t i = 0; i < n; ++i) {
     P.position[i] = smp.centers[i];
     P.initial_position[i] = smp.centers[i];
     P.radius[i] = smp.radii[i];
-    double sr = s.saturation;
-    if (s.skin_saturation >= 0) {
-      const Vec3 x = smp.centers[i];
-      double depth = std::numeric_limits<double>::infinity();
-      for (int a = 0; a < 3; ++a)
-        depth = std::min({depth, x[a] - smp.box_lo[a], smp.box_hi[a] - x[a]});
-      if (depth < s.skin_thickness) sr = s.skin_saturation;
-    }
-    P.saturation[i] = sr;
+    P.saturation[i] = sample::saturation_at(field, smp.centers[i], smp.box_lo, smp.box_hi);
   }
   sim.set_density(s.density, s.density_scaling);
   sim.settings.law = s.law;

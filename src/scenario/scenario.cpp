@@ -21,8 +21,8 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-enum class Kind { Number, Integer, Bool, String, Vector3 };
-using Value = std::variant<double, std::int64_t, bool, std::string, Vec3>;
+enum class Kind { Number, Integer, Bool, String, Vector3, List };
+using Value = std::variant<double, std::int64_t, bool, std::string, Vec3, std::vector<double>>;
 
 struct KeyDecl {
   std::string key;
@@ -55,6 +55,8 @@ const char* kind_name(Kind k) {
       return "string";
     case Kind::Vector3:
       return "array of 3 numbers";
+    case Kind::List:
+      return "array of numbers";
   }
   return "?";
 }
@@ -167,6 +169,18 @@ const std::vector<KeyDecl>& declarations() {
     num("material.skin_saturation", "-", -1, 1, true, "S_r of the spheres within skin_thickness_m of a face; -1: no skin",
         [](Scenario& s, double v) { s.skin_saturation = v; }, "-1");
     num("material.skin_thickness_m", "m", 0, kInf, true, "thickness of the skin", [](Scenario& s, double v) { s.skin_thickness = v; }, "0");
+    text("material.saturation_field", "how S_r varies over the sample: uniform (material.saturation, with the skin if set), layers or a linear gradient along material.saturation_axis, or a table file (docs/SATURATION_FIELDS.md); the skin applies over any of them",
+         {"uniform", "layers", "gradient", "table"}, [](Scenario& s, const std::string& v) { s.saturation_field = v; }, "\"uniform\"");
+    text("material.saturation_axis", "the axis of the layers and of the gradient", {"x", "y", "z"},
+         [](Scenario& s, const std::string& v) { s.saturation_axis = v; }, "\"z\"");
+    d.push_back({"material.saturation_layers", Kind::List, "-", 0, 1, true, "saturation_field = \"layers\": S_r of each layer, from the low face along the axis", {},
+                 [](Scenario& s, const Value& v) { s.saturation_layers = std::get<std::vector<double>>(v); }, "[]"});
+    d.push_back({"material.saturation_layer_thicknesses_m", Kind::List, "m", 0, kInf, false, "the thicknesses of every layer but the last, which runs to the high face ([]: equal layers)", {},
+                 [](Scenario& s, const Value& v) { s.saturation_layer_thicknesses = std::get<std::vector<double>>(v); }, "[]"});
+    d.push_back({"material.saturation_gradient", Kind::List, "-", 0, 1, true, "saturation_field = \"gradient\": [S_r at the low face, S_r at the high face] along the axis, linear between", {},
+                 [](Scenario& s, const Value& v) { s.saturation_gradient = std::get<std::vector<double>>(v); }, "[]"});
+    text("material.saturation_file", "saturation_field = \"table\": a CSV table of S_r (a profile along x_m, y_m, z_m or depth_m, or a regular x_m, y_m, z_m grid), relative to the scenario", {},
+         [](Scenario& s, const std::string& v) { s.saturation_file = v; }, "\"\"");
     text("material.params_file", "TOML file with a [link] table (e.g. from satdem calibrate), relative to the scenario", {},
          [](Scenario& s, const std::string& v) { s.params_file = v; }, "\"\"");
 
@@ -281,6 +295,21 @@ Value read_value(const KeyDecl& decl, const toml::node& node, const std::string&
         else
           return type_error();
         check_range(v[k]);
+      }
+      return v;
+    }
+    case Kind::List: {
+      const toml::array* arr = node.as_array();
+      if (!arr || arr->empty()) return type_error();
+      std::vector<double> v;
+      for (const toml::node& e : *arr) {
+        if (auto f = e.value_exact<double>())
+          v.push_back(*f);
+        else if (auto i = e.value_exact<std::int64_t>())
+          v.push_back(static_cast<double>(*i));
+        else
+          return type_error();
+        check_range(v.back());
       }
       return v;
     }
@@ -441,6 +470,37 @@ void check_relations(const Scenario& s, const std::string& origin) {
     fail("test.max_mean_stress_MPa", "a hydrostatic test needs a target mean stress > 0");
   if (s.skin_saturation >= 0 && s.skin_thickness <= 0)
     fail("material.skin_thickness_m", "a skin saturation needs a skin thickness > 0");
+  // the keys of one kind of field have no effect with another: refused rather than ignored
+  auto only_for = [&](bool given, const char* key, const char* kind) {
+    if (given && s.saturation_field != kind)
+      fail(key, fmt::format("has no effect unless material.saturation_field = \"{}\" (it is "
+                            "\"{}\")",
+                            kind, s.saturation_field));
+  };
+  only_for(!s.saturation_layers.empty(), "material.saturation_layers", "layers");
+  only_for(!s.saturation_layer_thicknesses.empty(), "material.saturation_layer_thicknesses_m",
+           "layers");
+  only_for(!s.saturation_gradient.empty(), "material.saturation_gradient", "gradient");
+  only_for(!s.saturation_file.empty(), "material.saturation_file", "table");
+  if (s.saturation_field == "layers") {
+    if (s.saturation_layers.empty())
+      fail("material.saturation_layers",
+           "saturation_field = \"layers\" needs the S_r of each "
+           "layer, e.g. [0.2, 1.0, 0.2]");
+    const std::size_t n = s.saturation_layers.size();
+    if (!s.saturation_layer_thicknesses.empty() && s.saturation_layer_thicknesses.size() != n - 1)
+      fail("material.saturation_layer_thicknesses_m",
+           fmt::format("{} layers need the thicknesses of the first {} (the last runs to the high "
+                       "face), not {} values",
+                       n, n - 1, s.saturation_layer_thicknesses.size()));
+  }
+  if (s.saturation_field == "gradient" && s.saturation_gradient.size() != 2)
+    fail("material.saturation_gradient",
+         fmt::format("a gradient is two values, [S_r at the low face, S_r at the high face], not "
+                     "{}",
+                     s.saturation_gradient.size()));
+  if (s.saturation_field == "table" && s.saturation_file.empty())
+    fail("material.saturation_file", "saturation_field = \"table\" needs a table file");
   model::validate(s.params, origin + ": [link]");
 }
 
@@ -485,7 +545,17 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   if (!s.sample_file.empty() && !base_dir.empty() &&
       std::filesystem::path(s.sample_file).is_relative())
     s.sample_file = (base_dir / s.sample_file).string();
+  if (!s.saturation_file.empty() && !base_dir.empty() &&
+      std::filesystem::path(s.saturation_file).is_relative())
+    s.saturation_file = (base_dir / s.saturation_file).string();
   check_relations(s, origin);
+  if (!s.saturation_file.empty()) {
+    try {
+      s.saturation_table = sample::read_saturation_table(s.saturation_file);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}: key 'material.saturation_file': {}", origin, e.what()));
+    }
+  }
   if (!s.sample_file.empty() && !std::filesystem::exists(s.sample_file))
     throw InputError(fmt::format("{}: key 'sample.file': sample file '{}' does not exist", origin,
                                  s.sample_file));
@@ -498,6 +568,25 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
   s.source_dir = base_dir;
   s.source_overrides = overrides;
   return s;
+}
+
+sample::SaturationField saturation_field_of(const Scenario& s) {
+  using K = sample::SaturationFieldKind;
+  sample::SaturationField f;
+  f.kind = s.saturation_field == "layers"     ? K::Layers
+           : s.saturation_field == "gradient" ? K::Gradient
+           : s.saturation_field == "table"    ? K::Table
+                                              : K::Uniform;
+  f.uniform = s.saturation;
+  f.axis = sample::axis_from_name(s.saturation_axis);
+  f.layers = s.saturation_layers;
+  f.layer_thickness = s.saturation_layer_thicknesses;
+  if (s.saturation_gradient.size() == 2)
+    f.gradient = {s.saturation_gradient[0], s.saturation_gradient[1]};
+  f.table = s.saturation_table;
+  f.skin_saturation = s.skin_saturation;
+  f.skin_thickness = s.skin_thickness;
+  return f;
 }
 
 Scenario load_scenario(const std::filesystem::path& file,
@@ -532,7 +621,8 @@ std::string scenario_keys_markdown() {
     std::string allowed;
     if (!d.choices.empty()) {
       for (const auto& c : d.choices) allowed += (allowed.empty() ? "" : ", ") + c;
-    } else if (d.kind == Kind::Number || d.kind == Kind::Integer || d.kind == Kind::Vector3) {
+    } else if (d.kind == Kind::Number || d.kind == Kind::Integer || d.kind == Kind::Vector3 ||
+               d.kind == Kind::List) {
       allowed = d.range_text();
     }
     out += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", d.key, kind_name(d.kind), d.unit,

@@ -11,6 +11,7 @@
 #include "engine/simulation.hpp"
 #include "loading/lab_test.hpp"
 #include "model/link_params.hpp"
+#include "sample/saturation_field.hpp"
 
 namespace satdem {
 
@@ -34,7 +35,14 @@ struct Scenario {
   double saturation = 0;        ///< S_r of the whole sample (or of the core with a skin)
   double skin_saturation = -1;  ///< S_r within skin_thickness of the faces; < 0: no skin
   double skin_thickness = 0;    ///< [m]
-  std::string params_file;      ///< TOML with a [link] table (calibrated parameters)
+  /// material.saturation_field: "uniform" (saturation, and the skin), "layers", "gradient",
+  /// "table" (sample/saturation_field.hpp); saturation_field_of() builds the field.
+  std::string saturation_field = "uniform";
+  std::string saturation_axis = "z";
+  std::vector<double> saturation_layers, saturation_layer_thicknesses, saturation_gradient;
+  std::string saturation_file;               ///< the table, relative to the scenario
+  sample::SaturationTable saturation_table;  ///< read from saturation_file by parse_scenario
+  std::string params_file;                   ///< TOML with a [link] table (calibrated parameters)
   model::LinkParams params;
 
   // [time]
@@ -62,6 +70,9 @@ struct Scenario {
 
 /// Reads and validates a scenario. `overrides` are "dotted.key=value" strings (values in TOML
 /// syntax; a bare word is taken as a string). Throws InputError naming the file, line and key.
+/// The S_r field the scenario's material.saturation* keys describe (skin included).
+sample::SaturationField saturation_field_of(const Scenario& s);
+
 Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides);
 

@@ -214,3 +214,47 @@ TEST(SteppableRun, ResumedIntoAnotherFolderItsCollectionsNameEveryFile) {
   }
   fs::remove_all(root);
 }
+
+TEST(SteppableRun, SaturationFieldsSetEachSpheresSr) {
+  // a generated sample's box is [0, size]: the S_r of each sphere from its initial centre,
+  // worked out here from the keys' meaning (not through sample/saturation_field)
+  const double lz = 0.06;
+  {
+    const Scenario s =
+        small("hydrostatic.toml",
+              {"material.saturation_field=\"gradient\"", "material.saturation_axis=\"z\"",
+               "material.saturation_gradient=[0.2, 1.0]", "test.max_mean_stress_MPa=1"});
+    satdem::Run run(s, in_memory());
+    const auto& P = run.simulation().particles;
+    ASSERT_GT(P.size(), 100u);
+    for (std::size_t i = 0; i < P.size(); ++i)
+      EXPECT_NEAR(P.saturation[i], 0.2 + 0.8 * P.initial_position[i][2] / lz, 1e-12) << i;
+    // a link's S_r is its pair's mean (MODEL.md 8)
+    const auto& L = run.simulation().links;
+    for (std::size_t k = 0; k < L.size(); ++k) {
+      const auto [a, b] = L.pair[k];
+      EXPECT_NEAR(L.geometry[k].saturation, 0.5 * (P.saturation[a] + P.saturation[b]), 1e-12);
+    }
+  }
+  {
+    // layers of 10 and 20 mm, then the rest, with a 5 mm dry skin over them
+    const Scenario s = small(
+        "hydrostatic.toml",
+        {"material.saturation_field=\"layers\"", "material.saturation_layers=[1.0, 0.5, 0.8]",
+         "material.saturation_layer_thicknesses_m=[0.01, 0.02]", "material.skin_saturation=0.1",
+         "material.skin_thickness_m=0.005", "test.max_mean_stress_MPa=1"});
+    satdem::Run run(s, in_memory());
+    const auto& P = run.simulation().particles;
+    std::size_t skin = 0, layer[3] = {0, 0, 0};
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      const Vec3 x = P.initial_position[i];
+      const double depth = std::min({x[0], 0.03 - x[0], x[1], 0.03 - x[1], x[2], lz - x[2]});
+      const int l = x[2] < 0.01 ? 0 : x[2] < 0.03 ? 1 : 2;
+      const double want = depth < 0.005 ? 0.1 : (l == 0 ? 1.0 : l == 1 ? 0.5 : 0.8);
+      EXPECT_EQ(P.saturation[i], want) << i;
+      (depth < 0.005 ? skin : layer[l]) += 1;
+    }
+    for (int l = 0; l < 3; ++l) EXPECT_GT(layer[l], 0u) << l;  // every layer has spheres
+    EXPECT_GT(skin, 0u);
+  }
+}
