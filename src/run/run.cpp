@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <limits>
 #include <optional>
@@ -55,6 +56,13 @@ const char* signal_name(int signal) {
   return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "signal";
 }
 
+/// CPU time of this process so far, all threads [s].
+double process_cpu_seconds() {
+  timespec t{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -73,6 +81,7 @@ struct Run::Impl {
   nlohmann::json final_timing;  ///< timing.json as the end wrote it
   RunClock::time_point wall_start = RunClock::now();
   RunClock::time_point loop_start = RunClock::now();
+  double loop_start_cpu = process_cpu_seconds();
   std::optional<Guards> guards;
   std::optional<CheckpointPolicy> checkpoints;
   std::optional<HistoryFileRecorder> history_file;
@@ -102,6 +111,7 @@ struct Run::Impl {
     if (files) history_file.emplace(opt.out_dir / "history.csv");
     checkpoints->start(st.checkpoint_every, st.steps, resumed);
     loop_start = RunClock::now();
+    loop_start_cpu = process_cpu_seconds();
     progress.emplace(!opt.quiet && s.progress && ::isatty(STDERR_FILENO), loop_start);
   }
 
@@ -116,6 +126,9 @@ struct Run::Impl {
     const double loop = loop_seconds();
     timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - wall_start).count();
     timing["loop_wall_time_s"] = st.earlier_loop_seconds + loop;
+    // the process's CPU time over this segment's loop, all threads: unlike the wall time, it
+    // does not count the time other programs held the cores (bench/python_overhead.py)
+    timing["loop_cpu_time_s"] = process_cpu_seconds() - loop_start_cpu;
     timing["interaction_steps_per_s"] =
         st.earlier_loop_seconds + loop > 0
             ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop)
@@ -350,19 +363,12 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
   const std::size_t n = smp.centers.size();
   auto& P = sim.particles;
   P.resize(n);
+  const sample::SaturationField field = saturation_field_of(s);
   for (std::size_t i = 0; i < n; ++i) {
     P.position[i] = smp.centers[i];
     P.initial_position[i] = smp.centers[i];
     P.radius[i] = smp.radii[i];
-    double sr = s.saturation;
-    if (s.skin_saturation >= 0) {
-      const Vec3 x = smp.centers[i];
-      double depth = std::numeric_limits<double>::infinity();
-      for (int a = 0; a < 3; ++a)
-        depth = std::min({depth, x[a] - smp.box_lo[a], smp.box_hi[a] - x[a]});
-      if (depth < s.skin_thickness) sr = s.skin_saturation;
-    }
-    P.saturation[i] = sr;
+    P.saturation[i] = sample::saturation_at(field, smp.centers[i], smp.box_lo, smp.box_hi);
   }
   sim.set_density(s.density, s.density_scaling);
   sim.settings.law = s.law;
@@ -533,6 +539,11 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   impl->sim = std::move(d.sim);
   impl->st = std::move(d.st);
   impl->st.vtk.dir = o.out_dir;
+  // the VTK files of the earlier segments: the checkpoint names them relative to its folder
+  if (o.write_files) {
+    rebase_vtk_names(impl->st.vtk, fs::absolute(file).parent_path(), o.out_dir);
+    write_vtk_collections(impl->st.vtk);
+  }
   impl->st.segments += 1;
   if (opt.checkpoint_every.enabled()) impl->st.checkpoint_every = opt.checkpoint_every;
   impl->start_loop();
@@ -600,7 +611,14 @@ void Run::checkpoint(const fs::path& path) const {
         "file "
         "or a TOML string)");
   if (r.sample_only) throw InputError("checkpoint: a sample run has no state to continue");
-  io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, r.st));
+  if (!r.files) {
+    io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, r.st));
+    return;
+  }
+  // the VTK series named relative to the checkpoint's folder (rebase_vtk_names)
+  RunState st = r.st;
+  rebase_vtk_names(st.vtk, st.vtk.dir, fs::absolute(path).parent_path());
+  io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, st));
 }
 
 }  // namespace satdem

@@ -19,7 +19,7 @@ namespace {
 /// `scale` about the centre (a homogeneous compaction of -3 ln(scale)).
 Simulation compacted_sample(double scale, int smoothing) {
   Simulation sim = satdem::testing::small_sample(0.025, 0.5, 5);
-  sim.settings.law = LawKind::Saturated;
+  sim.settings.law = "saturated";
   sim.settings.water_model = model::WaterModel::PorePressure;
   sim.settings.pore.closure = 0.025;
   sim.settings.pore.smoothing = smoothing;
@@ -88,7 +88,7 @@ TEST(PorePressureEngine, WaterForceOnALinkIsThePressureOverTheLinkDensity) {
   // relative.
   auto make = [](bool pore, model::PorePairs pairs) {
     Simulation sim = satdem::testing::linked_pair();
-    sim.settings.law = LawKind::Saturated;
+    sim.settings.law = "saturated";
     if (pore) {
       sim.settings.water_model = model::WaterModel::PorePressure;
       sim.settings.pore.pairs = pairs;
@@ -129,7 +129,7 @@ TEST(PorePressureEngine, WaterForceOnALinkIsThePressureOverTheLinkDensity) {
 
 TEST(PorePressureEngine, CriticalTimeStepIncludesTheWaterStiffness) {
   Simulation sim = satdem::testing::linked_pair();
-  sim.settings.law = LawKind::Saturated;
+  sim.settings.law = "saturated";
   const double dry = sim.critical_time_step();
   sim.settings.water_model = model::WaterModel::PorePressure;
   sim.settings.link_density = 4.0;

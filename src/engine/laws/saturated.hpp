@@ -1,0 +1,41 @@
+// The law table's row "saturated": the saturated concrete law of docs/MODEL.md
+// (model/saturated_law.hpp), links in the vectorised form of the force loop
+// (detail::LinkForm::Saturated), residual contacts one call per entry.
+#pragma once
+
+#include <cmath>
+
+#include "engine/force_loop.hpp"
+#include "model/saturated_law.hpp"
+
+namespace satdem::laws {
+
+struct SaturatedLaw {
+  static constexpr detail::LinkForm kLinks = detail::LinkForm::Saturated;
+  const model::LinkParams& p;
+  double tan_phi = std::tan(p.link_friction_angle());  ///< eq. 24, once per stage
+  /// The per-sphere pore pressure (material.water_model = "pore_pressure"), or null: the printed
+  /// water of eq. 26-27. With it the law sees S_r = 0 (dry envelope, no water term of its own).
+  const double* pore_u = nullptr;
+  /// The law for one force stage of `sim` (force_stage<Law>).
+  static SaturatedLaw make(const Simulation& sim) {
+    const model::LinkParams& p = sim.settings.params;
+    if (sim.settings.water_model == model::WaterModel::PorePressure)
+      return {p, std::tan(p.link_friction_angle()), sim.pore_pressure().data()};
+    return {p};
+  }
+  model::InteractionGeometry skeleton(const model::InteractionGeometry& g) const {
+    return pore_u == nullptr ? g : model::InteractionGeometry{g.area, g.d0, 0.0};
+  }
+  model::LinkResponse link(const model::InteractionGeometry& g, const model::InteractionStrain& k,
+                           const model::LinkHistory& h) const {
+    return model::saturated_link(p, skeleton(g), k, h);
+  }
+  model::LinkResponse contact(const model::InteractionGeometry& g,
+                              const model::InteractionStrain& k,
+                              const model::LinkHistory& h) const {
+    return model::residual_contact(p, skeleton(g), k, h);
+  }
+};
+
+}  // namespace satdem::laws
