@@ -592,8 +592,10 @@ void Simulation::update_pore_pressure() {
   const auto& P = particles;
   const auto& p = settings.params;
   // per sphere: sum of w eps_n and of w (w = A D0) over its intact links and touching contacts
+  const bool deformation = settings.pore.pairs == model::PorePairs::Deformation;
   std::vector<double>& sums = pore_scratch_;
-  sums.assign(4 * n, 0.0);  // [w eps, w, compaction, next compaction]
+  // per sphere [w eps, w, compaction, next compaction]; Deformation: then 9 per sphere, G_i
+  sums.assign((deformation ? 13 : 4) * n, 0.0);
   auto accumulate = [&](const Interactions& inter, bool is_contact) {
     for (std::size_t k = 0; k < inter.size(); ++k) {
       if (!is_contact && (inter.state[k] & kBroken)) continue;
@@ -610,7 +612,7 @@ void Simulation::update_pore_pressure() {
       }
     }
   };
-  const bool initial = settings.pore.pairs == model::PorePairs::Initial;
+  const bool initial = settings.pore.pairs == model::PorePairs::Initial || deformation;
   if (initial) {
     if (pore_pairs_.empty()) {  // the links as they are at the first evaluation: the start
       for (std::size_t k = 0; k < links.size(); ++k) {
@@ -620,21 +622,55 @@ void Simulation::update_pore_pressure() {
         pore_w_.push_back(links.geometry[k].area * links.geometry[k].d0);
       }
     }
-    for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
-      const auto [a, b] = pore_pairs_[k];
-      const Vec3 d = P.position[b] - P.position[a];
-      const double eps = std::log(length3(d[0], d[1], d[2]) / pore_d0_[k]);
-      sums[4 * a] += pore_w_[k] * eps;
-      sums[4 * a + 1] += pore_w_[k];
-      sums[4 * b] += pore_w_[k] * eps;
-      sums[4 * b + 1] += pore_w_[k];
+    if (deformation) {
+      // F_i = A_i M_i^-1, A_i = sum w dx dX^T, M_i = sum w dX dX^T over the initial pairs
+      // (dX from the initial positions): the best-fit deformation gradient of the neighbourhood;
+      // the compaction is -ln det F_i, and G_i = M_i^-1 F_i^-1 gives its gradient
+      std::vector<Mat3> A(n, Mat3::Zero()), M(n, Mat3::Zero());
+      for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
+        const auto [a, b] = pore_pairs_[k];
+        const Vec3 dX = P.initial_position[b] - P.initial_position[a];
+        const Vec3 dx = P.position[b] - P.position[a];
+        const double w = pore_w_[k];
+        const Mat3 ax = w * dx * dX.transpose(), mx = w * dX * dX.transpose();
+        A[a] += ax;
+        A[b] += ax;  // (-dx)(-dX)^T
+        M[a] += mx;
+        M[b] += mx;
+        sums[4 * a + 1] += w;
+        sums[4 * b + 1] += w;
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        const double scale = M[i].trace() / 3;
+        if (!(sums[4 * i + 1] > 0) || !(M[i].determinant() > 1e-9 * scale * scale * scale))
+          continue;
+        const Mat3 Minv = M[i].inverse();
+        const Mat3 F = A[i] * Minv;
+        const double J = F.determinant();
+        if (!(J > 0)) continue;
+        sums[4 * i + 2] = -std::log(J);
+        const Mat3 G = Minv * F.inverse();
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) sums[4 * n + 9 * i + 3 * r + c] = G(r, c);
+      }
+    } else {
+      for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
+        const auto [a, b] = pore_pairs_[k];
+        const Vec3 d = P.position[b] - P.position[a];
+        const double eps = std::log(length3(d[0], d[1], d[2]) / pore_d0_[k]);
+        sums[4 * a] += pore_w_[k] * eps;
+        sums[4 * a + 1] += pore_w_[k];
+        sums[4 * b] += pore_w_[k] * eps;
+        sums[4 * b + 1] += pore_w_[k];
+      }
     }
   } else {
     accumulate(links, false);
     accumulate(contacts, true);
   }
-  for (std::size_t i = 0; i < n; ++i)
-    sums[4 * i + 2] = model::sphere_compaction(sums[4 * i], sums[4 * i + 1]);
+  if (!deformation)
+    for (std::size_t i = 0; i < n; ++i)
+      sums[4 * i + 2] = model::sphere_compaction(sums[4 * i], sums[4 * i + 1]);
   // neighbour averages: each sphere's compaction becomes the weight-averaged compaction of itself
   // and the spheres it is linked to (weights: their W), so a uniform field stays as it is
   for (int pass = 0; pass < settings.pore.smoothing; ++pass) {
@@ -689,6 +725,29 @@ void Simulation::add_pore_pair_forces() {
   const auto& ub = pore_scratch_;
   const double rho = settings.link_density;
   if (!(rho > 0)) return;
+  const std::size_t n = particles.size();
+  if (settings.pore.pairs == model::PorePairs::Deformation) {
+    // f = sum_i V_i ub_i d ln det F_i / dx, V_i = W_i / (2 rho_l); d ln det F_i / d dx_k =
+    // w_k G_i^T dX_k with dx_k, dX_k from sphere i to its neighbour
+    auto G = [&](Index i) {
+      Mat3 g;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) g(r, c) = ub[4 * n + 9 * i + 3 * r + c];
+      return g;
+    };
+    for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
+      const auto [a, b] = pore_pairs_[k];
+      const double ca = ub[4 * a] * ub[4 * a + 1] / (2 * rho);
+      const double cb = ub[4 * b] * ub[4 * b + 1] / (2 * rho);
+      if (ca == 0 && cb == 0) continue;
+      const Vec3 dX = particles.initial_position[b] - particles.initial_position[a];
+      const Vec3 ga = pore_w_[k] * (G(a).transpose() * dX);   // d ln det F_a / d x_b
+      const Vec3 gb = pore_w_[k] * (G(b).transpose() * -dX);  // d ln det F_b / d x_a
+      particles.force[b] += ca * ga - cb * gb;
+      particles.force[a] += cb * gb - ca * ga;
+    }
+    return;
+  }
   for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
     const auto [a, b] = pore_pairs_[k];
     const double u = ub[4 * a] + ub[4 * b];
@@ -995,7 +1054,7 @@ bool Simulation::forces(bool check_neighbors) {
   }
   if (law_error_) std::rethrow_exception(std::exchange(law_error_, nullptr));
   if (moved) return false;  // nothing computed: the caller rebuilds the neighbour list first
-  if (pore && settings.pore.pairs == model::PorePairs::Initial) add_pore_pair_forces();
+  if (pore && settings.pore.pairs != model::PorePairs::Intact) add_pore_pair_forces();
   if (links_broken) count_broken_links();
   if (!walls.enabled) {
     for (auto& w : walls.wall) w.force = 0;

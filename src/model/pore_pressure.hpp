@@ -18,10 +18,12 @@ namespace satdem::model {
 /// The water models (the choices of material.water_model).
 enum class WaterModel { Printed, PorePressure };
 
-/// Which pairs measure a sphere's compaction: its intact links and touching contacts now, or the
-/// links it had at the start, broken or not (a fixed set of neighbours, so that a link breaking in
-/// tension does not raise the compaction of its spheres).
-enum class PorePairs { Intact, Initial };
+/// What measures a sphere's compaction: the mean log strain of its intact links and touching
+/// contacts now (Intact), or of the links it had at the start, broken or not (Initial: a fixed set
+/// of neighbours, so that a link breaking in tension does not raise the compaction of its
+/// spheres), or -ln det F of the best-fit deformation gradient of those initial neighbours
+/// (Deformation: the volume change of the neighbourhood, also under shear).
+enum class PorePairs { Intact, Initial, Deformation };
 
 struct PorePressureParams {
   PorePairs pairs = PorePairs::Initial;  ///< Intact: the earlier prototype's (not a potential)

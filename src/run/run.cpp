@@ -453,7 +453,10 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   if (s.water_model == model::WaterModel::PorePressure)
     summary["pore_water"] = {
         {"water_model", "pore_pressure"},
-        {"water_pairs", s.pore.pairs == model::PorePairs::Initial ? "initial" : "intact"},
+        {"water_pairs",
+         s.pore.pairs == model::PorePairs::Initial
+             ? "initial"
+             : (s.pore.pairs == model::PorePairs::Deformation ? "deformation" : "intact")},
         {"water_closure", s.pore.closure},
         {"water_smoothing", s.pore.smoothing},
         {"water_design_pressure_MPa", 1e-6 * s.pore.design_pressure},

@@ -163,9 +163,9 @@ const std::vector<KeyDecl>& declarations() {
     text("material.water_model", "pore water: \"printed\", eq. 26-27 inside each link (3 phi p_w); \"pore_pressure\", a pressure per sphere from the compaction of its links beyond material.water_closure, eq. 27 for the water (S_r phi_i of the volume), carried by its pairs as 1.5 (u_a + u_b) / rho_l (see material.water_pairs), the skeleton dry, lambda(S_r) where u > 0 (docs/CALIBRATION.md, \"Saturation\")",
          {"printed", "pore_pressure"},
          [](Scenario& s, const std::string& v) { s.water_model = v == "pore_pressure" ? model::WaterModel::PorePressure : model::WaterModel::Printed; }, "\"printed\"");
-    text("material.water_pairs", "water_model = \"pore_pressure\": the pairs whose strain measures a sphere's compaction: \"initial\", the links it had at the start, broken or not, with the forces of the water's energy (stable); \"intact\", its intact links and touching contacts with the earlier prototype's forces (not a potential: it creates energy, docs/CALIBRATION.md)",
-         {"intact", "initial"},
-         [](Scenario& s, const std::string& v) { s.pore.pairs = v == "initial" ? model::PorePairs::Initial : model::PorePairs::Intact; }, "\"initial\"");
+    text("material.water_pairs", "water_model = \"pore_pressure\": the pairs whose strain measures a sphere's compaction: \"initial\", the links it had at the start, broken or not, with the forces of the water's energy (stable); \"intact\", its intact links and touching contacts with the earlier prototype's forces (not a potential: u grows as the links break, docs/CALIBRATION.md); \"deformation\", -ln det F of the best-fit deformation gradient of its initial neighbours, with the forces of the water's energy",
+         {"initial", "intact", "deformation"},
+         [](Scenario& s, const std::string& v) { s.pore.pairs = v == "initial" ? model::PorePairs::Initial : (v == "deformation" ? model::PorePairs::Deformation : model::PorePairs::Intact); }, "\"initial\"");
     num("material.water_closure", "-", 0, 0.12, true, "water_model = \"pore_pressure\": the sphere's volumetric compaction at which its free porosity is closed and the water starts to carry pressure (calibrated on the 600 MPa hydrostatic test only)",
         [](Scenario& s, double v) { s.pore.closure = v; }, "0.020");
     d.back().max_inclusive = false;

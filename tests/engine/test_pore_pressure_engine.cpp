@@ -181,7 +181,39 @@ double water_energy(Simulation& sim, const std::vector<double>& weight) {
 
 }  // namespace
 
+void check_potential(model::PorePairs pairs);
+
 TEST(PorePressureEngine, InitialPairsForcesAreThoseOfThePotential) {
+  check_potential(model::PorePairs::Initial);
+}
+
+TEST(PorePressureEngine, DeformationForcesAreThoseOfThePotential) {
+  check_potential(model::PorePairs::Deformation);
+}
+
+TEST(PorePressureEngine, DeformationMeasureIsExactForAHomogeneousCompaction) {
+  // F_i = scale I for every sphere: the compaction is -3 ln(scale), the pressure the analytic one
+  Simulation sim = compacted_sample(0.988, 1);
+  sim.settings.pore.pairs = model::PorePairs::Deformation;
+  sim.update_pore_pressure();
+  const model::LinkParams p = model::r30a7();
+  const double expected =
+      model::mie_gruneisen_pressure(p, (-3 * std::log(0.988) - 0.025) / p.phi_i);
+  std::vector<int> count(sim.particles.size(), 0);
+  for (const auto& pr : sim.links.pair) {
+    ++count[pr[0]];
+    ++count[pr[1]];
+  }
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < count.size(); ++i) {
+    if (count[i] < 4) continue;  // fewer neighbours may not span 3-D: no F, no water
+    ASSERT_NEAR(sim.pore_pressure()[i], expected, 1e-9 * expected) << "sphere " << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, count.size() / 2);
+}
+
+void check_potential(model::PorePairs pairs) {
   // A compacted sample with random displacements (a non-uniform pressure), smoothing 1: the water
   // force on a sphere must be minus the gradient of the water's energy. Central differences with
   // h = 1e-8 m (a strain of ~2e-6): truncation ~h^2 relative, rounding of an energy of ~1e3 J
@@ -189,7 +221,7 @@ TEST(PorePressureEngine, InitialPairsForcesAreThoseOfThePotential) {
   // 1e-4 relative (plus 1e-3 of the largest component) is far below the few-% differences a
   // non-potential force shows (the one-way average, or a D0 / D factor left out).
   Simulation sim = compacted_sample(0.985, 1);
-  sim.settings.pore.pairs = model::PorePairs::Initial;
+  sim.settings.pore.pairs = pairs;
   std::uint64_t state = 7;
   auto next = [&] {
     state = state * 6364136223846793005ULL + 1442695040888963407ULL;
