@@ -16,18 +16,19 @@ void control(LabTest& test, Simulation&, const Measures& m) {
 }
 }  // namespace
 
-// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
-extern const TestTypeInfo kHydrostaticType = {TestType::Hydrostatic,
-                                              "hydrostatic",
-                                              true,
-                                              false,
-                                              false,
-                                              false,
-                                              true,
-                                              false,
-                                              0,
-                                              false,
-                                              start,
-                                              control};
+extern const TestTypeInfo kHydrostaticType = {
+    .type = TestType::Hydrostatic,
+    .key = "hydrostatic",
+    .walls = true,
+    .layers = false,
+    .deviatoric = false,
+    .tension = false,
+    .loading = true,
+    .to_peak = false,
+    .layer_direction = 0,
+    .staged = false,
+    .start = start,
+    .control = control,
+};
 
 }  // namespace satdem

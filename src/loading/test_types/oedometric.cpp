@@ -18,18 +18,19 @@ void control(LabTest& test, Simulation&, const Measures& m) {
 }
 }  // namespace
 
-// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
-extern const TestTypeInfo kOedometricType = {TestType::Oedometric,
-                                             "oedometric",
-                                             true,
-                                             false,
-                                             true,
-                                             false,
-                                             true,
-                                             false,
-                                             0,
-                                             false,
-                                             start,
-                                             control};
+extern const TestTypeInfo kOedometricType = {
+    .type = TestType::Oedometric,
+    .key = "oedometric",
+    .walls = true,
+    .layers = false,
+    .deviatoric = true,
+    .tension = false,
+    .loading = true,
+    .to_peak = false,
+    .layer_direction = 0,
+    .staged = false,
+    .start = start,
+    .control = control,
+};
 
 }  // namespace satdem

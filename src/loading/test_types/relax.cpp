@@ -13,8 +13,19 @@ void control(LabTest& test, Simulation& sim, const Measures&) {
 }
 }  // namespace
 
-// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
-extern const TestTypeInfo kRelaxType = {TestType::Relax, "relax", true, false, false, false,
-                                        false,           false,   0,    false, start, control};
+extern const TestTypeInfo kRelaxType = {
+    .type = TestType::Relax,
+    .key = "relax",
+    .walls = true,
+    .layers = false,
+    .deviatoric = false,
+    .tension = false,
+    .loading = false,
+    .to_peak = false,
+    .layer_direction = 0,
+    .staged = false,
+    .start = start,
+    .control = control,
+};
 
 }  // namespace satdem

@@ -9,8 +9,19 @@ void start(LabTest&, Simulation&) {}
 void control(LabTest&, Simulation&, const Measures&) {}
 }  // namespace
 
-// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
 extern const TestTypeInfo kSampleType = {
-    TestType::Sample, "sample", false, false, false, false, false, false, 0, false, start, control};
+    .type = TestType::Sample,
+    .key = "sample",
+    .walls = false,
+    .layers = false,
+    .deviatoric = false,
+    .tension = false,
+    .loading = false,
+    .to_peak = false,
+    .layer_direction = 0,
+    .staged = false,
+    .start = start,
+    .control = control,
+};
 
 }  // namespace satdem

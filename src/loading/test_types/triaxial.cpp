@@ -22,8 +22,19 @@ void control(LabTest& test, Simulation& sim, const Measures& m) {
 }
 }  // namespace
 
-// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
 extern const TestTypeInfo kTriaxialType = {
-    TestType::Triaxial, "triaxial", true, false, true, false, true, true, 0, true, start, control};
+    .type = TestType::Triaxial,
+    .key = "triaxial",
+    .walls = true,
+    .layers = false,
+    .deviatoric = true,
+    .tension = false,
+    .loading = true,
+    .to_peak = true,
+    .layer_direction = 0,
+    .staged = true,
+    .start = start,
+    .control = control,
+};
 
 }  // namespace satdem

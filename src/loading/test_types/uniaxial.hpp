@@ -9,16 +9,18 @@
 
 namespace satdem::uniaxial {
 
-/// direction +1: compression (the layers pushed together), -1: tension (pulled apart).
-inline void start(LabTest& test, Simulation& sim, int direction) {
-  test.set_layer_velocity(sim, direction * test.layer_speed());
+/// Direction +1: compression (the layers pushed together), -1: tension (pulled apart).
+template <int Direction>
+void start(LabTest& test, Simulation& sim) {
+  test.set_layer_velocity(sim, Direction * test.layer_speed());
 }
 
 /// The axial stress of the loading's sign is the peak's measure; over at max_axial_strain, or
 /// once the stress fell below stop_fraction_of_peak of the peak.
-inline void control(LabTest& test, const Measures& m, int direction) {
+template <int Direction>
+void control(LabTest& test, Simulation&, const Measures& m) {
   const LabTestSpec& spec = test.spec();
-  const double s = direction * m.stress[spec.axis];
+  const double s = Direction * m.stress[spec.axis];
   test.record_peak(s);
   if (std::abs(m.axial_strain) >= spec.max_axial_strain) test.finish("max_axial_strain reached");
   const double peak = test.peak_stress();

@@ -3,26 +3,19 @@
 
 namespace satdem {
 
-namespace {
-constexpr int kDirection = 1;
-void start(LabTest& test, Simulation& sim) { uniaxial::start(test, sim, kDirection); }
-void control(LabTest& test, Simulation&, const Measures& m) {
-  uniaxial::control(test, m, kDirection);
-}
-}  // namespace
-
-// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
-extern const TestTypeInfo kUniaxialCompressionType = {TestType::UniaxialCompression,
-                                                      "uniaxial_compression",
-                                                      false,
-                                                      true,
-                                                      true,
-                                                      false,
-                                                      true,
-                                                      true,
-                                                      kDirection,
-                                                      false,
-                                                      start,
-                                                      control};
+extern const TestTypeInfo kUniaxialCompressionType = {
+    .type = TestType::UniaxialCompression,
+    .key = "uniaxial_compression",
+    .walls = false,
+    .layers = true,
+    .deviatoric = true,
+    .tension = false,
+    .loading = true,
+    .to_peak = true,
+    .layer_direction = 1,
+    .staged = false,
+    .start = uniaxial::start<1>,
+    .control = uniaxial::control<1>,
+};
 
 }  // namespace satdem

@@ -3,26 +3,19 @@
 
 namespace satdem {
 
-namespace {
-constexpr int kDirection = -1;
-void start(LabTest& test, Simulation& sim) { uniaxial::start(test, sim, kDirection); }
-void control(LabTest& test, Simulation&, const Measures& m) {
-  uniaxial::control(test, m, kDirection);
-}
-}  // namespace
-
-// type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged
-extern const TestTypeInfo kUniaxialTensionType = {TestType::UniaxialTension,
-                                                  "uniaxial_tension",
-                                                  false,
-                                                  true,
-                                                  false,
-                                                  true,
-                                                  true,
-                                                  true,
-                                                  kDirection,
-                                                  false,
-                                                  start,
-                                                  control};
+extern const TestTypeInfo kUniaxialTensionType = {
+    .type = TestType::UniaxialTension,
+    .key = "uniaxial_tension",
+    .walls = false,
+    .layers = true,
+    .deviatoric = false,
+    .tension = true,
+    .loading = true,
+    .to_peak = true,
+    .layer_direction = -1,
+    .staged = false,
+    .start = uniaxial::start<-1>,
+    .control = uniaxial::control<-1>,
+};
 
 }  // namespace satdem
