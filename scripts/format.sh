@@ -8,7 +8,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 CF=$(command -v clang-format-14 || command -v clang-format || true)
 [ -n "$CF" ] || { echo "format: clang-format-14 is not installed (scripts/setup.sh installs it)" >&2; exit 2; }
-mapfile -t FILES < <(git ls-files '*.cpp' '*.hpp' '*.h' '*.cc')
+# the tracked sources; outside a git checkout (an unpacked archive), the sources of the tree
+mapfile -t FILES < <(git ls-files '*.cpp' '*.hpp' '*.h' '*.cc' 2>/dev/null)
+if [ ${#FILES[@]} -eq 0 ]; then
+  mapfile -t FILES < <(find src tests bench fuzz python examples -type f \( -name '*.cpp' -o \
+                         -name '*.hpp' -o -name '*.h' -o -name '*.cc' \) 2>/dev/null | sort)
+fi
+[ ${#FILES[@]} -gt 0 ] || { echo "format: no C++ sources found" >&2; exit 2; }
 if [ "${1:-}" = "--check" ]; then
   LOG=$(mktemp)
   trap 'rm -f "$LOG"' EXIT
