@@ -94,8 +94,7 @@ satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
 satdem_layer(engine SOURCES src/engine/law_table.cpp src/engine/simulation.cpp DEPS satdem_state satdem_neighbor)
 satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hydrostatic.cpp
              src/loading/test_types/oedometric.cpp src/loading/test_types/relax.cpp src/loading/test_types/sample.cpp
-             src/loading/test_types/triaxial.cpp src/loading/test_types/uniaxial_compression.cpp
-             src/loading/test_types/uniaxial_tension.cpp DEPS satdem_engine)
+             src/loading/test_types/triaxial.cpp DEPS satdem_engine)
 satdem_layer(scenario SOURCES src/scenario/scenario.cpp DEPS satdem_loading satdem_sample satdem_io)
 satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp src/run/guards.cpp
              src/run/history.cpp src/run/recorders.cpp src/run/run.cpp src/run/run_scenario.cpp

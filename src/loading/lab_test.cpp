@@ -4,18 +4,25 @@
 #include <cmath>
 
 #include "core/reduce.hpp"
+#include "loading/test_types/test_types.hpp"
 
 namespace satdem {
 
-// The rows, one file each under src/loading/test_types/.
-extern const TestTypeInfo kSampleType, kRelaxType, kUniaxialTensionType, kUniaxialCompressionType,
-    kHydrostaticType, kTriaxialType, kOedometricType;
-
 const std::vector<TestTypeInfo>& test_type_table() {
+  // The motion of each type is in its file under src/loading/test_types/.
+  namespace t = test_types;
+  // clang-format off
+  // type, key, walls, layers, deviatoric, tension, loading, to_peak, layer_direction, staged, start, control
   static const std::vector<TestTypeInfo> table = {
-      kSampleType,      kRelaxType,    kUniaxialTensionType, kUniaxialCompressionType,
-      kHydrostaticType, kTriaxialType, kOedometricType,
+      {TestType::Sample, "sample", false, false, false, false, false, false, 0, false, t::sample::start, t::sample::control},
+      {TestType::Relax, "relax", true, false, false, false, false, false, 0, false, t::relax::start, t::relax::control},
+      {TestType::UniaxialTension, "uniaxial_tension", false, true, false, true, true, true, -1, false, t::uniaxial::start<-1>, t::uniaxial::control<-1>},
+      {TestType::UniaxialCompression, "uniaxial_compression", false, true, true, false, true, true, 1, false, t::uniaxial::start<1>, t::uniaxial::control<1>},
+      {TestType::Hydrostatic, "hydrostatic", true, false, false, false, true, false, 0, false, t::hydrostatic::start, t::hydrostatic::control},
+      {TestType::Triaxial, "triaxial", true, false, true, false, true, true, 0, true, t::triaxial::start, t::triaxial::control},
+      {TestType::Oedometric, "oedometric", true, false, true, false, true, false, 0, false, t::oedometric::start, t::oedometric::control},
   };
+  // clang-format on
   return table;
 }
 

@@ -30,10 +30,10 @@ class LabTest;
 struct Measures;
 
 /// One row per test type: its key (scenario `test.type`, summary.json's `test`), what it is
-/// made of, and its motion. Each type's row is defined in its own file under
-/// src/loading/test_types/ with the two functions of its motion; test_type_table() lists them. A
-/// new type is that file, its line in the table (lab_test.cpp) and its name in TestType (which
-/// scenarios and the campaign use to name a type in C++).
+/// made of, and its motion: two functions in the type's own file under src/loading/test_types/.
+/// test_type_table() (lab_test.cpp) lists the rows. A new type is that file (with its
+/// declarations in test_types.hpp), its row and its name in TestType (which scenarios and the
+/// campaign use to name a type in C++).
 struct TestTypeInfo {
   TestType type;
   const char* key;

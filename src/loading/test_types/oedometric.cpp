@@ -1,11 +1,10 @@
 // test.type = "oedometric": the axial walls move, the lateral walls stay fixed (quasi-oedometric),
 // until test.max_mean_stress_MPa or test.max_axial_strain.
-#include "engine/simulation.hpp"
-#include "loading/lab_test.hpp"
+#include "loading/test_types/test_types.hpp"
 
 namespace satdem {
 
-namespace {
+namespace test_types::oedometric {
 void start(LabTest& test, Simulation& sim) {
   std::array<bool, 3> moving{false, false, false};
   moving[test.spec().axis] = true;
@@ -16,21 +15,6 @@ void control(LabTest& test, Simulation&, const Measures& m) {
     test.finish("max_mean_stress reached");
   if (m.axial_strain >= test.spec().max_axial_strain) test.finish("max_axial_strain reached");
 }
-}  // namespace
-
-extern const TestTypeInfo kOedometricType = {
-    .type = TestType::Oedometric,
-    .key = "oedometric",
-    .walls = true,
-    .layers = false,
-    .deviatoric = true,
-    .tension = false,
-    .loading = true,
-    .to_peak = false,
-    .layer_direction = 0,
-    .staged = false,
-    .start = start,
-    .control = control,
-};
+}  // namespace test_types::oedometric
 
 }  // namespace satdem

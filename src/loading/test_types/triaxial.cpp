@@ -1,12 +1,11 @@
 // test.type = "triaxial": hydrostatic up to the confining pressure P_c, then the axial walls keep
 // moving while the lateral walls hold P_c under their servos, to test.max_axial_strain of
 // deviatoric axial strain.
-#include "engine/simulation.hpp"
-#include "loading/lab_test.hpp"
+#include "loading/test_types/test_types.hpp"
 
 namespace satdem {
 
-namespace {
+namespace test_types::triaxial {
 void start(LabTest& test, Simulation& sim) {
   test.set_wall_rates(sim, {true, true, true});
   test.set_phase("hydrostatic");
@@ -20,21 +19,6 @@ void control(LabTest& test, Simulation& sim, const Measures& m) {
       test.finish("max_axial_strain reached");
   }
 }
-}  // namespace
-
-extern const TestTypeInfo kTriaxialType = {
-    .type = TestType::Triaxial,
-    .key = "triaxial",
-    .walls = true,
-    .layers = false,
-    .deviatoric = true,
-    .tension = false,
-    .loading = true,
-    .to_peak = true,
-    .layer_direction = 0,
-    .staged = true,
-    .start = start,
-    .control = control,
-};
+}  // namespace test_types::triaxial
 
 }  // namespace satdem

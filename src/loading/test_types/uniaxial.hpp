@@ -1,5 +1,6 @@
-// What the two uniaxial tests share (src/loading/test_types/uniaxial_*.cpp): the boundary layers
-// move at the strain rate, the peak of the axial stress, the ends.
+// test.type = "uniaxial_tension" and "uniaxial_compression" (paper 4.2.1): the boundary layers
+// pulled apart or pushed together at the strain rate, the peak of the axial stress, the ends.
+// Templates on the direction: the rows of test_type_table() instantiate them.
 #pragma once
 
 #include <cmath>
@@ -7,7 +8,7 @@
 #include "engine/simulation.hpp"
 #include "loading/lab_test.hpp"
 
-namespace satdem::uniaxial {
+namespace satdem::test_types::uniaxial {
 
 /// Direction +1: compression (the layers pushed together), -1: tension (pulled apart).
 template <int Direction>
@@ -28,4 +29,4 @@ void control(LabTest& test, Simulation&, const Measures& m) {
     test.finish("stress fell below stop_fraction_of_peak of the peak");
 }
 
-}  // namespace satdem::uniaxial
+}  // namespace satdem::test_types::uniaxial
