@@ -53,6 +53,28 @@ endif()
 # pure functions. (Link-time optimisation was measured: no gain on the saturated law's loop.)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
 
+# Precompiled headers (SATDEM_PCH): the third-party and standard headers most sources include are
+# parsed once per kind of target instead of once per source. Each layer, test program and the
+# command re-parsed them per file: CLI11 alone is about 5 s of each command source, the standard
+# library, fmt, Eigen and nlohmann/json 2-4 s of nearly every source (measured with
+# -fsyntax-only). One header set for the layers (built in satdem_core, reused by the others: their
+# flags are the same), one for the test programs (with GoogleTest) and one for the command (with
+# CLI11). Every source still includes what it uses (a build with -DSATDEM_PCH=OFF checks that).
+option(SATDEM_PCH "Precompile the common headers (faster builds; OFF checks each source's own includes)" ON)
+set(SATDEM_PCH_HEADERS <algorithm> <array> <cmath> <cstdint> <filesystem> <fstream> <limits> <sstream>
+    <stdexcept> <string> <string_view> <vector> <Eigen/Core> <Eigen/Geometry> <fmt/format.h>
+    <nlohmann/json.hpp>)
+function(satdem_pch target)
+  if(SATDEM_PCH)
+    target_precompile_headers(${target} PRIVATE ${SATDEM_PCH_HEADERS} ${ARGN})
+  endif()
+endfunction()
+function(satdem_pch_reuse target from)
+  if(SATDEM_PCH)
+    target_precompile_headers(${target} REUSE_FROM ${from})
+  endif()
+endfunction()
+
 # Layered libraries: one static library per folder of src/, each linking only the layers below it
 # (core <- io, model, neighbor <- sample, state <- engine <- loading <- scenario <- cli), so the
 # physics cannot grow a dependency on the engine. Position-independent, so that they can be linked
@@ -70,6 +92,11 @@ function(satdem_layer layer)
   target_link_libraries(satdem_${layer} PUBLIC ${L_DEPS})
   install(TARGETS satdem_${layer} EXPORT satdemTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY src/${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/satdem/${layer} FILES_MATCHING PATTERN "*.hpp")
+  if(layer STREQUAL "core")
+    satdem_pch(satdem_core)
+  else()
+    satdem_pch_reuse(satdem_${layer} satdem_core)
+  endif()
 endfunction()
 
 satdem_layer(core SOURCES src/core/param_spec.cpp
@@ -110,6 +137,7 @@ add_executable(satdem src/cli/calibrate_command.cpp src/cli/data_dir.cpp src/cli
                src/cli/run_command.cpp src/cli/sample_command.cpp)
 target_link_libraries(satdem PRIVATE satdem_campaign CLI11::CLI11)
 target_compile_definitions(satdem PRIVATE SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+satdem_pch(satdem <CLI/CLI.hpp>)
 
 # Installation: the program, its data under share/satdem (what `satdem reproduce` and
 # `satdem calibrate` read: parameter files, targets, shipped scenarios, the plot scripts), and the
@@ -138,6 +166,11 @@ function(satdem_tests name)
   target_compile_definitions(${name} PRIVATE SATDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests"
                              SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" SATDEM_BINARY="$<TARGET_FILE:satdem>")
   add_dependencies(${name} satdem)
+  if(name STREQUAL "satdem_core_tests")
+    satdem_pch(${name} <gtest/gtest.h>)
+  else()
+    satdem_pch_reuse(${name} satdem_core_tests)
+  endif()
   # The tests that run scenarios on the default sample generate it once (SATDEM_SAMPLE_CACHE,
   # docs/SAMPLE_FORMAT.md); the cache is emptied whenever the generator's layer is rebuilt. One
   # OpenMP thread per test: ctest -j2 runs two at once on two cores, and two-thread runs beside

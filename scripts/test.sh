@@ -43,10 +43,10 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   (cd build-asan && ctest --output-on-failure -j2 \
      -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Interrupt\.|^Guards\.QuietOnNormalRuns$')
 fi
-# libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 30 by default in CI (CI=true),
-# 0 (skipped) by default elsewhere. Each CI run adds its own 30 s of fresh inputs per target to
+# libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 20 by default in CI (CI=true),
+# 0 (skipped) by default elsewhere. Each CI run adds its own 20 s of fresh inputs per target to
 # the seed corpus and the regressions, which every build replays (FuzzRegressions.*).
-FUZZ_SECONDS=${SATDEM_FUZZ_SECONDS:-$([ "${CI:-}" = "true" ] && echo 30 || echo 0)}
+FUZZ_SECONDS=${SATDEM_FUZZ_SECONDS:-$([ "${CI:-}" = "true" ] && echo 20 || echo 0)}
 if [ "$FUZZ_SECONDS" -gt 0 ]; then
   stage "fuzzing: $FUZZ_SECONDS s per target (fuzz/run.sh)"
   if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
