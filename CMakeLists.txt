@@ -110,7 +110,8 @@ else()
 endif()
 satdem_layer(io SOURCES src/io/atomic_file.cpp src/io/checkpoint.cpp src/io/vtk.cpp
              DEPS satdem_core)
-satdem_layer(model SOURCES src/model/link_driver.cpp src/model/link_params.cpp src/model/saturated_law.cpp DEPS satdem_core)
+satdem_layer(model SOURCES src/model/link_driver.cpp src/model/link_params.cpp src/model/projectile.cpp
+             src/model/saturated_law.cpp DEPS satdem_core)
 satdem_layer(neighbor SOURCES src/neighbor/pair_search.cpp DEPS satdem_core)
 satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radius.cpp src/sample/sample_cache.cpp
              src/sample/sample_file.cpp src/sample/saturation_field.cpp src/sample/statistics.cpp
@@ -119,7 +120,7 @@ add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
 satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
 satdem_layer(engine SOURCES src/engine/law_table.cpp src/engine/simulation.cpp DEPS satdem_state satdem_neighbor)
-satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hydrostatic.cpp
+satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hydrostatic.cpp src/loading/test_types/impact.cpp
              src/loading/test_types/oedometric.cpp src/loading/test_types/relax.cpp src/loading/test_types/sample.cpp
              src/loading/test_types/triaxial.cpp DEPS satdem_engine)
 satdem_layer(scenario SOURCES src/scenario/scenario.cpp DEPS satdem_loading satdem_sample satdem_io)
@@ -144,7 +145,7 @@ satdem_pch(satdem <CLI/CLI.hpp>)
 # libraries with their headers and a CMake package (lib/cmake/satdem: find_package(satdem)).
 install(TARGETS satdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY params validation scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem)
-install(FILES scripts/plot_campaign.py scripts/plot_link.py scripts/plot_sample.py
+install(FILES scripts/plot_campaign.py scripts/plot_impact.py scripts/plot_link.py scripts/plot_sample.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem/scripts)
 include(CMakePackageConfigHelpers)
 install(EXPORT satdemTargets NAMESPACE satdem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/satdem)
@@ -186,16 +187,16 @@ function(satdem_tests name)
 endfunction()
 satdem_tests(satdem_core_tests SOURCES tests/core/test_log1p_small.cpp DEPS satdem_core)
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
-             tests/model/test_pore_pressure.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
+             tests/model/test_pore_pressure.cpp tests/model/test_projectile.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
 satdem_tests(satdem_sample_tests SOURCES tests/sample/test_generator.cpp tests/sample/test_pair_search.cpp
              tests/sample/test_sample_cli.cpp tests/sample/test_sample_file.cpp tests/sample/test_saturation_field.cpp tests/sample/test_statistics.cpp
              DEPS satdem_sample)
 satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/engine/test_compute_forces.cpp
              tests/engine/test_conservation.cpp tests/engine/test_invariance.cpp
              tests/engine/test_love_weber_interior.cpp tests/engine/test_neighbor_update.cpp tests/engine/test_pair.cpp
-             tests/engine/test_pore_pressure_engine.cpp tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp tests/engine/test_tables.cpp
+             tests/engine/test_pore_pressure_engine.cpp tests/engine/test_projectile_engine.cpp tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp tests/engine/test_tables.cpp
              DEPS satdem_loading satdem_sample)
-satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_keys.cpp
+satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_impact.cpp tests/scenario/test_keys.cpp
              tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp
              tests/scenario/test_run_outputs.cpp DEPS satdem_campaign)
 satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp

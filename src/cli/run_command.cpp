@@ -5,6 +5,7 @@
 #endif
 
 #include "cli/commands.hpp"
+#include "cli/python_script.hpp"
 #include "cli/stop_signals.hpp"
 #include "engine/law_table.hpp"
 #include "run/run_scenario.hpp"
@@ -59,6 +60,14 @@ void register_run_command(CLI::App& app, Context& ctx) {
     const StopSignals signals;
     opt.stop_signal = StopSignals::flag();
     const nlohmann::json summary = run_scenario(s, opt);
+    // an impact run's figures (scripts/plot_impact.py): the projectile's speed against time and
+    // the mid-plane damage cut; a missing Python or matplotlib leaves the run's data as they are
+    if (s.test.type == TestType::Impact && summary.value("status", "") != "failed" &&
+        run_python_script("plot_impact.py", {args->out}) != 0)
+      fmt::print(stderr,
+                 "satdem run: the impact figures were not drawn (scripts/plot_impact.py needs "
+                 "Debian's python3 with matplotlib, or $SATDEM_PYTHON); the run's files are "
+                 "complete\n");
     if (!args->quiet) {
       fmt::print("satdem run: {} ({}) {} in {:.1f} s -> {}/summary.json\n", s.name,
                  summary.value("test", "?"), summary.value("status", "?"),

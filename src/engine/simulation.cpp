@@ -85,6 +85,11 @@ double Simulation::wall_stiffness(Index i) const {
   return walls.stiffness_factor * settings.params.E * kPi * particles.radius[i];
 }
 
+double Simulation::projectile_stiffness(Index i) const {
+  return model::projectile_normal_stiffness(projectile.law, settings.params.E,
+                                            particles.radius[static_cast<std::size_t>(i)]);
+}
+
 double Simulation::critical_time_step() const {
   const std::size_t n = particles.size();
   std::vector<double> k_trans(n, 0.0), k_rot(n, 0.0);
@@ -130,9 +135,14 @@ double Simulation::critical_time_step() const {
   double dt = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
     const double kw = walls.enabled ? 2.0 * wall_stiffness(static_cast<Index>(i)) : 0.0;
-    const double kt = k_trans[i] + kw;
+    // any sphere may meet the projectile: its contact's normal spring, and the tangential one
+    // (G / E of it) on the sphere's rotation with the arm R
+    const double kp = projectile.enabled ? projectile_stiffness(static_cast<Index>(i)) : 0.0;
+    const double r = particles.radius[i];
+    const double kt = k_trans[i] + kw + kp;
+    const double kr = k_rot[i] + (p.E > 0 ? p.G / p.E : 0.0) * kp * r * r;
     if (kt > 0) dt = std::min(dt, std::sqrt(particles.mass[i] / kt));
-    if (k_rot[i] > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / k_rot[i]));
+    if (kr > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / kr));
   }
   return dt;
 }
@@ -473,6 +483,79 @@ void Simulation::gather_and_walls() {
   }
 }
 
+void Simulation::add_projectile_forces() {
+  Projectile& pr = projectile;
+  auto& P = particles;
+  const std::size_t n = P.size();
+  if (pr.shear.size() != n) pr.shear.assign(n, Vec3::Zero());
+  const Vec3 centre = pr.mid_axis();
+  const double reach = model::bounding_radius(pr.shape);
+  const double E = settings.params.E, shear_ratio = E > 0 ? settings.params.G / E : 0.0;
+  const double dt = settings.dt;
+  // a unit vector normal to the axis, for a sphere centred on it (its radial part is 0 there)
+  const Vec3 any_radial = pr.back_axis.unitOrthogonal();
+  struct Part {
+    Vec3 force = Vec3::Zero();
+    double friction = 0, energy = 0;
+    std::size_t touching = 0;
+  };
+  const std::size_t blocks = (n + kWallBlock - 1) / kWallBlock;
+  std::vector<Part> partial(blocks);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::size_t blk = 0; blk < blocks; ++blk) {
+    Part part;
+    const std::size_t end = std::min(n, (blk + 1) * kWallBlock);
+    for (std::size_t i = blk * kWallBlock; i < end; ++i) {
+      const double R = P.radius[i];
+      if ((P.position[i] - centre).squaredNorm() > (reach + R) * (reach + R)) {
+        pr.shear[i].setZero();
+        continue;
+      }
+      const Vec3 rel = P.position[i] - pr.tip;
+      const double xi = rel.dot(pr.back_axis);
+      const Vec3 radial = rel - xi * pr.back_axis;
+      const double rho = radial.norm();
+      const Vec3 e_rho = rho > 0 ? Vec3(radial / rho) : any_radial;
+      const model::SurfaceDistance sd = model::surface_distance(pr.shape, xi, rho);
+      const double overlap = R - sd.distance;
+      if (overlap <= 0) {
+        pr.shear[i].setZero();
+        continue;
+      }
+      // the outward normal of the projectile's surface, towards the sphere
+      const Vec3 normal = sd.n_axial * pr.back_axis + sd.n_radial * e_rho;
+      const double kn = projectile_stiffness(static_cast<Index>(i));
+      const double kt = shear_ratio * kn;
+      const double fn = kn * overlap;
+      // the sphere's contact point relative to its centre, and its velocity past the projectile
+      const Vec3 arm = -(R - 0.5 * overlap) * normal;
+      const Vec3 v_rel = P.velocity[i] + P.spin[i].cross(arm) - pr.velocity;
+      const Vec3 v_t = v_rel - normal * v_rel.dot(normal);
+      if (kt > 0)
+        part.friction +=
+            model::update_projectile_shear(pr.shear[i], normal, v_t, kt, dt, fn, pr.law.friction);
+      const Vec3 f = fn * normal + pr.shear[i];
+      P.force[i] += f;
+      P.torque[i] += arm.cross(pr.shear[i]);
+      part.force -= f;
+      part.energy += 0.5 * fn * overlap + (kt > 0 ? 0.5 * pr.shear[i].squaredNorm() / kt : 0.0);
+      ++part.touching;
+    }
+    partial[blk] = part;
+  }
+  Part total;
+  for (const Part& p : partial) {
+    total.force += p.force;
+    total.friction += p.friction;
+    total.energy += p.energy;
+    total.touching += p.touching;
+  }
+  pr.force = total.force;
+  pr.friction_dissipated += total.friction;
+  pr.contact_energy = total.energy;
+  pr.touching = total.touching;
+}
+
 void Simulation::advance_interactions() { forces(false); }
 
 void Simulation::compute_forces() {
@@ -499,11 +582,16 @@ void Simulation::compute_forces() {
   Kept kept_links = keep(links), kept_contacts = keep(contacts);
   const std::size_t broken_total = broken_total_;
   const bool links_broke = links_broke_;
+  // the projectile's contacts: their shear springs and the friction's running total are state
+  std::vector<Vec3> kept_shear = projectile.shear;
+  const double friction = projectile.friction_dissipated;
   auto put_back = [&] {
     restore(links, kept_links);
     restore(contacts, kept_contacts);
     broken_total_ = broken_total;
     links_broke_ = links_broke;
+    projectile.shear.swap(kept_shear);
+    projectile.friction_dissipated = friction;
   };
   try {
     forces(false);
@@ -529,6 +617,7 @@ bool Simulation::forces(bool check_neighbors) {
   if (law_error_) std::rethrow_exception(std::exchange(law_error_, nullptr));
   if (moved) return false;  // nothing computed: the caller rebuilds the neighbour list first
   if (pore && settings.pore.pairs != model::PorePairs::Intact) add_pore_pair_forces();
+  if (projectile.enabled) add_projectile_forces();
   if (links_broken) count_broken_links();
   if (!walls.enabled) {
     for (auto& w : walls.wall) w.force = 0;
@@ -620,6 +709,13 @@ void Simulation::move_walls() {
   for (auto& w : walls.wall) w.position += w.velocity * settings.dt;
 }
 
+void Simulation::move_projectile() {
+  // leapfrog, as the spheres: v(t + dt/2) = v(t - dt/2) + dt F(t) / m, then x(t + dt)
+  if (!projectile.enabled) return;
+  projectile.velocity += settings.dt * projectile.force / projectile.mass;
+  projectile.tip += settings.dt * projectile.velocity;
+}
+
 void Simulation::step(const Observer* observer) {
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point& t) {
@@ -644,6 +740,7 @@ void Simulation::step(const Observer* observer) {
   integrate();
   stage_times.integrate += since(t);
   move_walls();
+  move_projectile();
   stage_times.walls += since(t);
   ++stage_times.steps;
   time += settings.dt;

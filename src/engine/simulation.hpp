@@ -14,6 +14,7 @@
 #include "model/pore_pressure.hpp"
 #include "state/interactions.hpp"
 #include "state/particles.hpp"
+#include "state/projectile.hpp"
 #include "state/walls.hpp"
 
 namespace satdem {
@@ -61,6 +62,7 @@ class Simulation {
   Interactions links;     ///< cohesive links, created once (eq. 2)
   Interactions contacts;  ///< residual contact candidates (Verlet list); active when touching
   Walls walls;
+  Projectile projectile;  ///< the impact test's rigid projectile (off unless enabled)
   EngineSettings settings;
   double time = 0;
   std::int64_t step_count = 0;
@@ -129,6 +131,8 @@ class Simulation {
   std::size_t neighbor_rebuilds() const { return rebuilds_; }
   std::size_t total_broken_links() const { return broken_total_; }
   double wall_stiffness(Index i) const;
+  /// The projectile's normal contact stiffness with sphere i (model::projectile_normal_stiffness).
+  double projectile_stiffness(Index i) const;
 
   /// The neighbour-list state a checkpoint carries: positions at the last rebuild, validity,
   /// counters. The per-particle adjacency is not part of it: it is rebuilt from the links and
@@ -172,8 +176,12 @@ class Simulation {
   /// computing anything if one did.
   bool forces(bool check_neighbors);
   void gather_and_walls();
+  /// The projectile's contacts with the spheres (after the interactions' forces are gathered):
+  /// their forces on the spheres and the projectile, the shear springs, the energies.
+  void add_projectile_forces();
   void integrate();
   void move_walls();
+  void move_projectile();
 
   bool neighbors_valid_ = false;
   bool adjacency_valid_ = false;

@@ -21,6 +21,7 @@ const std::vector<TestTypeInfo>& test_type_table() {
       {TestType::Hydrostatic, "hydrostatic", true, false, false, false, true, false, 0, false, t::hydrostatic::start, t::hydrostatic::control},
       {TestType::Triaxial, "triaxial", true, false, true, false, true, true, 0, true, t::triaxial::start, t::triaxial::control},
       {TestType::Oedometric, "oedometric", true, false, true, false, true, false, 0, false, t::oedometric::start, t::oedometric::control},
+      {TestType::Impact, "impact", false, false, false, false, false, false, 0, false, t::impact::start, t::impact::control},
   };
   // clang-format on
   return table;
@@ -72,6 +73,8 @@ bool LabTest::uses_layers() const { return test_type_info(spec_.type).layers; }
 
 void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
   const int ax = spec_.axis;
+  box_lo_ = lo;
+  box_hi_ = hi;
   for (int a = 0; a < 3; ++a) length0_[a] = hi[a] - lo[a];
   area0_ = length0_[(ax + 1) % 3] * length0_[(ax + 2) % 3];
   sim.reference_volume = length0_[0] * length0_[1] * length0_[2];

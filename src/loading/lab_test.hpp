@@ -10,9 +10,10 @@
 
 #include <string_view>
 #include <vector>
-#include "engine/simulation.hpp"
 
+#include "engine/simulation.hpp"
 #include "loading/servo.hpp"
+#include "model/projectile.hpp"
 
 namespace satdem {
 
@@ -24,6 +25,7 @@ enum class TestType {
   Hydrostatic,          ///< six walls move alike until the mean stress reaches the target
   Triaxial,    ///< hydrostatic to P_c, then axial strain with servo-controlled lateral walls
   Oedometric,  ///< axial walls move, lateral walls fixed (quasi-oedometric)
+  Impact,      ///< a rigid projectile strikes the target's top face (z = L_z), no walls
 };
 
 class LabTest;
@@ -62,6 +64,21 @@ const TestTypeInfo& test_type_info(TestType t);
 const TestTypeInfo* test_type_from_key(std::string_view key);
 const char* to_string(TestType t);
 
+/// The impact test (test.type = "impact", keys projectile.* and test.*): a rigid projectile
+/// strikes the target's top face (z = L_z) moving down; docs/TUTORIAL_IMPACT.md.
+struct ImpactSpec {
+  model::ProjectileShape shape;
+  model::ProjectileContactLaw contact;
+  double mass = 0.5;          ///< [kg]
+  Vec3 velocity{0, 0, -300};  ///< at the start [m/s]; its z component is negative
+  std::vector<double>
+      impact_point;         ///< (x, y) where the flight line meets the top face; []: its centre
+  double standoff = 0.001;  ///< gap between the nose tip and the top face at the start [m]
+  double clamped_rim = 0;   ///< width of the rim of fixed spheres at the lateral faces [m]; 0: free
+  bool cylinder = false;    ///< a cylindrical target (axis z, the box's inscribed cylinder)
+  double duration = 1e-3;   ///< the test ends at this time at the latest [s]
+};
+
 struct LabTestSpec {
   TestType type = TestType::Sample;
   int axis = 2;                    ///< loading axis (z)
@@ -81,6 +98,18 @@ struct LabTestSpec {
   /// it to time.max_steps, so a relax run ends "completed" there, not "max_steps reached"); 0:
   /// never.
   std::int64_t duration_steps = 0;
+  ImpactSpec impact;  ///< test.type = "impact"
+};
+
+/// What the impact test follows as it runs (LabTest::impact()).
+struct ImpactTrack {
+  double face_z = 0;          ///< the struck (top) face at the start [m]
+  double rear_z = 0;          ///< the rear (bottom) face [m]
+  double striking_speed = 0;  ///< |v| at the start [m/s]
+  double max_depth = 0;       ///< the nose tip's deepest reach below the struck face [m]
+  bool perforated = false;    ///< the nose tip has passed the rear face
+  bool cleared = false;       ///< ... and the whole body too
+  bool touched = false;       ///< the projectile has met the target
 };
 
 /// Velocity factor of a smooth start over `ramp_time` [s]: (1 - cos(pi t / T)) / 2 for t < T, 1
@@ -146,6 +175,12 @@ class LabTest {
   /// Starts the deviatoric stage at this axial strain: the lateral walls go under stress control
   /// at the confining pressure, the axial walls keep moving.
   void start_deviatoric(Simulation& sim, double axial_strain);
+  /// The impact test's record (zero for the other types).
+  const ImpactTrack& impact() const { return impact_; }
+  ImpactTrack& impact() { return impact_; }
+  /// The box the target was set up in (setup()).
+  const Vec3& box_lo() const { return box_lo_; }
+  const Vec3& box_hi() const { return box_hi_; }
 
   /// Everything setup() and control() change, for checkpoints (the spec comes from the scenario).
   struct State {
@@ -158,10 +193,12 @@ class LabTest {
     double area0 = 0;
     double peak = 0;
     std::array<ServoController, 6> servo;
+    ImpactTrack impact;
+    Vec3 box_lo = Vec3::Zero(), box_hi = Vec3::Zero();
   };
   State state() const {
     return {phase_, end_reason_, finished_, length0_, layer_length0_, deviatoric_start_strain_,
-            area0_, peak_,       servo_};
+            area0_, peak_,       servo_,    impact_,  box_lo_,        box_hi_};
   }
   void set_state(const State& s) {
     phase_ = s.phase;
@@ -173,6 +210,9 @@ class LabTest {
     area0_ = s.area0;
     peak_ = s.peak;
     servo_ = s.servo;
+    impact_ = s.impact;
+    box_lo_ = s.box_lo;
+    box_hi_ = s.box_hi;
   }
 
  private:
@@ -189,6 +229,8 @@ class LabTest {
   double area0_ = 0;
   double peak_ = 0;
   std::array<ServoController, 6> servo_;
+  ImpactTrack impact_;
+  Vec3 box_lo_ = Vec3::Zero(), box_hi_ = Vec3::Zero();
   /// Derived from the masses and length0_ at the first setup() or control() (not state: a
   /// resumed run derives the same value).
   double transit_time_ = 0;

@@ -33,7 +33,8 @@ Guards::Guards(const Scenario& s, const Simulation& sim, const RunState& st)
   time_step_limit_ = std::max(std::sqrt(2.0), 1.05 * s.safety_factor);
 }
 
-/// The work the walls and the driven layers did on the sample during the last step.
+/// The work the walls, the driven layers and the projectile did on the sample during the last
+/// step.
 void Guards::add_work(const Simulation& sim, RunState& st) const {
   double w = 0;
   if (sim.walls.enabled)
@@ -46,6 +47,9 @@ void Guards::add_work(const Simulation& sim, RunState& st) const {
       if (P.blocked[i] & (1u << a)) w -= P.force[i][a] * P.velocity[i][a];
       if (P.blocked[i] & (8u << a)) w -= P.torque[i][a] * P.spin[i][a];
     }
+  // the impact test's projectile: the work its contacts did on the target (its kinetic energy
+  // is where the target's comes from)
+  if (sim.projectile.enabled) w -= sim.projectile.force.dot(sim.projectile.velocity);
   st.external_work += w * sim.settings.dt;
 }
 

@@ -168,6 +168,7 @@ struct Run::Impl {
                           checkpoints->last_good_step(), checkpoint_file().string());
     if (files) {
       history_file->flush(st.history);
+      flush_projectile_csv();
       nlohmann::json summary =
           end_summary(s, sim, test, st, "failed", "numerical failure: " + f.guard);
       nlohmann::json failure = f.detail;
@@ -193,6 +194,7 @@ struct Run::Impl {
     checkpoints->save(st.steps);
     if (files) {
       history_file->flush(st.history);
+      flush_projectile_csv();
       nlohmann::json summary = end_summary(s, sim, test, st, "interrupted",
                                            fmt::format("interrupted by {}", signal_name(signal)));
       summary["interrupted"] = {
@@ -229,6 +231,32 @@ struct Run::Impl {
     last_row_step = step;
     if (files && sim.settings.water_model == model::WaterModel::PorePressure)
       append_pore_row(m, step);
+    if (sim.projectile.enabled) append_projectile_row(o, step, time);
+  }
+
+  /// projectile.csv (the impact test): the projectile's motion, its contact force and the
+  /// energies at each history row.
+  RunClock::time_point last_projectile_flush = RunClock::now();
+  void append_projectile_row(const Observation& o, std::int64_t step, double time) {
+    std::string& csv = st.projectile_csv;
+    if (csv.empty())
+      csv =
+          "step,time_s,tip_x_m,tip_y_m,tip_z_m,velocity_x_m_s,velocity_y_m_s,velocity_z_m_s,"
+          "speed_m_s,force_x_N,force_y_N,force_z_N,touching_spheres,depth_m,"
+          "projectile_kinetic_J,spheres_kinetic_J,contact_elastic_J,contact_friction_J,"
+          "broken_links\n";
+    const Projectile& p = sim.projectile;
+    csv += fmt::format(
+        "{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{},"
+        "{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{}\n",
+        step, time, p.tip[0], p.tip[1], p.tip[2], p.velocity[0], p.velocity[1], p.velocity[2],
+        p.velocity.norm(), p.force[0], p.force[1], p.force[2], p.touching,
+        test.impact().face_z - p.tip[2], p.kinetic_energy(), o.kinetic_energy, p.contact_energy,
+        p.friction_dissipated, o.broken_links);
+  }
+  void flush_projectile_csv() const {
+    if (files && sim.projectile.enabled)
+      io::write_file_atomic(opt.out_dir / "projectile.csv", st.projectile_csv);
   }
 
   /// pore_pressure.csv (material.water_model = "pore_pressure"): the spheres' pore pressure at
@@ -300,6 +328,11 @@ struct Run::Impl {
       write_vtk(st.vtk, sim, s.vtk_links);
     const auto now = RunClock::now();
     if (files) history_file->maybe_flush(st.history, now);
+    // projectile.csv on the history file's cadence (a killed run keeps what it had)
+    if (files && sim.projectile.enabled && now - last_projectile_flush > std::chrono::seconds(30)) {
+      flush_projectile_csv();
+      last_projectile_flush = now;
+    }
     progress->update(s, sim, test, m, steps_before, now);
     checkpoints->after_step(st.checkpoint_every, st.steps, now);
     if (opt.stop_signal != nullptr && *opt.stop_signal != 0) interrupt(*opt.stop_signal);
@@ -321,6 +354,7 @@ struct Run::Impl {
     if (files) {
       write_vtk(st.vtk, sim, s.vtk_links);
       history_file->flush(st.history);
+      flush_projectile_csv();
     }
     final_summary = end_summary(s, sim, test, st, status,
                                 test.finished() ? test.end_reason() : "time.max_steps reached");
@@ -345,6 +379,26 @@ sample::PackingSpec packing_spec(const Scenario& s) {
   return spec;
 }
 
+namespace {
+/// The impact test's cylindrical target: the spheres whose centre lies within the cylinder
+/// inscribed in the box, axis z (the packing's order kept).
+void keep_inscribed_cylinder(sample::Sample& smp) {
+  const Vec3 lo = smp.box_lo, hi = smp.box_hi;
+  const double cx = 0.5 * (lo[0] + hi[0]), cy = 0.5 * (lo[1] + hi[1]);
+  const double radius = 0.5 * std::min(hi[0] - lo[0], hi[1] - lo[1]);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < smp.centers.size(); ++i) {
+    const Vec3& x = smp.centers[i];
+    if (std::hypot(x[0] - cx, x[1] - cy) > radius) continue;
+    smp.centers[kept] = smp.centers[i];
+    smp.radii[kept] = smp.radii[i];
+    ++kept;
+  }
+  smp.centers.resize(kept);
+  smp.radii.resize(kept);
+}
+}  // namespace
+
 sample::Sample build_sample(const Scenario& s, const fs::path& cache_dir) {
   sample::Sample smp;
   if (!s.sample_file.empty()) {
@@ -353,6 +407,7 @@ sample::Sample build_sample(const Scenario& s, const fs::path& cache_dir) {
     // a folder of generated samples (docs/SAMPLE_FORMAT.md, "Sample cache"), from the front end
     smp = sample::cached_generate_sample(packing_spec(s), cache_dir);
   }
+  if (s.test.type == TestType::Impact && s.test.impact.cylinder) keep_inscribed_cylinder(smp);
   smp.interaction_radius = s.interaction_radius > 0
                                ? s.interaction_radius
                                : sample::find_interaction_radius(smp, s.links_per_sphere);
@@ -387,7 +442,16 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     const double volume = edge[0] * edge[1] * edge[2];
     sim.settings.link_density = volume > 0 ? sum / volume : 0.0;
   }
-  sim.walls.enabled = true;  // for the time step estimate (walls add stiffness)
+  // the impact test's projectile: its contacts stiffen the spheres it may meet (the time step);
+  // its place and velocity are set by the test (test_types/impact.cpp)
+  const bool impact = s.test.type == TestType::Impact;
+  if (impact) {
+    sim.projectile.enabled = true;
+    sim.projectile.shape = s.test.impact.shape;
+    sim.projectile.law = s.test.impact.contact;
+    sim.projectile.mass = s.test.impact.mass;
+  }
+  sim.walls.enabled = !impact;  // for the time step estimate (walls add stiffness)
   sim.settings.dt = s.safety_factor * sim.critical_time_step();
 }
 
@@ -467,7 +531,29 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
         {"water_smoothing", s.pore.smoothing},
         {"water_design_pressure_MPa", 1e-6 * s.pore.design_pressure},
         {"link_volume_density", sim.settings.link_density}};
-  summary["strain_rate_per_s"] = s.test.strain_rate;
+  if (s.test.type == TestType::Impact) {
+    const ImpactSpec& im = s.test.impact;
+    const double volume = model::projectile_volume(im.shape);
+    summary["projectile"] = {
+        {"shape", model::to_string(im.shape.nose)},
+        {"mass_kg", im.mass},
+        {"diameter_m", im.shape.diameter},
+        {"length_m", im.shape.length},
+        {"crh", im.shape.nose == model::ProjectileNose::Ogive ? nlohmann::json(im.shape.crh)
+                                                              : nlohmann::json()},
+        {"nose_length_m", model::nose_length(im.shape)},
+        {"volume_m3", volume},
+        {"mean_density_kg_m3", im.mass / volume},
+        {"steel_modulus_GPa", 1e-9 * im.contact.steel_modulus},
+        {"friction", im.contact.friction},
+        {"initial_tip_m", {sim.projectile.tip[0], sim.projectile.tip[1], sim.projectile.tip[2]}},
+        {"initial_velocity_m_s", {im.velocity[0], im.velocity[1], im.velocity[2]}}};
+    summary["target"] = {{"shape", im.cylinder ? "cylinder" : "slab"},
+                         {"clamped_rim_m", im.clamped_rim},
+                         {"duration_s", im.duration}};
+  } else {
+    summary["strain_rate_per_s"] = s.test.strain_rate;
+  }
   summary["wave_transit_time_s"] = test.wave_transit_time();
   summary["ramp_time_s"] = test.ramp_time();
   summary["initial_links"] = sim.links.size();
@@ -517,6 +603,12 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
         "{}: the scenario '{}' now gives other link parameters than when the checkpoint "
         "was written (was its material.params_file changed?); restore it to resume",
         file.string(), d.source.origin));
+  if ((s.test.type == TestType::Impact) != d.sim.projectile.enabled)
+    throw InputError(
+        fmt::format("{}: damaged: the scenario is {} impact test but the state {} a "
+                    "projectile",
+                    file.string(), s.test.type == TestType::Impact ? "an" : "not an",
+                    d.sim.projectile.enabled ? "has" : "has no"));
   if (d.sim.particles.size() != d.st.summary.value("spheres", std::size_t{0}))
     throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}",
                                  file.string(), d.sim.particles.size(),

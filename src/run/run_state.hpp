@@ -41,8 +41,9 @@ struct RunState {
   VtkSeries vtk;
   CheckpointEvery checkpoint_every;
   double earlier_loop_seconds =
-      0;                      ///< loop wall time of the segments before this one (timing.json)
-  std::int64_t segments = 1;  ///< 1 + the number of resumes (timing.json)
+      0;                       ///< loop wall time of the segments before this one (timing.json)
+  std::int64_t segments = 1;   ///< 1 + the number of resumes (timing.json)
+  std::string projectile_csv;  ///< the impact test's projectile.csv so far
 };
 
 }  // namespace satdem

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 
 #include "engine/law_table.hpp"
 
@@ -202,6 +203,78 @@ LabTest::State get_lab_test(io::ByteReader& r) {
   return t;
 }
 
+/// The impact test's section: the projectile (its shape, contact law, motion and the shear
+/// spring of its contact with each sphere), what the test tracked, the target's box, and
+/// projectile.csv so far. Written only for a run with a projectile.
+void put_impact(io::ByteWriter& w, const Simulation& sim, const LabTest::State& t,
+                const RunState& st) {
+  const Projectile& p = sim.projectile;
+  w.put<std::uint8_t>(static_cast<std::uint8_t>(p.shape.nose));
+  w.put(p.shape.diameter);
+  w.put(p.shape.length);
+  w.put(p.shape.crh);
+  w.put(p.law.steel_modulus);
+  w.put(p.law.friction);
+  w.put(p.mass);
+  w.put(p.tip);
+  w.put(p.back_axis);
+  w.put(p.velocity);
+  w.put(p.force);
+  w.put_vector(p.shear);
+  w.put(p.friction_dissipated);
+  w.put(p.contact_energy);
+  w.put<std::uint64_t>(p.touching);
+  const ImpactTrack& k = t.impact;
+  for (double v : {k.face_z, k.rear_z, k.striking_speed, k.max_depth}) w.put(v);
+  w.put_flag(k.perforated);
+  w.put_flag(k.cleared);
+  w.put_flag(k.touched);
+  w.put(t.box_lo);
+  w.put(t.box_hi);
+  w.put_string(st.projectile_csv);
+}
+
+void get_impact(io::ByteReader& r, Simulation& sim, LabTest::State& t, RunState& st) {
+  Projectile& p = sim.projectile;
+  p.enabled = true;
+  const auto nose = r.get<std::uint8_t>("projectile.nose");
+  if (nose > static_cast<std::uint8_t>(model::ProjectileNose::Ogive))
+    r.fail(fmt::format("damaged: projectile nose {}", nose));
+  p.shape.nose = static_cast<model::ProjectileNose>(nose);
+  p.shape.diameter = r.get<double>("projectile.diameter");
+  p.shape.length = r.get<double>("projectile.length");
+  p.shape.crh = r.get<double>("projectile.crh");
+  try {
+    model::validate(p.shape);
+  } catch (const std::invalid_argument& e) {
+    r.fail(fmt::format("damaged: {}", e.what()));
+  }
+  p.law.steel_modulus = r.get<double>("projectile.steel_modulus");
+  p.law.friction = r.get<double>("projectile.friction");
+  p.mass = r.get<double>("projectile.mass");
+  if (!(p.mass > 0 && std::isfinite(p.mass) && p.law.steel_modulus > 0 && p.law.friction >= 0))
+    r.fail("damaged: the projectile's mass, modulus or friction");
+  p.tip = r.get<Vec3>("projectile.tip");
+  p.back_axis = r.get<Vec3>("projectile.back_axis");
+  if (!(std::abs(p.back_axis.norm() - 1) < 1e-9))
+    r.fail("damaged: the projectile's axis is not a unit vector");
+  p.velocity = r.get<Vec3>("projectile.velocity");
+  p.force = r.get<Vec3>("projectile.force");
+  p.shear = r.get_vector<Vec3>("projectile.shear", sim.particles.size());
+  p.friction_dissipated = r.get<double>("projectile.friction_dissipated");
+  p.contact_energy = r.get<double>("projectile.contact_energy");
+  p.touching = r.get<std::uint64_t>("projectile.touching");
+  ImpactTrack& k = t.impact;
+  for (double* v : {&k.face_z, &k.rear_z, &k.striking_speed, &k.max_depth})
+    *v = r.get<double>("impact.track");
+  k.perforated = r.get_flag("impact.perforated");
+  k.cleared = r.get_flag("impact.cleared");
+  k.touched = r.get_flag("impact.touched");
+  t.box_lo = r.get<Vec3>("impact.box_lo");
+  t.box_hi = r.get<Vec3>("impact.box_hi");
+  st.projectile_csv = r.get_string("impact.projectile_csv");
+}
+
 void put_series(io::ByteWriter& w, const std::vector<std::pair<double, std::string>>& series) {
   w.put<std::uint64_t>(series.size());
   for (const auto& [t, name] : series) {
@@ -316,6 +389,11 @@ std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest
   w.begin_section("lab_test");
   put_lab_test(w.data(), test.state());
   w.end_section();
+  if (sim.projectile.enabled) {
+    w.begin_section("impact");
+    put_impact(w.data(), sim, test.state(), st);
+    w.end_section();
+  }
   return w.finish();
 }
 
@@ -331,6 +409,14 @@ DecodedState decode_state(std::string_view bytes, const std::string& name) {
   io::ByteReader lab = io::section_reader(sections, "lab_test", name);
   d.test = get_lab_test(lab);
   lab.expect_end();
+  // the impact test's section, for a run with a projectile (absent otherwise)
+  for (const auto& [section, data] : sections) {
+    if (section != "impact") continue;
+    io::ByteReader impact = io::section_reader(sections, "impact", name);
+    get_impact(impact, d.sim, d.test, d.st);
+    impact.expect_end();
+    break;
+  }
   const std::size_t n = d.sim.particles.size();
   if (!d.st.vtk.initial_links.empty() && d.st.vtk.initial_links.size() != n)
     run.fail(fmt::format("inconsistent sizes: initial links of {} spheres, the state has {}",

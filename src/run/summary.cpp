@@ -123,6 +123,79 @@ void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const La
 }
 
 /// summary.json: the part written before the loop plus the end of the run.
+namespace {
+
+/// The impact test's results (summary.json): the projectile's striking and residual velocities,
+/// the nose's depth, perforation (the tip past the rear face; residual velocity: the speed at the
+/// end of a perforating run, 0 otherwise), the craters on the two faces, the ejected mass, the
+/// energies. A crater: the spheres of the face's layer (initial centre within 2 r_max of the face)
+/// that lost at least half their links or were ejected; its diameter is that of the disc with their
+/// share of the face's area. Ejected: a sphere with no intact link left whose centre lies outside
+/// the target's box by more than its radius.
+void impact_summary(nlohmann::json& summary, const Simulation& sim, const LabTest& test,
+                    const RunState& st) {
+  const ImpactTrack& track = test.impact();
+  const Projectile& pr = sim.projectile;
+  const auto& P = sim.particles;
+  const std::size_t n = P.size();
+  const std::vector<double> intact = intact_links_per_sphere(sim.links, n);
+  const Vec3& lo = test.box_lo();
+  const Vec3& hi = test.box_hi();
+  double r_max = 0;
+  for (double r : P.radius) r_max = std::max(r_max, r);
+  double ejected_mass = 0;
+  std::size_t ejected = 0;
+  std::array<std::size_t, 2> layer{0, 0}, cratered{0, 0};  // front, rear
+  for (std::size_t i = 0; i < n; ++i) {
+    const double initial = st.vtk.initial_links.size() == n ? st.vtk.initial_links[i] : 0.0;
+    const Vec3& x = P.position[i];
+    const double R = P.radius[i];
+    bool out = false;
+    for (int a = 0; a < 3; ++a) out = out || x[a] < lo[a] - R || x[a] > hi[a] + R;
+    const bool is_ejected = initial > 0 && intact[i] == 0 && out;
+    if (is_ejected) {
+      ejected_mass += P.mass[i];
+      ++ejected;
+    }
+    const bool damaged = is_ejected || (initial > 0 && intact[i] <= 0.5 * initial);
+    const double z0 = P.initial_position[i][2];
+    for (int face = 0; face < 2; ++face) {
+      const bool in_layer =
+          face == 0 ? z0 > track.face_z - 2 * r_max : z0 < track.rear_z + 2 * r_max;
+      if (!in_layer) continue;
+      ++layer[face];
+      if (damaged) ++cratered[face];
+    }
+  }
+  const bool cylinder = test.spec().impact.cylinder;
+  const double radius = 0.5 * std::min(hi[0] - lo[0], hi[1] - lo[1]);
+  const double face_area = cylinder ? kPi * radius * radius : (hi[0] - lo[0]) * (hi[1] - lo[1]);
+  auto diameter = [&](int face) {
+    if (layer[face] == 0) return 0.0;
+    const double area = face_area * double(cratered[face]) / double(layer[face]);
+    return std::sqrt(4 * area / kPi);
+  };
+  const double speed = pr.velocity.norm();
+  summary["striking_velocity_m_s"] = track.striking_speed;
+  summary["residual_velocity_m_s"] = track.perforated ? speed : 0.0;
+  summary["final_velocity_m_s"] = {pr.velocity[0], pr.velocity[1], pr.velocity[2]};
+  summary["penetration_depth_m"] = std::max(0.0, track.max_depth);
+  summary["perforated"] = track.perforated;
+  summary["left_target"] = track.cleared;
+  summary["front_crater_diameter_m"] = diameter(0);
+  summary["rear_crater_diameter_m"] = diameter(1);
+  summary["ejected_mass_kg"] = ejected_mass;
+  summary["ejected_spheres"] = ejected;
+  const double e0 = 0.5 * pr.mass * track.striking_speed * track.striking_speed;
+  summary["energies_J"] = {{"projectile_kinetic_initial", e0},
+                           {"projectile_kinetic", pr.kinetic_energy()},
+                           {"spheres_kinetic", sim.observe().kinetic_energy},
+                           {"projectile_contact_elastic", pr.contact_energy},
+                           {"projectile_contact_friction", pr.friction_dissipated}};
+}
+
+}  // namespace
+
 nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTest& test,
                            const RunState& st, const std::string& status,
                            const std::string& end_reason) {
@@ -181,6 +254,7 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
     summary["poisson_ratio"] = finite_or_null(nu);
   }
   if (type.loading) summary["quasi_static"] = quasi_static_summary(s, sim, test, st);
+  if (s.test.type == TestType::Impact) impact_summary(summary, sim, test, st);
   if (test.uses_layers() && !st.vtk.initial_links.empty()) {
     const int ax = s.test.axis;
     const double lo = sim.walls.at(ax, 0).position;

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -142,6 +143,35 @@ const std::vector<KeyDecl>& declarations() {
         [](Scenario& s, double v) { s.test.ramp_transits = v; }, "4");
     num("test.servo_response_steps", "-", 1, kInf, true, "servo walls remove a stress error in about this many steps",
         [](Scenario& s, double v) { s.test.servo_response_steps = v; }, "50");
+
+    // the impact test (test.type = "impact", docs/TUTORIAL_IMPACT.md)
+    num("test.duration_s", "s", 0, kInf, false, "impact: the test ends at this time at the latest (earlier when the projectile has perforated the target and left it, rebounded or come to rest)",
+        [](Scenario& s, double v) { s.test.impact.duration = v; }, "0.001");
+    num("test.clamped_rim_m", "m", 0, kInf, true, "impact: spheres within this width of the target's lateral faces are held fixed (a clamped edge); 0: free edges",
+        [](Scenario& s, double v) { s.test.impact.clamped_rim = v; }, "0");
+    text("test.target", "impact: the target's shape: the generated box (\"slab\") or the cylinder inscribed in it with its axis along z (\"cylinder\")",
+         {"slab", "cylinder"}, [](Scenario& s, const std::string& v) { s.test.impact.cylinder = v == "cylinder"; }, "\"slab\"");
+    text("projectile.shape", "impact: a ball (\"sphere\"), a flat-nosed cylinder (\"flat\") or an ogive-nosed cylinder (\"ogive\", tangent ogive of projectile.crh)",
+         {"sphere", "flat", "ogive"},
+         [](Scenario& s, const std::string& v) { s.test.impact.shape.nose = v == "sphere" ? model::ProjectileNose::Sphere : (v == "flat" ? model::ProjectileNose::Flat : model::ProjectileNose::Ogive); }, "\"ogive\"");
+    num("projectile.mass_kg", "kg", 0, kInf, false, "impact: the projectile's mass (rigid; summary.json gives the mean density it implies)",
+        [](Scenario& s, double v) { s.test.impact.mass = v; }, "0.5");
+    num("projectile.diameter_m", "m", 0, kInf, false, "impact: the projectile's diameter d (the ball's diameter for a sphere)",
+        [](Scenario& s, double v) { s.test.impact.shape.diameter = v; }, "0.0254");
+    num("projectile.length_m", "m", 0, kInf, false, "impact: the length from the nose tip to the back (flat and ogive; a sphere's is its diameter), at least the ogive nose's length",
+        [](Scenario& s, double v) { s.test.impact.shape.length = v; }, "0.1");
+    num("projectile.crh", "-", 0.5, 100, true, "impact: the ogive's caliber-radius-head psi: the nose's arc has the radius psi d (0.5: a hemisphere)",
+        [](Scenario& s, double v) { s.test.impact.shape.crh = v; }, "3");
+    d.push_back({"projectile.velocity_m_s", Kind::Vector3, "m/s", -1e5, 1e5, true, "impact: the projectile's velocity at the start; its z component must be negative (it strikes the top face z = L_z); the projectile flies nose first along it", {},
+                 [](Scenario& s, const Value& v) { s.test.impact.velocity = std::get<Vec3>(v); }, "[0, 0, -300]"});
+    d.push_back({"projectile.impact_point_m", Kind::List, "m", -kInf, kInf, true, "impact: [x, y] where the flight line meets the top face ([]: the face's centre)", {},
+                 [](Scenario& s, const Value& v) { s.test.impact.impact_point = std::get<std::vector<double>>(v); }, "[]"});
+    num("projectile.standoff_m", "m", 0, kInf, true, "impact: the gap between the nose tip and the top face at the start, along z",
+        [](Scenario& s, double v) { s.test.impact.standoff = v; }, "0.001");
+    num("projectile.steel_modulus_GPa", "GPa", 0, kInf, false, "impact: the projectile's Young modulus E_s: its contact with a sphere of radius R has the normal stiffness pi R E_s E / (E_s + E), E the link modulus",
+        [](Scenario& s, double v) { s.test.impact.contact.steel_modulus = v * 1e9; }, "200");
+    num("projectile.friction", "-", 0, 2, true, "impact: the Coulomb friction coefficient of the projectile on the concrete",
+        [](Scenario& s, double v) { s.test.impact.contact.friction = v; }, "0.2");
 
     text("sample.file", "load this sample file (relative to the scenario) instead of generating one", {},
          [](Scenario& s, const std::string& v) { s.sample_file = v; }, "\"\"");
@@ -514,6 +544,37 @@ void check_relations(const Scenario& s, const std::string& origin) {
                      s.saturation_gradient.size()));
   if (s.saturation_field == "table" && s.saturation_file.empty())
     fail("material.saturation_file", "saturation_field = \"table\" needs a table file");
+  // the impact keys: refused for another test rather than ignored
+  const bool impact = s.test.type == TestType::Impact;
+  if (impact) {
+    const ImpactSpec& im = s.test.impact;
+    if (!(im.velocity[2] < 0))
+      fail("projectile.velocity_m_s",
+           fmt::format("the z component is {:g} m/s; it must be negative (the projectile strikes "
+                       "the top face z = L_z, moving down)",
+                       im.velocity[2]));
+    if (!im.impact_point.empty() && im.impact_point.size() != 2)
+      fail("projectile.impact_point_m",
+           fmt::format("an impact point is [x, y] on the top face, not {} values",
+                       im.impact_point.size()));
+    if (im.impact_point.size() == 2 && s.sample_file.empty() &&
+        (im.impact_point[0] < 0 || im.impact_point[0] > s.size[0] || im.impact_point[1] < 0 ||
+         im.impact_point[1] > s.size[1]))
+      fail("projectile.impact_point_m",
+           fmt::format("[{:g}, {:g}] lies outside the top face [0, {:g}] x [0, {:g}] m",
+                       im.impact_point[0], im.impact_point[1], s.size[0], s.size[1]));
+    try {
+      model::validate(im.shape);
+    } catch (const std::invalid_argument& e) {
+      fail(im.shape.nose == model::ProjectileNose::Ogive ? "projectile.length_m"
+                                                         : "projectile.diameter_m",
+           e.what());
+    }
+    if (s.sample_file.empty() && 2 * im.clamped_rim >= std::min(s.size[0], s.size[1]))
+      fail("test.clamped_rim_m",
+           fmt::format("a rim of {:g} m on each side would hold the whole {:g} x {:g} m face",
+                       im.clamped_rim, s.size[0], s.size[1]));
+  }
   model::validate(s.params, origin + ": [link]");
 }
 
@@ -551,7 +612,25 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
       }
     }
   }
-  apply_table(s, root, "", origin, nullptr);
+  std::vector<std::string> given;
+  apply_table(s, root, "", origin, &given);
+  // an impact is a dynamic test: no local damping unless the scenario asks for it
+  if (s.test.type == TestType::Impact &&
+      std::find(given.begin(), given.end(), "time.damping") == given.end())
+    s.damping = 0;
+  if (s.test.impact.shape.nose == model::ProjectileNose::Sphere)
+    s.test.impact.shape.length = s.test.impact.shape.diameter;
+  // the impact test's keys have no effect on another test: refused rather than ignored
+  if (s.test.type != TestType::Impact) {
+    for (const std::string& key : given) {
+      if (key.rfind("projectile.", 0) == 0 || key == "test.duration_s" ||
+          key == "test.clamped_rim_m" || key == "test.target")
+        throw InputError(
+            fmt::format("{}: key '{}': has no effect unless test.type = \"impact\" "
+                        "(it is \"{}\")",
+                        origin, key, to_string(s.test.type)));
+    }
+  }
   if (s.test.layer_thickness == 0) s.test.layer_thickness = 2 * s.r_max;
   s.test.servo_modulus = s.params.E;
   s.test.duration_steps = s.max_steps;  // the length of a relax test (LabTestSpec::duration_steps)

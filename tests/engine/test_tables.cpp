@@ -75,7 +75,7 @@ TEST(TestTypeTable, EachFileRowNamesItsOwnType) {
     EXPECT_EQ(t.layers, t.layer_direction != 0) << t.key;
     EXPECT_EQ(t.tension, t.layer_direction < 0) << t.key;
   }
-  EXPECT_EQ(seen.size(), 7u);  // every TestType, once
+  EXPECT_EQ(seen.size(), 8u);  // every TestType, once
   EXPECT_TRUE(test_type_info(TestType::Triaxial).staged);
   EXPECT_EQ(test_type_from_key("biaxial"), nullptr);
 }

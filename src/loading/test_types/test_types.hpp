@@ -28,5 +28,9 @@ namespace oedometric {
 void start(LabTest& test, Simulation& sim);
 void control(LabTest& test, Simulation& sim, const Measures& m);
 }  // namespace oedometric
+namespace impact {
+void start(LabTest& test, Simulation& sim);
+void control(LabTest& test, Simulation& sim, const Measures& m);
+}  // namespace impact
 
 }  // namespace satdem::test_types
