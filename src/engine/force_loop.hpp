@@ -92,21 +92,27 @@ struct LinkBlock {
   alignas(64) double mt[B];                   ///< twisting moment
   alignas(64) double wp[B], dmg[B];           ///< water pressure, damage
   // the saturated link's history (in, then out) and its flags
-  alignas(64) double sat[B];              ///< S_r
-  alignas(64) double lam[B];              ///< lambda of eq. 24 to use; < 0: the printed eq. 28
-  alignas(64) double kap[B], emx[B];      ///< kappa, largest compaction
-  alignas(64) double slip[B];             ///< plastic slip of this step
-  alignas(64) double pole[B];             ///< 1: the water reached its EOS pole
+  alignas(64) double sat[B];          ///< S_r
+  alignas(64) double lam[B];          ///< lambda of eq. 24 to use; < 0: the printed eq. 28
+  alignas(64) double kap[B], emx[B];  ///< kappa, largest compaction
+  alignas(64) double slip[B];         ///< plastic slip of this step
+  alignas(64) double pole[B];         ///< 1: the water reached its EOS pole
+  /// dissipated by this evaluation (the energy-tracking form only): damage, compaction, slip
+  alignas(64) double dd[B], dc[B], ds[B];
+  alignas(64) double eox[B], eoy[B],
+      eoz[B];                             ///< the stored shear strain carried, before the increment
   alignas(64) std::int64_t fresh[B];      ///< contact not touching at the last step
   alignas(64) std::int64_t separated[B];  ///< contact apart (no law, no force)
   alignas(64) std::int64_t state[B];      ///< state bits to store (64 bits wide, as the doubles)
 };
 
 /// Evaluates the entries [base, base + count) of `inter`: kinematics, law, forces and torques
-/// written into their slots. Returns whether one of them broke.
-template <class Law, bool IsContact, bool Full>
+/// written into their slots. Returns whether one of them broke. Energy: also writes what each
+/// entry's law dissipated, by mechanism (damage, compaction, slip), into dis[3 k .. 3 k + 2] (the
+/// energy balance of the impact test); without it the compiler drops the dissipation.
+template <class Law, bool IsContact, bool Full, bool Energy>
 bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, double dt,
-                    std::size_t base, std::size_t count) {
+                    std::size_t base, std::size_t count, double* dis) {
   // A full block has a compile-time trip count (vector code only); the last, partial block of
   // the array runs the same arithmetic in a short loop.
   const std::size_t nb = Full ? kLinkBlock : count;
@@ -190,6 +196,11 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     const double cx = noy * nz - noz * ny, cy = noz * nx - nox * nz, cz = nox * ny - noy * nx;
     double ex = ES[3 * j], ey = ES[3 * j + 1], ez = ES[3 * j + 2];
     carry_with_pair(ex, ey, ez, cx, cy, cz, nx, ny, nz, twist);
+    if constexpr (Energy) {
+      blk.eox[j] = ex;
+      blk.eoy[j] = ey;
+      blk.eoz[j] = ez;
+    }
     const double dun = dux * nx + duy * ny + duz * nz;
     const double inv_d0 = 1.0 / d0;
     blk.esx[j] = ex + (dux - dun * nx) * inv_d0;
@@ -236,6 +247,11 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     blk.mt[j] = r.moment_t;
     blk.wp[j] = r.water_pressure;
     blk.dmg[j] = r.damage;
+    if constexpr (Energy) {
+      blk.dd[j] = r.dissipated_damage;
+      blk.dc[j] = r.dissipated_compaction;
+      blk.ds[j] = r.dissipated_slip;
+    }
     hist[j] = r.history;
     // at the cap: the law returned a shear strain other than the trial one
     const bool returned = r.eps_s != s.eps_s;
@@ -295,6 +311,11 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       blk.emx[j] = r.max_compaction;
       blk.slip[j] = r.slip;
       blk.pole[j] = r.pole;
+      if constexpr (Energy) {
+        blk.dd[j] = r.dissipated_damage;
+        blk.dc[j] = r.dissipated_compaction;
+        blk.ds[j] = r.dissipated_slip;
+      }
       poles += r.pole;
       // at the cap: the law returned a shear strain other than the trial one
       const bool returned = (r.ex != esx) | (r.ey != esy) | (r.ez != esz);
@@ -332,7 +353,8 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       blk.mt[j] = r.mt;
       blk.wp[j] = 0;
       blk.dmg[j] = 0;
-      blk.state[j] = kActive;  // never breaks
+      blk.state[j] = kActive;                                       // never breaks
+      if constexpr (Energy) blk.dd[j] = blk.dc[j] = blk.ds[j] = 0;  // nor dissipates
     }
     for (std::size_t j = 0; j < nb; ++j) model::elastic_link_history(hist[j], blk.eps_n[j]);
   } else {
@@ -352,6 +374,14 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
         blk.tt[j] = TT[j];
         blk.wp[j] = water[j];
         blk.dmg[j] = damage[j];
+        if constexpr (Energy) {
+          // a touching contact that comes apart lets its stored shear strain go (the normal
+          // stress is back to 0 on its own by then)
+          const double e2 =
+              ES[3 * j] * ES[3 * j] + ES[3 * j + 1] * ES[3 * j + 1] + ES[3 * j + 2] * ES[3 * j + 2];
+          blk.dd[j] = blk.dc[j] = 0;
+          blk.ds[j] = (st_in[j] & kActive) ? 0.5 * law.p.G * e2 * blk.area[j] * blk.d0[j] : 0.0;
+        }
         hist[j] = model::LinkHistory{};
         blk.state[j] = 0;
         continue;
@@ -404,6 +434,30 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     TQ[3 * j + 1] = active ? -cy + oy : 0.0;
     TQ[3 * j + 2] = active ? -cz + oz : 0.0;
   }
+  if constexpr (Energy) {
+    // The slip's dissipation as the explicit scheme does the work: the spheres feel the stress
+    // of the last and of this evaluation (the leapfrog's kinetic energy changes by their mean
+    // times the displacement), so the step dissipates the trapezoid work less the change of the
+    // stored shear energy, 1/2 G A D0 (eps_old + eps_new) . (eps_trial - eps_new). It is the
+    // sliding work cap x slip when sliding steadily and the released energy when the cap drops
+    // at a fixed strain; the law's own estimate (slip x mean of trial and cap, MODEL.md 8)
+    // counts G slip^2 / 2 more per step, an energy-balance error of first order in the step
+    // (measured 6 % of the projectile's energy in an impact, against 1 % with this).
+    for (std::size_t j = 0; j < nb; ++j) {
+      const bool live = (blk.state[j] & kActive) != 0;
+      if (!live) continue;  // broken (the law's breaking work), apart (the release above)
+      const double sx = blk.eox[j] + blk.rsx[j], sy = blk.eoy[j] + blk.rsy[j],
+                   sz = blk.eoz[j] + blk.rsz[j];
+      const double px = blk.esx[j] - blk.rsx[j], py = blk.esy[j] - blk.rsy[j],
+                   pz = blk.esz[j] - blk.rsz[j];
+      blk.ds[j] = 0.5 * law.p.G * blk.area[j] * blk.d0[j] * (sx * px + sy * py + sz * pz);
+    }
+    for (std::size_t j = 0; j < nb; ++j) {
+      dis[3 * (base + j)] = blk.dd[j];
+      dis[3 * (base + j) + 1] = blk.dc[j];
+      dis[3 * (base + j) + 2] = blk.ds[j];
+    }
+  }
   std::int64_t states = 0;
 #pragma omp simd reduction(| : states)
   for (std::size_t j = 0; j < nb; ++j) {
@@ -438,6 +492,10 @@ inline void add_pore_water(Interactions& inter, const std::vector<double>& u, do
 
 template <class Law, bool IsContact>
 void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken) {
+  // the energy-tracking form (settings.track_energy): the same arithmetic, plus the law's
+  // dissipation of each entry into the stage's array
+  std::vector<double>& dis = IsContact ? contact_dissipation_ : link_dissipation_;
+  double* const out = settings.track_energy ? dis.data() : nullptr;
   const std::size_t m = inter.size();
   const std::size_t blocks = (m + detail::kLinkBlock - 1) / detail::kLinkBlock;
   const double dt = settings.dt;
@@ -452,11 +510,17 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
     const std::size_t base = blk * detail::kLinkBlock;
     const std::size_t count = std::min<std::size_t>(detail::kLinkBlock, m - base);
     try {
-      const bool broke =
-          count == detail::kLinkBlock
-              ? detail::evaluate_block<Law, IsContact, true>(inter, particles, law, dt, base, count)
-              : detail::evaluate_block<Law, IsContact, false>(inter, particles, law, dt, base,
-                                                              count);
+      bool broke;
+      if (out == nullptr)
+        broke = count == detail::kLinkBlock ? detail::evaluate_block<Law, IsContact, true, false>(
+                                                  inter, particles, law, dt, base, count, nullptr)
+                                            : detail::evaluate_block<Law, IsContact, false, false>(
+                                                  inter, particles, law, dt, base, count, nullptr);
+      else
+        broke = count == detail::kLinkBlock ? detail::evaluate_block<Law, IsContact, true, true>(
+                                                  inter, particles, law, dt, base, count, out)
+                                            : detail::evaluate_block<Law, IsContact, false, true>(
+                                                  inter, particles, law, dt, base, count, out);
       if (broke) {
 #pragma omp atomic write
         any_broken = true;

@@ -1,5 +1,7 @@
 #include "engine/simulation.hpp"
 
+#include "model/link_energy.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -613,6 +615,10 @@ bool Simulation::forces(bool check_neighbors) {
   if (pore) update_pore_pressure();
   bool links_broken = false;
   law_error_ = nullptr;
+  if (settings.track_energy) {  // every entry is written by the stage
+    link_dissipation_.resize(3 * links.size());
+    contact_dissipation_.resize(3 * contacts.size());
+  }
   const bool moved = law_entry(settings.law).force_stage(*this, check_neighbors, links_broken);
   if (law_error_) std::rethrow_exception(std::exchange(law_error_, nullptr));
   if (moved) return false;  // nothing computed: the caller rebuilds the neighbour list first
@@ -735,6 +741,7 @@ void Simulation::step(const Observer* observer) {
     forces(false);
     stage_times.forces += since(t);
   }
+  if (settings.track_energy) add_dissipation();
   if (observer) (*observer)(*this);  // state and forces of the same instant
   t = Clock::now();                  // the observer's time is its caller's
   integrate();
@@ -804,6 +811,46 @@ Observation Simulation::observe() const {
     o.unbalanced_force = (net / free_count) / ((fl + fc) / carrying);
   o.broken_links = broken_total_;
   return o;
+}
+
+void Simulation::add_dissipation() {
+  auto sum = [](const std::vector<double>& d) {
+    return deterministic_sum<Vec3>(d.size() / 3, Vec3::Zero().eval(), [&](std::size_t k) {
+      return Vec3(d[3 * k], d[3 * k + 1], d[3 * k + 2]);
+    });
+  };
+  const Vec3 total = sum(link_dissipation_) + sum(contact_dissipation_);
+  dissipation.damage += total[0];
+  dissipation.compaction += total[1];
+  dissipation.slip += total[2];
+}
+
+double Simulation::stored_energy() const {
+  if (settings.law != "saturated") return elastic_energy();
+  const auto& p = settings.params;
+  const auto& x = particles.position;
+  auto energy = [&](const Interactions& inter, bool is_contact) {
+    return deterministic_sum<double>(inter.size(), 0.0, [&](std::size_t k) {
+      if (!(inter.state[k] & kActive)) return 0.0;
+      const auto& g = inter.geometry[k];
+      const auto [a, b] = inter.pair[k];
+      const double eps_n = std::log((x[b] - x[a]).norm() / g.d0);
+      return is_contact
+                 ? model::residual_contact_energy(p, g, eps_n, inter.eps_s[k], inter.history[k])
+                 : model::saturated_link_energy(p, g, eps_n, inter.eps_s[k], inter.theta_b[k],
+                                                inter.theta_t[k], inter.history[k]);
+    });
+  };
+  double e = energy(links, false) + energy(contacts, true);
+  if (walls.enabled && wall_force_of_particle_.size() == particles.size()) {
+    e += deterministic_sum<double>(particles.size(), 0.0, [&](std::size_t i) {
+      double s = 0;
+      const double kw = wall_stiffness(static_cast<Index>(i));
+      for (double f : wall_force_of_particle_[i]) s += 0.5 * f * f / kw;
+      return s;
+    });
+  }
+  return e;
 }
 
 double Simulation::elastic_energy() const {

@@ -32,6 +32,17 @@ struct EngineSettings {
   model::WaterModel water_model = model::WaterModel::Printed;
   model::PorePressureParams pore;
   double link_density = 0;  ///< rho_l = sum(A D0) / V of the links at the start (PorePressure)
+  /// Sum what the law dissipates at each step (Simulation::dissipation; the impact test's energy
+  /// balance). Off: the force loop's fastest form, without the dissipation.
+  bool track_energy = false;
+};
+
+/// What the interactions' law dissipated since the start, by mechanism [J] (track_energy).
+struct Dissipation {
+  double damage = 0;      ///< tensile damage, and what links let go when they break
+  double compaction = 0;  ///< compaction (eq. 21-23)
+  double slip = 0;        ///< plastic slip on the shear caps, contacts' friction and release
+  double total() const { return damage + compaction + slip; }
 };
 
 /// What observers see after a force evaluation. Stresses tension positive unless named otherwise.
@@ -62,7 +73,8 @@ class Simulation {
   Interactions links;     ///< cohesive links, created once (eq. 2)
   Interactions contacts;  ///< residual contact candidates (Verlet list); active when touching
   Walls walls;
-  Projectile projectile;  ///< the impact test's rigid projectile (off unless enabled)
+  Projectile projectile;    ///< the impact test's rigid projectile (off unless enabled)
+  Dissipation dissipation;  ///< with settings.track_energy
   EngineSettings settings;
   double time = 0;
   std::int64_t step_count = 0;
@@ -123,6 +135,10 @@ class Simulation {
   /// Stored elastic energy of the links and contacts evaluated as linear elastic springs
   /// (exact for the "elastic" law) plus the wall springs [J].
   double elastic_energy() const;
+  /// The energy the links and contacts store at the current positions with their stored state,
+  /// by their law: elastic_energy() for "elastic" (walls included), model/link_energy.hpp for
+  /// "saturated" [J]. The printed water only (not the pore-pressure prototype's).
+  double stored_energy() const;
 
   /// Forces a rebuild of the contact list at the next step.
   void invalidate_neighbors() { neighbors_valid_ = false; }
@@ -200,6 +216,9 @@ class Simulation {
   std::vector<double> pore_u_;                    ///< pore pressure per sphere [Pa]
   std::vector<double> pore_eta_;                  ///< the water's compression eta per sphere
   std::vector<double> pore_scratch_;              ///< compaction sums and averages
+  /// per link and per contact: what the last evaluation dissipated (3 each; track_energy)
+  std::vector<double> link_dissipation_, contact_dissipation_;
+  void add_dissipation();  ///< after a step's force stage: the sums into `dissipation`
   std::size_t rebuilds_ = 0;
   std::size_t broken_total_ = 0;
   bool links_broke_ = false;

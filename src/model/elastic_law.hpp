@@ -94,6 +94,7 @@ inline LinkResponse elastic_contact(const LinkParams& p, const InteractionGeomet
     const double slip = (k.eps_s - r.eps_s).norm();
     r.history.plastic_slip += slip;
     r.dissipated = r.shear_cap * slip * g.area * g.d0;
+    r.dissipated_slip = r.dissipated;
   } else {
     r.eps_s = k.eps_s;
     r.sigma_s = trial;

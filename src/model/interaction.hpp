@@ -55,8 +55,11 @@ struct LinkResponse {
   double moment_t = 0;           ///< twisting moment K_t theta_t [N m]
   double damage = 0;             ///< omega in [0, 1]
   double dissipated = 0;         ///< energy dissipated by this evaluation [J], >= 0
-  bool broken = false;           ///< the link has failed for good (kappa >= eps_f)
-  LinkHistory history;           ///< updated history
+  /// `dissipated` by mechanism: tensile damage (with what a link lets go when it breaks),
+  /// compaction, plastic shear slip (and a separating contact's shear energy) [J]
+  double dissipated_damage = 0, dissipated_compaction = 0, dissipated_slip = 0;
+  bool broken = false;  ///< the link has failed for good (kappa >= eps_f)
+  LinkHistory history;  ///< updated history
 };
 
 }  // namespace satdem::model

@@ -167,13 +167,17 @@ double update_projectile_shear(Vec3& shear, const Vec3& normal, const Vec3& tang
   shear -= normal * shear.dot(normal);
   const double after = shear.norm();
   if (after > 0) shear *= before / after;
+  const Vec3 old = shear;
   shear -= k_t * dt * tangential_velocity;
   const double cap = friction * std::max(0.0, normal_force);
   const double mag = shear.norm();
   if (mag <= cap || mag == 0) return 0.0;
-  const double slip = (mag - cap) / k_t;
+  const Vec3 trial = shear;
   shear *= cap / mag;
-  return cap * slip;
+  // the trapezoid work of the force over the step less the spring's energy change, as the
+  // explicit scheme does the work: cap x slip when sliding steadily, the released energy when
+  // the cap drops (the normal force falls) at a fixed displacement
+  return 0.5 * (old + shear).dot(trial - shear) / k_t;
 }
 
 }  // namespace satdem::model

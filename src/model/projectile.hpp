@@ -71,7 +71,9 @@ inline double projectile_normal_stiffness(const ProjectileContactLaw& law, doubl
 
 /// One evaluation of the contact's tangential spring: the shear force `shear` (on the sphere,
 /// tangent to the contact) is carried to the new normal, incremented by -k_t v_t dt, and capped
-/// at mu F_n. Returns the energy the cap dissipated in the step (mu F_n times the slip) [J].
+/// at mu F_n. Returns the energy the cap dissipated in the step [J]: the work of the mean of the
+/// old and new force over the step's relative displacement less the spring's energy change,
+/// (F_old + F_new) . (F_trial - F_new) / (2 k_t) (mu F_n times the slip when sliding steadily).
 double update_projectile_shear(Vec3& shear, const Vec3& normal, const Vec3& tangential_velocity,
                                double k_t, double dt, double normal_force, double friction);
 

@@ -46,6 +46,9 @@ LinkResponse saturated_link(const LinkParams& p, const InteractionGeometry& g,
   r.moment_t = s.mt;
   r.damage = s.damage;
   r.dissipated = s.dissipated;
+  r.dissipated_damage = s.dissipated_damage;
+  r.dissipated_compaction = s.dissipated_compaction;
+  r.dissipated_slip = s.dissipated_slip;
   r.broken = s.broken != 0;
   r.history = saturated_link_history(h, s);
   return r;
@@ -58,6 +61,7 @@ LinkResponse residual_contact(const LinkParams& p, const InteractionGeometry& g,
   const double volume = g.area * g.d0;
   if (k.eps_n >= 0) {  // apart: no tension, the shear spring lets its energy go
     r.dissipated = 0.5 * p.G * k.eps_s.squaredNorm() * volume;
+    r.dissipated_slip = r.dissipated;
     return r;
   }
   const CompressionEnvelope c = compression_envelope(p, g.saturation);
@@ -74,6 +78,8 @@ LinkResponse residual_contact(const LinkParams& p, const InteractionGeometry& g,
   r.eps_s = s.strain;
   r.history.plastic_slip += s.slip;
   r.dissipated = (cp.dissipation + s.dissipation) * volume;
+  r.dissipated_compaction = cp.dissipation * volume;
+  r.dissipated_slip = s.dissipation * volume;
   return r;
 }
 

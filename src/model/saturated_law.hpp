@@ -32,12 +32,15 @@ struct SaturatedLinkState {
   double mt = 0;                     ///< twisting moment [N m]
   double damage = 0;                 ///< omega
   double dissipated = 0;             ///< energy dissipated by this evaluation [J]
-  double kappa = 0;                  ///< new largest normal strain
-  double max_compaction = 0;         ///< new largest compaction
-  double slip = 0;                   ///< plastic slip of this evaluation
-  double broken = 0;                 ///< 1: kappa >= eps_f, every force and moment is 0
-  double pole = 0;                   ///< 1: the water reached the pole of eq. 27 (the response is
-                                     ///< meaningless; saturated_link() throws)
+  /// `dissipated` by mechanism: tensile damage (and the energy a link lets go when it breaks),
+  /// compaction, plastic shear slip [J]
+  double dissipated_damage = 0, dissipated_compaction = 0, dissipated_slip = 0;
+  double kappa = 0;           ///< new largest normal strain
+  double max_compaction = 0;  ///< new largest compaction
+  double slip = 0;            ///< plastic slip of this evaluation
+  double broken = 0;          ///< 1: kappa >= eps_f, every force and moment is 0
+  double pole = 0;            ///< 1: the water reached the pole of eq. 27 (the response is
+                              ///< meaningless; saturated_link() throws)
 };
 
 /// The saturated link law (see saturated_link()) on plain doubles: geometry, strain and the
@@ -121,6 +124,9 @@ saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0
   r.damage = broken ? 1.0 : omega;
   r.dissipated = broken ? (kappa_old < p.eps_f ? breaking_work : 0.0)
                         : (density_t + density_c + density_s) * volume;
+  r.dissipated_damage = broken ? (kappa_old < p.eps_f ? breaking_work : 0.0) : density_t * volume;
+  r.dissipated_compaction = broken ? 0.0 : density_c * volume;
+  r.dissipated_slip = broken ? 0.0 : density_s * volume;
   r.kappa = kappa;
   r.max_compaction = broken ? e_max_old : e_max;
   r.slip = live(slip);

@@ -244,15 +244,18 @@ struct Run::Impl {
           "step,time_s,tip_x_m,tip_y_m,tip_z_m,velocity_x_m_s,velocity_y_m_s,velocity_z_m_s,"
           "speed_m_s,force_x_N,force_y_N,force_z_N,touching_spheres,depth_m,"
           "projectile_kinetic_J,spheres_kinetic_J,contact_elastic_J,contact_friction_J,"
-          "broken_links\n";
+          "stored_J,dissipated_damage_J,dissipated_compaction_J,dissipated_slip_J,"
+          "energy_balance_error,broken_links\n";
     const Projectile& p = sim.projectile;
+    const ImpactEnergies e = impact_energies(sim, test, o.kinetic_energy);
     csv += fmt::format(
         "{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{},"
-        "{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{}\n",
+        "{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4g},{}\n",
         step, time, p.tip[0], p.tip[1], p.tip[2], p.velocity[0], p.velocity[1], p.velocity[2],
         p.velocity.norm(), p.force[0], p.force[1], p.force[2], p.touching,
         test.impact().face_z - p.tip[2], p.kinetic_energy(), o.kinetic_energy, p.contact_energy,
-        p.friction_dissipated, o.broken_links);
+        p.friction_dissipated, e.stored, sim.dissipation.damage, sim.dissipation.compaction,
+        sim.dissipation.slip, e.balance_error, o.broken_links);
   }
   void flush_projectile_csv() const {
     if (files && sim.projectile.enabled)
@@ -450,6 +453,7 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     sim.projectile.shape = s.test.impact.shape;
     sim.projectile.law = s.test.impact.contact;
     sim.projectile.mass = s.test.impact.mass;
+    sim.settings.track_energy = true;  // the energy balance (summary.json, projectile.csv)
   }
   sim.walls.enabled = !impact;  // for the time step estimate (walls add stiffness)
   sim.settings.dt = s.safety_factor * sim.critical_time_step();

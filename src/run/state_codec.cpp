@@ -232,6 +232,9 @@ void put_impact(io::ByteWriter& w, const Simulation& sim, const LabTest::State& 
   w.put(t.box_lo);
   w.put(t.box_hi);
   w.put_string(st.projectile_csv);
+  w.put(sim.dissipation.damage);
+  w.put(sim.dissipation.compaction);
+  w.put(sim.dissipation.slip);
 }
 
 void get_impact(io::ByteReader& r, Simulation& sim, LabTest::State& t, RunState& st) {
@@ -273,6 +276,10 @@ void get_impact(io::ByteReader& r, Simulation& sim, LabTest::State& t, RunState&
   t.box_lo = r.get<Vec3>("impact.box_lo");
   t.box_hi = r.get<Vec3>("impact.box_hi");
   st.projectile_csv = r.get_string("impact.projectile_csv");
+  sim.dissipation.damage = r.get<double>("impact.dissipated_damage");
+  sim.dissipation.compaction = r.get<double>("impact.dissipated_compaction");
+  sim.dissipation.slip = r.get<double>("impact.dissipated_slip");
+  sim.settings.track_energy = true;
 }
 
 void put_series(io::ByteWriter& w, const std::vector<std::pair<double, std::string>>& series) {

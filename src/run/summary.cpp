@@ -123,6 +123,20 @@ void warn_if_not_quasi_static(const Scenario& s, const Simulation& sim, const La
 }
 
 /// summary.json: the part written before the loop plus the end of the run.
+ImpactEnergies impact_energies(const Simulation& sim, const LabTest& test, double spheres_kinetic) {
+  ImpactEnergies e;
+  const Projectile& pr = sim.projectile;
+  const double v0 = test.impact().striking_speed;
+  e.initial = 0.5 * pr.mass * v0 * v0;
+  e.stored = sim.stored_energy();
+  e.accounted = pr.kinetic_energy() + spheres_kinetic + e.stored + pr.contact_energy +
+                pr.friction_dissipated + sim.dissipation.total();
+  e.balance_error = sim.settings.damping > 0 || !(e.initial > 0)
+                        ? std::nan("")
+                        : (e.initial - e.accounted) / e.initial;
+  return e;
+}
+
 namespace {
 
 /// The impact test's results (summary.json): the projectile's striking and residual velocities,
@@ -186,12 +200,18 @@ void impact_summary(nlohmann::json& summary, const Simulation& sim, const LabTes
   summary["rear_crater_diameter_m"] = diameter(1);
   summary["ejected_mass_kg"] = ejected_mass;
   summary["ejected_spheres"] = ejected;
-  const double e0 = 0.5 * pr.mass * track.striking_speed * track.striking_speed;
-  summary["energies_J"] = {{"projectile_kinetic_initial", e0},
+  const double spheres_kinetic = sim.observe().kinetic_energy;
+  const ImpactEnergies e = impact_energies(sim, test, spheres_kinetic);
+  summary["energies_J"] = {{"projectile_kinetic_initial", e.initial},
                            {"projectile_kinetic", pr.kinetic_energy()},
-                           {"spheres_kinetic", sim.observe().kinetic_energy},
+                           {"spheres_kinetic", spheres_kinetic},
+                           {"stored_in_links_and_contacts", e.stored},
+                           {"dissipated_damage", sim.dissipation.damage},
+                           {"dissipated_compaction", sim.dissipation.compaction},
+                           {"dissipated_slip", sim.dissipation.slip},
                            {"projectile_contact_elastic", pr.contact_energy},
                            {"projectile_contact_friction", pr.friction_dissipated}};
+  summary["energy_balance_error"] = finite_or_null(e.balance_error);
 }
 
 }  // namespace

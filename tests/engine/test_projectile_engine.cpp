@@ -87,8 +87,8 @@ TEST(ProjectileEngine, HeadOnStrikeIsAnElasticCollision) {
   EXPECT_NEAR(sim.particles.velocity[0].head<2>().norm(), 0.0, 1e-12 * v);
   EXPECT_EQ(sim.projectile.friction_dissipated, 0.0);
   // the contact lasts half a period of the spring with the reduced mass: pi sqrt(mu / k)
-  const double k = model::projectile_normal_stiffness(sim.projectile.law, sim.settings.params.E,
-                                                      0.003);
+  const double k =
+      model::projectile_normal_stiffness(sim.projectile.law, sim.settings.params.E, 0.003);
   const double mu = M * m / (M + m);
   const double T = kPi * std::sqrt(mu / k);
   EXPECT_NEAR(steps * sim.settings.dt, T, 2 * sim.settings.dt);
@@ -120,7 +120,7 @@ TEST(ProjectileEngine, FrictionDissipatesWhatTheCollisionLoses) {
   const double e1 = sim.projectile.kinetic_energy() + sphere_energy(sim);
   const double lost = e0 - e1;
   const double friction = sim.projectile.friction_dissipated;
-  EXPECT_GT(friction, 1e-3 * e0);     // friction did act ...
+  EXPECT_GT(friction, 1e-3 * e0);                // friction did act ...
   EXPECT_GT(sim.particles.spin[0].norm(), 0.0);  // ... and set the sphere spinning
   // the energy the velocities lost is the friction's slip work (about 0.2 % of e0: the sphere
   // is 40 times lighter than the ball), to the discretisation error of the elastic part: that

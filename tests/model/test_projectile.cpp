@@ -12,9 +12,7 @@
 namespace satdem::model {
 namespace {
 
-ProjectileShape ogive(double d, double L, double crh) {
-  return {ProjectileNose::Ogive, d, L, crh};
-}
+ProjectileShape ogive(double d, double L, double crh) { return {ProjectileNose::Ogive, d, L, crh}; }
 
 /// The upper boundary of the meridian section as a dense polyline (independent of the
 /// implementation's pieces): the nose profile rho(xi) sampled finely, then the shank and back.
@@ -68,8 +66,8 @@ TEST(Projectile, FlatNoseIsTheSignedDistanceToARectangle) {
     const double xi = u(rng), rho = v(rng);
     // the signed distance to the box [0, L] x [-a, a] of the meridian plane
     const double qx = std::abs(xi - 0.03) - 0.03, qy = rho - 0.01;
-    const double expect = std::hypot(std::max(qx, 0.0), std::max(qy, 0.0)) +
-                          std::min(std::max(qx, qy), 0.0);
+    const double expect =
+        std::hypot(std::max(qx, 0.0), std::max(qy, 0.0)) + std::min(std::max(qx, qy), 0.0);
     EXPECT_NEAR(surface_distance(s, xi, rho).distance, expect, 1e-15) << xi << " " << rho;
   }
   // ahead of the face: the normal points forward (-xi); beside the shank: radially out
@@ -118,13 +116,12 @@ TEST(Projectile, HalfCaliberOgiveIsAHemisphericalNose) {
 }
 
 TEST(Projectile, VolumesAreThoseOfTheBodiesOfRevolution) {
-  EXPECT_NEAR(projectile_volume({ProjectileNose::Sphere, 0.02, 0.02, 3}),
-              4.0 / 3.0 * kPi * 1e-6, 1e-18);
-  EXPECT_NEAR(projectile_volume({ProjectileNose::Flat, 0.02, 0.05, 3}), kPi * 1e-4 * 0.05,
+  EXPECT_NEAR(projectile_volume({ProjectileNose::Sphere, 0.02, 0.02, 3}), 4.0 / 3.0 * kPi * 1e-6,
               1e-18);
+  EXPECT_NEAR(projectile_volume({ProjectileNose::Flat, 0.02, 0.05, 3}), kPi * 1e-4 * 0.05, 1e-18);
   // the hemispherical nose: 2/3 pi a^3 + pi a^2 (L - a)
-  EXPECT_NEAR(projectile_volume(ogive(0.02, 0.05, 0.5)),
-              2.0 / 3.0 * kPi * 1e-6 + kPi * 1e-4 * 0.04, 1e-15);
+  EXPECT_NEAR(projectile_volume(ogive(0.02, 0.05, 0.5)), 2.0 / 3.0 * kPi * 1e-6 + kPi * 1e-4 * 0.04,
+              1e-15);
   // the ogive by the midpoint rule on its profile
   const ProjectileShape s = ogive(0.0254, 0.1, 3);
   const double a = 0.0127, r = 3 * 0.0254, l = nose_length(s);
@@ -139,9 +136,9 @@ TEST(Projectile, VolumesAreThoseOfTheBodiesOfRevolution) {
 }
 
 TEST(Projectile, BoundingSphereHoldsTheBody) {
-  for (const ProjectileShape& s : {ogive(0.0254, 0.1, 3), ProjectileShape{ProjectileNose::Flat,
-                                                                         0.03, 0.02, 1},
-                                   ProjectileShape{ProjectileNose::Sphere, 0.02, 0.02, 1}}) {
+  for (const ProjectileShape& s :
+       {ogive(0.0254, 0.1, 3), ProjectileShape{ProjectileNose::Flat, 0.03, 0.02, 1},
+        ProjectileShape{ProjectileNose::Sphere, 0.02, 0.02, 1}}) {
     const double R = bounding_radius(s);
     // every point of the outline lies within R of the mid-axis point
     for (double xi = 0; xi <= s.length; xi += s.length / 400) {
@@ -166,8 +163,8 @@ TEST(ProjectileContact, StiffnessIsTheTwoHalvesInSeries) {
   const ProjectileContactLaw law{200e9, 0.2};
   // 1 / k = 1 / (pi R E_s) + 1 / (pi R E)
   const double R = 0.003, E = 30e9;
-  EXPECT_NEAR(1 / projectile_normal_stiffness(law, E, R),
-              1 / (kPi * R * 200e9) + 1 / (kPi * R * E), 1e-22);
+  EXPECT_NEAR(1 / projectile_normal_stiffness(law, E, R), 1 / (kPi * R * 200e9) + 1 / (kPi * R * E),
+              1e-22);
 }
 
 TEST(ProjectileContact, ShearSpringSticksBelowTheCapAndSlipsAtIt) {
@@ -177,11 +174,17 @@ TEST(ProjectileContact, ShearSpringSticksBelowTheCapAndSlipsAtIt) {
   double lost = update_projectile_shear(shear, n, Vec3(1, 0, 0), 1e6, 1e-6, 100, 0.5);
   EXPECT_EQ(lost, 0.0);
   EXPECT_NEAR(shear[0], -1.0, 1e-15);
-  // slipping: capped at mu F_n = 50 N; the slip beyond the cap is (|f| - cap) / k
+  // slipping: capped at mu F_n = 50 N; dissipated: the trapezoid work of the force over the
+  // displacement 20 um, (40 + 50) / 2 x 20e-6 = 9e-4 J, less the spring's energy change
+  // (50^2 - 40^2) / (2 k) = 4.5e-4 J
   shear = Vec3(-40, 0, 0);
   lost = update_projectile_shear(shear, n, Vec3(20, 0, 0), 1e6, 1e-6, 100, 0.5);
   EXPECT_NEAR(shear.norm(), 50.0, 1e-12);
-  EXPECT_NEAR(lost, 50.0 * (60.0 - 50.0) / 1e6, 1e-15);
+  EXPECT_NEAR(lost, 9e-4 - 4.5e-4, 1e-15);
+  // steady sliding at the cap: cap x slip
+  shear = Vec3(-50, 0, 0);
+  lost = update_projectile_shear(shear, n, Vec3(20, 0, 0), 1e6, 1e-6, 100, 0.5);
+  EXPECT_NEAR(lost, 50.0 * 20e-6, 1e-15);
   // a new normal: the stored force turns into the new tangent plane, its magnitude kept
   shear = Vec3(-10, 0, 0);
   update_projectile_shear(shear, Vec3(std::sqrt(0.5), 0, std::sqrt(0.5)), Vec3::Zero(), 1e6, 1e-6,

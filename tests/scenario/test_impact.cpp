@@ -89,9 +89,9 @@ TEST(Impact, ThinTargetIsPerforatedASlowProjectileIsStopped) {
   // 600 m/s through 16 mm: the nose leaves through the rear face, and the residual velocity is
   // the projectile's speed at the end, below the striking velocity
   {
-    satdem::Run run(small_impact(0.016, {"projectile.velocity_m_s=[0,0,-600]",
-                                         "test.duration_s=0.0004"}),
-                    in_memory());
+    satdem::Run run(
+        small_impact(0.016, {"projectile.velocity_m_s=[0,0,-600]", "test.duration_s=0.0004"}),
+        in_memory());
     const nlohmann::json s = run.run_to_end();
     EXPECT_TRUE(s["perforated"].get<bool>()) << s.dump(2);
     const double residual = s["residual_velocity_m_s"];
@@ -153,7 +153,8 @@ TEST(Impact, WritesTheProjectilesHistory) {
 TEST(Impact, CheckpointAndResumeGiveTheUninterruptedRun) {
   // an impact run stopped mid-penetration and resumed gives the same files as the run of one
   // piece: the projectile, its contacts' shear springs and what the test tracked are in the state
-  const fs::path base = fs::temp_directory_path() / fmt::format("satdem-impact-ckpt-{}", ::getpid());
+  const fs::path base =
+      fs::temp_directory_path() / fmt::format("satdem-impact-ckpt-{}", ::getpid());
   fs::remove_all(base);
   auto options = [&](const char* sub) {
     RunOptions o;
@@ -176,7 +177,8 @@ TEST(Impact, CheckpointAndResumeGiveTheUninterruptedRun) {
     ASSERT_GT(first.simulation().projectile.friction_dissipated, 0.0);
     first.checkpoint(base / "first" / "state.satdem-ckpt");
   }
-  satdem::Run resumed = satdem::Run::resume(base / "first" / "state.satdem-ckpt", options("second"));
+  satdem::Run resumed =
+      satdem::Run::resume(base / "first" / "state.satdem-ckpt", options("second"));
   resumed.run_to_end();
   auto bytes = [](const fs::path& f) {
     std::ifstream in(f, std::ios::binary);
@@ -207,8 +209,34 @@ TEST(Impact, CommandDrawsTheFigures) {
       " --set projectile.mass_kg=0.02 --set test.clamped_rim_m=0.008"
       " --set test.duration_s=0.00005 --set output.history_every=20");
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const char* file : {"impact_velocity.png", "impact_damage_cut.png", "projectile.csv",
-                           "spheres.pvd"})
+  for (const char* file :
+       {"impact_velocity.png", "impact_damage_cut.png", "projectile.csv", "spheres.pvd"})
     EXPECT_GT(fs::file_size(dir / file), 200u) << file << "\n" << r.output;
   fs::remove_all(dir);
+}
+
+TEST(Impact, EnergyBalanceClosesWithoutDamping) {
+  // No damping: the projectile's initial kinetic energy is found again, at every row, as kinetic
+  // energy (projectile, spheres), energy stored in the links and contacts (their law's unloading
+  // paths, model/link_energy.hpp) and in the projectile's contact springs, and what the law
+  // dissipated (damage, compaction, slip) and the projectile's friction. Nothing of it is computed
+  // from the others: the kinetic energies come from the integrated velocities, the rest from the
+  // interactions' state and the law. The issue asks for 2 %; measured 0.08 % at the default
+  // step and 0.035 % at half of it (2026-12-17, a 100 x 100 x 40 mm slab at 300 m/s): the
+  // remainder is the time integration's.
+  satdem::Run run(small_impact(0.03, {"projectile.velocity_m_s=[0,0,-300]",
+                                      "test.clamped_rim_m=0.008", "test.duration_s=0.0002"}),
+                  in_memory());
+  const nlohmann::json s = run.run_to_end();
+  ASSERT_FALSE(s["energy_balance_error"].is_null());
+  const double error = s["energy_balance_error"];
+  EXPECT_LT(std::abs(error), 0.02) << s["energies_J"].dump(2);
+  // the target took a real share of it: broken links, dissipation, flying fragments
+  const auto& e = s["energies_J"];
+  EXPECT_GT(e["dissipated_damage"].get<double>() + e["dissipated_slip"].get<double>(),
+            0.05 * e["projectile_kinetic_initial"].get<double>());
+  // with damping the balance has a sink it does not sum: no figure rather than a wrong one
+  satdem::Run damped(small_impact(0.03, {"time.damping=0.2", "test.duration_s=0.00005"}),
+                     in_memory());
+  EXPECT_TRUE(damped.run_to_end()["energy_balance_error"].is_null());
 }

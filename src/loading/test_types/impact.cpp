@@ -30,11 +30,10 @@ void start(LabTest& test, Simulation& sim) {
     const double radius = 0.5 * std::min(hi[0] - lo[0], hi[1] - lo[1]);
     for (std::size_t i = 0; i < P.size(); ++i) {
       const Vec3& x = P.position[i];
-      const bool rim =
-          spec.cylinder
-              ? std::hypot(x[0] - cx, x[1] - cy) > radius - spec.clamped_rim
-              : std::min({x[0] - lo[0], hi[0] - x[0], x[1] - lo[1], hi[1] - x[1]}) <
-                    spec.clamped_rim;
+      const bool rim = spec.cylinder
+                           ? std::hypot(x[0] - cx, x[1] - cy) > radius - spec.clamped_rim
+                           : std::min({x[0] - lo[0], hi[0] - x[0], x[1] - lo[1], hi[1] - x[1]}) <
+                                 spec.clamped_rim;
       if (!rim) continue;
       P.group[i] = 3;
       P.blocked[i] = kBlockAll;
