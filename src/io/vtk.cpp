@@ -76,6 +76,23 @@ void write_vtp_lines(const std::filesystem::path& path, const std::vector<Vec3>&
   write_file_atomic(path, out);
 }
 
+void write_vtp_triangles(const std::filesystem::path& path, const std::vector<Vec3>& points,
+                         const std::vector<std::array<Index, 3>>& triangles) {
+  std::string out;
+  out +=
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+      "byte_order=\"LittleEndian\">\n<PolyData>\n";
+  out += fmt::format("<Piece NumberOfPoints=\"{}\" NumberOfPolys=\"{}\">\n", points.size(),
+                     triangles.size());
+  append_points(out, points);
+  out += "<Polys>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  for (const auto& t : triangles) out += fmt::format("{} {} {}\n", t[0], t[1], t[2]);
+  out += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
+  for (std::size_t k = 0; k < triangles.size(); ++k) out += fmt::format("{}\n", 3 * (k + 1));
+  out += "</DataArray>\n</Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  write_file_atomic(path, out);
+}
+
 void write_pvd(const std::filesystem::path& path,
                const std::vector<std::pair<double, std::string>>& entries) {
   std::string out =

@@ -31,6 +31,10 @@ void write_vtp_lines(const std::filesystem::path& path, const std::vector<Vec3>&
                      const std::vector<std::array<Index, 2>>& lines,
                      const std::vector<VtkScalarField>& cell_scalars);
 
+/// A triangulated surface (the impact test's projectile).
+void write_vtp_triangles(const std::filesystem::path& path, const std::vector<Vec3>& points,
+                         const std::vector<std::array<Index, 3>>& triangles);
+
 /// A ParaView collection: (time, file relative to the .pvd) pairs.
 void write_pvd(const std::filesystem::path& path,
                const std::vector<std::pair<double, std::string>>& entries);

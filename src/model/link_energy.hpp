@@ -40,9 +40,9 @@ inline double water_energy_density(const LinkParams& p, double saturation, doubl
 
 /// The normal and shear parts shared by links and contacts: the skeleton's normal energy at
 /// eps_n with the history h, the water's, and the stored shear strain's.
-inline double normal_and_shear_energy_density(const LinkParams& p, double saturation,
-                                              double eps_n, const Vec3& eps_s,
-                                              const LinkHistory& h, bool tension) {
+inline double normal_and_shear_energy_density(const LinkParams& p, double saturation, double eps_n,
+                                              const Vec3& eps_s, const LinkHistory& h,
+                                              bool tension) {
   double w = 0.5 * p.G * eps_s.squaredNorm();
   if (eps_n >= 0) {
     if (tension) {
@@ -60,9 +60,9 @@ inline double normal_and_shear_energy_density(const LinkParams& p, double satura
 }
 
 /// A saturated link's stored energy [J]; 0 once broken (kappa >= eps_f).
-inline double saturated_link_energy(const LinkParams& p, const InteractionGeometry& g,
-                                    double eps_n, const Vec3& eps_s, const Vec3& theta_b,
-                                    double theta_t, const LinkHistory& h) {
+inline double saturated_link_energy(const LinkParams& p, const InteractionGeometry& g, double eps_n,
+                                    const Vec3& eps_s, const Vec3& theta_b, double theta_t,
+                                    const LinkHistory& h) {
   if (h.kappa >= p.eps_f) return 0.0;
   const double volume = g.area * g.d0;
   return normal_and_shear_energy_density(p, g.saturation, eps_n, eps_s, h, true) * volume +
@@ -74,8 +74,7 @@ inline double saturated_link_energy(const LinkParams& p, const InteractionGeomet
 inline double residual_contact_energy(const LinkParams& p, const InteractionGeometry& g,
                                       double eps_n, const Vec3& eps_s, const LinkHistory& h) {
   if (eps_n >= 0) return 0.0;
-  return normal_and_shear_energy_density(p, g.saturation, eps_n, eps_s, h, false) * g.area *
-         g.d0;
+  return normal_and_shear_energy_density(p, g.saturation, eps_n, eps_s, h, false) * g.area * g.d0;
 }
 
 }  // namespace satdem::model

@@ -102,6 +102,33 @@ double bounding_radius(const ProjectileShape& s) {
   return std::max(half, std::hypot(half, a)) * (1 + 1e-12);
 }
 
+std::vector<std::array<double, 2>> projectile_profile(const ProjectileShape& s, int segments) {
+  const double a = 0.5 * s.diameter, L = s.length;
+  std::vector<std::array<double, 2>> pts;
+  switch (s.nose) {
+    case ProjectileNose::Sphere:
+      for (int k = 0; k <= segments; ++k) {
+        const double t = kPi * k / segments;  // from the tip round to the back
+        pts.push_back({a - a * std::cos(t), a * std::sin(t)});
+      }
+      break;
+    case ProjectileNose::Flat:
+      pts = {{0, 0}, {0, a}, {L, a}, {L, 0}};
+      break;
+    case ProjectileNose::Ogive: {
+      const double r = s.crh * s.diameter, l = nose_length(s), c = r - a;
+      for (int k = 0; k <= segments; ++k) {
+        const double xi = l * k / segments;
+        pts.push_back({xi, std::sqrt(std::max(0.0, r * r - (l - xi) * (l - xi))) - c});
+      }
+      if (L > l) pts.push_back({L, a});
+      pts.push_back({L, 0});
+      break;
+    }
+  }
+  return pts;
+}
+
 void validate(const ProjectileShape& s) {
   if (!(s.diameter > 0 && std::isfinite(s.diameter)))
     throw std::invalid_argument("the projectile's diameter must be > 0");

@@ -15,7 +15,9 @@
 // image, never nearer to a point with rho >= 0), negative inside.
 #pragma once
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "core/types.hpp"
 
@@ -50,6 +52,11 @@ struct SurfaceDistance {
   double n_axial = 0, n_radial = 0;
 };
 SurfaceDistance surface_distance(const ProjectileShape& s, double xi, double rho);
+
+/// The upper boundary of the meridian section from the tip (xi = 0 on the axis) to the back's
+/// centre (xi = L, rho = 0), as (xi, rho) points: `segments` per curved part (the drawing of the
+/// projectile in the VTK output and the figures).
+std::vector<std::array<double, 2>> projectile_profile(const ProjectileShape& s, int segments);
 
 /// Checks the shape (diameter, length, psi); throws std::invalid_argument naming the quantity.
 void validate(const ProjectileShape& s);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -18,7 +19,7 @@ void rebase_vtk_names(VtkSeries& series, const std::filesystem::path& from,
   const fs::path old_dir = fs::weakly_canonical(fs::absolute(from));
   const fs::path new_dir = fs::weakly_canonical(fs::absolute(to));
   if (old_dir == new_dir) return;
-  for (auto* list : {&series.spheres, &series.links}) {
+  for (auto* list : {&series.spheres, &series.links, &series.projectile}) {
     std::vector<std::pair<double, std::string>> kept;
     for (const auto& [time, name] : *list) {
       const fs::path file = (old_dir / name).lexically_normal();
@@ -32,7 +33,37 @@ void rebase_vtk_names(VtkSeries& series, const std::filesystem::path& from,
 void write_vtk_collections(const VtkSeries& series) {
   if (!series.spheres.empty()) io::write_pvd(series.dir / "spheres.pvd", series.spheres);
   if (!series.links.empty()) io::write_pvd(series.dir / "links.pvd", series.links);
+  if (!series.projectile.empty()) io::write_pvd(series.dir / "projectile.pvd", series.projectile);
 }
+
+namespace {
+/// The projectile's surface: its meridian profile turned about its axis in 24 sectors.
+void write_projectile(VtkSeries& series, const Simulation& sim) {
+  const Projectile& p = sim.projectile;
+  const auto profile = model::projectile_profile(p.shape, 16);
+  constexpr int kSectors = 24;
+  const Vec3 e1 = p.back_axis.unitOrthogonal(), e2 = p.back_axis.cross(e1);
+  std::vector<Vec3> points;
+  for (const auto& [xi, rho] : profile)
+    for (int k = 0; k < kSectors; ++k) {
+      const double t = 2 * kPi * k / kSectors;
+      points.push_back(p.tip + xi * p.back_axis + rho * (std::cos(t) * e1 + std::sin(t) * e2));
+    }
+  std::vector<std::array<Index, 3>> triangles;
+  for (std::size_t i = 0; i + 1 < profile.size(); ++i)
+    for (int k = 0; k < kSectors; ++k) {
+      const auto at = [&](std::size_t ring, int sector) {
+        return static_cast<Index>(ring * kSectors + static_cast<std::size_t>(sector % kSectors));
+      };
+      triangles.push_back({at(i, k), at(i + 1, k), at(i + 1, k + 1)});
+      triangles.push_back({at(i, k), at(i + 1, k + 1), at(i, k + 1)});
+    }
+  const std::string name = fmt::format("projectile_{:09d}.vtp", sim.step_count);
+  io::write_vtp_triangles(series.dir / name, points, triangles);
+  if (series.projectile.empty() || series.projectile.back().second != name)
+    series.projectile.emplace_back(sim.time, name);
+}
+}  // namespace
 
 void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
   const auto& P = sim.particles;
@@ -75,6 +106,10 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
                        {{"displacement", disp}, {"velocity", P.velocity}, {"spin", P.spin}});
   series.spheres.emplace_back(sim.time, sname);
   io::write_pvd(series.dir / "spheres.pvd", series.spheres);
+  if (sim.projectile.enabled) {
+    write_projectile(series, sim);
+    io::write_pvd(series.dir / "projectile.pvd", series.projectile);
+  }
   if (!with_links) return;
   const std::size_t m = sim.links.size();
   std::vector<std::array<Index, 2>> lines;

@@ -203,6 +203,9 @@ LabTest::State get_lab_test(io::ByteReader& r) {
   return t;
 }
 
+void put_series(io::ByteWriter& w, const std::vector<std::pair<double, std::string>>& series);
+std::vector<std::pair<double, std::string>> get_series(io::ByteReader& r, const char* what);
+
 /// The impact test's section: the projectile (its shape, contact law, motion and the shear
 /// spring of its contact with each sphere), what the test tracked, the target's box, and
 /// projectile.csv so far. Written only for a run with a projectile.
@@ -235,6 +238,7 @@ void put_impact(io::ByteWriter& w, const Simulation& sim, const LabTest::State& 
   w.put(sim.dissipation.damage);
   w.put(sim.dissipation.compaction);
   w.put(sim.dissipation.slip);
+  put_series(w, st.vtk.projectile);
 }
 
 void get_impact(io::ByteReader& r, Simulation& sim, LabTest::State& t, RunState& st) {
@@ -280,6 +284,7 @@ void get_impact(io::ByteReader& r, Simulation& sim, LabTest::State& t, RunState&
   sim.dissipation.compaction = r.get<double>("impact.dissipated_compaction");
   sim.dissipation.slip = r.get<double>("impact.dissipated_slip");
   sim.settings.track_energy = true;
+  st.vtk.projectile = get_series(r, "vtk.projectile");
 }
 
 void put_series(io::ByteWriter& w, const std::vector<std::pair<double, std::string>>& series) {

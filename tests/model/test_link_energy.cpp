@@ -98,12 +98,12 @@ TEST(LinkEnergy, SaturatedLinkStoresTheWatersWork) {
   const InteractionGeometry g{kPi * 9e-6, 0.006, 1.0};
   // a saturated link consolidates at eps_el: the water then carries pressure (eq. 26-27)
   const PathResult r = drive(p, g, {-0.02, -0.004, -0.025}, 20000, 0.0, 0.0, false);
-  const double water = water_energy_density(p, 1.0, consolidation_strain(p, 1.0), -0.025) *
-                       g.area * g.d0;
+  const double water =
+      water_energy_density(p, 1.0, consolidation_strain(p, 1.0), -0.025) * g.area * g.d0;
   EXPECT_GT(water, 0.0);
   EXPECT_NEAR(r.stored + r.dissipated, r.work, 1e-5 * r.work)
-      << "stored " << r.stored << " (water " << water << ") dissipated " << r.dissipated
-      << " work " << r.work;
+      << "stored " << r.stored << " (water " << water << ") dissipated " << r.dissipated << " work "
+      << r.work;
 }
 
 TEST(LinkEnergy, ResidualContactClosesTheWork) {

@@ -209,8 +209,8 @@ TEST(Impact, CommandDrawsTheFigures) {
       " --set projectile.mass_kg=0.02 --set test.clamped_rim_m=0.008"
       " --set test.duration_s=0.00005 --set output.history_every=20");
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const char* file :
-       {"impact_velocity.png", "impact_damage_cut.png", "projectile.csv", "spheres.pvd"})
+  for (const char* file : {"impact_velocity.png", "impact_damage_cut.png", "projectile.csv",
+                           "spheres.pvd", "projectile.pvd", "projectile_000000000.vtp"})
     EXPECT_GT(fs::file_size(dir / file), 200u) << file << "\n" << r.output;
   fs::remove_all(dir);
 }
