@@ -145,7 +145,7 @@ satdem_pch(satdem <CLI/CLI.hpp>)
 # libraries with their headers and a CMake package (lib/cmake/satdem: find_package(satdem)).
 install(TARGETS satdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY params validation scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem)
-install(FILES scripts/plot_campaign.py scripts/plot_impact.py scripts/plot_link.py scripts/plot_sample.py
+install(FILES scripts/plot_campaign.py scripts/plot_impact.py scripts/plot_link.py scripts/plot_sample.py scripts/satdem_vtp.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem/scripts)
 include(CMakePackageConfigHelpers)
 install(EXPORT satdemTargets NAMESPACE satdem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/satdem)

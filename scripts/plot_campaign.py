@@ -8,12 +8,14 @@ import csv
 import json
 import os
 import sys
-import xml.etree.ElementTree as ET
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import satdem_vtp  # noqa: E402  (beside this script)
 
 try:
     import tomllib
@@ -165,21 +167,7 @@ else:
 
 # Fig. 10: damage of the spheres after the uniaxial tests, a cut through the mid-plane y = const
 def last_spheres(run):
-    d = os.path.join(OUT, "runs", run)
-    if not os.path.isdir(d):
-        return None
-    files = sorted(f for f in os.listdir(d) if f.startswith("spheres_") and f.endswith(".vtp"))
-    if not files:
-        return None
-    root = ET.parse(os.path.join(d, files[-1])).getroot()
-    pts = [float(v) for v in root.find(".//Points/DataArray").text.split()]
-    xyz = list(zip(pts[0::3], pts[1::3], pts[2::3]))
-    fields = {}
-    for a in root.findall(".//PointData/DataArray"):
-        v = [float(x) for x in a.text.split()]
-        n = int(a.get("NumberOfComponents") or 1)
-        fields[a.get("Name")] = v if n == 1 else list(zip(*[v[k::n] for k in range(n)]))
-    return xyz, fields
+    return satdem_vtp.last_spheres(os.path.join(OUT, "runs", run))
 
 
 def summary_of(run):

@@ -17,7 +17,6 @@ import json
 import math
 import os
 import sys
-import xml.etree.ElementTree as ET
 
 import matplotlib
 
@@ -26,26 +25,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle, Polygon  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import satdem_vtp  # noqa: E402  (beside this script)
+
 
 def read_projectile(run):
     with open(os.path.join(run, "projectile.csv")) as f:
         rows = list(csv.DictReader(f))
     return {k: [float(r[k]) for r in rows] for k in rows[0]} if rows else {}
-
-
-def last_spheres(run):
-    files = sorted(f for f in os.listdir(run) if f.startswith("spheres_") and f.endswith(".vtp"))
-    if not files:
-        return None
-    root = ET.parse(os.path.join(run, files[-1])).getroot()
-    pts = [float(v) for v in root.find(".//Points/DataArray").text.split()]
-    xyz = list(zip(pts[0::3], pts[1::3], pts[2::3]))
-    fields = {}
-    for a in root.findall(".//PointData/DataArray"):
-        v = [float(x) for x in a.text.split()]
-        n = int(a.get("NumberOfComponents") or 1)
-        fields[a.get("Name")] = v if n == 1 else list(zip(*[v[k::n] for k in range(n)]))
-    return xyz, fields
 
 
 def outline(proj, tip, back_axis):
@@ -103,7 +90,7 @@ def main():
     fig.savefig(os.path.join(run, "impact_velocity.png"), dpi=110)
     plt.close(fig)
 
-    spheres = last_spheres(run)
+    spheres = satdem_vtp.last_spheres(run)
     if spheres is None:
         print(f"{run}: no spheres_*.vtp, no damage cut")
         return

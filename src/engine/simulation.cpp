@@ -825,6 +825,16 @@ void Simulation::add_dissipation() {
   dissipation.slip += total[2];
 }
 
+double Simulation::wall_spring_energy() const {
+  if (!walls.enabled || wall_force_of_particle_.size() != particles.size()) return 0.0;
+  return deterministic_sum<double>(particles.size(), 0.0, [&](std::size_t i) {
+    double s = 0;
+    const double kw = wall_stiffness(static_cast<Index>(i));
+    for (double f : wall_force_of_particle_[i]) s += 0.5 * f * f / kw;
+    return s;
+  });
+}
+
 double Simulation::stored_energy() const {
   if (settings.law != "saturated") return elastic_energy();
   const auto& p = settings.params;
@@ -841,16 +851,7 @@ double Simulation::stored_energy() const {
                                                 inter.theta_t[k], inter.history[k]);
     });
   };
-  double e = energy(links, false) + energy(contacts, true);
-  if (walls.enabled && wall_force_of_particle_.size() == particles.size()) {
-    e += deterministic_sum<double>(particles.size(), 0.0, [&](std::size_t i) {
-      double s = 0;
-      const double kw = wall_stiffness(static_cast<Index>(i));
-      for (double f : wall_force_of_particle_[i]) s += 0.5 * f * f / kw;
-      return s;
-    });
-  }
-  return e;
+  return energy(links, false) + energy(contacts, true) + wall_spring_energy();
 }
 
 double Simulation::elastic_energy() const {
@@ -873,16 +874,7 @@ double Simulation::elastic_energy() const {
       return e;
     });
   };
-  double e = energy(links, false) + energy(contacts, true);
-  if (walls.enabled && wall_force_of_particle_.size() == particles.size()) {
-    e += deterministic_sum<double>(particles.size(), 0.0, [&](std::size_t i) {
-      double s = 0;
-      const double kw = wall_stiffness(static_cast<Index>(i));
-      for (double f : wall_force_of_particle_[i]) s += 0.5 * f * f / kw;
-      return s;
-    });
-  }
-  return e;
+  return energy(links, false) + energy(contacts, true) + wall_spring_energy();
 }
 
 }  // namespace satdem

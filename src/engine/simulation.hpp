@@ -218,7 +218,8 @@ class Simulation {
   std::vector<double> pore_scratch_;              ///< compaction sums and averages
   /// per link and per contact: what the last evaluation dissipated (3 each; track_energy)
   std::vector<double> link_dissipation_, contact_dissipation_;
-  void add_dissipation();  ///< after a step's force stage: the sums into `dissipation`
+  void add_dissipation();             ///< after a step's force stage: the sums into `dissipation`
+  double wall_spring_energy() const;  ///< the wall contacts' springs at the last evaluation [J]
   std::size_t rebuilds_ = 0;
   std::size_t broken_total_ = 0;
   bool links_broke_ = false;
