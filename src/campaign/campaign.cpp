@@ -1,28 +1,24 @@
 #include "campaign/campaign.hpp"
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <toml++/toml.h>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
 
 #include "campaign/calibrate.hpp"
+#include "campaign/child_process.hpp"
 #include "campaign/rate_check.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "model/shear_cap.hpp"
 #include "run/history.hpp"
-
-extern char** environ;
 
 namespace satdem {
 
@@ -96,36 +92,6 @@ struct Job {
   double cap_asymptote =
       0;  ///< (1 + lambda(S_r)) C_0 of its scenario with its keys [Pa] (report.md)
 };
-
-/// Starts args[0] with args (the satdem binary itself when `self`, else a program looked up on
-/// PATH) with stdout and stderr into `log`, on one OpenMP thread. Returns its pid.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool self = true) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
-  posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  // each run on one thread: the campaign's parallelism is one run per core
-  std::vector<std::string> env_store;
-  for (char** e = environ; *e; ++e)
-    if (std::string(*e).rfind("OMP_NUM_THREADS=", 0) != 0) env_store.emplace_back(*e);
-  env_store.emplace_back("OMP_NUM_THREADS=1");
-  std::vector<char*> envp;
-  for (auto& e : env_store) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = self ? posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), envp.data())
-                      : posix_spawnp(&pid, args[0].c_str(), &fa, nullptr, argv.data(), envp.data());
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0)
-    throw std::runtime_error(
-        fmt::format("cannot start {}: {}", self ? "a run" : args[0], std::strerror(rc)));
-  return pid;
-}
 
 std::string fmt_value(double v) {
   if (!std::isfinite(v)) return "n/a";
@@ -284,7 +250,7 @@ int reproduce(const CampaignOptions& opt) {
       args.push_back("--set");
       args.push_back(o);
     }
-    const pid_t pid = spawn(args, dir / "runs" / "sample.log");
+    const pid_t pid = spawn_child(args, dir / "runs" / "sample.log");
     int st = 0;
     ::waitpid(pid, &st, 0);
     if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
@@ -315,7 +281,7 @@ int reproduce(const CampaignOptions& opt) {
       }
       fs::create_directories(dir / "runs");
       j.start = Clock::now();
-      j.pid = spawn(args, dir / "runs" / (j.run.name + ".log"));
+      j.pid = spawn_child(args, dir / "runs" / (j.run.name + ".log"));
       running.push_back(j);
     }
     int st = 0;
@@ -398,8 +364,8 @@ int reproduce(const CampaignOptions& opt) {
   const fs::path script = opt.data_dir / "scripts" / "plot_campaign.py";
   int plot_rc = -1;  // -1: the interpreter could not be started
   try {
-    const pid_t pid = spawn({opt.python, script.string(), dir.string(), opt.targets.string()},
-                            dir / "plots.log", false);
+    const pid_t pid = spawn_child({opt.python, script.string(), dir.string(), opt.targets.string()},
+                                  dir / "plots.log", false);
     int st = 0;
     if (::waitpid(pid, &st, 0) == pid)
       plot_rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);

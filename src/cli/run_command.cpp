@@ -31,6 +31,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
     std::vector<std::string> set;
     bool force = false;
     bool quiet = false;
+    bool no_plots = false;
     int threads = 0;
     std::string checkpoint_every;
   };
@@ -41,6 +42,8 @@ void register_run_command(CLI::App& app, Context& ctx) {
   run->add_option("--set", args->set, "override a scenario key: dotted.key=value (repeatable)");
   run->add_flag("--force", args->force, "overwrite an output directory that already holds a run");
   run->add_flag("--quiet,-q", args->quiet, "no progress line");
+  run->add_flag("--no-plots", args->no_plots,
+                "draw no figures at the end (an impact run's scripts/plot_impact.py)");
   run->add_option("--threads,-j", args->threads, "OpenMP threads (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   run->add_option("--checkpoint-every", args->checkpoint_every,
@@ -62,7 +65,8 @@ void register_run_command(CLI::App& app, Context& ctx) {
     const nlohmann::json summary = run_scenario(s, opt);
     // an impact run's figures (scripts/plot_impact.py): the projectile's speed against time and
     // the mid-plane damage cut; a missing Python or matplotlib leaves the run's data as they are
-    if (s.test.type == TestType::Impact && summary.value("status", "") != "failed" &&
+    if (s.test.type == TestType::Impact && !args->no_plots &&
+        summary.value("status", "") != "failed" &&
         run_python_script("plot_impact.py", {args->out}) != 0)
       fmt::print(stderr,
                  "satdem run: the impact figures were not drawn (scripts/plot_impact.py needs "
