@@ -129,7 +129,7 @@ satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp s
              src/run/state_codec.cpp src/run/summary.cpp
              DEPS satdem_scenario)
 satdem_layer(campaign SOURCES src/campaign/calibrate.cpp src/campaign/campaign.cpp src/campaign/child_process.cpp
-             src/campaign/rate_check.cpp
+             src/campaign/penetration.cpp src/campaign/rate_check.cpp
              DEPS satdem_run)
 
 # The command. It alone knows where its data are (src/cli/data_dir.cpp): SATDEM_DATA_DIR, else
@@ -200,7 +200,7 @@ satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/en
              tests/engine/test_pore_pressure_engine.cpp tests/engine/test_projectile_engine.cpp tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp tests/engine/test_tables.cpp
              DEPS satdem_loading satdem_sample)
 satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_impact.cpp
-             tests/scenario/test_keys.cpp
+             tests/scenario/test_keys.cpp tests/scenario/test_penetration_laws.cpp
              tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp
              tests/scenario/test_run_outputs.cpp DEPS satdem_campaign)
 satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp
