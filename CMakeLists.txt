@@ -129,12 +129,12 @@ satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp s
              src/run/state_codec.cpp src/run/summary.cpp
              DEPS satdem_scenario)
 satdem_layer(campaign SOURCES src/campaign/calibrate.cpp src/campaign/campaign.cpp src/campaign/child_process.cpp
-             src/campaign/penetration.cpp src/campaign/rate_check.cpp
+             src/campaign/impact_study.cpp src/campaign/penetration.cpp src/campaign/rate_check.cpp
              DEPS satdem_run)
 
 # The command. It alone knows where its data are (src/cli/data_dir.cpp): SATDEM_DATA_DIR, else
 # <prefix>/share/satdem beside an installed binary, else this source tree for a build-tree binary.
-add_executable(satdem src/cli/calibrate_command.cpp src/cli/data_dir.cpp 
+add_executable(satdem src/cli/calibrate_command.cpp src/cli/data_dir.cpp src/cli/impact_study_command.cpp
                src/cli/link_command.cpp src/cli/main.cpp
                src/cli/python_script.cpp src/cli/reproduce_command.cpp src/cli/resume_command.cpp
                src/cli/run_command.cpp src/cli/sample_command.cpp)
@@ -147,7 +147,7 @@ satdem_pch(satdem <CLI/CLI.hpp>)
 # libraries with their headers and a CMake package (lib/cmake/satdem: find_package(satdem)).
 install(TARGETS satdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY params validation scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem)
-install(FILES scripts/plot_campaign.py scripts/plot_impact.py scripts/plot_link.py
+install(FILES scripts/plot_campaign.py scripts/plot_impact.py scripts/plot_impact_study.py scripts/plot_link.py
         scripts/plot_sample.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem/scripts)
 include(CMakePackageConfigHelpers)
@@ -200,7 +200,7 @@ satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/en
              tests/engine/test_pore_pressure_engine.cpp tests/engine/test_projectile_engine.cpp tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp tests/engine/test_tables.cpp
              DEPS satdem_loading satdem_sample)
 satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_impact.cpp
-             tests/scenario/test_keys.cpp tests/scenario/test_penetration_laws.cpp
+             tests/scenario/test_impact_study.cpp tests/scenario/test_keys.cpp tests/scenario/test_penetration_laws.cpp
              tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp
              tests/scenario/test_run_outputs.cpp DEPS satdem_campaign)
 satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp

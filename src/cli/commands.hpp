@@ -17,5 +17,6 @@ void register_sample_command(CLI::App& app, Context& ctx);     // satdem sample 
 void register_calibrate_command(CLI::App& app, Context& ctx);  // satdem calibrate
 void register_reproduce_command(CLI::App& app, Context& ctx);  // satdem reproduce (the campaign)
 void register_resume_command(CLI::App& app, Context& ctx);  // satdem resume DIR (from a checkpoint)
+void register_impact_study_command(CLI::App& app, Context& ctx);  // satdem impact-study
 
 }  // namespace satdem::cli

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   satdem::cli::register_calibrate_command(app, ctx);
   satdem::cli::register_reproduce_command(app, ctx);
   satdem::cli::register_resume_command(app, ctx);
+  satdem::cli::register_impact_study_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
