@@ -83,19 +83,23 @@ def main():
         held = [r for r in rows if not r.get("perforated") and not r.get("still_moving")]
         moving = [r for r in rows if not r.get("perforated") and r.get("still_moving")]
         through = [r for r in rows if r.get("perforated")]
+        ax.plot([r["velocity_m_s"] for r in held],
+                [1e3 * r["depth_at_tenth_speed_m"] for r in held], "o", color=col,
+                label=f"{name}: {c['label']}")
         ax.plot([r["velocity_m_s"] for r in held], [1e3 * r["penetration_depth_m"] for r in held],
-                "o", color=col, label=f"{name}: {c['label']}")
+                "_", color=col, ms=10)
         if moving:
             ax.plot([r["velocity_m_s"] for r in moving],
                     [1e3 * r["penetration_depth_m"] for r in moving], "o", mfc="none", color=col,
-                    label=f"{name}: still moving at the end (a lower bound)")
+                    label=f"{name}: still moving at the end (deepest reach, a lower bound)")
         if through:
             ax.plot([r["velocity_m_s"] for r in through],
                     [1e3 * r["target_thickness_m"] for r in through], "^", mfc="none", color=col,
                     label=f"{name}: perforated (the target's thickness)")
     ax.set(xlabel="striking velocity v_s [m/s]", ylabel="penetration depth [mm]", xlim=(0, None),
            ylim=(0, None))
-    ax.set_title("Penetration into the thick target", fontsize=9)
+    ax.set_title("Penetration into the thick target: the depth where the projectile has slowed "
+                 "to v_s / 10\n(dash: its deepest reach at the end of the run)", fontsize=8)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()

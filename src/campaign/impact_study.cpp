@@ -70,15 +70,24 @@ constexpr double kQuickThickLateral = 0.15;
 /// still leaves the target within it.
 constexpr double kSlabDurationFactor = 2.0;
 /// A thick-target run lasts this many times the time to rest under Forrestal's force law (it ends
-/// earlier if the projectile comes to rest).
-constexpr double kThickDurationFactor = 1.5;
+/// earlier if the projectile comes to rest). The discrete target stops the projectile more slowly
+/// than the equation: at 1.5 times that time, the quick study's 200 m/s runs still moved at 15-24 %
+/// of their striking speed, and slowed by about 9 m/s per 0.12 ms (2026-12-17), so that reaching
+/// a tenth of it takes about twice Forrestal's time; 2.5 leaves a margin.
+constexpr double kThickDurationFactor = 2.5;
 /// The automatic thick target: this many times Forrestal's depth.
 constexpr double kThickDepthFactor = 2.0;
-/// A thick-target run that ends faster than this fraction of its striking speed was still
-/// penetrating: its depth is a lower bound (the report and the figure say so). The projectile
-/// that stops creeps on at about 2 % of its striking speed through the crushed spheres ahead of
-/// its nose (0.5 kg at 300 m/s into 250 mm: 6 m/s for the last 0.5 ms, 3 mm), hence 5 %.
-constexpr double kMovingFraction = 0.05;
+/// The penetration depth of a thick-target run: the tip's depth when the projectile's speed first
+/// falls to this fraction of its striking speed, 99 % of its kinetic energy spent
+/// (depth_at_speed()). The projectile does not come to rest in the discrete target: once stopped
+/// it creeps on through the loose spheres ahead of its nose (0.5 kg at 300 m/s, dry: at about 6 %
+/// of its speed from 0.8 ms to the end at 1.2 ms, 5 mm more), so the deepest reach grows with
+/// the run's length. A run that never slowed that far gives its deepest reach, marked *still
+/// moving* (a lower bound).
+constexpr double kSlowedFraction = 0.1;
+/// --quick runs the thick target for these cases only (the two ends of S_r), unless --cases
+/// names them.
+const std::vector<std::string> kQuickThickCases = {"sr0", "sr100"};
 
 struct StudyRun {
   std::string name;
@@ -177,6 +186,38 @@ double f_c_of(const fs::path& targets) {
         "concrete's f_c for Forrestal's equation)",
         targets.string()));
   return *v;
+}
+
+/// The speed and the tip's depth of each row of a run's projectile.csv (empty if unreadable).
+std::pair<std::vector<double>, std::vector<double>> read_track(const fs::path& csv) {
+  std::pair<std::vector<double>, std::vector<double>> out;
+  std::ifstream in(csv);
+  std::string line;
+  if (!std::getline(in, line)) return out;
+  auto cells = [](const std::string& l) {
+    std::vector<std::string> c;
+    std::size_t start = 0;
+    for (std::size_t k = 0; k <= l.size(); ++k)
+      if (k == l.size() || l[k] == ',') c.push_back(l.substr(start, k - start)), start = k + 1;
+    return c;
+  };
+  const auto header = cells(line);
+  const auto at = [&](const char* name) {
+    return std::size_t(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t is = at("speed_m_s"), id = at("depth_m");
+  if (is >= header.size() || id >= header.size()) return out;
+  while (std::getline(in, line)) {
+    const auto c = cells(line);
+    if (c.size() != header.size()) break;
+    try {
+      out.first.push_back(std::stod(c[is]));
+      out.second.push_back(std::stod(c[id]));
+    } catch (const std::exception&) {
+      break;
+    }
+  }
+  return out;
 }
 
 /// Points of a curve for the figures: v from lo to hi in n steps, where f(v) is finite.
@@ -309,7 +350,11 @@ int impact_study(const ImpactStudyOptions& opt) {
           kSlabDurationFactor * (slab_h / std::abs(dir_u[2]) + shape.length) / v);
   const double thick_x = opt.quick && !user_size ? kQuickThickLateral : scen.size[0];
   const double thick_y = opt.quick && !user_size ? kQuickThickLateral : scen.size[1];
-  for (const auto& c : cases)
+  for (const auto& c : cases) {
+    if (opt.quick && opt.cases.empty() &&
+        std::find(kQuickThickCases.begin(), kQuickThickCases.end(), c.name) ==
+            kQuickThickCases.end())
+      continue;
     for (double v : thick_velocities) {
       const ForrestalResult f = forrestal(v);
       // below the cratering region (no value of the equation): the region's depth 4a
@@ -323,6 +368,7 @@ int impact_study(const ImpactStudyOptions& opt) {
                                   : kSlabDurationFactor * (depth + shape.length) / v;
       add("thick", c, v, thickness, thick_x, thick_y, duration);
     }
+  }
   // the costly runs first, so that every core stays busy to the end
   std::vector<StudyRun> order = runs;
   std::stable_sort(order.begin(), order.end(),
@@ -436,7 +482,13 @@ int impact_study(const ImpactStudyOptions& opt) {
         speed = std::sqrt(q);
       }
       row["final_speed_m_s"] = finite_or_null(speed);
-      row["still_moving"] = std::isfinite(speed) && speed > kMovingFraction * r.velocity;
+    }
+    if (r.sweep == "thick") {
+      // the depth where the projectile had slowed to a tenth of its speed (kSlowedFraction)
+      const auto track = read_track(dir / "runs" / r.name / "projectile.csv");
+      const double d = depth_at_speed(track.first, track.second, kSlowedFraction * r.velocity);
+      row["depth_at_tenth_speed_m"] = finite_or_null(d);
+      row["still_moving"] = ok && !std::isfinite(d);
     }
     if (r.sweep == "thick" && ogive) {
       const ForrestalResult f = forrestal(r.velocity);
@@ -660,11 +712,14 @@ int impact_study(const ImpactStudyOptions& opt) {
     md += "\n## Penetration into a thick target\n\n";
     md += fmt::format(
         "The same projectile against a target {:g} x {:g} m wide and, for each striking speed, "
-        "{} thick, meant not to be perforated; each run lasts {:g} times the time to rest "
+        "{} thick, meant not to be perforated{}; each run lasts {:g} times the time to rest "
         "under Forrestal's force law and ends earlier if the projectile comes to rest (below "
-        "1e-3 of its striking speed). Penetration depth: the nose tip's deepest reach below the "
-        "struck face; a run that ended with the projectile faster than {:g} % of its striking "
-        "speed is marked *still moving*: it would have gone deeper (a longer run: `--set "
+        "1e-3 of its striking speed). Penetration depth: the nose tip's depth below the struck "
+        "face when the projectile has slowed to {:g} % of its striking speed (99 % of its "
+        "kinetic energy spent): the projectile does not come to rest in the discrete target but "
+        "creeps on through the loose spheres ahead of its nose, so its deepest reach at the end "
+        "(shown beside) grows with the run's length. A run that never slowed that far is marked "
+        "*still moving*: its deepest reach is a lower bound (a longer run: `--set "
         "test.duration_s=...`).\n\n",
         thick_x, thick_y,
         opt.thick_thickness > 0
@@ -672,7 +727,8 @@ int impact_study(const ImpactStudyOptions& opt) {
             : fmt::format("{:g} times Forrestal's depth at that speed rounded up to 10 mm (at "
                           "least the slab's {:g} m)",
                           kThickDepthFactor, slab_h),
-        kThickDurationFactor, 100 * kMovingFraction);
+        opt.quick && opt.cases.empty() ? " (--quick: the cases sr0 and sr100)" : "",
+        kThickDurationFactor, 100 * kSlowedFraction);
     if (ogive) {
       md += fmt::format(
           "Forrestal's equation (Forrestal, Altman, Cargile and Hanchak 1994, Int. J. Impact Eng. "
@@ -710,26 +766,28 @@ int impact_study(const ImpactStudyOptions& opt) {
           model::to_string(shape.nose));
     }
     md +=
-        "| case | striking [m/s] | target [mm] | penetration [mm] | Forrestal [mm] | ratio | final "
-        "speed [m/s] | perforated | front crater [mm] | rear crater [mm] | end |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "| case | striking [m/s] | target [mm] | penetration [mm] | Forrestal [mm] | ratio | "
+        "deepest reach [mm] | final speed [m/s] | perforated | front crater [mm] | rear crater "
+        "[mm] | end |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& c : cases)
       for (const nlohmann::json* row : rows_of["thick/" + c.name]) {
         const auto& r = *row;
-        const double p = r.contains("penetration_depth_m") && r["penetration_depth_m"].is_number()
-                             ? r["penetration_depth_m"].get<double>()
-                             : std::nan("");
+        const double p =
+            r.contains("depth_at_tenth_speed_m") && r["depth_at_tenth_speed_m"].is_number()
+                ? r["depth_at_tenth_speed_m"].get<double>()
+                : std::nan("");
+        const bool moving = r.value("still_moving", false) && !r.value("perforated", false);
         const double pf = r.contains("forrestal_depth_m") && r["forrestal_depth_m"].is_number()
                               ? r["forrestal_depth_m"].get<double>()
                               : std::nan("");
         md += fmt::format(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", c.name,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", c.name,
             cell(r, "velocity_m_s", "{:g}"), cell(r, "target_thickness_m", "{:.0f}", 1e3),
-            fmt_or(1e3 * p, "{:.1f}"), fmt_or(1e3 * pf, "{:.1f}"), fmt_or(p / pf, "{:.2f}"),
-            cell(r, "final_speed_m_s", "{:.1f}") +
-                (r.value("still_moving", false) && !r.value("perforated", false)
-                     ? " (*still moving*)"
-                     : ""),
+            moving ? std::string("*still moving*") : fmt_or(1e3 * p, "{:.1f}"),
+            fmt_or(1e3 * pf, "{:.1f}"), fmt_or(p / pf, "{:.2f}"),
+            cell(r, "penetration_depth_m", "{:.1f}", 1e3) + (moving ? " (a lower bound)" : ""),
+            cell(r, "final_speed_m_s", "{:.1f}"),
             r.value("perforated", false) ? "**yes** (not a depth)" : yesno(r, "perforated"),
             cell(r, "front_crater_diameter_m", "{:.0f}", 1e3),
             cell(r, "rear_crater_diameter_m", "{:.0f}", 1e3),

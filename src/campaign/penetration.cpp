@@ -120,6 +120,10 @@ RechtIpsonFit fit_recht_ipson(const std::vector<ResidualPoint>& points, double p
   else if (f.v_bl_at_bound)
     f.note = fmt::format(
         "the best v_bl lies on an end of the interval [{:g}, {:g}] m/s the runs allow", lo, hi);
+  else if (!std::isfinite(f.bound_low))
+    f.note =
+        fmt::format("every run perforated: v_bl is extrapolated below the slowest run ({:g} m/s)",
+                    f.bound_high);
   else if (f.perforating == 2)
     f.note = "two perforating runs for two parameters: the curve passes through both";
   return f;
@@ -152,6 +156,18 @@ ForrestalResult forrestal_penetration(const ForrestalInput& in, double v_s) {
       m / (kPi * a * a * std::sqrt(Sfc * r.N * rho)) * std::atan(r.v1 * std::sqrt(r.N * rho / Sfc));
   r.time = t_crater + t_tunnel;
   return r;
+}
+
+double depth_at_speed(const std::vector<double>& speeds, const std::vector<double>& depths,
+                      double speed) {
+  const std::size_t n = std::min(speeds.size(), depths.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(speeds[i] <= speed)) continue;
+    if (i == 0 || speeds[i - 1] == speeds[i]) return depths[i];
+    const double w = (speeds[i - 1] - speed) / (speeds[i - 1] - speeds[i]);
+    return depths[i - 1] + w * (depths[i] - depths[i - 1]);
+  }
+  return kNaN;
 }
 
 }  // namespace satdem

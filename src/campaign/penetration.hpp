@@ -74,4 +74,12 @@ double forrestal_ogive_N(double crh);
 double forrestal_S(double fc_MPa);
 ForrestalResult forrestal_penetration(const ForrestalInput& in, double striking_velocity);
 
+/// Along a projectile's track (rows of projectile.csv: its speed and the tip's depth), the depth
+/// where the speed first falls to `speed` or below, interpolated linearly between the two rows
+/// around the crossing; NaN when it never does. The study reads the penetration depth there, at
+/// a tenth of the striking speed (99 % of the kinetic energy spent), because a projectile that
+/// has stopped in the discrete target creeps on through the loose spheres ahead of its nose.
+double depth_at_speed(const std::vector<double>& speeds, const std::vector<double>& depths,
+                      double speed);
+
 }  // namespace satdem

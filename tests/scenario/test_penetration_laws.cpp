@@ -172,3 +172,14 @@ TEST(Forrestal, BelowTheCrateringRegionThereIsNoValue) {
   EXPECT_NEAR(z, f.depth, 1e-4 * f.depth);
   EXPECT_NEAR(t, f.time, 1e-4 * f.time);
 }
+
+TEST(Penetration, DepthWhereTheProjectileHasSlowed) {
+  const std::vector<double> speed = {300, 200, 100, 20, 15, 12};
+  const std::vector<double> depth = {0.0, 0.04, 0.07, 0.09, 0.095, 0.1};
+  // 30 m/s lies between the rows at 100 and 20 m/s, 7/8 of the way: from 0.07 to 0.09, 0.0875
+  EXPECT_DOUBLE_EQ(depth_at_speed(speed, depth, 30), 0.0875);
+  EXPECT_DOUBLE_EQ(depth_at_speed(speed, depth, 20), 0.09);
+  EXPECT_DOUBLE_EQ(depth_at_speed(speed, depth, 400), 0.0);
+  EXPECT_TRUE(std::isnan(depth_at_speed(speed, depth, 10)));
+  EXPECT_TRUE(std::isnan(depth_at_speed({}, {}, 10)));
+}
