@@ -403,9 +403,11 @@ int impact_study(const ImpactStudyOptions& opt) {
   const std::string self = "/proc/self/exe";
   double total_weight = 0, done_weight = 0;
   for (const auto& r : order) total_weight += r.weight;
+  const auto thick_runs = static_cast<std::size_t>(std::count_if(
+      order.begin(), order.end(), [](const StudyRun& r) { return r.sweep == "thick"; }));
   fmt::print(stderr, "impact-study: {} runs ({} slab, {} thick target), {} at a time -> {}\n",
-             order.size(), cases.size() * velocities.size(), cases.size() * thick_velocities.size(),
-             std::max(1, opt.jobs), dir.string());
+             order.size(), order.size() - thick_runs, thick_runs, std::max(1, opt.jobs),
+             dir.string());
   std::fflush(stderr);
   const auto runs_start = Clock::now();
   std::vector<StudyRun> running;
