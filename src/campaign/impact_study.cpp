@@ -75,7 +75,11 @@ constexpr double kSlabDurationFactor = 2.0;
 /// of their striking speed, and slowed by about 9 m/s per 0.12 ms (2026-12-17), so that reaching
 /// a tenth of it takes about twice Forrestal's time; 2.5 leaves a margin.
 constexpr double kThickDurationFactor = 2.5;
-/// The automatic thick target: this many times Forrestal's depth.
+/// The automatic thick target: this many times Forrestal's depth at the fastest speed of the sweep,
+/// one target for every speed. A target sized for each speed by the equation was too thin at the
+/// low speeds, where the discrete target lets the projectile deeper than the equation: at
+/// 200 m/s, 150 mm thick (twice 73 mm), the rear face failed over 109-122 mm and the projectile
+/// went deeper than at 300 m/s into 270 mm (the quick study, 2026-12-17).
 constexpr double kThickDepthFactor = 2.0;
 /// The penetration depth of a thick-target run: the tip's depth when the projectile's speed first
 /// falls to this fraction of its striking speed, 99 % of its kinetic energy spent
@@ -350,6 +354,13 @@ int impact_study(const ImpactStudyOptions& opt) {
           kSlabDurationFactor * (slab_h / std::abs(dir_u[2]) + shape.length) / v);
   const double thick_x = opt.quick && !user_size ? kQuickThickLateral : scen.size[0];
   const double thick_y = opt.quick && !user_size ? kQuickThickLateral : scen.size[1];
+  double thick_h = opt.thick_thickness;
+  if (thick_h <= 0 && !thick_velocities.empty()) {
+    // below the cratering region (no value of the equation): the region's depth 4a
+    const ForrestalResult f = forrestal(thick_velocities.back());
+    const double depth = std::isfinite(f.depth) ? f.depth : 2 * shape.diameter;
+    thick_h = std::max(slab_h, 0.01 * std::ceil(100 * kThickDepthFactor * depth - 1e-9));
+  }
   for (const auto& c : cases) {
     if (opt.quick && opt.cases.empty() &&
         std::find(kQuickThickCases.begin(), kQuickThickCases.end(), c.name) ==
@@ -357,16 +368,10 @@ int impact_study(const ImpactStudyOptions& opt) {
       continue;
     for (double v : thick_velocities) {
       const ForrestalResult f = forrestal(v);
-      // below the cratering region (no value of the equation): the region's depth 4a
-      const double depth = std::isfinite(f.depth) ? f.depth : 2 * shape.diameter;
-      const double thickness =
-          opt.thick_thickness > 0
-              ? opt.thick_thickness
-              : std::max(slab_h, 0.01 * std::ceil(100 * kThickDepthFactor * depth - 1e-9));
       const double duration = std::isfinite(f.time)
                                   ? kThickDurationFactor * f.time
-                                  : kSlabDurationFactor * (depth + shape.length) / v;
-      add("thick", c, v, thickness, thick_x, thick_y, duration);
+                                  : kSlabDurationFactor * (2 * shape.diameter + shape.length) / v;
+      add("thick", c, v, thick_h, thick_x, thick_y, duration);
     }
   }
   // the costly runs first, so that every core stays busy to the end
@@ -403,9 +408,11 @@ int impact_study(const ImpactStudyOptions& opt) {
   const std::string self = "/proc/self/exe";
   double total_weight = 0, done_weight = 0;
   for (const auto& r : order) total_weight += r.weight;
+  const auto thick_runs = static_cast<std::size_t>(std::count_if(
+      order.begin(), order.end(), [](const StudyRun& r) { return r.sweep == "thick"; }));
   fmt::print(stderr, "impact-study: {} runs ({} slab, {} thick target), {} at a time -> {}\n",
-             order.size(), cases.size() * velocities.size(), cases.size() * thick_velocities.size(),
-             std::max(1, opt.jobs), dir.string());
+             order.size(), order.size() - thick_runs, thick_runs, std::max(1, opt.jobs),
+             dir.string());
   std::fflush(stderr);
   const auto runs_start = Clock::now();
   std::vector<StudyRun> running;
@@ -571,7 +578,7 @@ int impact_study(const ImpactStudyOptions& opt) {
                             {"velocities_m_s", velocities},
                             {"thick_velocities_m_s", thick_velocities},
                             {"slab_size_m", {scen.size[0], scen.size[1], scen.size[2]}},
-                            {"thick_lateral_size_m", {thick_x, thick_y}},
+                            {"thick_size_m", {thick_x, thick_y, thick_h}},
                             {"projectile",
                              {{"shape", model::to_string(shape.nose)},
                               {"mass_kg", im.mass},
@@ -711,8 +718,8 @@ int impact_study(const ImpactStudyOptions& opt) {
   if (opt.thick) {
     md += "\n## Penetration into a thick target\n\n";
     md += fmt::format(
-        "The same projectile against a target {:g} x {:g} m wide and, for each striking speed, "
-        "{} thick, meant not to be perforated{}; each run lasts {:g} times the time to rest "
+        "The same projectile against a target {:g} x {:g} m wide and {:g} m thick ({}), meant "
+        "not to be perforated{}; each run lasts {:g} times the time to rest "
         "under Forrestal's force law and ends earlier if the projectile comes to rest (below "
         "1e-3 of its striking speed). Penetration depth: the nose tip's depth below the struck "
         "face when the projectile has slowed to {:g} % of its striking speed (99 % of its "
@@ -721,12 +728,12 @@ int impact_study(const ImpactStudyOptions& opt) {
         "(shown beside) grows with the run's length. A run that never slowed that far is marked "
         "*still moving*: its deepest reach is a lower bound (a longer run: `--set "
         "test.duration_s=...`).\n\n",
-        thick_x, thick_y,
+        thick_x, thick_y, thick_h,
         opt.thick_thickness > 0
-            ? fmt::format("{:g} m", opt.thick_thickness)
-            : fmt::format("{:g} times Forrestal's depth at that speed rounded up to 10 mm (at "
-                          "least the slab's {:g} m)",
-                          kThickDepthFactor, slab_h),
+            ? std::string("--thick-m")
+            : fmt::format("{:g} times Forrestal's depth at the fastest speed, {:g} m/s, rounded up "
+                          "to 10 mm, at least the slab's {:g} m",
+                          kThickDepthFactor, thick_velocities.back(), slab_h),
         opt.quick && opt.cases.empty() ? " (--quick: the cases sr0 and sr100)" : "",
         kThickDurationFactor, 100 * kSlowedFraction);
     if (ogive) {

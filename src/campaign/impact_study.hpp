@@ -42,8 +42,8 @@ struct ImpactStudyOptions {
   std::vector<double> velocities;        ///< empty: impact_study_velocities(quick)
   std::vector<double> thick_velocities;  ///< empty: impact_study_thick_velocities(quick)
   std::vector<std::string> cases;        ///< names of impact_study_cases(); empty: all
-  /// The thick target's thickness [m]; 0: for each striking speed, twice Forrestal's depth at that
-  /// speed rounded up to 10 mm, and at least the slab's thickness.
+  /// The thick target's thickness [m]; 0: twice Forrestal's depth at the fastest speed of the
+  /// thick sweep, rounded up to 10 mm, and at least the slab's thickness.
   double thick_thickness = 0;
   /// "dotted.key=value" applied to every run after the study's own keys (a relative file path is
   /// taken relative to the working directory); the keys the study sweeps are refused.

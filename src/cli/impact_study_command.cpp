@@ -69,8 +69,8 @@ void register_impact_study_command(CLI::App& app, Context& ctx) {
                   "20 mm skin on a saturated core)")
       ->delimiter(',');
   sub->add_option("--thick-m", opt.thick_thickness,
-                  "the thick target's thickness [m] (default: twice Forrestal's depth at each "
-                  "speed)");
+                  "the thick target's thickness [m] (default: twice Forrestal's depth at the "
+                  "fastest speed)");
   sub->add_flag("--no-thick", args->no_thick, "no thick-target sweep");
   sub->add_flag("--quick", opt.quick,
                 "a first look: a 0.2 x 0.2 x 0.06 m slab at 300, 600 and 900 m/s, a 0.15 x 0.15 m "

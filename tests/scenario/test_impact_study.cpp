@@ -75,6 +75,8 @@ TEST(LabTests, ImpactStudyQuickOnATinyTarget) {
   EXPECT_EQ(s["velocities_m_s"], nlohmann::json({300.0, 600.0}));
   EXPECT_EQ(s["thick_velocities_m_s"], nlohmann::json({200.0, 300.0}));
   ASSERT_EQ(s["runs"].size(), 8u);
+  // one thick target for the sweep: twice Forrestal's depth at 300 m/s (29.7 mm), 60 mm
+  EXPECT_NEAR(s["thick_size_m"][2].get<double>(), 0.06, 1e-12);
   for (const auto& run : s["runs"]) {
     const std::string name = run["name"];
     EXPECT_TRUE(run["completed"].get<bool>()) << name;
