@@ -540,15 +540,13 @@ bool Simulation::force_region(const Law& law, bool check_neighbors, bool& links_
   // between them), then the spheres. A region costs a wake-up of the other threads, and with
   // OMP_WAIT_POLICY=passive that is several microseconds (bench/RESULTS.md).
   const std::size_t n = particles.size();
-  const double limit = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
   bool moved = false;
   bool contacts_broken = false;  // stays false: neither contact law breaks (LinkResponse::broken)
 #pragma omp parallel if (links.size() + contacts.size() > kParallelMin)
   {
     if (check_neighbors) {
 #pragma omp for schedule(static) reduction(|| : moved)
-      for (std::size_t i = 0; i < n; ++i)
-        moved = moved || (particles.position[i] - position_at_rebuild_[i]).squaredNorm() > limit;
+      for (std::size_t i = 0; i < n; ++i) moved = moved || moved_past_skin(i);
     }
     if (!moved) {  // the same on every thread: read after the check's barrier
       evaluate<Law, false>(links, law, links_broken);

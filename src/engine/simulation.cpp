@@ -326,11 +326,9 @@ void Simulation::update_neighbors() {
   const std::size_t n = particles.size();
   bool moved = true;
   if (neighbors_valid_) {
-    const double limit = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
     moved = false;
 #pragma omp parallel for schedule(static) reduction(|| : moved) if (n > kParallelMin)
-    for (std::size_t i = 0; i < n; ++i)
-      moved = moved || (particles.position[i] - position_at_rebuild_[i]).squaredNorm() > limit;
+    for (std::size_t i = 0; i < n; ++i) moved = moved || moved_past_skin(i);
     if (!moved && !links_broke_) return;
   }
   // Drop broken links for good; their pairs become contact candidates below.
@@ -348,9 +346,28 @@ void Simulation::update_neighbors() {
       return;
     }
   }
-  const auto candidates =
-      neighbor::find_pairs(std::span<const Vec3>(particles.position),
-                           std::span<const double>(particles.radius), 1.0, settings.skin);
+  std::vector<std::array<Index, 2>> candidates;
+  if (settings.adaptive_skin) {
+    // each sphere's half-skin for the coming interval: the distance it covers in kSkinSteps
+    // steps at its speed now, between skin / 2 and kSkinCapFactor skin / 2; the candidates are
+    // the pairs closer than (r_i + h_i) + (r_j + h_j)
+    const double h0 = 0.5 * settings.skin;
+    const double cap = EngineSettings::kSkinCapFactor * h0;
+    const double reach = EngineSettings::kSkinSteps * settings.dt;
+    half_skin_.resize(n);
+    std::vector<double> grown(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      half_skin_[i] = std::clamp(reach * particles.velocity[i].norm(), h0, cap);
+      grown[i] = particles.radius[i] + half_skin_[i];
+    }
+    candidates = neighbor::find_pairs(std::span<const Vec3>(particles.position),
+                                      std::span<const double>(grown), 1.0, 0.0);
+  } else {
+    half_skin_.clear();
+    candidates =
+        neighbor::find_pairs(std::span<const Vec3>(particles.position),
+                             std::span<const double>(particles.radius), 1.0, settings.skin);
+  }
   // Merge the new candidate list with the old contacts (both sorted by pair) to keep the history
   // of touching contacts, and skip the pairs that hold an intact link.
   // First count the candidates that hold no intact link, so the arrays get their size once.
@@ -382,6 +399,7 @@ void Simulation::update_neighbors() {
   neighbors_valid_ = true;
   adjacency_valid_ = false;
   ++rebuilds_;
+  ++searches_;
 }
 
 void Simulation::add_contact_candidates(const std::vector<std::array<Index, 2>>& pairs) {

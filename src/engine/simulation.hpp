@@ -35,6 +35,16 @@ struct EngineSettings {
   /// Sum what the law dissipates at each step (Simulation::dissipation; the impact test's energy
   /// balance). Off: the force loop's fastest form, without the dissipation.
   bool track_energy = false;
+  /// A half-skin per sphere (the impact test): at each rebuild, sphere i gets
+  /// h_i = clamp(kSkinSteps |v_i| dt, skin / 2, kSkinCapFactor skin / 2), its candidates are the
+  /// pairs closer than r_i + r_j + h_i + h_j, and the list is rebuilt when a sphere moved more than
+  /// its own h_i. Fast spheres (fragments in flight, the spheres ahead of the nose) then force a
+  /// rebuild every ~kSkinSteps steps instead of every one or two. Off: one half-skin, skin / 2.
+  /// Which pairs are candidates changes no force (a candidate apart keeps no memory: the same
+  /// history either way, Neighbors.AdaptiveSkinGivesTheSameRun).
+  bool adaptive_skin = false;
+  static constexpr double kSkinSteps = 16;
+  static constexpr double kSkinCapFactor = 4;
 };
 
 /// What the interactions' law dissipated since the start, by mechanism [J] (track_energy).
@@ -145,6 +155,9 @@ class Simulation {
   /// Times the contact candidate list changed: full rebuilds, and additions of the pairs of links
   /// that broke while the list still held.
   std::size_t neighbor_rebuilds() const { return rebuilds_; }
+  /// How many of those were searches of the whole sample (the others only added broken links'
+  /// pairs); a diagnostic of this object's life, not carried by checkpoints.
+  std::size_t neighbor_searches() const { return searches_; }
   std::size_t total_broken_links() const { return broken_total_; }
   double wall_stiffness(Index i) const;
   /// The projectile's normal contact stiffness with sphere i (model::projectile_normal_stiffness).
@@ -159,9 +172,11 @@ class Simulation {
     std::size_t rebuilds = 0;
     std::size_t broken_total = 0;
     bool links_broke = false;
+    std::vector<double> half_skin;  ///< per sphere at the last rebuild (adaptive_skin), or empty
   };
   NeighborState neighbor_state() const {
-    return {neighbors_valid_, position_at_rebuild_, rebuilds_, broken_total_, links_broke_};
+    return {neighbors_valid_, position_at_rebuild_, rebuilds_,
+            broken_total_,    links_broke_,         half_skin_};
   }
   void set_neighbor_state(NeighborState s) {
     neighbors_valid_ = s.valid;
@@ -169,6 +184,7 @@ class Simulation {
     rebuilds_ = s.rebuilds;
     broken_total_ = s.broken_total;
     links_broke_ = s.links_broke;
+    half_skin_ = std::move(s.half_skin);
     adjacency_valid_ = false;
   }
 
@@ -203,6 +219,13 @@ class Simulation {
   bool adjacency_valid_ = false;
   std::exception_ptr law_error_;  ///< an exception a law threw inside the force stage's region
   std::vector<Vec3> position_at_rebuild_;
+  std::size_t searches_ = 0;
+  std::vector<double> half_skin_;  ///< per sphere, with settings.adaptive_skin (else empty)
+  /// Whether a sphere moved farther than its half-skin since the last rebuild.
+  bool moved_past_skin(std::size_t i) const {
+    const double h = half_skin_.empty() ? 0.5 * settings.skin : half_skin_[i];
+    return (particles.position[i] - position_at_rebuild_[i]).squaredNorm() > h * h;
+  }
   // Per particle, the interactions it takes part in, in a fixed order (CSR): entry = 4 k + 2 kind +
   // side.
   std::vector<std::int64_t> adjacency_offset_;

@@ -453,7 +453,8 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     sim.projectile.shape = s.test.impact.shape;
     sim.projectile.law = s.test.impact.contact;
     sim.projectile.mass = s.test.impact.mass;
-    sim.settings.track_energy = true;  // the energy balance (summary.json, projectile.csv)
+    sim.settings.track_energy = true;   // the energy balance (summary.json, projectile.csv)
+    sim.settings.adaptive_skin = true;  // fragments in flight: a half-skin per sphere
   }
   sim.walls.enabled = !impact;  // for the time step estimate (walls add stiffness)
   sim.settings.dt = s.safety_factor * sim.critical_time_step();

@@ -239,6 +239,7 @@ void put_impact(io::ByteWriter& w, const Simulation& sim, const LabTest::State& 
   w.put(sim.dissipation.compaction);
   w.put(sim.dissipation.slip);
   put_series(w, st.vtk.projectile);
+  w.put_vector(sim.neighbor_state().half_skin);
 }
 
 void get_impact(io::ByteReader& r, Simulation& sim, LabTest::State& t, RunState& st) {
@@ -285,6 +286,16 @@ void get_impact(io::ByteReader& r, Simulation& sim, LabTest::State& t, RunState&
   sim.dissipation.slip = r.get<double>("impact.dissipated_slip");
   sim.settings.track_energy = true;
   st.vtk.projectile = get_series(r, "vtk.projectile");
+  // the half-skin of each sphere at the last rebuild (EngineSettings::adaptive_skin)
+  sim.settings.adaptive_skin = true;
+  auto ns = sim.neighbor_state();
+  ns.half_skin = r.get_vector<double>("neighbors.half_skin");
+  if (ns.valid && ns.half_skin.size() != sim.particles.size())
+    r.fail(fmt::format("inconsistent sizes: {} half-skins at the last rebuild for {} spheres",
+                       ns.half_skin.size(), sim.particles.size()));
+  for (double h : ns.half_skin)
+    if (!(h > 0 && std::isfinite(h))) r.fail(fmt::format("damaged: a half-skin of {} m", h));
+  sim.set_neighbor_state(std::move(ns));
 }
 
 void put_series(io::ByteWriter& w, const std::vector<std::pair<double, std::string>>& series) {

@@ -60,3 +60,55 @@ TEST(NeighborUpdate, BreakageWithoutARebuildGivesTheSameResultAsFullRebuilds) {
     ASSERT_EQ(verlet.particles.spin[i], full.particles.spin[i]) << "sphere " << i;
   }
 }
+
+namespace {
+
+/// A small sample with the saturated law, no damping, whose top fifth is fired up at `speed`
+/// and whose next fifth is fired down into the rest at half of it: links break, the top flies
+/// off as fragments, the middle is crushed and broken pairs meet as contacts. With
+/// `rebuild_every_step`, the candidate list is rebuilt from scratch before every step.
+Simulation fired(bool adaptive, bool rebuild_every_step, double speed, int steps) {
+  Simulation sim = satdem::testing::small_sample(0.025, 0.5, 5);
+  sim.settings.law = "saturated";
+  sim.settings.damping = 0;
+  sim.settings.adaptive_skin = adaptive;
+  auto& P = sim.particles;
+  double lo = 1e300, hi = -1e300;
+  for (const auto& x : P.position) lo = std::min(lo, x.z()), hi = std::max(hi, x.z());
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    const double z = (P.position[i].z() - lo) / (hi - lo);
+    if (z > 0.8)
+      P.velocity[i] = Vec3(0, 0, speed);
+    else if (z > 0.6)
+      P.velocity[i] = Vec3(0, 0, -0.5 * speed);
+  }
+  for (int s = 0; s < steps; ++s) {
+    if (rebuild_every_step) sim.invalidate_neighbors();
+    sim.step();
+  }
+  return sim;
+}
+
+}  // namespace
+
+TEST(NeighborUpdate, AdaptiveSkinGivesTheSameRunWithFewerSearches) {
+  // A candidate that is apart carries no memory (force_loop.hpp), so which pairs are candidates
+  // cannot change a force: the per-sphere skin must give the run of the uniform skin and of a
+  // search before every step, bit for bit, while searching less often.
+  const int steps = 600;
+  const double speed = 1000;  // m/s: 1e-4 m per step, the uniform half-skin (0.2 mm) in 2 steps
+  const Simulation adaptive = fired(true, false, speed, steps);
+  const Simulation uniform = fired(false, false, speed, steps);
+  const Simulation full = fired(false, true, speed, steps);
+  ASSERT_GT(adaptive.total_broken_links(), 50u) << "the test is meant to break links";
+  EXPECT_EQ(adaptive.total_broken_links(), uniform.total_broken_links());
+  EXPECT_EQ(adaptive.total_broken_links(), full.total_broken_links());
+  // measured (2026-12-17): 75 searches against 300 (every 2 steps) and 600
+  EXPECT_LT(2 * adaptive.neighbor_searches(), uniform.neighbor_searches())
+      << "adaptive " << adaptive.neighbor_searches() << ", uniform " << uniform.neighbor_searches();
+  for (std::size_t i = 0; i < adaptive.particles.size(); ++i) {
+    ASSERT_EQ(adaptive.particles.position[i], uniform.particles.position[i]) << "sphere " << i;
+    ASSERT_EQ(adaptive.particles.position[i], full.particles.position[i]) << "sphere " << i;
+    ASSERT_EQ(adaptive.particles.spin[i], full.particles.spin[i]) << "sphere " << i;
+  }
+}
