@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
 
 #include "engine_fixtures.hpp"
 
@@ -110,5 +111,43 @@ TEST(NeighborUpdate, AdaptiveSkinGivesTheSameRunWithFewerSearches) {
     ASSERT_EQ(adaptive.particles.position[i], uniform.particles.position[i]) << "sphere " << i;
     ASSERT_EQ(adaptive.particles.position[i], full.particles.position[i]) << "sphere " << i;
     ASSERT_EQ(adaptive.particles.spin[i], full.particles.spin[i]) << "sphere " << i;
+  }
+}
+
+TEST(NeighborUpdate, CompactionKeepsTheKeptEntriesInOrder) {
+  // Interactions::compact moves runs of kept entries down in blocks: against the one-by-one
+  // copy, on patterns with drops at the start, the end, in runs and alone, and none at all.
+  std::mt19937_64 rng(7);
+  for (int pattern = 0; pattern < 200; ++pattern) {
+    const std::size_t m = 1 + rng() % 300;
+    Interactions inter;
+    inter.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      inter.pair[k] = {static_cast<Index>(k), static_cast<Index>(k + 1)};
+      inter.normal[k] = Vec3(double(k), 0.5 * double(k), -1.0);
+      inter.theta_t[k] = 0.25 * double(k);
+      inter.damage[k] = static_cast<float>(k);
+      inter.state[k] = static_cast<std::uint8_t>(k % 7);
+    }
+    std::vector<std::uint8_t> keep(m);
+    const unsigned drop_per_mille = pattern % 4 == 0 ? 0 : static_cast<unsigned>(rng() % 1000);
+    for (auto& k : keep) k = (rng() % 1000) >= drop_per_mille;
+    if (pattern % 5 == 1) keep.front() = 0;
+    if (pattern % 5 == 2) keep.back() = 0;
+    std::vector<std::size_t> expected;
+    for (std::size_t k = 0; k < m; ++k)
+      if (keep[k]) expected.push_back(k);
+    inter.compact(keep);
+    ASSERT_EQ(inter.size(), expected.size());
+    ASSERT_EQ(inter.normal.size(), expected.size());
+    ASSERT_EQ(inter.state.size(), expected.size());
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+      const std::size_t k = expected[i];
+      ASSERT_EQ(inter.pair[i][0], static_cast<Index>(k)) << "pattern " << pattern;
+      ASSERT_EQ(inter.normal[i], Vec3(double(k), 0.5 * double(k), -1.0));
+      ASSERT_EQ(inter.theta_t[i], 0.25 * double(k));
+      ASSERT_EQ(inter.damage[i], static_cast<float>(k));
+      ASSERT_EQ(inter.state[i], static_cast<std::uint8_t>(k % 7));
+    }
   }
 }
