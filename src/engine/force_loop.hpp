@@ -104,6 +104,7 @@ struct LinkBlock {
   alignas(64) std::int64_t fresh[B];      ///< contact not touching at the last step
   alignas(64) std::int64_t separated[B];  ///< contact apart (no law, no force)
   alignas(64) std::int64_t state[B];      ///< state bits to store (64 bits wide, as the doubles)
+  alignas(64) std::int64_t dead[B];       ///< kBroken if the link was broken before (retired)
 };
 
 /// Evaluates the entries [base, base + count) of `inter`: kinematics, law, forces and torques
@@ -134,6 +135,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
   // reads, and the loop below then vectorises with unit-stride accesses only. This loop stays
   // scalar on purpose (the empty asm keeps GCC from vectorising it): its AVX-512 gathers were
   // 3 % slower on the default sample and 15 % slower at 1e5 spheres (bench/RESULTS.md).
+  std::int64_t any_dead = 0;  // a link broken at an earlier step, left in place (kRetired)
   for (std::size_t j = 0; j < nb; ++j) {
     const std::size_t a = 3 * static_cast<std::size_t>(pair[j][0]);
     const std::size_t b = 3 * static_cast<std::size_t>(pair[j][1]);
@@ -152,6 +154,8 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     blk.area[j] = geo[j].area;
     blk.d0[j] = geo[j].d0;
     if constexpr (IsContact) blk.fresh[j] = !(st_in[j] & kActive);
+    blk.dead[j] = IsContact ? 0 : (st_in[j] & kBroken);
+    any_dead |= blk.dead[j];
     __asm__ __volatile__("");
   }
 #pragma omp simd
@@ -221,6 +225,19 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
   }
   for (std::size_t j = 0; j < nb; ++j)  // D/D0 outside [0.5, 1.5]: rare, never in a smooth run
     if (std::abs(blk.u[j]) > kLog1pSmallMax) blk.eps_n[j] = std::log1p(blk.u[j]);
+  // A retired link goes through the law at rest (no strain, nothing can reach the water's pole)
+  // and its outcome is thrown away below: no force, no dissipation, its history as it was.
+  model::LinkHistory kept_history[kLinkBlock];
+  if (any_dead) {
+    for (std::size_t j = 0; j < nb; ++j) {
+      if (!blk.dead[j]) continue;
+      blk.u[j] = blk.eps_n[j] = 0;
+      blk.esx[j] = blk.esy[j] = blk.esz[j] = 0;
+      blk.tbx[j] = blk.tby[j] = blk.tbz[j] = blk.tt[j] = 0;
+      if constexpr (Energy) blk.eox[j] = blk.eoy[j] = blk.eoz[j] = 0;
+      kept_history[j] = inter.history[base + j];
+    }
+  }
 
   // 2. The law, a pure function of params, geometry, strain and history (src/model).
   model::LinkHistory* hist = inter.history.data() + base;
@@ -390,6 +407,20 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     }
   }
 
+  if (any_dead) {
+    for (std::size_t j = 0; j < nb; ++j) {
+      if (!blk.dead[j]) continue;
+      blk.state[j] = st_in[j];  // broken and retired: not active, so no force nor torque below
+      blk.sig[j] = blk.ssx[j] = blk.ssy[j] = blk.ssz[j] = 0;
+      blk.rsx[j] = blk.rsy[j] = blk.rsz[j] = 0;
+      blk.mbx[j] = blk.mby[j] = blk.mbz[j] = blk.mt[j] = 0;
+      blk.wp[j] = water[j];
+      blk.dmg[j] = damage[j];
+      if constexpr (Energy) blk.dd[j] = blk.dc[j] = blk.ds[j] = 0;
+      hist[j] = kept_history[j];
+    }
+  }
+
   // 3. Store the state and the forces: force on b, torques on a and b (zero unless active:
   // broken links, separated contacts).
   double* FB = inter.force_b.data()->data() + 3 * base;
@@ -465,7 +496,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     water[j] = static_cast<float>(blk.wp[j]);
     damage[j] = static_cast<float>(blk.dmg[j]);
     st_out[j] = static_cast<std::uint8_t>(blk.state[j]);
-    states |= blk.state[j];
+    states |= blk.state[j] & ~blk.dead[j];  // broke at this step (a retired link broke before)
   }
   return states & kBroken;
 }

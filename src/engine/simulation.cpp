@@ -100,6 +100,7 @@ double Simulation::critical_time_step() const {
   const double stiff = std::max(1.0, p.k_h);
   auto add = [&](const Interactions& inter, bool with_moments) {
     for (std::size_t k = 0; k < inter.size(); ++k) {
+      if (inter.state[k] & kBroken) continue;  // a broken link waiting for the next search
       const auto& g = inter.geometry[k];
       const double kn = stiff * p.E * g.area / g.d0;
       const double ks = p.G * g.area / g.d0;
@@ -331,20 +332,29 @@ void Simulation::update_neighbors() {
     for (std::size_t i = 0; i < n; ++i) moved = moved || moved_past_skin(i);
     if (!moved && !links_broke_) return;
   }
-  // Drop broken links for good; their pairs become contact candidates below.
-  if (links_broke_) {
-    std::vector<std::uint8_t> keep(links.size());
+  // Links that broke since the last update: their pairs become contact candidates. Without a
+  // search they stay in place, retired (no force, kRetired), and join the candidates as they are;
+  // a search drops every broken link for good first, then finds their pairs like any other.
+  if (links_broke_ && !moved) {
     std::vector<std::array<Index, 2>> broken;  // in link order, i.e. sorted by pair
+    for (std::size_t k = 0; k < links.size(); ++k)
+      if ((links.state[k] & kBroken) && !(links.state[k] & kRetired)) {
+        links.state[k] |= kRetired;
+        broken.push_back(links.pair[k]);
+      }
+    links_broke_ = false;
+    add_contact_candidates(broken);  // the candidate list still holds: only these join it
+    return;
+  }
+  links_broke_ = false;
+  {
+    std::vector<std::uint8_t> keep(links.size());
+    bool any = false;
     for (std::size_t k = 0; k < links.size(); ++k) {
       keep[k] = !(links.state[k] & kBroken);
-      if (!keep[k]) broken.push_back(links.pair[k]);
+      any = any || !keep[k];
     }
-    links.compact(keep);
-    links_broke_ = false;
-    if (!moved) {  // the candidate list still holds: only the broken links' pairs join it
-      add_contact_candidates(broken);
-      return;
-    }
+    if (any) links.compact(keep);
   }
   std::vector<std::array<Index, 2>> candidates;
   if (settings.adaptive_skin) {
@@ -451,9 +461,10 @@ void Simulation::build_adjacency() {
 }
 
 void Simulation::count_broken_links() {
-  std::size_t count = 0;
-  for (std::size_t k = 0; k < links.size(); ++k) count += (links.state[k] & kBroken) ? 1 : 0;
-  broken_total_ += count;  // compacted away at the next neighbour update
+  std::size_t count = 0;  // broken at this step: the earlier ones are retired (kRetired)
+  for (std::size_t k = 0; k < links.size(); ++k)
+    count += ((links.state[k] & (kBroken | kRetired)) == kBroken) ? 1 : 0;
+  broken_total_ += count;  // retired at the next neighbour update, dropped at the next search
   links_broke_ = true;
 }
 

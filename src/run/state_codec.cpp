@@ -57,7 +57,7 @@ Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std:
           k, a, b, spheres));
     if (k > 0 && !(I.pair[k - 1] < I.pair[k]))
       r.fail(fmt::format("damaged: {} {} is out of order (pairs must be sorted)", which, k));
-    if (I.state[k] > (kActive | kAtCap | kBroken))
+    if (I.state[k] > (kActive | kAtCap | kBroken | kRetired))
       r.fail(fmt::format("damaged: {} {} has state {}", which, k, I.state[k]));
     if (!(I.geometry[k].d0 > 0) || !(I.geometry[k].area > 0))
       r.fail(fmt::format("damaged: {} {} has a non-positive reference distance or area", which, k));

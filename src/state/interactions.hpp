@@ -57,6 +57,10 @@ struct Interactions {
   void compact(const std::vector<std::uint8_t>& keep);
 };
 
-enum InteractionState : std::uint8_t { kActive = 1, kAtCap = 2, kBroken = 4 };
+/// kRetired: a link broken at an earlier step, left in place with no force until the next
+/// neighbour search compacts the list (its pair is already a contact candidate). Links break at
+/// almost every step of an impact; compacting the arrays and rebuilding the gather's adjacency
+/// each time was most of the step at 3e5 spheres (bench/RESULTS.md).
+enum InteractionState : std::uint8_t { kActive = 1, kAtCap = 2, kBroken = 4, kRetired = 8 };
 
 }  // namespace satdem

@@ -30,8 +30,16 @@ TEST(Breakage, BrokenLinkBecomesAResidualContactOnTouch) {
     }
   }
   ASSERT_TRUE(broke);
-  sim.step();  // the neighbour update removes the link
-  EXPECT_EQ(sim.links.size(), 0u);
+  const std::size_t searches = sim.neighbor_searches();
+  sim.step();  // the neighbour update retires the link: no force, its pair a contact candidate
+  if (sim.neighbor_searches() == searches) {  // no search at this step: still in place
+    ASSERT_EQ(sim.links.size(), 1u);
+    EXPECT_EQ(sim.links.state[0], kBroken | kRetired);
+    EXPECT_EQ(sim.links.force_b[0], Vec3::Zero());
+    EXPECT_EQ(sim.links.torque_a[0], Vec3::Zero());
+    EXPECT_EQ(sim.links.torque_b[0], Vec3::Zero());
+  }
+  ASSERT_EQ(sim.contacts.size(), 1u) << "the broken pair is a contact candidate at once";
   // push b back until the spheres overlap: a compressive contact force appears, no tension ever
   P.velocity[1] = Vec3(-0.05, 0, 0);
   double max_push = 0, max_pull = 0;
@@ -47,5 +55,6 @@ TEST(Breakage, BrokenLinkBecomesAResidualContactOnTouch) {
   EXPECT_TRUE(sim.contacts.state[0] & kActive);
   EXPECT_GT(max_push, 0.0);
   EXPECT_EQ(max_pull, 0.0) << "a residual contact carries no tension";
-  EXPECT_EQ(sim.links.size(), 0u) << "a broken link never comes back";
+  ASSERT_GT(sim.neighbor_searches(), searches) << "the spheres moved past the skin: a search";
+  EXPECT_EQ(sim.links.size(), 0u) << "the search dropped the broken link; it never comes back";
 }
