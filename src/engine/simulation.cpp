@@ -124,6 +124,7 @@ double Simulation::critical_time_step() const {
         p, model::mie_gruneisen_compression_at(p, settings.pore.design_pressure));
     auto add_water = [&](const Interactions& inter) {
       for (std::size_t k = 0; k < inter.size(); ++k) {
+        if (inter.state[k] & kBroken) continue;  // a broken link waiting for the next search
         const auto& g = inter.geometry[k];
         const auto [a, b] = inter.pair[k];
         const double kw = model::pore_water_stiffness(g.area, g.d0, tangent, g.saturation, p.phi_i,
