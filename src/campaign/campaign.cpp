@@ -253,7 +253,7 @@ int reproduce(const CampaignOptions& opt) {
     const pid_t pid = spawn_child(args, dir / "runs" / "sample.log");
     int st = 0;
     ::waitpid(pid, &st, 0);
-    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
+    if (child_exit_status(st) != 0)
       throw std::runtime_error(
           fmt::format("the sample run failed: see {}", (dir / "runs" / "sample.log").string()));
   }
@@ -290,7 +290,7 @@ int reproduce(const CampaignOptions& opt) {
     for (auto it = running.begin(); it != running.end(); ++it) {
       if (it->pid != pid) continue;
       it->seconds = std::chrono::duration<double>(Clock::now() - it->start).count();
-      it->status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      it->status = child_exit_status(st);
       done.push_back(*it);
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       const double eta = elapsed / double(done.size()) * double(total - done.size());
@@ -367,8 +367,7 @@ int reproduce(const CampaignOptions& opt) {
     const pid_t pid = spawn_child({opt.python, script.string(), dir.string(), opt.targets.string()},
                                   dir / "plots.log", false);
     int st = 0;
-    if (::waitpid(pid, &st, 0) == pid)
-      plot_rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    if (::waitpid(pid, &st, 0) == pid) plot_rc = child_exit_status(st);
   } catch (const std::runtime_error& e) {
     io::write_file_atomic(dir / "plots.log", std::string(e.what()) + "\n");
   }

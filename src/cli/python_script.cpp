@@ -1,5 +1,6 @@
 #include "cli/python_script.hpp"
 
+#include "campaign/child_process.hpp"
 #include "cli/data_dir.hpp"
 
 #include <spawn.h>
@@ -25,7 +26,7 @@ int run_python_script(const std::string& name, const std::vector<std::string>& a
   int status = 0;
   while (waitpid(pid, &status, 0) < 0)
     if (errno != EINTR) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return child_exit_status(status);
 }
 
 }  // namespace satdem::cli
