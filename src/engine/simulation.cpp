@@ -81,6 +81,7 @@ void Simulation::create_links(double interaction_radius) {
   contacts.clear();
   neighbors_valid_ = false;
   adjacency_valid_ = false;
+  link_adjacency_valid_ = false;
 }
 
 double Simulation::wall_stiffness(Index i) const {
@@ -355,7 +356,10 @@ void Simulation::update_neighbors() {
       keep[k] = !(links.state[k] & kBroken);
       any = any || !keep[k];
     }
-    if (any) links.compact(keep);
+    if (any) {
+      links.compact(keep);
+      link_adjacency_valid_ = false;
+    }
   }
   std::vector<std::array<Index, 2>> candidates;
   if (settings.adaptive_skin) {
@@ -435,29 +439,30 @@ void Simulation::add_contact_candidates(const std::vector<std::array<Index, 2>>&
 }
 
 void Simulation::build_adjacency() {
+  // adjacency_valid_: both parts hold; link_adjacency_valid_: the links' part does
   const std::size_t n = particles.size();
-  adjacency_offset_.assign(n + 1, 0);
-  auto count = [&](const Interactions& inter) {
+  auto build = [&](const Interactions& inter, std::vector<std::int64_t>& offset,
+                   std::vector<std::int64_t>& entries) {
+    offset.assign(n + 1, 0);
     for (const auto& pr : inter.pair) {
-      ++adjacency_offset_[pr[0] + 1];
-      ++adjacency_offset_[pr[1] + 1];
+      ++offset[pr[0] + 1];
+      ++offset[pr[1] + 1];
     }
-  };
-  count(links);
-  count(contacts);
-  for (std::size_t i = 0; i < n; ++i) adjacency_offset_[i + 1] += adjacency_offset_[i];
-  adjacency_.resize(static_cast<std::size_t>(adjacency_offset_[n]));
-  std::vector<std::int64_t> cursor(adjacency_offset_.begin(), adjacency_offset_.end() - 1);
-  auto fill = [&](const Interactions& inter, int kind) {
+    for (std::size_t i = 0; i < n; ++i) offset[i + 1] += offset[i];
+    entries.resize(static_cast<std::size_t>(offset[n]));
+    std::vector<std::int64_t> cursor(offset.begin(), offset.end() - 1);
     for (std::size_t k = 0; k < inter.size(); ++k) {
       const auto [a, b] = inter.pair[k];
-      const std::int64_t code = 4 * static_cast<std::int64_t>(k) + 2 * kind;
-      adjacency_[static_cast<std::size_t>(cursor[a]++)] = code;
-      adjacency_[static_cast<std::size_t>(cursor[b]++)] = code + 1;
+      const std::int64_t code = 2 * static_cast<std::int64_t>(k);
+      entries[static_cast<std::size_t>(cursor[a]++)] = code;
+      entries[static_cast<std::size_t>(cursor[b]++)] = code + 1;
     }
   };
-  fill(links, 0);
-  fill(contacts, 1);
+  if (!link_adjacency_valid_ || link_adjacency_offset_.size() != n + 1) {
+    build(links, link_adjacency_offset_, link_adjacency_);
+    link_adjacency_valid_ = true;
+  }
+  build(contacts, contact_adjacency_offset_, contact_adjacency_);
   adjacency_valid_ = true;
 }
 
@@ -483,18 +488,22 @@ void Simulation::gather_and_walls() {
     std::array<double, 6> wall_sum{};
     for (std::size_t i = blk * kWallBlock; i < end; ++i) {
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      for (auto e = adjacency_offset_[i]; e < adjacency_offset_[i + 1]; ++e) {
-        const std::int64_t code = adjacency_[static_cast<std::size_t>(e)];
-        const auto k = static_cast<std::size_t>(code >> 2);
-        const Interactions& inter = (code & 2) ? contacts : links;
-        if (code & 1) {
-          f += inter.force_b[k];
-          t += inter.torque_b[k];
-        } else {
-          f -= inter.force_b[k];
-          t += inter.torque_a[k];
+      auto add = [&](const Interactions& inter, const std::vector<std::int64_t>& offset,
+                     const std::vector<std::int64_t>& entries) {
+        for (auto e = offset[i]; e < offset[i + 1]; ++e) {
+          const std::int64_t code = entries[static_cast<std::size_t>(e)];
+          const auto k = static_cast<std::size_t>(code >> 1);
+          if (code & 1) {
+            f += inter.force_b[k];
+            t += inter.torque_b[k];
+          } else {
+            f -= inter.force_b[k];
+            t += inter.torque_a[k];
+          }
         }
-      }
+      };
+      add(links, link_adjacency_offset_, link_adjacency_);  // links first, then contacts
+      add(contacts, contact_adjacency_offset_, contact_adjacency_);
       if (walls.enabled) {
         auto& wf = wall_force_of_particle_[i];
         const double r = P.radius[i];

@@ -186,6 +186,7 @@ class Simulation {
     links_broke_ = s.links_broke;
     half_skin_ = std::move(s.half_skin);
     adjacency_valid_ = false;
+    link_adjacency_valid_ = false;
   }
 
  private:
@@ -226,10 +227,13 @@ class Simulation {
     const double h = half_skin_.empty() ? 0.5 * settings.skin : half_skin_[i];
     return (particles.position[i] - position_at_rebuild_[i]).squaredNorm() > h * h;
   }
-  // Per particle, the interactions it takes part in, in a fixed order (CSR): entry = 4 k + 2 kind +
-  // side.
-  std::vector<std::int64_t> adjacency_offset_;
-  std::vector<std::int64_t> adjacency_;
+  // Per particle, the interactions it takes part in, in a fixed order: its links in link order,
+  // then its contacts in contact order, as two CSRs (entry = 2 k + side) so that a change of the
+  // contact list (links breaking, at almost every step of an impact) rebuilds only the contacts'
+  // rows; the links' are rebuilt when the links change (at a search that drops broken ones).
+  std::vector<std::int64_t> link_adjacency_offset_, link_adjacency_;
+  std::vector<std::int64_t> contact_adjacency_offset_, contact_adjacency_;
+  bool link_adjacency_valid_ = false;
   std::vector<std::array<double, 6>> wall_force_of_particle_;
   /// Wall forces summed per block of kWallBlock spheres, in order (then the blocks, in order).
   static constexpr std::size_t kWallBlock = 64;
