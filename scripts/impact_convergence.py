@@ -8,7 +8,7 @@ whether it perforated, the crater diameters, the broken links, the spheres and t
 per size the mean and spread over the seeds, and the change of the mean residual velocity from
 each size to the next smaller one.
 
-    scripts/impact_convergence.py --out out/convergence            # 8-4, 4-2 (3 seeds), 2-1 mm
+    scripts/impact_convergence.py --out out/convergence   # 2-4, 1.5-3 mm (3 seeds), 1-2 mm
     scripts/impact_convergence.py --out out/c --sizes 4:2,2:1 --seeds 1 --velocity 900
 
 The link parameters are the calibrated ones (params/r30a7.toml, fitted with the 2-4 mm
@@ -58,11 +58,13 @@ def main():
     ap.add_argument("--size-m", default="0.2,0.2,0.06", help="slab edges Lx,Ly,Lz [m]")
     ap.add_argument("--velocity", type=float, default=600.0, help="striking speed [m/s]")
     ap.add_argument("--duration", type=float, default=5e-4, help="simulated time [s]")
-    ap.add_argument("--sizes", default="8:4,4:2,2:1", help="R_MAX:R_MIN in mm, comma-separated")
+    ap.add_argument("--sizes", default="4:2,3:1.5,2:1",
+                    help="R_MAX:R_MIN in mm, comma-separated (4-8 mm jams in a 60 mm slab)")
     ap.add_argument("--seeds", default="1,2,3", help="packing seeds (all but the finest size)")
     ap.add_argument("--finest-seeds", default="1", help="packing seeds of the finest size")
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                    help="runs at a time (each gets cores / jobs threads)")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="runs at a time (each gets cores / jobs threads; the finest run "
+                         "dominates, so 1 by default)")
     ap.add_argument("--set", action="append", default=[], help="a key=value for every run")
     a = ap.parse_args()
 

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <exception>
 
 #include "core/log1p_small.hpp"
@@ -227,7 +229,8 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     if (std::abs(blk.u[j]) > kLog1pSmallMax) blk.eps_n[j] = std::log1p(blk.u[j]);
   // A retired link goes through the law at rest (no strain, nothing can reach the water's pole)
   // and its outcome is thrown away below: no force, no dissipation, its history as it was.
-  model::LinkHistory kept_history[kLinkBlock];
+  // (raw bytes: an array of LinkHistory would zero its 32 entries at every block, dead or not)
+  alignas(model::LinkHistory) std::byte kept_history[kLinkBlock * sizeof(model::LinkHistory)];
   if (any_dead) {
     for (std::size_t j = 0; j < nb; ++j) {
       if (!blk.dead[j]) continue;
@@ -235,7 +238,8 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       blk.esx[j] = blk.esy[j] = blk.esz[j] = 0;
       blk.tbx[j] = blk.tby[j] = blk.tbz[j] = blk.tt[j] = 0;
       if constexpr (Energy) blk.eox[j] = blk.eoy[j] = blk.eoz[j] = 0;
-      kept_history[j] = inter.history[base + j];
+      std::memcpy(kept_history + j * sizeof(model::LinkHistory), &inter.history[base + j],
+                  sizeof(model::LinkHistory));
     }
   }
 
@@ -417,7 +421,8 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       blk.wp[j] = water[j];
       blk.dmg[j] = damage[j];
       if constexpr (Energy) blk.dd[j] = blk.dc[j] = blk.ds[j] = 0;
-      hist[j] = kept_history[j];
+      std::memcpy(&hist[j], kept_history + j * sizeof(model::LinkHistory),
+                  sizeof(model::LinkHistory));
     }
   }
 
