@@ -26,9 +26,14 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   # clang: a second compiler's warnings, and the same build gives the libFuzzer targets below
   # (SATDEM_FUZZ), so the sources are compiled once for both
   # -O1 -gline-tables-only: the sanitizers' usual level, with file:line in their reports; a fifth
-  # less compile time than -O2 -g (measured on src/scenario/run.cpp, the largest source)
+  # less compile time than -O2 -g (measured on src/scenario/run.cpp, the largest source).
+  # A unity build (CMAKE_UNITY_BUILD: the sources of each target compiled 8 at a time): this
+  # build is made once and thrown away, and it compiles in about 12 CPU-minutes against about 24
+  # (8 minutes of wall time on 2 cores, 2026-12-17); it also keeps the sources free of clashing
+  # file-local names. The Release build stays one object per source, for incremental rebuilds.
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DSATDEM_SANITIZE=ON -DSATDEM_FUZZ=ON -DSATDEM_BENCH=OFF > build-asan.log 2>&1 ||
+        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DSATDEM_SANITIZE=ON -DSATDEM_FUZZ=ON -DSATDEM_BENCH=OFF \
+        -DCMAKE_UNITY_BUILD=ON > build-asan.log 2>&1 ||
     { cat build-asan.log; exit 1; }
   ninja -C build-asan -j"$(nproc)" >> build-asan.log 2>&1 || { tail -50 build-asan.log; exit 1; }
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
@@ -39,9 +44,10 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   # sample's generation alone is about 3 minutes there), and the code they drive is exercised
   # under the sanitizers by the tests on small samples (engine, checkpoints, resume, guards).
   # So do the guards' quiet runs of three shipped scenarios on the default sample (190 s under the
-  # sanitizers, against 183 s for the other 125 tests together, ctest -j2).
+  # sanitizers, against 183 s for the other 125 tests together, ctest -j2) and the 1e5 steps of
+  # the energy test (143 s there; the same loops run here in the shorter tests).
   (cd build-asan && ctest --output-on-failure -j2 \
-     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Interrupt\.|^Guards\.QuietOnNormalRuns$')
+     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Energy\.ConservedWithoutDampingOver1e5Steps$|^Interrupt\.|^Guards\.QuietOnNormalRuns$')
 fi
 # libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 20 by default in CI (CI=true),
 # 0 (skipped) by default elsewhere. Each CI run adds its own 20 s of fresh inputs per target to

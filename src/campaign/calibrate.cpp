@@ -1,4 +1,5 @@
 #include "campaign/calibrate.hpp"
+#include "campaign/json_read.hpp"
 
 #include <fmt/format.h>
 
@@ -167,10 +168,6 @@ RunOptions summary_only(const sample::Sample& smp) {
   return ro;
 }
 
-double number(const nlohmann::json& j, const char* key) {
-  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
-}
-
 }  // namespace
 
 CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
@@ -191,8 +188,8 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
     model::LinkParams p = r.params;
     p.G = g_over_e * p.E;
     const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, "elastic"));
-    e_macro = 1e9 * number(j, "young_modulus_GPa");
-    nu = number(j, "poisson_ratio");
+    e_macro = 1e9 * json_number(j, "young_modulus_GPa");
+    nu = json_number(j, "poisson_ratio");
     ++r.evaluations;
     say(fmt::format("elastic: E_link = {:.4g} GPa, G/E = {:.4f} -> E = {:.3f} GPa, nu = {:.4f}",
                     1e-9 * p.E, g_over_e, 1e-9 * e_macro, nu));
@@ -238,7 +235,7 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
     p.eps_0 = eps0;
     p.eps_f = ductility * eps0;
     const auto j = run(uniaxial(tension_base, TestType::UniaxialTension, p, "saturated"));
-    const double ft = 1e6 * number(j, "tensile_strength_MPa");
+    const double ft = 1e6 * json_number(j, "tensile_strength_MPa");
     ++r.evaluations;
     say(fmt::format("tension: eps_0 = {:.4g} -> f_t = {:.3f} MPa", eps0, 1e-6 * ft));
     ft_seen[key] = ft;
@@ -250,8 +247,9 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
     model::LinkParams p = r.params;
     p.C_0 = c0;
     const auto j = run(uniaxial(base, TestType::UniaxialCompression, p, "saturated"));
-    const Compression out{1e6 * number(j, "compressive_strength_MPa"),
-                          1e9 * number(j, "young_modulus_GPa"), number(j, "poisson_ratio")};
+    const Compression out{1e6 * json_number(j, "compressive_strength_MPa"),
+                          1e9 * json_number(j, "young_modulus_GPa"),
+                          json_number(j, "poisson_ratio")};
     ++r.evaluations;
     say(
         fmt::format("compression: C_0 = {:.4g} MPa -> f_c = {:.3f} MPa (E = {:.3f} GPa, nu = "
@@ -341,7 +339,7 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
     omp_set_num_threads(1);
 #endif
     const auto j = run_scenario(s, ro);
-    const double q = 1e6 * number(j, "peak_deviatoric_stress_MPa");
+    const double q = 1e6 * json_number(j, "peak_deviatoric_stress_MPa");
     say(fmt::format("triaxial 600 MPa, S_r = {}: lambda = {:.4g} -> peak q = {:.1f} MPa",
                     saturated ? 1 : 0, lambda, 1e-6 * q));
     return q;

@@ -14,6 +14,7 @@
 
 #include "campaign/calibrate.hpp"
 #include "campaign/child_process.hpp"
+#include "campaign/json_read.hpp"
 #include "campaign/rate_check.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -72,16 +73,6 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
 
 namespace {
 
-nlohmann::json read_json(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) return nlohmann::json();
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception&) {
-    return nlohmann::json();
-  }
-}
-
 struct Job {
   CampaignRun run;
   std::vector<std::string> sets;  ///< every --set of its `satdem run`, in order (see reproduce())
@@ -96,15 +87,6 @@ struct Job {
 std::string fmt_value(double v) {
   if (!std::isfinite(v)) return "n/a";
   return fmt::format("{:.4g}", v);
-}
-
-nlohmann::json finite_or_null(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
-}
-
-double json_number(const nlohmann::json& j, const char* key) {
-  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>()
-                                                                : std::nan("");
 }
 
 }  // namespace
@@ -306,7 +288,7 @@ int reproduce(const CampaignOptions& opt) {
 
   // 3. Results.
   auto summary_of = [&](const std::string& name) {
-    return read_json(dir / "runs" / name / "summary.json");
+    return read_json_or_null(dir / "runs" / name / "summary.json");
   };
   auto num = [](const nlohmann::json& j, const char* key) {
     return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>()
@@ -317,7 +299,7 @@ int reproduce(const CampaignOptions& opt) {
     results[name] = {{"value", std::isfinite(v) ? nlohmann::json(v) : nlohmann::json()},
                      {"source", src}};
   };
-  const nlohmann::json sample = read_json(dir / "runs" / "sample" / "summary.json");
+  const nlohmann::json sample = read_json_or_null(dir / "runs" / "sample" / "summary.json");
   put("sample.compacity", num(sample, "compacity"), "sample");
   put("sample.links_per_sphere", num(sample, "links_per_sphere"), "sample");
   put("sample.spheres", num(sample, "spheres"), "sample");
@@ -377,7 +359,7 @@ int reproduce(const CampaignOptions& opt) {
   double isteps = 0, loop_s = 0;
   for (const auto& j : done) {
     const auto s = summary_of(j.run.name);
-    const auto tj = read_json(dir / "runs" / j.run.name / "timing.json");
+    const auto tj = read_json_or_null(dir / "runs" / j.run.name / "timing.json");
     isteps += num(s, "interaction_steps");
     loop_s += num(tj, "loop_wall_time_s");
   }

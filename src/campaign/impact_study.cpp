@@ -15,6 +15,7 @@
 #include <set>
 
 #include "campaign/child_process.hpp"
+#include "campaign/json_read.hpp"
 #include "campaign/penetration.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -113,25 +114,6 @@ std::string key_of(const std::string& set) { return set.substr(0, set.find('='))
 
 bool starts_with(const std::string& s, const std::string& prefix) {
   return s.rfind(prefix, 0) == 0;
-}
-
-nlohmann::json read_json(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) return nlohmann::json();
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception&) {
-    return nlohmann::json();
-  }
-}
-
-double num(const nlohmann::json& j, const char* key) {
-  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>()
-                                                                : std::nan("");
-}
-
-nlohmann::json finite_or_null(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
 }
 
 std::string fmt_or(double v, const char* format_spec, const std::string& none = "-") {
@@ -462,7 +444,7 @@ int impact_study(const ImpactStudyOptions& opt) {
   int failed = 0;
   for (const auto& r0 : runs) {
     const StudyRun& r = finished.count(r0.name) ? finished.at(r0.name) : r0;
-    const nlohmann::json s = read_json(dir / "runs" / r.name / "summary.json");
+    const nlohmann::json s = read_json_or_null(dir / "runs" / r.name / "summary.json");
     nlohmann::json row = {{"name", r.name},
                           {"sweep", r.sweep},
                           {"case", r.case_name},
@@ -478,7 +460,7 @@ int impact_study(const ImpactStudyOptions& opt) {
            {"striking_velocity_m_s", "residual_velocity_m_s", "penetration_depth_m",
             "front_crater_diameter_m", "rear_crater_diameter_m", "ejected_mass_kg", "broken_links",
             "initial_links", "spheres", "steps"})
-        row[key] = finite_or_null(num(s, key));
+        row[key] = finite_or_null(json_number(s, key));
       for (const char* key : {"perforated", "left_target"})
         row[key] = s.contains(key) ? s[key] : nlohmann::json();
       row["end_reason"] = s.value("end_reason", "");
@@ -502,8 +484,9 @@ int impact_study(const ImpactStudyOptions& opt) {
       row["forrestal_depth_m"] = finite_or_null(f.depth);
     }
     if (ok && r.sweep == "perforation")
-      points[r.case_name].push_back({num(s, "striking_velocity_m_s"),
-                                     num(s, "residual_velocity_m_s"), s["perforated"].get<bool>()});
+      points[r.case_name].push_back({json_number(s, "striking_velocity_m_s"),
+                                     json_number(s, "residual_velocity_m_s"),
+                                     s["perforated"].get<bool>()});
     run_rows.push_back(row);
   }
   const double v_top = 1.05 * velocities.back();
@@ -539,7 +522,8 @@ int impact_study(const ImpactStudyOptions& opt) {
   // the discrete target's mass per volume: the spheres' density times the packing's compacity
   // (of a thick target when there is one, the slab's otherwise)
   const double bulk_density =
-      scen.density * num(read_json(dir / "runs" / runs.back().name / "summary.json"), "compacity");
+      scen.density *
+      json_number(read_json_or_null(dir / "runs" / runs.back().name / "summary.json"), "compacity");
   if (ogive) {
     const ForrestalResult f0 = forrestal(velocities.front());
     fj["inputs"] = {

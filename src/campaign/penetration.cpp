@@ -1,5 +1,7 @@
 #include "campaign/penetration.hpp"
 
+#include "core/types.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 namespace satdem {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// (v_s^p - v_bl^p)^(1/p) for v_s > v_bl, else 0: the curve for a = 1.

@@ -1,4 +1,5 @@
 #include "campaign/rate_check.hpp"
+#include "campaign/json_read.hpp"
 
 #include <fmt/format.h>
 
@@ -74,11 +75,6 @@ RunData read_run(const std::string& test, const fs::path& dir) {
   return r;
 }
 
-double number(const nlohmann::json& j, const char* key) {
-  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>()
-                                                                : std::nan("");
-}
-
 /// The last x where y is at or above `fraction` of its largest value; NaN for an empty curve.
 double last_strain_above(const std::vector<double>& x, const std::vector<double>& y,
                          double fraction) {
@@ -136,7 +132,7 @@ RateCheck rate_check(const std::string& test, const fs::path& dir, const fs::pat
     c.rows.push_back(row);
   };
   auto from_summary = [&](const char* key, std::string quantity) {
-    add(std::move(quantity), number(a.summary, key), number(b.summary, key), true);
+    add(std::move(quantity), json_number(a.summary, key), json_number(b.summary, key), true);
   };
   const bool strain_driven =
       test == "uniaxial_tension" || test == "uniaxial_compression" || test == "triaxial";
@@ -177,8 +173,8 @@ RateCheck rate_check(const std::string& test, const fs::path& dir, const fs::pat
   gap.change = curve_gap(a.x, a.y, b.x, b.y);
   gap.pass = std::isfinite(gap.change) && gap.change < kRateTolerance;
   c.rows.push_back(gap);
-  c.rate = number(a.summary, "strain_rate_per_s");
-  c.half_rate = number(b.summary, "strain_rate_per_s");
+  c.rate = json_number(a.summary, "strain_rate_per_s");
+  c.half_rate = json_number(b.summary, "strain_rate_per_s");
   c.pass = !c.rows.empty();
   for (const auto& r : c.rows)
     if (r.judged && !r.pass) c.pass = false;

@@ -33,8 +33,4 @@ inline Scenario load(const std::filesystem::path& file, std::vector<std::string>
   return load_scenario(file, o);
 }
 
-inline nlohmann::json read_json(const std::filesystem::path& p) {
-  return nlohmann::json::parse(read_file(p));
-}
-
 }  // namespace satdem::testing

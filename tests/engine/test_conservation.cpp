@@ -9,6 +9,7 @@
 #include <omp.h>
 #endif
 
+#include "core/reduce.hpp"
 #include "engine_fixtures.hpp"
 #include "loading/lab_test.hpp"
 
@@ -88,8 +89,10 @@ TEST(LoveWeber, EqualsWallStressInHomogeneousElasticCompression) {
 TEST(Determinism, SameResultsWithOneAndTwoThreads) {
   auto run = [](int threads) {
     omp_set_num_threads(threads);
-    // the default sample: every loop is long enough to run in parallel
-    Simulation sim = satdem::testing::simulation_of(satdem::testing::default_sample());
+    // a 70 mm cube: more spheres and interactions than kParallelMin, so every loop runs in
+    // parallel, and small enough to generate quickly under the sanitizers
+    Simulation sim = satdem::testing::small_sample(0.07, 0.55, 5);
+    EXPECT_GT(sim.particles.size(), kParallelMin) << "the loops would run on one thread";
     sim.settings.damping = 0.2;
     shake(sim, 0.05, 3);
     for (int s = 0; s < 300; ++s) sim.step();

@@ -15,14 +15,14 @@
 using namespace satdem::model;
 
 namespace {
-constexpr double kRel = 1e-12;
+constexpr double kRoundoff = 1e-12;  // relative: closed forms evaluated two ways agree to round-off
 constexpr double kRhoC2 = 1000.0 * 1483.0 * 1483.0;
 }  // namespace
 
 TEST(PorePressure, CompactionOfASphereIsMinusThreeTimesItsMeanLinkStrain) {
   // two links of weights 1 and 3 at eps_n = -0.01 and -0.02: -3 (0.01 + 0.06) / 4 = 0.0525
   const double sum = 1 * (-0.01) + 3 * (-0.02);
-  EXPECT_NEAR(sphere_compaction(sum, 4.0), 0.0525, kRel * 0.0525);
+  EXPECT_NEAR(sphere_compaction(sum, 4.0), 0.0525, kRoundoff * 0.0525);
   EXPECT_EQ(sphere_compaction(0.0, 0.0), 0.0);  // no interactions: no compaction
 }
 
@@ -30,13 +30,13 @@ TEST(PorePressure, PressureFromAKnownCompaction) {
   const LinkParams p = r30a7();
   // compaction 0.04 beyond a closure of 0.025, saturated: eta = 0.015 / 0.12 = 0.125
   const double eta = pore_water_compression(0.04, 0.025, 1.0, p.phi_i);
-  EXPECT_NEAR(eta, 0.125, kRel * 0.125);
+  EXPECT_NEAR(eta, 0.125, kRoundoff * 0.125);
   // p = rho C^2 eta (1 - Gamma eta / 2) / (1 - s eta)^2 = 2.199289e9 x 0.125 x 0.9825 / 0.78125^2
   const double expected = kRhoC2 * 0.125 * (1 - 0.14 * 0.125) / (0.78125 * 0.78125);
-  EXPECT_NEAR(mie_gruneisen_pressure(p, eta), expected, kRel * expected);
+  EXPECT_NEAR(mie_gruneisen_pressure(p, eta), expected, kRoundoff * expected);
   EXPECT_NEAR(expected, 442.532135e6, 1.0);  // the same, written out (to the 9 digits shown)
   // half saturated: the water is half the volume, so twice the compression
-  EXPECT_NEAR(pore_water_compression(0.04, 0.025, 0.5, p.phi_i), 0.25, kRel * 0.25);
+  EXPECT_NEAR(pore_water_compression(0.04, 0.025, 0.5, p.phi_i), 0.25, kRoundoff * 0.25);
 }
 
 TEST(PorePressure, NoPressureBeforeTheClosureOrWhenDry) {
@@ -49,7 +49,7 @@ TEST(PorePressure, NoPressureBeforeTheClosureOrWhenDry) {
 
 TEST(PorePressure, TangentIsTheDerivativeOfTheEquationOfState) {
   const LinkParams p = r30a7();
-  EXPECT_NEAR(mie_gruneisen_tangent(p, 0.0), kRhoC2, kRel * kRhoC2);  // rho C^2 at eta = 0
+  EXPECT_NEAR(mie_gruneisen_tangent(p, 0.0), kRhoC2, kRoundoff * kRhoC2);  // rho C^2 at eta = 0
   for (double eta : {0.01, 0.1, 0.151, 0.3, 0.5}) {
     const double h = 1e-6;
     const double fd =
@@ -73,8 +73,8 @@ TEST(PorePressure, LinksTogetherCarryThePressureOfTheMeanStress) {
   // every interaction at 3 u / rho_l: the Love-Weber mean stress (1/V) sum s A D / 3 is
   // s rho_l / 3 = u
   const double u = 300e6, rho = 5.8;
-  EXPECT_NEAR(pore_link_stress(u, u, rho) * rho / 3, u, kRel * u);
-  EXPECT_NEAR(pore_link_stress(100e6, 0.0, 2.0), 75e6, kRel * 75e6);
+  EXPECT_NEAR(pore_link_stress(u, u, rho) * rho / 3, u, kRoundoff * u);
+  EXPECT_NEAR(pore_link_stress(100e6, 0.0, 2.0), 75e6, kRoundoff * 75e6);
   EXPECT_EQ(pore_link_stress(u, u, 0.0), 0.0);
 }
 
@@ -85,7 +85,7 @@ TEST(PorePressure, StiffnessForTheTimeStep) {
   const double B = kRhoC2 / 0.12;
   const double expected = 9 * 1e-5 * B / (5 * 6e-3);
   EXPECT_NEAR(pore_water_stiffness(1e-5, 6e-3, kRhoC2, 1.0, p.phi_i, 5.0), expected,
-              kRel * expected);
+              kRoundoff * expected);
   EXPECT_EQ(pore_water_stiffness(1e-5, 6e-3, kRhoC2, 0.0, p.phi_i, 5.0), 0.0);  // dry
 }
 
@@ -97,7 +97,7 @@ TEST(PorePressure, CappedCurveIsEq27BelowTheDesignPressureAndItsTangentBeyond) {
   EXPECT_EQ(capped_water_pressure(p, -0.1, cap), 0.0);
   const double at = mie_gruneisen_pressure(p, cap), slope = mie_gruneisen_tangent(p, cap);
   EXPECT_NEAR(capped_water_pressure(p, cap + 0.1, cap), at + 0.1 * slope,
-              kRel * (at + 0.1 * slope));
+              kRoundoff * (at + 0.1 * slope));
   // beyond the pole of eq. 27 it stays finite and increasing
   const double far = capped_water_pressure(p, 2.0 / p.s_w, cap);
   EXPECT_TRUE(std::isfinite(far));

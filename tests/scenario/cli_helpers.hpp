@@ -39,6 +39,11 @@ inline std::string read_file(const std::filesystem::path& p) {
   return ss.str();
 }
 
+/// The JSON document in p (throws if it is missing or does not parse: a test should fail then).
+inline nlohmann::json read_json(const std::filesystem::path& p) {
+  return nlohmann::json::parse(read_file(p));
+}
+
 /// An empty directory of the system's temporary folder, private to this process (two suites run
 /// at once, from two build folders or checkouts, must not write into each other's outputs).
 inline std::filesystem::path fresh_dir(const std::string& name) {

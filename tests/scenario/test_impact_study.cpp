@@ -11,8 +11,6 @@ using namespace satdem::testing;
 
 namespace {
 
-nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(read_file(p)); }
-
 /// The target and projectile of tests/scenario/test_impact.cpp: a 60 x 60 x 30 mm slab (about 440
 /// spheres at compacity 0.5) and a 12.7 mm ogive of 20 g.
 const std::string kTiny =

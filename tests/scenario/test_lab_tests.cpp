@@ -10,28 +10,13 @@
 #include "run/run_scenario.hpp"
 #include "sample/sample_cache.hpp"
 #include "scenario/scenario.hpp"
+#include "small_runs.hpp"
 
 namespace fs = std::filesystem;
 using namespace satdem;
+using satdem::testing::run_small;
 
-namespace {
-
-/// Runs scenarios/<file> on a small sample (30 x 30 x 60 mm, ~400 spheres) with overrides.
-std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& name,
-                                             std::vector<std::string> overrides) {
-  overrides.insert(overrides.end(),
-                   {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55", "sample.seed=3",
-                    "output.history_every=10", "output.vtk_links=false"});
-  const Scenario s = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
-  RunOptions opt;
-  opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
-  opt.out_dir = satdem::testing::fresh_dir("lab_" + name);
-  opt.quiet = true;
-  const nlohmann::json summary = run_scenario(s, opt);
-  return {summary, History::read_csv(opt.out_dir / "history.csv")};
-}
-
-}  // namespace
+namespace {}  // namespace
 
 TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
   // past the shipped scenario's end (0.45 %): on this small sample the top is a plateau to about
@@ -39,7 +24,7 @@ TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
   // here (the campaign's half-rate runs check the convergence), and the smaller sample's shorter
   // wave transit keeps it about as quasi-static as the default sample at 1.25 /s.
   const auto [summary, h] =
-      run_small("uniaxial_compression.toml", "uc",
+      run_small("uniaxial_compression.toml", "lab_uc",
                 {"test.stop_fraction_of_peak=0.9", "test.max_axial_strain=0.012",
                  "test.strain_rate_per_s=2.5"});
   ASSERT_EQ(summary["status"], "completed");
@@ -64,7 +49,7 @@ TEST(LabTests, UniaxialCompressionIsLinearThenPeaks) {
 TEST(LabTests, UniaxialTensionPeaksAndSoftens) {
   // 4 times the shipped rate, as above
   const auto [summary, h] =
-      run_small("uniaxial_tension.toml", "ut",
+      run_small("uniaxial_tension.toml", "lab_ut",
                 {"test.stop_fraction_of_peak=0.5", "test.strain_rate_per_s=0.25"});
   EXPECT_EQ(summary["end_reason"], "stress fell below stop_fraction_of_peak of the peak");
   EXPECT_GT(summary["tensile_strength_MPa"].get<double>(), 0.5);
@@ -89,7 +74,7 @@ TEST(LabTests, HydrostaticCurveIsMonotone) {
 
 TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
   const double pc = 50;
-  const auto [summary, h] = run_small("triaxial.toml", "tx",
+  const auto [summary, h] = run_small("triaxial.toml", "lab_tx",
                                       {"test.confining_pressure_MPa=50",
                                        "test.strain_rate_per_s=20", "test.max_axial_strain=0.01"});
   EXPECT_EQ(summary["end_reason"], "max_axial_strain reached");
@@ -110,7 +95,7 @@ TEST(LabTests, TriaxialServoHoldsTheConfiningPressure) {
 }
 
 TEST(LabTests, OedometricKeepsTheLateralWallsFixed) {
-  const auto [summary, h] = run_small("oedometric.toml", "oe",
+  const auto [summary, h] = run_small("oedometric.toml", "lab_oe",
                                       {"test.max_axial_strain=0.01", "test.strain_rate_per_s=20"});
   const auto ex = h.numbers("strain_x"), ey = h.numbers("strain_y"),
              p = h.numbers("mean_stress_MPa");

@@ -14,27 +14,15 @@
 #include "run/run_scenario.hpp"
 #include "sample/sample_cache.hpp"
 #include "scenario/scenario.hpp"
+#include "small_runs.hpp"
 
 namespace fs = std::filesystem;
 using namespace satdem;
+using satdem::testing::run_small;
 
 namespace {
 
-const std::vector<std::string> kSmall = {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55",
-                                         "sample.seed=3", "output.vtk_links=false",
-                                         "output.history_every=5"};
-
-std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& name,
-                                             std::vector<std::string> overrides) {
-  overrides.insert(overrides.begin(), kSmall.begin(), kSmall.end());
-  const Scenario s = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / file, overrides);
-  RunOptions opt;
-  opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
-  opt.out_dir = satdem::testing::fresh_dir("qs_" + name);
-  opt.quiet = true;
-  const nlohmann::json summary = run_scenario(s, opt);
-  return {summary, History::read_csv(opt.out_dir / "history.csv")};
-}
+const std::vector<std::string> kSmall = satdem::testing::small_sample_keys(5);
 
 }  // namespace
 
@@ -67,9 +55,10 @@ TEST(Ramp, FactorIsSmoothFromZeroToOne) {
 TEST(Ramp, RemovesTheStartingWaveOfTheUniaxialTest) {
   auto curve = [](const std::string& ramp) {
     const auto [summary, h] =
-        run_small("uniaxial_tension.toml", "ramp" + ramp,
+        run_small("uniaxial_tension.toml", "qs_ramp" + ramp,
                   {"test.strain_rate_per_s=5", "test.ramp_transits=" + ramp,
-                   "test.max_axial_strain=4e-5", "test.stop_fraction_of_peak=0"});
+                   "test.max_axial_strain=4e-5", "test.stop_fraction_of_peak=0"},
+                  5);
     return std::pair{h.numbers("axial_strain"), h.numbers("stress_z_MPa")};
   };
   const auto [eps4, sig4] = curve("4");
@@ -90,10 +79,10 @@ TEST(Ramp, RemovesTheStartingWaveOfTheUniaxialTest) {
 // exactly (powers of two), so each step moves every sphere by the same dt^2 F / m. The stress
 // against strain must be bitwise identical, the time twice as long.
 TEST(LabTests, DensityScalingIsARateChange) {
-  const auto [sa, ha] = run_small("uniaxial_tension.toml", "dens4",
-                                  {"time.density_scaling=4", "test.strain_rate_per_s=0.25"});
-  const auto [sb, hb] = run_small("uniaxial_tension.toml", "dens1",
-                                  {"time.density_scaling=1", "test.strain_rate_per_s=0.5"});
+  const auto [sa, ha] = run_small("uniaxial_tension.toml", "qs_dens4",
+                                  {"time.density_scaling=4", "test.strain_rate_per_s=0.25"}, 5);
+  const auto [sb, hb] = run_small("uniaxial_tension.toml", "qs_dens1",
+                                  {"time.density_scaling=1", "test.strain_rate_per_s=0.5"}, 5);
   ASSERT_EQ(sa["steps"], sb["steps"]);
   EXPECT_EQ(sa["time_step_s"].get<double>(), 2 * sb["time_step_s"].get<double>());
   for (const char* col :
@@ -110,8 +99,9 @@ TEST(LabTests, QuasiStaticMeasureAndWarning) {
   // 0.125 /s: twice the shipped rate and still quasi-static (docs/CALIBRATION.md, "Rates": a
   // median ratio of 0.0037 on the default sample; this smaller sample's shorter transit gives less)
   const auto [slow, hs] =
-      run_small("uniaxial_tension.toml", "slow", {"test.strain_rate_per_s=0.125"});
-  const auto [fast, hf] = run_small("uniaxial_tension.toml", "fast", {"test.strain_rate_per_s=4"});
+      run_small("uniaxial_tension.toml", "qs_slow", {"test.strain_rate_per_s=0.125"}, 5);
+  const auto [fast, hf] =
+      run_small("uniaxial_tension.toml", "qs_fast", {"test.strain_rate_per_s=4"}, 5);
   const double m_slow = slow["quasi_static"]["unbalanced_force_ratio_median"].get<double>();
   const double m_fast = fast["quasi_static"]["unbalanced_force_ratio_median"].get<double>();
   EXPECT_TRUE(slow["quasi_static"]["quasi_static"].get<bool>()) << m_slow;

@@ -10,10 +10,6 @@
 namespace fs = std::filesystem;
 using namespace satdem::testing;
 
-namespace {
-nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(read_file(p)); }
-}  // namespace
-
 TEST(Reproduce, SetIsCheckedBeforeAnythingRuns) {
   const fs::path out = fresh_dir("reproduce_bad_set");
   auto r =
