@@ -120,6 +120,16 @@ add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
 satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
 satdem_layer(engine SOURCES src/engine/law_table.cpp src/engine/simulation.cpp DEPS satdem_state satdem_neighbor)
+# The force loop (law_table.cpp) in 512-bit vectors where the build machine has them: GCC
+# prefers 256 bits on AVX-512 machines (for the clock penalty of older Xeons), and on this loop
+# the wide form is 8 % faster (a uniaxial compression on the default sample, the same history
+# bit for bit; bench/RESULTS.md). Without AVX-512 the option changes nothing. Its own flags keep
+# it off the shared precompiled header.
+if(SATDEM_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
+   AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
+  set_source_files_properties(src/engine/law_table.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mprefer-vector-width=512" SKIP_PRECOMPILE_HEADERS ON)
+endif()
 satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hydrostatic.cpp src/loading/test_types/impact.cpp
              src/loading/test_types/oedometric.cpp src/loading/test_types/relax.cpp src/loading/test_types/sample.cpp
              src/loading/test_types/triaxial.cpp DEPS satdem_engine)

@@ -339,13 +339,27 @@ void Simulation::update_neighbors() {
   // a search drops every broken link for good first, then finds their pairs like any other.
   if (links_broke_ && !moved) {
     std::vector<std::array<Index, 2>> broken;  // in link order, i.e. sorted by pair
-    for (std::size_t k = 0; k < links.size(); ++k)
+    std::size_t retired = 0;
+    for (std::size_t k = 0; k < links.size(); ++k) {
       if ((links.state[k] & kBroken) && !(links.state[k] & kRetired)) {
         links.state[k] |= kRetired;
         broken.push_back(links.pair[k]);
       }
+      retired += (links.state[k] & kRetired) ? 1 : 0;
+    }
     links_broke_ = false;
     add_contact_candidates(broken);  // the candidate list still holds: only these join it
+    // A retired link costs the force loop as much as a live one. A lab test searches rarely (its
+    // spheres move little) while its links break by the thousand, so the retired links are
+    // dropped here once they are more than 1/32 of the list: at most 3 % of the loop is spent on
+    // dead links, for one compaction (a pass over the arrays, a few percent of one force
+    // evaluation) per 1/32 of the links broken. Their pairs are contact candidates already.
+    if (retired > 0 && 32 * retired > links.size()) {
+      std::vector<std::uint8_t> keep(links.size());
+      for (std::size_t k = 0; k < links.size(); ++k) keep[k] = !(links.state[k] & kBroken);
+      links.compact(keep);
+      link_adjacency_valid_ = false;
+    }
     return;
   }
   links_broke_ = false;

@@ -31,14 +31,10 @@ TEST(Breakage, BrokenLinkBecomesAResidualContactOnTouch) {
   }
   ASSERT_TRUE(broke);
   const std::size_t searches = sim.neighbor_searches();
-  sim.step();  // the neighbour update retires the link: no force, its pair a contact candidate
-  if (sim.neighbor_searches() == searches) {  // no search at this step: still in place
-    ASSERT_EQ(sim.links.size(), 1u);
-    EXPECT_EQ(sim.links.state[0], kBroken | kRetired);
-    EXPECT_EQ(sim.links.force_b[0], Vec3::Zero());
-    EXPECT_EQ(sim.links.torque_a[0], Vec3::Zero());
-    EXPECT_EQ(sim.links.torque_b[0], Vec3::Zero());
-  }
+  sim.step();  // the neighbour update retires the link, its pair a contact candidate
+  // the lone link is more than 1/32 of the list: dropped at once, search or not (a long list
+  // keeps a few retired links in place: NeighborUpdate.RetiredLinks...)
+  EXPECT_EQ(sim.links.size(), 0u) << (sim.neighbor_searches() == searches ? "no search" : "search");
   ASSERT_EQ(sim.contacts.size(), 1u) << "the broken pair is a contact candidate at once";
   // push b back until the spheres overlap: a compressive contact force appears, no tension ever
   P.velocity[1] = Vec3(-0.05, 0, 0);

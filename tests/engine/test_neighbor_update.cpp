@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <random>
 
 #include "engine_fixtures.hpp"
@@ -17,7 +18,9 @@ namespace {
 /// (driven, their degrees of freedom blocked) to about 3 eps_f, so that links break, then pushed
 /// back past its initial height, so that broken pairs touch again as residual contacts; with
 /// `rebuild_every_step`, the candidate list is rebuilt from scratch before every step.
-Simulation stretched(bool rebuild_every_step, int steps) {
+/// `after` (if given) sees the simulation after every step.
+Simulation stretched(bool rebuild_every_step, int steps,
+                     const std::function<void(const Simulation&)>& after = {}) {
   Simulation sim = satdem::testing::small_sample(0.025, 0.5, 5);
   sim.settings.law = "saturated";
   sim.settings.damping = 0.2;
@@ -36,11 +39,32 @@ Simulation stretched(bool rebuild_every_step, int steps) {
         if (P.blocked[i]) P.velocity[i] *= -2.0;
     if (rebuild_every_step) sim.invalidate_neighbors();
     sim.step();
+    if (after) after(sim);
   }
   return sim;
 }
 
 }  // namespace
+
+TEST(NeighborUpdate, RetiredLinksAreDroppedOnceMoreThanAThirtySecondOfTheList) {
+  // Broken links wait in place, retired, for the next search, unless they are more than 1/32 of
+  // the list: then the update drops them without a search (Simulation::update_neighbors).
+  std::size_t most_retired = 0, drops_without_search = 0;
+  std::size_t links_before = 0, searches_before = 0;
+  const Simulation sim = stretched(false, 3000, [&](const Simulation& s) {
+    std::size_t retired = 0;
+    for (std::uint8_t st : s.links.state) retired += (st & kRetired) ? 1 : 0;
+    EXPECT_LE(32 * retired, s.links.size()) << "step " << s.step_count;
+    most_retired = std::max(most_retired, retired);
+    if (s.links.size() < links_before && s.neighbor_searches() == searches_before)
+      ++drops_without_search;
+    links_before = s.links.size();
+    searches_before = s.neighbor_searches();
+  });
+  ASSERT_GT(sim.total_broken_links(), 20u) << "the test is meant to break links";
+  EXPECT_GT(most_retired, 0u) << "a few broken links should wait in place";
+  EXPECT_GT(drops_without_search, 0u) << "and many be dropped without a search";
+}
 
 TEST(NeighborUpdate, BreakageWithoutARebuildGivesTheSameResultAsFullRebuilds) {
   const int steps = 3000;

@@ -29,7 +29,8 @@ inline std::pair<nlohmann::json, History> run_small(const std::string& file, con
                                                     int history_every = 10) {
   std::vector<std::string> keys = small_sample_keys(history_every);
   keys.insert(keys.end(), overrides.begin(), overrides.end());
-  const Scenario s = load_scenario(std::filesystem::path(SATDEM_SOURCE_DIR) / "scenarios" / file, keys);
+  const Scenario s =
+      load_scenario(std::filesystem::path(SATDEM_SOURCE_DIR) / "scenarios" / file, keys);
   RunOptions opt;
   opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
   opt.out_dir = fresh_dir(dir);
