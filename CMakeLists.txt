@@ -211,7 +211,7 @@ satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/en
              DEPS satdem_loading satdem_sample)
 satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_impact.cpp
              tests/scenario/test_impact_study.cpp tests/scenario/test_keys.cpp tests/scenario/test_penetration_laws.cpp
-             tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp
+             tests/scenario/test_lab_tests.cpp tests/scenario/test_quasi_static.cpp tests/scenario/test_reproduce.cpp tests/scenario/test_undrained.cpp
              tests/scenario/test_run_outputs.cpp DEPS satdem_campaign)
 satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp
              tests/checkpoint/test_fuzz_regressions.cpp tests/checkpoint/test_guards.cpp

@@ -31,7 +31,8 @@ struct EngineSettings {
   /// PorePressure replaces it by a per-sphere pressure (src/model/pore_pressure.hpp).
   model::WaterModel water_model = model::WaterModel::Printed;
   model::PorePressureParams pore;
-  double link_density = 0;  ///< rho_l = sum(A D0) / V of the links at the start (PorePressure)
+  double link_density = 0;       ///< rho_l = sum(A D0) / V of the links at the start (PorePressure)
+  double sample_saturation = 0;  ///< the sample's mean S_r (Undrained)
   /// Sum what the law dissipates at each step (Simulation::dissipation; the impact test's energy
   /// balance). Off: the force loop's fastest form, without the dissipation.
   bool track_energy = false;
@@ -126,6 +127,9 @@ class Simulation {
   /// The pore pressure u of each sphere at the last force evaluation [Pa] (PorePressure; empty
   /// with the printed water).
   const std::vector<double>& pore_pressure() const { return pore_u_; }
+  /// WaterModel::Undrained: the sample's one pressure u [Pa], set by the lab test from its walls
+  /// after each step; every sphere's entry, so that the law uses lambda(S_r) where u > 0.
+  void set_uniform_pore_pressure(double u) { pore_u_.assign(particles.size(), u); }
   /// Computes the pore pressure of every sphere from the current positions (PorePressure): the
   /// compaction of its intact links and touching contacts, `pore.smoothing` neighbour averages,
   /// eq. 27 beyond the closure. Called by the force stage; public for the tests.

@@ -194,6 +194,20 @@ Measures LabTest::measure(const Simulation& sim) const {
       m.strain[lat] = var > 0 ? -(f.xu - f.x * f.u / f.n) / var : 0.0;  // compression positive
     }
   }
+  if (sim.settings.water_model == model::WaterModel::Undrained && uses_walls() &&
+      sim.walls.enabled) {
+    // one undrained pressure for the sample: the water (S_r phi_i of the volume) takes the
+    // volume lost beyond the closure, eq. 27 up to the design pressure and its tangent beyond;
+    // the walls feel the skeleton's stress plus u
+    const auto& p = sim.settings.params;
+    const double eta = model::pore_water_compression(
+        model::volume_loss(m.strain[0], m.strain[1], m.strain[2]), sim.settings.pore.sample_closure,
+        sim.settings.sample_saturation, p.phi_i);
+    const double eta_cap =
+        model::mie_gruneisen_compression_at(p, sim.settings.pore.design_pressure);
+    m.pore_pressure = model::capped_water_pressure(p, eta, eta_cap);
+    for (int a = 0; a < 3; ++a) m.stress[a] += m.pore_pressure;
+  }
   m.axial_strain = m.strain[ax];
   if (!test_type_info(spec_.type).staged)
     m.deviatoric_axial_strain = m.axial_strain;
@@ -206,6 +220,8 @@ Measures LabTest::measure(const Simulation& sim) const {
 }
 
 void LabTest::control(Simulation& sim, const Measures& m) {
+  if (sim.settings.water_model == model::WaterModel::Undrained)
+    sim.set_uniform_pore_pressure(m.pore_pressure);  // the law's lambda at the next step
   if (finished_) return;
   if (transit_time_ == 0) derive_transit_time(sim);
   // the smooth start: until the ramp is over (and at the step that ends it, which sets full speed)

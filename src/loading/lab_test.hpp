@@ -126,6 +126,9 @@ struct Measures {
   double volumetric_strain = 0;
   double mean_stress = 0;        ///< (s_x + s_y + s_z) / 3 [Pa]
   double deviatoric_stress = 0;  ///< s_axial - mean of the two lateral stresses [Pa]
+  /// material.water_model = "undrained": the sample's pore pressure u [Pa], included in `stress`
+  /// (total stresses at the walls; the skeleton carries stress - u)
+  double pore_pressure = 0;
 };
 
 class LabTest {

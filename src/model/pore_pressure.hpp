@@ -16,7 +16,10 @@
 namespace satdem::model {
 
 /// The water models (the choices of material.water_model).
-enum class WaterModel { Printed, PorePressure };
+/// Printed: eq. 26-27 inside each link. PorePressure: a pressure per sphere from its compaction.
+/// Undrained: one pressure for the whole sample from its volume change (the lab tests with
+/// walls), carried at the walls: the skeleton feels the effective stress (docs/CALIBRATION.md).
+enum class WaterModel { Printed, PorePressure, Undrained };
 
 /// What measures a sphere's compaction: the mean log strain of its intact links and touching
 /// contacts now (Intact), or of the links it had at the start, broken or not (Initial: a fixed set
@@ -30,6 +33,8 @@ struct PorePressureParams {
   double closure = 0.020;  ///< compaction at which the free porosity is closed [-], calibrated on
                            ///< the 600 MPa hydrostatic test (docs/CALIBRATION.md, "Saturation")
   int smoothing = 1;       ///< neighbour averages of the compaction (0: purely local)
+  /// WaterModel::Undrained: the sample's volume loss at which its free porosity is closed [-]
+  double sample_closure = 0.032;   ///< docs/CALIBRATION.md, "Saturation", row 16b
   double design_pressure = 1.0e9;  ///< eq. 27 up to this pressure, its tangent beyond; that
                                    ///< tangent enters the time step [Pa]
 };
@@ -46,6 +51,11 @@ inline double pore_water_compression(double compaction, double closure, double s
                                      double phi_i) {
   return saturation > 0 && phi_i > 0 ? std::max(0.0, compaction - closure) / (saturation * phi_i)
                                      : 0.0;
+}
+
+/// The sample's volume loss 1 - V / V0 from its three engineering strains (compression positive).
+inline double volume_loss(double ex, double ey, double ez) {
+  return 1.0 - (1.0 - ex) * (1.0 - ey) * (1.0 - ez);
 }
 
 /// d p / d eta of eq. 27 (exact derivative of mie_gruneisen_pressure() for 0 <= eta < 1/s).

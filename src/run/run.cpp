@@ -229,8 +229,7 @@ struct Run::Impl {
     st.h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
     st.h_unbalanced.push_back(o.unbalanced_force);
     last_row_step = step;
-    if (files && sim.settings.water_model == model::WaterModel::PorePressure)
-      append_pore_row(m, step);
+    if (files && sim.settings.water_model != model::WaterModel::Printed) append_pore_row(m, step);
     if (sim.projectile.enabled) append_projectile_row(o, step, time);
   }
 
@@ -265,7 +264,13 @@ struct Run::Impl {
   /// pore_pressure.csv (material.water_model = "pore_pressure"): the spheres' pore pressure at
   /// each history row, appended as the run goes.
   void append_pore_row(const Measures& m, std::int64_t step) {
-    const auto& u = sim.pore_pressure();
+    // the undrained water's one pressure is the row's own measure (the spheres' copy is that of
+    // the last control, one step older at the final row)
+    const std::vector<double> uniform =
+        sim.settings.water_model == model::WaterModel::Undrained
+            ? std::vector<double>(sim.particles.size(), m.pore_pressure)
+            : std::vector<double>();
+    const auto& u = uniform.empty() ? sim.pore_pressure() : uniform;
     double sum = 0, top = 0, w = 0;
     std::size_t wet = 0, where = 0;
     for (std::size_t i = 0; i < u.size(); ++i) {
@@ -445,6 +450,17 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     const double volume = edge[0] * edge[1] * edge[2];
     sim.settings.link_density = volume > 0 ? sum / volume : 0.0;
   }
+  if (s.water_model == model::WaterModel::Undrained) {
+    // the sample's S_r: the volume-weighted mean of the spheres' (uniform in the campaign)
+    double vs = 0, v = 0;
+    for (std::size_t i = 0; i < sim.particles.size(); ++i) {
+      const double r = sim.particles.radius[i];
+      vs += r * r * r * sim.particles.saturation[i];
+      v += r * r * r;
+    }
+    sim.settings.sample_saturation = v > 0 ? vs / v : 0.0;
+    sim.set_uniform_pore_pressure(0.0);
+  }
   // the impact test's projectile: its contacts stiffen the spheres it may meet (the time step);
   // its place and velocity are set by the test (test_types/impact.cpp)
   const bool impact = s.test.type == TestType::Impact;
@@ -536,6 +552,11 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
         {"water_smoothing", s.pore.smoothing},
         {"water_design_pressure_MPa", 1e-6 * s.pore.design_pressure},
         {"link_volume_density", sim.settings.link_density}};
+  if (s.water_model == model::WaterModel::Undrained)
+    summary["pore_water"] = {{"water_model", "undrained"},
+                             {"undrained_closure", s.pore.sample_closure},
+                             {"sample_saturation", sim.settings.sample_saturation},
+                             {"water_design_pressure_MPa", 1e-6 * s.pore.design_pressure}};
   if (s.test.type == TestType::Impact) {
     const ImpactSpec& im = s.test.impact;
     const double volume = model::projectile_volume(im.shape);

@@ -192,9 +192,12 @@ const std::vector<KeyDecl>& declarations() {
     text("material.law", "interaction law: the saturated concrete law or plain elasticity",
          law_keys(),  // the law table, src/engine/law_table.hpp
          [](Scenario& s, const std::string& v) { s.law = v; }, "\"saturated\"");
-    text("material.water_model", "pore water: \"printed\", eq. 26-27 inside each link (3 phi p_w); \"pore_pressure\", a pressure per sphere from the compaction of its links beyond material.water_closure, eq. 27 for the water (S_r phi_i of the volume), carried by its pairs as 1.5 (u_a + u_b) / rho_l (see material.water_pairs), the skeleton dry, lambda(S_r) where u > 0 (docs/CALIBRATION.md, \"Saturation\")",
-         {"printed", "pore_pressure"},
-         [](Scenario& s, const std::string& v) { s.water_model = v == "pore_pressure" ? model::WaterModel::PorePressure : model::WaterModel::Printed; }, "\"printed\"");
+    text("material.water_model", "pore water: \"printed\", eq. 26-27 inside each link (3 phi p_w); \"pore_pressure\", a pressure per sphere from the compaction of its links beyond material.water_closure, eq. 27 for the water (S_r phi_i of the volume), carried by its pairs as 1.5 (u_a + u_b) / rho_l (see material.water_pairs), the skeleton dry, lambda(S_r) where u > 0; \"undrained\", one pressure for the sample from its volume loss beyond material.undrained_closure, carried at the walls (tests with walls only), the skeleton dry, lambda(S_r) once u > 0 (docs/CALIBRATION.md, \"Saturation\")",
+         {"printed", "pore_pressure", "undrained"},
+         [](Scenario& s, const std::string& v) { s.water_model = v == "pore_pressure" ? model::WaterModel::PorePressure : (v == "undrained" ? model::WaterModel::Undrained : model::WaterModel::Printed); }, "\"printed\"");
+    num("material.undrained_closure", "-", 0, 0.12, true, "water_model = \"undrained\": the sample's volume loss 1 - V/V0 at which its free porosity is closed; beyond it the water (S_r phi_i of the volume) takes the volume lost, eq. 27, and the walls carry its pressure on top of the skeleton's stress (0.032: the hydrostatic difference 0.25 at 600 MPa on a 50 x 50 x 100 mm sample)",
+        [](Scenario& s, double v) { s.pore.sample_closure = v; }, "0.032");
+    d.back().max_inclusive = false;
     text("material.water_pairs", "water_model = \"pore_pressure\": the pairs whose strain measures a sphere's compaction: \"initial\", the links it had at the start, broken or not, with the forces of the water's energy (stable); \"intact\", its intact links and touching contacts with the earlier prototype's forces (not a potential: u grows as the links break, docs/CALIBRATION.md); \"deformation\", -ln det F of the best-fit deformation gradient of its initial neighbours, with the forces of the water's energy",
          {"initial", "intact", "deformation"},
          [](Scenario& s, const std::string& v) { s.pore.pairs = v == "initial" ? model::PorePairs::Initial : (v == "deformation" ? model::PorePairs::Deformation : model::PorePairs::Intact); }, "\"initial\"");
@@ -631,6 +634,13 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
                         origin, key, to_string(s.test.type)));
     }
   }
+  // the undrained water acts at the walls: a test without them would run dry without a word
+  if (s.water_model == model::WaterModel::Undrained && !test_type_info(s.test.type).walls)
+    throw InputError(
+        fmt::format("{}: key 'material.water_model' = \"undrained\" needs a test "
+                    "loaded by walls (hydrostatic, triaxial, oedometric); "
+                    "test.type is \"{}\"",
+                    origin, to_string(s.test.type)));
   if (s.test.layer_thickness == 0) s.test.layer_thickness = 2 * s.r_max;
   s.test.servo_modulus = s.params.E;
   s.test.duration_steps = s.max_steps;  // the length of a relax test (LabTestSpec::duration_steps)

@@ -23,10 +23,11 @@ inline std::vector<std::string> small_sample_keys(int history_every) {
 }
 
 /// Runs scenarios/<file> on the small sample with `overrides` after its keys, into a fresh
-/// directory named `dir`; the summary and the history.
+/// directory named `dir` (its path into `out_dir` if given); the summary and the history.
 inline std::pair<nlohmann::json, History> run_small(const std::string& file, const std::string& dir,
                                                     std::vector<std::string> overrides,
-                                                    int history_every = 10) {
+                                                    int history_every = 10,
+                                                    std::filesystem::path* out_dir = nullptr) {
   std::vector<std::string> keys = small_sample_keys(history_every);
   keys.insert(keys.end(), overrides.begin(), overrides.end());
   const Scenario s =
@@ -34,6 +35,7 @@ inline std::pair<nlohmann::json, History> run_small(const std::string& file, con
   RunOptions opt;
   opt.sample_cache_dir = sample::sample_cache_dir_from_environment();
   opt.out_dir = fresh_dir(dir);
+  if (out_dir) *out_dir = opt.out_dir;
   opt.quiet = true;
   const nlohmann::json summary = run_scenario(s, opt);
   return {summary, History::read_csv(opt.out_dir / "history.csv")};

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <stdexcept>
 
 #include "engine/force_loop.hpp"
 #include "model/saturated_law.hpp"
@@ -20,8 +21,11 @@ struct SaturatedLaw {
   /// The law for one force stage of `sim` (force_stage<Law>).
   static SaturatedLaw make(const Simulation& sim) {
     const model::LinkParams& p = sim.settings.params;
-    if (sim.settings.water_model == model::WaterModel::PorePressure)
+    if (sim.settings.water_model != model::WaterModel::Printed) {
+      if (sim.pore_pressure().size() != sim.particles.size())
+        throw std::logic_error("the pore pressure of every sphere is not set");
       return {p, std::tan(p.link_friction_angle()), sim.pore_pressure().data()};
+    }
     return {p};
   }
   model::InteractionGeometry skeleton(const model::InteractionGeometry& g) const {

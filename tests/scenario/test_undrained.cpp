@@ -1,0 +1,102 @@
+// material.water_model = "undrained": one pore pressure for the sample from its volume loss
+// beyond material.undrained_closure, carried at the walls. Dry, it is the printed law bit for bit;
+// wet, the walls carry the skeleton's stress plus the pressure eq. 27 gives for the water's
+// compression, computed here again from the history's strains.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "model/pore_pressure.hpp"
+#include "small_runs.hpp"
+
+namespace fs = std::filesystem;
+using namespace satdem;
+using satdem::testing::run_small;
+
+namespace {
+
+/// The columns of pore_pressure.csv, by name, one vector per column.
+std::map<std::string, std::vector<double>> read_pore_csv(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  {
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) names.push_back(c);
+  }
+  std::map<std::string, std::vector<double>> cols;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::size_t k = 0;
+    for (std::string c; std::getline(ss, c, ',') && k < names.size(); ++k)
+      cols[names[k]].push_back(std::stod(c));
+  }
+  return cols;
+}
+
+const std::vector<std::string> kHydrostatic = {"test.max_mean_stress_MPa=300"};
+
+}  // namespace
+
+TEST(UndrainedWater, DryRunIsThePrintedLawsBitForBit) {
+  fs::path dir_p, dir_u;
+  const auto [printed, hp] = run_small("hydrostatic.toml", "und_dry_printed", kHydrostatic, 10, &dir_p);
+  std::vector<std::string> o = kHydrostatic;
+  o.push_back("material.water_model=undrained");
+  const auto [undrained, hu] = run_small("hydrostatic.toml", "und_dry_undrained", o, 10, &dir_u);
+  ASSERT_EQ(printed["status"], "completed");
+  EXPECT_EQ(printed["steps"], undrained["steps"]);
+  const std::string a = satdem::testing::read_file(dir_p / "history.csv");
+  const std::string b = satdem::testing::read_file(dir_u / "history.csv");
+  EXPECT_EQ(a, b) << "no water where S_r = 0: the same run";
+}
+
+TEST(UndrainedWater, WallsCarryTheSkeletonAndThePressureOfTheVolumeLost) {
+  const double closure = 0.005;  // on this small sample the hydrostatic test passes it near 60 MPa
+  std::vector<std::string> o = kHydrostatic;
+  o.insert(o.end(), {"material.water_model=undrained", "material.saturation=1",
+                     "material.undrained_closure=" + std::to_string(closure)});
+  fs::path dir;
+  const auto [summary, h] = run_small("hydrostatic.toml", "und_wet", o, 10, &dir);
+  ASSERT_EQ(summary["status"], "completed");
+  const Scenario sc = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "hydrostatic.toml",
+                                    satdem::testing::small_sample_keys(10));
+  const model::LinkParams& p = sc.params;
+  const auto pore = read_pore_csv(dir / "pore_pressure.csv");
+  const auto& ex = h.numbers("strain_x");
+  const auto& ey = h.numbers("strain_y");
+  const auto& ez = h.numbers("strain_z");
+  const auto& sx = h.numbers("stress_x_MPa");
+  const auto& lw = h.numbers("lw_stress_xx_MPa");
+  const auto& u_csv = pore.at("mean_pore_pressure_MPa");
+  ASSERT_EQ(u_csv.size(), ex.size());
+  std::size_t wet_rows = 0;
+  double u_last = 0;
+  for (std::size_t r = 0; r < ex.size(); ++r) {
+    // the pressure again from the row's strains (9 significant digits in history.csv)
+    const double loss = 1 - (1 - ex[r]) * (1 - ey[r]) * (1 - ez[r]);
+    const double eta = std::max(0.0, loss - closure) / p.phi_i;
+    const double u = 1e-6 * model::mie_gruneisen_pressure(p, eta);
+    // pore_pressure.csv has 6 significant digits; 1e-8 relative in the strains is 1e-5 of eta
+    // near the closure, hence the absolute part
+    EXPECT_NEAR(u_csv[r], u, 1e-4 * u + 1e-3) << "row " << r;
+    if (u > 10) {
+      ++wet_rows;
+      // the skeleton (its Love-Weber stress; history.csv is compression positive) carries the
+      // wall's total less u; they agree within a few percent in this quasi-static loading
+      // (the LoveWeber.* test: 2 % at rest)
+      EXPECT_NEAR(lw[r], sx[r] - u, 0.05 * sx[r]) << "row " << r;
+    }
+    u_last = u;
+  }
+  EXPECT_GT(wet_rows, 5u) << "the water should carry pressure over the end of the loading";
+  EXPECT_GT(u_last, 50.0) << "at 300 MPa past this closure the water carries a good share";
+  // the water stiffens the sample: less volume lost at the same total mean stress than dry
+  const auto [dry, hd] = run_small("hydrostatic.toml", "und_wet_dry", kHydrostatic);
+  EXPECT_LT(summary["final_volumetric_strain"].get<double>(),
+            0.95 * dry["final_volumetric_strain"].get<double>());
+}
