@@ -185,9 +185,11 @@ TEST(SteppableRun, ResumedIntoAnotherFolderItsCollectionsNameEveryFile) {
   // the files of both segments where they are, in time order.
   const fs::path root = test_dir("resume_vtk"), a = root / "a", b = root / "b", c = root / "c";
   fs::create_directories(c);
-  const Scenario s = small(
-      "triaxial.toml",
-      {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.002", "output.vtk_every=200"});
+  const Scenario s = small("triaxial.toml",
+                           // the step this test counts in: with the shipped 0.95 the 50 MPa phase
+                           // ends before step 450, and the switch writes a file of its own
+                           {"test.confining_pressure_MPa=50", "test.max_axial_strain=0.002",
+                            "output.vtk_every=200", "time.safety_factor=0.7"});
   RunOptions oa = in_memory();
   oa.write_files = true;
   oa.out_dir = a;

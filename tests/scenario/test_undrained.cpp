@@ -44,7 +44,8 @@ const std::vector<std::string> kHydrostatic = {"test.max_mean_stress_MPa=300"};
 
 TEST(UndrainedWater, DryRunIsThePrintedLawsBitForBit) {
   fs::path dir_p, dir_u;
-  const auto [printed, hp] = run_small("hydrostatic.toml", "und_dry_printed", kHydrostatic, 10, &dir_p);
+  const auto [printed, hp] =
+      run_small("hydrostatic.toml", "und_dry_printed", kHydrostatic, 10, &dir_p);
   std::vector<std::string> o = kHydrostatic;
   o.push_back("material.water_model=undrained");
   const auto [undrained, hu] = run_small("hydrostatic.toml", "und_dry_undrained", o, 10, &dir_u);
