@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "../scenario/cli_helpers.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -46,22 +48,6 @@ class LinkCommand : public ::testing::Test {
     err = s.str();
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
-  /// The CSV as column -> values.
-  static std::map<std::string, std::vector<double>> read_csv(const fs::path& p) {
-    std::ifstream in(p);
-    std::string line;
-    std::getline(in, line);
-    std::vector<std::string> names;
-    std::stringstream h(line);
-    for (std::string c; std::getline(h, c, ',');) names.push_back(c);
-    std::map<std::string, std::vector<double>> out;
-    while (std::getline(in, line)) {
-      std::stringstream r(line);
-      std::size_t i = 0;
-      for (std::string c; std::getline(r, c, ','); ++i) out[names.at(i)].push_back(std::stod(c));
-    }
-    return out;
-  }
 };
 
 }  // namespace
@@ -73,7 +59,7 @@ TEST_F(LinkCommand, UnitLinkAgainstHandValues) {
   ASSERT_EQ(
       satdem("link --sr 0.44 --path '" + path.string() + "' --out '" + out.string() + "'", err), 0)
       << err;
-  auto c = read_csv(out);
+  auto c = satdem::testing::read_csv_columns(out);
   ASSERT_EQ(c["eps_n_tension"].size(), 4u);
   // written with 10 significant digits: compare at 1e-9 relative
   EXPECT_NEAR(c["sigma_n_tension_Pa"][1], -448.8e6, 1.0);          // skeleton, S_r = 0.44
@@ -98,7 +84,8 @@ TEST_F(LinkCommand, ParamsFileIsApplied) {
                    err),
             0)
       << err;
-  EXPECT_NEAR(read_csv(out)["sigma_n_tension_Pa"][0], -1230e6, 1.0);  // 330 + 3 * 30e9 * 0.01 MPa
+  EXPECT_NEAR(satdem::testing::read_csv_columns(out)["sigma_n_tension_Pa"][0], -1230e6,
+              1.0);  // 330 + 3 * 30e9 * 0.01 MPa
 }
 
 TEST_F(LinkCommand, BadInputsAreRefusedWithAClearMessage) {
@@ -156,7 +143,7 @@ TEST_F(LinkCommand, FigureKeepsTheCsvWhenThePlotFails) {
   EXPECT_NE(rc, 0);
   EXPECT_NE(err.find("plotting"), std::string::npos) << err;
   EXPECT_NE(err.find("fig6.csv"), std::string::npos) << err;
-  auto c = read_csv(dir / "fig6.csv");
+  auto c = satdem::testing::read_csv_columns(dir / "fig6.csv");
   ASSERT_FALSE(c["S_r"].empty());
   // four saturation ratios, each with the cap at zero stress equal to C_0 = 4 MPa somewhere
   double max_cap = 0;

@@ -9,8 +9,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace satdem::testing {
 
@@ -37,6 +39,23 @@ inline std::string read_file(const std::filesystem::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+/// A CSV file with a header line as column name -> values (every cell a number).
+inline std::map<std::string, std::vector<double>> read_csv_columns(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream h(line);
+  for (std::string c; std::getline(h, c, ',');) names.push_back(c);
+  std::map<std::string, std::vector<double>> out;
+  while (std::getline(in, line)) {
+    std::stringstream r(line);
+    std::size_t i = 0;
+    for (std::string c; std::getline(r, c, ','); ++i) out[names.at(i)].push_back(std::stod(c));
+  }
+  return out;
 }
 
 /// The JSON document in p (throws if it is missing or does not parse: a test should fail then).

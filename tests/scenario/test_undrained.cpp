@@ -5,9 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <map>
-#include <sstream>
 
 #include "model/pore_pressure.hpp"
 #include "small_runs.hpp"
@@ -17,26 +14,6 @@ using namespace satdem;
 using satdem::testing::run_small;
 
 namespace {
-
-/// The columns of pore_pressure.csv, by name, one vector per column.
-std::map<std::string, std::vector<double>> read_pore_csv(const fs::path& file) {
-  std::ifstream in(file);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  {
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) names.push_back(c);
-  }
-  std::map<std::string, std::vector<double>> cols;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::size_t k = 0;
-    for (std::string c; std::getline(ss, c, ',') && k < names.size(); ++k)
-      cols[names[k]].push_back(std::stod(c));
-  }
-  return cols;
-}
 
 const std::vector<std::string> kHydrostatic = {"test.max_mean_stress_MPa=300"};
 
@@ -67,7 +44,7 @@ TEST(UndrainedWater, WallsCarryTheSkeletonAndThePressureOfTheVolumeLost) {
   const Scenario sc = load_scenario(fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "hydrostatic.toml",
                                     satdem::testing::small_sample_keys(10));
   const model::LinkParams& p = sc.params;
-  const auto pore = read_pore_csv(dir / "pore_pressure.csv");
+  const auto pore = satdem::testing::read_csv_columns(dir / "pore_pressure.csv");
   const auto& ex = h.numbers("strain_x");
   const auto& ey = h.numbers("strain_y");
   const auto& ez = h.numbers("strain_z");
@@ -82,15 +59,15 @@ TEST(UndrainedWater, WallsCarryTheSkeletonAndThePressureOfTheVolumeLost) {
     const double loss = 1 - (1 - ex[r]) * (1 - ey[r]) * (1 - ez[r]);
     const double eta = std::max(0.0, loss - closure) / p.phi_i;
     const double u = 1e-6 * model::mie_gruneisen_pressure(p, eta);
-    // pore_pressure.csv has 6 significant digits; 1e-8 relative in the strains is 1e-5 of eta
-    // near the closure, hence the absolute part
-    EXPECT_NEAR(u_csv[r], u, 1e-4 * u + 1e-3) << "row " << r;
+    // pore_pressure.csv has 6 significant digits (5e-6 relative); the strains' 9 digits move
+    // eta by about 1e-9, u by about 1e-5 MPa
+    EXPECT_NEAR(u_csv[r], u, 1e-5 * u + 1e-4) << "row " << r;
     if (u > 10) {
       ++wet_rows;
       // the skeleton (its Love-Weber stress; history.csv is compression positive) carries the
-      // wall's total less u; they agree within a few percent in this quasi-static loading
-      // (the LoveWeber.* test: 2 % at rest)
-      EXPECT_NEAR(lw[r], sx[r] - u, 0.05 * sx[r]) << "row " << r;
+      // wall's total less u, within the 2 % the LoveWeber.* test allows the skeleton's stress
+      // against its walls
+      EXPECT_NEAR(lw[r], sx[r] - u, 0.02 * sx[r]) << "row " << r;
     }
     u_last = u;
   }
