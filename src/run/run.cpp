@@ -261,8 +261,8 @@ struct Run::Impl {
       io::write_file_atomic(opt.out_dir / "projectile.csv", st.projectile_csv);
   }
 
-  /// pore_pressure.csv (material.water_model = "pore_pressure"): the spheres' pore pressure at
-  /// each history row, appended as the run goes.
+  /// pore_pressure.csv (material.water_model = "pore_pressure" or "undrained"): the spheres'
+  /// pore pressure at each history row, appended as the run goes.
   void append_pore_row(const Measures& m, std::int64_t step) {
     // the undrained water's one pressure is the row's own measure (the spheres' copy is that of
     // the last control, one step older at the final row)
@@ -495,8 +495,9 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   const bool files = r.files;
   if (files && opt.checkpoint_every.enabled() && s.water_model != model::WaterModel::Printed)
     throw InputError(
-        "--checkpoint-every: material.water_model = \"pore_pressure\" runs cannot be resumed yet; "
-        "run it without checkpoints");
+        fmt::format("--checkpoint-every: material.water_model = \"{}\" runs cannot be resumed yet; "
+                    "run it without checkpoints",
+                    s.water_model == model::WaterModel::Undrained ? "undrained" : "pore_pressure"));
   if (files && opt.checkpoint_every.enabled() && s.source_text.empty())
     throw InputError(
         "--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
@@ -617,10 +618,10 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   s.file = d.source.file;
   if (s.water_model != model::WaterModel::Printed)
     throw InputError(fmt::format(
-        "{}: material.water_model = \"pore_pressure\" is a prototype whose runs cannot be "
-        "resumed yet (its checkpoint does not carry the links' volume density); start the run "
-        "again",
-        file.string()));
+        "{}: material.water_model = \"{}\" is a prototype whose runs cannot be resumed yet (its "
+        "checkpoint does not carry the water's state); start the run again",
+        file.string(),
+        s.water_model == model::WaterModel::Undrained ? "undrained" : "pore_pressure"));
   // The scenario's text is the stored one; a parameter file it names is read again: it must
   // give the parameters the run had.
   if (std::memcmp(&s.params, &d.sim.settings.params, sizeof(model::LinkParams)) != 0 ||

@@ -78,3 +78,18 @@ TEST(UndrainedWater, WallsCarryTheSkeletonAndThePressureOfTheVolumeLost) {
   EXPECT_LT(summary["final_volumetric_strain"].get<double>(),
             0.95 * dry["final_volumetric_strain"].get<double>());
 }
+
+TEST(UndrainedWater, CheckpointsAreRefusedWithTheModelsName) {
+  // the water's state is not in a checkpoint yet: refused before the run starts, not lost later
+  const fs::path out = satdem::testing::fresh_dir("und_ckpt");
+  std::string args = "run " +
+                     (fs::path(SATDEM_SOURCE_DIR) / "scenarios" / "hydrostatic.toml").string() +
+                     " --out " + out.string() +
+                     " --quiet --checkpoint-every 10s --set material.water_model=undrained";
+  for (const auto& k : satdem::testing::small_sample_keys(10)) args += " --set '" + k + "'";
+  const auto r = satdem::testing::run_satdem(args);
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("--checkpoint-every"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"undrained\""), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "history.csv")) << "nothing should have run";
+}
