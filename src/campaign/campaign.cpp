@@ -290,33 +290,31 @@ int reproduce(const CampaignOptions& opt) {
   auto summary_of = [&](const std::string& name) {
     return read_json_or_null(dir / "runs" / name / "summary.json");
   };
-  auto num = [](const nlohmann::json& j, const char* key) {
-    return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>()
-                                                                  : std::nan("");
-  };
   nlohmann::json results;
   auto put = [&](const std::string& name, double v, const std::string& src) {
-    results[name] = {{"value", std::isfinite(v) ? nlohmann::json(v) : nlohmann::json()},
-                     {"source", src}};
+    results[name] = {{"value", finite_or_null(v)}, {"source", src}};
   };
   const nlohmann::json sample = read_json_or_null(dir / "runs" / "sample" / "summary.json");
-  put("sample.compacity", num(sample, "compacity"), "sample");
-  put("sample.links_per_sphere", num(sample, "links_per_sphere"), "sample");
-  put("sample.spheres", num(sample, "spheres"), "sample");
+  put("sample.compacity", json_number(sample, "compacity"), "sample");
+  put("sample.links_per_sphere", json_number(sample, "links_per_sphere"), "sample");
+  put("sample.spheres", json_number(sample, "spheres"), "sample");
   const auto uc0 = summary_of("uniaxial_compression_sr0"), ut0 = summary_of("uniaxial_tension_sr0");
-  put("uniaxial.compressive_strength_MPa", num(uc0, "compressive_strength_MPa"),
+  put("uniaxial.compressive_strength_MPa", json_number(uc0, "compressive_strength_MPa"),
       "uniaxial_compression_sr0");
-  put("uniaxial.tensile_strength_MPa", num(ut0, "tensile_strength_MPa"), "uniaxial_tension_sr0");
-  put("uniaxial.young_modulus_GPa", num(uc0, "young_modulus_GPa"),
+  put("uniaxial.tensile_strength_MPa", json_number(ut0, "tensile_strength_MPa"),
+      "uniaxial_tension_sr0");
+  put("uniaxial.young_modulus_GPa", json_number(uc0, "young_modulus_GPa"),
       "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
-  put("uniaxial.poisson_ratio", num(uc0, "poisson_ratio"),
+  put("uniaxial.poisson_ratio", json_number(uc0, "poisson_ratio"),
       "uniaxial_compression_sr0 (fit 5-40 % of the peak)");
   {
     const auto uc1 = summary_of("uniaxial_compression_sr100"),
                ut1 = summary_of("uniaxial_tension_sr100");
-    const double dc =
-        num(uc1, "compressive_strength_MPa") / num(uc0, "compressive_strength_MPa") - 1;
-    const double dt = num(ut1, "tensile_strength_MPa") / num(ut0, "tensile_strength_MPa") - 1;
+    const double dc = json_number(uc1, "compressive_strength_MPa") /
+                          json_number(uc0, "compressive_strength_MPa") -
+                      1;
+    const double dt =
+        json_number(ut1, "tensile_strength_MPa") / json_number(ut0, "tensile_strength_MPa") - 1;
     put("uniaxial.strength_change_dry_to_saturated", std::abs(dc) > std::abs(dt) ? dc : dt,
         fmt::format("uniaxial_*_sr0 and _sr100 (f_c {:+.3f}, f_t {:+.3f}; the larger change)", dc,
                     dt));
@@ -330,15 +328,18 @@ int reproduce(const CampaignOptions& opt) {
                   fmt_value(ev1)));
   put("experiment.dry_volumetric_strain_at_650MPa_max", volumetric_strain_at_mean_stress(h0, 650.0),
       "hydrostatic_sr0 at 650 MPa");
-  put("experiment.fc28_reference_concrete_MPa", num(uc0, "compressive_strength_MPa"),
+  put("experiment.fc28_reference_concrete_MPa", json_number(uc0, "compressive_strength_MPa"),
       "uniaxial_compression_sr0");
   if (!opt.quick) {
     put("triaxial_600MPa.peak_deviatoric_stress_dry_MPa",
-        num(summary_of("triaxial600_sr0"), "peak_deviatoric_stress_MPa"), "triaxial600_sr0");
+        json_number(summary_of("triaxial600_sr0"), "peak_deviatoric_stress_MPa"),
+        "triaxial600_sr0");
     put("triaxial_600MPa.peak_deviatoric_stress_saturated_MPa",
-        num(summary_of("triaxial600_sr100"), "peak_deviatoric_stress_MPa"), "triaxial600_sr100");
+        json_number(summary_of("triaxial600_sr100"), "peak_deviatoric_stress_MPa"),
+        "triaxial600_sr100");
     put("triaxial_100MPa.peak_deviatoric_stress_dry_MPa",
-        num(summary_of("triaxial100_sr0"), "peak_deviatoric_stress_MPa"), "triaxial100_sr0");
+        json_number(summary_of("triaxial100_sr0"), "peak_deviatoric_stress_MPa"),
+        "triaxial100_sr0");
   }
   const std::vector<TargetCheck> checks = check_targets(opt.targets, results);
 
@@ -360,8 +361,8 @@ int reproduce(const CampaignOptions& opt) {
   for (const auto& j : done) {
     const auto s = summary_of(j.run.name);
     const auto tj = read_json_or_null(dir / "runs" / j.run.name / "timing.json");
-    isteps += num(s, "interaction_steps");
-    loop_s += num(tj, "loop_wall_time_s");
+    isteps += json_number(s, "interaction_steps");
+    loop_s += json_number(tj, "loop_wall_time_s");
   }
   nlohmann::json summary;
   summary["campaign"] = opt.quick ? "quick" : "full";

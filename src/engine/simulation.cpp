@@ -354,27 +354,11 @@ void Simulation::update_neighbors() {
     // dropped here once they are more than 1/32 of the list: at most 3 % of the loop is spent on
     // dead links, for one compaction (a pass over the arrays, a few percent of one force
     // evaluation) per 1/32 of the links broken. Their pairs are contact candidates already.
-    if (retired > 0 && 32 * retired > links.size()) {
-      std::vector<std::uint8_t> keep(links.size());
-      for (std::size_t k = 0; k < links.size(); ++k) keep[k] = !(links.state[k] & kBroken);
-      links.compact(keep);
-      link_adjacency_valid_ = false;
-    }
+    if (32 * retired > links.size()) drop_broken_links();
     return;
   }
   links_broke_ = false;
-  {
-    std::vector<std::uint8_t> keep(links.size());
-    bool any = false;
-    for (std::size_t k = 0; k < links.size(); ++k) {
-      keep[k] = !(links.state[k] & kBroken);
-      any = any || !keep[k];
-    }
-    if (any) {
-      links.compact(keep);
-      link_adjacency_valid_ = false;
-    }
-  }
+  drop_broken_links();
   std::vector<std::array<Index, 2>> candidates;
   if (settings.adaptive_skin) {
     // each sphere's half-skin for the coming interval: the distance it covers in kSkinSteps
@@ -429,6 +413,18 @@ void Simulation::update_neighbors() {
   adjacency_valid_ = false;
   ++rebuilds_;
   ++searches_;
+}
+
+void Simulation::drop_broken_links() {
+  std::vector<std::uint8_t> keep(links.size());
+  bool any = false;
+  for (std::size_t k = 0; k < links.size(); ++k) {
+    keep[k] = !(links.state[k] & kBroken);
+    any = any || !keep[k];
+  }
+  if (!any) return;
+  links.compact(keep);  // the kept links in their order
+  link_adjacency_valid_ = false;
 }
 
 void Simulation::add_contact_candidates(const std::vector<std::array<Index, 2>>& pairs) {

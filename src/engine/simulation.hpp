@@ -197,6 +197,9 @@ class Simulation {
   void update_neighbors();
   /// Adds pairs (sorted, none of them a candidate yet) to the contact candidates, in order.
   void add_contact_candidates(const std::vector<std::array<Index, 2>>& pairs);
+  /// Removes every broken link (retired or not) from the link arrays, the others kept in order,
+  /// and marks the links' adjacency for a rebuild; nothing if none is broken.
+  void drop_broken_links();
   void build_adjacency();
   template <class Law, bool IsContact>
   void evaluate(Interactions& inter, const Law& law, bool& any_broken);
@@ -234,7 +237,8 @@ class Simulation {
   // Per particle, the interactions it takes part in, in a fixed order: its links in link order,
   // then its contacts in contact order, as two CSRs (entry = 2 k + side) so that a change of the
   // contact list (links breaking, at almost every step of an impact) rebuilds only the contacts'
-  // rows; the links' are rebuilt when the links change (at a search that drops broken ones).
+  // rows; the links' are rebuilt when the links change (drop_broken_links(): at a search, or once
+  // the retired links are more than 1/32 of the list).
   std::vector<std::int64_t> link_adjacency_offset_, link_adjacency_;
   std::vector<std::int64_t> contact_adjacency_offset_, contact_adjacency_;
   bool link_adjacency_valid_ = false;

@@ -266,20 +266,18 @@ struct Run::Impl {
   void append_pore_row(const Measures& m, std::int64_t step) {
     // the undrained water's one pressure is the row's own measure (the spheres' copy is that of
     // the last control, one step older at the final row)
-    const std::vector<double> uniform =
-        sim.settings.water_model == model::WaterModel::Undrained
-            ? std::vector<double>(sim.particles.size(), m.pore_pressure)
-            : std::vector<double>();
-    const auto& u = uniform.empty() ? sim.pore_pressure() : uniform;
+    const bool undrained = sim.settings.water_model == model::WaterModel::Undrained;
+    const auto& u = sim.pore_pressure();
     double sum = 0, top = 0, w = 0;
     std::size_t wet = 0, where = 0;
     for (std::size_t i = 0; i < u.size(); ++i) {
+      const double ui = undrained ? m.pore_pressure : u[i];
       const double v = sim.particles.mass[i];  // mass-weighted: proportional to the volume
-      sum += v * u[i];
+      sum += v * ui;
       w += v;
-      if (u[i] > top) where = i;
-      top = std::max(top, u[i]);
-      wet += u[i] > 0 ? 1 : 0;
+      if (ui > top) where = i;
+      top = std::max(top, ui);
+      wet += ui > 0 ? 1 : 0;
     }
     // how far the sphere of the largest pressure is from the nearest wall, in its radii
     double depth = 0;

@@ -74,9 +74,25 @@ TEST(UndrainedWater, WallsCarryTheSkeletonAndThePressureOfTheVolumeLost) {
   EXPECT_GT(wet_rows, 5u) << "the water should carry pressure over the end of the loading";
   EXPECT_GT(u_last, 50.0) << "at 300 MPa past this closure the water carries a good share";
   // the water stiffens the sample: less volume lost at the same total mean stress than dry
+  // (0.37 times here, so this only says the water acts) ...
   const auto [dry, hd] = run_small("hydrostatic.toml", "und_wet_dry", kHydrostatic);
-  EXPECT_LT(summary["final_volumetric_strain"].get<double>(),
-            0.95 * dry["final_volumetric_strain"].get<double>());
+  const double ev_wet = summary["final_volumetric_strain"].get<double>();
+  EXPECT_LT(ev_wet, 0.95 * dry["final_volumetric_strain"].get<double>());
+  // ... and by effective stress: the skeleton (the dry envelope) has lost the volume the dry run
+  // has at the mean stress less u. Not to the last digit: the wet skeleton's shear caps use
+  // lambda(S_r) once u > 0 and its path is not the dry one's (3.4 % apart, measured); 10 % of a
+  // 0.0123 strain is well inside the factor of 2.7 between the total and the effective curve.
+  const auto& p_dry = hd.numbers("mean_stress_MPa");
+  const auto& ev_dry = hd.numbers("volumetric_strain");
+  const double p_eff = h.numbers("mean_stress_MPa").back() - u_last;
+  double ev_at = std::nan("");
+  for (std::size_t r = 1; r < p_dry.size(); ++r)
+    if (p_dry[r] >= p_eff) {
+      ev_at = ev_dry[r - 1] +
+              (ev_dry[r] - ev_dry[r - 1]) * (p_eff - p_dry[r - 1]) / (p_dry[r] - p_dry[r - 1]);
+      break;
+    }
+  EXPECT_NEAR(ev_wet, ev_at, 0.10 * ev_at) << "effective mean stress " << p_eff << " MPa";
 }
 
 TEST(UndrainedWater, CheckpointsAreRefusedWithTheModelsName) {
