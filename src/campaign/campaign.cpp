@@ -50,10 +50,12 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
   for (int s : {0, 100})
     add(fmt::format("triaxial600_sr{}", s), "triaxial.toml",
         {sr(s), "test.confining_pressure_MPa=600"});
-  add("triaxial600_sr0_half_rate", "triaxial.toml",
-      {sr(0), "test.confining_pressure_MPa=600", "@half_rate"});
   for (int s : {0, 100})
     add(fmt::format("uniaxial_compression_sr{}", s), "uniaxial_compression.toml", {sr(s)});
+  // The triaxial test's rate is checked at 100 MPa, its most rate-sensitive confinement (halving
+  // 40 /s moves the peak by -0.64 % there, by -0.13 % at 600 MPa: docs/CALIBRATION.md, "Rates")
+  add("triaxial100_sr0_half_rate", "triaxial.toml",
+      {sr(0), "test.confining_pressure_MPa=100", "@half_rate"});
   for (int pc : {100, 200})
     for (int s : {0, 44, 78, 100})
       add(fmt::format("triaxial{}_sr{}", pc, s), "triaxial.toml",
@@ -76,8 +78,6 @@ namespace {
 struct Job {
   CampaignRun run;
   std::vector<std::string> sets;  ///< every --set of its `satdem run`, in order (see reproduce())
-  pid_t pid = -1;
-  Clock::time_point start;
   double seconds = 0;
   int status = -1;
   double cap_asymptote =
@@ -242,49 +242,42 @@ int reproduce(const CampaignOptions& opt) {
   const fs::path sample_file = fs::absolute(dir / "runs" / "sample" / "sample.satdem");
 
   // 2. Every run, `jobs` at a time.
-  std::vector<Job> done, running;
-  std::size_t next = 0;
-  const std::size_t total = pending.size();
-  while (next < total || !running.empty()) {
-    while (next < total && static_cast<int>(running.size()) < std::max(1, opt.jobs)) {
-      Job j = pending[next++];
-      std::vector<std::string> args = {self,
-                                       "run",
-                                       (scen / j.run.scenario).string(),
-                                       "--out",
-                                       (dir / "runs" / j.run.name).string(),
-                                       "--force",
-                                       "--quiet",
-                                       "--set",
-                                       "sample.file=" + sample_file.string()};
-      for (const auto& o : j.sets) {
-        args.push_back("--set");
-        args.push_back(o);
-      }
-      fs::create_directories(dir / "runs");
-      j.start = Clock::now();
-      j.pid = spawn_child(args, dir / "runs" / (j.run.name + ".log"));
-      running.push_back(j);
+  std::vector<ChildJob> children;
+  for (const Job& j : pending) {
+    ChildJob c;
+    c.args = {self,
+              "run",
+              (scen / j.run.scenario).string(),
+              "--out",
+              (dir / "runs" / j.run.name).string(),
+              "--force",
+              "--quiet",
+              "--set",
+              "sample.file=" + sample_file.string()};
+    for (const auto& o : j.sets) {
+      c.args.push_back("--set");
+      c.args.push_back(o);
     }
-    int st = 0;
-    const pid_t pid = ::wait(&st);
-    if (pid < 0) break;
-    for (auto it = running.begin(); it != running.end(); ++it) {
-      if (it->pid != pid) continue;
-      it->seconds = std::chrono::duration<double>(Clock::now() - it->start).count();
-      it->status = child_exit_status(st);
-      done.push_back(*it);
-      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-      const double eta = elapsed / double(done.size()) * double(total - done.size());
-      fmt::print("reproduce: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} s)\n",
-                 done.size(), total, it->run.name,
-                 it->status == 0 ? "done" : fmt::format("FAILED (status {})", it->status),
-                 it->seconds, elapsed, eta);
-      std::fflush(stdout);
-      running.erase(it);
-      break;
-    }
+    c.log = dir / "runs" / (j.run.name + ".log");
+    children.push_back(std::move(c));
   }
+  fs::create_directories(dir / "runs");
+  std::vector<Job> done;  // in the order they ended
+  run_children(
+      children, opt.jobs,
+      [&](std::size_t i, const ChildResult& r, std::size_t n_done, double elapsed, double eta) {
+        Job j = pending[i];
+        j.seconds = r.seconds;
+        j.status = r.status;
+        fmt::print(
+            "reproduce: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} "
+            "s)\n",
+            n_done, pending.size(), j.run.name,
+            j.status == 0 ? "done" : fmt::format("FAILED (status {})", j.status), j.seconds,
+            elapsed, eta);
+        std::fflush(stdout);
+        done.push_back(std::move(j));
+      });
 
   // 3. Results.
   auto summary_of = [&](const std::string& name) {
@@ -403,7 +396,7 @@ int reproduce(const CampaignOptions& opt) {
              {"uniaxial_compression", "uniaxial_compression_sr0"},
              {"hydrostatic", "hydrostatic_sr0"},
              {"oedometric", "oedometric_sr0"},
-             {"triaxial", "triaxial600_sr0"}})
+             {"triaxial", "triaxial100_sr0"}})
       rate_checks.push_back(
           rate_check(test, dir / "runs" / run, dir / "runs" / (run + "_half_rate")));
   }

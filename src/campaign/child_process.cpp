@@ -6,6 +6,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstring>
 #include <stdexcept>
 
@@ -49,5 +51,48 @@ pid_t spawn_child(const std::vector<std::string>& args, const std::filesystem::p
 }
 
 int child_exit_status(int st) { return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st); }
+
+std::vector<ChildResult> run_children(const std::vector<ChildJob>& jobs, int max_jobs,
+                                      const ChildDone& on_done) {
+  using Clock = std::chrono::steady_clock;
+  const auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  struct Running {
+    std::size_t index;
+    pid_t pid;
+    Clock::time_point start;
+  };
+  std::vector<ChildResult> results(jobs.size());
+  std::vector<Running> running;
+  double total_weight = 0, done_weight = 0;
+  for (const ChildJob& j : jobs) total_weight += j.weight;
+  const auto t0 = Clock::now();
+  std::size_t next = 0, done = 0;
+  while (next < jobs.size() || !running.empty()) {
+    while (next < jobs.size() && static_cast<int>(running.size()) < std::max(1, max_jobs)) {
+      const ChildJob& j = jobs[next];
+      running.push_back({next, spawn_child(j.args, j.log, true, j.env), Clock::now()});
+      ++next;
+    }
+    int st = 0;
+    const pid_t pid = ::wait(&st);
+    if (pid < 0) break;  // no child left to wait for (not expected while some run)
+    const auto it = std::find_if(running.begin(), running.end(),
+                                 [pid](const Running& r) { return r.pid == pid; });
+    if (it == running.end()) continue;  // a child this call did not start
+    ChildResult& r = results[it->index];
+    r.seconds = seconds_since(it->start);
+    r.status = child_exit_status(st);
+    done_weight += jobs[it->index].weight;
+    ++done;
+    const double elapsed = seconds_since(t0);
+    const double eta = done_weight > 0 ? elapsed * (total_weight - done_weight) / done_weight : 0;
+    const std::size_t index = it->index;
+    running.erase(it);
+    if (on_done) on_done(index, r, done, elapsed, eta);
+  }
+  return results;
+}
 
 }  // namespace satdem

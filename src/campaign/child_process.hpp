@@ -4,7 +4,9 @@
 
 #include <sys/types.h>
 
+#include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,5 +23,32 @@ pid_t spawn_child(const std::vector<std::string>& args, const std::filesystem::p
 /// The exit status of a child that ended with the wait status `st`: its own, or 128 + the signal
 /// that ended it.
 int child_exit_status(int st);
+
+/// One child of run_children(): spawn_child()'s arguments and a cost estimate for the ETA.
+struct ChildJob {
+  std::vector<std::string> args;
+  std::filesystem::path log;
+  std::vector<std::string> env;  ///< "NAME=value" added to its environment
+  double weight = 1;             ///< its expected cost, in any unit (the ETA's)
+};
+
+/// How a child of run_children() ended.
+struct ChildResult {
+  int status = -1;     ///< child_exit_status(); -1: never started or never reaped
+  double seconds = 0;  ///< its wall time
+};
+
+/// What run_children() reports as each child ends: its index in the list, its result, how many
+/// have ended, the seconds since the first started, and the estimate of the seconds left (the
+/// weight still to run at the rate so far).
+using ChildDone = std::function<void(std::size_t index, const ChildResult& result, std::size_t done,
+                                     double elapsed_s, double eta_s)>;
+
+/// Runs the satdem binary itself for every job, at most `max_jobs` at a time, starting them in
+/// the order of the list; calls `on_done` as each ends, in the order they end. Returns the
+/// results by index. Throws std::runtime_error if one cannot start (those already started run
+/// on; the caller's exit leaves them to finish).
+std::vector<ChildResult> run_children(const std::vector<ChildJob>& jobs, int max_jobs,
+                                      const ChildDone& on_done);
 
 }  // namespace satdem

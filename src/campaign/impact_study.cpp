@@ -103,8 +103,6 @@ struct StudyRun {
   double duration = 0;            ///< test.duration_s it ran with [s]
   std::vector<std::string> sets;  ///< every --set of its `satdem run`, in order
   double weight = 0;              ///< the cost estimate: target volume x duration
-  pid_t pid = -1;
-  Clock::time_point start;
   double seconds = 0;
   int status = -1;
   std::string sample_key;  ///< its packing's cache name ("" when it loads a sample file)
@@ -388,55 +386,43 @@ int impact_study(const ImpactStudyOptions& opt) {
 
   // 2. The runs, `jobs` at a time.
   const std::string self = "/proc/self/exe";
-  double total_weight = 0, done_weight = 0;
-  for (const auto& r : order) total_weight += r.weight;
   const auto thick_runs = static_cast<std::size_t>(std::count_if(
       order.begin(), order.end(), [](const StudyRun& r) { return r.sweep == "thick"; }));
   fmt::print(stderr, "impact-study: {} runs ({} slab, {} thick target), {} at a time -> {}\n",
              order.size(), order.size() - thick_runs, thick_runs, std::max(1, opt.jobs),
              dir.string());
   std::fflush(stderr);
-  const auto runs_start = Clock::now();
-  std::vector<StudyRun> running;
-  std::map<std::string, StudyRun> finished;
-  std::size_t next = 0;
-  while (next < order.size() || !running.empty()) {
-    while (next < order.size() && static_cast<int>(running.size()) < std::max(1, opt.jobs)) {
-      StudyRun r = order[next++];
-      std::vector<std::string> args = {
-          self,      "run",     opt.scenario.string(), "--out", (dir / "runs" / r.name).string(),
-          "--force", "--quiet", "--no-plots"};
-      for (const auto& o : r.sets) {
-        args.push_back("--set");
-        args.push_back(o);
-      }
-      r.start = Clock::now();
-      r.pid = spawn_child(args, dir / "runs" / (r.name + ".log"), true,
-                          {"SATDEM_SAMPLE_CACHE=" + fs::absolute(cache).string()});
-      running.push_back(r);
+  std::vector<ChildJob> children;
+  for (const StudyRun& r : order) {
+    ChildJob c;
+    c.args = {
+        self,      "run",     opt.scenario.string(), "--out", (dir / "runs" / r.name).string(),
+        "--force", "--quiet", "--no-plots"};
+    for (const auto& o : r.sets) {
+      c.args.push_back("--set");
+      c.args.push_back(o);
     }
-    int st = 0;
-    const pid_t pid = ::wait(&st);
-    if (pid < 0) break;
-    for (auto it = running.begin(); it != running.end(); ++it) {
-      if (it->pid != pid) continue;
-      it->seconds = std::chrono::duration<double>(Clock::now() - it->start).count();
-      it->status = child_exit_status(st);
-      done_weight += it->weight;
-      const double elapsed = std::chrono::duration<double>(Clock::now() - runs_start).count();
-      const double eta = done_weight > 0 ? elapsed * (total_weight - done_weight) / done_weight : 0;
-      fmt::print(
-          stderr,
-          "impact-study: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} s)\n",
-          finished.size() + 1, order.size(), it->name,
-          it->status == 0 ? "done" : fmt::format("FAILED (status {})", it->status), it->seconds,
-          elapsed, eta);
-      std::fflush(stderr);
-      finished[it->name] = *it;
-      running.erase(it);
-      break;
-    }
+    c.log = dir / "runs" / (r.name + ".log");
+    c.env = {"SATDEM_SAMPLE_CACHE=" + fs::absolute(cache).string()};
+    c.weight = r.weight;
+    children.push_back(std::move(c));
   }
+  std::map<std::string, StudyRun> finished;
+  run_children(
+      children, opt.jobs,
+      [&](std::size_t i, const ChildResult& res, std::size_t n_done, double elapsed, double eta) {
+        StudyRun r = order[i];
+        r.seconds = res.seconds;
+        r.status = res.status;
+        fmt::print(stderr,
+                   "impact-study: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, "
+                   "ETA {:.0f} s)\n",
+                   n_done, order.size(), r.name,
+                   r.status == 0 ? "done" : fmt::format("FAILED (status {})", r.status), r.seconds,
+                   elapsed, eta);
+        std::fflush(stderr);
+        finished[r.name] = std::move(r);
+      });
 
   // 3. Results, in the order of the runs' list (case, then speed).
   nlohmann::json run_rows = nlohmann::json::array();
