@@ -12,6 +12,9 @@ endif()
 option(SATDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SATDEM_NATIVE "Optimise for the build machine (-march=native); OFF: portable x86-64 (packages, clusters with mixed nodes; cost in bench/RESULTS.md)" ON)
 option(SATDEM_OPENMP "Use OpenMP for the per-step loops" ON)
+# MPI (docs/PARALLEL.md): the reduction layer and the partition of src/parallel over MPI ranks.
+# AUTO: with MPI where a C++ MPI is installed (scripts/setup.sh installs OpenMPI), else without.
+set(SATDEM_MPI AUTO CACHE STRING "Build with MPI: ON, OFF or AUTO (ON where found)")
 option(SATDEM_TESTS "Build the test suites (GoogleTest) and register them with ctest" ON)
 option(SATDEM_BENCH "Build the benchmarks in bench/" ON)
 option(SATDEM_FUZZ "Build the libFuzzer targets of fuzz/ (clang, with SATDEM_SANITIZE)" OFF)
@@ -24,6 +27,16 @@ find_package(nlohmann_json REQUIRED)
 if(SATDEM_TESTS)
   find_package(GTest REQUIRED)
 endif()
+if(SATDEM_MPI STREQUAL "AUTO")
+  find_package(MPI COMPONENTS CXX QUIET)
+  set(SATDEM_WITH_MPI ${MPI_CXX_FOUND})
+elseif(SATDEM_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  set(SATDEM_WITH_MPI ON)
+else()
+  set(SATDEM_WITH_MPI OFF)
+endif()
+message(STATUS "satdem: MPI ${SATDEM_WITH_MPI}")
 if(SATDEM_OPENMP)
   find_package(OpenMP REQUIRED)
 endif()
@@ -113,6 +126,12 @@ satdem_layer(io SOURCES src/io/atomic_file.cpp src/io/checkpoint.cpp src/io/vtk.
 satdem_layer(model SOURCES src/model/link_driver.cpp src/model/link_params.cpp src/model/projectile.cpp
              src/model/saturated_law.cpp DEPS satdem_core)
 satdem_layer(neighbor SOURCES src/neighbor/pair_search.cpp DEPS satdem_core)
+satdem_layer(parallel SOURCES src/parallel/comm.cpp src/parallel/partition.cpp DEPS satdem_core)
+if(SATDEM_WITH_MPI)
+  target_link_libraries(satdem_parallel PUBLIC MPI::MPI_CXX)
+  # OMPI_SKIP_MPICXX, MPICH_SKIP_MPICXX: the C API only (the deprecated C++ bindings warn)
+  target_compile_definitions(satdem_parallel PRIVATE SATDEM_HAVE_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
+endif()
 satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radius.cpp src/sample/sample_cache.cpp
              src/sample/sample_file.cpp src/sample/saturation_field.cpp src/sample/statistics.cpp
              DEPS satdem_io satdem_neighbor)
@@ -148,7 +167,7 @@ add_executable(satdem src/cli/calibrate_command.cpp src/cli/data_dir.cpp src/cli
                src/cli/link_command.cpp src/cli/main.cpp
                src/cli/python_script.cpp src/cli/reproduce_command.cpp src/cli/resume_command.cpp
                src/cli/run_command.cpp src/cli/sample_command.cpp)
-target_link_libraries(satdem PRIVATE satdem_campaign CLI11::CLI11)
+target_link_libraries(satdem PRIVATE satdem_campaign satdem_parallel CLI11::CLI11)
 target_compile_definitions(satdem PRIVATE SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 satdem_pch(satdem <CLI/CLI.hpp>)
 
@@ -198,7 +217,29 @@ function(satdem_tests name)
                        ENVIRONMENT "SATDEM_SAMPLE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/sample-cache"
                        ENVIRONMENT_MODIFICATION "OMP_NUM_THREADS=set:1")
 endfunction()
-satdem_tests(satdem_core_tests SOURCES tests/core/test_log1p_small.cpp DEPS satdem_core)
+satdem_tests(satdem_core_tests SOURCES tests/core/test_exact_sum.cpp tests/core/test_log1p_small.cpp DEPS satdem_core)
+satdem_tests(satdem_parallel_tests SOURCES tests/parallel/test_partition.cpp tests/parallel/test_comm.cpp
+             DEPS satdem_parallel)
+if(SATDEM_WITH_MPI)
+  # The reduction layer on 1, 2 and 4 ranks (oversubscribed on a 2-core machine): the same bits
+  # on any number of ranks. Its own main (MPI started before the tests, ended after them).
+  add_executable(satdem_mpi_tests tests/parallel/mpi_main.cpp tests/parallel/test_comm.cpp)
+  target_link_libraries(satdem_mpi_tests PRIVATE satdem_parallel GTest::gtest)
+  # OpenMPI refuses to start as root unless told (CI containers run as root). Under the
+  # sanitizers the leak check is off for these runs only: OpenMPI keeps what MPI_Init allocates
+  # (in plug-ins it unloads, so no suppression can name them); AddressSanitizer and UBSan still
+  # watch every access, and the one-rank suite (satdem_parallel_tests) checks this code for leaks.
+  set(SATDEM_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
+  if(SATDEM_SANITIZE)
+    list(APPEND SATDEM_MPI_TEST_ENV "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
+  foreach(np 1 2 4)
+    add_test(NAME Mpi.Ranks${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
+                     $<TARGET_FILE:satdem_mpi_tests>)
+    set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 120 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
+  endforeach()
+endif()
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
              tests/model/test_link_energy.cpp tests/model/test_pore_pressure.cpp tests/model/test_projectile.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
 satdem_tests(satdem_sample_tests SOURCES tests/sample/test_generator.cpp tests/sample/test_pair_search.cpp
@@ -256,6 +297,6 @@ if(SATDEM_PYTHON_MODULE)
 endif()
 
 if(SATDEM_BENCH AND NOT SATDEM_SANITIZE)
-  add_executable(satdem_bench bench/bench_engine.cpp bench/stream.cpp)
+  add_executable(satdem_bench bench/bench_engine.cpp bench/exact_sum.cpp bench/stream.cpp)
   target_link_libraries(satdem_bench PRIVATE satdem_campaign)
 endif()

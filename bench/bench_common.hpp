@@ -8,5 +8,6 @@ namespace satdem::bench {
 /// of `mib` MiB each, best of `reps` repetitions, on `threads` OpenMP threads. Prints one
 /// SATDEM_STREAM line; returns the process exit code.
 int run_stream(double mib, int reps, int threads);
+int run_exact_sum(int reps);
 
 }  // namespace satdem::bench

@@ -4,6 +4,7 @@
 //                [--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N]
 //                [--rebuild-every N]
 //   satdem_bench --stream [--stream-mib M] [--reps R]     (memory bandwidth, see stream.cpp)
+//   satdem_bench --exact-sum [--reps R]                   (an exact sum's cost, exact_sum.cpp)
 // Prints one line per run, in the format of ../shared/anchors/yade_cpm_bench.py, so that
 // bench/compare_yade.sh can put both side by side; the fields after pack_s are satdem's own:
 // the interaction counts (links, contact candidates, touching contacts), the generation and
@@ -117,6 +118,7 @@ struct Options {
   long observe_every = 0;  ///< also call Simulation::observe() every N steps (0: never), to time it
   long rebuild_every = 0;  ///< force a full neighbour rebuild every N steps (0: never), to time it
   bool stream = false;
+  bool exact_sum = false;
   double stream_mib = 256;
   int reps = 10;
 };
@@ -185,6 +187,8 @@ Options parse(int argc, char** argv) {
       o.rebuild_every = whole(0);
     else if (a == "--stream")
       o.stream = true;
+    else if (a == "--exact-sum")
+      o.exact_sum = true;
     else if (a == "--stream-mib")
       o.stream_mib = positive();
     else if (a == "--reps")
@@ -195,7 +199,8 @@ Options parse(int argc, char** argv) {
           "usage: satdem_bench [--scale S] [--steps N] [--warmup N] [--law elastic|saturated] "
           "[--sample FILE] [--write-sample FILE] [--forces-only] [--observe-every N] "
           "[--rebuild-every N]\n"
-          "       satdem_bench --stream [--stream-mib M] [--reps R]\n");
+          "       satdem_bench --stream [--stream-mib M] [--reps R]\n"
+          "       satdem_bench --exact-sum [--reps R]\n");
       std::exit(2);
     }
   }
@@ -215,6 +220,7 @@ int bench_main(const Options& opt) {
   threads = omp_get_max_threads();
 #endif
   if (opt.stream) return bench::run_stream(opt.stream_mib, opt.reps, threads);
+  if (opt.exact_sum) return bench::run_exact_sum(opt.reps);
 
   Scenario sc;
   sc.size *= opt.scale;

@@ -9,7 +9,8 @@ PACKAGES=(build-essential cmake ninja-build pkg-config
           libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libbenchmark-dev libomp-dev
           python3-matplotlib clang libclang-rt-14-dev clang-format-14
-          python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest)
+          python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest
+          libopenmpi-dev openmpi-bin)
 
 if [ "${SATDEM_SKIP_APT:-0}" != "1" ]; then
   missing=()

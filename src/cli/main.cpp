@@ -5,9 +5,20 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
+#include "parallel/comm.hpp"
 #include "run/run_scenario.hpp"
 
 int main(int argc, char** argv) {
+  // Started by mpirun on several ranks: each would run the whole scenario into the same folder.
+  // Refused until the engine is decomposed over ranks (docs/PARALLEL.md).
+  if (const int ranks = satdem::parallel::launched_rank_count(); ranks > 1) {
+    fmt::print(stderr,
+               "satdem: error: started on {} MPI ranks, but this satdem runs on one process (the "
+               "domain decomposition is not there yet: docs/PARALLEL.md); run it without mpirun, "
+               "with OpenMP threads (--threads or OMP_NUM_THREADS)\n",
+               ranks);
+    return 2;
+  }
   CLI::App app{"satdem: discrete elements for concrete under high stress, with free water"};
   app.set_version_flag("--version", std::string("satdem ") + SATDEM_VERSION);
   app.require_subcommand(1);

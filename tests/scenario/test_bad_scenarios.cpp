@@ -2,6 +2,7 @@
 // expected: `satdem check` must refuse it with exit status 2, naming the file and the key.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -53,3 +54,28 @@ TEST(BadScenarios, BadOverrideNamesTheKey) {
   r = run_satdem("check " + good.string() + " --set sample.seed=4");
   EXPECT_EQ(r.status, 0) << r.output;
 }
+
+namespace satdem::testing {
+namespace {
+
+// Started by an MPI launcher on several ranks, satdem refuses before it reads anything: each
+// rank would run the whole scenario into the same folder (docs/PARALLEL.md).
+TEST(BadScenarios, StartedOnSeveralMpiRanksIsRefused) {
+  const std::string scenario = std::string(SATDEM_SOURCE_DIR) + "/scenarios/sample.toml";
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
+    ::setenv(name, "4", 1);
+    const CommandResult r = run_satdem("run " + scenario + " --out /nonexistent/never");
+    ::unsetenv(name);
+    EXPECT_EQ(r.status, 2) << name;
+    EXPECT_NE(r.output.find("started on 4 MPI ranks"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("docs/PARALLEL.md"), std::string::npos) << r.output;
+  }
+  // one rank is a plain run
+  ::setenv("OMPI_COMM_WORLD_SIZE", "1", 1);
+  const CommandResult one = run_satdem("--version");
+  ::unsetenv("OMPI_COMM_WORLD_SIZE");
+  EXPECT_EQ(one.status, 0) << one.output;
+}
+
+}  // namespace
+}  // namespace satdem::testing

@@ -1,0 +1,113 @@
+#include "parallel/comm.hpp"
+
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#ifdef SATDEM_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace satdem::parallel {
+
+#ifdef SATDEM_HAVE_MPI
+
+namespace {
+bool mpi_running() {
+  int initialised = 0, finalised = 0;
+  MPI_Initialized(&initialised);
+  MPI_Finalized(&finalised);
+  return initialised && !finalised;
+}
+}  // namespace
+
+Environment::Environment(int* argc, char*** argv) {
+  if (mpi_running()) return;
+  int provided = 0;
+  MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+  started_ = true;
+}
+Environment::~Environment() {
+  if (started_ && mpi_running()) MPI_Finalize();
+}
+bool built_with_mpi() { return true; }
+
+Comm Comm::world() {
+  if (!mpi_running()) return Comm(0, 1, false);
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  return Comm(rank, size, true);
+}
+
+ExactSum Comm::sum(const ExactSum& local) const {
+  if (!mpi_) return local;
+  const ExactSum::Words mine = local.words();
+  ExactSum::Words all{};
+  MPI_Allreduce(mine.data(), all.data(), ExactSum::kWords, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+  return ExactSum::from_words(all);
+}
+std::int64_t Comm::sum(std::int64_t local) const {
+  if (!mpi_) return local;
+  std::int64_t all = 0;
+  MPI_Allreduce(&local, &all, 1, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+  return all;
+}
+double Comm::max(double local) const {
+  if (!mpi_) return local;
+  double all = 0;
+  MPI_Allreduce(&local, &all, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  return all;
+}
+double Comm::min(double local) const {
+  if (!mpi_) return local;
+  double all = 0;
+  MPI_Allreduce(&local, &all, 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+  return all;
+}
+bool Comm::same_on_every_rank(double value) const {
+  if (!mpi_) return true;
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  std::uint64_t lo = 0, hi = 0;
+  MPI_Allreduce(&bits, &lo, 1, MPI_UINT64_T, MPI_MIN, MPI_COMM_WORLD);
+  MPI_Allreduce(&bits, &hi, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
+  return lo == hi;
+}
+void Comm::barrier() const {
+  if (mpi_) MPI_Barrier(MPI_COMM_WORLD);
+}
+
+#else  // one rank
+
+Environment::Environment(int*, char***) {}
+Environment::~Environment() = default;
+bool built_with_mpi() { return false; }
+Comm Comm::world() { return Comm(0, 1, false); }
+ExactSum Comm::sum(const ExactSum& local) const { return local; }
+std::int64_t Comm::sum(std::int64_t local) const { return local; }
+double Comm::max(double local) const { return local; }
+double Comm::min(double local) const { return local; }
+bool Comm::same_on_every_rank(double) const { return true; }
+void Comm::barrier() const {}
+
+#endif
+
+int launched_rank_count() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
+    const char* v = std::getenv(name);
+    if (v == nullptr) continue;
+    char* end = nullptr;
+    const long n = std::strtol(v, &end, 10);
+    if (end != v && *end == '\0' && n >= 1) return static_cast<int>(n);
+  }
+  return 1;
+}
+
+double Comm::sum(std::span<const double> local_terms) const {
+  ExactSum s;
+  for (double x : local_terms) s.add(x);
+  return sum(s).value();
+}
+
+}  // namespace satdem::parallel

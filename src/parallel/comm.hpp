@@ -1,0 +1,65 @@
+// The reduction layer of an MPI run (docs/PARALLEL.md): every global quantity a run needs (wall
+// forces, stresses, energies, counts) goes through one of these calls, so that a run gives the
+// same bits on any number of ranks. Sums are exact (ExactSum) and read once, rounded: the result
+// depends on the terms only, not on how they are spread over ranks or in which order they
+// arrive. Built without MPI (SATDEM_MPI=OFF) the communicator is one rank and the calls are
+// local; the code that uses them is the same.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "core/exact_sum.hpp"
+
+namespace satdem::parallel {
+
+/// Starts MPI (with MPI_THREAD_FUNNELED: OpenMP threads inside a rank, MPI calls from the main
+/// thread) for the life of the object, if satdem was built with MPI and nothing started it; ends
+/// it at destruction if it started it. Without MPI it does nothing.
+class Environment {
+ public:
+  Environment(int* argc, char*** argv);
+  ~Environment();
+  Environment(const Environment&) = delete;
+  Environment& operator=(const Environment&) = delete;
+
+ private:
+  [[maybe_unused]] bool started_ = false;
+};
+
+/// Whether satdem was built with MPI.
+bool built_with_mpi();
+
+/// How many ranks the MPI launcher started this process among (OpenMPI's OMPI_COMM_WORLD_SIZE,
+/// else PMI_SIZE of MPICH and Slurm's PMI), 1 when none did. Read from the environment, without
+/// MPI: the command refuses a run started on several ranks while it runs on one (docs/PARALLEL.md).
+int launched_rank_count();
+
+/// A communicator: MPI_COMM_WORLD once MPI runs, else a single rank.
+class Comm {
+ public:
+  static Comm world();
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+
+  /// The exact sum of every rank's accumulator, the same on every rank.
+  ExactSum sum(const ExactSum& local) const;
+  /// The correctly rounded sum of every rank's terms, the same bits on every rank whatever the
+  /// number of ranks and the terms' distribution over them.
+  double sum(std::span<const double> local_terms) const;
+  /// Integer sums and extrema (exact by nature).
+  std::int64_t sum(std::int64_t local) const;
+  double max(double local) const;
+  double min(double local) const;
+  /// Whether `value` is the same bits on every rank (a determinism check).
+  bool same_on_every_rank(double value) const;
+  void barrier() const;
+
+ private:
+  Comm(int rank, int size, bool mpi) : rank_(rank), size_(size), mpi_(mpi) {}
+  int rank_ = 0;
+  int size_ = 1;
+  [[maybe_unused]] bool mpi_ = false;
+};
+
+}  // namespace satdem::parallel

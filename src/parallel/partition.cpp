@@ -1,0 +1,96 @@
+#include "parallel/partition.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <numeric>
+#include <stdexcept>
+
+namespace satdem::parallel {
+
+namespace {
+
+struct Bisection {
+  std::span<const Vec3> points;
+  std::span<const double> weights;
+  Partition& out;
+
+  double weight(int i) const {
+    return weights.empty() ? 1.0 : weights[static_cast<std::size_t>(i)];
+  }
+
+  /// Assigns the points `idx` (any order) to parts [first, first + count) within `region`.
+  void split(std::vector<int>& idx, int first, int count, const Box& region) {
+    if (count == 1) {
+      for (int i : idx) out.part[static_cast<std::size_t>(i)] = first;
+      out.boxes[static_cast<std::size_t>(first)] = region;
+      return;
+    }
+    const int below = count / 2;
+    int axis = 0;
+    const Vec3 edge = region.hi - region.lo;
+    for (int a = 1; a < 3; ++a)
+      if (edge[a] > edge[axis]) axis = a;
+    // a total order: the coordinate, then the index
+    std::sort(idx.begin(), idx.end(), [&](int a, int b) {
+      const double xa = points[static_cast<std::size_t>(a)][axis];
+      const double xb = points[static_cast<std::size_t>(b)][axis];
+      return xa < xb || (xa == xb && a < b);
+    });
+    double total = 0;
+    for (int i : idx) total += weight(i);
+    const double share = total * below / count;
+    // the first k points (k >= 0) whose weight is nearest the share
+    std::size_t k = 0;
+    double acc = 0;
+    while (k < idx.size() && acc + 0.5 * weight(idx[k]) <= share) acc += weight(idx[k++]);
+    // the plane: halfway between the last point below and the first above, inside the region
+    double plane;
+    if (idx.empty())
+      plane = 0.5 * (region.lo[axis] + region.hi[axis]);
+    else if (k == 0)
+      plane = std::min(region.lo[axis], points[static_cast<std::size_t>(idx.front())][axis]);
+    else if (k == idx.size())
+      plane = std::max(region.hi[axis], points[static_cast<std::size_t>(idx.back())][axis]);
+    else
+      plane = 0.5 * (points[static_cast<std::size_t>(idx[k - 1])][axis] +
+                     points[static_cast<std::size_t>(idx[k])][axis]);
+    plane = std::clamp(plane, region.lo[axis], region.hi[axis]);
+    Box lower = region, upper = region;
+    lower.hi[axis] = plane;
+    upper.lo[axis] = plane;
+    std::vector<int> hi_idx(idx.begin() + static_cast<std::ptrdiff_t>(k), idx.end());
+    idx.resize(k);
+    split(idx, first, below, lower);
+    split(hi_idx, first + below, count - below, upper);
+  }
+};
+
+}  // namespace
+
+Partition rcb_partition(std::span<const Vec3> points, int parts, std::span<const double> weights,
+                        const Box& domain) {
+  if (parts < 1) throw std::invalid_argument(fmt::format("rcb_partition: parts = {} < 1", parts));
+  if (!weights.empty() && weights.size() != points.size())
+    throw std::invalid_argument(
+        fmt::format("rcb_partition: {} weights for {} points", weights.size(), points.size()));
+  for (double w : weights)
+    if (!(w > 0)) throw std::invalid_argument(fmt::format("rcb_partition: weight {} <= 0", w));
+  Box root = domain;
+  if (root.volume() <= 0 && !points.empty()) {
+    root.lo = root.hi = points.front();
+    for (const Vec3& p : points) {
+      root.lo = root.lo.cwiseMin(p);
+      root.hi = root.hi.cwiseMax(p);
+    }
+  }
+  Partition out;
+  out.part.assign(points.size(), 0);
+  out.boxes.assign(static_cast<std::size_t>(parts), root);
+  std::vector<int> idx(points.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  Bisection{points, weights, out}.split(idx, 0, parts, root);
+  return out;
+}
+
+}  // namespace satdem::parallel
