@@ -24,18 +24,20 @@ class ExactSum {
   /// DBL_MAX (a sum of up to 2^64 terms of DBL_MAX does not overflow the accumulator).
   static constexpr int kDigitBits = 32;
   static constexpr int kDigits = (1074 + 1024 + 64 + kDigitBits - 1) / kDigitBits;
-  /// Adds between normalisations: a digit takes at most 2^32 - 1 per add, so 2^30 adds keep a
-  /// word below 2^62 in magnitude.
-  static constexpr std::uint32_t kAddsBeforeNormalise = 1u << 30;
+  /// Adds between normalisations: an add puts below 2^32 into one word and below 2^53 into the
+  /// next (the mantissa's upper part, not split further: two words per add, not three), so
+  /// 1023 adds keep every word below 2^63 in magnitude.
+  static constexpr std::uint32_t kAddsBeforeNormalise = 1023;
 
   ExactSum() = default;
 
   /// Adds x. Infinities and NaN are remembered apart (IEEE's rules: +inf + -inf is NaN).
+  /// Branch free but for those (a term of +-0 adds zeros).
   void add(double x) {
     std::uint64_t bits;
     std::memcpy(&bits, &x, sizeof bits);
     const int biased = static_cast<int>((bits >> 52) & 0x7ff);
-    if (biased == 0x7ff) {  // inf or NaN
+    if (biased == 0x7ff) [[unlikely]] {  // inf or NaN
       if ((bits & ((std::uint64_t{1} << 52) - 1)) != 0)
         nan_ = true;
       else if (bits >> 63)
@@ -44,36 +46,24 @@ class ExactSum {
         pos_inf_ = true;
       return;
     }
-    std::uint64_t mantissa = bits & ((std::uint64_t{1} << 52) - 1);
     // x = mantissa * 2^(shift - 1074): normal numbers have the hidden bit and exponent
     // biased - 1 above a subnormal's
-    int shift = 0;
-    if (biased != 0) {
-      mantissa |= std::uint64_t{1} << 52;
-      shift = biased - 1;
-    }
-    if (mantissa == 0) return;  // +0 and -0
-    const bool negative = (bits >> 63) != 0;
+    const std::uint64_t normal = biased != 0 ? 1 : 0;
+    const std::uint64_t mantissa = (bits & ((std::uint64_t{1} << 52) - 1)) | (normal << 52);
+    const int shift = biased - static_cast<int>(normal);
     const int digit = shift / kDigitBits;
     const int within = shift % kDigitBits;
-    // mantissa << within spans at most 53 + 31 = 84 bits: three digits (the low one from the
-    // shifted word, whose bits past 64 do not matter to it; the others from bit 32 up)
+    // mantissa << within, 84 bits at most: its low 32 bits into one word (the shifted word's bits
+    // past 64 do not matter to them), the rest (below 2^53) into the next
     constexpr std::uint64_t kMask = (std::uint64_t{1} << kDigitBits) - 1;
-    const std::uint64_t above =
-        within == 0 ? mantissa >> kDigitBits : mantissa >> (kDigitBits - within);
-    const auto d0 = static_cast<std::int64_t>((mantissa << within) & kMask);
-    const auto d1 = static_cast<std::int64_t>(above & kMask);
-    const auto d2 = static_cast<std::int64_t>(above >> kDigitBits);
-    if (negative) {
-      digits_[digit] -= d0;
-      digits_[digit + 1] -= d1;
-      digits_[digit + 2] -= d2;
-    } else {
-      digits_[digit] += d0;
-      digits_[digit + 1] += d1;
-      digits_[digit + 2] += d2;
-    }
-    if (++adds_ >= kAddsBeforeNormalise) normalise();
+    const auto low = static_cast<std::int64_t>((mantissa << within) & kMask);
+    const auto high = static_cast<std::int64_t>((mantissa >> 1) >> (kDigitBits - 1 - within));
+    // the sign without a branch: (v ^ s) - s is v for s = 0 and -v for s = -1
+    const std::int64_t sign = -static_cast<std::int64_t>(bits >> 63);
+    digits_[digit] += (low ^ sign) - sign;
+    digits_[digit + 1] += (high ^ sign) - sign;
+    if (++adds_ >= kAddsBeforeNormalise) [[unlikely]]
+      normalise();
   }
 
   /// Adds another accumulator's sum (exact: an integer addition).
@@ -85,7 +75,7 @@ class ExactSum {
     nan_ = nan_ || o.nan_;
     pos_inf_ = pos_inf_ || o.pos_inf_;
     neg_inf_ = neg_inf_ || o.neg_inf_;
-    adds_ = 2;  // both were normalised: every word below 2^33 in magnitude
+    adds_ = 1;  // both were normalised: every word below 2^33 in magnitude, room for 1022 adds
     return *this;
   }
 
