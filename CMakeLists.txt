@@ -241,7 +241,7 @@ if(SATDEM_WITH_MPI)
   endforeach()
 endif()
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
-             tests/model/test_link_energy.cpp tests/model/test_pore_pressure.cpp tests/model/test_projectile.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
+             tests/model/test_link_energy.cpp tests/model/test_pore_pressure.cpp tests/model/test_projectile.cpp tests/model/test_rate_effect.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
 satdem_tests(satdem_sample_tests SOURCES tests/sample/test_generator.cpp tests/sample/test_pair_search.cpp
              tests/sample/test_sample_cli.cpp tests/sample/test_sample_file.cpp tests/sample/test_saturation_field.cpp tests/sample/test_statistics.cpp
              DEPS satdem_sample)

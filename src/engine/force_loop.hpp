@@ -16,6 +16,7 @@
 #include "engine/simulation.hpp"
 #include "model/elastic_law.hpp"
 #include "model/pore_pressure.hpp"
+#include "model/rate_effect.hpp"
 #include "model/saturated_law.hpp"
 
 namespace satdem {
@@ -82,6 +83,8 @@ struct LinkBlock {
   alignas(64) double dist[B];                 ///< current distance D
   alignas(64) double area[B], d0[B];          ///< A_eq, D0
   alignas(64) double u[B];                    ///< (D - D0) / D0
+  alignas(64) double rate[B];                 ///< opening strain rate (dD / dt) / D0 [1/s]
+  alignas(64) double dif[B], idif[B];         ///< tensile DIF at that rate, and 1 / DIF
   alignas(64) double eps_n[B];                ///< ln(D / D0)
   alignas(64) double esx[B], esy[B], esz[B];  ///< trial shear strain
   alignas(64) double tbx[B], tby[B], tbz[B];  ///< bending rotation
@@ -138,6 +141,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
   // scalar on purpose (the empty asm keeps GCC from vectorising it): its AVX-512 gathers were
   // 3 % slower on the default sample and 15 % slower at 1e5 spheres (bench/RESULTS.md).
   std::int64_t any_dead = 0;  // a link broken at an earlier step, left in place (kRetired)
+  const double inv_dt = 1.0 / dt;
   for (std::size_t j = 0; j < nb; ++j) {
     const std::size_t a = 3 * static_cast<std::size_t>(pair[j][0]);
     const std::size_t b = 3 * static_cast<std::size_t>(pair[j][1]);
@@ -209,6 +213,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     }
     const double dun = dux * nx + duy * ny + duz * nz;
     const double inv_d0 = 1.0 / d0;
+    blk.rate[j] = dun * inv_d0 * inv_dt;  // the tensile rate effect's input (material.tensile_dif)
     blk.esx[j] = ex + (dux - dun * nx) * inv_d0;
     blk.esy[j] = ey + (duy - dun * ny) * inv_d0;
     blk.esz[j] = ez + (duz - dun * nz) * inv_d0;
@@ -253,6 +258,7 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     s.eps_s = Vec3(blk.esx[j], blk.esy[j], blk.esz[j]);
     s.theta_b = Vec3(blk.tbx[j], blk.tby[j], blk.tbz[j]);
     s.theta_t = blk.tt[j];
+    if constexpr (!IsContact && Law::kLinks == LinkForm::Saturated) s.dif = blk.dif[j];
     const model::LinkResponse r =
         IsContact ? law.contact(geo[j], s, hist[j]) : law.link(geo[j], s, hist[j]);
     blk.sig[j] = r.sigma_total;
@@ -304,6 +310,16 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
         __asm__ __volatile__("");
       }
     }
+    // the tensile strength's dynamic increase factor at each link's opening rate
+    // (material.tensile_dif), 1 in the printed law
+    if (law.rate.on) {
+      for (std::size_t j = 0; j < nb; ++j) {
+        blk.dif[j] = model::tensile_dif(law.rate, blk.rate[j]);
+        blk.idif[j] = 1.0 / blk.dif[j];
+      }
+    } else {
+      for (std::size_t j = 0; j < nb; ++j) blk.dif[j] = blk.idif[j] = 1.0;
+    }
     // a local copy of the parameters: the law reads some of them in the arms of its selects, and
     // from memory that the loop's stores might alias GCC makes those reads masked gathers
     const model::LinkParams lp = law.p;
@@ -312,9 +328,10 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
 #pragma omp simd reduction(+ : poles)
     for (std::size_t j = 0; j < nb; ++j) {
       const double esx = blk.esx[j], esy = blk.esy[j], esz = blk.esz[j];
-      const model::SaturatedLinkState r = model::saturated_link_state(
-          lp, tan_phi, blk.area[j], blk.d0[j], blk.sat[j], blk.eps_n[j], esx, esy, esz, blk.tbx[j],
-          blk.tby[j], blk.tbz[j], blk.tt[j], blk.kap[j], blk.emx[j], blk.lam[j]);
+      const model::SaturatedLinkState r =
+          model::saturated_link_state(lp, tan_phi, blk.area[j], blk.d0[j], blk.sat[j], blk.eps_n[j],
+                                      esx, esy, esz, blk.tbx[j], blk.tby[j], blk.tbz[j], blk.tt[j],
+                                      blk.kap[j], blk.emx[j], blk.lam[j], blk.dif[j], blk.idif[j]);
       blk.sig[j] = r.sigma_total;
       blk.ssx[j] = r.sx;
       blk.ssy[j] = r.sy;

@@ -897,7 +897,8 @@ double Simulation::stored_energy() const {
       return is_contact
                  ? model::residual_contact_energy(p, g, eps_n, inter.eps_s[k], inter.history[k])
                  : model::saturated_link_energy(p, g, eps_n, inter.eps_s[k], inter.theta_b[k],
-                                                inter.theta_t[k], inter.history[k]);
+                                                inter.theta_t[k], inter.history[k],
+                                                settings.tensile_rate.on);
     });
   };
   return energy(links, false) + energy(contacts, true) + wall_spring_energy();

@@ -12,6 +12,7 @@
 #include "core/types.hpp"
 #include "model/link_params.hpp"
 #include "model/pore_pressure.hpp"
+#include "model/rate_effect.hpp"
 #include "state/interactions.hpp"
 #include "state/particles.hpp"
 #include "state/projectile.hpp"
@@ -36,6 +37,9 @@ struct EngineSettings {
   /// Sum what the law dissipates at each step (Simulation::dissipation; the impact test's energy
   /// balance). Off: the force loop's fastest form, without the dissipation.
   bool track_energy = false;
+  /// The links' tensile strength rising with their opening rate (material.tensile_dif; impact
+  /// runs): off in the printed, rate-independent law.
+  model::TensileRateEffect tensile_rate;
   /// A half-skin per sphere (the impact test): at each rebuild, sphere i gets
   /// h_i = clamp(kSkinSteps |v_i| dt, skin / 2, kSkinCapFactor skin / 2), its candidates are the
   /// pairs closer than r_i + r_j + h_i + h_j, and the list is rebuilt when a sphere moved more than

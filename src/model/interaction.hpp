@@ -28,6 +28,9 @@ struct InteractionStrain {
   Vec3 theta_b =
       Vec3::Zero();  ///< accumulated bending rotation of b relative to a, perpendicular to n [rad]
   double theta_t = 0;  ///< accumulated twisting rotation of b relative to a about n [rad]
+  /// the tensile strength's dynamic increase factor at this step's opening rate (>= 1;
+  /// model/rate_effect.hpp); 1: the printed, rate-independent law
+  double dif = 1;
 };
 
 /// Per-interaction history of the laws. Trivially copyable: stored as a flat array, written to

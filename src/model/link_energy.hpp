@@ -39,14 +39,16 @@ inline double water_energy_density(const LinkParams& p, double saturation, doubl
 }
 
 /// The normal and shear parts shared by links and contacts: the skeleton's normal energy at
-/// eps_n with the history h, the water's, and the stored shear strain's.
+/// eps_n with the history h, the water's, and the stored shear strain's. rate_effect (the
+/// tensile DIF, model/rate_effect.hpp): the damage is the one h's kappa gives (kappa is then the
+/// largest eps_n / dif, not comparable with eps_n); else that of max(kappa, eps_n).
 inline double normal_and_shear_energy_density(const LinkParams& p, double saturation, double eps_n,
-                                              const Vec3& eps_s, const LinkHistory& h,
-                                              bool tension) {
+                                              const Vec3& eps_s, const LinkHistory& h, bool tension,
+                                              bool rate_effect = false) {
   double w = 0.5 * p.G * eps_s.squaredNorm();
   if (eps_n >= 0) {
     if (tension) {
-      const double omega = tension_damage(p, std::max(h.kappa, eps_n));
+      const double omega = tension_damage(p, rate_effect ? h.kappa : std::max(h.kappa, eps_n));
       w += 0.5 * tensile_stress(p, omega, eps_n) * eps_n;
     }
     return w;
@@ -62,10 +64,11 @@ inline double normal_and_shear_energy_density(const LinkParams& p, double satura
 /// A saturated link's stored energy [J]; 0 once broken (kappa >= eps_f).
 inline double saturated_link_energy(const LinkParams& p, const InteractionGeometry& g, double eps_n,
                                     const Vec3& eps_s, const Vec3& theta_b, double theta_t,
-                                    const LinkHistory& h) {
+                                    const LinkHistory& h, bool rate_effect = false) {
   if (h.kappa >= p.eps_f) return 0.0;
   const double volume = g.area * g.d0;
-  return normal_and_shear_energy_density(p, g.saturation, eps_n, eps_s, h, true) * volume +
+  return normal_and_shear_energy_density(p, g.saturation, eps_n, eps_s, h, true, rate_effect) *
+             volume +
          0.5 * bending_stiffness(p, g) * theta_b.squaredNorm() +
          0.5 * twisting_stiffness(p, g) * theta_t * theta_t;
 }

@@ -49,6 +49,10 @@ struct SaturatedLinkState {
 /// caller does not use (the dissipation) are removed by the compiler. saturated_link() is this
 /// function, so the analytic tests of the law test it. tan_phi = tan(link_friction_angle()).
 /// lambda_override < 0 (the default) is the printed law; >= 0 is the lambda of eq. 24 to use.
+/// dif >= 1 is the tensile strength's dynamic increase factor (model/rate_effect.hpp;
+/// 1, the default, is the printed law to the bit): the damage follows the largest eps_n / dif, so
+/// the tensile envelope is the static one stretched by dif in stress and strain, and the energies
+/// of damage by dif^2. inv_dif is 1 / dif.
 /// Always inlined: GCC's heuristics keep a function this size out of line, and a call in the loop
 /// stops its vectorisation.
 #if defined(__GNUC__)
@@ -58,19 +62,21 @@ inline SaturatedLinkState
 saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0, double saturation,
                      double eps_n, double esx, double esy, double esz, double tbx, double tby,
                      double tbz, double theta_t, double kappa_old, double e_max_old,
-                     double lambda_override = -1) {
+                     double lambda_override = -1, double dif = 1, double inv_dif = 1) {
   SaturatedLinkState r;
   const InteractionGeometry g{area, d0, saturation};
-  const double volume = area * d0;                  // energies: stress x strain x A x D0
-  const double kappa = std::max(kappa_old, eps_n);  // eq. 19: largest normal strain
-  const bool broken = kappa >= p.eps_f;             // eq. 20: omega = 1, gone for good
+  const double volume = area * d0;  // energies: stress x strain x A x D0
+  // eq. 19: largest normal strain (over the dynamic increase factor, 1 in the printed law)
+  const double kappa = std::max(kappa_old, eps_n * inv_dif);
+  const double dif2 = dif * dif;         // the tensile envelope's energies scale with dif^2
+  const bool broken = kappa >= p.eps_f;  // eq. 20: omega = 1, gone for good
   const double kb = bending_stiffness(p, g), kt = twisting_stiffness(p, g);
   const double es2 = esx * esx + esy * esy + esz * esz;
 
   const double omega = tension_damage(p, kappa);  // eq. 20
   const CompressionEnvelope c = compression_envelope(p, saturation);
   const double density_t =
-      std::max(0.0, tension_dissipation(p, kappa) - tension_dissipation(p, kappa_old));
+      dif2 * std::max(0.0, tension_dissipation(p, kappa) - tension_dissipation(p, kappa_old));
   // compression (eq. 21-23): damage acts on tension only, a cracked link closes with its intact law
   const bool compressed = eps_n < 0;
   const double e = -eps_n;
@@ -100,7 +106,7 @@ saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0
 
   // breaking now: damage up to eps_f, and the stored shear and rotation energy goes with the link
   const double breaking_work =
-      (std::max(0.0, tension_dissipation(p, p.eps_f) - tension_dissipation(p, kappa_old)) +
+      (dif2 * std::max(0.0, tension_dissipation(p, p.eps_f) - tension_dissipation(p, kappa_old)) +
        0.5 * p.G * es2) *
           volume +
       0.5 * kb * (tbx * tbx + tby * tby + tbz * tbz) + 0.5 * kt * theta_t * theta_t;

@@ -440,6 +440,8 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
   sim.create_links(smp.interaction_radius);
   sim.settings.water_model = s.water_model;
   sim.settings.pore = s.pore;
+  if (s.tensile_dif == "malvar_ross")
+    sim.settings.tensile_rate = model::malvar_ross(s.dif_compressive_strength_MPa);
   if (s.water_model == model::WaterModel::PorePressure) {
     // rho_l = sum(A D0) / V over the links at the start, V the box of the sample
     double sum = 0;

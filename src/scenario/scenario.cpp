@@ -195,6 +195,10 @@ const std::vector<KeyDecl>& declarations() {
     text("material.water_model", "pore water: \"printed\", eq. 26-27 inside each link (3 phi p_w); \"pore_pressure\", a pressure per sphere from the compaction of its links beyond material.water_closure, eq. 27 for the water (S_r phi_i of the volume), carried by its pairs as 1.5 (u_a + u_b) / rho_l (see material.water_pairs), the skeleton dry, lambda(S_r) where u > 0; \"undrained\", one pressure for the sample from its volume loss beyond material.undrained_closure, carried at the walls (tests with walls only), the skeleton dry, lambda(S_r) once u > 0 (docs/CALIBRATION.md, \"Saturation\")",
          {"printed", "pore_pressure", "undrained"},
          [](Scenario& s, const std::string& v) { s.water_model = v == "pore_pressure" ? model::WaterModel::PorePressure : (v == "undrained" ? model::WaterModel::Undrained : model::WaterModel::Printed); }, "\"printed\"");
+    text("material.tensile_dif", "the links' tensile strength against their opening strain rate (impact runs; docs/MODEL.md, \"Rate effect in tension\"): \"none\", the paper's rate-independent law; \"malvar_ross\", Malvar and Ross's (1998) dynamic increase factor, about 1.6 at 1 /s and 7.6 at 100 /s for f_c = 34 MPa, which stretches the tensile envelope in stress and strain",
+         {"none", "malvar_ross"}, [](Scenario& s, const std::string& v) { s.tensile_dif = v; }, "\"none\"");
+    num("material.dif_compressive_strength_MPa", "MPa", 0, 200, false, "material.tensile_dif = \"malvar_ross\": the concrete's compressive strength f'_c in the exponent delta = 1 / (1 + 8 f'_c / 10 MPa) (34: the R30A7 concrete)",
+        [](Scenario& s, double v) { s.dif_compressive_strength_MPa = v; }, "34");
     num("material.undrained_closure", "-", 0, 0.12, true, "water_model = \"undrained\": the sample's volume loss 1 - V/V0 at which its free porosity is closed; beyond it the water (S_r phi_i of the volume) takes the volume lost, eq. 27, and the walls carry its pressure on top of the skeleton's stress (0.032: the hydrostatic difference 0.25 at 600 MPa on a 50 x 50 x 100 mm sample)",
         [](Scenario& s, double v) { s.pore.sample_closure = v; }, "0.032");
     d.back().max_inclusive = false;
@@ -634,6 +638,12 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
                         origin, key, to_string(s.test.type)));
     }
   }
+  // the rate effect is a variant of the saturated law's tension: with another law it would do
+  // nothing without a word
+  if (s.tensile_dif != "none" && s.law != "saturated")
+    throw InputError(fmt::format(
+        "{}: key 'material.tensile_dif' = \"{}\" needs material.law = \"saturated\" (it is \"{}\")",
+        origin, s.tensile_dif, s.law));
   // the undrained water acts at the walls: a test without them would run dry without a word
   if (s.water_model == model::WaterModel::Undrained && !test_type_info(s.test.type).walls)
     throw InputError(

@@ -46,7 +46,9 @@ struct Scenario {
   std::string params_file;                   ///< TOML with a [link] table (calibrated parameters)
   model::LinkParams params;
   model::WaterModel water_model = model::WaterModel::Printed;  ///< material.water_model
-  model::PorePressureParams pore;  ///< material.water_closure, _smoothing, _design_pressure_MPa
+  model::PorePressureParams pore;    ///< material.water_closure, _smoothing, _design_pressure_MPa
+  std::string tensile_dif = "none";  ///< material.tensile_dif: "none" or "malvar_ross"
+  double dif_compressive_strength_MPa = 34;  ///< material.dif_compressive_strength_MPa
 
   // [time]
   double safety_factor = 0.7;  ///< dt = safety_factor x critical estimate

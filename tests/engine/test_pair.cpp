@@ -2,6 +2,7 @@
 // moments of the elastic law (MODEL.md 2-3), and their free oscillation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine_fixtures.hpp"
@@ -124,4 +125,31 @@ TEST(LinkedPair, OscillatesAtTheAnalyticFrequency) {
   // Leapfrog's frequency error is (omega dt)^2 / 24 (~1e-5 here) and the interpolated crossings
   // are good to ~(omega dt)^2 of a step: 1e-4 relative is a safe, still sharp, tolerance.
   EXPECT_NEAR(period, 2 * kPi / omega, 1e-4 * 2 * kPi / omega);
+}
+
+// The tensile rate effect through the force loop (material.tensile_dif): a saturated link opened
+// at a constant speed v has the opening rate v / D0, and its largest tensile stress is the
+// static E eps_0 times Malvar and Ross's DIF at that rate (model/rate_effect.hpp); off, the
+// static one at any speed.
+TEST(LinkedPair, OpeningRateRaisesTheTensileStrengthByTheDif) {
+  for (const double rate : {1.0, 100.0}) {
+    for (const bool on : {false, true}) {
+      PairFixture f;
+      f.sim.settings.law = "saturated";
+      if (on) f.sim.settings.tensile_rate = model::malvar_ross(34);
+      const double d0 = f.g().d0;
+      // steps of rate x dt = 1e-7 of strain: the peak found to 1e-7 / (DIF eps_0) < 0.2 %
+      f.sim.settings.dt = 1e-7 / rate;
+      const double dif = on ? model::tensile_dif(f.sim.settings.tensile_rate, rate) : 1.0;
+      const int steps = static_cast<int>(1.3 * dif * f.p().eps_0 / 1e-7);
+      double peak = 0;
+      const Vec3 vb(rate * d0, 0, 0);
+      for (int s = 0; s < steps; ++s) {
+        f.drive(vb, Vec3::Zero(), 1);
+        peak = std::max(peak, -f.sim.particles.force[1].x() / f.g().area);
+      }
+      const double expected = dif * f.p().E * f.p().eps_0;
+      EXPECT_NEAR(peak, expected, 2e-3 * expected) << "rate " << rate << (on ? " DIF" : "");
+    }
+  }
 }

@@ -3,6 +3,7 @@
 // perforated and a slow projectile is stopped, and the outputs say so.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -239,4 +240,27 @@ TEST(Impact, EnergyBalanceClosesWithoutDamping) {
   satdem::Run damped(small_impact(0.03, {"time.damping=0.2", "test.duration_s=0.00005"}),
                      in_memory());
   EXPECT_TRUE(damped.run_to_end()["energy_balance_error"].is_null());
+}
+
+TEST(Impact, TensileRateEffectKeepsTheEnergyBalanceAndStrengthensTheTarget) {
+  // material.tensile_dif = "malvar_ross": the links' tensile envelope stretched by the DIF of
+  // their opening rate (model/rate_effect.hpp). The damage energies the law reports scale with
+  // DIF^2 and the stored energy follows the same damage, so the balance closes as without it
+  // (the 2 %); the stronger links take more of the projectile's energy: fewer break and
+  // the projectile keeps less speed.
+  std::vector<std::string> o = {"projectile.velocity_m_s=[0,0,-300]", "test.clamped_rim_m=0.008",
+                                "test.duration_s=0.0002"};
+  satdem::Run plain(small_impact(0.03, o), in_memory());
+  const nlohmann::json a = plain.run_to_end();
+  o.push_back("material.tensile_dif=\"malvar_ross\"");
+  satdem::Run rated(small_impact(0.03, o), in_memory());
+  const nlohmann::json b = rated.run_to_end();
+  ASSERT_FALSE(b["energy_balance_error"].is_null());
+  EXPECT_LT(std::abs(b["energy_balance_error"].get<double>()), 0.02) << b["energies_J"].dump(2);
+  EXPECT_LT(b["broken_links"].get<double>(), a["broken_links"].get<double>());
+  auto speed = [](const nlohmann::json& s) {
+    const auto v = s["final_velocity_m_s"].get<std::vector<double>>();
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  };
+  EXPECT_LT(speed(b), speed(a));
 }

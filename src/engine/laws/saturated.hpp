@@ -18,15 +18,18 @@ struct SaturatedLaw {
   /// The per-sphere pore pressure (material.water_model = "pore_pressure"), or null: the printed
   /// water of eq. 26-27. With it the law sees S_r = 0 (dry envelope, no water term of its own).
   const double* pore_u = nullptr;
+  /// The tensile rate effect (material.tensile_dif), off in the printed law.
+  model::TensileRateEffect rate{};
   /// The law for one force stage of `sim` (force_stage<Law>).
   static SaturatedLaw make(const Simulation& sim) {
     const model::LinkParams& p = sim.settings.params;
     if (sim.settings.water_model != model::WaterModel::Printed) {
       if (sim.pore_pressure().size() != sim.particles.size())
         throw std::logic_error("the pore pressure of every sphere is not set");
-      return {p, std::tan(p.link_friction_angle()), sim.pore_pressure().data()};
+      return {p, std::tan(p.link_friction_angle()), sim.pore_pressure().data(),
+              sim.settings.tensile_rate};
     }
-    return {p};
+    return {p, std::tan(p.link_friction_angle()), nullptr, sim.settings.tensile_rate};
   }
   model::InteractionGeometry skeleton(const model::InteractionGeometry& g) const {
     return pore_u == nullptr ? g : model::InteractionGeometry{g.area, g.d0, 0.0};
