@@ -420,6 +420,15 @@ sample::Sample build_sample(const Scenario& s, const fs::path& cache_dir) {
   return smp;
 }
 
+namespace {
+/// material.tensile_dif as the engine takes it: what a fresh run sets up and a resumed one
+/// restores (a checkpoint holds the scenario, not this).
+model::TensileRateEffect tensile_rate_of(const Scenario& s) {
+  return s.tensile_dif == "malvar_ross" ? model::malvar_ross(s.dif_compressive_strength_MPa)
+                                        : model::TensileRateEffect{};
+}
+}  // namespace
+
 void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp) {
   const std::size_t n = smp.centers.size();
   auto& P = sim.particles;
@@ -440,8 +449,7 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
   sim.create_links(smp.interaction_radius);
   sim.settings.water_model = s.water_model;
   sim.settings.pore = s.pore;
-  if (s.tensile_dif == "malvar_ross")
-    sim.settings.tensile_rate = model::malvar_ross(s.dif_compressive_strength_MPa);
+  sim.settings.tensile_rate = tensile_rate_of(s);
   if (s.water_model == model::WaterModel::PorePressure) {
     // rho_l = sum(A D0) / V over the links at the start, V the box of the sample
     double sum = 0;
@@ -630,6 +638,7 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
         "{}: the scenario '{}' now gives other link parameters than when the checkpoint "
         "was written (was its material.params_file changed?); restore it to resume",
         file.string(), d.source.origin));
+  d.sim.settings.tensile_rate = tensile_rate_of(s);
   if ((s.test.type == TestType::Impact) != d.sim.projectile.enabled)
     throw InputError(
         fmt::format("{}: damaged: the scenario is {} impact test but the state {} a "

@@ -153,48 +153,53 @@ TEST(Impact, WritesTheProjectilesHistory) {
 
 TEST(Impact, CheckpointAndResumeGiveTheUninterruptedRun) {
   // an impact run stopped mid-penetration and resumed gives the same files as the run of one
-  // piece: the projectile, its contacts' shear springs and what the test tracked are in the state
-  const fs::path base =
-      fs::temp_directory_path() / fmt::format("satdem-impact-ckpt-{}", ::getpid());
-  fs::remove_all(base);
-  auto options = [&](const char* sub) {
-    RunOptions o;
-    o.out_dir = base / sub;
-    o.quiet = true;
-    o.sample_cache_dir = sample::sample_cache_dir_from_environment();
-    return o;
-  };
-  const Scenario s = small_impact(0.03, {"projectile.velocity_m_s=[10,0,-300]",
-                                         "projectile.friction=0.4", "test.duration_s=0.0002"});
-  satdem::Run whole(s, options("whole"));
-  whole.run_to_end();
-  {
-    satdem::Run first(s, options("first"));
-    first.advance(100);
-    while (!first.finished() && first.simulation().projectile.touching < 3) first.advance(1);
-    first.advance(3);  // mid-penetration, the shear springs loaded
-    ASSERT_FALSE(first.finished());
-    ASSERT_GT(first.simulation().projectile.touching, 0u);
-    ASSERT_GT(first.simulation().projectile.friction_dissipated, 0.0);
-    first.checkpoint(base / "first" / "state.satdem-ckpt");
+  // piece: the projectile, its contacts' shear springs and what the test tracked are in the
+  // state; with the tensile rate effect too (the resumed run must apply it again)
+  for (const std::string dif : {"none", "malvar_ross"}) {
+    SCOPED_TRACE(dif);
+    const fs::path base =
+        fs::temp_directory_path() / fmt::format("satdem-impact-ckpt-{}-{}", ::getpid(), dif);
+    fs::remove_all(base);
+    auto options = [&](const char* sub) {
+      RunOptions o;
+      o.out_dir = base / sub;
+      o.quiet = true;
+      o.sample_cache_dir = sample::sample_cache_dir_from_environment();
+      return o;
+    };
+    const Scenario s =
+        small_impact(0.03, {"projectile.velocity_m_s=[10,0,-300]", "projectile.friction=0.4",
+                            "test.duration_s=0.0002", "material.tensile_dif=\"" + dif + "\""});
+    satdem::Run whole(s, options("whole"));
+    whole.run_to_end();
+    {
+      satdem::Run first(s, options("first"));
+      first.advance(100);
+      while (!first.finished() && first.simulation().projectile.touching < 3) first.advance(1);
+      first.advance(3);  // mid-penetration, the shear springs loaded
+      ASSERT_FALSE(first.finished());
+      ASSERT_GT(first.simulation().projectile.touching, 0u);
+      ASSERT_GT(first.simulation().projectile.friction_dissipated, 0.0);
+      first.checkpoint(base / "first" / "state.satdem-ckpt");
+    }
+    satdem::Run resumed =
+        satdem::Run::resume(base / "first" / "state.satdem-ckpt", options("second"));
+    resumed.run_to_end();
+    auto bytes = [](const fs::path& f) {
+      std::ifstream in(f, std::ios::binary);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      return ss.str();
+    };
+    for (const char* file : {"projectile.csv", "history.csv"})
+      EXPECT_EQ(bytes(base / "whole" / file), bytes(base / "second" / file)) << file;
+    nlohmann::json a = nlohmann::json::parse(bytes(base / "whole" / "summary.json"));
+    nlohmann::json b = nlohmann::json::parse(bytes(base / "second" / "summary.json"));
+    for (const char* key : {"residual_velocity_m_s", "penetration_depth_m", "broken_links",
+                            "energies_J", "front_crater_diameter_m", "ejected_mass_kg", "steps"})
+      EXPECT_EQ(a[key], b[key]) << key;
+    fs::remove_all(base);
   }
-  satdem::Run resumed =
-      satdem::Run::resume(base / "first" / "state.satdem-ckpt", options("second"));
-  resumed.run_to_end();
-  auto bytes = [](const fs::path& f) {
-    std::ifstream in(f, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  for (const char* file : {"projectile.csv", "history.csv"})
-    EXPECT_EQ(bytes(base / "whole" / file), bytes(base / "second" / file)) << file;
-  nlohmann::json a = nlohmann::json::parse(bytes(base / "whole" / "summary.json"));
-  nlohmann::json b = nlohmann::json::parse(bytes(base / "second" / "summary.json"));
-  for (const char* key : {"residual_velocity_m_s", "penetration_depth_m", "broken_links",
-                          "energies_J", "front_crater_diameter_m", "ejected_mass_kg", "steps"})
-    EXPECT_EQ(a[key], b[key]) << key;
-  fs::remove_all(base);
 }
 
 TEST(Impact, CommandDrawsTheFigures) {
