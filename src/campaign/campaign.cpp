@@ -269,13 +269,7 @@ int reproduce(const CampaignOptions& opt) {
         Job j = pending[i];
         j.seconds = r.seconds;
         j.status = r.status;
-        fmt::print(
-            "reproduce: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} "
-            "s)\n",
-            n_done, pending.size(), j.run.name,
-            j.status == 0 ? "done" : fmt::format("FAILED (status {})", j.status), j.seconds,
-            elapsed, eta);
-        std::fflush(stdout);
+        print_child_done(stdout, "reproduce", n_done, pending.size(), j.run.name, r, elapsed, eta);
         done.push_back(std::move(j));
       });
 

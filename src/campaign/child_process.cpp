@@ -95,4 +95,13 @@ std::vector<ChildResult> run_children(const std::vector<ChildJob>& jobs, int max
   return results;
 }
 
+void print_child_done(std::FILE* out, std::string_view prefix, std::size_t done, std::size_t total,
+                      std::string_view name, const ChildResult& r, double elapsed_s, double eta_s) {
+  fmt::print(out, "{}: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} s)\n", prefix,
+             done, total, name,
+             r.status == 0 ? "done" : fmt::format("FAILED (status {})", r.status), r.seconds,
+             elapsed_s, eta_s);
+  std::fflush(out);
+}
+
 }  // namespace satdem

@@ -5,9 +5,11 @@
 #include <sys/types.h>
 
 #include <cstddef>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace satdem {
@@ -50,5 +52,10 @@ using ChildDone = std::function<void(std::size_t index, const ChildResult& resul
 /// on; the caller's exit leaves them to finish).
 std::vector<ChildResult> run_children(const std::vector<ChildJob>& jobs, int max_jobs,
                                       const ChildDone& on_done);
+
+/// The progress line of a child that ended, "<prefix>: [ 3/28] <name> done in 12 s (elapsed
+/// 40 s, ETA 300 s)" (or "FAILED (status N)"), written to `out` and flushed.
+void print_child_done(std::FILE* out, std::string_view prefix, std::size_t done, std::size_t total,
+                      std::string_view name, const ChildResult& r, double elapsed_s, double eta_s);
 
 }  // namespace satdem

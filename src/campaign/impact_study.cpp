@@ -414,13 +414,7 @@ int impact_study(const ImpactStudyOptions& opt) {
         StudyRun r = order[i];
         r.seconds = res.seconds;
         r.status = res.status;
-        fmt::print(stderr,
-                   "impact-study: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, "
-                   "ETA {:.0f} s)\n",
-                   n_done, order.size(), r.name,
-                   r.status == 0 ? "done" : fmt::format("FAILED (status {})", r.status), r.seconds,
-                   elapsed, eta);
-        std::fflush(stderr);
+        print_child_done(stderr, "impact-study", n_done, order.size(), r.name, res, elapsed, eta);
         finished[r.name] = std::move(r);
       });
 
