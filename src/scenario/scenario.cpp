@@ -638,6 +638,13 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
                         origin, key, to_string(s.test.type)));
     }
   }
+  // the rate effect's strength key does nothing without the rate effect: refused, not ignored
+  if (s.tensile_dif == "none" &&
+      std::find(given.begin(), given.end(), "material.dif_compressive_strength_MPa") != given.end())
+    throw InputError(
+        fmt::format("{}: key 'material.dif_compressive_strength_MPa': has no effect unless "
+                    "material.tensile_dif = \"malvar_ross\" (it is \"none\")",
+                    origin));
   // the rate effect is a variant of the saturated law's tension: with another law it would do
   // nothing without a word
   if (s.tensile_dif != "none" && s.law != "saturated")
