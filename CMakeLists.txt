@@ -229,7 +229,9 @@ if(SATDEM_WITH_MPI)
   # sanitizers the leak check is off for these runs only: OpenMPI keeps what MPI_Init allocates
   # (in plug-ins it unloads, so no suppression can name them); AddressSanitizer and UBSan still
   # watch every access, and the one-rank suite (satdem_parallel_tests) checks this code for leaks.
-  set(SATDEM_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
+  # In containers the shared-memory transport's single-copy mode (CMA) is often not permitted:
+  # the plain copy is used instead (the tests' messages are small either way).
+  set(SATDEM_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
   if(SATDEM_SANITIZE)
     list(APPEND SATDEM_MPI_TEST_ENV "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
   endif()
