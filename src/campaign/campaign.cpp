@@ -245,6 +245,7 @@ int reproduce(const CampaignOptions& opt) {
   std::vector<ChildJob> children;
   for (const Job& j : pending) {
     ChildJob c;
+    c.name = j.run.name;
     c.args = {self,
               "run",
               (scen / j.run.scenario).string(),
@@ -262,16 +263,14 @@ int reproduce(const CampaignOptions& opt) {
     children.push_back(std::move(c));
   }
   fs::create_directories(dir / "runs");
+  const ChildRuns ran = run_children(children, opt.jobs, stdout, "reproduce");
   std::vector<Job> done;  // in the order they ended
-  run_children(
-      children, opt.jobs,
-      [&](std::size_t i, const ChildResult& r, std::size_t n_done, double elapsed, double eta) {
-        Job j = pending[i];
-        j.seconds = r.seconds;
-        j.status = r.status;
-        print_child_done(stdout, "reproduce", n_done, pending.size(), j.run.name, r, elapsed, eta);
-        done.push_back(std::move(j));
-      });
+  for (std::size_t i : ran.ended) {
+    Job j = pending[i];
+    j.seconds = ran.results[i].seconds;
+    j.status = ran.results[i].status;
+    done.push_back(std::move(j));
+  }
 
   // 3. Results.
   auto summary_of = [&](const std::string& name) {

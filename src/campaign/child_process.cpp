@@ -52,8 +52,8 @@ pid_t spawn_child(const std::vector<std::string>& args, const std::filesystem::p
 
 int child_exit_status(int st) { return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st); }
 
-std::vector<ChildResult> run_children(const std::vector<ChildJob>& jobs, int max_jobs,
-                                      const ChildDone& on_done) {
+ChildRuns run_children(const std::vector<ChildJob>& jobs, int max_jobs, std::FILE* progress,
+                       std::string_view prefix) {
   using Clock = std::chrono::steady_clock;
   const auto seconds_since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -63,12 +63,13 @@ std::vector<ChildResult> run_children(const std::vector<ChildJob>& jobs, int max
     pid_t pid;
     Clock::time_point start;
   };
-  std::vector<ChildResult> results(jobs.size());
+  ChildRuns out;
+  out.results.resize(jobs.size());
   std::vector<Running> running;
   double total_weight = 0, done_weight = 0;
   for (const ChildJob& j : jobs) total_weight += j.weight;
   const auto t0 = Clock::now();
-  std::size_t next = 0, done = 0;
+  std::size_t next = 0;
   while (next < jobs.size() || !running.empty()) {
     while (next < jobs.size() && static_cast<int>(running.size()) < std::max(1, max_jobs)) {
       const ChildJob& j = jobs[next];
@@ -81,27 +82,22 @@ std::vector<ChildResult> run_children(const std::vector<ChildJob>& jobs, int max
     const auto it = std::find_if(running.begin(), running.end(),
                                  [pid](const Running& r) { return r.pid == pid; });
     if (it == running.end()) continue;  // a child this call did not start
-    ChildResult& r = results[it->index];
+    const std::size_t i = it->index;
+    ChildResult& r = out.results[i];
     r.seconds = seconds_since(it->start);
     r.status = child_exit_status(st);
-    done_weight += jobs[it->index].weight;
-    ++done;
+    running.erase(it);
+    out.ended.push_back(i);
+    done_weight += jobs[i].weight;
     const double elapsed = seconds_since(t0);
     const double eta = done_weight > 0 ? elapsed * (total_weight - done_weight) / done_weight : 0;
-    const std::size_t index = it->index;
-    running.erase(it);
-    if (on_done) on_done(index, r, done, elapsed, eta);
+    fmt::print(progress, "{}: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} s)\n",
+               prefix, out.ended.size(), jobs.size(), jobs[i].name,
+               r.status == 0 ? "done" : fmt::format("FAILED (status {})", r.status), r.seconds,
+               elapsed, eta);
+    std::fflush(progress);
   }
-  return results;
-}
-
-void print_child_done(std::FILE* out, std::string_view prefix, std::size_t done, std::size_t total,
-                      std::string_view name, const ChildResult& r, double elapsed_s, double eta_s) {
-  fmt::print(out, "{}: [{:2}/{}] {:<28} {} in {:.0f} s  (elapsed {:.0f} s, ETA {:.0f} s)\n", prefix,
-             done, total, name,
-             r.status == 0 ? "done" : fmt::format("FAILED (status {})", r.status), r.seconds,
-             elapsed_s, eta_s);
-  std::fflush(out);
+  return out;
 }
 
 }  // namespace satdem

@@ -7,7 +7,6 @@
 #include <cstddef>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,8 +25,10 @@ pid_t spawn_child(const std::vector<std::string>& args, const std::filesystem::p
 /// that ended it.
 int child_exit_status(int st);
 
-/// One child of run_children(): spawn_child()'s arguments and a cost estimate for the ETA.
+/// One child of run_children(): spawn_child()'s arguments, its name in the progress lines and a
+/// cost estimate for the ETA.
 struct ChildJob {
+  std::string name;
   std::vector<std::string> args;
   std::filesystem::path log;
   std::vector<std::string> env;  ///< "NAME=value" added to its environment
@@ -40,22 +41,19 @@ struct ChildResult {
   double seconds = 0;  ///< its wall time
 };
 
-/// What run_children() reports as each child ends: its index in the list, its result, how many
-/// have ended, the seconds since the first started, and the estimate of the seconds left (the
-/// weight still to run at the rate so far).
-using ChildDone = std::function<void(std::size_t index, const ChildResult& result, std::size_t done,
-                                     double elapsed_s, double eta_s)>;
+/// What run_children() returns: each job's result by its index, and the indices in the order
+/// the children ended.
+struct ChildRuns {
+  std::vector<ChildResult> results;
+  std::vector<std::size_t> ended;
+};
 
 /// Runs the satdem binary itself for every job, at most `max_jobs` at a time, starting them in
-/// the order of the list; calls `on_done` as each ends, in the order they end. Returns the
-/// results by index. Throws std::runtime_error if one cannot start (those already started run
-/// on; the caller's exit leaves them to finish).
-std::vector<ChildResult> run_children(const std::vector<ChildJob>& jobs, int max_jobs,
-                                      const ChildDone& on_done);
-
-/// The progress line of a child that ended, "<prefix>: [ 3/28] <name> done in 12 s (elapsed
-/// 40 s, ETA 300 s)" (or "FAILED (status N)"), written to `out` and flushed.
-void print_child_done(std::FILE* out, std::string_view prefix, std::size_t done, std::size_t total,
-                      std::string_view name, const ChildResult& r, double elapsed_s, double eta_s);
+/// the order of the list. As each ends it writes to `progress` (flushed) the line
+/// "<prefix>: [ 3/28] <name> done in 12 s  (elapsed 40 s, ETA 300 s)", or "FAILED (status N)";
+/// the ETA is the weight still to run at the rate so far. Throws std::runtime_error if one
+/// cannot start (those already started run on; the caller's exit leaves them to finish).
+ChildRuns run_children(const std::vector<ChildJob>& jobs, int max_jobs, std::FILE* progress,
+                       std::string_view prefix);
 
 }  // namespace satdem

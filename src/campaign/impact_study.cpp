@@ -395,6 +395,7 @@ int impact_study(const ImpactStudyOptions& opt) {
   std::vector<ChildJob> children;
   for (const StudyRun& r : order) {
     ChildJob c;
+    c.name = r.name;
     c.args = {
         self,      "run",     opt.scenario.string(), "--out", (dir / "runs" / r.name).string(),
         "--force", "--quiet", "--no-plots"};
@@ -407,16 +408,14 @@ int impact_study(const ImpactStudyOptions& opt) {
     c.weight = r.weight;
     children.push_back(std::move(c));
   }
+  const ChildRuns ran = run_children(children, opt.jobs, stderr, "impact-study");
   std::map<std::string, StudyRun> finished;
-  run_children(
-      children, opt.jobs,
-      [&](std::size_t i, const ChildResult& res, std::size_t n_done, double elapsed, double eta) {
-        StudyRun r = order[i];
-        r.seconds = res.seconds;
-        r.status = res.status;
-        print_child_done(stderr, "impact-study", n_done, order.size(), r.name, res, elapsed, eta);
-        finished[r.name] = std::move(r);
-      });
+  for (std::size_t i : ran.ended) {
+    StudyRun r = order[i];
+    r.seconds = ran.results[i].seconds;
+    r.status = ran.results[i].status;
+    finished[r.name] = std::move(r);
+  }
 
   // 3. Results, in the order of the runs' list (case, then speed).
   nlohmann::json run_rows = nlohmann::json::array();

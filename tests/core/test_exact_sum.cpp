@@ -142,8 +142,9 @@ TEST(ExactSum, InfinitiesAndNanFollowIeee) {
 }
 
 TEST(ExactSum, ManyTermsPastTheNormalisationCount) {
-  // more adds than fit in the unnormalised words would overflow them without normalisation:
-  // checked on a cheaper count through repeated merges (each merge normalises)
+  // an add puts up to 2^52 into a word, so more than 1023 adds overflow the words without
+  // normalisation: 1,000 and 4,096 adds per accumulator, merged 4,096 and 999 times (each merge
+  // normalises too), and the total must come out exactly
   ExactSum one;
   for (int i = 0; i < 1000; ++i) one.add(std::numeric_limits<double>::max() / 4096);
   ExactSum many;

@@ -22,14 +22,14 @@ struct SaturatedLaw {
   model::TensileRateEffect rate{};
   /// The law for one force stage of `sim` (force_stage<Law>).
   static SaturatedLaw make(const Simulation& sim) {
-    const model::LinkParams& p = sim.settings.params;
+    SaturatedLaw law{sim.settings.params};
+    law.rate = sim.settings.tensile_rate;
     if (sim.settings.water_model != model::WaterModel::Printed) {
       if (sim.pore_pressure().size() != sim.particles.size())
         throw std::logic_error("the pore pressure of every sphere is not set");
-      return {p, std::tan(p.link_friction_angle()), sim.pore_pressure().data(),
-              sim.settings.tensile_rate};
+      law.pore_u = sim.pore_pressure().data();
     }
-    return {p, std::tan(p.link_friction_angle()), nullptr, sim.settings.tensile_rate};
+    return law;
   }
   model::InteractionGeometry skeleton(const model::InteractionGeometry& g) const {
     return pore_u == nullptr ? g : model::InteractionGeometry{g.area, g.d0, 0.0};
