@@ -138,7 +138,7 @@ satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radi
 add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
 satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
-satdem_layer(engine SOURCES src/engine/law_table.cpp src/engine/simulation.cpp DEPS satdem_state satdem_neighbor)
+satdem_layer(engine SOURCES src/engine/law_table.cpp src/engine/simulation.cpp src/engine/stability.cpp DEPS satdem_state satdem_neighbor)
 # The force loop (law_table.cpp) in 512-bit vectors where the build machine has them: GCC
 # prefers 256 bits on AVX-512 machines (for the clock penalty of older Xeons), and on this loop
 # the wide form is 8 % faster (a uniaxial compression on the default sample, the same history
@@ -217,7 +217,7 @@ function(satdem_tests name)
                        ENVIRONMENT "SATDEM_SAMPLE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/sample-cache"
                        ENVIRONMENT_MODIFICATION "OMP_NUM_THREADS=set:1")
 endfunction()
-satdem_tests(satdem_core_tests SOURCES tests/core/test_exact_sum.cpp tests/core/test_log1p_small.cpp DEPS satdem_core)
+satdem_tests(satdem_core_tests SOURCES tests/core/test_exact_sum.cpp tests/core/test_lanczos.cpp tests/core/test_log1p_small.cpp DEPS satdem_core)
 satdem_tests(satdem_parallel_tests SOURCES tests/parallel/test_partition.cpp tests/parallel/test_comm.cpp
              DEPS satdem_parallel)
 if(SATDEM_WITH_MPI)

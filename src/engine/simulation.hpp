@@ -107,6 +107,23 @@ class Simulation {
   /// stiffnesses, for translation and rotation (MODEL.md 9): min_i sqrt(m_i / K_i).
   double critical_time_step() const;
 
+  /// The stability limit of the explicit scheme itself, 2 / omega_max, with omega_max^2 the
+  /// largest eigenvalue of M^-1 K: K the stiffness of every unbroken link and contact candidate
+  /// linearised at its current normal (the compressive law's stiffest branch, shear, bending and
+  /// twisting springs, and the coupling of the spheres' rotations and translations through the
+  /// contact point's arm), every sphere touching a wall on each axis and the projectile (MODEL.md
+  /// 9). By Lanczos (core/lanczos.hpp), from above (the Ritz value plus its residual). It is
+  /// larger than critical_time_step(), which bounds each sphere on its own (the bound sums its
+  /// springs as if its neighbours were fixed); time.step_estimate = "eigenvalue" uses it. The
+  /// pore-pressure water (whose stiffness couples all of a sphere's pairs) is not in it.
+  struct StabilityLimit {
+    double dt = 0;        ///< 2 / sqrt(lambda_max) [s]
+    double lambda = 0;    ///< the upper estimate of lambda_max [1/s^2]
+    int iterations = 0;   ///< Lanczos steps (each one product with K)
+    double residual = 0;  ///< of the Ritz value, relative to it
+  };
+  StabilityLimit stability_limit() const;
+
   /// Called between the force evaluation and the integration: it sees positions, walls and the
   /// forces of one instant. It must not change the state.
   using Observer = std::function<void(const Simulation&)>;

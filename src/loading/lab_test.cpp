@@ -99,7 +99,11 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
     }
     layer_length0_ = (nl && nh) ? zh / nh - zl / nl : 0;
   }
-  const double tau = spec_.servo_response_steps * sim.settings.dt;
+  derive_transit_time(sim);
+  const double tau = spec_.servo_response_transits > 0
+                         ? spec_.servo_response_transits * transit_time_
+                         : spec_.servo_response_steps * sim.settings.dt;
+  servo_tau_ = tau;
   for (int w = 0; w < 6; ++w) {
     const double length = length0_[w / 2];
     // proportional gain: a stress error e moves the wall by the strain e / E in about tau; the
@@ -110,7 +114,6 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
   }
   phase_ = to_string(spec_.type);
   test_type_info(spec_.type).start(*this, sim);
-  derive_transit_time(sim);
   if (ramp_time() > 0) apply_ramp(sim);
 }
 

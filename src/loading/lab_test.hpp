@@ -90,6 +90,9 @@ struct LabTestSpec {
   double stop_fraction_of_peak =
       0;  ///< uniaxial: stop when stress falls below this fraction of the peak; 0: off
   double servo_response_steps = 50;  ///< the servo removes a stress error in about this many steps
+  /// > 0: ... in this many wave transit times instead (wave_transit_time()), a response that does
+  /// not change with the time step
+  double servo_response_transits = 0;
   double servo_modulus = 30e9;  ///< stiffness estimate that turns a stress error into a strain [Pa]
   /// The driven walls and layers start at rest and reach their velocity smoothly over this many
   /// wave transit times (ramp_factor()); 0: a jump to full speed at the first step.
@@ -155,6 +158,9 @@ class LabTest {
   /// L with the bulk density of the sample (masses over box volume, density scaling included)
   /// and the link modulus E [s] (set by setup()).
   double wave_transit_time() const { return transit_time_; }
+  /// The servo's response time tau set at setup() (spec().servo_response_transits wave transits,
+  /// or spec().servo_response_steps steps) [s].
+  double servo_response_time() const { return servo_tau_; }
   /// spec().ramp_transits x wave_transit_time() [s].
   double ramp_time() const { return spec_.ramp_transits * transit_time_; }
   const LabTestSpec& spec() const { return spec_; }
@@ -237,6 +243,7 @@ class LabTest {
   /// Derived from the masses and length0_ at the first setup() or control() (not state: a
   /// resumed run derives the same value).
   double transit_time_ = 0;
+  double servo_tau_ = 0;
   void derive_transit_time(const Simulation& sim);
 };
 

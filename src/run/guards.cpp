@@ -28,9 +28,30 @@ Guards::Guards(const Scenario& s, const Simulation& sim, const RunState& st)
     : s_(s), energy_floor_(st.energy_floor) {
   for (std::size_t i = 0; i < sim.particles.size(); ++i)
     if (sim.particles.blocked[i]) blocked_.push_back(i);
-  // Leapfrog on the stiffest sphere is stable up to about sqrt(2) times the estimate (the
-  // estimate sums every stiffness on the sphere); a scenario may ask for more (up to 1.5).
-  time_step_limit_ = std::max(std::sqrt(2.0), 1.05 * s.safety_factor);
+  eigenvalue_ = s.step_estimate == "eigenvalue";
+  if (eigenvalue_) {
+    // the estimate is the linearised scheme's limit itself: above it the run diverges; warn
+    // halfway from the asked fraction to it
+    time_step_limit_ = 1.0;
+    warn_ratio_ = 0.5 * (1.0 + s.safety_factor);
+  } else {
+    // Leapfrog on the stiffest sphere is stable up to about sqrt(2) times the estimate (the
+    // estimate sums every stiffness on the sphere); a scenario may ask for more (up to 1.5).
+    time_step_limit_ = std::max(std::sqrt(2.0), 1.05 * s.safety_factor);
+    warn_ratio_ = std::max(1.0, s.safety_factor);
+  }
+}
+
+double Guards::critical_estimate(const Simulation& sim) const {
+  const double spring = sim.critical_time_step();
+  if (!eigenvalue_) return spring;
+  // a fall of the spring sum by 3 % is a stiffness 6 % higher somewhere: then a new Lanczos run
+  constexpr double kEigenRecompute = 0.03;
+  if (!(eigen_reference_ > 0) || spring < (1 - kEigenRecompute) * spring_reference_) {
+    eigen_reference_ = sim.stability_limit().dt;
+    spring_reference_ = spring;
+  }
+  return eigen_reference_ * std::min(1.0, spring / spring_reference_);
 }
 
 /// The work the walls, the driven layers and the projectile did on the sample during the last
@@ -84,8 +105,12 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
         "{:g}, force {:g}): the servo or the sample became unstable",
         step_text(sim), w, w % 2 ? "high" : "low", "xyz"[w / 2], wall.position, wall.velocity,
         wall.force);
-    f.advice = stability_advice() + fmt::format(", or raise test.servo_response_steps (now {:g})",
-                                                s_.test.servo_response_steps);
+    f.advice = stability_advice() +
+               (s_.test.servo_response_transits > 0
+                    ? fmt::format(", or raise test.servo_response_transits (now {:g})",
+                                  s_.test.servo_response_transits)
+                    : fmt::format(", or raise test.servo_response_steps (now {:g})",
+                                  s_.test.servo_response_steps));
     f.detail["wall"] = w;
     return f;
   }
@@ -190,20 +215,20 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
 }
 
 std::optional<Failure> Guards::check_time_step(const Simulation& sim, RunState& st) const {
-  const double critical = sim.critical_time_step();
+  const double critical = critical_estimate(sim);
   const double ratio = sim.settings.dt / critical;
   st.max_time_step_ratio = std::max(st.max_time_step_ratio, ratio);
-  // a scenario may ask for up to 1.5 times the estimate: warn only when the ratio grew past it
-  if (!(ratio > std::max(1.0, s_.safety_factor) * (1 + 1e-9))) return std::nullopt;
-  const double suggestion = 0.9 * s_.safety_factor / ratio;
+  // a scenario may ask for up to 1.5 times the spring sum: warn only when the ratio grew past it
+  if (!(ratio > warn_ratio_ * (1 + 1e-9))) return std::nullopt;
+  const double suggestion = 0.9 * s_.safety_factor * warn_ratio_ / ratio;
+  const char* estimate = eigenvalue_ ? "stability limit" : "critical estimate";
   if (ratio <= time_step_limit_) {
     if (!st.time_step_warned)
       fmt::print(stderr,
-                 "satdem: warning: {}: the time step is {:.3f} times the critical estimate (the "
-                 "contacts added "
+                 "satdem: warning: {}: the time step is {:.3f} times the {} (the contacts added "
                  "stiffness); the run goes on, and stops above {:.3f} (time.safety_factor <= "
                  "{:.2g} avoids it)\n",
-                 step_text(sim), ratio, time_step_limit_, suggestion);
+                 step_text(sim), ratio, estimate, time_step_limit_, suggestion);
     st.time_step_warned = true;
     return std::nullopt;
   }
@@ -213,11 +238,11 @@ std::optional<Failure> Guards::check_time_step(const Simulation& sim, RunState& 
   f.detail["critical_time_step_estimate_s"] = critical;
   f.detail["ratio"] = ratio;
   f.what = fmt::format(
-      "{}: the time step {:.4g} s is {:.3f} times the critical estimate {:.4g} s recomputed at "
+      "{}: the time step {:.4g} s is {:.3f} times the {} {:.4g} s recomputed at "
       "neighbour rebuild {} ({} links, {} contact candidates add their stiffness); above {:.3f} "
       "times it the integration is not stable",
-      step_text(sim), sim.settings.dt, ratio, critical, sim.neighbor_rebuilds(), sim.links.size(),
-      sim.contacts.size(), time_step_limit_);
+      step_text(sim), sim.settings.dt, ratio, estimate, critical, sim.neighbor_rebuilds(),
+      sim.links.size(), sim.contacts.size(), time_step_limit_);
   f.advice = fmt::format("lower time.safety_factor (now {:g}) to {:.2g} or less", s_.safety_factor,
                          suggestion);
   return f;

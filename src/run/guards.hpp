@@ -41,10 +41,21 @@ class Guards {
   std::optional<Failure> check_time_step(const Simulation& sim, RunState& st) const;
   std::optional<Failure> check_energy(const Simulation& sim, RunState& st) const;
 
+  /// The critical step the time step is measured against: the spring sum, or (time.step_estimate
+  /// = "eigenvalue") the stability limit, recomputed by Lanczos only when the spring sum fell by
+  /// more than kEigenRecompute since the last Lanczos run and scaled by the spring sum's fall
+  /// until then (the spring sum follows the stiffness the contacts add at a small fraction of
+  /// the cost).
+  double critical_estimate(const Simulation& sim) const;
+
   const Scenario& s_;
   std::vector<std::size_t> blocked_;
   double energy_floor_ = 0;
   double time_step_limit_ = 0;
+  double warn_ratio_ = 0;  ///< warn once the step is above this fraction of the estimate
+  bool eigenvalue_ = false;
+  mutable double spring_reference_ = 0;  ///< the spring sum at the last Lanczos run
+  mutable double eigen_reference_ = 0;   ///< its stability limit
 };
 
 }  // namespace satdem

@@ -481,7 +481,8 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     sim.settings.adaptive_skin = true;  // fragments in flight: a half-skin per sphere
   }
   sim.walls.enabled = !impact;  // for the time step estimate (walls add stiffness)
-  sim.settings.dt = s.safety_factor * sim.critical_time_step();
+  sim.settings.dt = s.safety_factor * (s.step_estimate == "eigenvalue" ? sim.stability_limit().dt
+                                                                       : sim.critical_time_step());
 }
 
 const std::vector<std::string>& resumable_keys() {
@@ -547,6 +548,10 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   test.setup(sim, smp.box_lo, smp.box_hi);
   summary["time_step_s"] = sim.settings.dt;
   summary["critical_time_step_estimate_s"] = critical;
+  summary["step_estimate"] = s.step_estimate;
+  // the Lanczos limit the step was set from (setup_simulation)
+  if (s.step_estimate == "eigenvalue")
+    summary["stability_limit_s"] = sim.settings.dt / s.safety_factor;
   summary["safety_factor"] = s.safety_factor;
   summary["density_scaling"] = s.density_scaling;
   summary["damping"] = s.damping;

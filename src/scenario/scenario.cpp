@@ -143,6 +143,8 @@ const std::vector<KeyDecl>& declarations() {
         [](Scenario& s, double v) { s.test.ramp_transits = v; }, "4");
     num("test.servo_response_steps", "-", 1, kInf, true, "servo walls remove a stress error in about this many steps",
         [](Scenario& s, double v) { s.test.servo_response_steps = v; }, "50");
+    num("test.servo_response_transits", "-", 0, 1e4, true, "servo walls remove a stress error in about this many times the time a compression wave takes to cross the sample's longest edge, instead of test.servo_response_steps: a response that does not change with the time step (0: test.servo_response_steps sets it)",
+        [](Scenario& s, double v) { s.test.servo_response_transits = v; }, "0");
 
     // the impact test (test.type = "impact", docs/TUTORIAL_IMPACT.md)
     num("test.duration_s", "s", 0, kInf, false, "impact: the test ends at this time at the latest (earlier when the projectile has perforated the target and left it, rebounded or come to rest)",
@@ -234,8 +236,10 @@ const std::vector<KeyDecl>& declarations() {
     text("material.params_file", "TOML file with a [link] table (e.g. from satdem calibrate), relative to the scenario", {},
          [](Scenario& s, const std::string& v) { s.params_file = v; }, "\"\"");
 
-    num("time.safety_factor", "-", 0, 1.5, false, "time step as a fraction of the critical estimate",
+    num("time.safety_factor", "-", 0, 1.5, false, "time step as a fraction of the critical estimate (time.step_estimate); below 1 with \"eigenvalue\"",
         [](Scenario& s, double v) { s.safety_factor = v; }, "0.7");
+    text("time.step_estimate", "the critical time step the safety factor multiplies (docs/MODEL.md, \"Time step\"): \"spring_sum\", min sqrt(m / K) of each sphere with its springs summed as if its neighbours were held (cheap, about 2.4 times below the real limit on the default sample); \"eigenvalue\", the scheme's stability limit 2 / omega_max of the whole linearised sample by Lanczos (not with material.water_model = \"pore_pressure\")",
+         {"spring_sum", "eigenvalue"}, [](Scenario& s, const std::string& v) { s.step_estimate = v; }, "\"spring_sum\"");
     num("time.damping", "-", 0, 1, true, "Cundall local damping coefficient (< 1)",
         [](Scenario& s, double v) { s.damping = v; }, "0.4");
     d.back().max_inclusive = false;  // 1 would cancel every unbalanced force
@@ -651,6 +655,25 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
     throw InputError(fmt::format(
         "{}: key 'material.tensile_dif' = \"{}\" needs material.law = \"saturated\" (it is \"{}\")",
         origin, s.tensile_dif, s.law));
+  // one response for the servo, in steps or in transits
+  if (std::find(given.begin(), given.end(), "test.servo_response_transits") != given.end() &&
+      std::find(given.begin(), given.end(), "test.servo_response_steps") != given.end())
+    throw InputError(fmt::format(
+        "{}: keys 'test.servo_response_steps' and 'test.servo_response_transits' both set the "
+        "servo's response: give one of them",
+        origin));
+  // the stability limit is the real one: a step at or above it diverges
+  if (s.step_estimate == "eigenvalue" && !(s.safety_factor < 1))
+    throw InputError(fmt::format(
+        "{}: key 'time.safety_factor' = {:g}: with time.step_estimate = \"eigenvalue\" the "
+        "estimate is the scheme's stability limit itself, so the factor must be in (0, 1)",
+        origin, s.safety_factor));
+  // the pore-pressure water couples every pair of a sphere: its stiffness is not in the operator
+  if (s.step_estimate == "eigenvalue" && s.water_model == model::WaterModel::PorePressure)
+    throw InputError(fmt::format(
+        "{}: key 'time.step_estimate' = \"eigenvalue\" does not include the stiffness of "
+        "material.water_model = \"pore_pressure\"; use \"spring_sum\" with it",
+        origin));
   // the undrained water acts at the walls: a test without them would run dry without a word
   if (s.water_model == model::WaterModel::Undrained && !test_type_info(s.test.type).walls)
     throw InputError(

@@ -52,6 +52,9 @@ struct Scenario {
 
   // [time]
   double safety_factor = 0.7;  ///< dt = safety_factor x critical estimate
+  /// time.step_estimate: "spring_sum" (Simulation::critical_time_step()) or "eigenvalue"
+  /// (Simulation::stability_limit())
+  std::string step_estimate = "spring_sum";
   double damping = 0.4;        ///< Cundall local damping
   double density_scaling = 1;  ///< masses multiplied by this (quasi-static tests only; reported)
   std::int64_t max_steps = 2'000'000;

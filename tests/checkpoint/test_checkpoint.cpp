@@ -259,8 +259,9 @@ TEST(Resume, FromEitherPhaseOfATriaxialTest) {
   opt.quiet = true;
   opt.out_dir = ref;
   opt.checkpoint_every.steps = 10;
+  // the run has about 255 steps, the deviatoric phase from about 110
   std::vector<std::pair<std::int64_t, fs::path>> copies = {{30, fresh_dir("phase_hydro")},
-                                                           {250, fresh_dir("phase_dev")}};
+                                                           {180, fresh_dir("phase_dev")}};
   std::vector<std::string> phases;
   opt.after_step = [&](Simulation&, std::int64_t step) {
     // the checkpoint of step - 1 is on disk (written at the end of the previous step)

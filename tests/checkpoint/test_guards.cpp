@@ -27,11 +27,12 @@ struct Outcome {
 };
 
 Outcome run_with_fault(const std::string& name, const std::function<void(Simulation&)>& fault,
-                       std::int64_t at, CheckpointEvery every = {}) {
+                       std::int64_t at, CheckpointEvery every = {},
+                       const std::vector<std::string>& overrides = {}) {
 #ifdef _OPENMP
   omp_set_num_threads(1);
 #endif
-  const Scenario s = load(short_compression());
+  const Scenario s = load(short_compression(), overrides);
   Outcome o;
   o.dir = fresh_dir("guard_" + name);
   RunOptions opt;
@@ -135,6 +136,27 @@ TEST(Guards, TimeStepAboveTheCriticalEstimate) {
   EXPECT_NE(o.message.find("lower time.safety_factor (now 0.7) to"), std::string::npos)
       << o.message;
   EXPECT_GT(o.summary["failure"]["ratio"].get<double>(), 1.414);
+}
+
+TEST(Guards, TimeStepAboveTheStabilityLimit) {
+  // time.step_estimate = "eigenvalue": the step at 0.8 of the Lanczos limit, then 1.5 times that,
+  // 1.2 times the limit, where the linearised scheme diverges. The guard sees the spring sum
+  // unchanged (no contact added stiffness), keeps the limit it computed and stops on it.
+  const auto o =
+      run_with_fault("dt_eigen",
+                     [](Simulation& sim) {
+                       sim.settings.dt *= 1.5;
+                       sim.invalidate_neighbors();
+                     },
+                     100, {}, {"time.step_estimate=\"eigenvalue\"", "time.safety_factor=0.8"});
+  EXPECT_EQ(o.summary["failure"]["guard"], "time_step") << o.message;
+  EXPECT_NE(o.message.find("times the stability limit"), std::string::npos) << o.message;
+  // the limit the guard holds is the one the run started from (computed again at the guard's
+  // first check, a step later: the normals have turned by ~1e-7 since), so the ratio is 1.2
+  EXPECT_NEAR(o.summary["failure"]["ratio"].get<double>(), 1.2, 1.2e-4);
+  EXPECT_NEAR(o.summary["failure"]["critical_time_step_estimate_s"].get<double>(),
+              o.summary["stability_limit_s"].get<double>(),
+              1e-4 * o.summary["stability_limit_s"].get<double>());
 }
 
 TEST(Guards, KineticEnergyFromNowhere) {

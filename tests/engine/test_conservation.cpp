@@ -71,6 +71,33 @@ TEST(TimeStep, EstimateIsNearTheTrueCriticalStep) {
   EXPECT_TRUE(grows(4.0));
 }
 
+TEST(TimeStep, StabilityLimitIsTheSchemesThreshold) {
+  // Simulation::stability_limit() is 2 / omega_max of the linearised sample: leapfrog without
+  // damping is stable below it and unstable above it, whatever the sample. 3 % either side: at
+  // 1.03 the top mode grows by a factor 1.6 per step (the roots of z^2 - (2 - (omega dt)^2) z + 1
+  // at omega dt = 2.06), at 0.97 none grows; the shake's strains (~3e-7) keep the law linear and
+  // no contact touches, so the links alone are the operator (the limit is taken before the first
+  // step, when the contact list is empty).
+  auto grows = [](double fraction, double* limit_over_spring) {
+    Simulation sim = satdem::testing::small_sample(0.025, 0.5, 11);
+    const Simulation::StabilityLimit limit = sim.stability_limit();
+    *limit_over_spring = limit.dt / sim.critical_time_step();
+    sim.settings.dt = fraction * limit.dt;
+    shake(sim, 1e-3, 9);
+    const double e0 = total_energy(sim);
+    for (int s = 0; s < 3000; ++s) {
+      sim.step();
+      if (!std::isfinite(sim.particles.position[0].x())) return true;
+    }
+    return total_energy(sim) > 100 * e0;
+  };
+  double ratio = 0;
+  EXPECT_FALSE(grows(0.97, &ratio));
+  EXPECT_TRUE(grows(1.03, &ratio));
+  // and it is the larger step: the spring sum bounds each sphere as if its neighbours were held
+  EXPECT_GT(ratio, 1.2);
+}
+
 TEST(LoveWeber, EqualsWallStressInHomogeneousElasticCompression) {
   const sample::Sample& smp = satdem::testing::default_sample();
   Simulation sim = satdem::testing::simulation_of(smp);

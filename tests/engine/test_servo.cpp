@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "engine_fixtures.hpp"
+#include "loading/lab_test.hpp"
 #include "loading/servo.hpp"
 
 using satdem::ServoController;
@@ -42,4 +44,27 @@ TEST(Servo, OutputIsSaturated) {
 TEST(Servo, ZeroGainNeverMoves) {
   ServoController servo(0.0, 0, 1.0);
   EXPECT_DOUBLE_EQ(servo.update(123.0, 1e-3), 0.0);
+}
+
+TEST(Servo, ResponseInTransitsDoesNotDependOnTheTimeStep) {
+  // test.servo_response_transits: the servo's response time is a number of wave transits, the
+  // same whatever the step; test.servo_response_steps: that many steps
+  auto tau = [](double dt, double transits, double* transit) {
+    satdem::Simulation sim = satdem::testing::small_sample(0.025, 0.5, 11);
+    sim.settings.dt = dt;
+    satdem::LabTestSpec spec;
+    spec.type = satdem::TestType::Triaxial;
+    spec.confining_pressure = 1e6;
+    spec.servo_response_transits = transits;
+    satdem::LabTest test(spec);
+    test.setup(sim, satdem::Vec3(0, 0, 0), satdem::Vec3(0.025, 0.025, 0.025));
+    *transit = test.wave_transit_time();
+    return test.servo_response_time();
+  };
+  double transit = 0;
+  const double a = tau(1e-7, 0.4, &transit), b = tau(3e-7, 0.4, &transit);
+  EXPECT_GT(transit, 0);
+  EXPECT_EQ(a, b);
+  EXPECT_DOUBLE_EQ(a, 0.4 * transit);
+  EXPECT_DOUBLE_EQ(tau(3e-7, 0, &transit), 50 * 3e-7);  // the default: 50 steps
 }

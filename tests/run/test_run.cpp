@@ -117,7 +117,8 @@ TEST(SteppableRun, ConfiningPressureChangedMidRun) {
       in_memory());
   while (r.test().phase() != "deviatoric" && !r.finished()) r.advance(10);
   ASSERT_FALSE(r.finished());
-  r.advance(200);
+  r.advance(40);  // of the deviatoric phase's ~200 steps
+  ASSERT_FALSE(r.finished());
   r.set_confining_pressure(80);
   r.run_to_end();
   const History& h = r.history();
@@ -139,11 +140,11 @@ TEST(SteppableRun, CheckpointAndResumeGiveTheSameRun) {
   satdem::Run whole(s, in_memory());
   whole.run_to_end();
   satdem::Run part(s, in_memory());
-  part.advance(333);
+  part.advance(180);                // of 265 steps, in the deviatoric phase (from about 125)
   part.set_confining_pressure(50);  // the same value: recorded, and replayed by the resume
   part.checkpoint(dir / "state.satdem-ckpt");
   satdem::Run resumed = satdem::Run::resume(dir / "state.satdem-ckpt", in_memory());
-  EXPECT_EQ(resumed.step(), 333);
+  EXPECT_EQ(resumed.step(), 180);
   EXPECT_EQ(resumed.scenario().test.confining_pressure, 50e6);
   resumed.run_to_end();
   EXPECT_EQ(resumed.history().csv(), whole.history().csv());
