@@ -126,7 +126,7 @@ satdem_layer(io SOURCES src/io/atomic_file.cpp src/io/checkpoint.cpp src/io/vtk.
 satdem_layer(model SOURCES src/model/link_driver.cpp src/model/link_params.cpp src/model/projectile.cpp
              src/model/saturated_law.cpp DEPS satdem_core)
 satdem_layer(neighbor SOURCES src/neighbor/pair_search.cpp DEPS satdem_core)
-satdem_layer(parallel SOURCES src/parallel/comm.cpp src/parallel/partition.cpp DEPS satdem_core)
+satdem_layer(parallel SOURCES src/parallel/comm.cpp src/parallel/halo.cpp src/parallel/partition.cpp DEPS satdem_core)
 if(SATDEM_WITH_MPI)
   target_link_libraries(satdem_parallel PUBLIC MPI::MPI_CXX)
   # OMPI_SKIP_MPICXX, MPICH_SKIP_MPICXX: the C API only (the deprecated C++ bindings warn)
@@ -149,6 +149,8 @@ if(SATDEM_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release" AND CMAKE_CXX_COMPILER_
   set_source_files_properties(src/engine/law_table.cpp PROPERTIES
                               COMPILE_OPTIONS "-mprefer-vector-width=512" SKIP_PRECOMPILE_HEADERS ON)
 endif()
+# one rank's part of a decomposed run: its spheres and their ghosts, the halo exchange
+satdem_layer(domain SOURCES src/domain/local_domain.cpp DEPS satdem_engine satdem_parallel)
 satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hydrostatic.cpp src/loading/test_types/impact.cpp
              src/loading/test_types/oedometric.cpp src/loading/test_types/relax.cpp src/loading/test_types/sample.cpp
              src/loading/test_types/triaxial.cpp DEPS satdem_engine)
@@ -219,12 +221,14 @@ function(satdem_tests name)
 endfunction()
 satdem_tests(satdem_core_tests SOURCES tests/core/test_exact_sum.cpp tests/core/test_lanczos.cpp tests/core/test_log1p_small.cpp DEPS satdem_core)
 satdem_tests(satdem_parallel_tests SOURCES tests/parallel/test_partition.cpp tests/parallel/test_comm.cpp
-             DEPS satdem_parallel)
+             tests/parallel/test_halo.cpp tests/parallel/test_decomposed.cpp
+             DEPS satdem_domain satdem_sample)
 if(SATDEM_WITH_MPI)
   # The reduction layer on 1, 2 and 4 ranks (oversubscribed on a 2-core machine): the same bits
   # on any number of ranks. Its own main (MPI started before the tests, ended after them).
-  add_executable(satdem_mpi_tests tests/parallel/mpi_main.cpp tests/parallel/test_comm.cpp)
-  target_link_libraries(satdem_mpi_tests PRIVATE satdem_parallel GTest::gtest)
+  add_executable(satdem_mpi_tests tests/parallel/mpi_main.cpp tests/parallel/test_comm.cpp
+                 tests/parallel/test_decomposed.cpp)
+  target_link_libraries(satdem_mpi_tests PRIVATE satdem_domain satdem_sample GTest::gtest)
   # OpenMPI refuses to start as root unless told (CI containers run as root). Under the
   # sanitizers the leak check is off for these runs only: OpenMPI keeps what MPI_Init allocates
   # (in plug-ins it unloads, so no suppression can name them); AddressSanitizer and UBSan still

@@ -78,6 +78,29 @@ void Comm::barrier() const {
   if (mpi_) MPI_Barrier(MPI_COMM_WORLD);
 }
 
+void Comm::exchange(const std::vector<std::vector<double>>& out,
+                    std::vector<std::vector<double>>& in) const {
+  if (!mpi_) return;
+  std::vector<MPI_Request> requests;
+  requests.reserve(2 * static_cast<std::size_t>(size_));
+  constexpr int kTag = 0x5a7d;
+  for (int q = 0; q < size_; ++q) {
+    auto& buffer = in[static_cast<std::size_t>(q)];
+    if (q == rank_ || buffer.empty()) continue;
+    requests.emplace_back();
+    MPI_Irecv(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, q, kTag, MPI_COMM_WORLD,
+              &requests.back());
+  }
+  for (int q = 0; q < size_; ++q) {
+    const auto& buffer = out[static_cast<std::size_t>(q)];
+    if (q == rank_ || buffer.empty()) continue;
+    requests.emplace_back();
+    MPI_Isend(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, q, kTag, MPI_COMM_WORLD,
+              &requests.back());
+  }
+  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+}
+
 #else  // one rank
 
 Environment::Environment(int*, char***) {}
@@ -90,6 +113,8 @@ double Comm::max(double local) const { return local; }
 double Comm::min(double local) const { return local; }
 bool Comm::same_on_every_rank(double) const { return true; }
 void Comm::barrier() const {}
+void Comm::exchange(const std::vector<std::vector<double>>&,
+                    std::vector<std::vector<double>>&) const {}
 
 #endif
 

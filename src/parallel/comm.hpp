@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "core/exact_sum.hpp"
 
@@ -53,6 +54,11 @@ class Comm {
   double min(double local) const;
   /// Whether `value` is the same bits on every rank (a determinism check).
   bool same_on_every_rank(double value) const;
+  /// Point to point: sends out[q] to every rank q with a non-empty out[q] and fills in[q] from
+  /// every rank q with a non-empty in[q] (the caller sizes in[q] to what q sends: the halo plans
+  /// agree on it). out and in hold size() entries; one rank has nobody to exchange with.
+  void exchange(const std::vector<std::vector<double>>& out,
+                std::vector<std::vector<double>>& in) const;
   void barrier() const;
 
  private:

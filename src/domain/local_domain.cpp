@@ -1,0 +1,60 @@
+#include "domain/local_domain.hpp"
+
+#include <span>
+
+namespace satdem {
+
+LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition& partition,
+                              int rank, double cutoff, double interaction_radius) {
+  LocalDomain d;
+  const Particles& P = whole.particles;
+  d.plan = parallel::halo_plan(std::span<const Vec3>(P.position), partition, rank, cutoff);
+  const std::size_t n = d.plan.local.size();
+  Particles& L = d.sim.particles;
+  L.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = d.plan.local[k];
+    L.position[k] = P.position[i];
+    L.velocity[k] = P.velocity[i];
+    L.spin[k] = P.spin[i];
+    L.force[k] = P.force[i];
+    L.torque[k] = P.torque[i];
+    L.initial_position[k] = P.initial_position[i];
+    L.radius[k] = P.radius[i];
+    L.mass[k] = P.mass[i];
+    L.inertia[k] = P.inertia[i];
+    L.saturation[k] = P.saturation[i];
+    L.blocked[k] = P.blocked[i];
+    L.group[k] = P.group[i];
+  }
+  d.sim.settings = whole.settings;
+  d.sim.reference_volume = whole.reference_volume;
+  d.sim.create_links(interaction_radius);
+  const std::size_t peers = d.plan.send.size();
+  d.out.resize(peers);
+  d.in.resize(peers);
+  for (std::size_t q = 0; q < peers; ++q) {
+    d.out[q].assign(9 * d.plan.send[q].size(), 0.0);
+    d.in[q].assign(9 * d.plan.receive[q].size(), 0.0);
+  }
+  return d;
+}
+
+void exchange_ghosts(LocalDomain& d, const parallel::Comm& comm) {
+  Particles& L = d.sim.particles;
+  for (std::size_t q = 0; q < d.plan.send.size(); ++q) {
+    double* o = d.out[q].data();
+    for (const std::size_t k : d.plan.send[q])
+      for (const Vec3* v : {&L.position[k], &L.velocity[k], &L.spin[k]})
+        for (int c = 0; c < 3; ++c) *o++ = (*v)[c];
+  }
+  comm.exchange(d.out, d.in);
+  for (std::size_t q = 0; q < d.plan.receive.size(); ++q) {
+    const double* in = d.in[q].data();
+    for (const std::size_t k : d.plan.receive[q])
+      for (Vec3* v : {&L.position[k], &L.velocity[k], &L.spin[k]})
+        for (int c = 0; c < 3; ++c) (*v)[c] = *in++;
+  }
+}
+
+}  // namespace satdem

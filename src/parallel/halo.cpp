@@ -1,0 +1,48 @@
+#include "parallel/halo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace satdem::parallel {
+
+double distance_to_box(const Vec3& x, const Box& b) {
+  double d2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double below = b.lo[a] - x[a], above = x[a] - b.hi[a];
+    const double d = std::max({0.0, below, above});
+    d2 += d * d;
+  }
+  return std::sqrt(d2);
+}
+
+HaloPlan halo_plan(std::span<const Vec3> x, const Partition& p, int rank, double cutoff) {
+  const int parts = static_cast<int>(p.boxes.size());
+  if (rank < 0 || rank >= parts)
+    throw std::invalid_argument("halo_plan: rank outside the partition's parts");
+  if (p.part.size() != x.size())
+    throw std::invalid_argument("halo_plan: the partition is not of these points");
+  if (!(cutoff >= 0)) throw std::invalid_argument("halo_plan: negative cut-off");
+  HaloPlan h;
+  h.send.resize(static_cast<std::size_t>(parts));
+  h.receive.resize(static_cast<std::size_t>(parts));
+  const Box& mine = p.boxes[static_cast<std::size_t>(rank)];
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const int owner = p.part[i];
+    const bool own = owner == rank;
+    if (!own && !(distance_to_box(x[i], mine) < cutoff)) continue;
+    const std::size_t entry = h.local.size();
+    h.local.push_back(i);
+    h.owned.push_back(own ? 1 : 0);
+    if (!own) {
+      h.receive[static_cast<std::size_t>(owner)].push_back(entry);
+      continue;
+    }
+    for (int q = 0; q < parts; ++q)  // every other rank whose region is within the cut-off
+      if (q != rank && distance_to_box(x[i], p.boxes[static_cast<std::size_t>(q)]) < cutoff)
+        h.send[static_cast<std::size_t>(q)].push_back(entry);
+  }
+  return h;
+}
+
+}  // namespace satdem::parallel
