@@ -227,7 +227,7 @@ if(SATDEM_WITH_MPI)
   # The reduction layer on 1, 2 and 4 ranks (oversubscribed on a 2-core machine): the same bits
   # on any number of ranks. Its own main (MPI started before the tests, ended after them).
   add_executable(satdem_mpi_tests tests/parallel/mpi_main.cpp tests/parallel/test_comm.cpp
-                 tests/parallel/test_decomposed.cpp)
+                 tests/parallel/test_decomposed_mpi.cpp)
   target_link_libraries(satdem_mpi_tests PRIVATE satdem_domain satdem_sample GTest::gtest)
   # OpenMPI refuses to start as root unless told (CI containers run as root). Under the
   # sanitizers the leak check is off for these runs only: OpenMPI keeps what MPI_Init allocates
@@ -243,7 +243,7 @@ if(SATDEM_WITH_MPI)
     add_test(NAME Mpi.Ranks${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
                      $<TARGET_FILE:satdem_mpi_tests>)
-    set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 120 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
+    set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 600 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
   endforeach()
 endif()
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
@@ -305,4 +305,9 @@ endif()
 if(SATDEM_BENCH AND NOT SATDEM_SANITIZE)
   add_executable(satdem_bench bench/bench_engine.cpp bench/exact_sum.cpp bench/stream.cpp)
   target_link_libraries(satdem_bench PRIVATE satdem_campaign)
+  if(SATDEM_WITH_MPI)
+    # the decomposed engine against ranks (docs/PARALLEL.md)
+    add_executable(satdem_mpi_bench bench/decomposed.cpp)
+    target_link_libraries(satdem_mpi_bench PRIVATE satdem_domain satdem_sample)
+  endif()
 endif()

@@ -1,100 +1,10 @@
-// A decomposed run (domain/local_domain.hpp) against the one-rank run, bit for bit: a compression
-// of a small packing by its end layers, fast enough that links break and contacts form within
-// the steps. Two forms: every rank's domain in one process with the halo exchange done by copies
-// (any number of parts, no MPI), and, in satdem_mpi_tests under mpirun, one domain per rank with
-// the exchange through MPI (Comm::exchange).
-#include <gtest/gtest.h>
-
-#include <cstdint>
-#include <cstring>
-#include <vector>
-
-#include "domain/local_domain.hpp"
-#include "model/link_params.hpp"
-#include "parallel/comm.hpp"
-#include "sample/generator.hpp"
+// A decomposed run (domain/local_domain.hpp) against the one-rank run, bit for bit, with every
+// rank's domain in one process and the halo exchange done by copies: any number of parts, no MPI
+// (the MPI form: test_decomposed_mpi.cpp).
+#include "decomposed_fixture.hpp"
 
 using namespace satdem;
-
-namespace {
-
-constexpr int kSteps = 2000;
-
-struct Compression {
-  sample::Sample smp;
-  Simulation whole;
-  double cutoff = 0;
-};
-
-/// The one-rank simulation at its start: a 30 x 30 x 60 mm packing (about 220 spheres), the
-/// saturated law with the R30A7 preset, S_r 0.5, damping 0.4; the spheres within 2 r_max of either
-/// end held and driven towards each other at 3 m/s (a strain rate of 100 /s).
-Compression compression() {
-  Compression s;
-  sample::PackingSpec spec;
-  spec.size = Vec3(0.03, 0.03, 0.06);
-  spec.seed = 7;
-  spec.compacity = 0.53;  // what a box a few diameters wide reaches
-  s.smp = sample::generate_sample(spec);
-  Simulation& sim = s.whole;
-  const std::size_t n = s.smp.centers.size();
-  sim.particles.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    sim.particles.position[i] = s.smp.centers[i];
-    sim.particles.radius[i] = s.smp.radii[i];
-    sim.particles.saturation[i] = 0.5;
-    const double z = s.smp.centers[i].z();
-    const bool low = z<2 * spec.r_max, high = z> spec.size.z() - 2 * spec.r_max;
-    if (low || high) {
-      sim.particles.blocked[i] = kBlockAll;
-      sim.particles.group[i] = low ? 1 : 2;
-      sim.particles.velocity[i] = Vec3(0, 0, low ? 3.0 : -3.0);
-    }
-  }
-  sim.particles.initial_position = sim.particles.position;
-  sim.set_density(2300);
-  sim.settings.law = "saturated";
-  sim.settings.params = model::r30a7();
-  sim.settings.damping = 0.4;
-  sim.settings.skin = 0.2 * spec.r_min;
-  sim.create_links(s.smp.interaction_radius);
-  sim.reference_volume = spec.size.prod();
-  sim.settings.dt = 0.6 * sim.critical_time_step();
-  // every pair that can interact: the longest link, a contact's reach with the skin, and the
-  // 1.0 mm the layers move over the run, with a margin of one smallest radius
-  s.cutoff = s.smp.interaction_radius * 2 * spec.r_max + sim.settings.skin + 0.001 + spec.r_min;
-  return s;
-}
-
-/// Bitwise equality of two vectors.
-bool same(const Vec3& a, const Vec3& b) {
-  return std::memcmp(a.data(), b.data(), sizeof(Vec3)) == 0;
-}
-
-/// Owned spheres of `d` whose position, velocity or spin differs in any bit from `whole`'s.
-std::int64_t mismatches(const LocalDomain& d, const Simulation& whole) {
-  std::int64_t bad = 0;
-  const Particles& L = d.sim.particles;
-  for (std::size_t k = 0; k < d.plan.local.size(); ++k) {
-    if (!d.plan.owned[k]) continue;
-    const std::size_t i = d.plan.local[k];
-    bad += !same(L.position[k], whole.particles.position[i]) ||
-           !same(L.velocity[k], whole.particles.velocity[i]) ||
-           !same(L.spin[k], whole.particles.spin[i]);
-  }
-  return bad;
-}
-
-/// The one-rank run over kSteps, checked to exercise breaking links and contacts.
-void run_whole(Compression& s) {
-  for (int step = 0; step < kSteps; ++step) s.whole.step();
-  const Observation o = s.whole.observe();
-  ASSERT_GT(o.broken_links, 0u) << "the test should break links";
-  ASSERT_GT(o.active_contacts, 0u)
-      << "the test should form contacts (" << o.broken_links << " links broke)";
-}
-
-}  // namespace
+using namespace satdem::testing;
 
 TEST(Decomposed, EveryPartCountGivesTheOneRankRunInOneProcess) {
   Compression s = compression();
@@ -132,24 +42,4 @@ TEST(Decomposed, EveryPartCountGivesTheOneRankRunInOneProcess) {
       EXPECT_GT(ghosts, 0) << parts << " parts";
     }
   }
-}
-
-TEST(Decomposed, OneDomainPerRankGivesTheOneRankRun) {
-  // under mpirun: each rank runs its domain and the exchange goes through MPI; on one rank (the
-  // suite without a launcher) the domain is the whole sample
-  const parallel::Comm comm = parallel::Comm::world();
-  Compression s = compression();
-  const Simulation start = s.whole;
-  run_whole(s);
-  const parallel::Partition p = parallel::rcb_partition(start.particles.position, comm.size());
-  LocalDomain d = make_local_domain(start, p, comm.rank(), s.cutoff, s.smp.interaction_radius);
-  for (int step = 0; step < kSteps; ++step) {
-    d.sim.step();
-    exchange_ghosts(d, comm);
-  }
-  const std::int64_t bad = comm.sum(mismatches(d, s.whole));
-  std::int64_t owned = 0;
-  for (unsigned char o : d.plan.owned) owned += o;
-  EXPECT_EQ(bad, 0) << "on " << comm.size() << " ranks";
-  EXPECT_EQ(comm.sum(owned), static_cast<std::int64_t>(start.particles.size()));
 }
