@@ -1,6 +1,8 @@
 #include "domain/local_domain.hpp"
 
+#include <cstdint>
 #include <span>
+#include <vector>
 
 namespace satdem {
 
@@ -30,6 +32,15 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
   d.sim.settings = whole.settings;
   d.sim.reference_volume = whole.reference_volume;
   d.sim.create_links(interaction_radius);
+  // a link between two ghosts moves no owned sphere: not kept (the ghosts' own forces are
+  // overwritten at each exchange anyway); the others keep their order
+  std::vector<std::uint8_t> keep(d.sim.links.size());
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    const auto [a, b] = d.sim.links.pair[k];
+    keep[k] =
+        d.plan.owned[static_cast<std::size_t>(a)] || d.plan.owned[static_cast<std::size_t>(b)];
+  }
+  d.sim.links.compact(keep);
   const std::size_t peers = d.plan.send.size();
   d.out.resize(peers);
   d.in.resize(peers);

@@ -23,7 +23,9 @@ struct LocalDomain {
 
 /// The rank's domain of the one-rank simulation `whole` (its particles and settings; its links are
 /// not copied but created again among the rank's spheres with `interaction_radius`, as
-/// Simulation::create_links() made them, so call it before the first step).
+/// Simulation::create_links() made them, so call it before the first step), without the links
+/// between two ghosts. Contacts among ghosts are still searched and evaluated (the search knows no
+/// owners yet).
 LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition& partition,
                               int rank, double cutoff, double interaction_radius);
 

@@ -552,10 +552,15 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
   const std::size_t m = inter.size();
   const std::size_t blocks = (m + detail::kLinkBlock - 1) / detail::kLinkBlock;
   const double dt = settings.dt;
-  // Fixed blocks of kLinkBlock entries from index 0, whatever the thread count: every entry is
-  // computed by the same code (the last, partial block by the same short loop), so the results
-  // are independent of the number of threads. Called inside the parallel region of
-  // compute_forces(); no barrier at the end (the next loop of the region has one).
+  // Fixed blocks of kLinkBlock entries from index 0, whatever the thread count, and every entry
+  // computed by the same code: the last, partial block is copied into a full block padded with
+  // inert entries and evaluated by the full block's vector code, so an entry's bits depend
+  // neither on the thread count nor on whether it falls in the array's last block. A decomposed
+  // run holds other lists than the one-rank run (docs/PARALLEL.md): with a short loop of its own
+  // for the partial block, one link of a rank's partial block took other last bits than the full
+  // block gave it in the one-rank run (Decomposed.EveryPartCountGivesTheOneRankRunInOneProcess,
+  // 3 parts, from step 278 on). Called inside the parallel region of compute_forces(); no
+  // barrier at the end (the next loop of the region has one).
   // any_broken is the caller's shared flag: set by an atomic write (a reduction onto a reference
   // parameter of an orphaned loop is refused by clang)
 #pragma omp for schedule(static) nowait
@@ -564,16 +569,29 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
     const std::size_t count = std::min<std::size_t>(detail::kLinkBlock, m - base);
     try {
       bool broke;
-      if (out == nullptr)
-        broke = count == detail::kLinkBlock ? detail::evaluate_block<Law, IsContact, true, false>(
-                                                  inter, particles, law, dt, base, count, nullptr)
-                                            : detail::evaluate_block<Law, IsContact, false, false>(
-                                                  inter, particles, law, dt, base, count, nullptr);
-      else
-        broke = count == detail::kLinkBlock ? detail::evaluate_block<Law, IsContact, true, true>(
-                                                  inter, particles, law, dt, base, count, out)
-                                            : detail::evaluate_block<Law, IsContact, false, true>(
-                                                  inter, particles, law, dt, base, count, out);
+      if (count == detail::kLinkBlock) {
+        broke = out == nullptr ? detail::evaluate_block<Law, IsContact, true, false>(
+                                     inter, particles, law, dt, base, count, nullptr)
+                               : detail::evaluate_block<Law, IsContact, true, true>(
+                                     inter, particles, law, dt, base, count, out);
+      } else {
+        // the tail: its entries, then copies of its last one, retired (links) or discarded
+        // (contacts), evaluated as a full block; its entries' results copied back
+        Interactions& t = tail_block_[IsContact ? 1 : 0];
+        t.resize(detail::kLinkBlock);
+        for (std::size_t j = 0; j < detail::kLinkBlock; ++j)
+          t.copy_entry(j, inter, base + std::min(j, count - 1));
+        if constexpr (!IsContact)
+          for (std::size_t j = count; j < detail::kLinkBlock; ++j) t.state[j] = kBroken | kRetired;
+        double tail_dis[3 * detail::kLinkBlock];
+        broke = out == nullptr ? detail::evaluate_block<Law, IsContact, true, false>(
+                                     t, particles, law, dt, 0, detail::kLinkBlock, nullptr)
+                               : detail::evaluate_block<Law, IsContact, true, true>(
+                                     t, particles, law, dt, 0, detail::kLinkBlock, tail_dis);
+        for (std::size_t j = 0; j < count; ++j) inter.copy_entry(base + j, t, j);
+        if (out != nullptr)
+          for (std::size_t j = 0; j < 3 * count; ++j) out[3 * base + j] = tail_dis[j];
+      }
       if (broke) {
 #pragma omp atomic write
         any_broken = true;

@@ -272,6 +272,9 @@ class Simulation {
   std::vector<double> pore_u_;                    ///< pore pressure per sphere [Pa]
   std::vector<double> pore_eta_;                  ///< the water's compression eta per sphere
   std::vector<double> pore_scratch_;              ///< compaction sums and averages
+  /// The last, partial block of the links [0] and of the contacts [1], padded to a full one
+  /// (Simulation::evaluate)
+  Interactions tail_block_[2];
   /// per link and per contact: what the last evaluation dissipated (3 each; track_energy)
   std::vector<double> link_dissipation_, contact_dissipation_;
   void add_dissipation();             ///< after a step's force stage: the sums into `dissipation`

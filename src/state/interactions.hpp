@@ -55,6 +55,24 @@ struct Interactions {
 
   /// Keeps only the entries with keep[k] true, in order.
   void compact(const std::vector<std::uint8_t>& keep);
+
+  /// Entry k of `from`, every array, into entry `out` of this one.
+  void copy_entry(std::size_t out, const Interactions& from, std::size_t k) {
+    pair[out] = from.pair[k];
+    geometry[out] = from.geometry[k];
+    normal[out] = from.normal[k];
+    eps_s[out] = from.eps_s[k];
+    theta_b[out] = from.theta_b[k];
+    theta_t[out] = from.theta_t[k];
+    history[out] = from.history[k];
+    force_b[out] = from.force_b[k];
+    torque_a[out] = from.torque_a[k];
+    torque_b[out] = from.torque_b[k];
+    sigma_n[out] = from.sigma_n[k];
+    water_pressure[out] = from.water_pressure[k];
+    damage[out] = from.damage[k];
+    state[out] = from.state[k];
+  }
 };
 
 /// kRetired: a link broken at an earlier step, left in place with no force until the next

@@ -6,6 +6,9 @@
 using namespace satdem;
 using namespace satdem::testing;
 
+// With a short loop of its own for the force loop's last, partial block (before the block was
+// padded to a full one, engine/force_loop.hpp), the 3-part run differed from step 278 on: one
+// link of a rank's partial block took other last bits than in the one-rank run's full block.
 TEST(Decomposed, EveryPartCountGivesTheOneRankRunInOneProcess) {
   Compression s = compression();
   const Simulation start = s.whole;
