@@ -14,21 +14,7 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
   const std::size_t n = d.plan.local.size();
   Particles& L = d.sim.particles;
   L.resize(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = d.plan.local[k];
-    L.position[k] = P.position[i];
-    L.velocity[k] = P.velocity[i];
-    L.spin[k] = P.spin[i];
-    L.force[k] = P.force[i];
-    L.torque[k] = P.torque[i];
-    L.initial_position[k] = P.initial_position[i];
-    L.radius[k] = P.radius[i];
-    L.mass[k] = P.mass[i];
-    L.inertia[k] = P.inertia[i];
-    L.saturation[k] = P.saturation[i];
-    L.blocked[k] = P.blocked[i];
-    L.group[k] = P.group[i];
-  }
+  for (std::size_t k = 0; k < n; ++k) L.copy_entry(k, P, d.plan.local[k]);
   d.sim.settings = whole.settings;
   d.sim.reference_volume = whole.reference_volume;
   d.sim.create_links(interaction_radius);

@@ -37,6 +37,22 @@ struct Particles {
 
   std::size_t size() const { return position.size(); }
 
+  /// Sphere i of `from`, every array, into entry `out` of this one.
+  void copy_entry(std::size_t out, const Particles& from, std::size_t i) {
+    position[out] = from.position[i];
+    velocity[out] = from.velocity[i];
+    spin[out] = from.spin[i];
+    force[out] = from.force[i];
+    torque[out] = from.torque[i];
+    initial_position[out] = from.initial_position[i];
+    radius[out] = from.radius[i];
+    mass[out] = from.mass[i];
+    inertia[out] = from.inertia[i];
+    saturation[out] = from.saturation[i];
+    blocked[out] = from.blocked[i];
+    group[out] = from.group[i];
+  }
+
   void resize(std::size_t n) {
     position.resize(n, Vec3::Zero());
     velocity.resize(n, Vec3::Zero());

@@ -53,22 +53,31 @@ TEST(Energy, ConservedWithoutDampingOver1e5Steps) {
   EXPECT_LT(std::abs(e_end - e_start) / e_start, 1e-3) << "start " << e_start << " end " << e_end;
 }
 
+namespace {
+/// The 25 mm test packing (elastic law, no damping) shaken and run 3000 steps at the step
+/// `step(sim)`: whether its energy grew a hundredfold (or the state stopped being finite).
+template <class Step>
+bool diverges(Step step) {
+  Simulation sim = satdem::testing::small_sample(0.025, 0.5, 11);
+  sim.settings.dt = step(sim);
+  shake(sim, 1e-3, 9);
+  const double e0 = total_energy(sim);
+  for (int s = 0; s < 3000; ++s) {
+    sim.step();
+    if (!std::isfinite(sim.particles.position[0].x())) return true;
+  }
+  return total_energy(sim) > 100 * e0;
+}
+}  // namespace
+
 TEST(TimeStep, EstimateIsNearTheTrueCriticalStep) {
   // Without damping, the elastic sample must stay bounded at the estimate (safety 1) and blow
   // up well above it: the estimate is neither unsafe nor wildly conservative.
-  auto grows = [](double safety) {
-    Simulation sim = satdem::testing::small_sample(0.025, 0.5, 11);
-    sim.settings.dt = safety * sim.critical_time_step();
-    shake(sim, 1e-3, 9);
-    const double e0 = total_energy(sim);
-    for (int s = 0; s < 3000; ++s) {
-      sim.step();
-      if (!std::isfinite(sim.particles.position[0].x())) return true;
-    }
-    return total_energy(sim) > 100 * e0;
+  auto spring_sum = [](double safety) {
+    return [safety](const Simulation& sim) { return safety * sim.critical_time_step(); };
   };
-  EXPECT_FALSE(grows(1.0));
-  EXPECT_TRUE(grows(4.0));
+  EXPECT_FALSE(diverges(spring_sum(1.0)));
+  EXPECT_TRUE(diverges(spring_sum(4.0)));
 }
 
 TEST(TimeStep, StabilityLimitIsTheSchemesThreshold) {
@@ -78,22 +87,16 @@ TEST(TimeStep, StabilityLimitIsTheSchemesThreshold) {
   // at omega dt = 2.06), at 0.97 none grows; the shake's strains (~3e-7) keep the law linear and
   // no contact touches, so the links alone are the operator (the limit is taken before the first
   // step, when the contact list is empty).
-  auto grows = [](double fraction, double* limit_over_spring) {
-    Simulation sim = satdem::testing::small_sample(0.025, 0.5, 11);
-    const Simulation::StabilityLimit limit = sim.stability_limit();
-    *limit_over_spring = limit.dt / sim.critical_time_step();
-    sim.settings.dt = fraction * limit.dt;
-    shake(sim, 1e-3, 9);
-    const double e0 = total_energy(sim);
-    for (int s = 0; s < 3000; ++s) {
-      sim.step();
-      if (!std::isfinite(sim.particles.position[0].x())) return true;
-    }
-    return total_energy(sim) > 100 * e0;
-  };
   double ratio = 0;
-  EXPECT_FALSE(grows(0.97, &ratio));
-  EXPECT_TRUE(grows(1.03, &ratio));
+  auto limit = [&ratio](double fraction) {
+    return [fraction, &ratio](const Simulation& sim) {
+      const double dt = sim.stability_limit().dt;
+      ratio = dt / sim.critical_time_step();
+      return fraction * dt;
+    };
+  };
+  EXPECT_FALSE(diverges(limit(0.97)));
+  EXPECT_TRUE(diverges(limit(1.03)));
   // and it is the larger step: the spring sum bounds each sphere as if its neighbours were held
   EXPECT_GT(ratio, 1.2);
 }
