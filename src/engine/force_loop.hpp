@@ -112,16 +112,16 @@ struct LinkBlock {
   alignas(64) std::int64_t dead[B];       ///< kBroken if the link was broken before (retired)
 };
 
-/// Evaluates the entries [base, base + count) of `inter`: kinematics, law, forces and torques
-/// written into their slots. Returns whether one of them broke. Energy: also writes what each
-/// entry's law dissipated, by mechanism (damage, compaction, slip), into dis[3 k .. 3 k + 2] (the
-/// energy balance of the impact test); without it the compiler drops the dissipation.
-template <class Law, bool IsContact, bool Full, bool Energy>
+/// Evaluates the kLinkBlock entries [base, base + kLinkBlock) of `inter`: kinematics, law,
+/// forces and torques written into their slots. Returns whether one of them broke. Energy: also
+/// writes what each entry's law dissipated, by mechanism (damage, compaction, slip), into
+/// dis[3 k .. 3 k + 2] (the energy balance of the impact test); without it the compiler drops the
+/// dissipation. A compile-time trip count (vector code only); Simulation::evaluate() pads the
+/// array's last, partial block to a full one.
+template <class Law, bool IsContact, bool Energy>
 bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, double dt,
-                    std::size_t base, std::size_t count, double* dis) {
-  // A full block has a compile-time trip count (vector code only); the last, partial block of
-  // the array runs the same arithmetic in a short loop.
-  const std::size_t nb = Full ? kLinkBlock : count;
+                    std::size_t base, double* dis) {
+  constexpr std::size_t nb = kLinkBlock;
   LinkBlock blk;
   const double* X = P.position.data()->data();
   const double* V = P.velocity.data()->data();
@@ -570,10 +570,10 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
     try {
       bool broke;
       if (count == detail::kLinkBlock) {
-        broke = out == nullptr ? detail::evaluate_block<Law, IsContact, true, false>(
-                                     inter, particles, law, dt, base, count, nullptr)
-                               : detail::evaluate_block<Law, IsContact, true, true>(
-                                     inter, particles, law, dt, base, count, out);
+        broke = out == nullptr ? detail::evaluate_block<Law, IsContact, false>(
+                                     inter, particles, law, dt, base, nullptr)
+                               : detail::evaluate_block<Law, IsContact, true>(inter, particles, law,
+                                                                              dt, base, out);
       } else {
         // the tail: its entries, then copies of its last one, retired (links) or discarded
         // (contacts), evaluated as a full block; its entries' results copied back
@@ -584,10 +584,10 @@ void Simulation::evaluate(Interactions& inter, const Law& law, bool& any_broken)
         if constexpr (!IsContact)
           for (std::size_t j = count; j < detail::kLinkBlock; ++j) t.state[j] = kBroken | kRetired;
         double tail_dis[3 * detail::kLinkBlock];
-        broke = out == nullptr ? detail::evaluate_block<Law, IsContact, true, false>(
-                                     t, particles, law, dt, 0, detail::kLinkBlock, nullptr)
-                               : detail::evaluate_block<Law, IsContact, true, true>(
-                                     t, particles, law, dt, 0, detail::kLinkBlock, tail_dis);
+        broke =
+            out == nullptr
+                ? detail::evaluate_block<Law, IsContact, false>(t, particles, law, dt, 0, nullptr)
+                : detail::evaluate_block<Law, IsContact, true>(t, particles, law, dt, 0, tail_dis);
         for (std::size_t j = 0; j < count; ++j) inter.copy_entry(base + j, t, j);
         if (out != nullptr)
           for (std::size_t j = 0; j < 3 * count; ++j) out[3 * base + j] = tail_dis[j];
