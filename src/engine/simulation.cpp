@@ -97,14 +97,11 @@ double Simulation::critical_time_step() const {
   const std::size_t n = particles.size();
   std::vector<double> k_trans(n, 0.0), k_rot(n, 0.0);
   const auto& p = settings.params;
-  // The compressive law's stiffest branch is max(1, k_h) E (MODEL.md 5).
-  const double stiff = std::max(1.0, p.k_h);
   auto add = [&](const Interactions& inter, bool with_moments) {
     for (std::size_t k = 0; k < inter.size(); ++k) {
       if (inter.state[k] & kBroken) continue;  // a broken link waiting for the next search
       const auto& g = inter.geometry[k];
-      const double kn = stiff * p.E * g.area / g.d0;
-      const double ks = p.G * g.area / g.d0;
+      const auto [kn, ks] = springs_of(g);
       const double arm = 0.5 * g.d0;
       const double kr =
           (with_moments ? std::max(model::bending_stiffness(p, g), model::twisting_stiffness(p, g))

@@ -2,6 +2,7 @@
 // One step reads top to bottom in Simulation::step(); see docs/ARCHITECTURE.md.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <exception>
@@ -215,6 +216,15 @@ class Simulation {
   }
 
  private:
+  /// An interaction's normal spring at the compressive law's stiffest branch, max(1, k_h) E A /
+  /// D0 (MODEL.md 5), and its shear spring G A / D0 [N/m]: what both time-step estimates count.
+  struct Springs {
+    double normal = 0, shear = 0;
+  };
+  Springs springs_of(const model::InteractionGeometry& g) const {
+    const auto& p = settings.params;
+    return {std::max(1.0, p.k_h) * p.E * g.area / g.d0, p.G * g.area / g.d0};
+  }
   void update_neighbors();
   /// Adds pairs (sorted, none of them a candidate yet) to the contact candidates, in order.
   void add_contact_candidates(const std::vector<std::array<Index, 2>>& pairs);

@@ -37,9 +37,14 @@ Simulation::StabilityLimit Simulation::stability_limit() const {
     diag_t[i] *= inv_sqrt_m[i] * inv_sqrt_m[i];
     diag_r[i] *= inv_sqrt_i[i] * inv_sqrt_i[i];
   }
-  // The compressive law's stiffest branch is max(1, k_h) E (MODEL.md 5), as in
-  // critical_time_step().
-  const double stiff = std::max(1.0, p.k_h);
+  // Each interaction's springs once (springs_of(): the stiffest branch, as critical_time_step()
+  // counts them), not at every product
+  auto springs = [&](const Interactions& inter) {
+    std::vector<Springs> out(inter.size());
+    for (std::size_t k = 0; k < inter.size(); ++k) out[k] = springs_of(inter.geometry[k]);
+    return out;
+  };
+  const std::vector<Springs> link_springs = springs(links), contact_springs = springs(contacts);
   // y = A x, x and y as [u_0 (3), theta_0 (3), u_1, ...] in the scaled coordinates
   auto apply = [&](const std::vector<double>& x, std::vector<double>& y) {
     for (std::size_t i = 0; i < n; ++i)
@@ -47,15 +52,14 @@ Simulation::StabilityLimit Simulation::stability_limit() const {
         y[6 * i + c] = diag_t[i] * x[6 * i + c];
         y[6 * i + 3 + c] = diag_r[i] * x[6 * i + 3 + c];
       }
-    auto add = [&](const Interactions& inter, bool with_moments) {
+    auto add = [&](const Interactions& inter, const std::vector<Springs>& sp, bool with_moments) {
       for (std::size_t k = 0; k < inter.size(); ++k) {
         if (inter.state[k] & kBroken) continue;  // as critical_time_step(): candidates count
         const auto& g = inter.geometry[k];
         const std::size_t a = static_cast<std::size_t>(inter.pair[k][0]);
         const std::size_t b = static_cast<std::size_t>(inter.pair[k][1]);
         const Vec3& nrm = inter.normal[k];
-        const double kn = stiff * p.E * g.area / g.d0;
-        const double ks = p.G * g.area / g.d0;
+        const double kn = sp[k].normal, ks = sp[k].shear;
         const double h = 0.5 * g.d0;  // the contact point's arm from either centre
         const Vec3 ua(x[6 * a] * inv_sqrt_m[a], x[6 * a + 1] * inv_sqrt_m[a],
                       x[6 * a + 2] * inv_sqrt_m[a]);
@@ -89,8 +93,8 @@ Simulation::StabilityLimit Simulation::stability_limit() const {
         }
       }
     };
-    add(links, true);
-    add(contacts, false);
+    add(links, link_springs, true);
+    add(contacts, contact_springs, false);
   };
   const LargestEigenvalue e = largest_eigenvalue(6 * n, apply);
   StabilityLimit out;
