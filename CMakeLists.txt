@@ -138,7 +138,7 @@ satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radi
 add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
 satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
-satdem_layer(engine SOURCES src/engine/law_table.cpp src/engine/simulation.cpp src/engine/stability.cpp DEPS satdem_state satdem_neighbor)
+satdem_layer(engine SOURCES src/engine/law_table.cpp src/engine/simulation.cpp src/engine/stability.cpp DEPS satdem_state satdem_neighbor satdem_parallel)
 # The force loop (law_table.cpp) in 512-bit vectors where the build machine has them: GCC
 # prefers 256 bits on AVX-512 machines (for the clock penalty of older Xeons), and on this loop
 # the wide form is 8 % faster (a uniaxial compression on the default sample, the same history
@@ -228,7 +228,7 @@ if(SATDEM_WITH_MPI)
   # on any number of ranks. Its own main (MPI started before the tests, ended after them).
   add_executable(satdem_mpi_tests tests/parallel/mpi_main.cpp tests/parallel/test_comm.cpp
                  tests/parallel/test_decomposed_mpi.cpp)
-  target_link_libraries(satdem_mpi_tests PRIVATE satdem_domain satdem_sample GTest::gtest)
+  target_link_libraries(satdem_mpi_tests PRIVATE satdem_domain satdem_loading satdem_sample GTest::gtest)
   # OpenMPI refuses to start as root unless told (CI containers run as root). Under the
   # sanitizers the leak check is off for these runs only: OpenMPI keeps what MPI_Init allocates
   # (in plug-ins it unloads, so no suppression can name them); AddressSanitizer and UBSan still

@@ -7,7 +7,8 @@
 namespace satdem {
 
 LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition& partition,
-                              int rank, double cutoff, double interaction_radius) {
+                              int rank, double cutoff, double interaction_radius,
+                              const parallel::Comm* comm) {
   LocalDomain d;
   const Particles& P = whole.particles;
   d.plan = parallel::halo_plan(std::span<const Vec3>(P.position), partition, rank, cutoff);
@@ -17,6 +18,16 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
   for (std::size_t k = 0; k < n; ++k) L.copy_entry(k, P, d.plan.local[k]);
   d.sim.settings = whole.settings;
   d.sim.reference_volume = whole.reference_volume;
+  d.sim.time = whole.time;
+  d.sim.step_count = whole.step_count;
+  d.sim.walls = whole.walls;
+  d.sim.projectile = whole.projectile;
+  if (whole.projectile.shear.size() == P.size()) {  // its shear spring with each sphere
+    d.sim.projectile.shear.resize(n);
+    for (std::size_t k = 0; k < n; ++k)
+      d.sim.projectile.shear[k] = whole.projectile.shear[d.plan.local[k]];
+  }
+  d.sim.set_part({d.plan.owned, comm});
   d.sim.create_links(interaction_radius);
   // a link between two ghosts moves no owned sphere: not kept (the ghosts' own forces are
   // overwritten at each exchange anyway); the others keep their order

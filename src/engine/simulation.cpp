@@ -445,7 +445,7 @@ void Simulation::add_contact_candidates(const std::vector<std::array<Index, 2>>&
   ++rebuilds_;  // the contact list changed (the time-step guard re-checks on this count)
 }
 
-void Simulation::build_adjacency() {
+void Simulation::build_adjacency() const {
   // adjacency_valid_: both parts hold; link_adjacency_valid_: the links' part does
   const std::size_t n = particles.size();
   auto build = [&](const Interactions& inter, std::vector<std::int64_t>& offset,
@@ -475,25 +475,28 @@ void Simulation::build_adjacency() {
 
 void Simulation::count_broken_links() {
   std::size_t count = 0;  // broken at this step: the earlier ones are retired (kRetired)
-  for (std::size_t k = 0; k < links.size(); ++k)
-    count += ((links.state[k] & (kBroken | kRetired)) == kBroken) ? 1 : 0;
+  for (std::size_t k = 0; k < links.size(); ++k)  // counted by the owner of its first sphere
+    count += ((links.state[k] & (kBroken | kRetired)) == kBroken &&
+              owns(static_cast<std::size_t>(links.pair[k][0])))
+                 ? 1
+                 : 0;
   broken_total_ += count;  // retired at the next neighbour update, dropped at the next search
   links_broke_ = true;
 }
 
 void Simulation::gather_and_walls() {
-  // Per sphere: the sum of its interactions' forces in the fixed CSR order, then the walls (their
-  // pushes and, per block of kWallBlock spheres in order, their sum: independent of threads).
+  // Per sphere: the sum of its interactions' forces in the fixed CSR order, then the walls'
+  // pushes (their totals are summed after the region, forces()).
   // Called inside the parallel region of compute_forces(), after the interactions' barrier, as
   // its last loop: no barrier at the end (the region's end has one).
   const std::size_t n = particles.size();
-  const std::size_t blocks = (n + kWallBlock - 1) / kWallBlock;
+  constexpr std::size_t kBlock = 64;
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
   auto& P = particles;
 #pragma omp for schedule(static) nowait
   for (std::size_t blk = 0; blk < blocks; ++blk) {
-    const std::size_t end = std::min(n, (blk + 1) * kWallBlock);
-    std::array<double, 6> wall_sum{};
-    for (std::size_t i = blk * kWallBlock; i < end; ++i) {
+    const std::size_t end = std::min(n, (blk + 1) * kBlock);
+    for (std::size_t i = blk * kBlock; i < end; ++i) {
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
       auto add = [&](const Interactions& inter, const std::vector<std::int64_t>& offset,
                      const std::vector<std::int64_t>& entries) {
@@ -522,12 +525,10 @@ void Simulation::gather_and_walls() {
           wf[2 * axis + 1] = kw * std::max(0.0, r - (walls.at(axis, 1).position - xi));
           f[axis] += wf[2 * axis] - wf[2 * axis + 1];
         }
-        for (int w = 0; w < 6; ++w) wall_sum[w] += wf[w];
       }
       P.force[i] = f;
       P.torque[i] = t;
     }
-    wall_partial_[blk] = wall_sum;
   }
 }
 
@@ -542,66 +543,61 @@ void Simulation::add_projectile_forces() {
   const double dt = settings.dt;
   // a unit vector normal to the axis, for a sphere centred on it (its radial part is 0 there)
   const Vec3 any_radial = pr.back_axis.unitOrthogonal();
-  struct Part {
-    Vec3 force = Vec3::Zero();
-    double friction = 0, energy = 0;
-    std::size_t touching = 0;
-  };
-  const std::size_t blocks = (n + kWallBlock - 1) / kWallBlock;
-  std::vector<Part> partial(blocks);
+  // per sphere: whether it touches, and its contact's force on the projectile, friction work
+  // and stored energy; their totals are summed after the loop, exactly over the owned spheres
+  projectile_touch_.assign(n, 0);
+  projectile_part_.resize(n);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::size_t blk = 0; blk < blocks; ++blk) {
-    Part part;
-    const std::size_t end = std::min(n, (blk + 1) * kWallBlock);
-    for (std::size_t i = blk * kWallBlock; i < end; ++i) {
-      const double R = P.radius[i];
-      if ((P.position[i] - centre).squaredNorm() > (reach + R) * (reach + R)) {
-        pr.shear[i].setZero();
-        continue;
-      }
-      const Vec3 rel = P.position[i] - pr.tip;
-      const double xi = rel.dot(pr.back_axis);
-      const Vec3 radial = rel - xi * pr.back_axis;
-      const double rho = radial.norm();
-      const Vec3 e_rho = rho > 0 ? Vec3(radial / rho) : any_radial;
-      const model::SurfaceDistance sd = model::surface_distance(pr.shape, xi, rho);
-      const double overlap = R - sd.distance;
-      if (overlap <= 0) {
-        pr.shear[i].setZero();
-        continue;
-      }
-      // the outward normal of the projectile's surface, towards the sphere
-      const Vec3 normal = sd.n_axial * pr.back_axis + sd.n_radial * e_rho;
-      const double kn = projectile_stiffness(static_cast<Index>(i));
-      const double kt = shear_ratio * kn;
-      const double fn = kn * overlap;
-      // the sphere's contact point relative to its centre, and its velocity past the projectile
-      const Vec3 arm = -(R - 0.5 * overlap) * normal;
-      const Vec3 v_rel = P.velocity[i] + P.spin[i].cross(arm) - pr.velocity;
-      const Vec3 v_t = v_rel - normal * v_rel.dot(normal);
-      if (kt > 0)
-        part.friction +=
-            model::update_projectile_shear(pr.shear[i], normal, v_t, kt, dt, fn, pr.law.friction);
-      const Vec3 f = fn * normal + pr.shear[i];
-      P.force[i] += f;
-      P.torque[i] += arm.cross(pr.shear[i]);
-      part.force -= f;
-      part.energy += 0.5 * fn * overlap + (kt > 0 ? 0.5 * pr.shear[i].squaredNorm() / kt : 0.0);
-      ++part.touching;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double R = P.radius[i];
+    if ((P.position[i] - centre).squaredNorm() > (reach + R) * (reach + R)) {
+      pr.shear[i].setZero();
+      continue;
     }
-    partial[blk] = part;
+    const Vec3 rel = P.position[i] - pr.tip;
+    const double xi = rel.dot(pr.back_axis);
+    const Vec3 radial = rel - xi * pr.back_axis;
+    const double rho = radial.norm();
+    const Vec3 e_rho = rho > 0 ? Vec3(radial / rho) : any_radial;
+    const model::SurfaceDistance sd = model::surface_distance(pr.shape, xi, rho);
+    const double overlap = R - sd.distance;
+    if (overlap <= 0) {
+      pr.shear[i].setZero();
+      continue;
+    }
+    // the outward normal of the projectile's surface, towards the sphere
+    const Vec3 normal = sd.n_axial * pr.back_axis + sd.n_radial * e_rho;
+    const double kn = projectile_stiffness(static_cast<Index>(i));
+    const double kt = shear_ratio * kn;
+    const double fn = kn * overlap;
+    // the sphere's contact point relative to its centre, and its velocity past the projectile
+    const Vec3 arm = -(R - 0.5 * overlap) * normal;
+    const Vec3 v_rel = P.velocity[i] + P.spin[i].cross(arm) - pr.velocity;
+    const Vec3 v_t = v_rel - normal * v_rel.dot(normal);
+    const double friction = kt > 0 ? model::update_projectile_shear(pr.shear[i], normal, v_t, kt,
+                                                                    dt, fn, pr.law.friction)
+                                   : 0.0;
+    const Vec3 f = fn * normal + pr.shear[i];
+    P.force[i] += f;
+    P.torque[i] += arm.cross(pr.shear[i]);
+    const double energy =
+        0.5 * fn * overlap + (kt > 0 ? 0.5 * pr.shear[i].squaredNorm() / kt : 0.0);
+    projectile_part_[i] = {-f[0], -f[1], -f[2], friction, energy};
+    projectile_touch_[i] = 1;
   }
-  Part total;
-  for (const Part& p : partial) {
-    total.force += p.force;
-    total.friction += p.friction;
-    total.energy += p.energy;
-    total.touching += p.touching;
+  std::array<ExactSum, 5> sums{};
+  std::int64_t touching = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!projectile_touch_[i] || !owns(i)) continue;
+    for (int c = 0; c < 5; ++c)
+      if (projectile_part_[i][c] != 0) sums[c].add(projectile_part_[i][c]);
+    ++touching;
   }
-  pr.force = total.force;
-  pr.friction_dissipated += total.friction;
-  pr.contact_energy = total.energy;
-  pr.touching = total.touching;
+  const std::array<double, 5> total = global_values(sums);
+  pr.force = Vec3(total[0], total[1], total[2]);
+  pr.friction_dissipated += total[3];
+  pr.contact_energy = total[4];
+  pr.touching = static_cast<std::size_t>(global_count(touching));
 }
 
 void Simulation::advance_interactions() { forces(false); }
@@ -654,7 +650,6 @@ bool Simulation::forces(bool check_neighbors) {
   if (!adjacency_valid_) build_adjacency();
   const std::size_t n = particles.size();
   wall_force_of_particle_.resize(n);
-  wall_partial_.resize((n + kWallBlock - 1) / kWallBlock);
   // the per-sphere pore pressure from the positions the interactions are evaluated at (the
   // saturated law only: elasticity has no water)
   const bool pore = uses_pore_pressure();
@@ -675,9 +670,16 @@ bool Simulation::forces(bool check_neighbors) {
     for (auto& w : walls.wall) w.force = 0;
     return true;
   }
-  std::array<double, 6> total{};
-  for (const auto& s : wall_partial_)
-    for (int w = 0; w < 6; ++w) total[w] += s[w];
+  // each wall's force: the exact sum of its pushes on the owned spheres over every rank (the
+  // servo reads it: the same bits on any number of ranks and threads); most spheres touch none
+  std::array<ExactSum, 6> pushes{};
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!owns(i)) continue;
+    const auto& wf = wall_force_of_particle_[i];
+    for (int w = 0; w < 6; ++w)
+      if (wf[w] != 0) pushes[w].add(wf[w]);
+  }
+  const std::array<double, 6> total = global_values(pushes);
   for (int w = 0; w < 6; ++w) walls.wall[w].force = total[w];
   return true;
 }
@@ -800,85 +802,129 @@ void Simulation::step(const Observer* observer) {
   ++step_count;
 }
 
+template <class F>
+ExactSum Simulation::interaction_sum(const Interactions& inter, F&& value) const {
+  return exact_sums<1>(inter.size(), [&](std::size_t k, std::array<double, 1>& t) {
+    if (!(inter.state[k] & kActive) || !owns(static_cast<std::size_t>(inter.pair[k][0]))) return;
+    t[0] = value(k);
+  })[0];
+}
+
 Observation Simulation::observe() const {
+  // Every sum is exact and counts what this part owns (docs/PARALLEL.md): its spheres, and each
+  // interaction as two halves, one with each of its spheres (so an interaction across ranks is
+  // counted once, half on each); then the ranks' sums are added. The same bits on any number of
+  // threads and ranks. An interaction's halves are summed per sphere in its fixed CSR order, so
+  // the exact adds are per sphere, not per interaction.
   Observation o;
   const auto& P = particles;
   const std::size_t n = P.size();
-  o.kinetic_energy = deterministic_sum<double>(n, 0.0, [&](std::size_t i) {
-    return 0.5 * P.mass[i] * P.velocity[i].squaredNorm() +
-           0.5 * P.inertia[i] * P.spin[i].squaredNorm();
-  });
-  // Love-Weber: sigma = (1/V) sum over interactions of f_on_a (x) (x_b - x_a) ... written with the
-  // force on b: -(1/V) sum f_b (x) l, plus the wall contacts f_w (x) (contact point - centre).
-  auto interaction_sum = [&](const Interactions& inter) {
-    return deterministic_sum<Mat3>(inter.size(), Mat3::Zero().eval(), [&](std::size_t k) {
-      const auto [a, b] = inter.pair[k];
-      return Mat3(-inter.force_b[k] * (P.position[b] - P.position[a]).transpose());
-    });
-  };
-  Mat3 sum = interaction_sum(links) + interaction_sum(contacts);
-  if (walls.enabled && wall_force_of_particle_.size() == n) {
-    sum += deterministic_sum<Mat3>(n, Mat3::Zero().eval(), [&](std::size_t i) {
-      Mat3 m = Mat3::Zero();
-      for (int axis = 0; axis < 3; ++axis) {
-        // force +f e_axis at the low wall's plane, -f e_axis at the high one's; the arm is the
-        // centre's distance to the plane, so that the sum is exactly the walls' virial
-        const double xi = P.position[i][axis];
-        m(axis, axis) -=
-            wall_force_of_particle_[i][2 * axis] * (xi - walls.at(axis, 0).position) +
-            wall_force_of_particle_[i][2 * axis + 1] * (walls.at(axis, 1).position - xi);
-      }
-      return m;
-    });
-  }
-  const double volume = walls.enabled ? walls.volume() : reference_volume;
-  if (volume > 0) o.stress = 0.5 * (sum + sum.transpose()) / volume;
-
-  const double net = deterministic_sum<double>(
-      n, 0.0, [&](std::size_t i) { return P.blocked[i] ? 0.0 : P.force[i].norm(); });
-  const std::size_t free_count = deterministic_sum<std::size_t>(
-      n, std::size_t{0},
-      [&](std::size_t i) { return P.blocked[i] ? std::size_t{0} : std::size_t{1}; });
-  auto force_sum = [&](const Interactions& inter, std::size_t& active, std::size_t& at_cap) {
-    active = 0;
-    at_cap = 0;
+  if (!adjacency_valid_) build_adjacency();
+  const bool wall_terms = walls.enabled && wall_force_of_particle_.size() == n;
+  enum { kKinetic, kS00, kS11, kS22, kS01, kS02, kS12, kNet, kForce, kTerms };
+  std::array<ExactSum, kTerms> acc =
+      exact_sums<kTerms>(n, [&](std::size_t i, std::array<double, kTerms>& t) {
+        if (!owns(i)) return;
+        t[kKinetic] = 0.5 * P.mass[i] * P.velocity[i].squaredNorm() +
+                      0.5 * P.inertia[i] * P.spin[i].squaredNorm();
+        // Love-Weber: sigma = (1/V) sum over interactions of f_on_a (x) (x_b - x_a) ... written
+        // with the force on b: -(1/V) sum f_b (x) l, plus the wall contacts f_w (x) (contact
+        // point - centre)
+        Mat3 m = Mat3::Zero();
+        double force = 0;
+        auto add = [&](const Interactions& inter, const std::vector<std::int64_t>& offset,
+                       const std::vector<std::int64_t>& entries) {
+          for (auto e = offset[i]; e < offset[i + 1]; ++e) {
+            const auto k = static_cast<std::size_t>(entries[static_cast<std::size_t>(e)] >> 1);
+            const auto [a, b] = inter.pair[k];
+            m -= inter.force_b[k] * (P.position[b] - P.position[a]).transpose();
+            force += inter.force_b[k].norm();
+          }
+        };
+        add(links, link_adjacency_offset_, link_adjacency_);
+        add(contacts, contact_adjacency_offset_, contact_adjacency_);
+        m *= 0.5;  // this sphere's half
+        if (wall_terms) {
+          for (int axis = 0; axis < 3; ++axis) {
+            // force +f e_axis at the low wall's plane, -f e_axis at the high one's; the arm is
+            // the centre's distance to the plane, so that the sum is exactly the walls' virial
+            const double xi = P.position[i][axis];
+            m(axis, axis) -=
+                wall_force_of_particle_[i][2 * axis] * (xi - walls.at(axis, 0).position) +
+                wall_force_of_particle_[i][2 * axis + 1] * (walls.at(axis, 1).position - xi);
+          }
+        }
+        t[kS00] = m(0, 0);
+        t[kS11] = m(1, 1);
+        t[kS22] = m(2, 2);
+        t[kS01] = 0.5 * (m(0, 1) + m(1, 0));
+        t[kS02] = 0.5 * (m(0, 2) + m(2, 0));
+        t[kS12] = 0.5 * (m(1, 2) + m(2, 1));
+        t[kNet] = P.blocked[i] ? 0.0 : P.force[i].norm();
+        t[kForce] = 0.5 * force;
+      });
+  // the counts: free spheres owned, interactions by the owner of their first sphere
+  enum { kFree, kIntact, kAtCap, kContacts, kBroken, kCounts };
+  std::array<std::int64_t, kCounts> count{};
+  for (std::size_t i = 0; i < n; ++i) count[kFree] += (owns(i) && !P.blocked[i]) ? 1 : 0;
+  auto count_active = [&](const Interactions& inter, std::int64_t& active, std::int64_t* at_cap) {
     for (std::size_t k = 0; k < inter.size(); ++k) {
+      if (!owns(static_cast<std::size_t>(inter.pair[k][0]))) continue;
       active += (inter.state[k] & kActive) ? 1 : 0;
-      at_cap += (inter.state[k] & kAtCap) ? 1 : 0;
+      if (at_cap) *at_cap += (inter.state[k] & kAtCap) ? 1 : 0;
     }
-    return deterministic_sum<double>(inter.size(), 0.0,
-                                     [&](std::size_t k) { return inter.force_b[k].norm(); });
   };
-  std::size_t contact_cap = 0;
-  const double fl = force_sum(links, o.intact_links, o.links_at_cap);
-  const double fc = force_sum(contacts, o.active_contacts, contact_cap);
+  count_active(links, count[kIntact], &count[kAtCap]);
+  count_active(contacts, count[kContacts], nullptr);
+  count[kBroken] = static_cast<std::int64_t>(broken_total_);
+  if (part_.comm) {
+    part_.comm->sum(std::span<ExactSum>(acc));
+    part_.comm->sum(std::span<std::int64_t>(count));
+  }
+  std::array<double, kTerms> v{};
+  for (int c = 0; c < kTerms; ++c) v[c] = acc[c].value();
+  o.kinetic_energy = v[kKinetic];
+  const double volume = walls.enabled ? walls.volume() : reference_volume;
+  if (volume > 0) {
+    o.stress << v[kS00], v[kS01], v[kS02], v[kS01], v[kS11], v[kS12], v[kS02], v[kS12], v[kS22];
+    o.stress /= volume;
+  }
+  o.intact_links = static_cast<std::size_t>(count[kIntact]);
+  o.links_at_cap = static_cast<std::size_t>(count[kAtCap]);
+  o.active_contacts = static_cast<std::size_t>(count[kContacts]);
+  o.broken_links = static_cast<std::size_t>(count[kBroken]);
   const std::size_t carrying = o.intact_links + o.active_contacts;
-  if (carrying > 0 && free_count > 0 && fl + fc > 0)
-    o.unbalanced_force = (net / free_count) / ((fl + fc) / carrying);
-  o.broken_links = broken_total_;
+  const auto free_count = static_cast<double>(count[kFree]);
+  if (carrying > 0 && free_count > 0 && v[kForce] > 0)
+    o.unbalanced_force = (v[kNet] / free_count) / (v[kForce] / static_cast<double>(carrying));
   return o;
 }
 
 void Simulation::add_dissipation() {
-  auto sum = [](const std::vector<double>& d) {
-    return deterministic_sum<Vec3>(d.size() / 3, Vec3::Zero().eval(), [&](std::size_t k) {
-      return Vec3(d[3 * k], d[3 * k + 1], d[3 * k + 2]);
+  // each interaction once, by the owner of its first sphere; exact, then over the ranks
+  auto sum = [&](const Interactions& inter, const std::vector<double>& d) {
+    return exact_sums<3>(d.size() / 3, [&](std::size_t k, std::array<double, 3>& t) {
+      if (!owns(static_cast<std::size_t>(inter.pair[k][0]))) return;
+      t = {d[3 * k], d[3 * k + 1], d[3 * k + 2]};
     });
   };
-  const Vec3 total = sum(link_dissipation_) + sum(contact_dissipation_);
-  dissipation.damage += total[0];
-  dissipation.compaction += total[1];
-  dissipation.slip += total[2];
+  std::array<ExactSum, 3> total = sum(links, link_dissipation_);
+  const std::array<ExactSum, 3> more = sum(contacts, contact_dissipation_);
+  for (int c = 0; c < 3; ++c) total[c] += more[c];
+  const std::array<double, 3> v = global_values(total);
+  dissipation.damage += v[0];
+  dissipation.compaction += v[1];
+  dissipation.slip += v[2];
 }
 
 double Simulation::wall_spring_energy() const {
   if (!walls.enabled || wall_force_of_particle_.size() != particles.size()) return 0.0;
-  return deterministic_sum<double>(particles.size(), 0.0, [&](std::size_t i) {
-    double s = 0;
-    const double kw = wall_stiffness(static_cast<Index>(i));
-    for (double f : wall_force_of_particle_[i]) s += 0.5 * f * f / kw;
-    return s;
-  });
+  return global_values(
+      exact_sums<1>(particles.size(), [&](std::size_t i, std::array<double, 1>& t) {
+        if (!owns(i)) return;
+        const double kw = wall_stiffness(static_cast<Index>(i));
+        for (double f : wall_force_of_particle_[i]) t[0] += 0.5 * f * f / kw;
+      }))[0];
 }
 
 double Simulation::stored_energy() const {
@@ -886,8 +932,7 @@ double Simulation::stored_energy() const {
   const auto& p = settings.params;
   const auto& x = particles.position;
   auto energy = [&](const Interactions& inter, bool is_contact) {
-    return deterministic_sum<double>(inter.size(), 0.0, [&](std::size_t k) {
-      if (!(inter.state[k] & kActive)) return 0.0;
+    return interaction_sum(inter, [&](std::size_t k) {
       const auto& g = inter.geometry[k];
       const auto [a, b] = inter.pair[k];
       const double eps_n = std::log((x[b] - x[a]).norm() / g.d0);
@@ -898,15 +943,16 @@ double Simulation::stored_energy() const {
                                                 settings.tensile_rate.on);
     });
   };
-  return energy(links, false) + energy(contacts, true) + wall_spring_energy();
+  ExactSum total = energy(links, false);
+  total += energy(contacts, true);
+  return global_values(std::array<ExactSum, 1>{total})[0] + wall_spring_energy();
 }
 
 double Simulation::elastic_energy() const {
   const auto& p = settings.params;
   const auto& x = particles.position;
   auto energy = [&](const Interactions& inter, bool is_contact) {
-    return deterministic_sum<double>(inter.size(), 0.0, [&](std::size_t k) {
-      if (!(inter.state[k] & kActive)) return 0.0;
+    return interaction_sum(inter, [&](std::size_t k) {
       const auto& g = inter.geometry[k];
       const auto [a, b] = inter.pair[k];
       const double ratio = (x[b] - x[a]).norm() / g.d0;
@@ -921,7 +967,9 @@ double Simulation::elastic_energy() const {
       return e;
     });
   };
-  return energy(links, false) + energy(contacts, true) + wall_spring_energy();
+  ExactSum total = energy(links, false);
+  total += energy(contacts, true);
+  return global_values(std::array<ExactSum, 1>{total})[0] + wall_spring_energy();
 }
 
 }  // namespace satdem

@@ -7,13 +7,16 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "core/exact_sum.hpp"
 #include "core/types.hpp"
 #include "model/link_params.hpp"
 #include "model/pore_pressure.hpp"
 #include "model/rate_effect.hpp"
+#include "parallel/comm.hpp"
 #include "state/interactions.hpp"
 #include "state/particles.hpp"
 #include "state/projectile.hpp"
@@ -96,6 +99,34 @@ class Simulation {
   std::int64_t step_count = 0;
   double reference_volume = 0;  ///< volume for the stress average when there are no walls [m^3]
   StageTimes stage_times;       ///< where step() spends its time (timing.json, bench/parts.sh)
+
+  /// The part of a decomposed run this Simulation is (domain/local_domain.hpp, docs/PARALLEL.md):
+  /// which of its spheres it owns, the others being ghosts (empty: it owns every one), and the
+  /// communicator its global sums go through (null: this process alone). Every global quantity
+  /// (the walls' and the projectile's forces, observe(), the energies and the dissipation)
+  /// counts each owned sphere once and each interaction once over all ranks (by the owner of
+  /// its first sphere, or half with each of its spheres), sums exactly (ExactSum) and adds the
+  /// ranks' sums, so that it has the same bits on any number of ranks and threads. Those calls
+  /// are collective: every rank makes them, in the same order.
+  struct Part {
+    std::vector<std::uint8_t> owned;
+    const parallel::Comm* comm = nullptr;
+  };
+  void set_part(Part p) { part_ = std::move(p); }
+  const Part& part() const { return part_; }
+  bool owns(std::size_t i) const { return part_.owned.empty() || part_.owned[i] != 0; }
+  /// The rounded sums over every rank of this part's accumulators (collective).
+  template <std::size_t K>
+  std::array<double, K> global_values(std::array<ExactSum, K> local) const {
+    if (part_.comm) part_.comm->sum(std::span<ExactSum>(local));
+    std::array<double, K> v{};
+    for (std::size_t c = 0; c < K; ++c) v[c] = local[c].value();
+    return v;
+  }
+  /// The sum over every rank of an integer (collective).
+  std::int64_t global_count(std::int64_t local) const {
+    return part_.comm ? part_.comm->sum(local) : local;
+  }
 
   /// Sets masses and inertias from the density (times mass_scale, density scaling) and radii.
   void set_density(double density, double mass_scale = 1.0);
@@ -231,7 +262,12 @@ class Simulation {
   /// Removes every broken link (retired or not) from the link arrays, the others kept in order,
   /// and marks the links' adjacency for a rebuild; nothing if none is broken.
   void drop_broken_links();
-  void build_adjacency();
+  /// The CSRs below, from the links and contacts (a cache: const, for observe()).
+  void build_adjacency() const;
+  /// The exact sum of value(k) over the active entries of `inter` whose first sphere this part
+  /// owns (not yet over the ranks).
+  template <class F>
+  ExactSum interaction_sum(const Interactions& inter, F&& value) const;
   template <class Law, bool IsContact>
   void evaluate(Interactions& inter, const Law& law, bool& any_broken);
   /// The parallel region of the force stage for one law (engine/force_loop.hpp): the neighbour
@@ -254,8 +290,9 @@ class Simulation {
   void move_walls();
   void move_projectile();
 
+  Part part_;
   bool neighbors_valid_ = false;
-  bool adjacency_valid_ = false;
+  mutable bool adjacency_valid_ = false;
   std::exception_ptr law_error_;  ///< an exception a law threw inside the force stage's region
   std::vector<Vec3> position_at_rebuild_;
   std::size_t searches_ = 0;
@@ -270,13 +307,14 @@ class Simulation {
   // contact list (links breaking, at almost every step of an impact) rebuilds only the contacts'
   // rows; the links' are rebuilt when the links change (drop_broken_links(): at a search, or once
   // the retired links are more than 1/32 of the list).
-  std::vector<std::int64_t> link_adjacency_offset_, link_adjacency_;
-  std::vector<std::int64_t> contact_adjacency_offset_, contact_adjacency_;
-  bool link_adjacency_valid_ = false;
+  mutable std::vector<std::int64_t> link_adjacency_offset_, link_adjacency_;
+  mutable std::vector<std::int64_t> contact_adjacency_offset_, contact_adjacency_;
+  mutable bool link_adjacency_valid_ = false;
   std::vector<std::array<double, 6>> wall_force_of_particle_;
-  /// Wall forces summed per block of kWallBlock spheres, in order (then the blocks, in order).
-  static constexpr std::size_t kWallBlock = 64;
-  std::vector<std::array<double, 6>> wall_partial_;
+  /// The projectile's contact per sphere at the last evaluation: whether it touches, and its
+  /// force on the projectile (3), friction work and stored energy (add_projectile_forces()).
+  std::vector<std::uint8_t> projectile_touch_;
+  std::vector<std::array<double, 5>> projectile_part_;
   std::vector<std::array<Index, 2>> pore_pairs_;  ///< the links at the start (PorePairs::Initial)
   std::vector<double> pore_d0_, pore_w_;          ///< their D0 and weight A D0
   std::vector<double> pore_u_;                    ///< pore pressure per sphere [Pa]

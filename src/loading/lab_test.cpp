@@ -47,8 +47,10 @@ double ramp_factor(double time, double ramp_time) {
 }
 
 void LabTest::derive_transit_time(const Simulation& sim) {
-  const double mass = deterministic_sum<double>(
-      sim.particles.size(), 0.0, [&](std::size_t i) { return sim.particles.mass[i]; });
+  const double mass = sim.global_values(
+      exact_sums<1>(sim.particles.size(), [&](std::size_t i, std::array<double, 1>& t) {
+        if (sim.owns(i)) t[0] = sim.particles.mass[i];
+      }))[0];
   const double volume = length0_[0] * length0_[1] * length0_[2];
   const double longest = std::max({length0_[0], length0_[1], length0_[2]});
   const double E = sim.settings.params.E;
@@ -91,13 +93,14 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
           z - lo[ax] < spec_.layer_thickness ? 1 : (hi[ax] - z < spec_.layer_thickness ? 2 : 0);
       if (P.group[i]) P.blocked[i] = kBlockAll;
     }
-    double zl = 0, zh = 0;
-    std::size_t nl = 0, nh = 0;
-    for (std::size_t i = 0; i < P.size(); ++i) {
-      if (P.group[i] == 1) zl += P.position[i][ax], ++nl;
-      if (P.group[i] == 2) zh += P.position[i][ax], ++nh;
-    }
-    layer_length0_ = (nl && nh) ? zh / nh - zl / nl : 0;
+    // the layers' mean coordinates: sums and counts per layer over the owned spheres
+    const std::array<double, 4> z =
+        sim.global_values(exact_sums<4>(P.size(), [&](std::size_t i, std::array<double, 4>& t) {
+          if (!P.group[i] || !sim.owns(i)) return;
+          t[P.group[i] - 1] = P.position[i][ax];
+          t[P.group[i] + 1] = 1;
+        }));
+    layer_length0_ = (z[2] > 0 && z[3] > 0) ? z[1] / z[3] - z[0] / z[2] : 0;
   }
   derive_transit_time(sim);
   const double tau = spec_.servo_response_transits > 0
@@ -150,51 +153,38 @@ Measures LabTest::measure(const Simulation& sim) const {
   } else {
     const auto& P = sim.particles;
     const std::size_t n = P.size();
-    struct LayerSum {
-      double f[2] = {0, 0}, z[2] = {0, 0}, c[2] = {0, 0};
-      LayerSum& operator+=(const LayerSum& o) {
-        for (int s = 0; s < 2; ++s) f[s] += o.f[s], z[s] += o.z[s], c[s] += o.c[s];
-        return *this;
-      }
-    };
-    const LayerSum sum = deterministic_sum<LayerSum>(n, LayerSum{}, [&](std::size_t i) {
-      LayerSum s;
-      if (P.group[i]) {
-        const int g = P.group[i] - 1;
-        s.f[g] = P.force[i][ax];
-        s.z[g] = P.position[i][ax];
-        s.c[g] = 1;
-      }
-      return s;
-    });
-    const double length = sum.z[1] / sum.c[1] - sum.z[0] / sum.c[0];
+    // per layer: the force on its spheres, their coordinates and their count (exact sums over
+    // the owned spheres and the ranks)
+    const std::array<double, 6> sum =
+        sim.global_values(exact_sums<6>(n, [&](std::size_t i, std::array<double, 6>& t) {
+          if (!P.group[i] || !sim.owns(i)) return;
+          const int g = P.group[i] - 1;
+          t[g] = P.force[i][ax];
+          t[2 + g] = P.position[i][ax];
+          t[4 + g] = 1;
+        }));
+    const double length = sum[3] / sum[5] - sum[2] / sum[4];
     m.strain[ax] = (layer_length0_ - length) / layer_length0_;
     // compression pushes the high layer up (+) and the low one down (-)
-    m.stress[ax] = 0.5 * (sum.f[1] - sum.f[0]) / area0_;
+    m.stress[ax] = 0.5 * (sum[1] - sum[0]) / area0_;
     // lateral strains: least-squares slope of the displacement against the initial coordinate,
     // over the free spheres of the middle half (away from the layers)
     const double z_lo = sim.walls.at(ax, 0).position + 0.25 * length0_[ax];
     const double z_hi = sim.walls.at(ax, 1).position - 0.25 * length0_[ax];
     for (int lat = 0; lat < 3; ++lat) {
       if (lat == ax) continue;
-      struct Fit {
-        double n = 0, x = 0, u = 0, xx = 0, xu = 0;
-        Fit& operator+=(const Fit& o) {
-          n += o.n, x += o.x, u += o.u, xx += o.xx, xu += o.xu;
-          return *this;
-        }
-      };
-      const Fit f = deterministic_sum<Fit>(n, Fit{}, [&](std::size_t i) {
-        Fit s;
-        const double z0 = P.initial_position[i][ax];
-        if (P.group[i] || z0 < z_lo || z0 > z_hi) return s;
-        const double x0 = P.initial_position[i][lat];
-        const double u = P.position[i][lat] - x0;
-        s.n = 1, s.x = x0, s.u = u, s.xx = x0 * x0, s.xu = x0 * u;
-        return s;
-      });
-      const double var = f.xx - f.x * f.x / f.n;
-      m.strain[lat] = var > 0 ? -(f.xu - f.x * f.u / f.n) / var : 0.0;  // compression positive
+      // count, sum x0, u, x0^2 and x0 u over those spheres
+      const std::array<double, 5> f =
+          sim.global_values(exact_sums<5>(n, [&](std::size_t i, std::array<double, 5>& t) {
+            const double z0 = P.initial_position[i][ax];
+            if (P.group[i] || z0 < z_lo || z0 > z_hi || !sim.owns(i)) return;
+            const double x0 = P.initial_position[i][lat];
+            const double u = P.position[i][lat] - x0;
+            t = {1, x0, u, x0 * x0, x0 * u};
+          }));
+      const double var = f[3] - f[1] * f[1] / f[0];
+      // compression positive
+      m.strain[lat] = var > 0 ? -(f[4] - f[1] * f[2] / f[0]) / var : 0.0;
     }
   }
   if (sim.settings.water_model == model::WaterModel::Undrained && uses_walls() &&

@@ -1,8 +1,11 @@
 #include "parallel/comm.hpp"
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #ifdef SATDEM_HAVE_MPI
 #include <mpi.h>
@@ -46,6 +49,29 @@ ExactSum Comm::sum(const ExactSum& local) const {
   ExactSum::Words all{};
   MPI_Allreduce(mine.data(), all.data(), ExactSum::kWords, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
   return ExactSum::from_words(all);
+}
+void Comm::sum(std::span<ExactSum> accumulators) const {
+  if (!mpi_ || accumulators.empty()) return;
+  const std::size_t n = accumulators.size(), w = ExactSum::kWords;
+  std::vector<std::int64_t> mine(n * w), all(n * w);
+  for (std::size_t k = 0; k < n; ++k) {
+    const ExactSum::Words words = accumulators[k].words();
+    std::copy(words.begin(), words.end(), mine.begin() + static_cast<std::ptrdiff_t>(k * w));
+  }
+  MPI_Allreduce(mine.data(), all.data(), static_cast<int>(n * w), MPI_INT64_T, MPI_SUM,
+                MPI_COMM_WORLD);
+  for (std::size_t k = 0; k < n; ++k) {
+    ExactSum::Words words{};
+    std::copy_n(all.begin() + static_cast<std::ptrdiff_t>(k * w), w, words.begin());
+    accumulators[k] = ExactSum::from_words(words);
+  }
+}
+void Comm::sum(std::span<std::int64_t> values) const {
+  if (!mpi_ || values.empty()) return;
+  std::vector<std::int64_t> all(values.size());
+  MPI_Allreduce(values.data(), all.data(), static_cast<int>(values.size()), MPI_INT64_T, MPI_SUM,
+                MPI_COMM_WORLD);
+  std::copy(all.begin(), all.end(), values.begin());
 }
 std::int64_t Comm::sum(std::int64_t local) const {
   if (!mpi_) return local;
@@ -108,7 +134,9 @@ Environment::~Environment() = default;
 bool built_with_mpi() { return false; }
 Comm Comm::world() { return Comm(0, 1, false); }
 ExactSum Comm::sum(const ExactSum& local) const { return local; }
+void Comm::sum(std::span<ExactSum>) const {}
 std::int64_t Comm::sum(std::int64_t local) const { return local; }
+void Comm::sum(std::span<std::int64_t>) const {}
 double Comm::max(double local) const { return local; }
 double Comm::min(double local) const { return local; }
 bool Comm::same_on_every_rank(double) const { return true; }

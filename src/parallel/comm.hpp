@@ -48,8 +48,12 @@ class Comm {
   /// The correctly rounded sum of every rank's terms, the same bits on every rank whatever the
   /// number of ranks and the terms' distribution over them.
   double sum(std::span<const double> local_terms) const;
-  /// Integer sums and extrema (exact by nature).
+  /// The exact sums of every rank's accumulators, entry by entry, in place: one reduction for
+  /// all of them (a step's global sums travel together).
+  void sum(std::span<ExactSum> accumulators) const;
+  /// Integer sums and extrema (exact by nature); the span form sums entry by entry, in place.
   std::int64_t sum(std::int64_t local) const;
+  void sum(std::span<std::int64_t> values) const;
   double max(double local) const;
   double min(double local) const;
   /// Whether `value` is the same bits on every rank (a determinism check).

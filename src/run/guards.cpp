@@ -250,14 +250,15 @@ std::optional<Failure> Guards::check_time_step(const Simulation& sim, RunState& 
 
 std::optional<Failure> Guards::check_energy(const Simulation& sim, RunState& st) const {
   const auto& P = sim.particles;
-  const double kinetic = deterministic_sum<double>(P.size(), 0.0, [&](std::size_t i) {
-    double e = 0;
-    for (int a = 0; a < 3; ++a) {
-      if (!(P.blocked[i] & (1u << a))) e += 0.5 * P.mass[i] * P.velocity[i][a] * P.velocity[i][a];
-      if (!(P.blocked[i] & (8u << a))) e += 0.5 * P.inertia[i] * P.spin[i][a] * P.spin[i][a];
-    }
-    return e;
-  });
+  const double kinetic =
+      sim.global_values(exact_sums<1>(P.size(), [&](std::size_t i, std::array<double, 1>& t) {
+        if (!sim.owns(i)) return;
+        for (int a = 0; a < 3; ++a) {
+          if (!(P.blocked[i] & (1u << a)))
+            t[0] += 0.5 * P.mass[i] * P.velocity[i][a] * P.velocity[i][a];
+          if (!(P.blocked[i] & (8u << a))) t[0] += 0.5 * P.inertia[i] * P.spin[i][a] * P.spin[i][a];
+        }
+      }))[0];
   const double work = std::max(st.external_work, 0.0);
   st.max_kinetic_over_work = std::max(st.max_kinetic_over_work, kinetic / (work + energy_floor_));
   if (!(kinetic > kEnergyFactor * work + energy_floor_)) return std::nullopt;

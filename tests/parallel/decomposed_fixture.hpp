@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "domain/local_domain.hpp"
+#include "loading/lab_test.hpp"
 #include "model/link_params.hpp"
 #include "parallel/comm.hpp"
 #include "sample/generator.hpp"
@@ -66,10 +67,56 @@ inline Compression compression() {
   return s;
 }
 
+/// The same packing without driven layers, for a test between walls: `spec` a triaxial test at
+/// 5 MPa of confinement and 200 /s, fast enough that the hydrostatic stage ends within a few
+/// hundred steps and the lateral walls' servos act for the rest. The whole run's LabTest is set
+/// up on `whole` (walls on the box faces).
+struct Confined {
+  sample::Sample smp;
+  Simulation whole;
+  LabTestSpec spec;
+  double cutoff = 0;
+};
+inline Confined confined() {
+  Confined s;
+  sample::PackingSpec spec;
+  spec.size = Vec3(0.03, 0.03, 0.06);
+  spec.seed = 7;
+  spec.compacity = 0.53;
+  s.smp = sample::generate_sample(spec);
+  Simulation& sim = s.whole;
+  const std::size_t n = s.smp.centers.size();
+  sim.particles.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    sim.particles.position[i] = s.smp.centers[i];
+    sim.particles.radius[i] = s.smp.radii[i];
+    sim.particles.saturation[i] = 0.5;
+  }
+  sim.particles.initial_position = sim.particles.position;
+  sim.set_density(2300);
+  sim.settings.law = "saturated";
+  sim.settings.params = model::r30a7();
+  sim.settings.damping = 0.4;
+  sim.settings.skin = 0.2 * spec.r_min;
+  sim.create_links(s.smp.interaction_radius);
+  sim.settings.dt = 0.6 * sim.critical_time_step();
+  s.spec.type = TestType::Triaxial;
+  s.spec.confining_pressure = 5e6;
+  s.spec.strain_rate = 200;
+  s.spec.ramp_transits = 1;
+  // the longest link, a contact's reach with the skin, and 1.5 mm of motion (the axial walls
+  // move 2 % of 60 mm over the steps of the test), with a margin of one smallest radius
+  s.cutoff = s.smp.interaction_radius * 2 * spec.r_max + sim.settings.skin + 0.0015 + spec.r_min;
+  return s;
+}
+
 /// Bitwise equality of two vectors.
 inline bool same(const Vec3& a, const Vec3& b) {
   return std::memcmp(a.data(), b.data(), sizeof(Vec3)) == 0;
 }
+
+/// Bitwise equality of two doubles.
+inline bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 /// Owned spheres of `d` whose position, velocity or spin differs in any bit from `whole`'s.
 inline std::int64_t mismatches(const LocalDomain& d, const Simulation& whole) {
