@@ -1,14 +1,21 @@
 #include "domain/local_domain.hpp"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
+#include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 namespace satdem {
 
 LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition& partition,
                               int rank, double cutoff, double interaction_radius,
-                              const parallel::Comm* comm) {
+                              const parallel::Comm* comm, double margin) {
   LocalDomain d;
   const Particles& P = whole.particles;
   d.plan = parallel::halo_plan(std::span<const Vec3>(P.position), partition, rank, cutoff);
@@ -28,6 +35,9 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
       d.sim.projectile.shear[k] = whole.projectile.shear[d.plan.local[k]];
   }
   d.sim.set_part({d.plan.owned, comm});
+  d.cutoff = cutoff;
+  d.margin = margin;
+  d.plan_position = L.position;
   d.sim.create_links(interaction_radius);
   // a link between two ghosts moves no owned sphere: not kept (the ghosts' own forces are
   // overwritten at each exchange anyway); the others keep their order
@@ -63,6 +73,293 @@ void exchange_ghosts(LocalDomain& d, const parallel::Comm& comm) {
       for (Vec3* v : {&L.position[k], &L.velocity[k], &L.spin[k]})
         for (int c = 0; c < 3; ++c) (*v)[c] = *in++;
   }
+}
+
+namespace {
+
+/// Appends values as bytes (a migration's message); Reader takes them back in the same order.
+class Writer {
+ public:
+  explicit Writer(std::vector<std::byte>& b) : b_(b) {}
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* p = reinterpret_cast<const std::byte*>(&v);
+    b_.insert(b_.end(), p, p + sizeof(T));
+  }
+  void put_vec(const Vec3& v) {
+    for (int c = 0; c < 3; ++c) put(v[c]);
+  }
+
+ private:
+  std::vector<std::byte>& b_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::vector<std::byte>& b) : b_(b) {}
+  template <class T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    if (at_ + sizeof(T) > b_.size())
+      throw std::logic_error("redistribute: a migration message ended early");
+    T v;
+    std::memcpy(&v, b_.data() + at_, sizeof(T));
+    at_ += sizeof(T);
+    return v;
+  }
+  Vec3 get_vec() {
+    Vec3 v;
+    for (int c = 0; c < 3; ++c) v[c] = get<double>();
+    return v;
+  }
+  bool done() const { return at_ == b_.size(); }
+
+ private:
+  const std::vector<std::byte>& b_;
+  std::size_t at_ = 0;
+};
+
+void put_sphere(Writer& w, const Simulation& sim, std::size_t k, std::int64_t global) {
+  const Particles& P = sim.particles;
+  w.put(global);
+  for (const Vec3* v : {&P.position[k], &P.velocity[k], &P.spin[k], &P.force[k], &P.torque[k],
+                        &P.initial_position[k]})
+    w.put_vec(*v);
+  w.put(P.radius[k]);
+  w.put(P.mass[k]);
+  w.put(P.inertia[k]);
+  w.put(P.saturation[k]);
+  w.put(P.blocked[k]);
+  w.put(P.group[k]);
+  const auto& pushes = sim.wall_pushes();
+  w.put(pushes.size() == P.size() ? pushes[k] : std::array<double, 6>{});
+  const auto& shear = sim.projectile.shear;
+  w.put_vec(shear.size() == P.size() ? shear[k] : Vec3::Zero().eval());
+}
+
+void put_interaction(Writer& w, const Interactions& in, std::size_t j, std::int64_t ga,
+                     std::int64_t gb) {
+  w.put(ga);
+  w.put(gb);
+  w.put(in.geometry[j]);
+  for (const Vec3* v : {&in.normal[j], &in.eps_s[j], &in.theta_b[j]}) w.put_vec(*v);
+  w.put(in.theta_t[j]);
+  w.put(in.history[j]);
+  for (const Vec3* v : {&in.force_b[j], &in.torque_a[j], &in.torque_b[j]}) w.put_vec(*v);
+  w.put(in.sigma_n[j]);
+  w.put(in.water_pressure[j]);
+  w.put(in.damage[j]);
+  w.put(in.state[j]);
+}
+
+/// One interaction read back, with its global pair.
+struct Arrived {
+  std::int64_t a = 0, b = 0;
+  Interactions one;  ///< a single entry
+};
+
+Arrived get_interaction(Reader& r) {
+  Arrived x;
+  x.a = r.get<std::int64_t>();
+  x.b = r.get<std::int64_t>();
+  Interactions& in = x.one;
+  in.resize(1);
+  in.geometry[0] = r.get<model::InteractionGeometry>();
+  in.normal[0] = r.get_vec();
+  in.eps_s[0] = r.get_vec();
+  in.theta_b[0] = r.get_vec();
+  in.theta_t[0] = r.get<double>();
+  in.history[0] = r.get<model::LinkHistory>();
+  in.force_b[0] = r.get_vec();
+  in.torque_a[0] = r.get_vec();
+  in.torque_b[0] = r.get_vec();
+  in.sigma_n[0] = r.get<float>();
+  in.water_pressure[0] = r.get<float>();
+  in.damage[0] = r.get<float>();
+  in.state[0] = r.get<std::uint8_t>();
+  return x;
+}
+
+}  // namespace
+
+void redistribute(LocalDomain& d, const parallel::Comm& comm) {
+  Simulation& sim = d.sim;
+  if (sim.uses_pore_pressure())
+    throw std::invalid_argument(
+        "redistribute: the pore-pressure water's per-sphere state does not migrate (yet)");
+  const auto& local = d.plan.local;
+  const auto& owned = d.plan.owned;
+  const std::size_t n = local.size();
+  // every owned sphere's global index and position, on every rank: the new partition and plans
+  std::vector<double> mine;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!owned[k]) continue;
+    mine.push_back(static_cast<double>(local[k]));
+    for (int c = 0; c < 3; ++c) mine.push_back(sim.particles.position[k][c]);
+  }
+  const std::vector<double> all = comm.all_gather(mine);
+  const std::size_t total = all.size() / 4;
+  std::vector<Vec3> x(total);
+  std::vector<std::uint8_t> seen(total, 0);
+  for (std::size_t r = 0; r < total; ++r) {
+    const auto g = static_cast<std::size_t>(all[4 * r]);
+    if (g >= total || seen[g]) throw std::logic_error("redistribute: a sphere owned twice or none");
+    seen[g] = 1;
+    x[g] = Vec3(all[4 * r + 1], all[4 * r + 2], all[4 * r + 3]);
+  }
+  const int ranks = comm.size();
+  const parallel::Partition p = parallel::rcb_partition(x, ranks);
+  parallel::HaloPlan plan = parallel::halo_plan(x, p, comm.rank(), d.cutoff);
+
+  // the messages: the spheres to every rank that holds them, then the links and the contacts to
+  // the owners of their spheres (sent by the owner of the first one), each section counted
+  const auto nr = static_cast<std::size_t>(ranks);
+  std::vector<std::vector<std::byte>> spheres(nr), links(nr), contacts(nr), out(nr);
+  std::vector<std::uint64_t> sphere_count(nr, 0), link_count(nr, 0), contact_count(nr, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!owned[k]) continue;
+    const std::size_t g = local[k];
+    for (std::size_t q = 0; q < nr; ++q) {
+      if (p.part[g] != static_cast<int>(q) &&
+          !(parallel::distance_to_box(x[g], p.boxes[q]) < d.cutoff))
+        continue;
+      Writer w(spheres[q]);
+      put_sphere(w, sim, k, static_cast<std::int64_t>(g));
+      ++sphere_count[q];
+    }
+  }
+  auto pack = [&](const Interactions& in, std::vector<std::vector<std::byte>>& msg,
+                  std::vector<std::uint64_t>& count) {
+    for (std::size_t j = 0; j < in.size(); ++j) {
+      const auto [a, b] = in.pair[j];
+      if (!owned[static_cast<std::size_t>(a)]) continue;
+      const std::size_t ga = local[static_cast<std::size_t>(a)],
+                        gb = local[static_cast<std::size_t>(b)];
+      const auto qa = static_cast<std::size_t>(p.part[ga]),
+                 qb = static_cast<std::size_t>(p.part[gb]);
+      const std::size_t targets[2] = {qa, qb};
+      for (int t = 0; t < (qa == qb ? 1 : 2); ++t) {  // one copy when one rank owns both
+        Writer w(msg[targets[t]]);
+        put_interaction(w, in, j, static_cast<std::int64_t>(ga), static_cast<std::int64_t>(gb));
+        ++count[targets[t]];
+      }
+    }
+  };
+  pack(sim.links, links, link_count);
+  pack(sim.contacts, contacts, contact_count);
+  for (std::size_t q = 0; q < nr; ++q) {
+    Writer w(out[q]);
+    w.put(sphere_count[q]);
+    out[q].insert(out[q].end(), spheres[q].begin(), spheres[q].end());
+    w.put(link_count[q]);
+    out[q].insert(out[q].end(), links[q].begin(), links[q].end());
+    w.put(contact_count[q]);
+    out[q].insert(out[q].end(), contacts[q].begin(), contacts[q].end());
+  }
+  const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+
+  // this rank's new arrays, in global order
+  const std::size_t m = plan.local.size();
+  auto entry_of = [&](std::int64_t g) -> std::size_t {
+    const auto it =
+        std::lower_bound(plan.local.begin(), plan.local.end(), static_cast<std::size_t>(g));
+    return (it != plan.local.end() && *it == static_cast<std::size_t>(g))
+               ? static_cast<std::size_t>(it - plan.local.begin())
+               : m;
+  };
+  Particles L;
+  L.resize(m);
+  std::vector<std::array<double, 6>> pushes(m);
+  std::vector<Vec3> shear(m, Vec3::Zero());
+  std::vector<std::uint8_t> filled(m, 0);
+  std::vector<Arrived> arrived_links, arrived_contacts;
+  for (std::size_t sender = 0; sender < in.size(); ++sender) {
+    const auto& message = in[sender];
+    if (message.empty()) continue;
+    Reader r(message);
+    for (auto c = r.get<std::uint64_t>(); c > 0; --c) {
+      const auto g = r.get<std::int64_t>();
+      const std::size_t k = entry_of(g);
+      if (k == m || filled[k]) throw std::logic_error("redistribute: a sphere not in the plan");
+      filled[k] = 1;
+      if (plan.owned[k] && sender != static_cast<std::size_t>(comm.rank())) ++d.moved_in;
+      L.position[k] = r.get_vec();
+      L.velocity[k] = r.get_vec();
+      L.spin[k] = r.get_vec();
+      L.force[k] = r.get_vec();
+      L.torque[k] = r.get_vec();
+      L.initial_position[k] = r.get_vec();
+      L.radius[k] = r.get<double>();
+      L.mass[k] = r.get<double>();
+      L.inertia[k] = r.get<double>();
+      L.saturation[k] = r.get<double>();
+      L.blocked[k] = r.get<std::uint8_t>();
+      L.group[k] = r.get<std::uint8_t>();
+      pushes[k] = r.get<std::array<double, 6>>();
+      shear[k] = r.get_vec();
+    }
+    for (auto c = r.get<std::uint64_t>(); c > 0; --c) arrived_links.push_back(get_interaction(r));
+    for (auto c = r.get<std::uint64_t>(); c > 0; --c)
+      arrived_contacts.push_back(get_interaction(r));
+    if (!r.done()) throw std::logic_error("redistribute: a migration message is too long");
+  }
+  for (std::size_t k = 0; k < m; ++k)
+    if (!filled[k]) throw std::logic_error("redistribute: a sphere of the plan did not arrive");
+  // the interactions in (a, b) order, as every list is; a contact candidate whose partner the new
+  // plan does not hold cannot touch before the next search and is left out; a link must be held
+  auto assemble = [&](std::vector<Arrived>& arrived, bool is_link) {
+    std::vector<std::array<std::size_t, 3>> order;  // local a, local b, arrival
+    for (std::size_t j = 0; j < arrived.size(); ++j) {
+      const std::size_t a = entry_of(arrived[j].a), b = entry_of(arrived[j].b);
+      if (a == m || b == m) {
+        if (is_link && (arrived[j].one.state[0] & kActive))
+          throw std::logic_error("redistribute: the plan misses a sphere of an intact link");
+        continue;
+      }
+      order.push_back({a, b, j});
+    }
+    std::sort(order.begin(), order.end());
+    Interactions out_list;
+    out_list.resize(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      out_list.copy_entry(k, arrived[order[k][2]].one, 0);
+      out_list.pair[k] = {static_cast<Index>(order[k][0]), static_cast<Index>(order[k][1])};
+    }
+    return out_list;
+  };
+  sim.links = assemble(arrived_links, true);
+  sim.contacts = assemble(arrived_contacts, false);
+  sim.particles = std::move(L);
+  sim.set_wall_pushes(std::move(pushes));
+  if (!sim.projectile.shear.empty()) sim.projectile.shear = std::move(shear);
+  sim.set_part({plan.owned, sim.part().comm});
+  Simulation::NeighborState ns = sim.neighbor_state();
+  ns.valid = false;  // a search at the next step (which pairs are candidates changes no force)
+  ns.position_at_rebuild.clear();
+  ns.half_skin.clear();
+  sim.set_neighbor_state(std::move(ns));
+  d.plan = std::move(plan);
+  const std::size_t peers = d.plan.send.size();
+  d.out.assign(peers, {});
+  d.in.assign(peers, {});
+  for (std::size_t q = 0; q < peers; ++q) {
+    d.out[q].assign(9 * d.plan.send[q].size(), 0.0);
+    d.in[q].assign(9 * d.plan.receive[q].size(), 0.0);
+  }
+  d.plan_position = sim.particles.position;
+  ++d.replans;
+}
+
+bool redistribute_if_moved(LocalDomain& d, const parallel::Comm& comm) {
+  if (!(d.margin > 0)) return false;
+  double moved = 0;
+  const auto& x = d.sim.particles.position;
+  for (std::size_t k = 0; k < x.size(); ++k)
+    moved = std::max(moved, (x[k] - d.plan_position[k]).squaredNorm());
+  if (!(comm.max(std::sqrt(moved)) > 0.5 * d.margin)) return false;
+  redistribute(d, comm);
+  return true;
 }
 
 }  // namespace satdem

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "engine/simulation.hpp"
@@ -19,6 +20,14 @@ struct LocalDomain {
   parallel::HaloPlan plan;
   Simulation sim;  ///< particles in plan.local order; links and contacts among them
   std::vector<std::vector<double>> out, in;  ///< the exchange's buffers, 9 doubles per sphere
+  /// The plan's cut-off, and the part of it left for the spheres' motion: the plan holds every
+  /// pair that can interact while no sphere has moved more than margin / 2 since it was made
+  /// (plan_position); then redistribute_if_moved() makes a new one.
+  double cutoff = 0;
+  double margin = 0;
+  std::vector<Vec3> plan_position;  ///< per local entry, where it was at the plan
+  std::int64_t replans = 0;         ///< plans made after the first
+  std::int64_t moved_in = 0;        ///< spheres that came to be owned here from another rank
 };
 
 /// The rank's domain of the one-rank simulation `whole` (its particles, settings, clock, walls and
@@ -30,11 +39,26 @@ struct LocalDomain {
 /// part alone, for parts run in one process without global sums); `comm` must outlive it.
 LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition& partition,
                               int rank, double cutoff, double interaction_radius,
-                              const parallel::Comm* comm = nullptr);
+                              const parallel::Comm* comm = nullptr, double margin = 0);
 
 /// After a step: every ghost takes its owner's position, velocity and spin (the state the next
 /// step's forces read); a ghost's own integration, from an incomplete set of interactions, is
 /// overwritten.
 void exchange_ghosts(LocalDomain& d, const parallel::Comm& comm);
+
+/// Migration (collective, between steps, after the exchange): a new partition by recursive
+/// bisection of the current positions, every rank's plan for it, and each sphere with its state
+/// (and the projectile's shear spring with it) sent to the ranks that hold it under the new plan,
+/// each interaction (links and contact candidates, with their history) to the owners of its two
+/// spheres by the rank that owns its first sphere. Each rank's arrays are rebuilt in global order
+/// and its contact list searched again at the next step; no number of the run changes. The
+/// positions of all spheres are gathered on every rank for the partition (24 bytes per sphere).
+/// Refused (std::invalid_argument) with the pore-pressure water, whose per-sphere arrays do not
+/// migrate yet.
+void redistribute(LocalDomain& d, const parallel::Comm& comm);
+
+/// Whether a sphere of any rank has moved more than margin / 2 since the plan (collective); if so
+/// redistribute(). Returns whether it did. Nothing with margin 0.
+bool redistribute_if_moved(LocalDomain& d, const parallel::Comm& comm);
 
 }  // namespace satdem

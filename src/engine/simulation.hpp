@@ -207,6 +207,14 @@ class Simulation {
   /// "saturated" [J]. The printed water only (not the pore-pressure prototype's).
   double stored_energy() const;
 
+  /// Each sphere's pushes from the six walls at the last evaluation (low and high wall of each
+  /// axis) [N]: what observe() and the wall springs' energy read. A decomposed run's migration
+  /// (domain/local_domain.hpp) carries them with the spheres.
+  const std::vector<std::array<double, 6>>& wall_pushes() const { return wall_force_of_particle_; }
+  void set_wall_pushes(std::vector<std::array<double, 6>> p) {
+    wall_force_of_particle_ = std::move(p);
+  }
+
   /// Forces a rebuild of the contact list at the next step.
   void invalidate_neighbors() { neighbors_valid_ = false; }
   /// Times the contact candidate list changed: full rebuilds, and additions of the pairs of links

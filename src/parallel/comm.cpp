@@ -127,6 +127,51 @@ void Comm::exchange(const std::vector<std::vector<double>>& out,
   MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
 }
 
+std::vector<double> Comm::all_gather(std::span<const double> local) const {
+  if (!mpi_) return std::vector<double>(local.begin(), local.end());
+  const int mine = static_cast<int>(local.size());
+  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(counts.size() + 1, 0);
+  MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (std::size_t q = 0; q < counts.size(); ++q) offsets[q + 1] = offsets[q] + counts[q];
+  std::vector<double> all(static_cast<std::size_t>(offsets.back()));
+  MPI_Allgatherv(local.data(), mine, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                 MPI_DOUBLE, MPI_COMM_WORLD);
+  return all;
+}
+
+std::vector<std::vector<std::byte>> Comm::exchange_bytes(
+    const std::vector<std::vector<std::byte>>& out) const {
+  const auto n = static_cast<std::size_t>(size_);
+  std::vector<std::vector<std::byte>> in(n);
+  if (!mpi_) {
+    in[0] = out[0];
+    return in;
+  }
+  std::vector<std::uint64_t> send_sizes(n), receive_sizes(n);
+  for (std::size_t q = 0; q < n; ++q) send_sizes[q] = out[q].size();
+  MPI_Alltoall(send_sizes.data(), 1, MPI_UINT64_T, receive_sizes.data(), 1, MPI_UINT64_T,
+               MPI_COMM_WORLD);
+  std::vector<MPI_Request> requests;
+  constexpr int kTag = 0x5a7e;
+  const auto self = static_cast<std::size_t>(rank_);
+  for (std::size_t q = 0; q < n; ++q) {
+    in[q].resize(static_cast<std::size_t>(receive_sizes[q]));
+    if (q == self || in[q].empty()) continue;
+    requests.emplace_back();
+    MPI_Irecv(in[q].data(), static_cast<int>(in[q].size()), MPI_BYTE, static_cast<int>(q), kTag,
+              MPI_COMM_WORLD, &requests.back());
+  }
+  for (std::size_t q = 0; q < n; ++q) {
+    if (q == self || out[q].empty()) continue;
+    requests.emplace_back();
+    MPI_Isend(out[q].data(), static_cast<int>(out[q].size()), MPI_BYTE, static_cast<int>(q), kTag,
+              MPI_COMM_WORLD, &requests.back());
+  }
+  in[self] = out[self];
+  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  return in;
+}
+
 #else  // one rank
 
 Environment::Environment(int*, char***) {}
@@ -141,6 +186,13 @@ double Comm::max(double local) const { return local; }
 double Comm::min(double local) const { return local; }
 bool Comm::same_on_every_rank(double) const { return true; }
 void Comm::barrier() const {}
+std::vector<double> Comm::all_gather(std::span<const double> local) const {
+  return std::vector<double>(local.begin(), local.end());
+}
+std::vector<std::vector<std::byte>> Comm::exchange_bytes(
+    const std::vector<std::vector<std::byte>>& out) const {
+  return {out.at(0)};
+}
 void Comm::exchange(const std::vector<std::vector<double>>&,
                     std::vector<std::vector<double>>&) const {}
 

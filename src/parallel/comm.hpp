@@ -6,6 +6,7 @@
 // local; the code that uses them is the same.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -63,6 +64,13 @@ class Comm {
   /// agree on it). out and in hold size() entries; one rank has nobody to exchange with.
   void exchange(const std::vector<std::vector<double>>& out,
                 std::vector<std::vector<double>>& in) const;
+  /// Every rank's `local` values, concatenated in rank order, on every rank.
+  std::vector<double> all_gather(std::span<const double> local) const;
+  /// Point to point with sizes the receivers do not know: sends out[q] to rank q (out holds
+  /// size() entries, empty ones send nothing) and returns what every rank sent this one, by
+  /// sender. A rank's message to itself is copied.
+  std::vector<std::vector<std::byte>> exchange_bytes(
+      const std::vector<std::vector<std::byte>>& out) const;
   void barrier() const;
 
  private:

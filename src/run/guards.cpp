@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -62,12 +63,17 @@ void Guards::add_work(const Simulation& sim, RunState& st) const {
     for (int a = 0; a < 3; ++a)
       w += sim.walls.at(a, 0).force * sim.walls.at(a, 0).velocity -
            sim.walls.at(a, 1).force * sim.walls.at(a, 1).velocity;
+  // the driven spheres' work: an exact sum over the owned ones and the ranks (collective)
   const auto& P = sim.particles;
-  for (std::size_t i : blocked_)
+  ExactSum driven;
+  for (std::size_t i : blocked_) {
+    if (!sim.owns(i)) continue;
     for (int a = 0; a < 3; ++a) {
-      if (P.blocked[i] & (1u << a)) w -= P.force[i][a] * P.velocity[i][a];
-      if (P.blocked[i] & (8u << a)) w -= P.torque[i][a] * P.spin[i][a];
+      if (P.blocked[i] & (1u << a)) driven.add(-P.force[i][a] * P.velocity[i][a]);
+      if (P.blocked[i] & (8u << a)) driven.add(-P.torque[i][a] * P.spin[i][a]);
     }
+  }
+  w += sim.global_values(std::array<ExactSum, 1>{driven})[0];
   // the impact test's projectile: the work its contacts did on the target (its kinetic energy
   // is where the target's comes from)
   if (sim.projectile.enabled) w -= sim.projectile.force.dot(sim.projectile.velocity);

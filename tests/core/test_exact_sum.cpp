@@ -13,6 +13,11 @@
 #include <vector>
 
 #include "core/exact_sum.hpp"
+#include "core/reduce.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace satdem {
 namespace {
@@ -158,6 +163,42 @@ TEST(ExactSum, ManyTermsPastTheNormalisationCount) {
   }
   EXPECT_EQ(back.value(), std::numeric_limits<double>::max());
   EXPECT_EQ(many.value(), std::numeric_limits<double>::infinity());
+}
+
+// exact_sums (core/reduce.hpp), the form the engine's global sums take: several quantities per
+// index, over threads. Each quantity must be the serial exact sum of its terms (zeros included or
+// skipped alike), on one thread and on several, over ranges shorter and longer than the parallel
+// threshold.
+TEST(ExactSum, ExactSumsOverThreadsAreTheSerialExactSums) {
+#ifdef _OPENMP
+  const int threads_before = omp_get_max_threads();
+#endif
+  for (const std::size_t n : {std::size_t{0}, std::size_t{10}, std::size_t{50000}}) {
+    const auto a = wide_terms(n, 11, -60, 60), b = wide_terms(n, 12, -20, 20);
+    auto term = [&](std::size_t i, std::array<double, 3>& t) {
+      t[0] = a[i];
+      t[1] = (i % 3 == 0) ? 0.0 : b[i];  // zeros left out
+      t[2] = a[i] * b[i];
+    };
+    std::array<ExactSum, 3> serial{};
+    for (std::size_t i = 0; i < n; ++i) {
+      std::array<double, 3> t{};
+      term(i, t);
+      for (int c = 0; c < 3; ++c) serial[c].add(t[c]);
+    }
+    for (const int threads : {1, 2, 3}) {
+#ifdef _OPENMP
+      omp_set_num_threads(threads);
+#endif
+      const std::array<ExactSum, 3> got = exact_sums<3>(n, term);
+      for (int c = 0; c < 3; ++c)
+        EXPECT_EQ(bits(got[c].value()), bits(serial[c].value()))
+            << "quantity " << c << ", n " << n << ", " << threads << " threads";
+    }
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(threads_before);
+#endif
 }
 
 }  // namespace

@@ -76,6 +76,7 @@ struct Confined {
   Simulation whole;
   LabTestSpec spec;
   double cutoff = 0;
+  double reach = 0;  ///< the longest link, a contact's reach with the skin, a smallest radius
 };
 inline Confined confined() {
   Confined s;
@@ -106,7 +107,8 @@ inline Confined confined() {
   s.spec.ramp_transits = 1;
   // the longest link, a contact's reach with the skin, and 1.5 mm of motion (the axial walls
   // move 2 % of 60 mm over the steps of the test), with a margin of one smallest radius
-  s.cutoff = s.smp.interaction_radius * 2 * spec.r_max + sim.settings.skin + 0.0015 + spec.r_min;
+  s.reach = s.smp.interaction_radius * 2 * spec.r_max + sim.settings.skin + spec.r_min;
+  s.cutoff = s.reach + 0.0015;
   return s;
 }
 

@@ -1,6 +1,8 @@
 // A decomposed run (domain/local_domain.hpp) against the one-rank run, bit for bit, one domain
 // per MPI rank and the exchange through MPI (Comm::exchange): satdem_mpi_tests under mpirun
 // (ctest Mpi.Ranks1, Ranks2, Ranks4).
+#include <cstdio>
+
 #include "decomposed_fixture.hpp"
 #include "loading/lab_test.hpp"
 #include "parallel/comm.hpp"
@@ -32,7 +34,11 @@ TEST(Decomposed, OneDomainPerRankGivesTheOneRankRun) {
 // the exact sum of its pushes on the owned spheres over the ranks (Simulation::Part), so that
 // every rank's servo reads the one-rank run's stress and moves its walls by the same bits; the
 // measures and observe() (stress, energies, counts) are the one-rank run's too.
-TEST(Decomposed, WallsAndServosOverRanksGiveTheOneRankRun) {
+namespace {
+/// The run of the two tests below: with `margin` > 0 the plan's cut-off leaves only that much for
+/// the spheres' motion and the domain is redistributed whenever a sphere moved half of it;
+/// returns the number of new plans.
+std::int64_t confined_run_matches_the_one_rank_run(double margin) {
   const parallel::Comm comm = parallel::Comm::world();
   constexpr int kWallSteps = 1500;
   Confined s = confined();
@@ -50,14 +56,15 @@ TEST(Decomposed, WallsAndServosOverRanksGiveTheOneRankRun) {
     whole_test.control(s.whole, m);
     q_whole.push_back(m.deviatoric_stress);
   }
-  ASSERT_EQ(whole_test.phase(), "deviatoric") << "the servos should act";
+  EXPECT_EQ(whole_test.phase(), "deviatoric") << "the servos should act";
   const Observation o_whole = s.whole.observe();
-  ASSERT_GT(o_whole.broken_links + o_whole.active_contacts, 0u);
+  EXPECT_GT(o_whole.broken_links + o_whole.active_contacts, 0u);
 
   // the same run decomposed, one domain per rank
   const parallel::Partition p = parallel::rcb_partition(start.particles.position, comm.size());
+  const double cutoff = margin > 0 ? s.reach + margin : s.cutoff;
   LocalDomain d =
-      make_local_domain(start, p, comm.rank(), s.cutoff, s.smp.interaction_radius, &comm);
+      make_local_domain(start, p, comm.rank(), cutoff, s.smp.interaction_radius, &comm, margin);
   LabTest test(s.spec);
   test.setup(d.sim, s.smp.box_lo, s.smp.box_hi);
   const Simulation::Observer measure = [&](const Simulation& sm) { m = test.measure(sm); };
@@ -66,6 +73,7 @@ TEST(Decomposed, WallsAndServosOverRanksGiveTheOneRankRun) {
     d.sim.step(&measure);
     test.control(d.sim, m);
     exchange_ghosts(d, comm);
+    redistribute_if_moved(d, comm);
     if (first_differing_step < 0 && !same(m.deviatoric_stress, q_whole[std::size_t(step)]))
       first_differing_step = step;
   }
@@ -85,4 +93,26 @@ TEST(Decomposed, WallsAndServosOverRanksGiveTheOneRankRun) {
   EXPECT_EQ(o.active_contacts, o_whole.active_contacts);
   EXPECT_EQ(o.links_at_cap, o_whole.links_at_cap);
   EXPECT_TRUE(same(d.sim.stored_energy(), s.whole.stored_energy()));
+  // spheres changed owners at the new plans: on 4 ranks (112 spheres over the run; on 2, the
+  // one cut, at the median height, stays between the same spheres under this even compression)
+  const std::int64_t moved_in = comm.sum(d.moved_in);
+  std::printf("[ plans ] %lld new plans, %lld spheres changed owners on %d ranks\n",
+              static_cast<long long>(d.replans), static_cast<long long>(moved_in), comm.size());
+  if (margin > 0 && comm.size() >= 4) {
+    EXPECT_GT(moved_in, 0) << "the test should move spheres between ranks";
+  }
+  return d.replans;
+}
+}  // namespace
+
+TEST(Decomposed, WallsAndServosOverRanksGiveTheOneRankRun) {
+  EXPECT_EQ(confined_run_matches_the_one_rank_run(0), 0);
+}
+
+// Migration: the same run with a cut-off that leaves 0.2 mm for the motion (the walls move the
+// end spheres by about 1 mm), so that the domains are redistributed every 0.1 mm of motion: a
+// new partition from the current positions, the spheres and their interactions sent to their
+// new holders (domain/local_domain.hpp redistribute()). Every number stays the one-rank run's.
+TEST(Decomposed, MigrationKeepsTheOneRankRun) {
+  EXPECT_GE(confined_run_matches_the_one_rank_run(0.0002), 3) << "the test should plan again";
 }
