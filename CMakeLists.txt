@@ -158,7 +158,7 @@ satdem_layer(scenario SOURCES src/scenario/scenario.cpp DEPS satdem_loading satd
 satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp src/run/guards.cpp
              src/run/history.cpp src/run/recorders.cpp src/run/run.cpp src/run/run_scenario.cpp
              src/run/state_codec.cpp src/run/summary.cpp
-             DEPS satdem_scenario)
+             DEPS satdem_scenario satdem_domain)
 satdem_layer(campaign SOURCES src/campaign/calibrate.cpp src/campaign/campaign.cpp src/campaign/child_process.cpp
              src/campaign/impact_study.cpp src/campaign/penetration.cpp src/campaign/rate_check.cpp
              DEPS satdem_run)
@@ -245,6 +245,12 @@ if(SATDEM_WITH_MPI)
                      $<TARGET_FILE:satdem_mpi_tests>)
     set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 600 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
   endforeach()
+  # `mpirun -np N satdem run`: the same history.csv and summary.json as one rank, and refusals
+  add_test(NAME MpiRun.SameFilesOnAnyRankCountAndRefusals
+           COMMAND ${CMAKE_SOURCE_DIR}/tests/scenario/mpi_run.sh $<TARGET_FILE:satdem>
+                   ${MPIEXEC_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scenarios)
+  set_tests_properties(MpiRun.SameFilesOnAnyRankCountAndRefusals PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
 endif()
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
              tests/model/test_link_energy.cpp tests/model/test_pore_pressure.cpp tests/model/test_projectile.cpp tests/model/test_rate_effect.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)

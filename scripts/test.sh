@@ -45,9 +45,11 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   # under the sanitizers by the tests on small samples (engine, checkpoints, resume, guards).
   # So do the guards' quiet runs of three shipped scenarios on the default sample (190 s under the
   # sanitizers, against 183 s for the other 125 tests together, ctest -j2) and the 1e5 steps of
-  # the energy test (143 s there; the same loops run here in the shorter tests).
+  # the energy test (143 s there; the same loops run here in the shorter tests), and the
+  # comparison of `mpirun satdem run` on 1 to 4 ranks (five runs on the default sample; the
+  # decomposed engine's code runs under the sanitizers in Mpi.Ranks*).
   (cd build-asan && ctest --output-on-failure -j2 \
-     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Energy\.ConservedWithoutDampingOver1e5Steps$|^Interrupt\.|^Guards\.QuietOnNormalRuns$')
+     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Energy\.ConservedWithoutDampingOver1e5Steps$|^Interrupt\.|^Guards\.QuietOnNormalRuns$|^MpiRun\.')
 fi
 # libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 20 by default in CI (CI=true),
 # 0 (skipped) by default elsewhere. Each CI run adds its own 20 s of fresh inputs per target to

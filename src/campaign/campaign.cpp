@@ -345,9 +345,8 @@ int reproduce(const CampaignOptions& opt) {
   double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   double isteps = 0, loop_s = 0;
   for (const auto& j : done) {
-    const auto s = summary_of(j.run.name);
     const auto tj = read_json_or_null(dir / "runs" / j.run.name / "timing.json");
-    isteps += json_number(s, "interaction_steps");
+    isteps += json_number(tj, "interaction_steps");
     loop_s += json_number(tj, "loop_wall_time_s");
   }
   nlohmann::json summary;

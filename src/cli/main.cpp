@@ -2,6 +2,8 @@
 
 #include <cstdio>
 #include <exception>
+#include <optional>
+#include <string_view>
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
@@ -9,15 +11,32 @@
 #include "run/run_scenario.hpp"
 
 int main(int argc, char** argv) {
-  // Started by mpirun on several ranks: each would run the whole scenario into the same folder.
-  // Refused until the engine is decomposed over ranks (docs/PARALLEL.md).
+  // Started by mpirun on several ranks: `satdem run` decomposes the sample over them
+  // (docs/PARALLEL.md); every other command would run whole on each rank, and is refused.
+  std::optional<satdem::parallel::Environment> mpi;
   if (const int ranks = satdem::parallel::launched_rank_count(); ranks > 1) {
-    fmt::print(stderr,
-               "satdem: error: started on {} MPI ranks, but this satdem runs on one process (the "
-               "domain decomposition is not there yet: docs/PARALLEL.md); run it without mpirun, "
-               "with OpenMP threads (--threads or OMP_NUM_THREADS)\n",
-               ranks);
-    return 2;
+    if (!satdem::parallel::built_with_mpi()) {
+      fmt::print(stderr,
+                 "satdem: error: started on {} MPI ranks, but this satdem was built without MPI "
+                 "(cmake -DSATDEM_MPI=ON; docs/PARALLEL.md)\n",
+                 ranks);
+      return 2;
+    }
+    if (argc < 2 || std::string_view(argv[1]) != "run") {
+      fmt::print(stderr,
+                 "satdem: error: started on {} MPI ranks: only 'satdem run' runs on several ranks "
+                 "(docs/PARALLEL.md); run '{}' without mpirun, with OpenMP threads (--threads or "
+                 "OMP_NUM_THREADS)\n",
+                 ranks, argc >= 2 ? argv[1] : "");
+      return 2;
+    }
+    mpi.emplace(&argc, &argv);
+    // every rank computes the same run and rank 0 writes and reports it: the others are quiet
+    if (satdem::parallel::Comm::world().rank() > 0) {
+      if (std::freopen("/dev/null", "w", stdout) == nullptr ||
+          std::freopen("/dev/null", "w", stderr) == nullptr)
+        return 2;
+    }
   }
   CLI::App app{"satdem: discrete elements for concrete under high stress, with free water"};
   app.set_version_flag("--version", std::string("satdem ") + SATDEM_VERSION);

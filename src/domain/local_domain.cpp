@@ -35,6 +35,8 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
       d.sim.projectile.shear[k] = whole.projectile.shear[d.plan.local[k]];
   }
   d.sim.set_part({d.plan.owned, comm});
+  if (whole.settings.water_model == model::WaterModel::Undrained && !whole.pore_pressure().empty())
+    d.sim.set_uniform_pore_pressure(whole.pore_pressure().front());
   d.cutoff = cutoff;
   d.margin = margin;
   d.plan_position = L.position;
@@ -58,8 +60,8 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
   return d;
 }
 
-void exchange_ghosts(LocalDomain& d, const parallel::Comm& comm) {
-  Particles& L = d.sim.particles;
+void exchange_ghosts(Decomposition& d, Simulation& sim, const parallel::Comm& comm) {
+  Particles& L = sim.particles;
   for (std::size_t q = 0; q < d.plan.send.size(); ++q) {
     double* o = d.out[q].data();
     for (const std::size_t k : d.plan.send[q])
@@ -183,8 +185,7 @@ Arrived get_interaction(Reader& r) {
 
 }  // namespace
 
-void redistribute(LocalDomain& d, const parallel::Comm& comm) {
-  Simulation& sim = d.sim;
+void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm) {
   if (sim.uses_pore_pressure())
     throw std::invalid_argument(
         "redistribute: the pore-pressure water's per-sphere state does not migrate (yet)");
@@ -330,8 +331,11 @@ void redistribute(LocalDomain& d, const parallel::Comm& comm) {
   };
   sim.links = assemble(arrived_links, true);
   sim.contacts = assemble(arrived_contacts, false);
+  const double uniform_u = sim.pore_pressure().empty() ? 0.0 : sim.pore_pressure().front();
   sim.particles = std::move(L);
   sim.set_wall_pushes(std::move(pushes));
+  if (sim.settings.water_model == model::WaterModel::Undrained)
+    sim.set_uniform_pore_pressure(uniform_u);  // one pressure for the sample, on every sphere
   if (!sim.projectile.shear.empty()) sim.projectile.shear = std::move(shear);
   sim.set_part({plan.owned, sim.part().comm});
   Simulation::NeighborState ns = sim.neighbor_state();
@@ -351,14 +355,14 @@ void redistribute(LocalDomain& d, const parallel::Comm& comm) {
   ++d.replans;
 }
 
-bool redistribute_if_moved(LocalDomain& d, const parallel::Comm& comm) {
+bool redistribute_if_moved(Decomposition& d, Simulation& sim, const parallel::Comm& comm) {
   if (!(d.margin > 0)) return false;
   double moved = 0;
-  const auto& x = d.sim.particles.position;
+  const auto& x = sim.particles.position;
   for (std::size_t k = 0; k < x.size(); ++k)
     moved = std::max(moved, (x[k] - d.plan_position[k]).squaredNorm());
   if (!(comm.max(std::sqrt(moved)) > 0.5 * d.margin)) return false;
-  redistribute(d, comm);
+  redistribute(d, sim, comm);
   return true;
 }
 

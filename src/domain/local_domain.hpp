@@ -16,9 +16,10 @@
 
 namespace satdem {
 
-struct LocalDomain {
+/// How a rank's Simulation sits in the decomposed run: its plan, the exchange's buffers, and
+/// when to plan again.
+struct Decomposition {
   parallel::HaloPlan plan;
-  Simulation sim;  ///< particles in plan.local order; links and contacts among them
   std::vector<std::vector<double>> out, in;  ///< the exchange's buffers, 9 doubles per sphere
   /// The plan's cut-off, and the part of it left for the spheres' motion: the plan holds every
   /// pair that can interact while no sphere has moved more than margin / 2 since it was made
@@ -28,6 +29,12 @@ struct LocalDomain {
   std::vector<Vec3> plan_position;  ///< per local entry, where it was at the plan
   std::int64_t replans = 0;         ///< plans made after the first
   std::int64_t moved_in = 0;        ///< spheres that came to be owned here from another rank
+};
+
+/// A rank's part: its decomposition and its Simulation (particles in plan.local order; links and
+/// contacts among them).
+struct LocalDomain : Decomposition {
+  Simulation sim;
 };
 
 /// The rank's domain of the one-rank simulation `whole` (its particles, settings, clock, walls and
@@ -44,7 +51,10 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
 /// After a step: every ghost takes its owner's position, velocity and spin (the state the next
 /// step's forces read); a ghost's own integration, from an incomplete set of interactions, is
 /// overwritten.
-void exchange_ghosts(LocalDomain& d, const parallel::Comm& comm);
+void exchange_ghosts(Decomposition& d, Simulation& sim, const parallel::Comm& comm);
+inline void exchange_ghosts(LocalDomain& d, const parallel::Comm& comm) {
+  exchange_ghosts(d, d.sim, comm);
+}
 
 /// Migration (collective, between steps, after the exchange): a new partition by recursive
 /// bisection of the current positions, every rank's plan for it, and each sphere with its state
@@ -55,10 +65,13 @@ void exchange_ghosts(LocalDomain& d, const parallel::Comm& comm);
 /// positions of all spheres are gathered on every rank for the partition (24 bytes per sphere).
 /// Refused (std::invalid_argument) with the pore-pressure water, whose per-sphere arrays do not
 /// migrate yet.
-void redistribute(LocalDomain& d, const parallel::Comm& comm);
+void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm);
 
 /// Whether a sphere of any rank has moved more than margin / 2 since the plan (collective); if so
 /// redistribute(). Returns whether it did. Nothing with margin 0.
-bool redistribute_if_moved(LocalDomain& d, const parallel::Comm& comm);
+bool redistribute_if_moved(Decomposition& d, Simulation& sim, const parallel::Comm& comm);
+inline bool redistribute_if_moved(LocalDomain& d, const parallel::Comm& comm) {
+  return redistribute_if_moved(d, d.sim, comm);
+}
 
 }  // namespace satdem

@@ -93,6 +93,29 @@ void write_vtp_triangles(const std::filesystem::path& path, const std::vector<Ve
   write_file_atomic(path, out);
 }
 
+void write_pvtp(const std::filesystem::path& path, const std::vector<std::string>& pieces,
+                const std::vector<VtkArrayInfo>& point_data,
+                const std::vector<VtkArrayInfo>& cell_data) {
+  std::string out =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"0.1\" "
+      "byte_order=\"LittleEndian\">\n<PPolyData GhostLevel=\"0\">\n";
+  const auto arrays = [&](const char* tag, const std::vector<VtkArrayInfo>& list) {
+    if (list.empty()) return;
+    out +=
+        fmt::format("<{}{}>\n", tag, std::string(tag) == "PPointData" ? " Scalars=\"radius\"" : "");
+    for (const auto& a : list)
+      out += fmt::format("<PDataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"{}\"/>\n",
+                         a.name, a.components);
+    out += fmt::format("</{}>\n", tag);
+  };
+  arrays("PPointData", point_data);
+  arrays("PCellData", cell_data);
+  out += "<PPoints><PDataArray type=\"Float64\" NumberOfComponents=\"3\"/></PPoints>\n";
+  for (const auto& piece : pieces) out += fmt::format("<Piece Source=\"{}\"/>\n", piece);
+  out += "</PPolyData>\n</VTKFile>\n";
+  write_file_atomic(path, out);
+}
+
 void write_pvd(const std::filesystem::path& path,
                const std::vector<std::pair<double, std::string>>& entries) {
   std::string out =

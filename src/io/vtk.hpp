@@ -35,6 +35,19 @@ void write_vtp_lines(const std::filesystem::path& path, const std::vector<Vec3>&
 void write_vtp_triangles(const std::filesystem::path& path, const std::vector<Vec3>& points,
                          const std::vector<std::array<Index, 3>>& triangles);
 
+/// One data array's declaration in a parallel file: its name and its component count.
+struct VtkArrayInfo {
+  std::string name;
+  int components = 1;
+};
+
+/// A parallel PolyData file (.pvtp) that ParaView opens as one data set made of `pieces` (.vtp
+/// files relative to it, written by the ranks of a decomposed run), with the point data (spheres)
+/// or cell data (links) arrays each piece holds, in the pieces' order.
+void write_pvtp(const std::filesystem::path& path, const std::vector<std::string>& pieces,
+                const std::vector<VtkArrayInfo>& point_data,
+                const std::vector<VtkArrayInfo>& cell_data);
+
 /// A ParaView collection: (time, file relative to the .pvd) pairs.
 void write_pvd(const std::filesystem::path& path,
                const std::vector<std::pair<double, std::string>>& entries);

@@ -65,15 +65,13 @@ void write_projectile(VtkSeries& series, const Simulation& sim) {
 }
 }  // namespace
 
-void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
+void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links, const VtkPieces& pieces) {
   const auto& P = sim.particles;
   const std::size_t n = P.size();
-  std::vector<double> radius(P.radius), sat(P.saturation), intact(n, 0), damage(n, 0), group(n);
-  std::vector<Vec3> disp(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    disp[i] = P.position[i] - P.initial_position[i];
-    group[i] = P.group[i];
-  }
+  const int rank = pieces.comm ? pieces.comm->rank() : 0;
+  const bool pieced = pieces.comm != nullptr && pieces.comm->size() > 1;
+  const auto global = [&](std::size_t i) { return pieces.global.empty() ? i : pieces.global[i]; };
+  std::vector<double> intact(n, 0), damage(n, 0);
   for (std::size_t k = 0; k < sim.links.size(); ++k) {
     if (!(sim.links.state[k] & kActive)) continue;
     for (Index i : sim.links.pair[k]) {
@@ -81,42 +79,85 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
       damage[i] += sim.links.damage[k];
     }
   }
-  if (series.initial_links.empty()) series.initial_links = intact;
-  // damage of a sphere: its broken links count 1, its intact ones their omega, over its initial
-  // links
-  std::vector<double> sphere_damage(n, 0.0), broken(n, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double initial = series.initial_links[i];
-    broken[i] = initial - intact[i];
-    sphere_damage[i] = initial > 0 ? (broken[i] + damage[i]) / initial : 0.0;
-    damage[i] = intact[i] > 0 ? damage[i] / intact[i] : 1.0;
+  if (series.initial_links.empty() && !pieced) series.initial_links = intact;
+  // the spheres of this file: the owned ones (every one on one rank), in global order
+  std::vector<std::size_t> mine;
+  mine.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (sim.owns(i)) mine.push_back(i);
+  const std::size_t m_spheres = mine.size();
+  std::vector<double> radius(m_spheres), sat(m_spheres), id(m_spheres), group(m_spheres);
+  std::vector<double> intact_out(m_spheres), broken(m_spheres), sphere_damage(m_spheres),
+      mean_damage(m_spheres);
+  std::vector<Vec3> position(m_spheres), disp(m_spheres), velocity(m_spheres), spin(m_spheres);
+  for (std::size_t j = 0; j < m_spheres; ++j) {
+    const std::size_t i = mine[j];
+    const std::size_t g = global(i);
+    position[j] = P.position[i];
+    disp[j] = P.position[i] - P.initial_position[i];
+    velocity[j] = P.velocity[i];
+    spin[j] = P.spin[i];
+    radius[j] = P.radius[i];
+    sat[j] = P.saturation[i];
+    id[j] = double(g);
+    group[j] = P.group[i];
+    // damage of a sphere: its broken links count 1, its intact ones their omega, over its
+    // initial links
+    const double initial = g < series.initial_links.size() ? series.initial_links[g] : 0.0;
+    intact_out[j] = intact[i];
+    broken[j] = initial - intact[i];
+    sphere_damage[j] = initial > 0 ? (broken[j] + damage[i]) / initial : 0.0;
+    mean_damage[j] = intact[i] > 0 ? damage[i] / intact[i] : 1.0;
   }
   const std::string step = fmt::format("{:09d}", sim.step_count);
-  const std::string sname = "spheres_" + step + ".vtp";
+  const std::string piece = pieced ? fmt::format("_{}", rank) : std::string();
+  const std::string sname = "spheres_" + step + piece + ".vtp";
   std::vector<io::VtkScalarField> scalars = {
-      {"radius", radius},       {"saturation", sat},       {"intact_links", intact},
-      {"broken_links", broken}, {"damage", sphere_damage}, {"mean_intact_link_damage", damage},
-      {"boundary_group", group}};
-  std::vector<double> pore;
+      {"radius", radius},           {"saturation", sat},
+      {"intact_links", intact_out}, {"broken_links", broken},
+      {"damage", sphere_damage},    {"mean_intact_link_damage", mean_damage},
+      {"boundary_group", group},    {"id", id}};
   if (sim.pore_pressure().size() == n) {  // material.water_model = "pore_pressure"
-    for (double u : sim.pore_pressure()) pore.push_back(1e-6 * u);
-    scalars.push_back({"pore_pressure_MPa", pore});
+    std::vector<double> pore(m_spheres);
+    for (std::size_t j = 0; j < m_spheres; ++j) pore[j] = 1e-6 * sim.pore_pressure()[mine[j]];
+    scalars.push_back({"pore_pressure_MPa", std::move(pore)});
   }
-  io::write_vtp_points(series.dir / sname, P.position, scalars,
-                       {{"displacement", disp}, {"velocity", P.velocity}, {"spin", P.spin}});
-  series.spheres.emplace_back(sim.time, sname);
-  io::write_pvd(series.dir / "spheres.pvd", series.spheres);
-  if (sim.projectile.enabled) {
+  const std::vector<io::VtkVectorField> vectors = {
+      {"displacement", disp}, {"velocity", velocity}, {"spin", spin}};
+  io::write_vtp_points(series.dir / sname, position, scalars, vectors);
+  // the pieces joined by rank 0 once every rank has written its own
+  const auto join = [&](const std::string& stem, const std::vector<io::VtkArrayInfo>& point_data,
+                        const std::vector<io::VtkArrayInfo>& cell_data) {
+    if (!pieced) return stem + ".vtp";
+    pieces.comm->barrier();
+    if (rank == 0) {
+      std::vector<std::string> names;
+      for (int q = 0; q < pieces.comm->size(); ++q)
+        names.push_back(fmt::format("{}_{}.vtp", stem, q));
+      io::write_pvtp(series.dir / (stem + ".pvtp"), names, point_data, cell_data);
+    }
+    return stem + ".pvtp";
+  };
+  std::vector<io::VtkArrayInfo> point_arrays;
+  for (const auto& f : scalars) point_arrays.push_back({f.name, 1});
+  for (const auto& f : vectors) point_arrays.push_back({f.name, 3});
+  series.spheres.emplace_back(sim.time, join("spheres_" + step, point_arrays, {}));
+  if (rank == 0) io::write_pvd(series.dir / "spheres.pvd", series.spheres);
+  if (sim.projectile.enabled && rank == 0) {
     write_projectile(series, sim);
     io::write_pvd(series.dir / "projectile.pvd", series.projectile);
   }
   if (!with_links) return;
+  // the links whose first sphere this rank owns (every link on one rank), between the positions
+  // of the spheres it holds
   const std::size_t m = sim.links.size();
   std::vector<std::array<Index, 2>> lines;
   std::vector<double> dmg, sig, pw, cap, slip;
   lines.reserve(m);
   for (std::size_t k = 0; k < m; ++k) {
-    if (!(sim.links.state[k] & kActive)) continue;
+    if (!(sim.links.state[k] & kActive) ||
+        !sim.owns(static_cast<std::size_t>(sim.links.pair[k][0])))
+      continue;
     lines.push_back(sim.links.pair[k]);
     dmg.push_back(sim.links.damage[k]);
     sig.push_back(-1e-6 * sim.links.sigma_n[k]);
@@ -124,15 +165,16 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links) {
     cap.push_back((sim.links.state[k] & kAtCap) ? 1.0 : 0.0);
     slip.push_back(sim.links.history[k].plastic_slip);
   }
-  const std::string lname = "links_" + step + ".vtp";
-  io::write_vtp_lines(series.dir / lname, P.position, lines,
-                      {{"damage", dmg},
-                       {"normal_stress_compression_MPa", sig},
-                       {"water_pressure_MPa", pw},
-                       {"at_shear_cap", cap},
-                       {"plastic_slip", slip}});
-  series.links.emplace_back(sim.time, lname);
-  io::write_pvd(series.dir / "links.pvd", series.links);
+  const std::vector<io::VtkScalarField> cells = {{"damage", dmg},
+                                                 {"normal_stress_compression_MPa", sig},
+                                                 {"water_pressure_MPa", pw},
+                                                 {"at_shear_cap", cap},
+                                                 {"plastic_slip", slip}};
+  io::write_vtp_lines(series.dir / ("links_" + step + piece + ".vtp"), P.position, lines, cells);
+  std::vector<io::VtkArrayInfo> cell_arrays;
+  for (const auto& f : cells) cell_arrays.push_back({f.name, 1});
+  series.links.emplace_back(sim.time, join("links_" + step, {}, cell_arrays));
+  if (rank == 0) io::write_pvd(series.dir / "links.pvd", series.links);
 }
 
 /// Least-squares slope of y against x over the rows where lo <= y <= hi.

@@ -5,9 +5,11 @@
 
 #include <chrono>
 #include <filesystem>
+#include <span>
 
 #include "engine/simulation.hpp"
 #include "loading/lab_test.hpp"
+#include "parallel/comm.hpp"
 #include "run/run_state.hpp"
 #include "scenario/scenario.hpp"
 
@@ -15,9 +17,21 @@ namespace satdem {
 
 using RunClock = std::chrono::steady_clock;
 
+/// A rank's share of the VTK files of a run decomposed over MPI ranks (docs/PARALLEL.md).
+struct VtkPieces {
+  const parallel::Comm* comm = nullptr;  ///< null or one rank: one file per step
+  /// the global index of each local sphere (empty: the local index is the global one)
+  std::span<const std::size_t> global;
+};
+
 /// Writes spheres_<step>.vtp (and links_<step>.vtp with `with_links`) into series.dir and
-/// updates spheres.pvd and links.pvd.
-void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links);
+/// updates spheres.pvd and links.pvd. `series.initial_links` holds the links each sphere started
+/// with, by global index (counted here at the first write of a one-rank run). On several ranks
+/// (collective): each rank writes its owned spheres as spheres_<step>_<rank>.vtp and the links
+/// whose first sphere it owns as links_<step>_<rank>.vtp, and rank 0 the spheres_<step>.pvtp and
+/// links_<step>.pvtp that join them, named in the .pvd series, once every piece is written.
+void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links,
+               const VtkPieces& pieces = {});
 
 /// The series' file names, relative to the folder `from`, made relative to the folder `to`;
 /// a file no longer there is left out. Nothing changes when the two folders are the same. A

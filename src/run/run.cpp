@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "core/error.hpp"
+#include "domain/local_domain.hpp"
 #include "engine/law_table.hpp"
 #include "io/atomic_file.hpp"
 #include "io/checkpoint.hpp"
@@ -71,8 +72,16 @@ struct Run::Impl {
   Scenario s;
   RunOptions opt;
   bool files = false;
+  /// on several ranks every rank writes its piece of the VTK files (rank 0 all other files)
+  bool vtk_files = false;
   Simulation sim;
   LabTest test;
+  /// A run on several MPI ranks (docs/PARALLEL.md): `sim` is this rank's part (its spheres and
+  /// their ghosts), `decomposition` its plan; every rank takes the same steps and computes the
+  /// same global measures, rank 0 writes the files.
+  parallel::Comm comm = parallel::Comm::world();
+  bool decomposed = false;
+  Decomposition decomposition;
   RunState st;
   bool resumed = false;
   bool sample_only = false;  ///< a "sample" scenario: no loop
@@ -92,7 +101,34 @@ struct Run::Impl {
   Simulation::Observer observer;
 
   explicit Impl(const Scenario& scenario, const RunOptions& o)
-      : s(scenario), opt(o), files(o.write_files), test(s.test) {}
+      : s(scenario),
+        opt(o),
+        files(o.write_files && parallel::Comm::world().rank() == 0),
+        vtk_files(o.write_files),
+        test(s.test),
+        decomposed(parallel::Comm::world().size() > 1) {}
+
+  /// This rank's share of the VTK files (the whole run on one rank).
+  VtkPieces pieces() const {
+    if (!decomposed) return {};
+    return {&comm, std::span<const std::size_t>(decomposition.plan.local)};
+  }
+  void vtk() { write_vtk(st.vtk, sim, s.vtk_links, pieces()); }
+
+  /// Cuts the whole simulation (set up alike on every rank) into this rank's part: recursive
+  /// bisection of the positions, the spheres within the interaction reach and a motion margin of
+  /// one largest radius, a new plan whenever a sphere has moved half the margin.
+  void decompose(const sample::Sample& smp) {
+    double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
+    for (double r : sim.particles.radius) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+    const double reach = smp.interaction_radius * 2 * r_max + sim.settings.skin + r_min;
+    const double margin = r_max;
+    const parallel::Partition p = parallel::rcb_partition(sim.particles.position, comm.size());
+    LocalDomain d = make_local_domain(sim, p, comm.rank(), reach + margin, smp.interaction_radius,
+                                      &comm, margin);
+    sim = std::move(d.sim);
+    decomposition = std::move(static_cast<Decomposition&>(d));
+  }
 
   fs::path checkpoint_file() const { return opt.out_dir / std::string(kCheckpointFileName); }
 
@@ -102,8 +138,9 @@ struct Run::Impl {
       st.m = test.measure(sm);
       if (want_row) obs = sm.observe();
     };
-    // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved
-    const bool can_save = files && !s.source_text.empty();
+    // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved; a
+    // rank of a decomposed run holds only its part (not saved yet: docs/PARALLEL.md)
+    const bool can_save = files && !s.source_text.empty() && !decomposed;
     checkpoints.emplace(can_save, checkpoint_file(), [this](std::string&& buffer) {
       return encode_state(s, sim, test, st, std::move(buffer));
     });
@@ -134,6 +171,12 @@ struct Run::Impl {
             ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop)
             : 0.0;
     timing["segments"] = st.segments;
+    // how the run was computed, not what it computed: they depend on the ranks (each rank
+    // searches its contacts on its own schedule; an interaction across two ranks is evaluated on
+    // both), so they are here and not in summary.json; on several ranks, rank 0's
+    timing["interaction_steps"] = st.interaction_steps;
+    timing["neighbor_rebuilds"] = sim.neighbor_rebuilds();
+    timing["ranks"] = comm.size();
     timing["checkpoints_written"] = checkpoints ? checkpoints->written() : 0;
     // where the steps of this segment spent their wall time (Simulation::stage_times); "other"
     // is the rest of the loop: measures, history rows, guards, outputs, checkpoints
@@ -166,11 +209,12 @@ struct Run::Impl {
     if (on_disk)
       saved = fmt::format("; the last good state (step {}) is saved in {}",
                           checkpoints->last_good_step(), checkpoint_file().string());
+    // every rank: the summary's global measures are collective
+    nlohmann::json summary =
+        end_summary(s, sim, test, st, "failed", "numerical failure: " + f.guard);
     if (files) {
       history_file->flush(st.history);
       flush_projectile_csv();
-      nlohmann::json summary =
-          end_summary(s, sim, test, st, "failed", "numerical failure: " + f.guard);
       nlohmann::json failure = f.detail;
       failure["guard"] = f.guard;
       failure["step"] = sim.step_count;
@@ -192,11 +236,11 @@ struct Run::Impl {
     progress->finish();
     const bool can_save = checkpoints->can_save();
     checkpoints->save(st.steps);
+    nlohmann::json summary = end_summary(s, sim, test, st, "interrupted",
+                                         fmt::format("interrupted by {}", signal_name(signal)));
     if (files) {
       history_file->flush(st.history);
       flush_projectile_csv();
-      nlohmann::json summary = end_summary(s, sim, test, st, "interrupted",
-                                           fmt::format("interrupted by {}", signal_name(signal)));
       summary["interrupted"] = {
           {"signal", signal_name(signal)},
           {"step", st.steps},
@@ -310,8 +354,24 @@ struct Run::Impl {
     ++st.steps;
     if (opt.after_step) opt.after_step(sim, st.steps);
     guards->add_work(sim, st);
-    if (auto f = guards->check(sim, st)) fail(*f);
+    std::optional<Failure> failure = guards->check(sim, st);
+    if (decomposed && comm.max(failure ? 1.0 : 0.0) > 0 && !failure) {
+      // another rank's guard stopped the run: every rank stops at the same step
+      Failure f;
+      f.guard = "another_rank";
+      f.what = fmt::format(
+          "step {}: a guard stopped the run on another MPI rank (its message "
+          "is on that rank's standard error)",
+          sim.step_count);
+      f.advice = "run again on one rank to see the failure";
+      failure = f;
+    }
+    if (failure) fail(*failure);
     test.control(sim, st.m);
+    if (decomposed) {
+      exchange_ghosts(decomposition, sim, comm);
+      redistribute_if_moved(decomposition, sim, comm);
+    }
     const Measures& m = st.m;
     const int ax = s.test.axis;
     if (m.deviatoric_stress > st.peak_q)
@@ -330,8 +390,7 @@ struct Run::Impl {
       warn_if_not_quasi_static(s, sim, test, st);
     }
     // recorders
-    if (files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0)
-      write_vtk(st.vtk, sim, s.vtk_links);
+    if (vtk_files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) vtk();
     const auto now = RunClock::now();
     if (files) history_file->maybe_flush(st.history, now);
     // projectile.csv on the history file's cadence (a killed run keeps what it had)
@@ -341,7 +400,9 @@ struct Run::Impl {
     }
     progress->update(s, sim, test, m, steps_before, now);
     checkpoints->after_step(st.checkpoint_every, st.steps, now);
-    if (opt.stop_signal != nullptr && *opt.stop_signal != 0) interrupt(*opt.stop_signal);
+    int signal = opt.stop_signal != nullptr ? *opt.stop_signal : 0;
+    if (decomposed) signal = static_cast<int>(comm.max(signal));  // every rank stops together
+    if (signal != 0) interrupt(signal);
   }
 
   /// The end of the run: the final row, the last VTK files, history.csv and summary.json.
@@ -357,8 +418,8 @@ struct Run::Impl {
       append_row(st.m, sim.observe(), sim.step_count, sim.time);
     }
     const std::string status = test.finished() ? "completed" : "max_steps reached";
+    if (vtk_files) vtk();
     if (files) {
-      write_vtk(st.vtk, sim, s.vtk_links);
       history_file->flush(st.history);
       flush_projectile_csv();
     }
@@ -510,7 +571,37 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   if (files && opt.checkpoint_every.enabled() && s.source_text.empty())
     throw InputError(
         "--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
-  if (files) prepare_out_dir(opt.out_dir, opt.force);
+  if (r.decomposed) {
+    // what the decomposed engine covers so far (docs/PARALLEL.md)
+    const TestTypeInfo& type = test_type_info(s.test.type);
+    std::string why;
+    if (s.test.type == TestType::Impact)
+      why = "the impact test";
+    else if (type.layers)
+      why = fmt::format("the {} test (driven boundary layers)", type.key);
+    else if (s.water_model != model::WaterModel::Printed)
+      why = "a material.water_model other than \"printed\"";
+    else if (opt.checkpoint_every.enabled())
+      why = "--checkpoint-every";
+    if (!why.empty())
+      throw InputError(fmt::format(
+          "{}: {} does not run on several MPI ranks yet (started on {}: docs/PARALLEL.md); run it "
+          "on one rank, with OpenMP threads",
+          s.file.string(), why, r.comm.size()));
+  }
+  if (r.decomposed && opt.write_files) {
+    // rank 0 prepares the folder the ranks write into; its refusal stops every rank
+    std::string refused;
+    if (r.comm.rank() == 0) try {
+        prepare_out_dir(opt.out_dir, opt.force);
+      } catch (const InputError& e) {
+        refused = e.what();
+      }
+    if (r.comm.max(refused.empty() ? 0.0 : 1.0) > 0)
+      throw InputError(refused.empty() ? std::string("--out: refused on rank 0") : refused);
+  } else if (files) {
+    prepare_out_dir(opt.out_dir, opt.force);
+  }
   const sample::Sample smp = opt.sample ? *opt.sample : build_sample(s, opt.sample_cache_dir);
   nlohmann::json summary;
   summary["satdem_version"] = SATDEM_VERSION;
@@ -545,6 +636,11 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
 
   LabTest& test = r.test;
   const double critical = sim.critical_time_step();
+  const std::size_t initial_links = sim.links.size();
+  // the links each sphere starts with, by global index: the VTK damage field and the
+  // localisation measure
+  st.vtk.initial_links = intact_links_per_sphere(sim.links, sim.particles.size());
+  if (r.decomposed) r.decompose(smp);
   test.setup(sim, smp.box_lo, smp.box_hi);
   summary["time_step_s"] = sim.settings.dt;
   summary["critical_time_step_estimate_s"] = critical;
@@ -596,16 +692,14 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   }
   summary["wave_transit_time_s"] = test.wave_transit_time();
   summary["ramp_time_s"] = test.ramp_time();
-  summary["initial_links"] = sim.links.size();
+  summary["initial_links"] = initial_links;
   summary["interaction_radius"] = smp.interaction_radius;
   st.summary = std::move(summary);
   st.checkpoint_every = opt.checkpoint_every;
   // the kinetic energy a sample at rest may show from round-off: E V (1e-15, a strain of 4e-8)
   const double volume = sim.walls.enabled ? sim.walls.volume() : sim.reference_volume;
   st.energy_floor = 1e-15 * sim.settings.params.E * std::abs(volume);
-  // the links each sphere starts with: the VTK damage field and the localisation measure
-  st.vtk.initial_links = intact_links_per_sphere(sim.links, sim.particles.size());
-  if (files) write_vtk(st.vtk, sim, s.vtk_links);
+  if (r.vtk_files) r.vtk();
   r.start_loop();
 }
 

@@ -3,9 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 
+#include "core/reduce.hpp"
 #include "engine/law_table.hpp"
 #include "run/diagnostics.hpp"
 
@@ -78,10 +80,13 @@ nlohmann::json quasi_static_summary(const Scenario& s, const Simulation& sim, co
   for (std::size_t i = 0; i < last && i < st.h_stress.size(); ++i)
     p = std::max(p, std::abs(st.h_stress[i]) / 3);
   if (test.uses_walls()) p = std::max(p, st.max_mean);
-  double diameter = 0, mass = 0;
+  // the spheres' mean diameter and their mass (exact sums over the owned spheres and the ranks)
   const auto& P = sim.particles;
-  for (std::size_t i = 0; i < P.size(); ++i) diameter += 2 * P.radius[i], mass += P.mass[i];
-  diameter /= double(std::max<std::size_t>(1, P.size()));
+  const std::array<double, 3> sums =
+      sim.global_values(exact_sums<3>(P.size(), [&](std::size_t i, std::array<double, 3>& t) {
+        if (sim.owns(i)) t = {2 * P.radius[i], P.mass[i], 1.0};
+      }));
+  const double diameter = sums[0] / std::max(1.0, sums[2]), mass = sums[1];
   const auto& l0 = test.state().length0;
   const double bulk_density = mass / (l0[0] * l0[1] * l0[2]);
   const double inertial = p > 0 ? s.test.strain_rate * diameter * std::sqrt(bulk_density / p) : 0.0;
@@ -225,9 +230,7 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
   summary["end_reason"] = end_reason;
   summary["steps"] = st.steps;
   summary["simulated_time_s"] = sim.time;
-  summary["interaction_steps"] = st.interaction_steps;
-  summary["neighbor_rebuilds"] = sim.neighbor_rebuilds();
-  summary["broken_links"] = sim.total_broken_links();
+  summary["broken_links"] = sim.global_count(static_cast<std::int64_t>(sim.total_broken_links()));
   summary["max_unbalanced_force_ratio"] = st.max_unbalanced;
   summary["max_mean_stress_MPa"] = 1e-6 * st.max_mean;
   summary["final_volumetric_strain"] = m.volumetric_strain;

@@ -61,10 +61,12 @@ namespace {
 // Started by an MPI launcher on several ranks, satdem refuses before it reads anything: each
 // rank would run the whole scenario into the same folder (docs/PARALLEL.md).
 TEST(BadScenarios, StartedOnSeveralMpiRanksIsRefused) {
+  // only `satdem run` decomposes over ranks; every other command would run whole on each rank
+  // (the rank count as mpirun's launchers tell it; an MPI build also starts MPI only for `run`)
   const std::string scenario = std::string(SATDEM_SOURCE_DIR) + "/scenarios/sample.toml";
   for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
     ::setenv(name, "4", 1);
-    const CommandResult r = run_satdem("run " + scenario + " --out /nonexistent/never");
+    const CommandResult r = run_satdem("check " + scenario);
     ::unsetenv(name);
     EXPECT_EQ(r.status, 2) << name;
     EXPECT_NE(r.output.find("started on 4 MPI ranks"), std::string::npos) << r.output;
