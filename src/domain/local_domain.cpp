@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <span>
 #include <stdexcept>
 #include <type_traits>
@@ -13,9 +14,11 @@
 
 namespace satdem {
 
-LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition& partition,
-                              int rank, double cutoff, double interaction_radius,
-                              const parallel::Comm* comm, double margin) {
+namespace {
+
+/// The rank's spheres and everything but the interactions (make_local_domain*).
+LocalDomain local_part(const Simulation& whole, const parallel::Partition& partition, int rank,
+                       double cutoff, const parallel::Comm* comm, double margin) {
   LocalDomain d;
   const Particles& P = whole.particles;
   d.plan = parallel::halo_plan(std::span<const Vec3>(P.position), partition, rank, cutoff);
@@ -34,12 +37,33 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
     for (std::size_t k = 0; k < n; ++k)
       d.sim.projectile.shear[k] = whole.projectile.shear[d.plan.local[k]];
   }
+  if (whole.wall_pushes().size() == P.size()) {
+    std::vector<std::array<double, 6>> pushes(n);
+    for (std::size_t k = 0; k < n; ++k) pushes[k] = whole.wall_pushes()[d.plan.local[k]];
+    d.sim.set_wall_pushes(std::move(pushes));
+  }
   d.sim.set_part({d.plan.owned, comm});
   if (whole.settings.water_model == model::WaterModel::Undrained && !whole.pore_pressure().empty())
     d.sim.set_uniform_pore_pressure(whole.pore_pressure().front());
   d.cutoff = cutoff;
   d.margin = margin;
   d.plan_position = L.position;
+  const std::size_t peers = d.plan.send.size();
+  d.out.resize(peers);
+  d.in.resize(peers);
+  for (std::size_t q = 0; q < peers; ++q) {
+    d.out[q].assign(9 * d.plan.send[q].size(), 0.0);
+    d.in[q].assign(9 * d.plan.receive[q].size(), 0.0);
+  }
+  return d;
+}
+
+}  // namespace
+
+LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition& partition,
+                              int rank, double cutoff, double interaction_radius,
+                              const parallel::Comm* comm, double margin) {
+  LocalDomain d = local_part(whole, partition, rank, cutoff, comm, margin);
   d.sim.create_links(interaction_radius);
   // a link between two ghosts moves no owned sphere: not kept (the ghosts' own forces are
   // overwritten at each exchange anyway); the others keep their order
@@ -50,13 +74,46 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
         d.plan.owned[static_cast<std::size_t>(a)] || d.plan.owned[static_cast<std::size_t>(b)];
   }
   d.sim.links.compact(keep);
-  const std::size_t peers = d.plan.send.size();
-  d.out.resize(peers);
-  d.in.resize(peers);
-  for (std::size_t q = 0; q < peers; ++q) {
-    d.out[q].assign(9 * d.plan.send[q].size(), 0.0);
-    d.in[q].assign(9 * d.plan.receive[q].size(), 0.0);
-  }
+  return d;
+}
+
+LocalDomain make_local_domain_of_state(const Simulation& whole,
+                                       const parallel::Partition& partition, int rank,
+                                       double cutoff, const parallel::Comm* comm, double margin) {
+  if (whole.uses_pore_pressure())
+    throw std::invalid_argument(
+        "make_local_domain_of_state: the pore-pressure water's per-sphere state is not split yet");
+  LocalDomain d = local_part(whole, partition, rank, cutoff, comm, margin);
+  constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+  std::vector<std::size_t> local_of(whole.particles.size(), kNone);
+  for (std::size_t k = 0; k < d.plan.local.size(); ++k) local_of[d.plan.local[k]] = k;
+  const auto take = [&](const Interactions& from, Interactions& to, bool is_link) {
+    std::vector<std::size_t> kept;
+    for (std::size_t j = 0; j < from.size(); ++j) {
+      const std::size_t a = local_of[static_cast<std::size_t>(from.pair[j][0])],
+                        b = local_of[static_cast<std::size_t>(from.pair[j][1])];
+      if (a != kNone && b != kNone && (d.plan.owned[a] || d.plan.owned[b])) {
+        kept.push_back(j);
+      } else if (is_link && (from.state[j] & kActive) &&
+                 ((a != kNone && d.plan.owned[a]) || (b != kNone && d.plan.owned[b]))) {
+        throw std::logic_error("make_local_domain_of_state: the plan misses a sphere of a link");
+      }
+    }
+    to.resize(kept.size());
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      to.copy_entry(k, from, kept[k]);
+      to.pair[k] = {static_cast<Index>(local_of[static_cast<std::size_t>(from.pair[kept[k]][0])]),
+                    static_cast<Index>(local_of[static_cast<std::size_t>(from.pair[kept[k]][1])])};
+    }
+  };
+  take(whole.links, d.sim.links, true);
+  take(whole.contacts, d.sim.contacts, false);
+  Simulation::NeighborState ns = whole.neighbor_state();
+  ns.valid = false;  // a search at the next step (which pairs are candidates changes no force)
+  ns.position_at_rebuild.clear();
+  ns.half_skin.clear();
+  if (rank != 0) ns.broken_total = 0;  // the global count is the sum of the ranks'
+  d.sim.set_neighbor_state(std::move(ns));
   return d;
 }
 
@@ -353,6 +410,121 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   }
   d.plan_position = sim.particles.position;
   ++d.replans;
+}
+
+Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
+                             const parallel::Comm& comm) {
+  if (sim.uses_pore_pressure())
+    throw std::invalid_argument(
+        "gather_simulation: the pore-pressure water's per-sphere state is not gathered yet");
+  const auto& local = d.plan.local;
+  const auto& owned = d.plan.owned;
+  const auto nr = static_cast<std::size_t>(comm.size());
+  // rank 0's message: this rank's owned spheres, then the links and contacts whose first sphere
+  // it owns, each section counted
+  std::vector<std::vector<std::byte>> out(nr);
+  {
+    std::vector<std::byte>& m = out[0];
+    Writer w(m);
+    std::uint64_t count = 0;
+    for (std::size_t k = 0; k < local.size(); ++k) count += owned[k] ? 1 : 0;
+    w.put(count);
+    for (std::size_t k = 0; k < local.size(); ++k)
+      if (owned[k]) put_sphere(w, sim, k, static_cast<std::int64_t>(local[k]));
+    for (const Interactions* in : {&sim.links, &sim.contacts}) {
+      count = 0;
+      for (std::size_t j = 0; j < in->size(); ++j)
+        count += owned[static_cast<std::size_t>(in->pair[j][0])] ? 1 : 0;
+      w.put(count);
+      for (std::size_t j = 0; j < in->size(); ++j) {
+        const auto [a, b] = in->pair[j];
+        if (!owned[static_cast<std::size_t>(a)]) continue;
+        put_interaction(w, *in, j, static_cast<std::int64_t>(local[static_cast<std::size_t>(a)]),
+                        static_cast<std::int64_t>(local[static_cast<std::size_t>(b)]));
+      }
+    }
+  }
+  const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  // collective: the count of broken links and whether links broke since the last search
+  Simulation::NeighborState ns = sim.neighbor_state();
+  const std::int64_t broken = sim.global_count(static_cast<std::int64_t>(ns.broken_total));
+  const bool links_broke = comm.max(ns.links_broke ? 1.0 : 0.0) > 0;
+  Simulation whole;
+  if (comm.rank() != 0) return whole;
+  std::size_t total = 0;
+  for (const auto& message : in)
+    if (!message.empty()) {
+      Reader r(message);
+      total += r.get<std::uint64_t>();
+    }
+  Particles& P = whole.particles;
+  P.resize(total);
+  std::vector<std::array<double, 6>> pushes(total);
+  std::vector<Vec3> shear(total, Vec3::Zero());
+  std::vector<std::uint8_t> filled(total, 0);
+  std::vector<Arrived> links, contacts;
+  for (const auto& message : in) {
+    if (message.empty()) continue;
+    Reader r(message);
+    for (auto c = r.get<std::uint64_t>(); c > 0; --c) {
+      const auto g = static_cast<std::size_t>(r.get<std::int64_t>());
+      if (g >= total || filled[g]) throw std::logic_error("gather_simulation: a sphere twice");
+      filled[g] = 1;
+      P.position[g] = r.get_vec();
+      P.velocity[g] = r.get_vec();
+      P.spin[g] = r.get_vec();
+      P.force[g] = r.get_vec();
+      P.torque[g] = r.get_vec();
+      P.initial_position[g] = r.get_vec();
+      P.radius[g] = r.get<double>();
+      P.mass[g] = r.get<double>();
+      P.inertia[g] = r.get<double>();
+      P.saturation[g] = r.get<double>();
+      P.blocked[g] = r.get<std::uint8_t>();
+      P.group[g] = r.get<std::uint8_t>();
+      pushes[g] = r.get<std::array<double, 6>>();
+      shear[g] = r.get_vec();
+    }
+    for (auto c = r.get<std::uint64_t>(); c > 0; --c) links.push_back(get_interaction(r));
+    for (auto c = r.get<std::uint64_t>(); c > 0; --c) contacts.push_back(get_interaction(r));
+    if (!r.done()) throw std::logic_error("gather_simulation: a message is too long");
+  }
+  if (std::find(filled.begin(), filled.end(), 0) != filled.end())
+    throw std::logic_error("gather_simulation: a sphere is owned by no rank");
+  const auto assemble = [](std::vector<Arrived>& arrived) {
+    std::vector<std::size_t> order(arrived.size());
+    for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
+    std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+      return std::pair(arrived[x].a, arrived[x].b) < std::pair(arrived[y].a, arrived[y].b);
+    });
+    Interactions list;
+    list.resize(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      list.copy_entry(k, arrived[order[k]].one, 0);
+      list.pair[k] = {static_cast<Index>(arrived[order[k]].a),
+                      static_cast<Index>(arrived[order[k]].b)};
+    }
+    return list;
+  };
+  whole.links = assemble(links);
+  whole.contacts = assemble(contacts);
+  whole.settings = sim.settings;
+  whole.reference_volume = sim.reference_volume;
+  whole.time = sim.time;
+  whole.step_count = sim.step_count;
+  whole.walls = sim.walls;
+  whole.projectile = sim.projectile;
+  if (!sim.projectile.shear.empty()) whole.projectile.shear = std::move(shear);
+  whole.set_wall_pushes(std::move(pushes));
+  if (sim.settings.water_model == model::WaterModel::Undrained && !sim.pore_pressure().empty())
+    whole.set_uniform_pore_pressure(sim.pore_pressure().front());
+  ns.valid = false;  // the ranks searched on their own schedules: a search at the next step
+  ns.position_at_rebuild.clear();
+  ns.half_skin.clear();
+  ns.broken_total = static_cast<std::size_t>(broken);
+  ns.links_broke = links_broke;
+  whole.set_neighbor_state(std::move(ns));
+  return whole;
 }
 
 bool redistribute_if_moved(Decomposition& d, Simulation& sim, const parallel::Comm& comm) {

@@ -48,6 +48,24 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
                               int rank, double cutoff, double interaction_radius,
                               const parallel::Comm* comm = nullptr, double margin = 0);
 
+/// The rank's domain of a running simulation `whole` (read from a checkpoint, or gathered): as
+/// make_local_domain(), but its links and contacts are `whole`'s, with their history, those
+/// between a sphere the rank owns and one it holds, in the same order; the neighbour search runs
+/// again at the next step. The count of links broken so far is carried by rank 0 (global counts
+/// sum the ranks'). Refused (std::invalid_argument) with the pore-pressure water.
+LocalDomain make_local_domain_of_state(const Simulation& whole,
+                                       const parallel::Partition& partition, int rank,
+                                       double cutoff, const parallel::Comm* comm = nullptr,
+                                       double margin = 0);
+
+/// The whole simulation of a decomposed run, on rank 0 (collective; an empty Simulation on the
+/// other ranks): every sphere in global order with its state, each link and contact once (as the
+/// owner of its first sphere holds it) in global pair order, the settings, clock, walls and
+/// projectile, the global count of broken links, the neighbour search due at the next step. What
+/// a checkpoint stores of a one-rank run, so that it resumes on any number of ranks.
+Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
+                             const parallel::Comm& comm);
+
 /// After a step: every ghost takes its owner's position, velocity and spin (the state the next
 /// step's forces read); a ghost's own integration, from an incomplete set of interactions, is
 /// overwritten.

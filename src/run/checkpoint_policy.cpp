@@ -11,6 +11,7 @@ constexpr std::int64_t kSnapshotEvery = 1000;  ///< in-memory last good state wi
 void CheckpointPolicy::start(const CheckpointEvery& every, std::int64_t steps, bool resumed) {
   if (!can_save_) return;
   if (!every.enabled()) {
+    if (!snapshots_) return;
     last_good_ = encode_(std::move(last_good_));
     last_good_step_ = steps;
   } else if (resumed) {
@@ -24,7 +25,7 @@ void CheckpointPolicy::start(const CheckpointEvery& every, std::int64_t steps, b
 void CheckpointPolicy::save(std::int64_t steps) {
   if (!can_save_) return;
   buffer_ = encode_(std::move(buffer_));
-  io::write_file_atomic(file_, buffer_);
+  if (writes_) io::write_file_atomic(file_, buffer_);
   ++written_;
   last_good_step_ = steps;
   last_good_on_disk_ = true;
@@ -35,11 +36,12 @@ void CheckpointPolicy::after_step(const CheckpointEvery& every, std::int64_t ste
                                   RunClock::time_point now) {
   if (!can_save_) return;
   if (every.enabled()) {
-    if ((every.steps > 0 && steps % every.steps == 0) ||
-        (every.seconds > 0 &&
-         std::chrono::duration<double>(now - last_save_).count() >= every.seconds))
-      save(steps);
-  } else if (steps % kSnapshotEvery == 0) {
+    const bool by_steps = every.steps > 0 && steps % every.steps == 0;
+    bool by_clock = every.seconds > 0 &&
+                    std::chrono::duration<double>(now - last_save_).count() >= every.seconds;
+    if (every.seconds > 0 && agree_) by_clock = agree_(by_clock);
+    if (by_steps || by_clock) save(steps);
+  } else if (snapshots_ && steps % kSnapshotEvery == 0) {
     last_good_ = encode_(std::move(last_good_));
     last_good_step_ = steps;
   }
@@ -47,7 +49,7 @@ void CheckpointPolicy::after_step(const CheckpointEvery& every, std::int64_t ste
 
 bool CheckpointPolicy::keep_last_good() {
   if (!can_save_) return false;
-  if (!last_good_on_disk_ && !last_good_.empty()) {
+  if (!last_good_on_disk_ && !last_good_.empty() && writes_) {
     io::write_file_atomic(file_, last_good_);
     last_good_on_disk_ = true;
   }

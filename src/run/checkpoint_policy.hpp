@@ -21,6 +21,18 @@ class CheckpointPolicy {
   CheckpointPolicy(bool can_save, std::filesystem::path file, Encoder encode)
       : can_save_(can_save), file_(std::move(file)), encode_(std::move(encode)) {}
 
+  /// A run over several MPI ranks (docs/PARALLEL.md): every rank calls the policy at the same
+  /// steps and `encode` is collective (it gathers the state), only the rank that `writes` puts it
+  /// on disk, `agree` makes a decision every rank's (a wall-clock period is due when it is due on
+  /// any rank), and no copy is kept in memory (it would be the whole state on one rank at every
+  /// kSnapshotEvery steps): the last good state of a failure is the last checkpoint on disk.
+  using Agreement = std::function<bool(bool)>;
+  void set_ranks(bool writes, Agreement agree) {
+    writes_ = writes;
+    agree_ = std::move(agree);
+    snapshots_ = false;
+  }
+
   bool can_save() const { return can_save_; }
   const std::filesystem::path& file() const { return file_; }
   /// At the start of a segment: a fresh run saves (or snapshots) its initial state; a resumed
@@ -40,6 +52,9 @@ class CheckpointPolicy {
   bool can_save_;
   std::filesystem::path file_;
   Encoder encode_;
+  bool writes_ = true;
+  bool snapshots_ = true;
+  Agreement agree_;
   std::string last_good_;  ///< the in-memory snapshot when checkpoints are off
   std::int64_t last_good_step_ = -1;
   bool last_good_on_disk_ = false;

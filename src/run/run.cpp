@@ -53,6 +53,23 @@ void prepare_out_dir(const fs::path& dir, bool force) {
   fs::remove(dir / std::string(kCheckpointFileName));
 }
 
+/// What the decomposed engine does not cover yet (docs/PARALLEL.md), refused on several ranks.
+void refuse_on_ranks(const Scenario& s, const std::string& file, int ranks) {
+  const TestTypeInfo& type = test_type_info(s.test.type);
+  std::string why;
+  if (s.test.type == TestType::Impact)
+    why = "the impact test";
+  else if (type.layers)
+    why = fmt::format("the {} test (driven boundary layers)", type.key);
+  else if (s.water_model != model::WaterModel::Printed)
+    why = "a material.water_model other than \"printed\"";
+  if (!why.empty())
+    throw InputError(fmt::format(
+        "{}: {} does not run on several MPI ranks yet (started on {}: docs/PARALLEL.md); run it "
+        "on one rank, with OpenMP threads",
+        file, why, ranks));
+}
+
 const char* signal_name(int signal) {
   return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "signal";
 }
@@ -118,14 +135,18 @@ struct Run::Impl {
   /// Cuts the whole simulation (set up alike on every rank) into this rank's part: recursive
   /// bisection of the positions, the spheres within the interaction reach and a motion margin of
   /// one largest radius, a new plan whenever a sphere has moved half the margin.
-  void decompose(const sample::Sample& smp) {
+  /// A fresh run's links are created again among the rank's spheres; a resumed run's (`running`)
+  /// are taken from the state with their history.
+  void decompose(double interaction_radius, bool running) {
     double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
     for (double r : sim.particles.radius) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
-    const double reach = smp.interaction_radius * 2 * r_max + sim.settings.skin + r_min;
+    const double reach = interaction_radius * 2 * r_max + sim.settings.skin + r_min;
     const double margin = r_max;
     const parallel::Partition p = parallel::rcb_partition(sim.particles.position, comm.size());
-    LocalDomain d = make_local_domain(sim, p, comm.rank(), reach + margin, smp.interaction_radius,
-                                      &comm, margin);
+    LocalDomain d =
+        running ? make_local_domain_of_state(sim, p, comm.rank(), reach + margin, &comm, margin)
+                : make_local_domain(sim, p, comm.rank(), reach + margin, interaction_radius, &comm,
+                                    margin);
     sim = std::move(d.sim);
     decomposition = std::move(static_cast<Decomposition&>(d));
   }
@@ -138,12 +159,17 @@ struct Run::Impl {
       st.m = test.measure(sm);
       if (want_row) obs = sm.observe();
     };
-    // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved; a
-    // rank of a decomposed run holds only its part (not saved yet: docs/PARALLEL.md)
-    const bool can_save = files && !s.source_text.empty() && !decomposed;
+    // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved. On
+    // several ranks every rank takes part (the state is gathered on rank 0, which writes it).
+    const bool can_save = (decomposed ? opt.write_files : files) && !s.source_text.empty();
     checkpoints.emplace(can_save, checkpoint_file(), [this](std::string&& buffer) {
-      return encode_state(s, sim, test, st, std::move(buffer));
+      if (!decomposed) return encode_state(s, sim, test, st, std::move(buffer));
+      const Simulation whole = gather_simulation(decomposition, sim, comm);
+      return comm.rank() == 0 ? encode_state(s, whole, test, st, std::move(buffer)) : std::string();
     });
+    if (decomposed)
+      checkpoints->set_ranks(comm.rank() == 0,
+                             [this](bool due) { return comm.max(due ? 1.0 : 0.0) > 0; });
     guards.emplace(s, sim, st);
     if (files) history_file.emplace(opt.out_dir / "history.csv");
     checkpoints->start(st.checkpoint_every, st.steps, resumed);
@@ -563,32 +589,16 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   Impl& r = *impl_;
   const Scenario& s = r.s;
   const bool files = r.files;
-  if (files && opt.checkpoint_every.enabled() && s.water_model != model::WaterModel::Printed)
+  if (opt.write_files && opt.checkpoint_every.enabled() &&
+      s.water_model != model::WaterModel::Printed)
     throw InputError(
         fmt::format("--checkpoint-every: material.water_model = \"{}\" runs cannot be resumed yet; "
                     "run it without checkpoints",
                     s.water_model == model::WaterModel::Undrained ? "undrained" : "pore_pressure"));
-  if (files && opt.checkpoint_every.enabled() && s.source_text.empty())
+  if (opt.write_files && opt.checkpoint_every.enabled() && s.source_text.empty())
     throw InputError(
         "--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
-  if (r.decomposed) {
-    // what the decomposed engine covers so far (docs/PARALLEL.md)
-    const TestTypeInfo& type = test_type_info(s.test.type);
-    std::string why;
-    if (s.test.type == TestType::Impact)
-      why = "the impact test";
-    else if (type.layers)
-      why = fmt::format("the {} test (driven boundary layers)", type.key);
-    else if (s.water_model != model::WaterModel::Printed)
-      why = "a material.water_model other than \"printed\"";
-    else if (opt.checkpoint_every.enabled())
-      why = "--checkpoint-every";
-    if (!why.empty())
-      throw InputError(fmt::format(
-          "{}: {} does not run on several MPI ranks yet (started on {}: docs/PARALLEL.md); run it "
-          "on one rank, with OpenMP threads",
-          s.file.string(), why, r.comm.size()));
-  }
+  if (r.decomposed) refuse_on_ranks(s, s.file.string(), r.comm.size());
   if (r.decomposed && opt.write_files) {
     // rank 0 prepares the folder the ranks write into; its refusal stops every rank
     std::string refused;
@@ -640,7 +650,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   // the links each sphere starts with, by global index: the VTK damage field and the
   // localisation measure
   st.vtk.initial_links = intact_links_per_sphere(sim.links, sim.particles.size());
-  if (r.decomposed) r.decompose(smp);
+  if (r.decomposed) r.decompose(smp.interaction_radius, false);
   test.setup(sim, smp.box_lo, smp.box_hi);
   summary["time_step_s"] = sim.settings.dt;
   summary["critical_time_step_estimate_s"] = critical;
@@ -769,10 +779,21 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   impl->sim = std::move(d.sim);
   impl->st = std::move(d.st);
   impl->st.vtk.dir = o.out_dir;
+  // on several ranks: the state written by any number of ranks (or one) cut into this rank's part
+  if (impl->decomposed) {
+    refuse_on_ranks(s, file.string(), impl->comm.size());
+    const double interaction_radius = impl->st.summary.value("interaction_radius", 0.0);
+    if (!(interaction_radius >= 1))
+      throw InputError(
+          fmt::format("{}: damaged: the summary has no interaction_radius, which a "
+                      "run on several ranks needs for its ghost layer",
+                      file.string()));
+    impl->decompose(interaction_radius, true);
+  }
   // the VTK files of the earlier segments: the checkpoint names them relative to its folder
   if (o.write_files) {
     rebase_vtk_names(impl->st.vtk, fs::absolute(file).parent_path(), o.out_dir);
-    write_vtk_collections(impl->st.vtk);
+    if (impl->files) write_vtk_collections(impl->st.vtk);
   }
   impl->st.segments += 1;
   if (opt.checkpoint_every.enabled()) impl->st.checkpoint_every = opt.checkpoint_every;
@@ -841,6 +862,14 @@ void Run::checkpoint(const fs::path& path) const {
         "file "
         "or a TOML string)");
   if (r.sample_only) throw InputError("checkpoint: a sample run has no state to continue");
+  if (r.decomposed) {  // collective: the state gathered on rank 0, which writes it
+    const Simulation whole = gather_simulation(r.decomposition, r.sim, r.comm);
+    if (r.comm.rank() != 0) return;
+    RunState st = r.st;
+    if (r.vtk_files) rebase_vtk_names(st.vtk, st.vtk.dir, fs::absolute(path).parent_path());
+    io::write_file_atomic(path, encode_state(r.s, whole, r.test, st));
+    return;
+  }
   if (!r.files) {
     io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, r.st));
     return;

@@ -116,3 +116,97 @@ TEST(Decomposed, WallsAndServosOverRanksGiveTheOneRankRun) {
 TEST(Decomposed, MigrationKeepsTheOneRankRun) {
   EXPECT_GE(confined_run_matches_the_one_rank_run(0.0002), 3) << "the test should plan again";
 }
+
+// Checkpoints over ranks: the state of a decomposed run gathered on rank 0 (gather_simulation) is
+// a one-rank state that continues as the one-rank run does, and a one-rank state cut into any
+// number of parts with its interactions (make_local_domain_of_state) continues as it too: the
+// two halves of what `satdem resume` does with a checkpoint written on N ranks and read on M.
+TEST(Decomposed, GatheredStateResumesOnAnyRankCount) {
+  const parallel::Comm comm = parallel::Comm::world();
+  constexpr int kHalf = 1500;
+  constexpr double kMargin = 0.0002;  // new plans during the first half (spheres move 1 mm)
+  Confined s = confined();
+  const Simulation start = s.whole;
+  // the one-rank run, every rank on its own, with its state at the middle
+  LabTest whole_test(s.spec);
+  whole_test.setup(s.whole, s.smp.box_lo, s.smp.box_hi);
+  Measures m;
+  const Simulation::Observer measure_whole = [&](const Simulation& sm) {
+    m = whole_test.measure(sm);
+  };
+  Simulation mid;
+  LabTest::State mid_test;
+  for (int step = 0; step < 2 * kHalf; ++step) {
+    if (step == kHalf) mid = s.whole, mid_test = whole_test.state();
+    s.whole.step(&measure_whole);
+    whole_test.control(s.whole, m);
+  }
+  const Observation at_mid = mid.observe();
+  std::printf("[ state ] at step %d: %zu broken links, %zu touching contacts\n", kHalf,
+              static_cast<std::size_t>(at_mid.broken_links),
+              static_cast<std::size_t>(at_mid.active_contacts));
+  EXPECT_GT(at_mid.active_contacts, 0u) << "the state should carry contacts' history";
+  EXPECT_GT(s.whole.observe().broken_links, at_mid.broken_links) << "links break after it";
+
+  // (a) the first half decomposed, gathered on rank 0 and continued there as one rank
+  const parallel::Partition p = parallel::rcb_partition(start.particles.position, comm.size());
+  LocalDomain d = make_local_domain(start, p, comm.rank(), s.reach + kMargin,
+                                    s.smp.interaction_radius, &comm, kMargin);
+  LabTest test(s.spec);
+  test.setup(d.sim, s.smp.box_lo, s.smp.box_hi);
+  const Simulation::Observer measure = [&](const Simulation& sm) { m = test.measure(sm); };
+  for (int step = 0; step < kHalf; ++step) {
+    d.sim.step(&measure);
+    test.control(d.sim, m);
+    exchange_ghosts(d, comm);
+    redistribute_if_moved(d, comm);
+  }
+  Simulation gathered = gather_simulation(d, d.sim, comm);
+  if (comm.rank() == 0) {
+    ASSERT_EQ(gathered.particles.size(), mid.particles.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < mid.particles.size(); ++i)
+      differ += !same(gathered.particles.position[i], mid.particles.position[i]) ||
+                !same(gathered.particles.velocity[i], mid.particles.velocity[i]) ||
+                !same(gathered.particles.spin[i], mid.particles.spin[i]);
+    EXPECT_EQ(differ, 0u) << "gathered spheres against the one-rank run's";
+    EXPECT_EQ(gathered.total_broken_links(), mid.total_broken_links());
+    LabTest resumed(s.spec);
+    resumed.set_state(test.state());
+    const Simulation::Observer measure_resumed = [&](const Simulation& sm) {
+      m = resumed.measure(sm);
+    };
+    for (int step = 0; step < kHalf; ++step) {
+      gathered.step(&measure_resumed);
+      resumed.control(gathered, m);
+    }
+    differ = 0;
+    for (std::size_t i = 0; i < s.whole.particles.size(); ++i)
+      differ += !same(gathered.particles.position[i], s.whole.particles.position[i]) ||
+                !same(gathered.particles.velocity[i], s.whole.particles.velocity[i]);
+    EXPECT_EQ(differ, 0u) << "resumed on one rank from the state gathered from " << comm.size();
+    EXPECT_EQ(gathered.total_broken_links(), s.whole.total_broken_links());
+  } else {
+    EXPECT_EQ(gathered.particles.size(), 0u);
+  }
+
+  // (b) the one-rank state at the middle cut into this run's parts and continued on them
+  const parallel::Partition pm = parallel::rcb_partition(mid.particles.position, comm.size());
+  LocalDomain e =
+      make_local_domain_of_state(mid, pm, comm.rank(), s.reach + kMargin, &comm, kMargin);
+  LabTest part_test(s.spec);
+  part_test.set_state(mid_test);
+  const Simulation::Observer measure_part = [&](const Simulation& sm) {
+    m = part_test.measure(sm);
+  };
+  for (int step = 0; step < kHalf; ++step) {
+    e.sim.step(&measure_part);
+    part_test.control(e.sim, m);
+    exchange_ghosts(e, comm);
+    redistribute_if_moved(e, comm);
+  }
+  EXPECT_EQ(comm.sum(mismatches(e, s.whole)), 0) << "the state resumed on " << comm.size();
+  EXPECT_EQ(e.sim.global_count(static_cast<std::int64_t>(e.sim.total_broken_links())),
+            static_cast<std::int64_t>(s.whole.total_broken_links()));
+  EXPECT_EQ(e.sim.observe().broken_links, s.whole.observe().broken_links);
+}

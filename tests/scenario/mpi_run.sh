@@ -5,7 +5,8 @@
 # (oversubscribed on small machines): history.csv and summary.json must be the same bytes, and the
 # VTK pieces of each rank, joined by .pvtp files, must hold the one-rank files' spheres and links
 # (tests/scenario/vtk_pieces_check.py; a VTK step every 600 steps besides the first and last). Then
-# what the decomposed run does not cover yet must be refused with a message: a test driven by
+# a checkpoint written on N ranks must resume on M with the files of one rank; and what the
+# decomposed run does not cover yet must be refused with a message: a test driven by
 # boundary layers, and every command but `run`.
 #   tests/scenario/mpi_run.sh SATDEM MPIEXEC SCENARIO_DIR
 set -u
@@ -38,6 +39,29 @@ for case in "two 2 1" "two_threads 2 2" "four 4 1"; do
   echo "ok: $2 ranks x $3 threads: history.csv and summary.json are the one-rank run's"
   python3 "$here/vtk_pieces_check.py" "$work/one" "$work/$1" "$2" || fail "VTK pieces on $2 ranks"
 done
+# checkpoints written by N ranks and resumed on M: a triaxial test stopped at 1 % of deviatoric
+# strain with its checkpoint (every 400 steps and at the end), continued to 2 %; every pair of
+# rank counts gives the files of the run written and resumed on one rank
+ckpt() {  # ckpt NAME RANKS_WRITE RANKS_RESUME THREADS
+  local out="$work/ck_$1" launch_w="" launch_r=""
+  [ "$2" = 1 ] || launch_w="$mpiexec -np $2 --oversubscribe --bind-to none"
+  [ "$3" = 1 ] || launch_r="$mpiexec -np $3 --oversubscribe --bind-to none"
+  $launch_w "$satdem" run "$scenarios/triaxial.toml" --out "$out" --threads "$4" -q \
+    --set test.max_axial_strain=0.01 --checkpoint-every 400 >"$out.log" 2>&1 ||
+    { cat "$out.log"; fail "ck_$1: the first segment on $2 ranks"; }
+  $launch_r "$satdem" resume "$out" --set test.max_axial_strain=0.02 --threads "$4" -q \
+    >>"$out.log" 2>&1 || { cat "$out.log"; fail "ck_$1: the resume on $3 ranks"; }
+}
+ckpt one 1 1 1
+for case in "two_one 2 1 1" "two_four 2 4 1" "one_two 1 2 2"; do
+  set -- $case
+  ckpt "$1" "$2" "$3" "$4"
+  for f in history.csv summary.json; do
+    cmp "$work/ck_one/$f" "$work/ck_$1/$f" ||
+      fail "$f written on $2 ranks and resumed on $3 differs from one rank"
+  done
+  echo "ok: a checkpoint written on $2 ranks and resumed on $3 (x $4 threads) gives the one-rank files"
+done
 # refused with a message, exit status 2, on every rank (no rank left waiting for the others)
 timeout 300 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run \
   "$scenarios/triaxial.toml" --out "$work/two" -q >"$work/again.log" 2>&1
@@ -54,6 +78,6 @@ grep -q "does not run on several MPI ranks yet" "$work/tension.log" ||
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" reproduce --out "$work/campaign" \
   >"$work/reproduce.log" 2>&1
 [ $? != 0 ] || fail "satdem reproduce on 2 ranks should be refused"
-grep -q "only 'satdem run' runs on several ranks" "$work/reproduce.log" ||
+grep -q "only 'satdem run' and 'satdem resume' run on several ranks" "$work/reproduce.log" ||
   { cat "$work/reproduce.log"; fail "no message for the refused command"; }
 echo "ok: refusals"
