@@ -156,7 +156,7 @@ satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hyd
              src/loading/test_types/triaxial.cpp DEPS satdem_engine)
 satdem_layer(scenario SOURCES src/scenario/scenario.cpp DEPS satdem_loading satdem_sample satdem_io)
 satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp src/run/guards.cpp
-             src/run/history.cpp src/run/recorders.cpp src/run/run.cpp src/run/run_scenario.cpp
+             src/run/history.cpp src/run/memory_check.cpp src/run/recorders.cpp src/run/run.cpp src/run/run_scenario.cpp
              src/run/state_codec.cpp src/run/summary.cpp
              DEPS satdem_scenario satdem_domain)
 satdem_layer(campaign SOURCES src/campaign/calibrate.cpp src/campaign/campaign.cpp src/campaign/child_process.cpp
@@ -269,7 +269,7 @@ satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp
 satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp
              tests/checkpoint/test_fuzz_regressions.cpp tests/checkpoint/test_guards.cpp
              DEPS satdem_run)
-satdem_tests(satdem_run_tests SOURCES tests/run/test_history_csv.cpp tests/run/test_run.cpp DEPS satdem_run)
+satdem_tests(satdem_run_tests SOURCES tests/run/test_history_csv.cpp tests/run/test_memory_check.cpp tests/run/test_run.cpp DEPS satdem_run)
 
 # The install, checked from a temporary prefix: the installed binary finds its data under
 # <prefix>/share/satdem and runs a shipped scenario's check from another directory; a small C++

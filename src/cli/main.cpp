@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <optional>
 #include <string_view>
 
@@ -64,6 +65,12 @@ int main(int argc, char** argv) {
   } catch (const satdem::RunInterrupted& e) {
     fmt::print(stderr, "satdem: {}\n", e.what());
     return e.exit_status();
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr,
+               "satdem: error: out of memory: the run needs more memory than this machine (or its "
+               "limits: ulimit -v, a cgroup) gives it; a smaller sample or larger spheres, or on "
+               "several ranks fewer per machine (docs/PARALLEL.md, Memory)\n");
+    return 1;
   } catch (const std::exception& e) {
     fmt::print(stderr, "satdem: error: {}\n", e.what());
     return 1;

@@ -104,6 +104,16 @@ void Comm::barrier() const {
   if (mpi_) MPI_Barrier(MPI_COMM_WORLD);
 }
 
+int Comm::ranks_on_this_node() const {
+  if (!mpi_) return 1;
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &node);
+  int n = 1;
+  MPI_Comm_size(node, &n);
+  MPI_Comm_free(&node);
+  return n;
+}
+
 void Comm::exchange(const std::vector<std::vector<double>>& out,
                     std::vector<std::vector<double>>& in) const {
   if (!mpi_) return;
@@ -186,6 +196,7 @@ double Comm::max(double local) const { return local; }
 double Comm::min(double local) const { return local; }
 bool Comm::same_on_every_rank(double) const { return true; }
 void Comm::barrier() const {}
+int Comm::ranks_on_this_node() const { return 1; }
 std::vector<double> Comm::all_gather(std::span<const double> local) const {
   return std::vector<double>(local.begin(), local.end());
 }
@@ -199,7 +210,7 @@ void Comm::exchange(const std::vector<std::vector<double>>&,
 #endif
 
 int launched_rank_count() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"}) {
     const char* v = std::getenv(name);
     if (v == nullptr) continue;
     char* end = nullptr;

@@ -33,8 +33,10 @@ class Environment {
 bool built_with_mpi();
 
 /// How many ranks the MPI launcher started this process among (OpenMPI's OMPI_COMM_WORLD_SIZE,
-/// else PMI_SIZE of MPICH and Slurm's PMI), 1 when none did. Read from the environment, without
-/// MPI: the command refuses a run started on several ranks while it runs on one (docs/PARALLEL.md).
+/// else PMI_SIZE of MPICH and Slurm's PMI, else the tasks of a Slurm job step that `srun`
+/// started, SLURM_STEP_NUM_TASKS), 1 when none did. Read from the environment before MPI starts:
+/// the command starts MPI for `run` and `resume` and refuses the others on several ranks
+/// (docs/PARALLEL.md).
 int launched_rank_count();
 
 /// A communicator: MPI_COMM_WORLD once MPI runs, else a single rank.
@@ -72,6 +74,8 @@ class Comm {
   std::vector<std::vector<std::byte>> exchange_bytes(
       const std::vector<std::vector<std::byte>>& out) const;
   void barrier() const;
+  /// How many ranks of this communicator share this rank's machine (its memory; collective).
+  int ranks_on_this_node() const;
 
  private:
   Comm(int rank, int size, bool mpi) : rank_(rank), size_(size), mpi_(mpi) {}

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -22,6 +23,7 @@
 #include "run/checkpoint_policy.hpp"
 #include "run/diagnostics.hpp"
 #include "run/guards.hpp"
+#include "run/memory_check.hpp"
 #include "run/recorders.hpp"
 #include "run/run_state.hpp"
 #include "run/state_codec.hpp"
@@ -623,6 +625,24 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"})
     summary[key] = summary["sample"][key];
   if (files) sample::save_sample(smp, opt.out_dir / "sample.satdem");
+  // the memory of this machine for the simulation about to be built (on every rank, agreed)
+  {
+    std::string shortfall;
+    if (std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr) {
+      const int on_node = r.decomposed ? r.comm.ranks_on_this_node() : 1;
+      if (auto why =
+              memory_shortfall(double(smp.centers.size()), summary.value("links_per_sphere", 12.0),
+                               r.comm.size(), on_node, available_memory_bytes()))
+        shortfall = *why;
+    }
+    const bool refused =
+        r.decomposed ? r.comm.max(shortfall.empty() ? 0.0 : 1.0) > 0 : !shortfall.empty();
+    if (refused)
+      throw InputError(
+          fmt::format("{}: {} (SATDEM_NO_MEMORY_CHECK=1 runs it anyway)", s.file.string(),
+                      shortfall.empty() ? "another rank's machine has too little memory for the run"
+                                        : shortfall));
+  }
 
   Simulation& sim = r.sim;
   setup_simulation(sim, s, smp);

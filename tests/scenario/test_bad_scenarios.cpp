@@ -64,7 +64,7 @@ TEST(BadScenarios, StartedOnSeveralMpiRanksIsRefused) {
   // only `satdem run` decomposes over ranks; every other command would run whole on each rank
   // (the rank count as mpirun's launchers tell it; an MPI build also starts MPI only for `run`)
   const std::string scenario = std::string(SATDEM_SOURCE_DIR) + "/scenarios/sample.toml";
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"}) {
     ::setenv(name, "4", 1);
     const CommandResult r = run_satdem("check " + scenario);
     ::unsetenv(name);
