@@ -19,6 +19,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "model/shear_cap.hpp"
+#include "parallel/comm.hpp"
 #include "run/history.hpp"
 
 namespace satdem {
@@ -167,6 +168,12 @@ std::vector<TargetCheck> check_targets(const fs::path& targets_file,
 }
 
 int reproduce(const CampaignOptions& opt) {
+  // On several MPI ranks (mpirun -np N satdem reproduce) the runs are shared out: each rank runs
+  // every N-th run as its own child processes, `jobs` at a time, and rank 0, once all have
+  // ended, makes the results, figures and report from the runs' folders (a file system every
+  // rank sees). docs/PARALLEL.md.
+  const parallel::Comm comm = parallel::Comm::world();
+  const int rank = comm.rank(), ranks = comm.size();
   const auto t0 = Clock::now();
   const fs::path dir = opt.out_dir;
   if (fs::exists(dir / "summary.json") && !opt.force)
@@ -221,10 +228,11 @@ int reproduce(const CampaignOptions& opt) {
   }
   fs::create_directories(dir / "runs");
 
-  // 1. The sample, once: every run loads it.
+  // 1. The sample, once (by rank 0): every run loads it.
   fmt::print("reproduce: sample ...\n");
   std::fflush(stdout);
-  {
+  bool sample_ok = true;
+  if (rank == 0) {
     const fs::path sdir = dir / "runs" / "sample";
     std::vector<std::string> args = {
         self, "run", (scen / "sample.toml").string(), "--out", sdir.string(), "--force", "--quiet"};
@@ -235,10 +243,11 @@ int reproduce(const CampaignOptions& opt) {
     const pid_t pid = spawn_child(args, dir / "runs" / "sample.log");
     int st = 0;
     ::waitpid(pid, &st, 0);
-    if (child_exit_status(st) != 0)
-      throw std::runtime_error(
-          fmt::format("the sample run failed: see {}", (dir / "runs" / "sample.log").string()));
+    sample_ok = child_exit_status(st) == 0;
   }
+  if (comm.max(sample_ok ? 0.0 : 1.0) > 0)  // every rank waits for it, and stops with it
+    throw std::runtime_error(
+        fmt::format("the sample run failed: see {}", (dir / "runs" / "sample.log").string()));
   const fs::path sample_file = fs::absolute(dir / "runs" / "sample" / "sample.satdem");
 
   // 2. Every run, `jobs` at a time.
@@ -263,13 +272,41 @@ int reproduce(const CampaignOptions& opt) {
     children.push_back(std::move(c));
   }
   fs::create_directories(dir / "runs");
-  const ChildRuns ran = run_children(children, opt.jobs, stdout, "reproduce");
   std::vector<Job> done;  // in the order they ended
-  for (std::size_t i : ran.ended) {
-    Job j = pending[i];
-    j.seconds = ran.results[i].seconds;
-    j.status = ran.results[i].status;
-    done.push_back(std::move(j));
+  if (ranks == 1) {
+    const ChildRuns ran = run_children(children, opt.jobs, stdout, "reproduce");
+    for (std::size_t i : ran.ended) {
+      Job j = pending[i];
+      j.seconds = ran.results[i].seconds;
+      j.status = ran.results[i].status;
+      done.push_back(std::move(j));
+    }
+  } else {
+    // this rank's share, then every rank's results on every rank (in the runs' order)
+    std::vector<std::size_t> mine;
+    std::vector<ChildJob> share;
+    for (std::size_t i = 0; i < children.size(); ++i)
+      if (static_cast<int>(i % static_cast<std::size_t>(ranks)) == rank) {
+        mine.push_back(i);
+        share.push_back(children[i]);
+      }
+    const ChildRuns ran =
+        run_children(share, opt.jobs, stdout, fmt::format("reproduce (rank {})", rank));
+    std::vector<double> triples;  // run index, status, seconds
+    for (std::size_t k = 0; k < share.size(); ++k)
+      for (double v : {double(mine[k]), double(ran.results[k].status), ran.results[k].seconds})
+        triples.push_back(v);
+    const std::vector<double> all = comm.all_gather(triples);
+    for (std::size_t r = 0; r + 2 < all.size(); r += 3) {
+      Job j = pending[static_cast<std::size_t>(all[r])];
+      j.status = static_cast<int>(all[r + 1]);
+      j.seconds = all[r + 2];
+      done.push_back(std::move(j));
+    }
+    std::sort(done.begin(), done.end(),
+              [&](const Job& a, const Job& b) { return a.run.name < b.run.name; });
+    // rank 0 writes the results; the others end with its exit status
+    if (rank != 0) return static_cast<int>(comm.max(0.0));
   }
 
   // 3. Results.
@@ -356,6 +393,7 @@ int reproduce(const CampaignOptions& opt) {
   summary["interaction_steps_per_s_per_core"] = loop_s > 0 ? isteps / loop_s : 0.0;
   summary["interaction_steps_per_s"] = wall > 0 ? isteps / wall : 0.0;
   summary["jobs"] = opt.jobs;
+  summary["ranks"] = ranks;
   summary["rate_scale"] = opt.rate_scale;
   summary["overrides"] = user_sets;
   nlohmann::json tl = nlohmann::json::array();
@@ -432,7 +470,7 @@ int reproduce(const CampaignOptions& opt) {
   md += fmt::format(
       "{} runs in {:.0f} s on {} cores ({:.3g} million interaction-steps per second per core). "
       "{} of {} judged targets pass.\n\n",
-      done.size() + 1, wall, opt.jobs,
+      done.size() + 1, wall, opt.jobs * ranks,
       1e-6 * summary["interaction_steps_per_s_per_core"].get<double>(), passed, judged);
   if (!user_sets.empty()) {
     md += "Every run with `--set`:";
@@ -667,7 +705,9 @@ int reproduce(const CampaignOptions& opt) {
              wall, dir.string());
   int failed = 0;
   for (const auto& j : done) failed += j.status != 0 ? 1 : 0;
-  return failed == 0 ? 0 : 4;
+  const int status = failed == 0 ? 0 : 4;
+  if (ranks > 1) comm.max(double(status));  // the other ranks end with it
+  return status;
 }
 
 }  // namespace satdem

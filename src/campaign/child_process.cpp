@@ -33,9 +33,16 @@ pid_t spawn_child(const std::vector<std::string>& args, const std::filesystem::p
       if (e.compare(0, a.find('=') + 1, a, 0, a.find('=') + 1) == 0) return true;
     return false;
   };
+  // a child started by a rank of an MPI job is a process of its own, not one more rank: the
+  // launcher's rank counts that satdem reads (parallel::launched_rank_count) are not passed on
+  auto launcher = [](const char* e) {
+    for (const char* name : {"OMPI_COMM_WORLD_SIZE=", "PMI_SIZE=", "SLURM_STEP_NUM_TASKS="})
+      if (std::strncmp(e, name, std::strlen(name)) == 0) return true;
+    return false;
+  };
   std::vector<std::string> env_store;
   for (char** e = environ; *e; ++e)
-    if (!replaced(*e)) env_store.emplace_back(*e);
+    if (!replaced(*e) && !launcher(*e)) env_store.emplace_back(*e);
   env_store.insert(env_store.end(), added.begin(), added.end());
   std::vector<char*> envp;
   for (auto& e : env_store) envp.push_back(e.data());

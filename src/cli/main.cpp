@@ -13,7 +13,8 @@
 
 int main(int argc, char** argv) {
   // Started by mpirun on several ranks: `satdem run` and `satdem resume` decompose the sample
-  // over them (docs/PARALLEL.md); every other command would run whole on each rank: refused.
+  // over them, `satdem reproduce` shares its runs out (docs/PARALLEL.md); every other command
+  // would run whole on each rank: refused.
   std::optional<satdem::parallel::Environment> mpi;
   if (const int ranks = satdem::parallel::launched_rank_count(); ranks > 1) {
     if (!satdem::parallel::built_with_mpi()) {
@@ -23,14 +24,13 @@ int main(int argc, char** argv) {
                  ranks);
       return 2;
     }
-    if (argc < 2 || (std::string_view(argv[1]) != "run" && std::string_view(argv[1]) != "resume")) {
-      fmt::print(
-          stderr,
-          "satdem: error: started on {} MPI ranks: only 'satdem run' and 'satdem resume' run "
-          "on several ranks "
-          "(docs/PARALLEL.md); run '{}' without mpirun, with OpenMP threads (--threads or "
-          "OMP_NUM_THREADS)\n",
-          ranks, argc >= 2 ? argv[1] : "");
+    const std::string_view command = argc >= 2 ? argv[1] : "";
+    if (command != "run" && command != "resume" && command != "reproduce") {
+      fmt::print(stderr,
+                 "satdem: error: started on {} MPI ranks: only 'satdem run', 'satdem resume' and "
+                 "'satdem reproduce' run on several ranks (docs/PARALLEL.md); run '{}' without "
+                 "mpirun, with OpenMP threads (--threads or OMP_NUM_THREADS)\n",
+                 ranks, command);
       return 2;
     }
     mpi.emplace(&argc, &argv);

@@ -42,7 +42,7 @@ LocalDomain local_part(const Simulation& whole, const parallel::Partition& parti
     for (std::size_t k = 0; k < n; ++k) pushes[k] = whole.wall_pushes()[d.plan.local[k]];
     d.sim.set_wall_pushes(std::move(pushes));
   }
-  d.sim.set_part({d.plan.owned, comm});
+  d.sim.set_part({d.plan.owned, comm, d.plan.local});
   if (whole.settings.water_model == model::WaterModel::Undrained && !whole.pore_pressure().empty())
     d.sim.set_uniform_pore_pressure(whole.pore_pressure().front());
   d.cutoff = cutoff;
@@ -394,7 +394,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   if (sim.settings.water_model == model::WaterModel::Undrained)
     sim.set_uniform_pore_pressure(uniform_u);  // one pressure for the sample, on every sphere
   if (!sim.projectile.shear.empty()) sim.projectile.shear = std::move(shear);
-  sim.set_part({plan.owned, sim.part().comm});
+  sim.set_part({plan.owned, sim.part().comm, plan.local});
   Simulation::NeighborState ns = sim.neighbor_state();
   ns.valid = false;  // a search at the next step (which pairs are candidates changes no force)
   ns.position_at_rebuild.clear();

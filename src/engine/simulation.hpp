@@ -111,10 +111,16 @@ class Simulation {
   struct Part {
     std::vector<std::uint8_t> owned;
     const parallel::Comm* comm = nullptr;
+    std::vector<std::size_t> global;  ///< each sphere's index in the whole run (empty: its own)
   };
   void set_part(Part p) { part_ = std::move(p); }
   const Part& part() const { return part_; }
   bool owns(std::size_t i) const { return part_.owned.empty() || part_.owned[i] != 0; }
+  std::size_t global_index(std::size_t i) const {
+    return part_.global.empty() ? i : part_.global[i];
+  }
+  /// Whether this is one part of a run over several ranks.
+  bool decomposed() const { return part_.comm != nullptr && part_.comm->size() > 1; }
   /// The rounded sums over every rank of this part's accumulators (collective).
   template <std::size_t K>
   std::array<double, K> global_values(std::array<ExactSum, K> local) const {

@@ -17,19 +17,36 @@ std::vector<double> intact_links_per_sphere(const Interactions& links, std::size
 DamageLocalisation damage_localisation(const Particles& P, const Interactions& links,
                                        const std::vector<double>& initial_links, int axis,
                                        double lo, double length) {
-  DamageLocalisation out;
   const std::size_t n = P.size();
-  if (n == 0 || initial_links.size() != n || !(length > 0)) return out;
-  std::vector<double> intact(n, 0.0), omega(n, 0.0);
+  if (initial_links.size() != n) return {};
+  SphereDamage d;
+  d.intact.assign(n, 0.0);
+  d.omega.assign(n, 0.0);
   for (std::size_t k = 0; k < links.size(); ++k) {
     if (!(links.state[k] & kActive)) continue;
     for (Index i : links.pair[k]) {
-      intact[static_cast<std::size_t>(i)] += 1;
-      omega[static_cast<std::size_t>(i)] += links.damage[k];
+      d.intact[static_cast<std::size_t>(i)] += 1;
+      d.omega[static_cast<std::size_t>(i)] += links.damage[k];
     }
   }
+  d.radius = P.radius;
+  d.z0.resize(n);
+  for (std::size_t i = 0; i < n; ++i) d.z0[i] = P.initial_position[i][axis];
+  d.initial = initial_links;
+  return damage_localisation(d, lo, length);
+}
+
+DamageLocalisation damage_localisation(const SphereDamage& d, double lo, double length) {
+  DamageLocalisation out;
+  const std::size_t n = d.radius.size();
+  if (n == 0 || d.initial.size() != n || d.intact.size() != n || d.omega.size() != n ||
+      d.z0.size() != n || !(length > 0))
+    return out;
+  const std::vector<double>& intact = d.intact;
+  const std::vector<double>& omega = d.omega;
+  const std::vector<double>& initial_links = d.initial;
   double diameter = 0;
-  for (std::size_t i = 0; i < n; ++i) diameter += 2 * P.radius[i];
+  for (std::size_t i = 0; i < n; ++i) diameter += 2 * d.radius[i];
   diameter /= double(n);
   out.band_thickness = std::min(length, 2 * diameter);
   out.uniform_share = out.band_thickness / length;
@@ -37,7 +54,7 @@ DamageLocalisation damage_localisation(const Particles& P, const Interactions& l
   // broken link ends per sphere, at the spheres' initial coordinate along the axis, sorted
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t{0});
-  auto z = [&](std::size_t i) { return P.initial_position[i][axis] - lo; };
+  auto z = [&](std::size_t i) { return d.z0[i] - lo; };
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return z(a) < z(b); });
   std::vector<double> broken(n);

@@ -24,6 +24,17 @@ struct DamageLocalisation {
   std::vector<double> broken_profile, damage_profile;
 };
 
+/// What damage_localisation() reads of each sphere, in the one-rank order (on several ranks,
+/// gathered from their owners: the result is then the one-rank run's, bit for bit).
+struct SphereDamage {
+  std::vector<double> radius;   ///< [m]
+  std::vector<double> z0;       ///< its initial coordinate along the axis [m]
+  std::vector<double> intact;   ///< links intact now
+  std::vector<double> omega;    ///< the sum of its intact links' damage, in the links' order
+  std::vector<double> initial;  ///< links at the start
+};
+DamageLocalisation damage_localisation(const SphereDamage& d, double lo, double length);
+
 /// `initial_links[i]`: links of sphere i at the start; `lo`, `length`: the box along `axis`.
 DamageLocalisation damage_localisation(const Particles& P, const Interactions& links,
                                        const std::vector<double>& initial_links, int axis,

@@ -15,6 +15,44 @@ namespace satdem {
 
 namespace {
 
+/// damage_localisation()'s per-sphere values of a run over several ranks, every owned sphere's
+/// from its rank, in global order on every rank (collective: 6 doubles per sphere gathered).
+SphereDamage gathered_damage(const Simulation& sim, const std::vector<double>& initial_links,
+                             int axis) {
+  const auto& P = sim.particles;
+  const std::size_t n = P.size();
+  std::vector<double> intact(n, 0.0), omega(n, 0.0);
+  for (std::size_t k = 0; k < sim.links.size(); ++k) {
+    if (!(sim.links.state[k] & kActive)) continue;
+    for (Index i : sim.links.pair[k]) {
+      intact[static_cast<std::size_t>(i)] += 1;
+      omega[static_cast<std::size_t>(i)] += sim.links.damage[k];
+    }
+  }
+  constexpr std::size_t kWords = 5;  // global index, radius, z0, intact, omega
+  std::vector<double> mine;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!sim.owns(i)) continue;
+    for (double v : {double(sim.global_index(i)), P.radius[i], P.initial_position[i][axis],
+                     intact[i], omega[i]})
+      mine.push_back(v);
+  }
+  const std::vector<double> all = sim.part().comm->all_gather(mine);
+  const std::size_t total = all.size() / kWords;
+  SphereDamage d;
+  for (auto* v : {&d.radius, &d.z0, &d.intact, &d.omega}) v->assign(total, 0.0);
+  for (std::size_t r = 0; r < total; ++r) {
+    const auto g = static_cast<std::size_t>(all[kWords * r]);
+    if (g >= total) continue;
+    d.radius[g] = all[kWords * r + 1];
+    d.z0[g] = all[kWords * r + 2];
+    d.intact[g] = all[kWords * r + 3];
+    d.omega[g] = all[kWords * r + 4];
+  }
+  d.initial = initial_links;
+  return d;
+}
+
 /// Quasi-static: the median unbalanced-force ratio over the loading (quasi_static_summary()). At
 /// or below it, halving the loading rate moved every judged value of the campaign's tests by less
 /// than 1 % (docs/CALIBRATION.md, "Rates"); `satdem run` warns above kQuasiStaticWarning.
@@ -281,8 +319,11 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
   if (test.uses_layers() && !st.vtk.initial_links.empty()) {
     const int ax = s.test.axis;
     const double lo = sim.walls.at(ax, 0).position;
-    const DamageLocalisation d = damage_localisation(sim.particles, sim.links, st.vtk.initial_links,
-                                                     ax, lo, test.state().length0[ax]);
+    const DamageLocalisation d =
+        sim.decomposed() ? damage_localisation(gathered_damage(sim, st.vtk.initial_links, ax), lo,
+                                               test.state().length0[ax])
+                         : damage_localisation(sim.particles, sim.links, st.vtk.initial_links, ax,
+                                               lo, test.state().length0[ax]);
     summary["localisation"] = {
         {"band_thickness_m", d.band_thickness}, {"band_low_m", d.band_low},
         {"broken_share_in_band", d.share},      {"uniform_share", d.uniform_share},

@@ -6,8 +6,8 @@
 # VTK pieces of each rank, joined by .pvtp files, must hold the one-rank files' spheres and links
 # (tests/scenario/vtk_pieces_check.py; a VTK step every 600 steps besides the first and last). Then
 # a checkpoint written on N ranks must resume on M with the files of one rank; and what the
-# decomposed run does not cover yet must be refused with a message: a test driven by
-# boundary layers, and every command but `run`.
+# decomposed run does not cover yet must be refused with a message: the impact test, and every
+# command but `run` and `resume`.
 #   tests/scenario/mpi_run.sh SATDEM MPIEXEC SCENARIO_DIR
 set -u
 satdem=$1 mpiexec=$2 scenarios=$3
@@ -39,6 +39,18 @@ for case in "two 2 1" "two_threads 2 2" "four 4 1"; do
   echo "ok: $2 ranks x $3 threads: history.csv and summary.json are the one-rank run's"
   python3 "$here/vtk_pieces_check.py" "$work/one" "$work/$1" "$2" || fail "VTK pieces on $2 ranks"
 done
+# a test driven by its boundary layers (uniaxial tension, to its end: the peak, the softening and
+# the damage localisation gathered from the ranks) on 2 ranks against 1
+"$satdem" run "$scenarios/uniaxial_tension.toml" --out "$work/tension_one" --threads 2 -q \
+  >"$work/tension_one.log" 2>&1 || { cat "$work/tension_one.log"; fail "tension on one rank"; }
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/uniaxial_tension.toml" \
+  --out "$work/tension_two" --threads 1 -q >"$work/tension_two.log" 2>&1 ||
+  { cat "$work/tension_two.log"; fail "tension on two ranks"; }
+grep -q '"localisation"' "$work/tension_one/summary.json" || fail "no localisation in the summary"
+for f in history.csv summary.json; do
+  cmp "$work/tension_one/$f" "$work/tension_two/$f" || fail "uniaxial tension: $f on 2 ranks differs"
+done
+echo "ok: uniaxial tension on 2 ranks gives the one-rank files"
 # checkpoints written by N ranks and resumed on M: a triaxial test stopped at 1 % of deviatoric
 # strain with its checkpoint (every 400 steps and at the end), continued to 2 %; every pair of
 # rank counts gives the files of the run written and resumed on one rank
@@ -69,15 +81,43 @@ status=$?
 [ "$status" != 0 ] && [ "$status" != 124 ] || fail "a second run into $work/two: status $status"
 grep -q "already holds a run" "$work/again.log" ||
   { cat "$work/again.log"; fail "no message for an --out that holds a run"; }
-"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/uniaxial_tension.toml" \
-  --out "$work/tension" -q >"$work/tension.log" 2>&1
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/impact_slab.toml" \
+  --out "$work/impact" -q >"$work/impact.log" 2>&1
 status=$?
-[ "$status" != 0 ] || fail "a layer-driven test on 2 ranks should be refused"
-grep -q "does not run on several MPI ranks yet" "$work/tension.log" ||
-  { cat "$work/tension.log"; fail "no message for the refused layer-driven test"; }
-"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" reproduce --out "$work/campaign" \
-  >"$work/reproduce.log" 2>&1
-[ $? != 0 ] || fail "satdem reproduce on 2 ranks should be refused"
-grep -q "only 'satdem run' and 'satdem resume' run on several ranks" "$work/reproduce.log" ||
-  { cat "$work/reproduce.log"; fail "no message for the refused command"; }
+[ "$status" != 0 ] || fail "the impact test on 2 ranks should be refused"
+grep -q "does not run on several MPI ranks yet" "$work/impact.log" ||
+  { cat "$work/impact.log"; fail "no message for the refused impact test"; }
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" check "$scenarios/triaxial.toml" \
+  >"$work/check.log" 2>&1
+[ $? != 0 ] || fail "satdem check on 2 ranks should be refused"
+grep -q "only 'satdem run', 'satdem resume' and 'satdem reproduce' run on several ranks" \
+  "$work/check.log" || { cat "$work/check.log"; fail "no message for the refused command"; }
 echo "ok: refusals"
+# satdem reproduce on 2 ranks shares its runs out (a quick campaign cut short, as the test
+# LabTests.ReproduceSetReachesEveryRun does): every run's summary.json and every target's value
+# are the one-rank campaign's
+sets="--set sample.links_per_sphere=10 --set test.strain_rate_per_s=20 --set time.damping=0.3
+      --set test.max_axial_strain=0.001 --set test.max_mean_stress_MPa=50"
+# shellcheck disable=SC2086
+"$satdem" reproduce --quick -j2 --out "$work/camp_one" $sets >"$work/camp_one.log" 2>&1 ||
+  { cat "$work/camp_one.log"; fail "reproduce on one rank"; }
+# shellcheck disable=SC2086
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" reproduce --quick -j1 \
+  --out "$work/camp_two" $sets >"$work/camp_two.log" 2>&1 ||
+  { cat "$work/camp_two.log"; fail "reproduce on two ranks"; }
+runs=0
+for d in "$work"/camp_one/runs/*/; do
+  name=$(basename "$d")
+  cmp "$d/summary.json" "$work/camp_two/runs/$name/summary.json" ||
+    fail "reproduce on 2 ranks: runs/$name/summary.json differs"
+  runs=$((runs + 1))
+done
+[ "$runs" -ge 5 ] || fail "the quick campaign should have run at least 5 runs, not $runs"
+python3 - "$work/camp_one/summary.json" "$work/camp_two/summary.json" <<'PY' || fail "targets differ"
+import json, sys
+one, two = (json.load(open(f)) for f in sys.argv[1:3])
+values = lambda s: {t["name"]: t["value"] for t in s["targets"]}
+assert values(one) == values(two), "the targets' values differ"
+assert two["ranks"] == 2, two["ranks"]
+PY
+echo "ok: satdem reproduce on 2 ranks: $runs runs and every target as on one rank"
