@@ -66,12 +66,18 @@ void Guards::add_work(const Simulation& sim, RunState& st) const {
   // the driven spheres' work: an exact sum over the owned ones and the ranks (collective)
   const auto& P = sim.particles;
   ExactSum driven;
-  for (std::size_t i : blocked_) {
-    if (!sim.owns(i)) continue;
+  const auto add = [&](std::size_t i) {
     for (int a = 0; a < 3; ++a) {
       if (P.blocked[i] & (1u << a)) driven.add(-P.force[i][a] * P.velocity[i][a]);
       if (P.blocked[i] & (8u << a)) driven.add(-P.torque[i][a] * P.spin[i][a]);
     }
+  };
+  if (sim.decomposed()) {
+    // a rank's spheres change at each new plan (redistribute): no list of them is kept
+    for (std::size_t i = 0; i < P.size(); ++i)
+      if (P.blocked[i] && sim.owns(i)) add(i);
+  } else {
+    for (std::size_t i : blocked_) add(i);
   }
   w += sim.global_values(std::array<ExactSum, 1>{driven})[0];
   // the impact test's projectile: the work its contacts did on the target (its kinetic energy

@@ -58,9 +58,7 @@ void prepare_out_dir(const fs::path& dir, bool force) {
 /// What the decomposed engine does not cover yet (docs/PARALLEL.md), refused on several ranks.
 void refuse_on_ranks(const Scenario& s, const std::string& file, int ranks) {
   std::string why;
-  if (s.test.type == TestType::Impact)
-    why = "the impact test";
-  else if (s.water_model != model::WaterModel::Printed)
+  if (s.water_model != model::WaterModel::Printed)
     why = "a material.water_model other than \"printed\"";
   if (!why.empty())
     throw InputError(fmt::format(

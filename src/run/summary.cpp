@@ -198,20 +198,25 @@ void impact_summary(nlohmann::json& summary, const Simulation& sim, const LabTes
   const std::vector<double> intact = intact_links_per_sphere(sim.links, n);
   const Vec3& lo = test.box_lo();
   const Vec3& hi = test.box_hi();
+  // over the owned spheres of every rank (on one rank, every sphere): the largest radius, the
+  // ejected mass as an exact sum, the counts
   double r_max = 0;
   for (double r : P.radius) r_max = std::max(r_max, r);
-  double ejected_mass = 0;
-  std::size_t ejected = 0;
-  std::array<std::size_t, 2> layer{0, 0}, cratered{0, 0};  // front, rear
+  if (sim.decomposed()) r_max = sim.part().comm->max(r_max);
+  ExactSum ejected_sum;
+  std::int64_t ejected = 0;
+  std::array<std::int64_t, 2> layer{0, 0}, cratered{0, 0};  // front, rear
   for (std::size_t i = 0; i < n; ++i) {
-    const double initial = st.vtk.initial_links.size() == n ? st.vtk.initial_links[i] : 0.0;
+    if (!sim.owns(i)) continue;
+    const std::size_t g = sim.global_index(i);
+    const double initial = g < st.vtk.initial_links.size() ? st.vtk.initial_links[g] : 0.0;
     const Vec3& x = P.position[i];
     const double R = P.radius[i];
     bool out = false;
     for (int a = 0; a < 3; ++a) out = out || x[a] < lo[a] - R || x[a] > hi[a] + R;
     const bool is_ejected = initial > 0 && intact[i] == 0 && out;
     if (is_ejected) {
-      ejected_mass += P.mass[i];
+      ejected_sum.add(P.mass[i]);
       ++ejected;
     }
     const bool damaged = is_ejected || (initial > 0 && intact[i] <= 0.5 * initial);
@@ -223,6 +228,12 @@ void impact_summary(nlohmann::json& summary, const Simulation& sim, const LabTes
       ++layer[face];
       if (damaged) ++cratered[face];
     }
+  }
+  const double ejected_mass = sim.global_values(std::array<ExactSum, 1>{ejected_sum})[0];
+  ejected = sim.global_count(ejected);
+  for (int face = 0; face < 2; ++face) {
+    layer[face] = sim.global_count(layer[face]);
+    cratered[face] = sim.global_count(cratered[face]);
   }
   const bool cylinder = test.spec().impact.cylinder;
   const double radius = 0.5 * std::min(hi[0] - lo[0], hi[1] - lo[1]);

@@ -6,8 +6,8 @@
 # VTK pieces of each rank, joined by .pvtp files, must hold the one-rank files' spheres and links
 # (tests/scenario/vtk_pieces_check.py; a VTK step every 600 steps besides the first and last). Then
 # a checkpoint written on N ranks must resume on M with the files of one rank; and what the
-# decomposed run does not cover yet must be refused with a message: the impact test, and every
-# command but `run` and `resume`.
+# decomposed run does not cover yet must be refused with a message: the pore-pressure water, and
+# every command but `run`, `resume` and `reproduce`.
 #   tests/scenario/mpi_run.sh SATDEM MPIEXEC SCENARIO_DIR
 set -u
 satdem=$1 mpiexec=$2 scenarios=$3
@@ -51,6 +51,23 @@ for f in history.csv summary.json; do
   cmp "$work/tension_one/$f" "$work/tension_two/$f" || fail "uniaxial tension: $f on 2 ranks differs"
 done
 echo "ok: uniaxial tension on 2 ranks gives the one-rank files"
+# the impact test (a 200 x 200 x 60 mm slab, 600 steps: the projectile's contacts, links
+# breaking, fragments moving fast enough for new plans every few tens of steps) on 2 ranks against 1
+impact="--set sample.size_m=[0.2,0.2,0.06] --set test.duration_s=0.00012 --set output.vtk_every=300"
+# shellcheck disable=SC2086
+"$satdem" run "$scenarios/impact_slab.toml" --out "$work/impact_one" $impact --threads 2 -q \
+  >"$work/impact_one.log" 2>&1 || { cat "$work/impact_one.log"; fail "impact on one rank"; }
+# shellcheck disable=SC2086
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/impact_slab.toml" \
+  --out "$work/impact_two" $impact --threads 1 -q >"$work/impact_two.log" 2>&1 ||
+  { cat "$work/impact_two.log"; fail "impact on two ranks"; }
+grep -q '"penetration_depth_m"' "$work/impact_one/summary.json" || fail "no impact summary"
+for f in history.csv projectile.csv summary.json; do
+  cmp "$work/impact_one/$f" "$work/impact_two/$f" || fail "impact: $f on 2 ranks differs"
+done
+python3 "$here/vtk_pieces_check.py" "$work/impact_one" "$work/impact_two" 2 ||
+  fail "impact: VTK pieces on 2 ranks"
+echo "ok: the impact test on 2 ranks gives the one-rank files"
 # checkpoints written by N ranks and resumed on M: a triaxial test stopped at 1 % of deviatoric
 # strain with its checkpoint (every 400 steps and at the end), continued to 2 %; every pair of
 # rank counts gives the files of the run written and resumed on one rank
@@ -81,12 +98,13 @@ status=$?
 [ "$status" != 0 ] && [ "$status" != 124 ] || fail "a second run into $work/two: status $status"
 grep -q "already holds a run" "$work/again.log" ||
   { cat "$work/again.log"; fail "no message for an --out that holds a run"; }
-"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/impact_slab.toml" \
-  --out "$work/impact" -q >"$work/impact.log" 2>&1
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
+  --out "$work/pore" --set material.water_model=pore_pressure --set time.step_estimate=spring_sum \
+  -q >"$work/pore.log" 2>&1
 status=$?
-[ "$status" != 0 ] || fail "the impact test on 2 ranks should be refused"
-grep -q "does not run on several MPI ranks yet" "$work/impact.log" ||
-  { cat "$work/impact.log"; fail "no message for the refused impact test"; }
+[ "$status" != 0 ] || fail "the pore-pressure water on 2 ranks should be refused"
+grep -q "does not run on several MPI ranks yet" "$work/pore.log" ||
+  { cat "$work/pore.log"; fail "no message for the refused pore-pressure water"; }
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" check "$scenarios/triaxial.toml" \
   >"$work/check.log" 2>&1
 [ $? != 0 ] || fail "satdem check on 2 ranks should be refused"
