@@ -227,8 +227,10 @@ if(SATDEM_WITH_MPI)
   # The reduction layer on 1, 2 and 4 ranks (oversubscribed on a 2-core machine): the same bits
   # on any number of ranks. Its own main (MPI started before the tests, ended after them).
   add_executable(satdem_mpi_tests tests/parallel/mpi_main.cpp tests/parallel/test_comm.cpp
-                 tests/parallel/test_decomposed_mpi.cpp)
-  target_link_libraries(satdem_mpi_tests PRIVATE satdem_domain satdem_loading satdem_sample GTest::gtest)
+                 tests/parallel/test_decomposed_mpi.cpp tests/parallel/test_run_mpi.cpp)
+  target_link_libraries(satdem_mpi_tests PRIVATE satdem_run satdem_domain satdem_loading satdem_sample
+                        GTest::gtest)
+  target_compile_definitions(satdem_mpi_tests PRIVATE SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   # OpenMPI refuses to start as root unless told (CI containers run as root). Under the
   # sanitizers the leak check is off for these runs only: OpenMPI keeps what MPI_Init allocates
   # (in plug-ins it unloads, so no suppression can name them); AddressSanitizer and UBSan still

@@ -200,6 +200,8 @@ struct Run::Impl {
     timing["interaction_steps"] = st.interaction_steps;
     timing["neighbor_rebuilds"] = sim.neighbor_rebuilds();
     timing["ranks"] = comm.size();
+    // the decomposition's new plans (migrations) after the first: the same on every rank
+    timing["replans"] = decomposed ? decomposition.replans : 0;
     timing["checkpoints_written"] = checkpoints ? checkpoints->written() : 0;
     // where the steps of this segment spent their wall time (Simulation::stage_times); "other"
     // is the rest of the loop: measures, history rows, guards, outputs, checkpoints

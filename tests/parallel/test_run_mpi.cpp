@@ -1,0 +1,59 @@
+// The run layer on the MPI ranks of this test: a Run decomposes itself over the world's ranks
+// (run/run.hpp), so that `satdem run` under mpirun is this code. An impact (the projectile's
+// contacts, links breaking, fragments fast enough for new plans every few tens of steps) and a
+// uniaxial tension test (spheres driven by their boundary layers) run in memory on 1, 2 and 4
+// ranks (ctest Mpi.Ranks1, 2, 4): every rank ends with the same numbers, and the physics checks
+// hold. Under the sanitizers this is the memory check of the decomposed run layer (the
+// comparison with one rank, byte for byte, is tests/scenario/mpi_run.sh's).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "parallel/comm.hpp"
+#include "run/run_scenario.hpp"
+#include "scenario/scenario.hpp"
+
+using namespace satdem;
+
+namespace {
+nlohmann::json run_in_memory(const std::string& file, const std::vector<std::string>& sets) {
+  const Scenario s = load_scenario(std::string(SATDEM_SOURCE_DIR) + "/scenarios/" + file, sets);
+  RunOptions o;
+  o.write_files = false;
+  o.quiet = true;
+  return run_scenario(s, o);
+}
+}  // namespace
+
+TEST(DecomposedRun, ImpactEndsAlikeOnEveryRank) {
+  const parallel::Comm comm = parallel::Comm::world();
+  const nlohmann::json r = run_in_memory(
+      "impact_slab.toml", {"sample.size_m=[0.1,0.1,0.04]", "test.duration_s=0.00006"});
+  ASSERT_EQ(r.value("status", ""), "completed") << r.dump(2);
+  const double depth = r.at("penetration_depth_m").get<double>();
+  EXPECT_GT(depth, 0.005) << "the projectile should enter the slab";
+  EXPECT_TRUE(comm.same_on_every_rank(depth));
+  EXPECT_TRUE(comm.same_on_every_rank(r.at("ejected_mass_kg").get<double>()));
+  EXPECT_TRUE(comm.same_on_every_rank(double(r.at("broken_links").get<std::int64_t>())));
+  EXPECT_GT(r.at("broken_links").get<std::int64_t>(), 0);
+  // without damping the energy balance closes (the 2 % of the striking energy)
+  EXPECT_LT(std::abs(r.at("energy_balance_error").get<double>()), 0.02);
+  // on several ranks the fragments' motion made new plans: spheres changed ranks mid-run
+  if (comm.size() > 1) {
+    EXPECT_GT(r.at("timing").at("replans").get<std::int64_t>(), 0);
+  }
+}
+
+TEST(DecomposedRun, UniaxialTensionEndsAlikeOnEveryRank) {
+  const parallel::Comm comm = parallel::Comm::world();
+  const nlohmann::json r =
+      run_in_memory("uniaxial_tension.toml", {"sample.size_m=[0.05,0.05,0.1]"});
+  const double strength = r.at("tensile_strength_MPa").get<double>();
+  // R30A7's tensile strength is about 3.5 MPa (targets.toml); a small sample scatters about it
+  EXPECT_GT(strength, 1.0);
+  EXPECT_LT(strength, 8.0);
+  EXPECT_TRUE(comm.same_on_every_rank(strength));
+  EXPECT_TRUE(
+      comm.same_on_every_rank(r.at("localisation").at("broken_share_in_band").get<double>()));
+}
