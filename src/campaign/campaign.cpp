@@ -272,42 +272,16 @@ int reproduce(const CampaignOptions& opt) {
     children.push_back(std::move(c));
   }
   fs::create_directories(dir / "runs");
-  std::vector<Job> done;  // in the order they ended
-  if (ranks == 1) {
-    const ChildRuns ran = run_children(children, opt.jobs, stdout, "reproduce");
-    for (std::size_t i : ran.ended) {
-      Job j = pending[i];
-      j.seconds = ran.results[i].seconds;
-      j.status = ran.results[i].status;
-      done.push_back(std::move(j));
-    }
-  } else {
-    // this rank's share, then every rank's results on every rank (in the runs' order)
-    std::vector<std::size_t> mine;
-    std::vector<ChildJob> share;
-    for (std::size_t i = 0; i < children.size(); ++i)
-      if (static_cast<int>(i % static_cast<std::size_t>(ranks)) == rank) {
-        mine.push_back(i);
-        share.push_back(children[i]);
-      }
-    const ChildRuns ran =
-        run_children(share, opt.jobs, stdout, fmt::format("reproduce (rank {})", rank));
-    std::vector<double> triples;  // run index, status, seconds
-    for (std::size_t k = 0; k < share.size(); ++k)
-      for (double v : {double(mine[k]), double(ran.results[k].status), ran.results[k].seconds})
-        triples.push_back(v);
-    const std::vector<double> all = comm.all_gather(triples);
-    for (std::size_t r = 0; r + 2 < all.size(); r += 3) {
-      Job j = pending[static_cast<std::size_t>(all[r])];
-      j.status = static_cast<int>(all[r + 1]);
-      j.seconds = all[r + 2];
-      done.push_back(std::move(j));
-    }
-    std::sort(done.begin(), done.end(),
-              [&](const Job& a, const Job& b) { return a.run.name < b.run.name; });
-    // rank 0 writes the results; the others end with its exit status
-    if (rank != 0) return static_cast<int>(comm.max(0.0));
+  std::vector<Job> done;  // in the order they ended (on several ranks, in the runs' order)
+  const ChildRuns ran = run_children_on_ranks(children, opt.jobs, stdout, "reproduce", comm);
+  for (std::size_t i : ran.ended) {
+    Job j = pending[i];
+    j.seconds = ran.results[i].seconds;
+    j.status = ran.results[i].status;
+    done.push_back(std::move(j));
   }
+  // rank 0 writes the results; the others end with its exit status
+  if (rank != 0) return static_cast<int>(comm.max(0.0));
 
   // 3. Results.
   auto summary_of = [&](const std::string& name) {

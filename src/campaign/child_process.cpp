@@ -107,4 +107,35 @@ ChildRuns run_children(const std::vector<ChildJob>& jobs, int max_jobs, std::FIL
   return out;
 }
 
+ChildRuns run_children_on_ranks(const std::vector<ChildJob>& jobs, int max_jobs,
+                                std::FILE* progress, std::string_view prefix,
+                                const parallel::Comm& comm) {
+  const int ranks = comm.size(), rank = comm.rank();
+  if (ranks == 1) return run_children(jobs, max_jobs, progress, prefix);
+  std::vector<std::size_t> mine;
+  std::vector<ChildJob> share;
+  for (std::size_t i = 0; i < jobs.size(); ++i)
+    if (static_cast<int>(i % static_cast<std::size_t>(ranks)) == rank) {
+      mine.push_back(i);
+      share.push_back(jobs[i]);
+    }
+  const ChildRuns ran =
+      run_children(share, max_jobs, progress, fmt::format("{} (rank {})", prefix, rank));
+  std::vector<double> triples;  // job index, status, seconds
+  for (std::size_t k = 0; k < share.size(); ++k)
+    for (double v : {double(mine[k]), double(ran.results[k].status), ran.results[k].seconds})
+      triples.push_back(v);
+  const std::vector<double> all = comm.all_gather(triples);
+  ChildRuns out;
+  out.results.resize(jobs.size());
+  for (std::size_t r = 0; r + 2 < all.size(); r += 3) {
+    const auto i = static_cast<std::size_t>(all[r]);
+    if (i >= jobs.size()) continue;
+    out.results[i].status = static_cast<int>(all[r + 1]);
+    out.results[i].seconds = all[r + 2];
+  }
+  for (std::size_t i = 0; i < jobs.size(); ++i) out.ended.push_back(i);
+  return out;
+}
+
 }  // namespace satdem

@@ -11,6 +11,8 @@
 #include <string_view>
 #include <vector>
 
+#include "parallel/comm.hpp"
+
 namespace satdem {
 
 /// Starts args[0] with args (the satdem binary itself when `self`, else a program looked up on
@@ -55,5 +57,13 @@ struct ChildRuns {
 /// cannot start (those already started run on; the caller's exit leaves them to finish).
 ChildRuns run_children(const std::vector<ChildJob>& jobs, int max_jobs, std::FILE* progress,
                        std::string_view prefix);
+
+/// run_children() shared out over the MPI ranks of `comm` (collective; on one rank it is
+/// run_children()): rank r runs the jobs r, r + N, r + 2N, ... of the list, `max_jobs` at a time,
+/// and every rank returns every job's result, `ended` in the list's order. The children do not
+/// see the launcher's rank count (spawn_child()), so each is a one-rank run.
+ChildRuns run_children_on_ranks(const std::vector<ChildJob>& jobs, int max_jobs,
+                                std::FILE* progress, std::string_view prefix,
+                                const parallel::Comm& comm);
 
 }  // namespace satdem

@@ -362,27 +362,37 @@ int impact_study(const ImpactStudyOptions& opt) {
   fs::create_directories(dir / "runs");
   const fs::path cache = opt.sample_cache_dir.empty() ? dir / "sample-cache" : opt.sample_cache_dir;
   fs::create_directories(cache);
+  // On several MPI ranks (mpirun -np N satdem impact-study) rank 0 makes the packings, the runs
+  // are shared out over the ranks (run_children_on_ranks) and rank 0 writes the results from the
+  // runs' folders (a file system every rank sees; docs/PARALLEL.md).
+  const parallel::Comm comm = parallel::Comm::world();
   // 1. Each target's packing once, into the cache every run then reads.
-  {
-    std::set<std::string> done;
-    std::size_t count = 0, total = 0;
-    {
-      std::set<std::string> keys;
-      for (const auto& r : runs)
-        if (!r.sample_key.empty()) keys.insert(r.sample_key);
-      total = keys.size();
+  std::string packing_error;
+  if (comm.rank() == 0) try {
+      std::set<std::string> done;
+      std::size_t count = 0, total = 0;
+      {
+        std::set<std::string> keys;
+        for (const auto& r : runs)
+          if (!r.sample_key.empty()) keys.insert(r.sample_key);
+        total = keys.size();
+      }
+      for (const auto& r : order) {
+        if (r.sample_key.empty() || !done.insert(r.sample_key).second) continue;
+        const Scenario s = checked(r.sets);
+        fmt::print(stderr, "impact-study: target {}/{} ({:g} x {:g} x {:g} m) ...\n", ++count,
+                   total, s.size[0], s.size[1], s.size[2]);
+        std::fflush(stderr);
+        const sample::Sample smp = sample::cached_generate_sample(packing_spec(s), cache);
+        fmt::print(stderr, "impact-study: target {}/{}: {} spheres\n", count, total,
+                   smp.centers.size());
+      }
+    } catch (const std::exception& e) {
+      packing_error = e.what();
     }
-    for (const auto& r : order) {
-      if (r.sample_key.empty() || !done.insert(r.sample_key).second) continue;
-      const Scenario s = checked(r.sets);
-      fmt::print(stderr, "impact-study: target {}/{} ({:g} x {:g} x {:g} m) ...\n", ++count, total,
-                 s.size[0], s.size[1], s.size[2]);
-      std::fflush(stderr);
-      const sample::Sample smp = sample::cached_generate_sample(packing_spec(s), cache);
-      fmt::print(stderr, "impact-study: target {}/{}: {} spheres\n", count, total,
-                 smp.centers.size());
-    }
-  }
+  if (comm.max(packing_error.empty() ? 0.0 : 1.0) > 0)  // every rank waits for the packings
+    throw std::runtime_error(packing_error.empty() ? "impact-study: rank 0 could not make a packing"
+                                                   : packing_error);
 
   // 2. The runs, `jobs` at a time.
   const std::string self = "/proc/self/exe";
@@ -408,7 +418,8 @@ int impact_study(const ImpactStudyOptions& opt) {
     c.weight = r.weight;
     children.push_back(std::move(c));
   }
-  const ChildRuns ran = run_children(children, opt.jobs, stderr, "impact-study");
+  const ChildRuns ran = run_children_on_ranks(children, opt.jobs, stderr, "impact-study", comm);
+  if (comm.rank() != 0) return static_cast<int>(comm.max(0.0));  // rank 0's exit status
   std::map<std::string, StudyRun> finished;
   for (std::size_t i : ran.ended) {
     StudyRun r = order[i];
@@ -795,7 +806,9 @@ int impact_study(const ImpactStudyOptions& opt) {
   io::write_file_atomic(dir / "timing.json", timing.dump(2) + "\n");
   fmt::print(stderr, "impact-study: {} runs in {:.0f} s -> {}/report.md\n", runs.size(), wall,
              dir.string());
-  return failed == 0 ? 0 : 4;
+  const int status = failed == 0 ? 0 : 4;
+  if (comm.size() > 1) comm.max(double(status));  // the other ranks end with it
+  return status;
 }
 
 }  // namespace satdem

@@ -13,8 +13,8 @@
 
 int main(int argc, char** argv) {
   // Started by mpirun on several ranks: `satdem run` and `satdem resume` decompose the sample
-  // over them, `satdem reproduce` shares its runs out (docs/PARALLEL.md); every other command
-  // would run whole on each rank: refused.
+  // over them, `satdem reproduce` and `satdem impact-study` share their runs out
+  // (docs/PARALLEL.md); every other command would run whole on each rank: refused.
   std::optional<satdem::parallel::Environment> mpi;
   if (const int ranks = satdem::parallel::launched_rank_count(); ranks > 1) {
     if (!satdem::parallel::built_with_mpi()) {
@@ -25,10 +25,12 @@ int main(int argc, char** argv) {
       return 2;
     }
     const std::string_view command = argc >= 2 ? argv[1] : "";
-    if (command != "run" && command != "resume" && command != "reproduce") {
+    if (command != "run" && command != "resume" && command != "reproduce" &&
+        command != "impact-study") {
       fmt::print(stderr,
-                 "satdem: error: started on {} MPI ranks: only 'satdem run', 'satdem resume' and "
-                 "'satdem reproduce' run on several ranks (docs/PARALLEL.md); run '{}' without "
+                 "satdem: error: started on {} MPI ranks: only 'satdem run', 'satdem resume', "
+                 "'satdem reproduce' and 'satdem impact-study' run on several ranks "
+                 "(docs/PARALLEL.md); run '{}' without "
                  "mpirun, with OpenMP threads (--threads or OMP_NUM_THREADS)\n",
                  ranks, command);
       return 2;

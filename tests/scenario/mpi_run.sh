@@ -108,7 +108,7 @@ grep -q "does not run on several MPI ranks yet" "$work/pore.log" ||
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" check "$scenarios/triaxial.toml" \
   >"$work/check.log" 2>&1
 [ $? != 0 ] || fail "satdem check on 2 ranks should be refused"
-grep -q "only 'satdem run', 'satdem resume' and 'satdem reproduce' run on several ranks" \
+grep -q "and 'satdem impact-study' run on several ranks" \
   "$work/check.log" || { cat "$work/check.log"; fail "no message for the refused command"; }
 echo "ok: refusals"
 # satdem reproduce on 2 ranks shares its runs out (a quick campaign cut short, as the test
@@ -139,3 +139,25 @@ assert values(one) == values(two), "the targets' values differ"
 assert two["ranks"] == 2, two["ranks"]
 PY
 echo "ok: satdem reproduce on 2 ranks: $runs runs and every target as on one rank"
+# satdem impact-study on 2 ranks shares its runs out too (a tiny target, two speeds, no thick
+# target, as tests/scenario/test_impact_study.cpp): every run's summary.json as on one rank
+tiny="--velocities 300,600 --cases sr0 --no-thick --set sample.size_m=[0.06,0.06,0.03]
+      --set sample.compacity=0.5 --set sample.seed=3 --set projectile.diameter_m=0.0127
+      --set projectile.length_m=0.05 --set projectile.mass_kg=0.02 --set test.clamped_rim_m=0"
+# shellcheck disable=SC2086
+"$satdem" impact-study --quick -j2 --out "$work/study_one" $tiny >"$work/study_one.log" 2>&1 ||
+  { cat "$work/study_one.log"; fail "impact-study on one rank"; }
+# shellcheck disable=SC2086
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" impact-study --quick -j1 \
+  --out "$work/study_two" $tiny >"$work/study_two.log" 2>&1 ||
+  { cat "$work/study_two.log"; fail "impact-study on two ranks"; }
+runs=0
+for d in "$work"/study_one/runs/*/; do
+  name=$(basename "$d")
+  cmp "$d/summary.json" "$work/study_two/runs/$name/summary.json" ||
+    fail "impact-study on 2 ranks: runs/$name/summary.json differs"
+  runs=$((runs + 1))
+done
+[ "$runs" -ge 2 ] || fail "the tiny study should have run 2 runs, not $runs"
+[ -s "$work/study_two/report.md" ] || fail "impact-study on 2 ranks wrote no report.md"
+echo "ok: satdem impact-study on 2 ranks: $runs runs as on one rank"
