@@ -4,7 +4,10 @@
 // uniaxial tension test (spheres driven by their boundary layers) run in memory on 1, 2 and 4
 // ranks (ctest Mpi.Ranks1, 2, 4): every rank ends with the same numbers, and the physics checks
 // hold. Under the sanitizers this is the memory check of the decomposed run layer (the
-// comparison with one rank, byte for byte, is tests/scenario/mpi_run.sh's).
+// comparison with one rank, byte for byte, is tests/scenario/mpi_run.sh's). Small and loose
+// samples (compacity 0.5: the dense packing is what takes minutes under the sanitizers) and a
+// tension test loaded 20 times faster than the shipped one (371 steps at 2.5 /s, 3.5 MPa: a
+// consistency check, not a quasi-static one).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -29,7 +32,8 @@ nlohmann::json run_in_memory(const std::string& file, const std::vector<std::str
 TEST(DecomposedRun, ImpactEndsAlikeOnEveryRank) {
   const parallel::Comm comm = parallel::Comm::world();
   const nlohmann::json r = run_in_memory(
-      "impact_slab.toml", {"sample.size_m=[0.1,0.1,0.04]", "test.duration_s=0.00006"});
+      "impact_slab.toml",
+      {"sample.size_m=[0.1,0.1,0.04]", "sample.compacity=0.5", "test.duration_s=0.00004"});
   ASSERT_EQ(r.value("status", ""), "completed") << r.dump(2);
   const double depth = r.at("penetration_depth_m").get<double>();
   EXPECT_GT(depth, 0.005) << "the projectile should enter the slab";
@@ -47,10 +51,12 @@ TEST(DecomposedRun, ImpactEndsAlikeOnEveryRank) {
 
 TEST(DecomposedRun, UniaxialTensionEndsAlikeOnEveryRank) {
   const parallel::Comm comm = parallel::Comm::world();
-  const nlohmann::json r =
-      run_in_memory("uniaxial_tension.toml", {"sample.size_m=[0.05,0.05,0.1]"});
+  const nlohmann::json r = run_in_memory(
+      "uniaxial_tension.toml",
+      {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5", "test.strain_rate_per_s=1.25"});
   const double strength = r.at("tensile_strength_MPa").get<double>();
-  // R30A7's tensile strength is about 3.5 MPa (targets.toml); a small sample scatters about it
+  // R30A7's tensile strength is about 3.5 MPa (targets.toml); a small, loose sample loaded fast
+  // scatters about it
   EXPECT_GT(strength, 1.0);
   EXPECT_LT(strength, 8.0);
   EXPECT_TRUE(comm.same_on_every_rank(strength));
