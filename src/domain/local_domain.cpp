@@ -197,6 +197,25 @@ void put_sphere(Writer& w, const Simulation& sim, std::size_t k, std::int64_t gl
   w.put_vec(shear.size() == P.size() ? shear[k] : Vec3::Zero().eval());
 }
 
+/// A sphere put_sphere() wrote (after its global index, which the caller read), into entry k.
+void get_sphere(Reader& r, Particles& P, std::size_t k, std::array<double, 6>& pushes,
+                Vec3& shear) {
+  P.position[k] = r.get_vec();
+  P.velocity[k] = r.get_vec();
+  P.spin[k] = r.get_vec();
+  P.force[k] = r.get_vec();
+  P.torque[k] = r.get_vec();
+  P.initial_position[k] = r.get_vec();
+  P.radius[k] = r.get<double>();
+  P.mass[k] = r.get<double>();
+  P.inertia[k] = r.get<double>();
+  P.saturation[k] = r.get<double>();
+  P.blocked[k] = r.get<std::uint8_t>();
+  P.group[k] = r.get<std::uint8_t>();
+  pushes = r.get<std::array<double, 6>>();
+  shear = r.get_vec();
+}
+
 void put_interaction(Writer& w, const Interactions& in, std::size_t j, std::int64_t ga,
                      std::int64_t gb) {
   w.put(ga);
@@ -342,20 +361,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
       if (k == m || filled[k]) throw std::logic_error("redistribute: a sphere not in the plan");
       filled[k] = 1;
       if (plan.owned[k] && sender != static_cast<std::size_t>(comm.rank())) ++d.moved_in;
-      L.position[k] = r.get_vec();
-      L.velocity[k] = r.get_vec();
-      L.spin[k] = r.get_vec();
-      L.force[k] = r.get_vec();
-      L.torque[k] = r.get_vec();
-      L.initial_position[k] = r.get_vec();
-      L.radius[k] = r.get<double>();
-      L.mass[k] = r.get<double>();
-      L.inertia[k] = r.get<double>();
-      L.saturation[k] = r.get<double>();
-      L.blocked[k] = r.get<std::uint8_t>();
-      L.group[k] = r.get<std::uint8_t>();
-      pushes[k] = r.get<std::array<double, 6>>();
-      shear[k] = r.get_vec();
+      get_sphere(r, L, k, pushes[k], shear[k]);
     }
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) arrived_links.push_back(get_interaction(r));
     for (auto c = r.get<std::uint64_t>(); c > 0; --c)
@@ -470,20 +476,7 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
       const auto g = static_cast<std::size_t>(r.get<std::int64_t>());
       if (g >= total || filled[g]) throw std::logic_error("gather_simulation: a sphere twice");
       filled[g] = 1;
-      P.position[g] = r.get_vec();
-      P.velocity[g] = r.get_vec();
-      P.spin[g] = r.get_vec();
-      P.force[g] = r.get_vec();
-      P.torque[g] = r.get_vec();
-      P.initial_position[g] = r.get_vec();
-      P.radius[g] = r.get<double>();
-      P.mass[g] = r.get<double>();
-      P.inertia[g] = r.get<double>();
-      P.saturation[g] = r.get<double>();
-      P.blocked[g] = r.get<std::uint8_t>();
-      P.group[g] = r.get<std::uint8_t>();
-      pushes[g] = r.get<std::array<double, 6>>();
-      shear[g] = r.get_vec();
+      get_sphere(r, P, g, pushes[g], shear[g]);
     }
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) links.push_back(get_interaction(r));
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) contacts.push_back(get_interaction(r));

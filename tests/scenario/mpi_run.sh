@@ -15,6 +15,16 @@ here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+same_runs() {  # same_runs ONE TWO WHAT: every runs/*/summary.json of ONE as in TWO; prints the count
+  local count=0 d name
+  for d in "$1"/runs/*/; do
+    name=$(basename "$d")
+    cmp -s "$d/summary.json" "$2/runs/$name/summary.json" ||
+      { echo "FAIL: $3 on 2 ranks: runs/$name/summary.json differs" >&2; return 1; }
+    count=$((count + 1))
+  done
+  echo "$count"
+}
 run() {  # run NAME RANKS THREADS
   local out="$work/$1"
   if [ "$2" = 1 ]; then
@@ -123,13 +133,7 @@ sets="--set sample.links_per_sphere=10 --set test.strain_rate_per_s=20 --set tim
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" reproduce --quick -j1 \
   --out "$work/camp_two" $sets >"$work/camp_two.log" 2>&1 ||
   { cat "$work/camp_two.log"; fail "reproduce on two ranks"; }
-runs=0
-for d in "$work"/camp_one/runs/*/; do
-  name=$(basename "$d")
-  cmp "$d/summary.json" "$work/camp_two/runs/$name/summary.json" ||
-    fail "reproduce on 2 ranks: runs/$name/summary.json differs"
-  runs=$((runs + 1))
-done
+runs=$(same_runs "$work/camp_one" "$work/camp_two" reproduce) || exit 1
 [ "$runs" -ge 5 ] || fail "the quick campaign should have run at least 5 runs, not $runs"
 python3 - "$work/camp_one/summary.json" "$work/camp_two/summary.json" <<'PY' || fail "targets differ"
 import json, sys
@@ -151,13 +155,7 @@ tiny="--velocities 300,600 --cases sr0 --no-thick --set sample.size_m=[0.06,0.06
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" impact-study --quick -j1 \
   --out "$work/study_two" $tiny >"$work/study_two.log" 2>&1 ||
   { cat "$work/study_two.log"; fail "impact-study on two ranks"; }
-runs=0
-for d in "$work"/study_one/runs/*/; do
-  name=$(basename "$d")
-  cmp "$d/summary.json" "$work/study_two/runs/$name/summary.json" ||
-    fail "impact-study on 2 ranks: runs/$name/summary.json differs"
-  runs=$((runs + 1))
-done
+runs=$(same_runs "$work/study_one" "$work/study_two" impact-study) || exit 1
 [ "$runs" -ge 2 ] || fail "the tiny study should have run 2 runs, not $runs"
 [ -s "$work/study_two/report.md" ] || fail "impact-study on 2 ranks wrote no report.md"
 echo "ok: satdem impact-study on 2 ranks: $runs runs as on one rank"
