@@ -46,8 +46,9 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   # So do the guards' quiet runs of three shipped scenarios on the default sample (190 s under the
   # sanitizers, against 183 s for the other 125 tests together, ctest -j2) and the 1e5 steps of
   # the energy test (143 s there; the same loops run here in the shorter tests), and the
-  # comparison of `mpirun satdem run` on 1 to 4 ranks (five runs on the default sample; the
-  # decomposed engine's code runs under the sanitizers in Mpi.Ranks*).
+  # comparison of `mpirun satdem ...` on 1 to 4 ranks (some twenty runs, campaigns and studies
+  # included, about 2 minutes here; the decomposed engine and run layer run under the sanitizers
+  # in Mpi.Ranks*, whose DecomposedRun.* tests step a Run over the ranks).
   (cd build-asan && ctest --output-on-failure -j2 \
      -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Energy\.ConservedWithoutDampingOver1e5Steps$|^Interrupt\.|^Guards\.QuietOnNormalRuns$|^MpiRun\.')
 fi
