@@ -16,6 +16,25 @@ namespace satdem {
 
 namespace {
 
+/// What every rank of a decomposed run holds whole, from one Simulation to another: the
+/// settings, reference volume, clock, walls and projectile (its per-sphere shear springs are the
+/// caller's to remap).
+void copy_global_objects(const Simulation& from, Simulation& to) {
+  to.settings = from.settings;
+  to.reference_volume = from.reference_volume;
+  to.time = from.time;
+  to.step_count = from.step_count;
+  to.walls = from.walls;
+  to.projectile = from.projectile;
+}
+
+/// The undrained water's one pressure for the sample, on every sphere of `to` (sized after its
+/// particles).
+void copy_uniform_pore_pressure(const Simulation& from, Simulation& to) {
+  if (from.settings.water_model == model::WaterModel::Undrained && !from.pore_pressure().empty())
+    to.set_uniform_pore_pressure(from.pore_pressure().front());
+}
+
 /// The rank's spheres and everything but the interactions (make_local_domain*).
 LocalDomain local_part(const Simulation& whole, const parallel::Partition& partition, int rank,
                        double cutoff, const parallel::Comm* comm, double margin) {
@@ -26,12 +45,7 @@ LocalDomain local_part(const Simulation& whole, const parallel::Partition& parti
   Particles& L = d.sim.particles;
   L.resize(n);
   for (std::size_t k = 0; k < n; ++k) L.copy_entry(k, P, d.plan.local[k]);
-  d.sim.settings = whole.settings;
-  d.sim.reference_volume = whole.reference_volume;
-  d.sim.time = whole.time;
-  d.sim.step_count = whole.step_count;
-  d.sim.walls = whole.walls;
-  d.sim.projectile = whole.projectile;
+  copy_global_objects(whole, d.sim);
   if (whole.projectile.shear.size() == P.size()) {  // its shear spring with each sphere
     d.sim.projectile.shear.resize(n);
     for (std::size_t k = 0; k < n; ++k)
@@ -43,8 +57,7 @@ LocalDomain local_part(const Simulation& whole, const parallel::Partition& parti
     d.sim.set_wall_pushes(std::move(pushes));
   }
   d.sim.set_part({d.plan.owned, comm, d.plan.local});
-  if (whole.settings.water_model == model::WaterModel::Undrained && !whole.pore_pressure().empty())
-    d.sim.set_uniform_pore_pressure(whole.pore_pressure().front());
+  copy_uniform_pore_pressure(whole, d.sim);
   d.cutoff = cutoff;
   d.margin = margin;
   d.plan_position = L.position;
@@ -501,16 +514,10 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
   };
   whole.links = assemble(links);
   whole.contacts = assemble(contacts);
-  whole.settings = sim.settings;
-  whole.reference_volume = sim.reference_volume;
-  whole.time = sim.time;
-  whole.step_count = sim.step_count;
-  whole.walls = sim.walls;
-  whole.projectile = sim.projectile;
+  copy_global_objects(sim, whole);
   if (!sim.projectile.shear.empty()) whole.projectile.shear = std::move(shear);
   whole.set_wall_pushes(std::move(pushes));
-  if (sim.settings.water_model == model::WaterModel::Undrained && !sim.pore_pressure().empty())
-    whole.set_uniform_pore_pressure(sim.pore_pressure().front());
+  copy_uniform_pore_pressure(sim, whole);
   ns.valid = false;  // the ranks searched on their own schedules: a search at the next step
   ns.position_at_rebuild.clear();
   ns.half_skin.clear();

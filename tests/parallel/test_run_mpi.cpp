@@ -6,8 +6,8 @@
 // hold. Under the sanitizers this is the memory check of the decomposed run layer (the
 // comparison with one rank, byte for byte, is tests/scenario/mpi_run.sh's). Small and loose
 // samples (compacity 0.5: the dense packing is what takes minutes under the sanitizers) and a
-// tension test loaded 20 times faster than the shipped one (371 steps at 2.5 /s, 3.5 MPa: a
-// consistency check, not a quasi-static one).
+// tension test loaded 20 times faster than the shipped one (a consistency check, not a
+// quasi-static one: 399 steps, 2.63 MPa, 70 broken links on one rank, 2026-12-20).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -55,10 +55,12 @@ TEST(DecomposedRun, UniaxialTensionEndsAlikeOnEveryRank) {
       "uniaxial_tension.toml",
       {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5", "test.strain_rate_per_s=1.25"});
   const double strength = r.at("tensile_strength_MPa").get<double>();
-  // R30A7's tensile strength is about 3.5 MPa (targets.toml); a small, loose sample loaded fast
-  // scatters about it
-  EXPECT_GT(strength, 1.0);
-  EXPECT_LT(strength, 8.0);
+  // R30A7's tensile strength is about 3.5 MPa (targets.toml) at compacity 0.6; the loose sample
+  // has fewer links per sphere and is weaker (2.63 MPa measured): within a factor of about 1.7
+  // of that on any rank count, or the decomposition changed the physics
+  EXPECT_GT(strength, 1.5);
+  EXPECT_LT(strength, 4.5);
+  EXPECT_GT(r.at("broken_links").get<std::int64_t>(), 0) << "the sample should crack";
   EXPECT_TRUE(comm.same_on_every_rank(strength));
   EXPECT_TRUE(
       comm.same_on_every_rank(r.at("localisation").at("broken_share_in_band").get<double>()));

@@ -65,6 +65,8 @@ TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
 
 TEST(MemoryCheck, ReadsTheMachinesMemory) {
   const double available = available_memory_bytes();
+  // Linux has /proc/meminfo: a finite figure (infinity would mean nothing was read)
+  EXPECT_TRUE(std::isfinite(available)) << "MemAvailable was not read";
   EXPECT_GT(available, 1e8) << "a test machine has more than 100 MB free";
 }
 
