@@ -255,14 +255,14 @@ if(SATDEM_WITH_MPI)
                        ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
 endif()
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
-             tests/model/test_link_energy.cpp tests/model/test_pore_pressure.cpp tests/model/test_projectile.cpp tests/model/test_rate_effect.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp DEPS satdem_model)
+             tests/model/test_link_energy.cpp tests/model/test_pore_pressure.cpp tests/model/test_projectile.cpp tests/model/test_rate_effect.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp tests/model/test_shear_compaction.cpp DEPS satdem_model)
 satdem_tests(satdem_sample_tests SOURCES tests/sample/test_generator.cpp tests/sample/test_pair_search.cpp
              tests/sample/test_sample_cli.cpp tests/sample/test_sample_file.cpp tests/sample/test_saturation_field.cpp tests/sample/test_statistics.cpp
              DEPS satdem_sample)
 satdem_tests(satdem_engine_tests SOURCES tests/engine/test_breakage.cpp tests/engine/test_compute_forces.cpp
              tests/engine/test_conservation.cpp tests/engine/test_invariance.cpp
              tests/engine/test_love_weber_interior.cpp tests/engine/test_neighbor_update.cpp tests/engine/test_pair.cpp
-             tests/engine/test_pore_pressure_engine.cpp tests/engine/test_projectile_engine.cpp tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp tests/engine/test_tables.cpp
+             tests/engine/test_pore_pressure_engine.cpp tests/engine/test_shear_compaction_engine.cpp tests/engine/test_projectile_engine.cpp tests/engine/test_saturated_loop.cpp tests/engine/test_servo.cpp tests/engine/test_tables.cpp
              DEPS satdem_loading satdem_sample)
 satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp tests/scenario/test_impact.cpp
              tests/scenario/test_impact_study.cpp tests/scenario/test_keys.cpp tests/scenario/test_penetration_laws.cpp

@@ -101,7 +101,10 @@ struct LinkBlock {
   alignas(64) double lam[B];          ///< lambda of eq. 24 to use; < 0: the printed eq. 28
   alignas(64) double kap[B], emx[B];  ///< kappa, largest compaction
   alignas(64) double slip[B];         ///< plastic slip of this step
-  alignas(64) double pole[B];         ///< 1: the water reached its EOS pole
+  /// the shear-enhanced compaction (link.shear_compaction): e_c and the largest distortion (in,
+  /// then out), the pair's distortion now
+  alignas(64) double esc[B], dmx[B], dis[B];
+  alignas(64) double pole[B];  ///< 1: the water reached its EOS pole
   /// dissipated by this evaluation (the energy-tracking form only): damage, compaction, slip
   alignas(64) double dd[B], dc[B], ds[B];
   alignas(64) double eox[B], eoy[B],
@@ -258,7 +261,10 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     s.eps_s = Vec3(blk.esx[j], blk.esy[j], blk.esz[j]);
     s.theta_b = Vec3(blk.tbx[j], blk.tby[j], blk.tbz[j]);
     s.theta_t = blk.tt[j];
-    if constexpr (!IsContact && Law::kLinks == LinkForm::Saturated) s.dif = blk.dif[j];
+    if constexpr (!IsContact && Law::kLinks == LinkForm::Saturated) {
+      s.dif = blk.dif[j];
+      s.distortion = blk.dis[j];
+    }
     const model::LinkResponse r =
         IsContact ? law.contact(geo[j], s, hist[j]) : law.link(geo[j], s, hist[j]);
     blk.sig[j] = r.sigma_total;
@@ -320,6 +326,18 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
     } else {
       for (std::size_t j = 0; j < nb; ++j) blk.dif[j] = blk.idif[j] = 1.0;
     }
+    // the shear-enhanced compaction (link.shear_compaction), off in the printed law: the pair's
+    // distortion, the mean of its spheres' (Simulation::update_sphere_distortion)
+    if (law.distortion != nullptr) {
+      for (std::size_t j = 0; j < nb; ++j) {
+        blk.dis[j] = 0.5 * (law.distortion[pair[j][0]] + law.distortion[pair[j][1]]);
+        blk.esc[j] = hist[j].shear_compaction;
+        blk.dmx[j] = hist[j].distortion_max;
+        __asm__ __volatile__("");
+      }
+    } else {
+      for (std::size_t j = 0; j < nb; ++j) blk.dis[j] = blk.esc[j] = blk.dmx[j] = 0;
+    }
     // a local copy of the parameters: the law reads some of them in the arms of its selects, and
     // from memory that the loop's stores might alias GCC makes those reads masked gathers
     const model::LinkParams lp = law.p;
@@ -328,10 +346,10 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
 #pragma omp simd reduction(+ : poles)
     for (std::size_t j = 0; j < nb; ++j) {
       const double esx = blk.esx[j], esy = blk.esy[j], esz = blk.esz[j];
-      const model::SaturatedLinkState r =
-          model::saturated_link_state(lp, tan_phi, blk.area[j], blk.d0[j], blk.sat[j], blk.eps_n[j],
-                                      esx, esy, esz, blk.tbx[j], blk.tby[j], blk.tbz[j], blk.tt[j],
-                                      blk.kap[j], blk.emx[j], blk.lam[j], blk.dif[j], blk.idif[j]);
+      const model::SaturatedLinkState r = model::saturated_link_state(
+          lp, tan_phi, blk.area[j], blk.d0[j], blk.sat[j], blk.eps_n[j], esx, esy, esz, blk.tbx[j],
+          blk.tby[j], blk.tbz[j], blk.tt[j], blk.kap[j], blk.emx[j], blk.lam[j], blk.dif[j],
+          blk.idif[j], blk.esc[j], blk.dis[j], blk.dmx[j]);
       blk.sig[j] = r.sigma_total;
       blk.ssx[j] = r.sx;
       blk.ssy[j] = r.sy;
@@ -348,6 +366,8 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       blk.kap[j] = r.kappa;
       blk.emx[j] = r.max_compaction;
       blk.slip[j] = r.slip;
+      blk.esc[j] = r.shear_compaction;
+      blk.dmx[j] = r.distortion_max;
       blk.pole[j] = r.pole;
       if constexpr (Energy) {
         blk.dd[j] = r.dissipated_damage;
@@ -368,6 +388,12 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       h.kappa = blk.kap[j];
       h.max_compaction = blk.emx[j];
       h.plastic_slip += blk.slip[j];
+    }
+    if (law.distortion != nullptr) {
+      for (std::size_t j = 0; j < nb; ++j) {
+        hist[j].shear_compaction = blk.esc[j];
+        hist[j].distortion_max = blk.dmx[j];
+      }
     }
   } else if constexpr (!IsContact && Law::kLinks == LinkForm::Elastic) {
     // the elastic link on plain doubles: model::elastic_link in two parts, the stresses

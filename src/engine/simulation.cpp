@@ -1,5 +1,6 @@
 #include "engine/simulation.hpp"
 
+#include "model/distortion.hpp"
 #include "model/link_energy.hpp"
 
 #include <algorithm>
@@ -147,6 +148,40 @@ double Simulation::critical_time_step() const {
     if (kr > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / kr));
   }
   return dt;
+}
+
+void Simulation::update_sphere_distortion() {
+  const std::size_t n = particles.size();
+  const auto& P = particles;
+  // F_i = A_i M_i^-1, A_i = sum w dx dX^T, M_i = sum w dX dX^T over sphere i's intact links
+  // (dX the initial pair vector, dx the current one; the pair's sign cancels in both)
+  std::vector<Mat3>& A = distortion_scratch_a_;
+  std::vector<Mat3>& M = distortion_scratch_m_;
+  A.assign(n, Mat3::Zero());
+  M.assign(n, Mat3::Zero());
+  for (std::size_t k = 0; k < links.size(); ++k) {
+    if (links.state[k] & kBroken) continue;
+    const auto [a, b] = links.pair[k];
+    const Vec3 dX = P.initial_position[b] - P.initial_position[a];
+    const Vec3 dx = P.position[b] - P.position[a];
+    const double w = links.geometry[k].area * links.geometry[k].d0;
+    const Mat3 ax = w * dx * dX.transpose(), mx = w * dX * dX.transpose();
+    A[a] += ax;
+    A[b] += ax;
+    M[a] += mx;
+    M[b] += mx;
+  }
+  sphere_distortion_.resize(n);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double scale = M[i].trace() / 3;
+    // fewer than three independent links (or none): no neighbourhood to fit
+    if (!(scale > 0) || !(M[i].determinant() > 1e-6 * scale * scale * scale)) {
+      sphere_distortion_[i] = 0;
+      continue;
+    }
+    sphere_distortion_[i] = model::equivalent_deviatoric_strain(A[i] * M[i].inverse());
+  }
 }
 
 void Simulation::update_pore_pressure() {
@@ -654,6 +689,7 @@ bool Simulation::forces(bool check_neighbors) {
   // saturated law only: elasticity has no water)
   const bool pore = uses_pore_pressure();
   if (pore) update_pore_pressure();
+  if (uses_sphere_distortion()) update_sphere_distortion();
   bool links_broken = false;
   law_error_ = nullptr;
   if (settings.track_energy) {  // every entry is written by the stage

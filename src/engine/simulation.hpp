@@ -193,6 +193,15 @@ class Simulation {
   /// compaction of its intact links and touching contacts, `pore.smoothing` neighbour averages,
   /// eq. 27 beyond the closure. Called by the force stage; public for the tests.
   void update_pore_pressure();
+  /// link.shear_compaction > 0 with the saturated law: each sphere's distortion, the equivalent
+  /// deviatoric strain sqrt(2/3 dev E : dev E) of the best-fit deformation gradient F of its
+  /// intact links (E = (F^T F - I) / 2, F fitted from the initial to the current pair vectors,
+  /// weights A D0), 0 where fewer than three independent links are left
+  void update_sphere_distortion();
+  bool uses_sphere_distortion() const {
+    return settings.law == "saturated" && settings.params.shear_compaction > 0;
+  }
+  const std::vector<double>& sphere_distortion() const { return sphere_distortion_; }
   /// PorePairs::Initial: adds the water's pair forces (of the potential, update_pore_pressure())
   /// to the spheres' forces.
   void add_pore_pair_forces();
@@ -332,8 +341,10 @@ class Simulation {
   std::vector<std::array<Index, 2>> pore_pairs_;  ///< the links at the start (PorePairs::Initial)
   std::vector<double> pore_d0_, pore_w_;          ///< their D0 and weight A D0
   std::vector<double> pore_u_;                    ///< pore pressure per sphere [Pa]
-  std::vector<double> pore_eta_;                  ///< the water's compression eta per sphere
-  std::vector<double> pore_scratch_;              ///< compaction sums and averages
+  std::vector<double> sphere_distortion_;         ///< update_sphere_distortion()
+  std::vector<Mat3> distortion_scratch_a_, distortion_scratch_m_;
+  std::vector<double> pore_eta_;      ///< the water's compression eta per sphere
+  std::vector<double> pore_scratch_;  ///< compaction sums and averages
   /// The last, partial block of the links [0] and of the contacts [1], padded to a full one
   /// (Simulation::evaluate)
   Interactions tail_block_[2];

@@ -31,6 +31,10 @@ struct InteractionStrain {
   /// the tensile strength's dynamic increase factor at this step's opening rate (>= 1;
   /// model/rate_effect.hpp); 1: the printed, rate-independent law
   double dif = 1;
+  /// the distortion of the pair's neighbourhood: the mean over its two spheres of the equivalent
+  /// deviatoric strain of their best-fit deformation gradient (the drive of the shear-enhanced
+  /// compaction, link.shear_compaction; the engine measures it only when that is on)
+  double distortion = 0;
 };
 
 /// Per-interaction history of the laws. Trivially copyable: stored as a flat array, written to
@@ -42,6 +46,10 @@ struct LinkHistory {
       0;  ///< largest compaction e_max = max(-eps_n) ever reached, >= 0 (MODEL.md 5);
           ///< fixes the unloading line and the permanent strain (compression.hpp)
   double plastic_slip = 0;  ///< accumulated plastic shear slip (strain), >= 0
+  /// shear-enhanced compaction e_c >= 0 (link.shear_compaction, docs/MODEL.md): the rest length
+  /// of the skeleton's compressive law shortened to D0 exp(-e_c); 0 in the printed law
+  double shear_compaction = 0;
+  double distortion_max = 0;  ///< largest distortion of the pair's neighbourhood met, >= 0
 };
 static_assert(std::is_trivially_copyable_v<LinkHistory>);
 

@@ -44,6 +44,8 @@ const std::vector<Field>& fields() {
       {&LinkParams::s_w,        {"s_w", "-", d.s_w, 0, kInf, true, true, "Mie-Grueneisen slope s of water (eq. 27)"}},
       {&LinkParams::Gamma_w,    {"Gamma_w", "-", d.Gamma_w, 0, kInf, true, true, "Grueneisen coefficient Gamma_0 of water (eq. 27)"}},
       {&LinkParams::lambda_gate,{"lambda_gate", "-", d.lambda_gate, 0, 1, true, true, "1: the water lowers the shear cap (eq. 28) only once the link is consolidated (its free pores closed), lambda_0 before; 0: lambda(S_r) at every state"}},
+      {&LinkParams::shear_compaction,{"shear_compaction", "-", d.shear_compaction, 0, kInf, true, true, "shear-enhanced compaction beta (not in the paper; docs/MODEL.md): a link whose skeleton stress is at least E eps_el shortens the rest length of its compressive law by beta times the growth of the largest distortion of its two spheres' neighbourhoods (pore collapse under shear at high stress); 0: the printed law"}},
+      {&LinkParams::shear_compaction_max,{"shear_compaction_max", "-", d.shear_compaction_max, 0, kInf, false, true, "the largest shear-enhanced compaction e_c of a link: its rate falls linearly to zero there (0.04 = phi_i / 3 of R30A7, the link's pores closed)"}},
     };
     // clang-format on
   }();

@@ -37,6 +37,12 @@ struct LinkParams {
       1;  ///< 1: lambda(S_r) of eq. 28 acts once the link has reached its
           ///< consolidation point (free pores closed), lambda_0 before;
           ///< 0: lambda(S_r) always (docs/MODEL.md, "When the water lowers the cap")
+  /// beta of the shear-enhanced compaction (not in the paper; docs/MODEL.md, "Shear-enhanced
+  /// compaction"): a link whose skeleton stress is at least E eps_el compacts by beta times the
+  /// growth of its neighbourhood's largest distortion; 0, the default: the printed law
+  double shear_compaction = 0;
+  double shear_compaction_max = 0.04;  ///< the most e_c can reach: the rate falls linearly to 0
+                                       ///< there (phi_i / 3 of R30A7: a link's pores, closed)
 
   double link_friction_angle() const { return Phi >= 0 ? Phi : Phi_c; }
 };

@@ -32,7 +32,7 @@ LinkResponse saturated_link(const LinkParams& p, const InteractionGeometry& g,
   const SaturatedLinkState s = saturated_link_state(
       p, cached_tan(p.link_friction_angle()), g.area, g.d0, g.saturation, k.eps_n, k.eps_s[0],
       k.eps_s[1], k.eps_s[2], k.theta_b[0], k.theta_b[1], k.theta_b[2], k.theta_t, h.kappa,
-      h.max_compaction, -1, k.dif, 1.0 / k.dif);
+      h.max_compaction, -1, k.dif, 1.0 / k.dif, h.shear_compaction, k.distortion, h.distortion_max);
   if (s.pole != 0)
     (void)pore_water(p, g.saturation, consolidation_strain(p, g.saturation), k.eps_n);  // throws
   LinkResponse r;

@@ -35,12 +35,14 @@ struct SaturatedLinkState {
   /// `dissipated` by mechanism: tensile damage (and the energy a link lets go when it breaks),
   /// compaction, plastic shear slip [J]
   double dissipated_damage = 0, dissipated_compaction = 0, dissipated_slip = 0;
-  double kappa = 0;           ///< new largest normal strain
-  double max_compaction = 0;  ///< new largest compaction
-  double slip = 0;            ///< plastic slip of this evaluation
-  double broken = 0;          ///< 1: kappa >= eps_f, every force and moment is 0
-  double pole = 0;            ///< 1: the water reached the pole of eq. 27 (the response is
-                              ///< meaningless; saturated_link() throws)
+  double kappa = 0;             ///< new largest normal strain
+  double max_compaction = 0;    ///< new largest compaction
+  double shear_compaction = 0;  ///< new shear-enhanced compaction e_c
+  double distortion_max = 0;    ///< new largest distortion of the pair's neighbourhood
+  double slip = 0;              ///< plastic slip of this evaluation
+  double broken = 0;            ///< 1: kappa >= eps_f, every force and moment is 0
+  double pole = 0;              ///< 1: the water reached the pole of eq. 27 (the response is
+                                ///< meaningless; saturated_link() throws)
 };
 
 /// The saturated link law (see saturated_link()) on plain doubles: geometry, strain and the
@@ -53,6 +55,12 @@ struct SaturatedLinkState {
 /// 1, the default, is the printed law to the bit): the damage follows the largest eps_n / dif, so
 /// the tensile envelope is the static one stretched by dif in stress and strain, and the energies
 /// of damage by dif^2. inv_dif is 1 / dif.
+/// Shear-enhanced compaction (p.shear_compaction = beta > 0; 0 is the printed law to the bit):
+/// the skeleton's compressive law sees eps_n + e_c (its rest length D0 exp(-e_c)), tension is
+/// still measured from D0; a link whose skeleton stress is at least E eps_el compacts by
+/// de_c = beta max(0, distortion - distortion_max) (1 - e_c / e_c,max), distortion the pair's
+/// neighbourhood's (InteractionStrain::distortion); the skeleton stress works through de_c
+/// (dissipated, counted as compaction).
 /// Always inlined: GCC's heuristics keep a function this size out of line, and a call in the loop
 /// stops its vectorisation.
 #if defined(__GNUC__)
@@ -62,8 +70,12 @@ inline SaturatedLinkState
 saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0, double saturation,
                      double eps_n, double esx, double esy, double esz, double tbx, double tby,
                      double tbz, double theta_t, double kappa_old, double e_max_old,
-                     double lambda_override = -1, double dif = 1, double inv_dif = 1) {
+                     double lambda_override = -1, double dif = 1, double inv_dif = 1,
+                     double e_c_old = 0, double distortion = 0, double distortion_max_old = 0) {
   SaturatedLinkState r;
+  // the skeleton's compressive law sees eps_n + e_c (e_c = 0: eps_n itself, to the bit); the
+  // tension, the damage and the water keep eps_n, measured from D0
+  const double eps_skel = e_c_old > 0 ? eps_n + e_c_old : eps_n;
   const InteractionGeometry g{area, d0, saturation};
   const double volume = area * d0;  // energies: stress x strain x A x D0
   // eq. 19: largest normal strain (over the dynamic increase factor, 1 in the printed law)
@@ -78,15 +90,17 @@ saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0
   const double density_t =
       dif2 * std::max(0.0, tension_dissipation(p, kappa) - tension_dissipation(p, kappa_old));
   // compression (eq. 21-23): damage acts on tension only, a cracked link closes with its intact law
-  const bool compressed = eps_n < 0;
-  const double e = -eps_n;
+  const bool compressed = eps_skel < 0;
+  const double e = -eps_skel;
   const double e_max = compressed ? std::max(e_max_old, e) : e_max_old;
   const double sigma_c = -compressive_stress(c, e, e_max);
   const double density_c =
       compressed
           ? std::max(0.0, compaction_dissipation(c, e_max) - compaction_dissipation(c, e_max_old))
           : 0.0;
-  const double sigma_n = compressed ? sigma_c : tensile_stress(p, omega, eps_n);  // eq. 19, secant
+  // eq. 19, secant; between D0 exp(-e_c) and D0 (a compacted link pulled back) no stress
+  const double sigma_n =
+      compressed ? sigma_c : (eps_n > 0 || e_c_old == 0 ? tensile_stress(p, omega, eps_n) : 0.0);
 
   const PoreWater w = pore_water_unchecked(p, saturation, c.e_plC, eps_n);  // eq. 27
 
@@ -103,6 +117,14 @@ saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0
   const double scale = radial_return_scale(norm, cap);  // radial return
   const double slip = radial_return_slip(scale, eps_norm);
   const double density_s = radial_return_dissipation(norm, cap, slip);
+  // shear-enhanced compaction: past the elastic limit stress, by the growth of the distortion
+  const double s_c = compressed ? -sigma_c : 0.0;
+  const double room = std::max(0.0, 1 - e_c_old / p.shear_compaction_max);
+  const double de_c =
+      s_c >= p.E * p.eps_el
+          ? p.shear_compaction * std::max(0.0, distortion - distortion_max_old) * room
+          : 0.0;
+  const double density_sc = s_c * de_c;
 
   // breaking now: damage up to eps_f, and the stored shear and rotation energy goes with the link
   const double breaking_work =
@@ -129,12 +151,14 @@ saturated_link_state(const LinkParams& p, double tan_phi, double area, double d0
   r.mt = live(kt * theta_t);  // eq. 16, 18
   r.damage = broken ? 1.0 : omega;
   r.dissipated = broken ? (kappa_old < p.eps_f ? breaking_work : 0.0)
-                        : (density_t + density_c + density_s) * volume;
+                        : (density_t + density_c + density_sc + density_s) * volume;
   r.dissipated_damage = broken ? (kappa_old < p.eps_f ? breaking_work : 0.0) : density_t * volume;
-  r.dissipated_compaction = broken ? 0.0 : density_c * volume;
+  r.dissipated_compaction = broken ? 0.0 : (density_c + density_sc) * volume;
   r.dissipated_slip = broken ? 0.0 : density_s * volume;
   r.kappa = kappa;
   r.max_compaction = broken ? e_max_old : e_max;
+  r.shear_compaction = broken ? e_c_old : e_c_old + de_c;
+  r.distortion_max = broken ? distortion_max_old : std::max(distortion_max_old, distortion);
   r.slip = live(slip);
   r.broken = broken ? 1.0 : 0.0;
   r.pole = broken ? 0.0 : w.pole;
@@ -147,6 +171,8 @@ inline LinkHistory saturated_link_history(const LinkHistory& h, const SaturatedL
   out.kappa = s.kappa;
   out.max_compaction = s.max_compaction;
   out.plastic_slip += s.slip;
+  out.shear_compaction = s.shear_compaction;
+  out.distortion_max = s.distortion_max;
   return out;
 }
 

@@ -13,20 +13,23 @@ namespace satdem {
 
 namespace {
 constexpr double kSphereArrays = 258;  ///< B per sphere (bench/RESULTS.md, section 3)
-/// B per link: the 14 arrays of an interaction (221 B) and its two entries in the gather's
-/// adjacency (2 x 8 B): the 237 B of capacity per link bench/RESULTS.md measured
-constexpr double kInteractionArrays = 221;
+/// B per link: the 14 arrays of an interaction (237 B, 221 before the link history gained the
+/// shear-enhanced compaction's two values) and its two entries in the gather's adjacency (2 x 8 B):
+/// 253 B, the 237 B of capacity per link bench/RESULTS.md measured plus those 16 B
+constexpr double kInteractionArrays = 237;
 constexpr double kBytesPerLink = kInteractionArrays + 2 * sizeof(std::int64_t);
 /// contact entries per sphere allowed for: none at the start (the engine measured 1,648-1,688 B
-/// per sphere at 1e6, against 258 + 6 x 237 = 1,680 for the spheres and links alone), about one
+/// per sphere at 1e6, against 258 + 6 x 237 = 1,680 for the spheres and links alone, with the
+/// history of that date), about one
 /// per sphere once a compressed sample has cracked
 constexpr double kContactsPerSphere = 1;
 constexpr double kGhostShare = 0.2;  ///< a rank's ghosts, against its own spheres
 /// A run's peak against the engine's arrays: the set-up (the generator's structures, the link
 /// search, the stability limit's Lanczos vectors, the first VTK files' text) holds more than the
 /// engine alone. Measured (2026-12-20, `/usr/bin/time -v satdem run scenarios/triaxial.toml
-/// --set time.max_steps=1`): 357 MB at 76,287 spheres and 1,190 MB at 257,658, 4.58 kB per
-/// sphere beyond 8 MB, 2.4 times the 1.92 kB of engine_bytes_per_sphere(12).
+/// --set time.max_steps=1`, 2 threads, maximum resident set): 370 MB at 76,287 spheres and
+/// 1,233 MB at 257,658, 4.76 kB per sphere between them, 2.35 times the 2.03 kB of
+/// engine_bytes_per_sphere(12) (before the 40-byte link history: 357 and 1,190 MB, 4.58 kB).
 constexpr double kSetupFactor = 2.4;
 constexpr double kUsable = 0.9;  ///< of the available memory
 

@@ -2,9 +2,9 @@
 // (docs/PARALLEL.md, "Memory"): a run that the kernel kills half way through for want of memory
 // loses its work, so it is refused up front with the figures. The estimate is the engine's
 // measured footprint at the default 12 links per sphere, 1.65-1.69 kB per sphere at 1e6 spheres
-// (bench/RESULTS.md: 258 B of sphere arrays and 6 links per sphere of 237 B), with one contact of
-// 237 B per sphere allowed for (1.9 kB per sphere in all), and the set-up's peak, 2.4 times that
-// (measured: 4.6 kB per sphere). On
+// (bench/RESULTS.md: 258 B of sphere arrays and 6 links per sphere of 237 B, 253 B since the link
+// history holds 40 B), with one contact of 253 B per sphere allowed for (2.0 kB per sphere in
+// all), and the set-up's peak, 2.4 times that (measured: 4.8 kB per sphere). On
 // several MPI ranks each rank sets up the whole simulation before it keeps its part (the
 // generator by regions is not there yet), so the peak of a rank is the whole sample plus its part.
 #pragma once

@@ -60,6 +60,8 @@ void refuse_on_ranks(const Scenario& s, const std::string& file, int ranks) {
   std::string why;
   if (s.water_model != model::WaterModel::Printed)
     why = "a material.water_model other than \"printed\"";
+  else if (s.params.shear_compaction > 0)
+    why = "link.shear_compaction > 0 (its spheres' distortion needs the ghosts' links)";
   if (!why.empty())
     throw InputError(fmt::format(
         "{}: {} does not run on several MPI ranks yet (started on {}: docs/PARALLEL.md); run it "

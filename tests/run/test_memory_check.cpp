@@ -33,24 +33,25 @@ TEST(MemoryCheck, LinkBytesAreTheEngineEntry) {
 }
 
 TEST(MemoryCheck, EveryRankHoldsTheWholeSampleWhileSettingUp) {
-  // one rank: the set-up's peak, 2.4 times the engine's arrays (4.6 kB per sphere, measured)
+  // one rank: the set-up's peak, 2.4 times the engine's arrays (4.76 kB per sphere measured,
+  // memory_check.cpp; the estimate 4.87 kB)
   const double one = rank_peak_bytes(1e6, 12, 1);
   EXPECT_DOUBLE_EQ(one, 2.4 * 1e6 * engine_bytes_per_sphere(12));
-  EXPECT_NEAR(one / 1e6, 4580, 100) << "the measured peak per sphere";
+  EXPECT_NEAR(one / 1e6, 4760, 150) << "the measured peak per sphere";
   // 4 ranks: the whole sample's set-up, then a quarter of it with a 20 % ghost layer
   EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, 12, 4), one + 1.2 / 4 * 1e6 * engine_bytes_per_sphere(12));
 }
 
 TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
-  // 1e6 spheres (4.6 GB) on a 24 GB machine: fits
+  // 1e6 spheres (4.9 GB) on a 24 GB machine: fits
   EXPECT_FALSE(memory_shortfall(1e6, 12, 1, 1, 24e9).has_value());
-  // 1e7 spheres (46 GB) on one rank of a 24 GB machine: refused
+  // 1e7 spheres (2.4 x 2,029 B x 1e7 = 48.7 GB) on one rank of a 24 GB machine: refused
   const auto big = memory_shortfall(1e7, 12, 1, 1, 24e9);
   ASSERT_TRUE(big.has_value());
-  EXPECT_NE(big->find("46.0 GB"), std::string::npos) << *big;
+  EXPECT_NE(big->find("48.7 GB"), std::string::npos) << *big;
   EXPECT_NE(big->find("24.0 GB"), std::string::npos) << *big;
   EXPECT_NE(big->find("smaller sample"), std::string::npos) << *big;
-  // 4 ranks on one 16 GB machine, 1e6 spheres: 5.2 GB each, 21 GB in all: refused, and the
+  // 4 ranks on one 16 GB machine, 1e6 spheres: 5.5 GB each, 22 GB in all: refused, and the
   // advice is fewer ranks per machine
   const auto ranks = memory_shortfall(1e6, 12, 4, 4, 16e9);
   ASSERT_TRUE(ranks.has_value());

@@ -20,10 +20,18 @@ struct SaturatedLaw {
   const double* pore_u = nullptr;
   /// The tensile rate effect (material.tensile_dif), off in the printed law.
   model::TensileRateEffect rate{};
+  /// Each sphere's distortion (Simulation::sphere_distortion) when the shear-enhanced compaction
+  /// is on (link.shear_compaction > 0), or null.
+  const double* distortion = nullptr;
   /// The law for one force stage of `sim` (force_stage<Law>).
   static SaturatedLaw make(const Simulation& sim) {
     SaturatedLaw law{sim.settings.params};
     law.rate = sim.settings.tensile_rate;
+    if (sim.uses_sphere_distortion()) {
+      if (sim.sphere_distortion().size() != sim.particles.size())
+        throw std::logic_error("the distortion of every sphere is not set");
+      law.distortion = sim.sphere_distortion().data();
+    }
     if (sim.settings.water_model != model::WaterModel::Printed) {
       if (sim.pore_pressure().size() != sim.particles.size())
         throw std::logic_error("the pore pressure of every sphere is not set");
