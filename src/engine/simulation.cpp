@@ -294,8 +294,10 @@ void Simulation::update_pore_pressure() {
   pore_eta_.assign(n, 0.0);
   const double eta_cap = model::mie_gruneisen_compression_at(p, settings.pore.design_pressure);
   for (std::size_t i = 0; i < n; ++i) {
-    const double eta = model::pore_water_compression(sums[4 * i + 2], settings.pore.closure,
-                                                     P.saturation[i], p.phi_i);
+    const double closure = model::water_closure(settings.pore.closure, settings.pore.air_first,
+                                                P.saturation[i], p.phi_i);
+    const double eta =
+        model::pore_water_compression(sums[4 * i + 2], closure, P.saturation[i], p.phi_i);
     pore_eta_[i] = eta;
     pore_u_[i] = model::capped_water_pressure(p, eta, eta_cap);
   }

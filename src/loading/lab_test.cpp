@@ -194,7 +194,9 @@ Measures LabTest::measure(const Simulation& sim) const {
     // the walls feel the skeleton's stress plus u
     const auto& p = sim.settings.params;
     const double eta = model::pore_water_compression(
-        model::volume_loss(m.strain[0], m.strain[1], m.strain[2]), sim.settings.pore.sample_closure,
+        model::volume_loss(m.strain[0], m.strain[1], m.strain[2]),
+        model::water_closure(sim.settings.pore.sample_closure, sim.settings.pore.air_first,
+                             sim.settings.sample_saturation, p.phi_i),
         sim.settings.sample_saturation, p.phi_i);
     const double eta_cap =
         model::mie_gruneisen_compression_at(p, sim.settings.pore.design_pressure);

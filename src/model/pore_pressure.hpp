@@ -37,7 +37,17 @@ struct PorePressureParams {
   double sample_closure = 0.032;   ///< docs/CALIBRATION.md, "Saturation", row 16b
   double design_pressure = 1.0e9;  ///< eq. 27 up to this pressure, its tangent beyond; that
                                    ///< tangent enters the time step [Pa]
+  /// the share of the air's volume (1 - S_r) phi_i that closes before the water carries pressure
+  /// (material.water_air_first): 0, a closure the same at any S_r; 1, the air closes first
+  double air_first = 0;
 };
+
+/// The compaction at which a neighbourhood's water starts to carry pressure: the closure, plus
+/// the share air_first of the air's volume (1 - S_r) phi_i (a partly saturated pore space is
+/// closed only once its air is).
+inline double water_closure(double closure, double air_first, double saturation, double phi_i) {
+  return air_first > 0 ? closure + air_first * (1 - saturation) * phi_i : closure;
+}
 
 /// A sphere's compaction (volumetric, compression positive) from the weighted sums of its
 /// interactions: -3 sum(w eps_n) / sum(w), with w = A D0; 0 without interactions.

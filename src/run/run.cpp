@@ -696,6 +696,8 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
                              {"undrained_closure", s.pore.sample_closure},
                              {"sample_saturation", sim.settings.sample_saturation},
                              {"water_design_pressure_MPa", 1e-6 * s.pore.design_pressure}};
+  if (s.water_model != model::WaterModel::Printed && s.pore.air_first > 0)
+    summary["pore_water"]["water_air_first"] = s.pore.air_first;
   if (s.test.type == TestType::Impact) {
     const ImpactSpec& im = s.test.impact;
     const double volume = model::projectile_volume(im.shape);

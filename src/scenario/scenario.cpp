@@ -210,6 +210,8 @@ const std::vector<KeyDecl>& declarations() {
     num("material.water_closure", "-", 0, 0.12, true, "water_model = \"pore_pressure\": the sphere's volumetric compaction at which its free porosity is closed and the water starts to carry pressure (calibrated on the 600 MPa hydrostatic test only)",
         [](Scenario& s, double v) { s.pore.closure = v; }, "0.020");
     d.back().max_inclusive = false;
+    num("material.water_air_first", "-", 0, 1, true, "water_model = \"pore_pressure\" or \"undrained\": the share of the air's volume (1 - S_r) phi_i that closes before the water carries pressure, added to the closure (1: a partly saturated pore space loads its water only once its air is closed; 0: the closure is the same at any S_r)",
+        [](Scenario& s, double v) { s.pore.air_first = v; }, "0");
     integer("material.water_smoothing", 0, 20, "water_model = \"pore_pressure\": passes of the neighbour average of the sphere compaction before eq. 27 (0: purely local)",
             [](Scenario& s, std::int64_t v) { s.pore.smoothing = static_cast<int>(v); }, "1");
     num("material.water_design_pressure_MPa", "MPa", 0, 1e5, false, "water_model = \"pore_pressure\": the water follows eq. 27 up to this pressure and its tangent there beyond (a bounded stiffness for the explicit integration); the time step includes that undrained stiffness",

@@ -103,3 +103,16 @@ TEST(PorePressure, CappedCurveIsEq27BelowTheDesignPressureAndItsTangentBeyond) {
   EXPECT_TRUE(std::isfinite(far));
   EXPECT_GT(far, at);
 }
+
+TEST(PorePressure, TheAirClosesFirstWhenAsked) {
+  // air_first = 1: the closure grows by the air's volume (1 - S_r) phi_i; 0 or a full pore
+  // space: the closure itself (exact: one product and one sum of literals)
+  EXPECT_EQ(water_closure(0.02, 0.0, 0.44, 0.12), 0.02);
+  EXPECT_EQ(water_closure(0.02, 1.0, 1.0, 0.12), 0.02);
+  EXPECT_DOUBLE_EQ(water_closure(0.02, 1.0, 0.44, 0.12), 0.02 + 0.56 * 0.12);
+  EXPECT_DOUBLE_EQ(water_closure(0.02, 0.5, 0.0, 0.12), 0.02 + 0.06);
+  // so a partly saturated neighbourhood at a compaction between the two closures has no pressure
+  const double e = 0.05;
+  EXPECT_GT(pore_water_compression(e, 0.02, 0.44, 0.12), 0.0);
+  EXPECT_EQ(pore_water_compression(e, water_closure(0.02, 1.0, 0.44, 0.12), 0.44, 0.12), 0.0);
+}

@@ -115,6 +115,12 @@ status=$?
 [ "$status" != 0 ] || fail "the pore-pressure water on 2 ranks should be refused"
 grep -q "does not run on several MPI ranks yet" "$work/pore.log" ||
   { cat "$work/pore.log"; fail "no message for the refused pore-pressure water"; }
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
+  --out "$work/compaction" --set link.shear_compaction=0.5 -q >"$work/compaction.log" 2>&1
+status=$?
+[ "$status" != 0 ] || fail "the shear-enhanced compaction on 2 ranks should be refused"
+grep -q "link.shear_compaction > 0 (its spheres' distortion" "$work/compaction.log" ||
+  { cat "$work/compaction.log"; fail "no message for the refused shear-enhanced compaction"; }
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" check "$scenarios/triaxial.toml" \
   >"$work/check.log" 2>&1
 [ $? != 0 ] || fail "satdem check on 2 ranks should be refused"
