@@ -162,25 +162,17 @@ void Simulation::update_sphere_distortion() {
   for (std::size_t k = 0; k < links.size(); ++k) {
     if (links.state[k] & kBroken) continue;
     const auto [a, b] = links.pair[k];
-    const Vec3 dX = P.initial_position[b] - P.initial_position[a];
-    const Vec3 dx = P.position[b] - P.position[a];
-    const double w = links.geometry[k].area * links.geometry[k].d0;
-    const Mat3 ax = w * dx * dX.transpose(), mx = w * dX * dX.transpose();
-    A[a] += ax;
-    A[b] += ax;
-    M[a] += mx;
-    M[b] += mx;
+    model::add_pair_to_fit(A, M, a, b, P.position[b] - P.position[a],
+                           P.initial_position[b] - P.initial_position[a],
+                           links.geometry[k].area * links.geometry[k].d0);
   }
   sphere_distortion_.resize(n);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    const double scale = M[i].trace() / 3;
     // fewer than three independent links (or none): no neighbourhood to fit
-    if (!(scale > 0) || !(M[i].determinant() > 1e-6 * scale * scale * scale)) {
-      sphere_distortion_[i] = 0;
-      continue;
-    }
-    sphere_distortion_[i] = model::equivalent_deviatoric_strain(A[i] * M[i].inverse());
+    sphere_distortion_[i] = model::fit_spans_3d(M[i], 1e-6)
+                                ? model::equivalent_deviatoric_strain(A[i] * M[i].inverse())
+                                : 0.0;
   }
 }
 
@@ -226,21 +218,14 @@ void Simulation::update_pore_pressure() {
       std::vector<Mat3> A(n, Mat3::Zero()), M(n, Mat3::Zero());
       for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
         const auto [a, b] = pore_pairs_[k];
-        const Vec3 dX = P.initial_position[b] - P.initial_position[a];
-        const Vec3 dx = P.position[b] - P.position[a];
         const double w = pore_w_[k];
-        const Mat3 ax = w * dx * dX.transpose(), mx = w * dX * dX.transpose();
-        A[a] += ax;
-        A[b] += ax;  // (-dx)(-dX)^T
-        M[a] += mx;
-        M[b] += mx;
+        model::add_pair_to_fit(A, M, a, b, P.position[b] - P.position[a],
+                               P.initial_position[b] - P.initial_position[a], w);
         sums[4 * a + 1] += w;
         sums[4 * b + 1] += w;
       }
       for (std::size_t i = 0; i < n; ++i) {
-        const double scale = M[i].trace() / 3;
-        if (!(sums[4 * i + 1] > 0) || !(M[i].determinant() > 1e-9 * scale * scale * scale))
-          continue;
+        if (!(sums[4 * i + 1] > 0) || !model::fit_spans_3d(M[i], 1e-9)) continue;
         const Mat3 Minv = M[i].inverse();
         const Mat3 F = A[i] * Minv;
         const double J = F.determinant();
