@@ -2,11 +2,13 @@
 # The paper's campaign with the shear-enhanced compaction candidate (docs/CALIBRATION.md rows
 # 23-28, docs/MODEL.md "Shear-enhanced compaction"): `satdem reproduce` with every run's keys set
 # to the candidate's. Usage: scripts/reproduce_candidate.sh [OUT] [more reproduce options]
-# (OUT defaults to out/reproduce_candidate; the satdem binary is build/satdem or $SATDEM).
+# (OUT defaults to out/reproduce_candidate in the repository; the satdem binary is build/satdem
+# of the repository or $SATDEM).
 set -euo pipefail
-cd "$(dirname "$0")/.."
-out=${1:-out/reproduce_candidate}
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=$(realpath -m "${1:-$root/out/reproduce_candidate}")  # OUT relative to where it is called
 shift || true
+cd "$root"  # the parameter file below is relative to the repository root
 exec "${SATDEM:-build/satdem}" reproduce --out "$out" \
   --set sample.links_per_sphere=10 \
   --set material.params_file=params/r30a7_compaction.toml \
