@@ -1,6 +1,6 @@
 #!/bin/bash
 # The paper's campaign run twice, the printed law and the shear-enhanced compaction candidate
-# (docs/CALIBRATION.md rows 23-30, docs/MODEL.md "Shear-enhanced compaction"), and the two side
+# (docs/CALIBRATION.md rows 23-32, docs/MODEL.md "Shear-enhanced compaction"), and the two side
 # by side: OUT/printed_law and OUT/candidate are two `satdem reproduce` campaigns (the candidate's
 # with every run's keys set to its own), OUT/comparison.md with OUT/cmp_*.png compares them
 # (scripts/compare_campaigns.py). Usage: scripts/reproduce_candidate.sh [OUT] [reproduce options,
