@@ -179,7 +179,7 @@ satdem_pch(satdem <CLI/CLI.hpp>)
 install(TARGETS satdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY params validation scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem)
 install(FILES scripts/plot_campaign.py scripts/plot_impact.py scripts/plot_impact_study.py scripts/plot_link.py
-        scripts/plot_sample.py scripts/satdem_vtp.py
+        scripts/plot_sample.py scripts/satdem_vtp.py scripts/campaign_data.py scripts/compare_campaigns.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/satdem/scripts)
 include(CMakePackageConfigHelpers)
 install(EXPORT satdemTargets NAMESPACE satdem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/satdem)

@@ -9,7 +9,6 @@ cmp_fig14b_triaxial_200MPa.png and cmp_fig15_oedometric.png: the printed law das
 solid, the targets' bands shaded (issue "free water lowers the strength at high confinement",
 deliverable 5; docs/CALIBRATION.md rows 23-30).
 """
-import csv
 import json
 import os
 import sys
@@ -19,23 +18,18 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-try:
-    import tomllib
-except ImportError:  # Python < 3.11
-    tomllib = None
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import campaign_data  # noqa: E402  (beside this script)
+from campaign_data import COLORS, history  # noqa: E402
 
 if len(sys.argv) < 4:
     sys.exit(__doc__)
 PRINTED, CANDIDATE, OUT = sys.argv[1:4]
 HERE = os.path.dirname(os.path.abspath(__file__))
 TARGETS = sys.argv[4] if len(sys.argv) > 4 else os.path.join(HERE, "..", "validation", "targets.toml")
-targets = {}
-if tomllib and os.path.exists(TARGETS):
-    with open(TARGETS, "rb") as f:
-        targets = tomllib.load(f)
+targets = campaign_data.load_targets(TARGETS)
 os.makedirs(OUT, exist_ok=True)
 
-COLORS = {0: "tab:red", 44: "tab:orange", 78: "tab:green", 93: "tab:cyan", 100: "tab:blue"}
 LAWS = [(PRINTED, "printed law", "--"), (CANDIDATE, "candidate", "-")]
 
 
@@ -47,31 +41,8 @@ def summary(campaign):
         return json.load(f)
 
 
-def history(campaign, run):
-    path = os.path.join(campaign, "runs", run, "history.csv")
-    if not os.path.exists(path):
-        return None
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        return None
-    cols = {}
-    for key in rows[0]:
-        try:
-            cols[key] = [float(r[key]) for r in rows]
-        except ValueError:
-            cols[key] = [r[key] for r in rows]
-    return cols
-
-
 def band(ax, section, key, label):
-    t = targets.get(section, {}).get(key)
-    if not isinstance(t, dict) or "value" not in t:
-        return
-    v = t["value"]
-    tol = t.get("rel_tol", 0) * abs(v) + t.get("abs_tol", 0)
-    ax.axhspan(v - tol, v + tol, color="0.88", zorder=0)
-    ax.axhline(v, color="k", ls=":", lw=1, label=label)
+    campaign_data.band(ax, campaign_data.target(targets, section, key), label=label, shade="0.88", ls=":")
 
 
 def save(fig, ax, name, title, xlabel, ylabel):

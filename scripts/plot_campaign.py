@@ -4,7 +4,6 @@
 Usage: /usr/bin/python3 scripts/plot_campaign.py OUT_DIR [TARGETS_TOML]   (default: validation/targets.toml)
 Reads OUT_DIR/runs/<run>/history.csv (compression positive) and writes OUT_DIR/figNN_*.png.
 """
-import csv
 import json
 import os
 import sys
@@ -15,54 +14,26 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import campaign_data  # noqa: E402  (beside this script)
 import satdem_vtp  # noqa: E402  (beside this script)
-
-try:
-    import tomllib
-except ImportError:  # Python < 3.11
-    tomllib = None
+from campaign_data import COLORS  # noqa: E402
 
 OUT = sys.argv[1]
 HERE = os.path.dirname(os.path.abspath(__file__))
 TARGETS = sys.argv[2] if len(sys.argv) > 2 else os.path.join(HERE, "..", "validation", "targets.toml")
-targets = {}
-if tomllib and os.path.exists(TARGETS):
-    with open(TARGETS, "rb") as f:
-        targets = tomllib.load(f)
-
-COLORS = {0: "tab:red", 44: "tab:orange", 78: "tab:green", 93: "tab:cyan", 100: "tab:blue"}
+targets = campaign_data.load_targets(TARGETS)
 
 
 def history(run):
-    path = os.path.join(OUT, "runs", run, "history.csv")
-    if not os.path.exists(path):
-        return None
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        return None
-    cols = {}
-    for key in rows[0]:
-        try:
-            cols[key] = [float(r[key]) for r in rows]
-        except ValueError:
-            cols[key] = [r[key] for r in rows]
-    return cols
+    return campaign_data.history(OUT, run)
 
 
 def target(section, key):
-    t = targets.get(section, {}).get(key)
-    return t if isinstance(t, dict) else None
+    return campaign_data.target(targets, section, key)
 
 
-def band(ax, t, horizontal=True, label=None):
-    """A target value with its tolerance as a shaded band."""
-    if not t or "value" not in t:
-        return
-    v = t["value"]
-    tol = t.get("rel_tol", 0) * abs(v) + t.get("abs_tol", 0)
-    ax.axhspan(v - tol, v + tol, color="0.85", zorder=0)
-    ax.axhline(v, color="k", ls="--", lw=1, label=label)
+def band(ax, t, label=None):
+    campaign_data.band(ax, t, label=label)
 
 
 def save(fig, name):
