@@ -155,8 +155,8 @@ void Simulation::update_sphere_distortion() {
   const auto& P = particles;
   // F_i = A_i M_i^-1, A_i = sum w dx dX^T, M_i = sum w dX dX^T over sphere i's intact links
   // (dX the initial pair vector, dx the current one; the pair's sign cancels in both)
-  std::vector<Mat3>& A = distortion_scratch_a_;
-  std::vector<Mat3>& M = distortion_scratch_m_;
+  std::vector<Mat3>& A = fit_scratch_a_;
+  std::vector<Mat3>& M = fit_scratch_m_;
   A.assign(n, Mat3::Zero());
   M.assign(n, Mat3::Zero());
   for (std::size_t k = 0; k < links.size(); ++k) {
@@ -215,7 +215,10 @@ void Simulation::update_pore_pressure() {
       // F_i = A_i M_i^-1, A_i = sum w dx dX^T, M_i = sum w dX dX^T over the initial pairs
       // (dX from the initial positions): the best-fit deformation gradient of the neighbourhood;
       // the compaction is -ln det F_i, and G_i = M_i^-1 F_i^-1 gives its gradient
-      std::vector<Mat3> A(n, Mat3::Zero()), M(n, Mat3::Zero());
+      std::vector<Mat3>& A = fit_scratch_a_;
+      std::vector<Mat3>& M = fit_scratch_m_;
+      A.assign(n, Mat3::Zero());
+      M.assign(n, Mat3::Zero());
       for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
         const auto [a, b] = pore_pairs_[k];
         const double w = pore_w_[k];

@@ -342,7 +342,9 @@ class Simulation {
   std::vector<double> pore_d0_, pore_w_;          ///< their D0 and weight A D0
   std::vector<double> pore_u_;                    ///< pore pressure per sphere [Pa]
   std::vector<double> sphere_distortion_;         ///< update_sphere_distortion()
-  std::vector<Mat3> distortion_scratch_a_, distortion_scratch_m_;
+  /// the moments A, M of the best-fit deformation gradients (model::add_pair_to_fit), reused by
+  /// update_sphere_distortion() and the pore water's "deformation" measure
+  std::vector<Mat3> fit_scratch_a_, fit_scratch_m_;
   std::vector<double> pore_eta_;      ///< the water's compression eta per sphere
   std::vector<double> pore_scratch_;  ///< compaction sums and averages
   /// The last, partial block of the links [0] and of the contacts [1], padded to a full one

@@ -48,6 +48,8 @@ TEST(ShearCompactionEngine, RigidMotionAndBrokenLinksGiveNoDistortion) {
   const Mat3 R = Eigen::AngleAxisd(1.1, Vec3(1, -2, 0.5).normalized()).toRotationMatrix();
   Simulation sim = deformed_sample(R);
   sim.update_sphere_distortion();
+  // F is R to the rounding of the fit (~1e-15), so F^T F - I and its deviator are ~1e-15:
+  // 1e-12 leaves room for the inverse of M and is far below a real one (0.005 in the test above)
   for (double d : sim.sphere_distortion()) ASSERT_NEAR(d, 0.0, 1e-12);
   // every link broken: no neighbourhood, no distortion (the fit is skipped, not divided by 0)
   Mat3 F = Mat3::Identity();

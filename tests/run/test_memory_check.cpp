@@ -38,6 +38,7 @@ TEST(MemoryCheck, EveryRankHoldsTheWholeSampleWhileSettingUp) {
   const double one = rank_peak_bytes(1e6, 12, 1);
   EXPECT_DOUBLE_EQ(one, 2.4 * 1e6 * engine_bytes_per_sphere(12));
   EXPECT_NEAR(one / 1e6, 4760, 150) << "the measured peak per sphere";
+  EXPECT_GE(one / 1e6, 4760) << "the estimate must not fall below the measured peak";
   // 4 ranks: the whole sample's set-up, then a quarter of it with a 20 % ghost layer
   EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, 12, 4), one + 1.2 / 4 * 1e6 * engine_bytes_per_sphere(12));
 }
