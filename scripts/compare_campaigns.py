@@ -1,13 +1,14 @@
 #!/usr/bin/python3
-"""Two campaigns of `satdem reproduce` side by side: the printed law and the candidate.
+"""Two campaigns of `satdem reproduce` side by side: the printed law and the recommended model.
 
-Usage: /usr/bin/python3 scripts/compare_campaigns.py PRINTED_DIR CANDIDATE_DIR OUT_DIR [TARGETS_TOML]
+Usage: /usr/bin/python3 scripts/compare_campaigns.py PRINTED_DIR RECOMMENDED_DIR OUT_DIR [TARGETS_TOML]
+(`satdem reproduce` calls it with DIR/printed_law, DIR and DIR.)
 Reads each DIR/summary.json (the judged targets) and DIR/runs/<run>/history.csv (compression
 positive) and writes OUT_DIR/comparison.md (every target of both campaigns in one table) and
 OUT_DIR/cmp_fig11_13_hydrostatic.png, cmp_fig12_triaxial_600MPa.png, cmp_fig14a_triaxial_100MPa.png,
-cmp_fig14b_triaxial_200MPa.png and cmp_fig15_oedometric.png: the printed law dashed, the candidate
-solid, the targets' bands shaded (issue "free water lowers the strength at high confinement",
-deliverable 5; docs/CALIBRATION.md rows 23-30).
+cmp_fig14b_triaxial_200MPa.png and cmp_fig15_oedometric.png: the printed law dashed, the
+recommended model solid, the targets' bands shaded (docs/MODEL.md, "The recommended model";
+docs/CALIBRATION.md rows 23-35).
 """
 import json
 import os
@@ -24,13 +25,13 @@ from campaign_data import COLORS, history  # noqa: E402
 
 if len(sys.argv) < 4:
     sys.exit(__doc__)
-PRINTED, CANDIDATE, OUT = sys.argv[1:4]
+PRINTED, RECOMMENDED, OUT = sys.argv[1:4]
 HERE = os.path.dirname(os.path.abspath(__file__))
 TARGETS = sys.argv[4] if len(sys.argv) > 4 else os.path.join(HERE, "..", "validation", "targets.toml")
 targets = campaign_data.load_targets(TARGETS)
 os.makedirs(OUT, exist_ok=True)
 
-LAWS = [(PRINTED, "printed law", "--"), (CANDIDATE, "candidate", "-")]
+LAWS = [(PRINTED, "printed law", "--"), (RECOMMENDED, "recommended", "-")]
 
 
 def summary(campaign):
@@ -56,7 +57,7 @@ def save(fig, ax, name, title, xlabel, ylabel):
 
 
 # the judged targets of both campaigns, in one table
-a, b = summary(PRINTED), summary(CANDIDATE)
+a, b = summary(PRINTED), summary(RECOMMENDED)
 rows_b = {t["name"]: t for t in b["targets"]}
 
 
@@ -72,14 +73,16 @@ def cell(t):
 passed = [sum(1 for t in s["targets"] if t.get("pass") is True) for s in (a, b)]
 judged = [sum(1 for t in s["targets"] if t.get("pass") is not None) for s in (a, b)]
 lines = [
-    "# The printed law and the candidate side by side",
+    "# The printed law and the recommended model side by side",
     "",
-    f"Printed law: `{os.path.basename(os.path.normpath(PRINTED))}`, {passed[0]} of {judged[0]} judged "
-    f"targets. Candidate: `{os.path.basename(os.path.normpath(CANDIDATE))}`, "
-    f"{passed[1]} of {judged[1]}. The candidate's keys: "
-    + " ".join(f"`{o}`" for o in b.get("overrides", [])) + ".",
+    f"Printed law: {passed[0]} of {judged[0]} judged targets. Recommended model: "
+    f"{passed[1]} of {judged[1]}."
+    + "".join(f" {name}'s keys beside its scenarios': " + " ".join(f"`{o}`" for o in keys) + "."
+              for name, keys in (("The printed law", a.get("law_keys", []) + a.get("overrides", [])),
+                                 ("The recommended model", b.get("law_keys", []) + b.get("overrides", [])))
+              if keys),
     "",
-    "| target | kind | target value | tolerance | printed law | | candidate | |",
+    "| target | kind | target value | tolerance | printed law | | recommended | |",
     "|---|---|---|---|---|---|---|---|",
 ]
 for t in a["targets"]:
@@ -88,7 +91,7 @@ for t in a["targets"]:
     lines.append(f"| `{t['name']}` | {t['kind']} | {t['target']} | {t['tolerance']} | {va} | {pa} | {vb} | {pb} |")
 lines += ["", "Peaks of the triaxial tests [MPa] (the largest deviatoric stress of the history rows, to 12 % of "
           "deviatoric strain; summary.json takes it at every step):", "",
-          "| P_c [MPa] | S_r [%] | printed law | candidate |", "|---|---|---|---|"]
+          "| P_c [MPa] | S_r [%] | printed law | recommended |", "|---|---|---|---|"]
 for pc in (100, 200, 600):
     for s in (0, 44, 78, 100):
         peaks = []
@@ -98,7 +101,7 @@ for pc in (100, 200, 600):
             peaks.append(f"{max(dev):.0f}" if dev else "-")
         if peaks != ["-", "-"]:
             lines.append(f"| {pc} | {s} | {peaks[0]} | {peaks[1]} |")
-lines += ["", "Figures (the printed law dashed, the candidate solid):", ""]
+lines += ["", "Figures (the printed law dashed, the recommended model solid):", ""]
 for name in ("cmp_fig12_triaxial_600MPa", "cmp_fig14a_triaxial_100MPa", "cmp_fig14b_triaxial_200MPa",
              "cmp_fig11_13_hydrostatic", "cmp_fig15_oedometric"):
     lines.append(f"![{name}]({name}.png)")
@@ -123,7 +126,7 @@ def triaxial(pc, sats, name, title, bands):
          "deviatoric stress [MPa]")
 
 
-triaxial(600, (0, 100), "cmp_fig12_triaxial_600MPa.png", "Triaxial, P_c = 600 MPa (Fig. 12)",
+triaxial(600, (0, 44, 78, 100), "cmp_fig12_triaxial_600MPa.png", "Triaxial, P_c = 600 MPa (Fig. 12)",
          [("triaxial_600MPa", "peak_deviatoric_stress_dry_MPa", "target, dry"),
           ("triaxial_600MPa", "peak_deviatoric_stress_saturated_MPa", "target, saturated")])
 triaxial(100, (0, 44, 78, 100), "cmp_fig14a_triaxial_100MPa.png", "Triaxial, P_c = 100 MPa (Fig. 14a)",

@@ -111,7 +111,7 @@ def triaxial(pc, sats, name, title, tgt=None):
     save(fig, name)
 
 
-triaxial(600, (0, 100), "fig12_triaxial_600MPa.png", "Triaxial, P_c = 600 MPa (Fig. 12)",
+triaxial(600, (0, 44, 78, 100), "fig12_triaxial_600MPa.png", "Triaxial, P_c = 600 MPa (Fig. 12)",
          [("triaxial_600MPa", "peak_deviatoric_stress_dry_MPa", "target, dry"),
           ("triaxial_600MPa", "peak_deviatoric_stress_saturated_MPa", "target, saturated")])
 triaxial(100, (0, 44, 78, 100), "fig14a_triaxial_100MPa.png", "Triaxial, P_c = 100 MPa (Fig. 14a)",

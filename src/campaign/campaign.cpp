@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <toml++/toml.h>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include "model/shear_cap.hpp"
 #include "parallel/comm.hpp"
 #include "run/history.hpp"
+#include "scenario/scenario.hpp"
 
 namespace satdem {
 
@@ -48,7 +50,7 @@ std::vector<CampaignRun> campaign_runs(bool quick) {
   // The long runs first, so that both cores stay busy to the end. Each test type has one run at
   // half its rate (quasi-static check, rate_check()): "<run>_half_rate".
   add("uniaxial_compression_sr0_half_rate", "uniaxial_compression.toml", {sr(0), "@half_rate"});
-  for (int s : {0, 100})
+  for (int s : {0, 44, 78, 100})
     add(fmt::format("triaxial600_sr{}", s), "triaxial.toml",
         {sr(s), "test.confining_pressure_MPa=600"});
   for (int s : {0, 100})
@@ -167,7 +169,18 @@ std::vector<TargetCheck> check_targets(const fs::path& targets_file,
   return out;
 }
 
-int reproduce(const CampaignOptions& opt) {
+namespace {
+
+/// What one campaign gave (report.md and summary.json are written in its folder).
+struct CampaignOutcome {
+  int status = 0;  ///< 0: every run completed; 4: some failed
+  int passed = 0, judged = 0;
+};
+
+/// One campaign into `dir`: every run with `law_sets` (a variant's keys; empty: the shipped
+/// scenarios as they are) and then the user's overrides. `law` names it in report.md.
+CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
+                             const std::vector<std::string>& law_sets, const std::string& law) {
   // On several MPI ranks (mpirun -np N satdem reproduce) the runs are shared out: each rank runs
   // every N-th run as its own child processes, `jobs` at a time, and rank 0, once all have
   // ended, makes the results, figures and report from the runs' folders (a file system every
@@ -175,7 +188,6 @@ int reproduce(const CampaignOptions& opt) {
   const parallel::Comm comm = parallel::Comm::world();
   const int rank = comm.rank(), ranks = comm.size();
   const auto t0 = Clock::now();
-  const fs::path dir = opt.out_dir;
   if (fs::exists(dir / "summary.json") && !opt.force)
     throw InputError(
         fmt::format("--out '{}' already holds a campaign; choose another directory or pass --force",
@@ -186,7 +198,8 @@ int reproduce(const CampaignOptions& opt) {
   const fs::path scen = opt.data_dir / "scenarios";
   // The user's overrides: a relative parameter file is the user's, not the scenarios'; every
   // scenario of the campaign must accept them, checked before anything runs.
-  std::vector<std::string> user_sets;
+  std::vector<std::string> user_sets;  // the law's keys and the user's, in that order
+  std::vector<std::string> users_own;  // the user's alone (report.md)
   for (const auto& o : opt.overrides) {
     const std::string key = "material.params_file=";
     if (o.rfind(key, 0) == 0 && !o.substr(key.size()).empty() &&
@@ -195,6 +208,8 @@ int reproduce(const CampaignOptions& opt) {
     else
       user_sets.push_back(o);
   }
+  users_own = user_sets;
+  user_sets.insert(user_sets.begin(), law_sets.begin(), law_sets.end());
   // Every run's keys, in order: its own, the quick campaign's, the user's, then the loading rate
   // scaled from the one the run would have (the scenario's, or the user's). Each run's scenario is
   // loaded with them here, so that a bad key stops the campaign before anything runs.
@@ -202,7 +217,7 @@ int reproduce(const CampaignOptions& opt) {
     try {
       return load_scenario(scen / file, sets);
     } catch (const InputError& e) {
-      throw InputError(fmt::format("reproduce{}: {}", user_sets.empty() ? "" : " --set", e.what()));
+      throw InputError(fmt::format("reproduce{}: {}", users_own.empty() ? "" : " --set", e.what()));
     }
   };
   (void)checked("sample.toml", user_sets);
@@ -229,7 +244,7 @@ int reproduce(const CampaignOptions& opt) {
   fs::create_directories(dir / "runs");
 
   // 1. The sample, once (by rank 0): every run loads it.
-  fmt::print("reproduce: sample ...\n");
+  fmt::print("reproduce ({}): sample ...\n", law);
   std::fflush(stdout);
   bool sample_ok = true;
   if (rank == 0) {
@@ -281,7 +296,7 @@ int reproduce(const CampaignOptions& opt) {
     done.push_back(std::move(j));
   }
   // rank 0 writes the results; the others end with its exit status
-  if (rank != 0) return static_cast<int>(comm.max(0.0));
+  if (rank != 0) return {static_cast<int>(comm.max(0.0)), 0, 0};
 
   // 3. Results.
   auto summary_of = [&](const std::string& name) {
@@ -369,7 +384,9 @@ int reproduce(const CampaignOptions& opt) {
   summary["jobs"] = opt.jobs;
   summary["ranks"] = ranks;
   summary["rate_scale"] = opt.rate_scale;
-  summary["overrides"] = user_sets;
+  summary["law"] = law;
+  summary["law_keys"] = law_sets;  // the variant's keys (none: the shipped scenarios)
+  summary["overrides"] = users_own;
   nlohmann::json tl = nlohmann::json::array();
   int passed = 0, judged = 0;
   for (const auto& c : checks) {
@@ -446,9 +463,19 @@ int reproduce(const CampaignOptions& opt) {
       "{} of {} judged targets pass.\n\n",
       done.size() + 1, wall, opt.jobs * ranks,
       1e-6 * summary["interaction_steps_per_s_per_core"].get<double>(), passed, judged);
-  if (!user_sets.empty()) {
+  if (law_sets.empty())
+    md += fmt::format("The {}: the shipped scenarios as they are.\n\n", law);
+  else {
+    md += fmt::format(
+        "The {}: every run with the keys of its variant file (scenarios/variants/), before any "
+        "`--set`:",
+        law);
+    for (const auto& o : law_sets) md += fmt::format(" `{}`", o);
+    md += ".\n\n";
+  }
+  if (!users_own.empty()) {
     md += "Every run with `--set`:";
-    for (const auto& o : user_sets) md += fmt::format(" `{}`", o);
+    for (const auto& o : users_own) md += fmt::format(" `{}`", o);
     md +=
         " (the calibration targets below were calibrated with the shipped parameters unless these "
         "name a parameter file calibrated for them).\n\n";
@@ -481,6 +508,38 @@ int reproduce(const CampaignOptions& opt) {
                       fmt_value(c.value), c.target, c.tolerance, off);
   }
   if (!any_miss) md += "None among the targets this campaign ran.\n";
+  // The paper's Fig. 14 and its 600 MPa campaign: the peak falls as S_r rises at every
+  // confinement (issue 11's target; read from the runs' summary.json).
+  if (!opt.quick) {
+    std::string rows;
+    for (int pc : {100, 200, 600}) {
+      std::vector<double> peaks;
+      std::string cells;
+      for (int s : {0, 44, 78, 100}) {
+        const double q = json_number(summary_of(fmt::format("triaxial{}_sr{}", pc, s)),
+                                     "peak_deviatoric_stress_MPa");
+        peaks.push_back(q);
+        cells += fmt::format(" {} |", fmt_value(q));
+      }
+      bool falls = true;
+      std::string why;
+      for (std::size_t i = 1; i < peaks.size(); ++i)
+        if (!(peaks[i] < peaks[i - 1])) {
+          falls = false;
+          why += fmt::format("{}S_r {} % gives {} against {} at {} %", why.empty() ? "" : "; ",
+                             std::array{0, 44, 78, 100}[i], fmt_value(peaks[i]),
+                             fmt_value(peaks[i - 1]), std::array{0, 44, 78, 100}[i - 1]);
+        }
+      rows +=
+          fmt::format("| {} |{} {} |\n", pc, cells, falls ? "falls" : "**does not fall**: " + why);
+    }
+    md +=
+        "\n## The peak against S_r (paper Fig. 14)\n\nThe peak deviatoric stress [MPa] of the "
+        "triaxial tests (summary.json, every step): the paper's peaks fall as S_r rises at each "
+        "confinement.\n\n| P_c [MPa] | S_r 0 | 44 % | 78 % | 100 % | as S_r rises |\n"
+        "|---|---|---|---|---|---|\n" +
+        rows;
+  }
   // What carries the load at the peak of the 600 MPa triaxial tests (docs/CALIBRATION.md, "What
   // the confined stage found"): read from the histories, so the report shows the mechanism.
   {
@@ -656,7 +715,7 @@ int reproduce(const CampaignOptions& opt) {
   md += "\n## Figures\n\n";
   if (plot_rc == 0) {
     for (const auto& e : fs::directory_iterator(dir))
-      if (e.path().extension() == ".png")
+      if (e.path().extension() == ".png" && e.path().filename().string().rfind("cmp_", 0) != 0)
         md += fmt::format("![{}]({})\n", e.path().stem().string(), e.path().filename().string());
   } else {
     md += fmt::format(
@@ -681,6 +740,87 @@ int reproduce(const CampaignOptions& opt) {
   for (const auto& j : done) failed += j.status != 0 ? 1 : 0;
   const int status = failed == 0 ? 0 : 4;
   if (ranks > 1) comm.max(double(status));  // the other ranks end with it
+  return {status, passed, judged};
+}
+
+}  // namespace
+
+int reproduce(const CampaignOptions& opt) {
+  if (opt.law != "both" && opt.law != "recommended" && opt.law != "printed")
+    throw InputError(
+        fmt::format("--law '{}': expected \"both\", \"recommended\" or \"printed\"", opt.law));
+  const fs::path dir = opt.out_dir;
+  const fs::path printed_dir = opt.law == "both" ? dir / "printed_law" : dir;
+  for (const fs::path& d : {dir, printed_dir})
+    if (fs::exists(d / "summary.json") && !opt.force)
+      throw InputError(fmt::format(
+          "--out '{}' already holds a campaign; choose another directory or pass --force",
+          dir.string()));
+  const fs::path variant = opt.data_dir / "scenarios" / "variants" / "printed_law.toml";
+  const std::vector<std::string> printed_sets = variant_overrides(variant);
+  if (opt.law == "printed") return run_campaign(opt, dir, printed_sets, "printed law").status;
+  const CampaignOutcome rec = run_campaign(opt, dir, {}, "recommended model");
+  if (opt.law == "recommended") return rec.status;
+  const CampaignOutcome pr = run_campaign(opt, printed_dir, printed_sets, "printed law");
+  const int status = std::max(rec.status, pr.status);
+  if (parallel::Comm::world().rank() != 0) return status;
+
+  // Both side by side (scripts/compare_campaigns.py): DIR/comparison.md and DIR/cmp_*.png, the
+  // paper's Figs. 11-15 with both laws and the targets' bands, appended to DIR/report.md.
+  const fs::path script = opt.data_dir / "scripts" / "compare_campaigns.py";
+  int rc = -1;
+  try {
+    const pid_t pid = spawn_child({opt.python, script.string(), printed_dir.string(), dir.string(),
+                                   dir.string(), opt.targets.string()},
+                                  dir / "compare.log", false);
+    int st = 0;
+    if (::waitpid(pid, &st, 0) == pid) rc = child_exit_status(st);
+  } catch (const std::runtime_error& e) {
+    io::write_file_atomic(dir / "compare.log", std::string(e.what()) + "\n");
+  }
+  std::string md;
+  {
+    std::ifstream in(dir / "report.md");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    md = ss.str();
+  }
+  md += fmt::format(
+      "\n## The printed law beside it\n\nThe same campaign with the law exactly as the paper "
+      "prints it (scenarios/variants/printed_law.toml: 12 links per sphere, params/r30a7.toml, "
+      "the printed water, no shear-enhanced compaction), in printed_law/ (its own report.md): {} "
+      "of {} judged targets pass, against {} of {} for the recommended model above.\n\n",
+      pr.passed, pr.judged, rec.passed, rec.judged);
+  std::string cmp;
+  if (rc == 0) {
+    std::ifstream in(dir / "comparison.md");
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (first && line.rfind("# ", 0) == 0) {  // its title: this section's heading says it
+        first = false;
+        continue;
+      }
+      first = false;
+      cmp += line + "\n";
+    }
+  }
+  md += !cmp.empty() ? cmp
+                     : fmt::format(
+                           "The comparison script failed (status {}): see compare.log; both "
+                           "campaigns' files are complete.\n",
+                           rc);
+  io::write_file_atomic(dir / "report.md", md);
+  nlohmann::json summary = read_json_or_null(dir / "summary.json");
+  if (summary.is_object()) {
+    summary["printed_law"] = {{"dir", "printed_law"},
+                              {"passed", pr.passed},
+                              {"judged", pr.judged},
+                              {"status", pr.status}};
+    io::write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");
+  }
+  fmt::print("reproduce: recommended model {} of {}, printed law {} of {} judged targets -> {}\n",
+             rec.passed, rec.judged, pr.passed, pr.judged, (dir / "report.md").string());
   return status;
 }
 

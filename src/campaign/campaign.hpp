@@ -31,6 +31,9 @@ struct CampaignOptions {
   /// scenario of the campaign before anything runs. A relative material.params_file is taken
   /// relative to the working directory.
   std::vector<std::string> overrides;
+  /// "both" (the recommended model in out_dir, the printed law in out_dir/printed_law, and the
+  /// two side by side in report.md), "recommended" or "printed" (that campaign alone in out_dir).
+  std::string law = "both";
 };
 
 /// The runs of the campaign (the paper's Figs. 9 to 15), in the order they are started.
@@ -38,6 +41,8 @@ std::vector<CampaignRun> campaign_runs(bool quick);
 
 /// Runs everything, writes report.md, summary.json and the figures. Returns the exit status:
 /// 0 when every run completed (whatever the verdicts: a missed target is a result, not a crash).
+/// The recommended model is the shipped scenarios as they are; the printed law is every run with
+/// scenarios/variants/printed_law.toml's keys (docs/MODEL.md, "The recommended model").
 int reproduce(const CampaignOptions& opt);
 
 /// One row of the report.

@@ -22,6 +22,17 @@ void set_threads(int threads) {
   (void)threads;
 #endif
 }
+/// The variant files' keys in order, then the --set items.
+std::vector<std::string> with_variants(const std::vector<std::string>& variants,
+                                       const std::vector<std::string>& sets) {
+  std::vector<std::string> all;
+  for (const auto& v : variants) {
+    const auto keys = variant_overrides(v);
+    all.insert(all.end(), keys.begin(), keys.end());
+  }
+  all.insert(all.end(), sets.begin(), sets.end());
+  return all;
+}
 }  // namespace
 
 void register_run_command(CLI::App& app, Context& ctx) {
@@ -29,6 +40,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
     std::string scenario;
     std::string out;
     std::vector<std::string> set;
+    std::vector<std::string> variants;
     bool force = false;
     bool quiet = false;
     bool no_plots = false;
@@ -40,6 +52,10 @@ void register_run_command(CLI::App& app, Context& ctx) {
   run->add_option("scenario", args->scenario, "scenario file (TOML)")->required();
   run->add_option("--out,-o", args->out, "output directory")->required();
   run->add_option("--set", args->set, "override a scenario key: dotted.key=value (repeatable)");
+  run->add_option("--variant", args->variants,
+                  "apply the keys of a variant file (TOML, e.g. "
+                  "scenarios/variants/printed_law.toml: the law as the paper prints it) before "
+                  "the --set items (repeatable)");
   run->add_flag("--force", args->force, "overwrite an output directory that already holds a run");
   run->add_flag("--quiet,-q", args->quiet, "no progress line");
   run->add_flag("--no-plots", args->no_plots,
@@ -51,7 +67,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
                   "(e.g. 300s)");
   run->callback([args, &ctx] {
     set_threads(args->threads);
-    const Scenario s = load_scenario(args->scenario, args->set);
+    const Scenario s = load_scenario(args->scenario, with_variants(args->variants, args->set));
     RunOptions opt;
     opt.out_dir = args->out;
     opt.force = args->force;
@@ -85,8 +101,11 @@ void register_run_command(CLI::App& app, Context& ctx) {
   check->add_option("scenario", check_args->scenario, "scenario file (TOML)")->required();
   check->add_option("--set", check_args->set,
                     "override a scenario key: dotted.key=value (repeatable)");
+  check->add_option("--variant", check_args->variants,
+                    "apply the keys of a variant file before the --set items (repeatable)");
   check->callback([check_args, &ctx] {
-    const Scenario s = load_scenario(check_args->scenario, check_args->set);
+    const Scenario s =
+        load_scenario(check_args->scenario, with_variants(check_args->variants, check_args->set));
     fmt::print("{}: valid ({} test, {} law)\n", check_args->scenario, to_string(s.test.type),
                s.law);
     ctx.exit_code = 0;

@@ -1,5 +1,7 @@
 #include "domain/local_domain.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -35,6 +37,13 @@ void copy_uniform_pore_pressure(const Simulation& from, Simulation& to) {
     to.set_uniform_pore_pressure(from.pore_pressure().front());
 }
 
+[[noreturn]] void pore_pair_beyond_cutoff(const char* where, std::int64_t a, std::int64_t b) {
+  throw std::runtime_error(fmt::format(
+      "{}: the pore water's pair of spheres {} and {} (a link at the start, broken since) is "
+      "farther apart than the ghost layer; run this state on fewer ranks",
+      where, a, b));
+}
+
 /// The rank's spheres and everything but the interactions (make_local_domain*).
 LocalDomain local_part(const Simulation& whole, const parallel::Partition& partition, int rank,
                        double cutoff, const parallel::Comm* comm, double margin) {
@@ -56,7 +65,7 @@ LocalDomain local_part(const Simulation& whole, const parallel::Partition& parti
     for (std::size_t k = 0; k < n; ++k) pushes[k] = whole.wall_pushes()[d.plan.local[k]];
     d.sim.set_wall_pushes(std::move(pushes));
   }
-  d.sim.set_part({d.plan.owned, comm, d.plan.local});
+  d.sim.set_part({d.plan.owned, comm, d.plan.local, d.plan.send, d.plan.receive});
   copy_uniform_pore_pressure(whole, d.sim);
   d.cutoff = cutoff;
   d.margin = margin;
@@ -93,9 +102,6 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
 LocalDomain make_local_domain_of_state(const Simulation& whole,
                                        const parallel::Partition& partition, int rank,
                                        double cutoff, const parallel::Comm* comm, double margin) {
-  if (whole.uses_pore_pressure())
-    throw std::invalid_argument(
-        "make_local_domain_of_state: the pore-pressure water's per-sphere state is not split yet");
   LocalDomain d = local_part(whole, partition, rank, cutoff, comm, margin);
   constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
   std::vector<std::size_t> local_of(whole.particles.size(), kNone);
@@ -121,6 +127,22 @@ LocalDomain make_local_domain_of_state(const Simulation& whole,
   };
   take(whole.links, d.sim.links, true);
   take(whole.contacts, d.sim.contacts, false);
+  {  // the pore water's pairs with a sphere owned here (both held: the ghost layer covers them)
+    const Simulation::PoreWaterPairs pp = whole.pore_water_pairs();
+    Simulation::PoreWaterPairs mine;
+    for (std::size_t j = 0; j < pp.pair.size(); ++j) {
+      const std::size_t a = local_of[static_cast<std::size_t>(pp.pair[j][0])],
+                        b = local_of[static_cast<std::size_t>(pp.pair[j][1])];
+      const bool a_here = a != kNone && d.plan.owned[a], b_here = b != kNone && d.plan.owned[b];
+      if (!a_here && !b_here) continue;
+      if (a == kNone || b == kNone)
+        pore_pair_beyond_cutoff("make_local_domain_of_state", pp.pair[j][0], pp.pair[j][1]);
+      mine.pair.push_back({static_cast<Index>(a), static_cast<Index>(b)});
+      mine.d0.push_back(pp.d0[j]);
+      mine.w.push_back(pp.w[j]);
+    }
+    d.sim.set_pore_water_pairs(std::move(mine));
+  }
   Simulation::NeighborState ns = whole.neighbor_state();
   ns.valid = false;  // a search at the next step (which pairs are candidates changes no force)
   ns.position_at_rebuild.clear();
@@ -272,12 +294,48 @@ Arrived get_interaction(Reader& r) {
   return x;
 }
 
+/// The pore water's pairs (Simulation::pore_water_pairs()) travel as (global a, global b, D0, w).
+void put_pore_pair(Writer& w, const Simulation::PoreWaterPairs& pp, std::size_t j, std::int64_t ga,
+                   std::int64_t gb) {
+  w.put(ga);
+  w.put(gb);
+  w.put(pp.d0[j]);
+  w.put(pp.w[j]);
+}
+
+struct ArrivedPorePair {
+  std::int64_t a = 0, b = 0;
+  double d0 = 0, w = 0;
+};
+
+ArrivedPorePair get_pore_pair(Reader& r) {
+  ArrivedPorePair x;
+  x.a = r.get<std::int64_t>();
+  x.b = r.get<std::int64_t>();
+  x.d0 = r.get<double>();
+  x.w = r.get<double>();
+  return x;
+}
+
+/// The pairs in (a, b) order with the indices `index_of` gives (the caller has checked them).
+template <class IndexOf>
+Simulation::PoreWaterPairs assemble_pore_pairs(std::vector<ArrivedPorePair>& arrived,
+                                               IndexOf index_of) {
+  std::sort(arrived.begin(), arrived.end(), [&](const auto& x, const auto& y) {
+    return std::pair(index_of(x.a), index_of(x.b)) < std::pair(index_of(y.a), index_of(y.b));
+  });
+  Simulation::PoreWaterPairs pp;
+  for (const auto& x : arrived) {
+    pp.pair.push_back({static_cast<Index>(index_of(x.a)), static_cast<Index>(index_of(x.b))});
+    pp.d0.push_back(x.d0);
+    pp.w.push_back(x.w);
+  }
+  return pp;
+}
+
 }  // namespace
 
 void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm) {
-  if (sim.uses_pore_pressure())
-    throw std::invalid_argument(
-        "redistribute: the pore-pressure water's per-sphere state does not migrate (yet)");
   const auto& local = d.plan.local;
   const auto& owned = d.plan.owned;
   const std::size_t n = local.size();
@@ -305,8 +363,9 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   // the messages: the spheres to every rank that holds them, then the links and the contacts to
   // the owners of their spheres (sent by the owner of the first one), each section counted
   const auto nr = static_cast<std::size_t>(ranks);
-  std::vector<std::vector<std::byte>> spheres(nr), links(nr), contacts(nr), out(nr);
-  std::vector<std::uint64_t> sphere_count(nr, 0), link_count(nr, 0), contact_count(nr, 0);
+  std::vector<std::vector<std::byte>> spheres(nr), links(nr), contacts(nr), pore(nr), out(nr);
+  std::vector<std::uint64_t> sphere_count(nr, 0), link_count(nr, 0), contact_count(nr, 0),
+      pore_count(nr, 0);
   for (std::size_t k = 0; k < n; ++k) {
     if (!owned[k]) continue;
     const std::size_t g = local[k];
@@ -338,6 +397,20 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   };
   pack(sim.links, links, link_count);
   pack(sim.contacts, contacts, contact_count);
+  const Simulation::PoreWaterPairs pp = sim.pore_water_pairs();
+  for (std::size_t j = 0; j < pp.pair.size(); ++j) {  // as the links: by the first's owner
+    const auto [a, b] = pp.pair[j];
+    if (!owned[static_cast<std::size_t>(a)]) continue;
+    const std::size_t ga = local[static_cast<std::size_t>(a)],
+                      gb = local[static_cast<std::size_t>(b)];
+    const auto qa = static_cast<std::size_t>(p.part[ga]), qb = static_cast<std::size_t>(p.part[gb]);
+    const std::size_t targets[2] = {qa, qb};
+    for (int t = 0; t < (qa == qb ? 1 : 2); ++t) {
+      Writer w(pore[targets[t]]);
+      put_pore_pair(w, pp, j, static_cast<std::int64_t>(ga), static_cast<std::int64_t>(gb));
+      ++pore_count[targets[t]];
+    }
+  }
   for (std::size_t q = 0; q < nr; ++q) {
     Writer w(out[q]);
     w.put(sphere_count[q]);
@@ -346,6 +419,8 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
     out[q].insert(out[q].end(), links[q].begin(), links[q].end());
     w.put(contact_count[q]);
     out[q].insert(out[q].end(), contacts[q].begin(), contacts[q].end());
+    w.put(pore_count[q]);
+    out[q].insert(out[q].end(), pore[q].begin(), pore[q].end());
   }
   const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
 
@@ -364,6 +439,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   std::vector<Vec3> shear(m, Vec3::Zero());
   std::vector<std::uint8_t> filled(m, 0);
   std::vector<Arrived> arrived_links, arrived_contacts;
+  std::vector<ArrivedPorePair> arrived_pore;
   for (std::size_t sender = 0; sender < in.size(); ++sender) {
     const auto& message = in[sender];
     if (message.empty()) continue;
@@ -379,6 +455,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) arrived_links.push_back(get_interaction(r));
     for (auto c = r.get<std::uint64_t>(); c > 0; --c)
       arrived_contacts.push_back(get_interaction(r));
+    for (auto c = r.get<std::uint64_t>(); c > 0; --c) arrived_pore.push_back(get_pore_pair(r));
     if (!r.done()) throw std::logic_error("redistribute: a migration message is too long");
   }
   for (std::size_t k = 0; k < m; ++k)
@@ -407,13 +484,16 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   };
   sim.links = assemble(arrived_links, true);
   sim.contacts = assemble(arrived_contacts, false);
+  for (const auto& x : arrived_pore)
+    if (entry_of(x.a) == m || entry_of(x.b) == m) pore_pair_beyond_cutoff("redistribute", x.a, x.b);
+  sim.set_pore_water_pairs(assemble_pore_pairs(arrived_pore, entry_of));
   const double uniform_u = sim.pore_pressure().empty() ? 0.0 : sim.pore_pressure().front();
   sim.particles = std::move(L);
   sim.set_wall_pushes(std::move(pushes));
   if (sim.settings.water_model == model::WaterModel::Undrained)
     sim.set_uniform_pore_pressure(uniform_u);  // one pressure for the sample, on every sphere
   if (!sim.projectile.shear.empty()) sim.projectile.shear = std::move(shear);
-  sim.set_part({plan.owned, sim.part().comm, plan.local});
+  sim.set_part({plan.owned, sim.part().comm, plan.local, plan.send, plan.receive});
   Simulation::NeighborState ns = sim.neighbor_state();
   ns.valid = false;  // a search at the next step (which pairs are candidates changes no force)
   ns.position_at_rebuild.clear();
@@ -433,9 +513,6 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
 
 Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
                              const parallel::Comm& comm) {
-  if (sim.uses_pore_pressure())
-    throw std::invalid_argument(
-        "gather_simulation: the pore-pressure water's per-sphere state is not gathered yet");
   const auto& local = d.plan.local;
   const auto& owned = d.plan.owned;
   const auto nr = static_cast<std::size_t>(comm.size());
@@ -462,6 +539,16 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
                         static_cast<std::int64_t>(local[static_cast<std::size_t>(b)]));
       }
     }
+    const Simulation::PoreWaterPairs pp = sim.pore_water_pairs();
+    count = 0;
+    for (const auto& pr : pp.pair) count += owned[static_cast<std::size_t>(pr[0])] ? 1 : 0;
+    w.put(count);
+    for (std::size_t j = 0; j < pp.pair.size(); ++j) {
+      const auto [a, b] = pp.pair[j];
+      if (!owned[static_cast<std::size_t>(a)]) continue;
+      put_pore_pair(w, pp, j, static_cast<std::int64_t>(local[static_cast<std::size_t>(a)]),
+                    static_cast<std::int64_t>(local[static_cast<std::size_t>(b)]));
+    }
   }
   const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
   // collective: the count of broken links and whether links broke since the last search
@@ -482,6 +569,7 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
   std::vector<Vec3> shear(total, Vec3::Zero());
   std::vector<std::uint8_t> filled(total, 0);
   std::vector<Arrived> links, contacts;
+  std::vector<ArrivedPorePair> pore;
   for (const auto& message : in) {
     if (message.empty()) continue;
     Reader r(message);
@@ -493,6 +581,7 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
     }
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) links.push_back(get_interaction(r));
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) contacts.push_back(get_interaction(r));
+    for (auto c = r.get<std::uint64_t>(); c > 0; --c) pore.push_back(get_pore_pair(r));
     if (!r.done()) throw std::logic_error("gather_simulation: a message is too long");
   }
   if (std::find(filled.begin(), filled.end(), 0) != filled.end())
@@ -514,6 +603,7 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
   };
   whole.links = assemble(links);
   whole.contacts = assemble(contacts);
+  whole.set_pore_water_pairs(assemble_pore_pairs(pore, [](std::int64_t g) { return g; }));
   copy_global_objects(sim, whole);
   if (!sim.projectile.shear.empty()) whole.projectile.shear = std::move(shear);
   whole.set_wall_pushes(std::move(pushes));

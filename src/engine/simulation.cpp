@@ -150,6 +150,31 @@ double Simulation::critical_time_step() const {
   return dt;
 }
 
+void Simulation::exchange_ghost_values(
+    std::size_t per_sphere, const std::function<void(std::size_t, double*)>& pack,
+    const std::function<void(std::size_t, const double*)>& unpack) const {
+  if (!decomposed() || per_sphere == 0) return;
+  const std::size_t peers = part_.send.size();
+  std::vector<std::vector<double>> out(peers), in(peers);
+  for (std::size_t q = 0; q < peers; ++q) {
+    out[q].resize(per_sphere * part_.send[q].size());
+    double* o = out[q].data();
+    for (const std::size_t k : part_.send[q]) {
+      pack(k, o);
+      o += per_sphere;
+    }
+    in[q].resize(per_sphere * part_.receive[q].size());
+  }
+  part_.comm->exchange(out, in);
+  for (std::size_t q = 0; q < peers; ++q) {
+    const double* v = in[q].data();
+    for (const std::size_t k : part_.receive[q]) {
+      unpack(k, v);
+      v += per_sphere;
+    }
+  }
+}
+
 void Simulation::update_sphere_distortion() {
   const std::size_t n = particles.size();
   const auto& P = particles;
@@ -174,6 +199,10 @@ void Simulation::update_sphere_distortion() {
                                 ? model::equivalent_deviatoric_strain(A[i] * M[i].inverse())
                                 : 0.0;
   }
+  // a ghost lacks the links between ghosts: its owner's value (a decomposed run)
+  exchange_ghost_values(
+      1, [&](std::size_t k, double* o) { *o = sphere_distortion_[k]; },
+      [&](std::size_t k, const double* v) { sphere_distortion_[k] = *v; });
 }
 
 void Simulation::update_pore_pressure() {
@@ -185,6 +214,29 @@ void Simulation::update_pore_pressure() {
   std::vector<double>& sums = pore_scratch_;
   // per sphere [w eps, w, compaction, next compaction]; Deformation: then 9 per sphere, G_i
   sums.assign((deformation ? 13 : 4) * n, 0.0);
+  pore_u_.assign(n, 0.0);
+  pore_eta_.assign(n, 0.0);
+  // A decomposed run: a ghost's sums miss the pairs between ghosts, so after each stage that
+  // reads a neighbour's values it takes its owner's (the four sums, G, the pressure and eta);
+  // an owned sphere's values are then those of the one-rank run, stage by stage.
+  const std::size_t extra = deformation ? 9 : 0;
+  auto sync = [&] {
+    if (!decomposed()) return;
+    exchange_ghost_values(
+        6 + extra,
+        [&](std::size_t k, double* o) {
+          for (int c = 0; c < 4; ++c) o[c] = sums[4 * k + c];
+          o[4] = pore_u_[k];
+          o[5] = pore_eta_[k];
+          for (std::size_t c = 0; c < extra; ++c) o[6 + c] = sums[4 * n + 9 * k + c];
+        },
+        [&](std::size_t k, const double* v) {
+          for (int c = 0; c < 4; ++c) sums[4 * k + c] = v[c];
+          pore_u_[k] = v[4];
+          pore_eta_[k] = v[5];
+          for (std::size_t c = 0; c < extra; ++c) sums[4 * n + 9 * k + c] = v[6 + c];
+        });
+  };
   auto accumulate = [&](const Interactions& inter, bool is_contact) {
     for (std::size_t k = 0; k < inter.size(); ++k) {
       if (!is_contact && (inter.state[k] & kBroken)) continue;
@@ -256,6 +308,7 @@ void Simulation::update_pore_pressure() {
   if (!deformation)
     for (std::size_t i = 0; i < n; ++i)
       sums[4 * i + 2] = model::sphere_compaction(sums[4 * i], sums[4 * i + 1]);
+  sync();
   // neighbour averages: each sphere's compaction becomes the weight-averaged compaction of itself
   // and the spheres it is linked to (weights: their W), so a uniform field stays as it is
   for (int pass = 0; pass < settings.pore.smoothing; ++pass) {
@@ -277,9 +330,8 @@ void Simulation::update_pore_pressure() {
     }
     for (std::size_t i = 0; i < n; ++i)
       sums[4 * i + 2] = sums[4 * i + 3] > 0 ? sums[4 * i] / sums[4 * i + 3] : sums[4 * i + 2];
+    sync();
   }
-  pore_u_.assign(n, 0.0);
-  pore_eta_.assign(n, 0.0);
   const double eta_cap = model::mie_gruneisen_compression_at(p, settings.pore.design_pressure);
   for (std::size_t i = 0; i < n; ++i) {
     const double closure = model::water_closure(settings.pore.closure, settings.pore.air_first,
@@ -289,6 +341,7 @@ void Simulation::update_pore_pressure() {
     pore_eta_[i] = eta;
     pore_u_[i] = model::capped_water_pressure(p, eta, eta_cap);
   }
+  sync();
   if (!initial) return;
   // PorePairs::Initial: the forces are those of the potential sum_i V_i Phi(e_i) (Phi' = u,
   // V_i = W_i / (2 rho_l), e the averaged compaction): each pair carries
@@ -305,6 +358,7 @@ void Simulation::update_pore_pressure() {
       sums[4 * pr[0]] += sums[4 * pr[1] + 2];
       sums[4 * pr[1]] += sums[4 * pr[0] + 2];
     }
+    sync();
   }
 }
 
@@ -678,8 +732,20 @@ bool Simulation::forces(bool check_neighbors) {
   // the per-sphere pore pressure from the positions the interactions are evaluated at (the
   // saturated law only: elasticity has no water)
   const bool pore = uses_pore_pressure();
+  const bool distortion = uses_sphere_distortion();
+  if (check_neighbors && (pore || distortion)) {
+    // The neighbour check first, on its own: these per-sphere fields are computed once per step
+    // and, on several ranks, exchanged with the ghosts (collective), which a rank whose list
+    // must be rebuilt would otherwise do twice. The fields do not depend on the neighbour list
+    // (but water_pairs = "intact", whose sums are then those of the rebuilt list, as before).
+    bool moved = false;
+#pragma omp parallel for schedule(static) reduction(|| : moved) if (n > kParallelMin)
+    for (std::size_t i = 0; i < n; ++i) moved = moved || moved_past_skin(i);
+    if (moved) return false;
+    check_neighbors = false;
+  }
   if (pore) update_pore_pressure();
-  if (uses_sphere_distortion()) update_sphere_distortion();
+  if (distortion) update_sphere_distortion();
   bool links_broken = false;
   law_error_ = nullptr;
   if (settings.track_energy) {  // every entry is written by the stage

@@ -112,6 +112,9 @@ class Simulation {
     std::vector<std::uint8_t> owned;
     const parallel::Comm* comm = nullptr;
     std::vector<std::size_t> global;  ///< each sphere's index in the whole run (empty: its own)
+    /// The halo plan's lists (parallel::HaloPlan::send, receive): per peer rank, the local
+    /// entries this rank sends it and the ghosts it receives from it (exchange_ghost_values()).
+    std::vector<std::vector<std::size_t>> send, receive;
   };
   void set_part(Part p) { part_ = std::move(p); }
   const Part& part() const { return part_; }
@@ -129,6 +132,13 @@ class Simulation {
     for (std::size_t c = 0; c < K; ++c) v[c] = local[c].value();
     return v;
   }
+  /// Collective on a decomposed run (nothing otherwise): every ghost's `per_sphere` values, which
+  /// pack(k, out) writes for an owned entry k, take those of its owner through unpack(k, in). The
+  /// per-sphere fields computed from a sphere's own pairs (the pore water, the distortion), which
+  /// a ghost cannot compute without the pairs its rank does not hold.
+  void exchange_ghost_values(std::size_t per_sphere,
+                             const std::function<void(std::size_t, double*)>& pack,
+                             const std::function<void(std::size_t, const double*)>& unpack) const;
   /// The sum over every rank of an integer (collective).
   std::int64_t global_count(std::int64_t local) const {
     return part_.comm ? part_.comm->sum(local) : local;
@@ -205,6 +215,20 @@ class Simulation {
   /// PorePairs::Initial: adds the water's pair forces (of the potential, update_pore_pressure())
   /// to the spheres' forces.
   void add_pore_pair_forces();
+  /// The pore water's own pairs (water_pairs = "initial" or "deformation"): the links as they
+  /// were at the first force evaluation, broken or not since, with their D0 and weight A D0, in
+  /// pair order (empty before the first evaluation and with another water). A checkpoint and a
+  /// decomposed run carry them (the links themselves drop their broken ones).
+  struct PoreWaterPairs {
+    std::vector<std::array<Index, 2>> pair;
+    std::vector<double> d0, w;
+  };
+  PoreWaterPairs pore_water_pairs() const { return {pore_pairs_, pore_d0_, pore_w_}; }
+  void set_pore_water_pairs(PoreWaterPairs p) {
+    pore_pairs_ = std::move(p.pair);
+    pore_d0_ = std::move(p.d0);
+    pore_w_ = std::move(p.w);
+  }
   /// The saturated law with material.water_model = "pore_pressure".
   bool uses_pore_pressure() const {
     return settings.law == "saturated" && settings.water_model == model::WaterModel::PorePressure;

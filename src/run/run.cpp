@@ -58,10 +58,8 @@ void prepare_out_dir(const fs::path& dir, bool force) {
 /// What the decomposed engine does not cover yet (docs/PARALLEL.md), refused on several ranks.
 void refuse_on_ranks(const Scenario& s, const std::string& file, int ranks) {
   std::string why;
-  if (s.water_model != model::WaterModel::Printed)
-    why = "a material.water_model other than \"printed\"";
-  else if (s.params.shear_compaction > 0)
-    why = "link.shear_compaction > 0 (its spheres' distortion needs the ghosts' links)";
+  if (s.water_model == model::WaterModel::Undrained)
+    why = "material.water_model = \"undrained\" (a diagnostic water of the whole sample)";
   if (!why.empty())
     throw InputError(fmt::format(
         "{}: {} does not run on several MPI ranks yet (started on {}: docs/PARALLEL.md); run it "
@@ -300,7 +298,8 @@ struct Run::Impl {
     st.h_lat.push_back(0.5 * (m.strain[(ax + 1) % 3] + m.strain[(ax + 2) % 3]));
     st.h_unbalanced.push_back(o.unbalanced_force);
     last_row_step = step;
-    if (files && sim.settings.water_model != model::WaterModel::Printed) append_pore_row(m, step);
+    if ((files || decomposed) && sim.settings.water_model != model::WaterModel::Printed)
+      append_pore_row(m, step);  // collective on several ranks
     if (sim.projectile.enabled) append_projectile_row(o, step, time);
   }
 
@@ -330,46 +329,70 @@ struct Run::Impl {
   void flush_projectile_csv() const {
     if (files && sim.projectile.enabled)
       io::write_file_atomic(opt.out_dir / "projectile.csv", st.projectile_csv);
+    if (files && !st.pore_csv.empty())
+      io::write_file_atomic(opt.out_dir / "pore_pressure.csv", st.pore_csv);
   }
 
   /// pore_pressure.csv (material.water_model = "pore_pressure" or "undrained"): the spheres'
-  /// pore pressure at each history row, appended as the run goes.
+  /// pore pressure at each history row, kept in the run's state (a checkpoint carries it) and
+  /// written atomically with the history. Collective on several ranks (global sums over the
+  /// owned spheres, the same bits on any number of ranks); rank 0 keeps the rows.
   void append_pore_row(const Measures& m, std::int64_t step) {
     // the undrained water's one pressure is the row's own measure (the spheres' copy is that of
     // the last control, one step older at the final row)
     const bool undrained = sim.settings.water_model == model::WaterModel::Undrained;
     const auto& u = sim.pore_pressure();
-    double sum = 0, top = 0, w = 0;
-    std::size_t wet = 0, where = 0;
+    ExactSum sum, w, wet, count;
+    double top = 0;
+    std::size_t where = 0;  // the first sphere (global index) of the largest pressure
     for (std::size_t i = 0; i < u.size(); ++i) {
+      if (!sim.owns(i)) continue;
       const double ui = undrained ? m.pore_pressure : u[i];
       const double v = sim.particles.mass[i];  // mass-weighted: proportional to the volume
-      sum += v * ui;
-      w += v;
-      if (ui > top) where = i;
-      top = std::max(top, ui);
-      wet += ui > 0 ? 1 : 0;
+      sum.add(v * ui);
+      w.add(v);
+      count.add(1.0);
+      const std::size_t g = sim.global_index(i);
+      if (ui > top || (ui == top && top > 0 && g < where)) where = g, top = ui;
+      wet.add(ui > 0 ? 1.0 : 0.0);
     }
-    // how far the sphere of the largest pressure is from the nearest wall, in its radii
+    const auto totals = sim.global_values<4>({sum, w, wet, count});
+    if (decomposed) {
+      const double best = comm.max(top);
+      // the smallest global index among the spheres at the largest pressure
+      where = static_cast<std::size_t>(
+          -comm.max(best == top && best > 0 ? -static_cast<double>(where) : -1e300));
+      if (!(best > 0)) where = 0;
+      top = best;
+    }
+    // how far the sphere of the largest pressure is from the nearest wall, in its radii (its
+    // owner measures it)
     double depth = 0;
-    if (!u.empty() && sim.walls.enabled) {
-      depth = std::numeric_limits<double>::infinity();
-      const Vec3& x = sim.particles.position[where];
-      for (int a = 0; a < 3; ++a)
-        depth = std::min(
-            {depth, x[a] - sim.walls.at(a, 0).position, sim.walls.at(a, 1).position - x[a]});
-      depth /= sim.particles.radius[where];
+    if (totals[3] > 0 && sim.walls.enabled) {
+      double mine = 0;
+      for (std::size_t i = 0; i < u.size(); ++i) {
+        if (!sim.owns(i) || sim.global_index(i) != where) continue;
+        const Vec3& x = sim.particles.position[i];
+        double d = std::numeric_limits<double>::infinity();
+        for (int a = 0; a < 3; ++a)
+          d = std::min({d, x[a] - sim.walls.at(a, 0).position, sim.walls.at(a, 1).position - x[a]});
+        mine = d / sim.particles.radius[i];
+      }
+      ExactSum d;
+      d.add(mine);
+      depth = decomposed ? sim.global_values<1>({d})[0] : mine;
     }
-    const fs::path file = opt.out_dir / "pore_pressure.csv";
-    std::ofstream out(file, step == 0 ? std::ios::trunc : std::ios::app);
-    if (step == 0)
-      out << "step,axial_strain_compression,volumetric_strain_compression,mean_pore_pressure_MPa,"
-             "max_pore_pressure_MPa,wet_sphere_fraction,deviatoric_stress_MPa,mean_stress_MPa,"
-             "max_pressure_sphere,its_wall_distance_in_radii\n";
-    out << fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.6g},{:.6g},{},{:.3g}\n", step,
-                       m.axial_strain, m.volumetric_strain, w > 0 ? 1e-6 * sum / w : 0.0,
-                       1e-6 * top, u.empty() ? 0.0 : double(wet) / double(u.size()),
-                       1e-6 * m.deviatoric_stress, 1e-6 * m.mean_stress, where, depth);
+    if (!files) return;
+    if (st.pore_csv.empty())
+      st.pore_csv =
+          "step,axial_strain_compression,volumetric_strain_compression,mean_pore_pressure_MPa,"
+          "max_pore_pressure_MPa,wet_sphere_fraction,deviatoric_stress_MPa,mean_stress_MPa,"
+          "max_pressure_sphere,its_wall_distance_in_radii\n";
+    st.pore_csv += fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.6g},{:.6g},{},{:.3g}\n",
+                               step, m.axial_strain, m.volumetric_strain,
+                               totals[1] > 0 ? 1e-6 * totals[0] / totals[1] : 0.0, 1e-6 * top,
+                               totals[3] > 0 ? totals[2] / totals[3] : 0.0,
+                               1e-6 * m.deviatoric_stress, 1e-6 * m.mean_stress, where, depth);
   }
 
   /// One step of the loop and everything after it.
@@ -420,8 +443,10 @@ struct Run::Impl {
     if (vtk_files && s.vtk_every > 0 && sim.step_count % s.vtk_every == 0) vtk();
     const auto now = RunClock::now();
     if (files) history_file->maybe_flush(st.history, now);
-    // projectile.csv on the history file's cadence (a killed run keeps what it had)
-    if (files && sim.projectile.enabled && now - last_projectile_flush > std::chrono::seconds(30)) {
+    // projectile.csv and pore_pressure.csv on the history file's cadence (a killed run keeps
+    // what it had)
+    if (files && (sim.projectile.enabled || !st.pore_csv.empty()) &&
+        now - last_projectile_flush > std::chrono::seconds(30)) {
       flush_projectile_csv();
       last_projectile_flush = now;
     }
@@ -591,11 +616,11 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   const Scenario& s = r.s;
   const bool files = r.files;
   if (opt.write_files && opt.checkpoint_every.enabled() &&
-      s.water_model != model::WaterModel::Printed)
+      s.water_model == model::WaterModel::Undrained)
     throw InputError(
-        fmt::format("--checkpoint-every: material.water_model = \"{}\" runs cannot be resumed yet; "
-                    "run it without checkpoints",
-                    s.water_model == model::WaterModel::Undrained ? "undrained" : "pore_pressure"));
+        "--checkpoint-every: material.water_model = \"undrained\" runs cannot be resumed yet (a "
+        "diagnostic water: its sample-level state is not in the checkpoint); run it without "
+        "checkpoints");
   if (opt.write_files && opt.checkpoint_every.enabled() && s.source_text.empty())
     throw InputError(
         "--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
@@ -754,12 +779,20 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   overrides.insert(overrides.end(), changes.begin(), changes.end());
   Scenario s = parse_scenario(d.source.text, d.source.origin, overrides, d.source.dir);
   s.file = d.source.file;
-  if (s.water_model != model::WaterModel::Printed)
+  if (s.water_model == model::WaterModel::Undrained)
     throw InputError(fmt::format(
-        "{}: material.water_model = \"{}\" is a prototype whose runs cannot be resumed yet (its "
-        "checkpoint does not carry the water's state); start the run again",
-        file.string(),
-        s.water_model == model::WaterModel::Undrained ? "undrained" : "pore_pressure"));
+        "{}: material.water_model = \"undrained\" runs cannot be resumed yet (its checkpoint "
+        "does not carry the sample's water); start the run again",
+        file.string()));
+  if ((s.law == "saturated" && s.water_model == model::WaterModel::PorePressure) != d.pore_water)
+    throw InputError(fmt::format(
+        "{}: the run was written with material.water_model = \"{}\" and is resumed with \"{}\"; "
+        "the pore water cannot change in the middle of a run",
+        file.string(), d.pore_water ? "pore_pressure" : "printed",
+        s.water_model == model::WaterModel::PorePressure ? "pore_pressure" : "printed"));
+  // the pore water's settings are the scenario's (a checkpoint stores its pairs and rho_l)
+  d.sim.settings.water_model = s.water_model;
+  d.sim.settings.pore = s.pore;
   // The scenario's text is the stored one; a parameter file it names is read again: it must
   // give the parameters the run had.
   if (std::memcmp(&s.params, &d.sim.settings.params, sizeof(model::LinkParams)) != 0 ||

@@ -45,6 +45,7 @@ struct RunState {
       0;                       ///< loop wall time of the segments before this one (timing.json)
   std::int64_t segments = 1;   ///< 1 + the number of resumes (timing.json)
   std::string projectile_csv;  ///< the impact test's projectile.csv so far
+  std::string pore_csv;        ///< pore_pressure.csv so far (a water other than the printed)
 };
 
 }  // namespace satdem

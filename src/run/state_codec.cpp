@@ -398,6 +398,41 @@ void get_run(io::ByteReader& r, ScenarioSource& src, RunState& st) {
 
 }  // namespace
 
+/// The pore water (material.water_model = "pore_pressure", format 7): its own pairs (the links at
+/// the start, which the links' list drops as they break), rho_l and pore_pressure.csv so far.
+void put_pore_water(io::ByteWriter& w, const Simulation& sim, const RunState& st) {
+  const Simulation::PoreWaterPairs pp = sim.pore_water_pairs();
+  w.put(sim.settings.link_density);
+  w.put_vector(pp.pair);
+  w.put_vector(pp.d0);
+  w.put_vector(pp.w);
+  w.put_string(st.pore_csv);
+}
+
+void get_pore_water(io::ByteReader& r, Simulation& sim, RunState& st) {
+  const double rho = r.get<double>("pore_water.link_density");
+  if (!(rho > 0 && std::isfinite(rho)))
+    r.fail(fmt::format("damaged: pore water link volume density {}", rho));
+  sim.settings.link_density = rho;
+  Simulation::PoreWaterPairs pp;
+  pp.pair = r.get_vector<std::array<Index, 2>>("pore_water.pair");
+  const std::size_t m = pp.pair.size(), n = sim.particles.size();
+  pp.d0 = r.get_vector<double>("pore_water.d0", m);
+  pp.w = r.get_vector<double>("pore_water.w", m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto [a, b] = pp.pair[k];
+    if (a < 0 || b <= a || static_cast<std::size_t>(b) >= n)
+      r.fail(fmt::format("damaged: pore water pair {} joins spheres {} and {} ({} spheres)", k, a,
+                         b, n));
+    if (k > 0 && !(pp.pair[k - 1] < pp.pair[k]))
+      r.fail(fmt::format("damaged: pore water pair {} is out of order", k));
+    if (!(pp.d0[k] > 0 && std::isfinite(pp.d0[k])) || !(pp.w[k] > 0 && std::isfinite(pp.w[k])))
+      r.fail(fmt::format("damaged: pore water pair {} has a non-positive D0 or weight", k));
+  }
+  sim.set_pore_water_pairs(std::move(pp));
+  st.pore_csv = r.get_string("pore_water.csv");
+}
+
 /// The checkpoint file's bytes, built in `buffer` (whose capacity is reused: a state of the same
 /// size is serialised again without allocating).
 std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test,
@@ -415,6 +450,11 @@ std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest
   if (sim.projectile.enabled) {
     w.begin_section("impact");
     put_impact(w.data(), sim, test.state(), st);
+    w.end_section();
+  }
+  if (sim.uses_pore_pressure()) {
+    w.begin_section("pore_water");
+    put_pore_water(w.data(), sim, st);
     w.end_section();
   }
   return w.finish();
@@ -438,6 +478,15 @@ DecodedState decode_state(std::string_view bytes, const std::string& name) {
     io::ByteReader impact = io::section_reader(sections, "impact", name);
     get_impact(impact, d.sim, d.test, d.st);
     impact.expect_end();
+    break;
+  }
+  // the pore water's section, for a run with material.water_model = "pore_pressure"
+  for (const auto& [section, data] : sections) {
+    if (section != "pore_water") continue;
+    io::ByteReader pore = io::section_reader(sections, "pore_water", name);
+    get_pore_water(pore, d.sim, d.st);
+    pore.expect_end();
+    d.pore_water = true;
     break;
   }
   const std::size_t n = d.sim.particles.size();

@@ -31,6 +31,9 @@ struct DecodedState {
   Simulation sim;
   LabTest::State test;
   RunState st;
+  /// The checkpoint has the pore water's section (material.water_model = "pore_pressure"): its
+  /// pairs, link volume density and pore_pressure.csv are in sim and st.
+  bool pore_water = false;
 };
 
 /// Reads and checks a checkpoint's bytes; InputError naming `name` and what is wrong.

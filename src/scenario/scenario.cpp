@@ -743,6 +743,73 @@ Scenario load_scenario(const std::filesystem::path& file,
   return s;
 }
 
+namespace {
+/// A TOML value as --set writes it: strings in double quotes, numbers in their shortest form
+/// that reads back to the same bits (0.8, not 0.80000000000000004), arrays of those.
+std::string toml_value_text(const toml::node& node) {
+  if (const auto* str = node.as_string()) {
+    std::string out = "\"";
+    for (const char c : str->get()) {
+      if (c == '"' || c == '\\') out += '\\';
+      out += c;
+    }
+    return out + "\"";
+  }
+  if (const auto* f = node.as_floating_point()) {
+    std::string t = fmt::format("{}", f->get());
+    if (t.find_first_of(".eEn") == std::string::npos) t += ".0";  // stays a float
+    return t;
+  }
+  if (const auto* i = node.as_integer()) return fmt::format("{}", i->get());
+  if (const auto* b = node.as_boolean()) return b->get() ? "true" : "false";
+  if (const auto* a = node.as_array()) {
+    std::string out = "[";
+    for (std::size_t k = 0; k < a->size(); ++k)
+      out += (k ? ", " : "") + toml_value_text(*a->get(k));
+    return out + "]";
+  }
+  std::ostringstream other;  // dates and times: toml++'s own form
+  node.visit([&](const auto& n) { other << n; });
+  return other.str();
+}
+}  // namespace
+
+std::vector<std::string> variant_overrides(const std::filesystem::path& file) {
+  if (!std::filesystem::exists(file))
+    throw InputError(fmt::format("variant file '{}' does not exist", file.string()));
+  const std::string origin = file.string();
+  const toml::table root = parse_toml(read_text(file, "variant file"), origin);
+  const std::filesystem::path dir = std::filesystem::absolute(file).parent_path();
+  std::vector<std::string> out;
+  // depth first, tables in their keys' order (the keys are distinct, so the order changes nothing)
+  std::function<void(const toml::table&, const std::string&)> walk = [&](const toml::table& t,
+                                                                         const std::string& pre) {
+    for (const auto& [k, node] : t) {
+      const std::string key = pre.empty() ? std::string(k.str()) : pre + "." + std::string(k.str());
+      if (const toml::table* sub = node.as_table()) {
+        walk(*sub, key);
+        continue;
+      }
+      bool known = false;
+      for (const auto& d : declarations()) known = known || d.key == key;
+      if (!known) throw InputError(unknown_key_message(where(origin, node), key));
+      if ((key == "material.params_file" || key == "sample.file" ||
+           key == "material.saturation_file") &&
+          node.is_string()) {
+        const std::string v = *node.value<std::string>();
+        const std::filesystem::path pv = v.empty() || std::filesystem::path(v).is_absolute()
+                                             ? std::filesystem::path(v)
+                                             : (dir / v).lexically_normal();
+        out.push_back(key + "=" + toml_value_text(toml::value<std::string>(pv.string())));
+        continue;
+      }
+      out.push_back(key + "=" + toml_value_text(node));
+    }
+  };
+  walk(root, "");
+  return out;
+}
+
 std::string scenario_keys_markdown() {
   std::string out =
       "# Scenario keys\n\n"

@@ -84,6 +84,13 @@ sample::SaturationField saturation_field_of(const Scenario& s);
 Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides);
 
+/// The keys of a variant file (docs/SCENARIO_KEYS.md, "Variants": a TOML file of scenario keys,
+/// such as scenarios/variants/printed_law.toml) as "dotted.key=value" overrides, in the file's
+/// order; a relative path in it (material.params_file, sample.file, material.saturation_file) is
+/// made absolute against the variant's own folder. Unknown keys are refused naming the file and
+/// line. `satdem run --variant` and `satdem reproduce` apply them before the --set items.
+std::vector<std::string> variant_overrides(const std::filesystem::path& file);
+
 /// The same, from TOML text (`origin` names it in messages).
 Scenario parse_scenario(const std::string& text, const std::string& origin,
                         const std::vector<std::string>& overrides,

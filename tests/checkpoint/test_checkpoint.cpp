@@ -46,7 +46,10 @@ std::string sample_container() {
 
 /// The outputs that must not depend on an interruption.
 void expect_same_outputs(const fs::path& reference, const fs::path& resumed) {
-  for (const char* f : {"history.csv", "summary.json", "spheres.pvd"}) {
+  for (const char* f : {"history.csv", "summary.json", "spheres.pvd", "pore_pressure.csv"}) {
+    // pore_pressure.csv: the shipped scenarios' per-sphere pore water (its pairs and its rows so
+    // far are in the checkpoint)
+    if (std::string(f) == "pore_pressure.csv" && !fs::exists(reference / f)) continue;
     const std::string want = read_file(reference / f), got = read_file(resumed / f);
     EXPECT_FALSE(want.empty()) << f;
     EXPECT_TRUE(want == got) << f << " differs between " << reference << " and " << resumed;
@@ -207,6 +210,9 @@ TEST(Resume, ByteIdenticalToTheUninterruptedRun) {
     r = run_satdem("resume " + resumed.string() + " --quiet -j1");
     ASSERT_EQ(r.status, 0) << c.name << ": " << r.output;
     expect_same_outputs(ref, resumed);
+    if (c.name != "oedometric") {  // the shipped scenarios: the recommended model's pore water
+      EXPECT_TRUE(fs::exists(ref / "pore_pressure.csv")) << c.name;
+    }
     EXPECT_EQ(read_json(resumed / "timing.json")["segments"], 2);
   }
 }

@@ -6,8 +6,10 @@
 # VTK pieces of each rank, joined by .pvtp files, must hold the one-rank files' spheres and links
 # (tests/scenario/vtk_pieces_check.py; a VTK step every 600 steps besides the first and last). Then
 # a checkpoint written on N ranks must resume on M with the files of one rank; and what the
-# decomposed run does not cover yet must be refused with a message: the pore-pressure water, and
-# every command but `run`, `resume` and `reproduce`.
+# decomposed run does not cover yet must be refused with a message: the undrained (sample) water,
+# and every command but `run`, `resume` and `reproduce`. The shipped scenarios run the
+# recommended model (the per-sphere pore water and the shear-enhanced compaction, whose per-sphere
+# fields the ghosts take from their owners); the printed law's variant is checked on 2 ranks too.
 #   tests/scenario/mpi_run.sh SATDEM MPIEXEC SCENARIO_DIR
 set -u
 satdem=$1 mpiexec=$2 scenarios=$3
@@ -61,6 +63,22 @@ for f in history.csv summary.json; do
   cmp "$work/tension_one/$f" "$work/tension_two/$f" || fail "uniaxial tension: $f on 2 ranks differs"
 done
 echo "ok: uniaxial tension on 2 ranks gives the one-rank files"
+# the law as the paper prints it (the variant file beside the scenarios: 12 links per sphere, the
+# printed water, no shear-enhanced compaction) on 2 ranks against 1, as the recommended model above
+for n in 1 2; do
+  launch=""
+  [ "$n" = 1 ] || launch="$mpiexec -np $n --oversubscribe --bind-to none"
+  $launch "$satdem" run "$scenarios/triaxial.toml" --out "$work/printed$n" --threads 1 -q \
+    --variant "$scenarios/variants/printed_law.toml" --set time.max_steps=1200 \
+    >"$work/printed$n.log" 2>&1
+  [ -s "$work/printed$n/summary.json" ] || { cat "$work/printed$n.log"; fail "printed law on $n"; }
+done
+for f in history.csv summary.json; do
+  cmp "$work/printed1/$f" "$work/printed2/$f" || fail "the printed law's $f on 2 ranks differs"
+done
+grep -q '"links_per_sphere": 1[12]' "$work/printed1/summary.json" ||
+  fail "the printed law's variant should run the 12-link sample"
+echo "ok: the printed law on 2 ranks gives the one-rank files"
 # the impact test (a 200 x 200 x 60 mm slab, 600 steps: the projectile's contacts, links
 # breaking, fragments moving fast enough for new plans every few tens of steps) on 2 ranks against 1
 impact="--set sample.size_m=[0.2,0.2,0.06] --set test.duration_s=0.00012 --set output.vtk_every=300"
@@ -109,18 +127,11 @@ status=$?
 grep -q "already holds a run" "$work/again.log" ||
   { cat "$work/again.log"; fail "no message for an --out that holds a run"; }
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
-  --out "$work/pore" --set material.water_model=pore_pressure --set time.step_estimate=spring_sum \
-  -q >"$work/pore.log" 2>&1
+  --out "$work/undrained" --set material.water_model=undrained -q >"$work/undrained.log" 2>&1
 status=$?
-[ "$status" != 0 ] || fail "the pore-pressure water on 2 ranks should be refused"
-grep -q "does not run on several MPI ranks yet" "$work/pore.log" ||
-  { cat "$work/pore.log"; fail "no message for the refused pore-pressure water"; }
-"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
-  --out "$work/compaction" --set link.shear_compaction=0.5 -q >"$work/compaction.log" 2>&1
-status=$?
-[ "$status" != 0 ] || fail "the shear-enhanced compaction on 2 ranks should be refused"
-grep -q "link.shear_compaction > 0 (its spheres' distortion" "$work/compaction.log" ||
-  { cat "$work/compaction.log"; fail "no message for the refused shear-enhanced compaction"; }
+[ "$status" != 0 ] || fail "the undrained (sample) water on 2 ranks should be refused"
+grep -q "does not run on several MPI ranks yet" "$work/undrained.log" ||
+  { cat "$work/undrained.log"; fail "no message for the refused undrained water"; }
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" check "$scenarios/triaxial.toml" \
   >"$work/check.log" 2>&1
 [ $? != 0 ] || fail "satdem check on 2 ranks should be refused"
@@ -133,10 +144,10 @@ echo "ok: refusals"
 sets="--set sample.links_per_sphere=10 --set test.strain_rate_per_s=20 --set time.damping=0.3
       --set test.max_axial_strain=0.001 --set test.max_mean_stress_MPa=50"
 # shellcheck disable=SC2086
-"$satdem" reproduce --quick -j2 --out "$work/camp_one" $sets >"$work/camp_one.log" 2>&1 ||
+"$satdem" reproduce --quick -j2 --law recommended --out "$work/camp_one" $sets >"$work/camp_one.log" 2>&1 ||
   { cat "$work/camp_one.log"; fail "reproduce on one rank"; }
 # shellcheck disable=SC2086
-"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" reproduce --quick -j1 \
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" reproduce --quick -j1 --law recommended \
   --out "$work/camp_two" $sets >"$work/camp_two.log" 2>&1 ||
   { cat "$work/camp_two.log"; fail "reproduce on two ranks"; }
 runs=$(same_runs "$work/camp_one" "$work/camp_two" reproduce) || exit 1

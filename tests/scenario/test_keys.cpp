@@ -89,3 +89,52 @@ TEST(Keys, RelaxCompletesAtMaxSteps) {
   EXPECT_EQ(summary["status"], "completed");
   EXPECT_EQ(summary["steps"], 40);
 }
+
+// A variant file (satdem run --variant, scenarios/variants/): its keys become --set items in the
+// order of its tables, paths taken against the variant's own folder, numbers in their shortest
+// form; an unknown key is refused with the file and line.
+TEST(Keys, VariantFileBecomesOverrides) {
+  const fs::path dir = fresh_dir("variant") / "sub";
+  fs::create_directories(dir);
+  std::ofstream(dir / "v.toml") << "[material]\nparams_file = \"../p.toml\"\nwater_model = "
+                                   "\"printed\"\n[time]\nsafety_factor = 0.8\n"
+                                   "[sample]\nsize_m = [0.03, 0.03, 0.06]\nseed = 2\n";
+  const std::vector<std::string> sets = satdem::variant_overrides(dir / "v.toml");
+  const std::vector<std::string> expected = {
+      "material.params_file=\"" +
+          (fs::absolute(dir) / ".." / "p.toml").lexically_normal().string() + "\"",
+      "material.water_model=\"printed\"", "sample.seed=2", "sample.size_m=[0.03, 0.03, 0.06]",
+      "time.safety_factor=0.8"};
+  EXPECT_EQ(sets, expected);
+
+  std::ofstream(dir / "bad.toml") << "[time]\nsafety_factor = 0.8\nsafty = 1\n";
+  try {
+    (void)satdem::variant_overrides(dir / "bad.toml");
+    ADD_FAILURE() << "an unknown key must be refused";
+  } catch (const satdem::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((dir / "bad.toml").string() + ":3"), std::string::npos) << m;
+    EXPECT_NE(m.find("time.safty"), std::string::npos) << m;
+  }
+  EXPECT_THROW((void)satdem::variant_overrides(dir / "none.toml"), satdem::InputError);
+}
+
+// The shipped printed law's variant gives the law as the paper prints it on every lab scenario,
+// which otherwise runs the recommended model.
+TEST(Keys, PrintedLawVariantTurnsTheRecommendedModelOff) {
+  const fs::path root = SATDEM_SOURCE_DIR;
+  const auto sets = satdem::variant_overrides(root / "scenarios" / "variants" / "printed_law.toml");
+  for (const char* name :
+       {"triaxial", "hydrostatic", "oedometric", "uniaxial_compression", "uniaxial_tension"}) {
+    const fs::path file = root / "scenarios" / (std::string(name) + ".toml");
+    const satdem::Scenario rec = satdem::load_scenario(file, {});
+    EXPECT_EQ(rec.water_model, satdem::model::WaterModel::PorePressure) << name;
+    EXPECT_GT(rec.params.shear_compaction, 0) << name;
+    const satdem::Scenario printed = satdem::load_scenario(file, sets);
+    EXPECT_EQ(printed.water_model, satdem::model::WaterModel::Printed) << name;
+    EXPECT_EQ(printed.params.shear_compaction, 0) << name;
+    EXPECT_EQ(printed.links_per_sphere, 12.0) << name;
+    EXPECT_EQ(printed.step_estimate, "eigenvalue") << name;
+    EXPECT_EQ(printed.safety_factor, 0.8) << name;
+  }
+}

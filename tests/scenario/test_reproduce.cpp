@@ -1,6 +1,7 @@
 // satdem reproduce --set: overrides checked before anything runs, and applied to every run.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -41,7 +42,7 @@ TEST(LabTests, ReproduceSetReachesEveryRun) {
   // fails, so the report must say the plots failed with its status.
   const fs::path fake = fresh_dir("reproduce_fake_python");
   fs::create_directories(fake);
-  std::ofstream(fake / "python") << "#!/bin/sh\necho \"$@\" > '" << (fake / "args").string()
+  std::ofstream(fake / "python") << "#!/bin/sh\necho \"$@\" >> '" << (fake / "args").string()
                                  << "'\nexit 3\n";
   fs::permissions(fake / "python", fs::perms::owner_all);
   ::setenv("SATDEM_PYTHON", (fake / "python").c_str(), 1);
@@ -66,6 +67,38 @@ TEST(LabTests, ReproduceSetReachesEveryRun) {
   const std::string args = read_file(fake / "args");
   EXPECT_NE(args.find("scripts/plot_campaign.py " + out.string()), std::string::npos) << args;
   EXPECT_NE(args.find("validation/targets.toml"), std::string::npos) << args;
+  // both laws by default: the printed law's campaign in printed_law/ with its variant's keys
+  // before the user's (so the user's 10 links reach it too), and the comparison script given the
+  // two campaigns, whose failure the report states
+  EXPECT_NE(args.find("scripts/plot_campaign.py " + (out / "printed_law").string()),
+            std::string::npos)
+      << args;
+  EXPECT_NE(args.find("scripts/compare_campaigns.py " + (out / "printed_law").string() + " " +
+                      out.string() + " " + out.string()),
+            std::string::npos)
+      << args;
+  EXPECT_NE(report.find("## The printed law beside it"), std::string::npos) << report;
+  EXPECT_NE(report.find("The comparison script failed (status 3)"), std::string::npos) << report;
+  EXPECT_EQ(summary["law"], "recommended model");
+  EXPECT_TRUE(summary["law_keys"].empty());
+  const auto printed = read_json(out / "printed_law" / "summary.json");
+  EXPECT_EQ(printed["law"], "printed law");
+  std::string keys;
+  for (const auto& k : printed["law_keys"]) keys += k.get<std::string>() + " ";
+  for (const char* k : {"material.water_model=\"printed\"", "link.shear_compaction=0.0",
+                        "sample.links_per_sphere=12.0", "params/r30a7.toml"})
+    EXPECT_NE(keys.find(k), std::string::npos) << k << " in " << keys;
+  EXPECT_EQ(
+      summary["printed_law"]["judged"],
+      printed["targets"].size() -
+          std::count_if(printed["targets"].begin(), printed["targets"].end(),
+                        [](const auto& t) { return t["pass"].is_null() || t["value"].is_null(); }));
+  for (const auto& run : printed["runs"]) {
+    const auto s =
+        read_json(out / "printed_law" / "runs" / run["name"].get<std::string>() / "summary.json");
+    EXPECT_NEAR(s["links_per_sphere"].get<double>(), 10.0, 0.1) << run["name"];
+    EXPECT_FALSE(s.contains("pore_water")) << run["name"] << ": the printed water";
+  }
   std::size_t runs = 0;
   for (const auto& run : summary["runs"]) {
     const auto s = read_json(out / "runs" / run["name"].get<std::string>() / "summary.json");
@@ -74,6 +107,7 @@ TEST(LabTests, ReproduceSetReachesEveryRun) {
     EXPECT_NEAR(s["links_per_sphere"].get<double>(), 10.0, 0.1) << run["name"];
     EXPECT_NEAR(s["strain_rate_per_s"].get<double>(), 20.0, 1e-9) << run["name"];
     EXPECT_EQ(s["damping"].get<double>(), 0.3) << run["name"];
+    EXPECT_EQ(s["pore_water"]["water_model"], "pore_pressure") << run["name"];
     ++runs;
   }
   EXPECT_GE(runs, 6u);

@@ -23,7 +23,9 @@ TEST(RunOutputs, SampleScenarioWritesItsStatistics) {
   const auto summary = nlohmann::json::parse(read_file(out / "summary.json"));
   for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"})
     EXPECT_TRUE(summary.contains(key)) << key;
-  EXPECT_NEAR(summary["links_per_sphere"].get<double>(), 12.0, 0.5);
+  // the shipped sample's key (the recommended model's 10 links per sphere): I_r is searched for
+  // it to 0.5 (docs/SAMPLE_FORMAT.md)
+  EXPECT_NEAR(summary["links_per_sphere"].get<double>(), 10.0, 0.5);
   EXPECT_TRUE(fs::exists(out / "sample.satdem"));
   EXPECT_TRUE(fs::exists(out / "spheres.pvd"));
   EXPECT_TRUE(fs::exists(out / "links.pvd"));
