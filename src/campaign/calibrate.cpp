@@ -372,6 +372,83 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
   r.evaluations += n0 + n100;
 }
 
+void calibrate_compaction(const Scenario& triaxial, const sample::Sample& smp,
+                          const CalibrationTargets& t, const CalibrationOptions& opt,
+                          CalibrationResult& r) {
+  if (!(r.params.shear_compaction > 0))
+    throw InputError(
+        "calibrate --compaction: the starting link.shear_compaction must be > 0 (the "
+        "recommended model's params/r30a7_compaction.toml has 0.5)");
+  const RunOptions ro = summary_only(smp);
+  auto peak = [&](const model::LinkParams& p, bool saturated) {
+    Scenario s = triaxial;
+    s.params = p;
+    s.saturation = saturated ? 1.0 : 0.0;
+    s.skin_saturation = -1;
+    s.test.type = TestType::Triaxial;
+    s.test.confining_pressure = 600e6;
+    s.history_every = 100;
+    s.progress = false;
+    const auto j = run_scenario(s, ro);
+    const double q = 1e6 * json_number(j, "peak_deviatoric_stress_MPa");
+    const std::string line = fmt::format(
+        "triaxial 600 MPa, S_r = {}: beta = {:.4g}, lambda_0 = {:.4g} -> peak q = "
+        "{:.1f} MPa",
+        saturated ? 1 : 0, p.shear_compaction, p.lambda_0, 1e-6 * q);
+    r.log.push_back(line);
+    if (opt.progress) opt.progress(line);
+    return q;
+  };
+  // Each pair of parameters runs once (the peaks of both tests are kept by (beta, lambda_0)).
+  std::map<std::pair<double, double>, double> dry_seen, sat_seen;
+  auto q_of = [&](double beta, double lambda0, bool saturated) {
+    auto& seen = saturated ? sat_seen : dry_seen;
+    const auto key = std::pair(beta, lambda0);
+    if (const auto it = seen.find(key); it != seen.end()) return it->second;
+    model::LinkParams p = r.params;
+    p.shear_compaction = beta;
+    p.lambda_0 = std::max(lambda0, p.lambda_100);
+    return seen[key] = peak(p, saturated);
+  };
+  const double tol_sat = opt.strength_tolerance * t.peak_q_600_saturated,
+               tol_dry = opt.strength_tolerance * t.peak_q_600_dry;
+  // Passes: beta from the saturated peak (which falls as beta grows: solve_monotone brackets
+  // either way; the second guess doubles or halves beta toward the target), then lambda_0 from
+  // the dry peak with that beta (it grows with lambda_0, the cap's asymptote (1 + lambda) C_0 of
+  // eq. 24; kept >= lambda_100, eq. 28). A saturated neighbourhood uses lambda_0 until its water
+  // carries pressure, so lambda_0 moves the saturated peak a little: again until both hold.
+  for (int pass = 0; pass < opt.max_passes; ++pass) {
+    const double l0 = r.params.lambda_0;
+    const double b0 = r.params.shear_compaction;
+    const double qs = q_of(b0, l0, true);
+    if (std::abs(qs - t.peak_q_600_saturated) > tol_sat) {
+      int evals = 0;
+      r.params.shear_compaction =
+          solve_monotone([&](double beta) { return q_of(beta, l0, true); }, b0,
+                         qs > t.peak_q_600_saturated ? 2 * b0 : 0.5 * b0, t.peak_q_600_saturated,
+                         tol_sat, 6, &evals);
+    }
+    const double beta = r.params.shear_compaction;
+    const double qd = q_of(beta, l0, false);
+    if (std::abs(qd - t.peak_q_600_dry) > tol_dry) {
+      const double guess = std::max(0.05, (1 + l0) * t.peak_q_600_dry / qd - 1);
+      int evals = 0;
+      r.params.lambda_0 = std::max(
+          r.params.lambda_100,
+          solve_monotone([&](double lambda) { return q_of(beta, lambda, false); }, l0,
+                         guess == l0 ? 2 * l0 : guess, t.peak_q_600_dry, tol_dry, 6, &evals));
+    }
+    const double sat = q_of(r.params.shear_compaction, r.params.lambda_0, true);
+    const double dry = q_of(r.params.shear_compaction, r.params.lambda_0, false);
+    r.achieved.peak_q_600_saturated = sat;
+    r.achieved.peak_q_600_dry = dry;
+    if (std::abs(sat - t.peak_q_600_saturated) <= tol_sat &&
+        std::abs(dry - t.peak_q_600_dry) <= tol_dry)
+      break;
+  }
+  r.evaluations += static_cast<int>(dry_seen.size() + sat_seen.size());
+}
+
 double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv,
                                         double stress_mpa) {
   const History t = History::read_csv(history_csv);
@@ -449,8 +526,13 @@ std::string calibration_toml(const CalibrationResult& r, const CalibrationTarget
       "# Link parameters of the R30A7 concrete, calibrated by `satdem calibrate` on the default "
       "sample\n"
       "# (paper Tables 1 and 2 for everything not calibrated). Rerun it to recalibrate; see "
-      "docs/CALIBRATION.md.\n"
-      "[link]\n";
+      "docs/CALIBRATION.md.\n";
+  if (r.params.shear_compaction > 0)
+    out +=
+        "# The recommended model (docs/MODEL.md, \"The recommended model\"): the shear-enhanced\n"
+        "# compaction beta (shear_compaction) and lambda_0 fitted to the 600 MPa triaxial peaks\n"
+        "# (satdem calibrate --compaction), with the scenarios' per-sphere pore water.\n";
+  out += "[link]\n";
   for (const ParamSpec& spec : model::link_param_specs())
     out += fmt::format("{} = {:.9g}\n", spec.name, model::get_param(r.params, spec.name));
   out += "\n[calibration]\n";

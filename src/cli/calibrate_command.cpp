@@ -20,12 +20,14 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
     std::string targets = default_targets_path();
     std::string scenario = (data_dir() / "scenarios" / "uniaxial_compression.toml").string();
     std::string tension = (data_dir() / "scenarios" / "uniaxial_tension.toml").string();
-    std::string out = (data_dir() / "params" / "r30a7.toml").string();
+    std::string out;  ///< empty: the parameter file of the scenario the stage starts from
     std::vector<std::string> set;
     bool elastic_only = false;
     bool confined = false;
     bool confined_only = false;
     bool hydrostatic_only = false;
+    bool compaction = false;
+    bool compaction_only = false;
     std::string hydrostatic = (data_dir() / "scenarios" / "hydrostatic.toml").string();
     std::string triaxial = (data_dir() / "scenarios" / "triaxial.toml").string();
   };
@@ -45,7 +47,10 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       ->capture_default_str();
   cmd->add_option("--set", a->set,
                   "override a key of that scenario: dotted.key=value (repeatable)");
-  cmd->add_option("--out,-o", a->out, "parameter file to write")->capture_default_str();
+  cmd->add_option("--out,-o", a->out,
+                  "parameter file to write (default: the material.params_file of the scenario "
+                  "the calibration starts from, e.g. params/r30a7_compaction.toml for the "
+                  "shipped scenarios)");
   cmd->add_flag("--elastic-only", a->elastic_only, "fit E and G only");
   cmd->add_flag("--confined", a->confined,
                 "then fit lambda_0 and lambda_100 to the 600 MPa triaxial peaks (dry, saturated)");
@@ -56,6 +61,12 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
                 "fit only eps_pl to the 600 MPa hydrostatic dry/saturated difference, starting "
                 "from the parameters "
                 "of --hydrostatic's scenario");
+  cmd->add_flag("--compaction", a->compaction,
+                "then fit the recommended model's shear_compaction to the saturated and "
+                "lambda_0 to the dry 600 MPa triaxial peak");
+  cmd->add_flag("--compaction-only", a->compaction_only,
+                "fit only shear_compaction and lambda_0 (as --compaction), starting from the "
+                "parameters of --triaxial's scenario");
   cmd->add_option("--hydrostatic", a->hydrostatic, "hydrostatic scenario for that stage")
       ->capture_default_str();
   cmd->add_option("--triaxial", a->triaxial, "triaxial scenario for the confined stage")
@@ -76,15 +87,28 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       fmt::print("  {}\n", line);
       std::fflush(stdout);
     };
+    if (int(a->confined_only) + int(a->hydrostatic_only) + int(a->compaction_only) > 1 ||
+        (a->confined && a->compaction))
+      throw InputError(
+          "calibrate: choose one of --confined-only, --hydrostatic-only and --compaction-only, "
+          "and not both --confined and --compaction");
+    const bool one_stage = a->confined_only || a->hydrostatic_only || a->compaction_only;
+    const std::string stage_file = a->hydrostatic_only ? a->hydrostatic : a->triaxial;
+    if (a->out.empty()) {  // the file the starting scenario reads (and the runs will read)
+      const std::string from = one_stage ? stage_file : a->scenario;
+      const Scenario s0 = load_scenario(from, a->set);
+      if (s0.params_file.empty())
+        throw InputError(
+            fmt::format("calibrate: {} names no material.params_file; give --out", from));
+      a->out = (fs::path(from).parent_path() / s0.params_file).lexically_normal().string();
+    }
     CalibrationResult r;
-    if (a->confined_only || a->hydrostatic_only) {
-      const Scenario tx = load_scenario(a->confined_only ? a->triaxial : a->hydrostatic, a->set);
+    if (one_stage) {
+      const Scenario tx = load_scenario(stage_file, a->set);
       r.params = tx.params;
       // keep the record of the earlier stages from the parameter file being refined
       if (!tx.params_file.empty()) {
-        const fs::path pf =
-            fs::path(a->confined_only ? a->triaxial : a->hydrostatic).parent_path() /
-            tx.params_file;
+        const fs::path pf = fs::path(stage_file).parent_path() / tx.params_file;
         try {
           const toml::table old = toml::parse_file(pf.string());
           auto prev = [&](const char* key, double scale) {
@@ -102,16 +126,28 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       opt.strength = false;
       if (a->confined_only)
         calibrate_confined(tx, smp, targets, opt, r);
+      else if (a->compaction_only)
+        calibrate_compaction(tx, smp, targets, opt, r);
       else
         calibrate_hydrostatic(tx, smp, targets, opt, r);
     } else {
       Scenario tension = load_scenario(a->tension, a->set);
       tension.params = base.params;  // the starting parameters are the compression scenario's
       r = calibrate(base, tension, smp, targets, opt);
-      if (a->confined) {
+      if (a->confined || a->compaction) {
         Scenario tx = load_scenario(a->triaxial, a->set);
+        // the uniaxial fit's parameters, with the triaxial scenario's compaction keys (the
+        // uniaxial tests do not reach E eps_el, where the compaction starts)
+        const double beta = tx.params.shear_compaction, beta_max = tx.params.shear_compaction_max;
         tx.params = r.params;
-        calibrate_confined(tx, smp, targets, opt, r);
+        if (a->compaction) {
+          tx.params.shear_compaction = beta;
+          tx.params.shear_compaction_max = beta_max;
+          r.params = tx.params;
+          calibrate_compaction(tx, smp, targets, opt, r);
+        } else {
+          calibrate_confined(tx, smp, targets, opt, r);
+        }
       }
     }
     io::write_file_atomic(a->out, calibration_toml(r, targets, smp));
@@ -122,9 +158,10 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
                  1e-6 * r.achieved.compressive_strength);
     if (r.achieved.peak_q_600_dry > 0)
       fmt::print(
-          ", lambda_0 = {:.4g} (peak q dry {:.1f} MPa), lambda_100 = {:.4g} (saturated {:.1f} MPa)",
+          ", lambda_0 = {:.4g} (peak q dry {:.1f} MPa), lambda_100 = {:.4g}, shear_compaction = "
+          "{:.4g} (saturated {:.1f} MPa)",
           r.params.lambda_0, 1e-6 * r.achieved.peak_q_600_dry, r.params.lambda_100,
-          1e-6 * r.achieved.peak_q_600_saturated);
+          r.params.shear_compaction, 1e-6 * r.achieved.peak_q_600_saturated);
     fmt::print(" ({} runs) -> {}\n", r.evaluations, a->out);
     ctx.exit_code = 0;
   });

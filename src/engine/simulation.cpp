@@ -150,6 +150,13 @@ double Simulation::critical_time_step() const {
   return dt;
 }
 
+namespace {
+/// The per-sphere best fits (the distortion, the pore water) cost about a microsecond per sphere
+/// and step, 50-100 times a sphere's integration: worth a team of threads from a few hundred
+/// spheres on. Each sphere gathers its own pairs, so any thread count gives the same bits.
+constexpr std::size_t kFitParallelMin = 256;
+}  // namespace
+
 void Simulation::exchange_ghost_values(
     std::size_t per_sphere, const std::function<void(std::size_t, double*)>& pack,
     const std::function<void(std::size_t, const double*)>& unpack) const {
@@ -175,34 +182,140 @@ void Simulation::exchange_ghost_values(
   }
 }
 
+namespace {
+
+/// A = sum over sphere i's entries of dx dX_w^T, dx = x_j - x_i (the current pair vector from i),
+/// dX_w = w (X_j - X_i) (its weighted initial vector, stored): the best fit's first moment.
+Mat3 fit_moment(std::span<const FitEntry> entries, const std::vector<Vec3>& x, const Vec3& xi) {
+  double a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  for (const FitEntry& f : entries) {
+    const Vec3& xj = x[static_cast<std::size_t>(f.j)];
+    const double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
+    for (int r = 0; r < 3; ++r) {
+      a[3 * r] += d[r] * f.w[0];
+      a[3 * r + 1] += d[r] * f.w[1];
+      a[3 * r + 2] += d[r] * f.w[2];
+    }
+  }
+  Mat3 A;
+  A << a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8];
+  return A;
+}
+
+/// A sphere's fit entries from its pairs (j the other sphere, w the pair's weight), with its
+/// second moment M = sum w dX dX^T; appends to `out`.
+template <class Pairs>
+Mat3 add_fit_entries(std::size_t i, const Pairs& pairs, const std::vector<Vec3>& X,
+                     std::vector<FitEntry>& out) {
+  Mat3 M = Mat3::Zero();
+  for (const auto& [j, w] : pairs) {
+    const Vec3 dX = X[static_cast<std::size_t>(j)] - X[i];
+    const Mat3 mx = w * dX * dX.transpose();
+    M += mx;
+    out.push_back({j, {w * dX[0], w * dX[1], w * dX[2]}});
+  }
+  return M;
+}
+
+}  // namespace
+
 void Simulation::update_sphere_distortion() {
   const std::size_t n = particles.size();
   const auto& P = particles;
+  if (!link_adjacency_valid_) build_adjacency();
   // F_i = A_i M_i^-1, A_i = sum w dx dX^T, M_i = sum w dX dX^T over sphere i's intact links
-  // (dX the initial pair vector, dx the current one; the pair's sign cancels in both)
-  std::vector<Mat3>& A = fit_scratch_a_;
-  std::vector<Mat3>& M = fit_scratch_m_;
-  A.assign(n, Mat3::Zero());
-  M.assign(n, Mat3::Zero());
-  for (std::size_t k = 0; k < links.size(); ++k) {
-    if (links.state[k] & kBroken) continue;
-    const auto [a, b] = links.pair[k];
-    model::add_pair_to_fit(A, M, a, b, P.position[b] - P.position[a],
-                           P.initial_position[b] - P.initial_position[a],
+  // (dX the initial pair vector, dx the current one, both from i: the pair's sign cancels),
+  // gathered per sphere over its links in link order. Which links are intact changes only when
+  // one breaks or the list changes: M_i^-1 and the entries (the other sphere, w dX) are kept
+  // until then (the link CSR's generation and the count of broken links).
+  std::size_t broken = 0;
+  for (const std::uint8_t st : links.state) broken += (st & kBroken) ? 1 : 0;
+  DistortionFit& c = distortion_fit_;
+  if (!(c.generation == link_generation_ && c.broken == broken && c.minv.size() == n)) {
+    const auto& off = link_adjacency_offset_;
+    const auto& entries = link_adjacency_;
+    c.offset.assign(n + 1, 0);
+    c.entries.clear();
+    c.minv.assign(n, Mat3::Zero());
+    c.spans.assign(n, 0);
+    std::vector<std::pair<Index, double>> pairs;
+    for (std::size_t i = 0; i < n; ++i) {
+      pairs.clear();
+      for (auto e = off[i]; e < off[i + 1]; ++e) {
+        const std::int64_t code = entries[static_cast<std::size_t>(e)];
+        const auto k = static_cast<std::size_t>(code >> 1);
+        if (links.state[k] & kBroken) continue;
+        pairs.emplace_back((code & 1) ? links.pair[k][0] : links.pair[k][1],
                            links.geometry[k].area * links.geometry[k].d0);
+      }
+      const Mat3 M = add_fit_entries(i, pairs, P.initial_position, c.entries);
+      c.offset[i + 1] = static_cast<std::int64_t>(c.entries.size());
+      // fewer than three independent links (or none): no neighbourhood to fit
+      c.spans[i] = model::fit_spans_3d(M, 1e-6) ? 1 : 0;
+      if (c.spans[i]) c.minv[i] = M.inverse();
+    }
+    c.generation = link_generation_;
+    c.broken = broken;
   }
   sphere_distortion_.resize(n);
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    // fewer than three independent links (or none): no neighbourhood to fit
-    sphere_distortion_[i] = model::fit_spans_3d(M[i], 1e-6)
-                                ? model::equivalent_deviatoric_strain(A[i] * M[i].inverse())
-                                : 0.0;
+    if (!c.spans[i]) {
+      sphere_distortion_[i] = 0.0;
+      continue;
+    }
+    const std::span<const FitEntry> e(c.entries.data() + c.offset[i],
+                                      static_cast<std::size_t>(c.offset[i + 1] - c.offset[i]));
+    sphere_distortion_[i] =
+        model::equivalent_deviatoric_strain(fit_moment(e, P.position, P.position[i]) * c.minv[i]);
   }
   // a ghost lacks the links between ghosts: its owner's value (a decomposed run)
   exchange_ghost_values(
       1, [&](std::size_t k, double* o) { *o = sphere_distortion_[k]; },
       [&](std::size_t k, const double* v) { sphere_distortion_[k] = *v; });
+}
+
+void Simulation::build_pore_csr() {
+  // per sphere, its pore pairs in pair order (2 k + side, side 1 where it is the pair's second
+  // sphere), and what does not change: W_i = sum w and, for the deformation measure, the fit
+  // entries, ln det M_i of M_i = sum w dX dX^T and whether it spans three dimensions
+  const std::size_t n = particles.size();
+  auto& c = pore_csr_;
+  c.offset.assign(n + 1, 0);
+  for (const auto& pr : pore_pairs_) {
+    ++c.offset[static_cast<std::size_t>(pr[0]) + 1];
+    ++c.offset[static_cast<std::size_t>(pr[1]) + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) c.offset[i + 1] += c.offset[i];
+  c.entries.resize(static_cast<std::size_t>(c.offset[n]));
+  std::vector<std::int64_t> cursor(c.offset.begin(), c.offset.end() - 1);
+  for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
+    const auto [a, b] = pore_pairs_[k];
+    c.entries[static_cast<std::size_t>(cursor[static_cast<std::size_t>(a)]++)] =
+        2 * static_cast<std::int64_t>(k);
+    c.entries[static_cast<std::size_t>(cursor[static_cast<std::size_t>(b)]++)] =
+        2 * static_cast<std::int64_t>(k) + 1;
+  }
+  c.weight.assign(n, 0.0);
+  c.log_det_m.assign(n, 0.0);
+  c.spans.assign(n, 0);
+  c.fit.clear();
+  c.fit.reserve(c.entries.size());
+  std::vector<std::pair<Index, double>> pairs;
+  for (std::size_t i = 0; i < n; ++i) {
+    pairs.clear();
+    for (auto e = c.offset[i]; e < c.offset[i + 1]; ++e) {
+      const std::int64_t code = c.entries[static_cast<std::size_t>(e)];
+      const auto k = static_cast<std::size_t>(code >> 1);
+      pairs.emplace_back((code & 1) ? pore_pairs_[k][0] : pore_pairs_[k][1], pore_w_[k]);
+      c.weight[i] += pore_w_[k];
+    }
+    const Mat3 M = add_fit_entries(i, pairs, particles.initial_position, c.fit);
+    c.spans[i] = model::fit_spans_3d(M, 1e-9) ? 1 : 0;
+    c.log_det_m[i] = c.spans[i] ? std::log(M.determinant()) : 0.0;
+  }
+  c.spheres = n;
+  c.valid = true;
 }
 
 void Simulation::update_pore_pressure() {
@@ -216,6 +329,15 @@ void Simulation::update_pore_pressure() {
   sums.assign((deformation ? 13 : 4) * n, 0.0);
   pore_u_.assign(n, 0.0);
   pore_eta_.assign(n, 0.0);
+  // A run whose spheres are all dry (S_r = 0 everywhere, on every rank) has no water to compress
+  // (eq. 27's volume S_r phi_i is 0): u = 0 on every sphere whatever the compaction, so nothing
+  // below changes a force (the pairs are still recorded, for the checkpoint's state)
+  if (pore_any_wet_ < 0) {
+    double wet = 0;
+    for (std::size_t i = 0; i < n; ++i) wet = std::max(wet, P.saturation[i] > 0 ? 1.0 : 0.0);
+    if (part_.comm) wet = part_.comm->max(wet);
+    pore_any_wet_ = wet > 0 ? 1 : 0;
+  }
   // A decomposed run: a ghost's sums miss the pairs between ghosts, so after each stage that
   // reads a neighbour's values it takes its owner's (the four sums, G, the pressure and eta);
   // an owned sphere's values are then those of the one-rank run, stage by stage.
@@ -262,43 +384,43 @@ void Simulation::update_pore_pressure() {
         pore_d0_.push_back(links.geometry[k].d0);
         pore_w_.push_back(links.geometry[k].area * links.geometry[k].d0);
       }
+      pore_csr_.valid = false;
     }
+    if (pore_any_wet_ == 0) return;
+    if (!pore_csr_.valid || pore_csr_.spheres != n) build_pore_csr();
+    const auto& off = pore_csr_.offset;
+    const auto& entries = pore_csr_.entries;
+    // per sphere over its pairs in pair order (the bits of a scatter over the pairs)
     if (deformation) {
       // F_i = A_i M_i^-1, A_i = sum w dx dX^T, M_i = sum w dX dX^T over the initial pairs
       // (dX from the initial positions): the best-fit deformation gradient of the neighbourhood;
       // the compaction is -ln det F_i, and G_i = M_i^-1 F_i^-1 gives its gradient
-      std::vector<Mat3>& A = fit_scratch_a_;
-      std::vector<Mat3>& M = fit_scratch_m_;
-      A.assign(n, Mat3::Zero());
-      M.assign(n, Mat3::Zero());
-      for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
-        const auto [a, b] = pore_pairs_[k];
-        const double w = pore_w_[k];
-        model::add_pair_to_fit(A, M, a, b, P.position[b] - P.position[a],
-                               P.initial_position[b] - P.initial_position[a], w);
-        sums[4 * a + 1] += w;
-        sums[4 * b + 1] += w;
-      }
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
       for (std::size_t i = 0; i < n; ++i) {
-        if (!(sums[4 * i + 1] > 0) || !model::fit_spans_3d(M[i], 1e-9)) continue;
-        const Mat3 Minv = M[i].inverse();
-        const Mat3 F = A[i] * Minv;
-        const double J = F.determinant();
-        if (!(J > 0)) continue;
-        sums[4 * i + 2] = -std::log(J);
-        const Mat3 G = Minv * F.inverse();
+        sums[4 * i + 1] = pore_csr_.weight[i];
+        if (!(sums[4 * i + 1] > 0) || !pore_csr_.spans[i]) continue;
+        const std::span<const FitEntry> fe(pore_csr_.fit.data() + off[i],
+                                           static_cast<std::size_t>(off[i + 1] - off[i]));
+        // F = A M^-1, so det F = det A / det M and G = M^-1 F^-1 = A^-1
+        const Mat3 A = fit_moment(fe, P.position, P.position[i]);
+        const double det_a = A.determinant();
+        if (!(det_a > 0)) continue;
+        sums[4 * i + 2] = pore_csr_.log_det_m[i] - std::log(det_a);
+        const Mat3 G = A.inverse();
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 3; ++c) sums[4 * n + 9 * i + 3 * r + c] = G(r, c);
       }
     } else {
-      for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
-        const auto [a, b] = pore_pairs_[k];
-        const Vec3 d = P.position[b] - P.position[a];
-        const double eps = std::log(detail::length3(d[0], d[1], d[2]) / pore_d0_[k]);
-        sums[4 * a] += pore_w_[k] * eps;
-        sums[4 * a + 1] += pore_w_[k];
-        sums[4 * b] += pore_w_[k] * eps;
-        sums[4 * b + 1] += pore_w_[k];
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
+      for (std::size_t i = 0; i < n; ++i) {
+        for (auto e = off[i]; e < off[i + 1]; ++e) {
+          const auto k = static_cast<std::size_t>(entries[static_cast<std::size_t>(e)] >> 1);
+          const auto [a, b] = pore_pairs_[k];
+          const Vec3 d = P.position[b] - P.position[a];
+          const double eps = std::log(detail::length3(d[0], d[1], d[2]) / pore_d0_[k]);
+          sums[4 * i] += pore_w_[k] * eps;
+          sums[4 * i + 1] += pore_w_[k];
+        }
       }
     }
   } else {
@@ -312,27 +434,43 @@ void Simulation::update_pore_pressure() {
   // neighbour averages: each sphere's compaction becomes the weight-averaged compaction of itself
   // and the spheres it is linked to (weights: their W), so a uniform field stays as it is
   for (int pass = 0; pass < settings.pore.smoothing; ++pass) {
-    for (std::size_t i = 0; i < n; ++i) {
-      sums[4 * i] = sums[4 * i + 1] * sums[4 * i + 2];  // reused: sum of W e
-      sums[4 * i + 3] = sums[4 * i + 1];                // sum of W
-    }
-    auto spread = [&](Index a, Index b) {
-      sums[4 * a] += sums[4 * b + 1] * sums[4 * b + 2];
-      sums[4 * a + 3] += sums[4 * b + 1];
-      sums[4 * b] += sums[4 * a + 1] * sums[4 * a + 2];
-      sums[4 * b + 3] += sums[4 * a + 1];
-    };
     if (initial) {
-      for (const auto& pr : pore_pairs_) spread(pr[0], pr[1]);
+      // per sphere, its own W e and then its neighbours' in pair order (slots 0 and 3 are
+      // written, slots 1 and 2 only read: no race between the spheres)
+      const auto& off = pore_csr_.offset;
+      const auto& fit = pore_csr_.fit;  // the other sphere of each entry
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
+      for (std::size_t i = 0; i < n; ++i) {
+        double we = sums[4 * i + 1] * sums[4 * i + 2], wsum = sums[4 * i + 1];
+        for (auto e = off[i]; e < off[i + 1]; ++e) {
+          const auto j = static_cast<std::size_t>(fit[static_cast<std::size_t>(e)].j);
+          we += sums[4 * j + 1] * sums[4 * j + 2];
+          wsum += sums[4 * j + 1];
+        }
+        sums[4 * i] = we;
+        sums[4 * i + 3] = wsum;
+      }
     } else {
+      for (std::size_t i = 0; i < n; ++i) {
+        sums[4 * i] = sums[4 * i + 1] * sums[4 * i + 2];  // reused: sum of W e
+        sums[4 * i + 3] = sums[4 * i + 1];                // sum of W
+      }
+      auto spread = [&](Index a, Index b) {
+        sums[4 * a] += sums[4 * b + 1] * sums[4 * b + 2];
+        sums[4 * a + 3] += sums[4 * b + 1];
+        sums[4 * b] += sums[4 * a + 1] * sums[4 * a + 2];
+        sums[4 * b + 3] += sums[4 * a + 1];
+      };
       for (std::size_t k = 0; k < links.size(); ++k)
         if (!(links.state[k] & kBroken)) spread(links.pair[k][0], links.pair[k][1]);
     }
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
     for (std::size_t i = 0; i < n; ++i)
       sums[4 * i + 2] = sums[4 * i + 3] > 0 ? sums[4 * i] / sums[4 * i + 3] : sums[4 * i + 2];
     sync();
   }
   const double eta_cap = model::mie_gruneisen_compression_at(p, settings.pore.design_pressure);
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     const double closure = model::water_closure(settings.pore.closure, settings.pore.air_first,
                                                 P.saturation[i], p.phi_i);
@@ -350,13 +488,19 @@ void Simulation::update_pore_pressure() {
   // (S_i the weight sum of sphere i's average). Stored in slot 0 of the scratch for
   // add_pore_pair_forces().
   for (std::size_t i = 0; i < n; ++i) sums[4 * i] = pore_u_[i];
+  const auto& off = pore_csr_.offset;
+  const auto& fit = pore_csr_.fit;  // the other sphere of each entry
   for (int pass = 0; pass < settings.pore.smoothing; ++pass) {
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
     for (std::size_t i = 0; i < n; ++i)  // t_i = W_i ub_i / S_i into slot 2 (no longer needed)
       sums[4 * i + 2] = sums[4 * i + 3] > 0 ? sums[4 * i + 1] * sums[4 * i] / sums[4 * i + 3] : 0;
-    for (std::size_t i = 0; i < n; ++i) sums[4 * i] = sums[4 * i + 2];
-    for (const auto& pr : pore_pairs_) {
-      sums[4 * pr[0]] += sums[4 * pr[1] + 2];
-      sums[4 * pr[1]] += sums[4 * pr[0] + 2];
+      // ub_i = t_i and its neighbours' t in pair order (slot 0 written, slot 2 read)
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
+    for (std::size_t i = 0; i < n; ++i) {
+      double ub = sums[4 * i + 2];
+      for (auto e = off[i]; e < off[i + 1]; ++e)
+        ub += sums[4 * static_cast<std::size_t>(fit[static_cast<std::size_t>(e)].j) + 2];
+      sums[4 * i] = ub;
     }
     sync();
   }
@@ -365,39 +509,57 @@ void Simulation::update_pore_pressure() {
 void Simulation::add_pore_pair_forces() {
   const auto& ub = pore_scratch_;
   const double rho = settings.link_density;
-  if (!(rho > 0)) return;
+  if (!(rho > 0) || pore_any_wet_ == 0) return;  // all dry: u = 0, no force
   const std::size_t n = particles.size();
+  if (!pore_csr_.valid || pore_csr_.spheres != n) build_pore_csr();
+  const auto& off = pore_csr_.offset;
+  const auto& entries = pore_csr_.entries;
+  // each sphere adds its pairs' forces in pair order (the bits of a scatter over the pairs)
   if (settings.pore.pairs == model::PorePairs::Deformation) {
     // f = sum_i V_i ub_i d ln det F_i / dx, V_i = W_i / (2 rho_l); d ln det F_i / d dx_k =
     // w_k G_i^T dX_k with dx_k, dX_k from sphere i to its neighbour
-    auto G = [&](Index i) {
-      Mat3 g;
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) g(r, c) = ub[4 * n + 9 * i + 3 * r + c];
-      return g;
+    // With dX_ij = X_j - X_i and the stored w dX_ij, both spheres' terms of a pair read the same
+    // on either side: sphere i takes -(c_i G_i + c_j G_j)^T w dX_ij, c = V ub = ub W / (2 rho_l)
+    const auto& fit = pore_csr_.fit;
+    auto c_of = [&](std::size_t i) { return ub[4 * i] * ub[4 * i + 1] / (2 * rho); };
+    auto gt = [&](std::size_t i, const double* w) {  // G_i^T w
+      const double* g = &ub[4 * n + 9 * i];
+      return Vec3(g[0] * w[0] + g[3] * w[1] + g[6] * w[2], g[1] * w[0] + g[4] * w[1] + g[7] * w[2],
+                  g[2] * w[0] + g[5] * w[1] + g[8] * w[2]);
     };
-    for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
-      const auto [a, b] = pore_pairs_[k];
-      const double ca = ub[4 * a] * ub[4 * a + 1] / (2 * rho);
-      const double cb = ub[4 * b] * ub[4 * b + 1] / (2 * rho);
-      if (ca == 0 && cb == 0) continue;
-      const Vec3 dX = particles.initial_position[b] - particles.initial_position[a];
-      const Vec3 ga = pore_w_[k] * (G(a).transpose() * dX);   // d ln det F_a / d x_b
-      const Vec3 gb = pore_w_[k] * (G(b).transpose() * -dX);  // d ln det F_b / d x_a
-      particles.force[b] += ca * ga - cb * gb;
-      particles.force[a] += cb * gb - ca * ga;
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 f = Vec3::Zero();
+      double s[3] = {0, 0, 0};  // sum of w dX_ij
+      for (auto e = off[i]; e < off[i + 1]; ++e) {
+        const FitEntry& fe = fit[static_cast<std::size_t>(e)];
+        const auto j = static_cast<std::size_t>(fe.j);
+        for (int d = 0; d < 3; ++d) s[d] += fe.w[d];
+        const double cj = c_of(j);
+        if (cj != 0) f += cj * gt(j, fe.w);
+      }
+      const double ci = c_of(i);
+      if (ci != 0) f += ci * gt(i, s);
+      particles.force[i] -= f;
     }
     return;
   }
-  for (std::size_t k = 0; k < pore_pairs_.size(); ++k) {
-    const auto [a, b] = pore_pairs_[k];
-    const double u = ub[4 * a] + ub[4 * b];
-    if (u == 0) continue;
-    const Vec3 d = particles.position[b] - particles.position[a];
-    const double dist = detail::length3(d[0], d[1], d[2]);
-    const Vec3 f = (1.5 * pore_w_[k] * u / (rho * dist * dist)) * d;  // repulsive, along n
-    particles.force[a] -= f;
-    particles.force[b] += f;
+#pragma omp parallel for schedule(static) if (n > kFitParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    for (auto e = off[i]; e < off[i + 1]; ++e) {
+      const std::int64_t code = entries[static_cast<std::size_t>(e)];
+      const auto k = static_cast<std::size_t>(code >> 1);
+      const auto [a, b] = pore_pairs_[k];
+      const double u = ub[4 * a] + ub[4 * b];
+      if (u == 0) continue;
+      const Vec3 d = particles.position[b] - particles.position[a];
+      const double dist = detail::length3(d[0], d[1], d[2]);
+      const Vec3 f = (1.5 * pore_w_[k] * u / (rho * dist * dist)) * d;  // repulsive, along n
+      if (code & 1)
+        particles.force[i] += f;
+      else
+        particles.force[i] -= f;
+    }
   }
 }
 
@@ -547,6 +709,7 @@ void Simulation::build_adjacency() const {
   if (!link_adjacency_valid_ || link_adjacency_offset_.size() != n + 1) {
     build(links, link_adjacency_offset_, link_adjacency_);
     link_adjacency_valid_ = true;
+    ++link_generation_;  // the distortion's cached moments follow the link list
   }
   build(contacts, contact_adjacency_offset_, contact_adjacency_);
   adjacency_valid_ = true;

@@ -24,6 +24,13 @@
 
 namespace satdem {
 
+/// One pair of a sphere's best fit (Simulation's distortion and pore water): the other sphere j
+/// and the pair's weighted initial vector w (X_j - X_i).
+struct FitEntry {
+  Index j = 0;
+  double w[3] = {0, 0, 0};
+};
+
 struct EngineSettings {
   /// The interaction law by its key in the law table (engine/law_table.hpp): "elastic",
   /// "saturated"; an unknown key makes the force stage throw std::invalid_argument.
@@ -228,6 +235,7 @@ class Simulation {
     pore_pairs_ = std::move(p.pair);
     pore_d0_ = std::move(p.d0);
     pore_w_ = std::move(p.w);
+    pore_csr_.valid = false;
   }
   /// The saturated law with material.water_model = "pore_pressure".
   bool uses_pore_pressure() const {
@@ -367,8 +375,34 @@ class Simulation {
   std::vector<double> pore_u_;                    ///< pore pressure per sphere [Pa]
   std::vector<double> sphere_distortion_;         ///< update_sphere_distortion()
   /// the moments A, M of the best-fit deformation gradients (model::add_pair_to_fit), reused by
-  /// update_sphere_distortion() and the pore water's "deformation" measure
-  std::vector<Mat3> fit_scratch_a_, fit_scratch_m_;
+  /// update_sphere_distortion(): M_i^-1 of each sphere's intact links and whether M_i spans
+  /// three dimensions, kept while the link list (its CSR's generation) and the count of broken
+  /// links stay the same
+  struct DistortionFit {
+    std::vector<std::int64_t> offset;  ///< per sphere, its intact links' entries
+    std::vector<FitEntry> entries;
+    std::vector<Mat3> minv;
+    std::vector<std::uint8_t> spans;
+    std::uint64_t generation = ~std::uint64_t{0};
+    std::size_t broken = 0;
+  };
+  DistortionFit distortion_fit_;
+  mutable std::uint64_t link_generation_ = 0;  ///< bumped when the link CSR is rebuilt
+  /// The pore water's pairs per sphere (build_pore_csr()): fixed once the pairs are, with what
+  /// does not change, W_i and (the deformation measure) ln det M_i of the initial pairs
+  struct PoreCsr {
+    std::vector<std::int64_t> offset, entries;  ///< entries 2 k + side, in pair order
+    std::vector<double> weight;
+    std::vector<double> log_det_m;
+    std::vector<std::uint8_t> spans;
+    std::vector<FitEntry> fit;  ///< per entry, the other sphere and w dX (the same order)
+    std::size_t spheres = 0;
+    bool valid = false;
+  };
+  PoreCsr pore_csr_;
+  void build_pore_csr();
+  /// Whether any sphere of the run has S_r > 0 (-1: not known yet; the saturations are fixed)
+  int pore_any_wet_ = -1;
   std::vector<double> pore_eta_;      ///< the water's compression eta per sphere
   std::vector<double> pore_scratch_;  ///< compaction sums and averages
   /// The last, partial block of the links [0] and of the contacts [1], padded to a full one
