@@ -76,8 +76,10 @@ double solve_monotone(const std::function<double(double)>& f, double x0, double 
     if (evals) *evals = n;
     return b;
   }
-  // expand geometrically in the direction that closes the gap until the root is bracketed
-  while (ga * gb > 0 && n < max_evals) {
+  // expand geometrically in the direction that closes the gap until the root is bracketed (a
+  // function that is not monotone can send the expansion back to points already simulated: the
+  // steps are counted too, so that it ends)
+  for (int steps = 0; ga * gb > 0 && n < max_evals && steps < 2 * max_evals; ++steps) {
     const bool toward_b = std::abs(gb) < std::abs(ga);
     const double ratio = b / a;
     if (toward_b) {
@@ -399,54 +401,32 @@ void calibrate_compaction(const Scenario& triaxial, const sample::Sample& smp,
     if (opt.progress) opt.progress(line);
     return q;
   };
-  // Each pair of parameters runs once (the peaks of both tests are kept by (beta, lambda_0)).
-  std::map<std::pair<double, double>, double> dry_seen, sat_seen;
-  auto q_of = [&](double beta, double lambda0, bool saturated) {
-    auto& seen = saturated ? sat_seen : dry_seen;
-    const auto key = std::pair(beta, lambda0);
-    if (const auto it = seen.find(key); it != seen.end()) return it->second;
+  // beta from the saturated peak, which falls as beta grows from 0 (solve_monotone brackets
+  // either way; the second guess doubles or halves beta toward the target). The peak is not
+  // monotone in beta: on the default sample it has a minimum of about 260 MPa near 0.5-1 (0.25:
+  // 357, 0.5: 260, 1: 265 MPa), so the search may end at its best point rather than at the target.
+  // lambda_0 is not fitted here: raised to meet the dry 600 MPa peak (5 -> 8.5 for 739 -> 785 MPa)
+  // it raises f_c by 23 % and the 100 MPa dry peak by 13 % (docs/CALIBRATION.md, row 36), so it
+  // would need a joint fit with C_0 on the uniaxial test; the dry peak is reported.
+  std::map<double, double> seen;
+  auto f = [&](double beta) {
+    if (const auto it = seen.find(beta); it != seen.end()) return it->second;
     model::LinkParams p = r.params;
     p.shear_compaction = beta;
-    p.lambda_0 = std::max(lambda0, p.lambda_100);
-    return seen[key] = peak(p, saturated);
+    return seen[beta] = peak(p, true);
   };
-  const double tol_sat = opt.strength_tolerance * t.peak_q_600_saturated,
-               tol_dry = opt.strength_tolerance * t.peak_q_600_dry;
-  // Passes: beta from the saturated peak (which falls as beta grows: solve_monotone brackets
-  // either way; the second guess doubles or halves beta toward the target), then lambda_0 from
-  // the dry peak with that beta (it grows with lambda_0, the cap's asymptote (1 + lambda) C_0 of
-  // eq. 24; kept >= lambda_100, eq. 28). A saturated neighbourhood uses lambda_0 until its water
-  // carries pressure, so lambda_0 moves the saturated peak a little: again until both hold.
-  for (int pass = 0; pass < opt.max_passes; ++pass) {
-    const double l0 = r.params.lambda_0;
-    const double b0 = r.params.shear_compaction;
-    const double qs = q_of(b0, l0, true);
-    if (std::abs(qs - t.peak_q_600_saturated) > tol_sat) {
-      int evals = 0;
-      r.params.shear_compaction =
-          solve_monotone([&](double beta) { return q_of(beta, l0, true); }, b0,
-                         qs > t.peak_q_600_saturated ? 2 * b0 : 0.5 * b0, t.peak_q_600_saturated,
-                         tol_sat, 6, &evals);
-    }
-    const double beta = r.params.shear_compaction;
-    const double qd = q_of(beta, l0, false);
-    if (std::abs(qd - t.peak_q_600_dry) > tol_dry) {
-      const double guess = std::max(0.05, (1 + l0) * t.peak_q_600_dry / qd - 1);
-      int evals = 0;
-      r.params.lambda_0 = std::max(
-          r.params.lambda_100,
-          solve_monotone([&](double lambda) { return q_of(beta, lambda, false); }, l0,
-                         guess == l0 ? 2 * l0 : guess, t.peak_q_600_dry, tol_dry, 6, &evals));
-    }
-    const double sat = q_of(r.params.shear_compaction, r.params.lambda_0, true);
-    const double dry = q_of(r.params.shear_compaction, r.params.lambda_0, false);
-    r.achieved.peak_q_600_saturated = sat;
-    r.achieved.peak_q_600_dry = dry;
-    if (std::abs(sat - t.peak_q_600_saturated) <= tol_sat &&
-        std::abs(dry - t.peak_q_600_dry) <= tol_dry)
-      break;
-  }
-  r.evaluations += static_cast<int>(dry_seen.size() + sat_seen.size());
+  const double b0 = r.params.shear_compaction;
+  const double q0 = f(b0);
+  const double tol = opt.strength_tolerance * t.peak_q_600_saturated;
+  int evals = 0;
+  r.params.shear_compaction =
+      std::abs(q0 - t.peak_q_600_saturated) <= tol
+          ? b0
+          : solve_monotone(f, b0, q0 > t.peak_q_600_saturated ? 2 * b0 : 0.5 * b0,
+                           t.peak_q_600_saturated, tol, 4, &evals);
+  r.achieved.peak_q_600_saturated = f(r.params.shear_compaction);
+  r.achieved.peak_q_600_dry = peak(r.params, false);
+  r.evaluations += static_cast<int>(seen.size()) + 1;
 }
 
 double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv,
@@ -530,7 +510,7 @@ std::string calibration_toml(const CalibrationResult& r, const CalibrationTarget
   if (r.params.shear_compaction > 0)
     out +=
         "# The recommended model (docs/MODEL.md, \"The recommended model\"): the shear-enhanced\n"
-        "# compaction beta (shear_compaction) and lambda_0 fitted to the 600 MPa triaxial peaks\n"
+        "# compaction beta (shear_compaction) fitted to the saturated 600 MPa triaxial peak\n"
         "# (satdem calibrate --compaction), with the scenarios' per-sphere pore water.\n";
   out += "[link]\n";
   for (const ParamSpec& spec : model::link_param_specs())

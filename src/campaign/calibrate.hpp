@@ -66,12 +66,11 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
                         CalibrationResult& result);
 
 /// The recommended model's confined stage (docs/MODEL.md, "The recommended model"; where the
-/// paper fits lambda_0 and lambda_100): the shear-enhanced compaction beta
-/// (link.shear_compaction) from the saturated triaxial test at 600 MPa (its peak falls as beta
-/// grows: the skeleton compacting under shear hands the mean stress to the water), then lambda_0
-/// from the dry one with that beta (the dry sample has no water, so beta moves its peak little;
-/// lambda_100 is left as it is: the saturated peak is beta's). `triaxial` gives the test and the
-/// starting parameters (beta > 0); the fits run one after the other, each on one thread.
+/// paper fits lambda_100): the shear-enhanced compaction beta (link.shear_compaction) from the
+/// saturated triaxial test at 600 MPa (its peak falls as beta grows from 0: the skeleton
+/// compacting under shear hands the mean stress to the water), and the dry peak with it, reported
+/// (lambda_0 is left as the uniaxial fit needs it, docs/CALIBRATION.md row 36). `triaxial` gives
+/// the test and the starting parameters (beta > 0).
 void calibrate_compaction(const Scenario& triaxial, const sample::Sample& smp,
                           const CalibrationTargets& targets, const CalibrationOptions& opt,
                           CalibrationResult& result);

@@ -508,6 +508,13 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
                       fmt_value(c.value), c.target, c.tolerance, off);
   }
   if (!any_miss) md += "None among the targets this campaign ran.\n";
+  if (law_sets.empty())
+    md +=
+        "\nWhat the recommended model misses beyond these rows, and why we think so (the dry "
+        "600 MPa curve softens after its peak where the paper's holds a plateau; at 100 and 200 "
+        "MPa a partly saturated sample keeps the dry peak until its air is closed; 10 links per "
+        "sphere against the specification's 12): docs/MODEL.md, \"The recommended model and the "
+        "printed law\", and docs/CALIBRATION.md, rows 19-35.\n";
   // The paper's Fig. 14 and its 600 MPa campaign: the peak falls as S_r rises at every
   // confinement (issue 11's target; read from the runs' summary.json).
   if (!opt.quick) {

@@ -62,11 +62,11 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
                 "from the parameters "
                 "of --hydrostatic's scenario");
   cmd->add_flag("--compaction", a->compaction,
-                "then fit the recommended model's shear_compaction to the saturated and "
-                "lambda_0 to the dry 600 MPa triaxial peak");
+                "then fit the recommended model's shear_compaction to the saturated 600 MPa "
+                "triaxial peak (the dry one is reported)");
   cmd->add_flag("--compaction-only", a->compaction_only,
-                "fit only shear_compaction and lambda_0 (as --compaction), starting from the "
-                "parameters of --triaxial's scenario");
+                "fit only shear_compaction (as --compaction), starting from the parameters of "
+                "--triaxial's scenario");
   cmd->add_option("--hydrostatic", a->hydrostatic, "hydrostatic scenario for that stage")
       ->capture_default_str();
   cmd->add_option("--triaxial", a->triaxial, "triaxial scenario for the confined stage")

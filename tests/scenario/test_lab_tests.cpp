@@ -159,3 +159,28 @@ TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
   EXPECT_NEAR(1e6 * ut["tensile_strength_MPa"].get<double>() / r.achieved.tensile_strength, 1,
               1e-6);
 }
+
+// The calibration's root finder: a monotone function's root to the tolerance, in either
+// direction; a function that is not monotone (the saturated 600 MPa peak against the
+// shear-enhanced compaction has a minimum) ends within its evaluations with the best point seen,
+// instead of expanding back and forth between points it has already simulated.
+TEST(SolveMonotone, RootOfEitherDirectionAndEndsOnAMinimum) {
+  int evals = 0;
+  const double up = satdem::solve_monotone([](double x) { return x * x; }, 1.0, 2.0, 9.0, 1e-9,
+                                           40, &evals);
+  EXPECT_NEAR(up, 3.0, 1e-6);
+  const double down = satdem::solve_monotone([](double x) { return 1.0 / x; }, 1.0, 2.0, 0.125,
+                                             1e-9, 40, &evals);
+  EXPECT_NEAR(down, 8.0, 1e-6);
+  // (x - 0.6)^2 + 260 never reaches 250: its values at 0.5, 1 and 0.25 send a bracketing search
+  // back to 0.5 and 1 again
+  int calls = 0;
+  const double best = satdem::solve_monotone(
+      [&](double x) {
+        ++calls;
+        return 1000 * (x - 0.6) * (x - 0.6) + 260;
+      },
+      0.5, 1.0, 250.0, 5.0, 6, &evals);
+  EXPECT_LE(calls, 6);
+  EXPECT_EQ(best, 0.5);  // the best of the points it met (0.25, 0.5, 1)
+}
