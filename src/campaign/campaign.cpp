@@ -179,6 +179,16 @@ struct CampaignOutcome {
 
 /// One campaign into `dir`: every run with `law_sets` (a variant's keys; empty: the shipped
 /// scenarios as they are) and then the user's overrides. `law` names it in report.md.
+/// A key of a variant as the report and summary.json show it: a path inside the data directory
+/// relative to it (the runs themselves get the absolute path).
+std::string shown_key(const std::string& item, const fs::path& data_dir) {
+  const std::string prefix = fs::absolute(data_dir).lexically_normal().string() + "/";
+  std::string out = item;
+  for (std::size_t at = out.find(prefix); at != std::string::npos; at = out.find(prefix))
+    out.erase(at, prefix.size());
+  return out;
+}
+
 CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
                              const std::vector<std::string>& law_sets, const std::string& law) {
   // On several MPI ranks (mpirun -np N satdem reproduce) the runs are shared out: each rank runs
@@ -385,7 +395,11 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
   summary["ranks"] = ranks;
   summary["rate_scale"] = opt.rate_scale;
   summary["law"] = law;
-  summary["law_keys"] = law_sets;  // the variant's keys (none: the shipped scenarios)
+  {  // the variant's keys (none: the shipped scenarios), paths relative to the data directory
+    nlohmann::json keys = nlohmann::json::array();
+    for (const auto& o : law_sets) keys.push_back(shown_key(o, opt.data_dir));
+    summary["law_keys"] = keys;
+  }
   summary["overrides"] = users_own;
   nlohmann::json tl = nlohmann::json::array();
   int passed = 0, judged = 0;
@@ -470,8 +484,8 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
         "The {}: every run with the keys of its variant file (scenarios/variants/), before any "
         "`--set`:",
         law);
-    for (const auto& o : law_sets) md += fmt::format(" `{}`", o);
-    md += ".\n\n";
+    for (const auto& o : law_sets) md += fmt::format(" `{}`", shown_key(o, opt.data_dir));
+    md += " (paths relative to satdem's data directory).\n\n";
   }
   if (!users_own.empty()) {
     md += "Every run with `--set`:";
@@ -514,7 +528,7 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
         "600 MPa curve softens after its peak where the paper's holds a plateau; at 100 and 200 "
         "MPa a partly saturated sample keeps the dry peak until its air is closed; 10 links per "
         "sphere against the specification's 12): docs/MODEL.md, \"The recommended model and the "
-        "printed law\", and docs/CALIBRATION.md, rows 19-35.\n";
+        "printed law\", and docs/CALIBRATION.md, rows 19-37.\n";
   // The paper's Fig. 14 and its 600 MPa campaign: the peak falls as S_r rises at every
   // confinement (issue 11's target; read from the runs' summary.json).
   if (!opt.quick) {
@@ -528,22 +542,27 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
         peaks.push_back(q);
         cells += fmt::format(" {} |", fmt_value(q));
       }
+      // a fall is a drop by more than the campaign's quasi-static tolerance (1 %: halving the
+      // rate may move a peak that much); a change within it is no fall
       bool falls = true;
       std::string why;
-      for (std::size_t i = 1; i < peaks.size(); ++i)
-        if (!(peaks[i] < peaks[i - 1])) {
-          falls = false;
-          why += fmt::format("{}S_r {} % gives {} against {} at {} %", why.empty() ? "" : "; ",
-                             std::array{0, 44, 78, 100}[i], fmt_value(peaks[i]),
-                             fmt_value(peaks[i - 1]), std::array{0, 44, 78, 100}[i - 1]);
-        }
+      for (std::size_t i = 1; i < peaks.size(); ++i) {
+        const double change = peaks[i] / peaks[i - 1] - 1;
+        if (change < -kRateTolerance) continue;
+        falls = false;
+        why +=
+            fmt::format("{}S_r {} % gives {} against {} at {} % ({:+.1f} %)",
+                        why.empty() ? "" : "; ", std::array{0, 44, 78, 100}[i], fmt_value(peaks[i]),
+                        fmt_value(peaks[i - 1]), std::array{0, 44, 78, 100}[i - 1], 100 * change);
+      }
       rows +=
           fmt::format("| {} |{} {} |\n", pc, cells, falls ? "falls" : "**does not fall**: " + why);
     }
     md +=
         "\n## The peak against S_r (paper Fig. 14)\n\nThe peak deviatoric stress [MPa] of the "
         "triaxial tests (summary.json, every step): the paper's peaks fall as S_r rises at each "
-        "confinement.\n\n| P_c [MPa] | S_r 0 | 44 % | 78 % | 100 % | as S_r rises |\n"
+        "confinement. A fall is a drop by more than 1 % (the quasi-static tolerance below).\n\n| "
+        "P_c [MPa] | S_r 0 | 44 % | 78 % | 100 % | as S_r rises |\n"
         "|---|---|---|---|---|---|\n" +
         rows;
   }
@@ -580,13 +599,12 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
       md +=
           "\nAt the peak of the 600 MPa triaxial tests (history row of the largest deviatoric "
           "stress): links "
-          "sliding on their shear cap, broken links and frictional contacts. With nearly every "
-          "link at its cap, "
-          "whose asymptote (1 + lambda(S_r)) C_0 is " +
+          "sliding on their shear cap, broken links and frictional contacts. The cap's "
+          "asymptote (1 + lambda(S_r)) C_0 is " +
           fmt::format("{}", fmt::join(caps, " and ")) +
-          " with the C_0 and lambda these runs used, the deviatoric stress is carried by the "
-          "normal forces of "
-          "the link network, which lambda(S_r) does not change: see docs/CALIBRATION.md.\n\n"
+          " with the C_0 and lambda these runs used. With the printed law nearly every link is "
+          "at its cap there, and the deviatoric stress is carried by the normal forces of the "
+          "link network, which lambda(S_r) does not change (docs/CALIBRATION.md).\n\n"
           "| run | peak q [MPa] | deviatoric axial strain | links at cap | broken links | contacts "
           "|\n"
           "|---|---|---|---|---|---|\n" +

@@ -166,11 +166,11 @@ TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
 // instead of expanding back and forth between points it has already simulated.
 TEST(SolveMonotone, RootOfEitherDirectionAndEndsOnAMinimum) {
   int evals = 0;
-  const double up = satdem::solve_monotone([](double x) { return x * x; }, 1.0, 2.0, 9.0, 1e-9,
-                                           40, &evals);
+  const double up =
+      satdem::solve_monotone([](double x) { return x * x; }, 1.0, 2.0, 9.0, 1e-9, 40, &evals);
   EXPECT_NEAR(up, 3.0, 1e-6);
-  const double down = satdem::solve_monotone([](double x) { return 1.0 / x; }, 1.0, 2.0, 0.125,
-                                             1e-9, 40, &evals);
+  const double down =
+      satdem::solve_monotone([](double x) { return 1.0 / x; }, 1.0, 2.0, 0.125, 1e-9, 40, &evals);
   EXPECT_NEAR(down, 8.0, 1e-6);
   // (x - 0.6)^2 + 260 never reaches 250: its values at 0.5, 1 and 0.25 send a bracketing search
   // back to 0.5 and 1 again
