@@ -161,6 +161,19 @@ Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& 
   return s;
 }
 
+/// The triaxial test at 600 MPa of the confined stages, dry or saturated, with parameters p.
+Scenario triaxial_600(const Scenario& base, const model::LinkParams& p, bool saturated) {
+  Scenario s = base;
+  s.params = p;
+  s.saturation = saturated ? 1.0 : 0.0;
+  s.skin_saturation = -1;
+  s.test.type = TestType::Triaxial;
+  s.test.confining_pressure = 600e6;
+  s.history_every = 100;
+  s.progress = false;
+  return s;
+}
+
 /// Runs that return only their summary, on the calibration's sample, without writing files.
 RunOptions summary_only(const sample::Sample& smp) {
   RunOptions ro;
@@ -322,21 +335,15 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
   // peak deviatoric stress at 600 MPa for a given lambda at S_r = 0 (lambda_0) or 1 (lambda_100);
   // lambda(S_r) = lambda_0 (1 - S_r) + lambda_100 S_r (eq. 28), so each fit sees one parameter
   auto peak = [&](double lambda, bool saturated) {
-    Scenario s = triaxial;
-    s.params = start;
+    model::LinkParams p = start;
     if (saturated) {
-      s.params.lambda_100 = lambda;
-      s.params.lambda_0 = std::max(start.lambda_0, lambda);  // keep lambda_0 >= lambda_100
+      p.lambda_100 = lambda;
+      p.lambda_0 = std::max(start.lambda_0, lambda);  // keep lambda_0 >= lambda_100
     } else {
-      s.params.lambda_0 = lambda;
-      s.params.lambda_100 = std::min(start.lambda_100, lambda);
+      p.lambda_0 = lambda;
+      p.lambda_100 = std::min(start.lambda_100, lambda);
     }
-    s.saturation = saturated ? 1.0 : 0.0;
-    s.skin_saturation = -1;
-    s.test.type = TestType::Triaxial;
-    s.test.confining_pressure = 600e6;
-    s.history_every = 100;
-    s.progress = false;
+    const Scenario s = triaxial_600(triaxial, p, saturated);
 #ifdef _OPENMP
     omp_set_num_threads(1);
 #endif
@@ -383,15 +390,7 @@ void calibrate_compaction(const Scenario& triaxial, const sample::Sample& smp,
         "recommended model's params/r30a7_compaction.toml has 0.5)");
   const RunOptions ro = summary_only(smp);
   auto peak = [&](const model::LinkParams& p, bool saturated) {
-    Scenario s = triaxial;
-    s.params = p;
-    s.saturation = saturated ? 1.0 : 0.0;
-    s.skin_saturation = -1;
-    s.test.type = TestType::Triaxial;
-    s.test.confining_pressure = 600e6;
-    s.history_every = 100;
-    s.progress = false;
-    const auto j = run_scenario(s, ro);
+    const auto j = run_scenario(triaxial_600(triaxial, p, saturated), ro);
     const double q = 1e6 * json_number(j, "peak_deviatoric_stress_MPa");
     const std::string line = fmt::format(
         "triaxial 600 MPa, S_r = {}: beta = {:.4g}, lambda_0 = {:.4g} -> peak q = "

@@ -162,7 +162,10 @@ void Simulation::exchange_ghost_values(
     const std::function<void(std::size_t, const double*)>& unpack) const {
   if (!decomposed() || per_sphere == 0) return;
   const std::size_t peers = part_.send.size();
-  std::vector<std::vector<double>> out(peers), in(peers);
+  auto& out = ghost_out_;  // kept between calls: several exchanges per step, no allocation
+  auto& in = ghost_in_;
+  out.resize(peers);
+  in.resize(peers);
   for (std::size_t q = 0; q < peers; ++q) {
     out[q].resize(per_sphere * part_.send[q].size());
     double* o = out[q].data();

@@ -401,6 +401,7 @@ class Simulation {
   };
   PoreCsr pore_csr_;
   void build_pore_csr();
+  mutable std::vector<std::vector<double>> ghost_out_, ghost_in_;  ///< exchange_ghost_values()
   /// Whether any sphere of the run has S_r > 0 (-1: not known yet; the saturations are fixed)
   int pore_any_wet_ = -1;
   std::vector<double> pore_eta_;      ///< the water's compression eta per sphere
