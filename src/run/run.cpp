@@ -359,10 +359,11 @@ struct Run::Impl {
     const auto totals = sim.global_values<4>({sum, w, wet, count});
     if (decomposed) {
       const double best = comm.max(top);
-      // the smallest global index among the spheres at the largest pressure
-      where = static_cast<std::size_t>(
-          -comm.max(best == top && best > 0 ? -static_cast<double>(where) : -1e300));
-      if (!(best > 0)) where = 0;
+      // the smallest global index among the spheres at the largest pressure (none: sphere 0, as
+      // on one rank); collective on every rank, cast only where it names a sphere
+      const double first =
+          -comm.max(best == top && best > 0 ? -static_cast<double>(where) : -1e300);
+      where = best > 0 ? static_cast<std::size_t>(first) : 0;
       top = best;
     }
     // how far the sphere of the largest pressure is from the nearest wall, in its radii (its
