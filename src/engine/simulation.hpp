@@ -374,10 +374,9 @@ class Simulation {
   std::vector<double> pore_d0_, pore_w_;          ///< their D0 and weight A D0
   std::vector<double> pore_u_;                    ///< pore pressure per sphere [Pa]
   std::vector<double> sphere_distortion_;         ///< update_sphere_distortion()
-  /// the moments A, M of the best-fit deformation gradients (model::add_pair_to_fit), reused by
-  /// update_sphere_distortion(): M_i^-1 of each sphere's intact links and whether M_i spans
-  /// three dimensions, kept while the link list (its CSR's generation) and the count of broken
-  /// links stay the same
+  /// update_sphere_distortion()'s fit of each sphere's intact links (F_i = A_i M_i^-1): its
+  /// entries (the other sphere, w dX), M_i^-1 and whether M_i spans three dimensions, kept while
+  /// the link list (its CSR's generation) and the count of broken links stay the same
   struct DistortionFit {
     std::vector<std::int64_t> offset;  ///< per sphere, its intact links' entries
     std::vector<FitEntry> entries;

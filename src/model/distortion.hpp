@@ -9,20 +9,6 @@
 
 namespace satdem::model {
 
-/// One pair in the best fit dx = F dX of the neighbourhoods of its spheres a and b (dX its initial
-/// and dx its current vector from a to b, w its weight): F_i = A_i M_i^-1 with
-/// A_i = sum w dx dX^T and M_i = sum w dX dX^T over sphere i's pairs (the pair's sign cancels in
-/// both, so it adds the same to a and b). Used by the pore water's deformation measure and by the
-/// shear-enhanced compaction's distortion (Simulation).
-inline void add_pair_to_fit(std::vector<Mat3>& A, std::vector<Mat3>& M, Index a, Index b,
-                            const Vec3& dx, const Vec3& dX, double w) {
-  const Mat3 ax = w * dx * dX.transpose(), mx = w * dX * dX.transpose();
-  A[a] += ax;
-  A[b] += ax;
-  M[a] += mx;
-  M[b] += mx;
-}
-
 /// Whether a neighbourhood's moment M spans three dimensions well enough to be inverted:
 /// det M > rel_tol (tr M / 3)^3 (fewer than three independent pairs, or none, do not).
 inline bool fit_spans_3d(const Mat3& M, double rel_tol) {
