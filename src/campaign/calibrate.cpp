@@ -174,6 +174,14 @@ Scenario triaxial_600(const Scenario& base, const model::LinkParams& p, bool sat
   return s;
 }
 
+/// The stage's scenario with the water closure the calibration has so far (a pore-pressure
+/// model's).
+Scenario with_closure(const Scenario& s, const CalibrationResult& r) {
+  Scenario out = s;
+  if (r.water_closure) out.pore.closure = *r.water_closure;
+  return out;
+}
+
 /// Runs that return only their summary, on the calibration's sample, without writing files.
 RunOptions summary_only(const sample::Sample& smp) {
   RunOptions ro;
@@ -321,9 +329,10 @@ CalibrationResult calibrate(const Scenario& base, const Scenario& tension_base,
   return r;
 }
 
-void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
+void calibrate_confined(const Scenario& triaxial_in, const sample::Sample& smp,
                         const CalibrationTargets& t, const CalibrationOptions& opt,
                         CalibrationResult& r) {
+  const Scenario triaxial = with_closure(triaxial_in, r);
   std::mutex log_mutex;
   auto say = [&](const std::string& line) {
     const std::lock_guard<std::mutex> lock(log_mutex);
@@ -381,9 +390,10 @@ void calibrate_confined(const Scenario& triaxial, const sample::Sample& smp,
   r.evaluations += n0 + n100;
 }
 
-void calibrate_compaction(const Scenario& triaxial, const sample::Sample& smp,
+void calibrate_compaction(const Scenario& triaxial_in, const sample::Sample& smp,
                           const CalibrationTargets& t, const CalibrationOptions& opt,
                           CalibrationResult& r) {
+  const Scenario triaxial = with_closure(triaxial_in, r);
   if (!(r.params.shear_compaction > 0))
     throw InputError(
         "calibrate --compaction: the starting link.shear_compaction must be > 0 (the "
@@ -444,48 +454,118 @@ double volumetric_strain_at_mean_stress(const std::vector<double>& p, const std:
   return std::nan("");
 }
 
-void calibrate_hydrostatic(const Scenario& hydro, const sample::Sample& smp,
+namespace {
+
+/// The volumetric strain at 600 MPa of the hydrostatic test `hydro` with parameters p, S_r and
+/// the water closure (one run, counted in r.evaluations).
+double hydrostatic_ev600(const Scenario& hydro, const sample::Sample& smp,
+                         const model::LinkParams& p, double saturation, double closure,
+                         CalibrationResult& r) {
+  Scenario s = hydro;
+  s.params = p;
+  s.pore.closure = closure;
+  s.saturation = saturation;
+  s.skin_saturation = -1;
+  s.test.type = TestType::Hydrostatic;
+  s.test.max_mean_stress = std::max(s.test.max_mean_stress, 610e6);
+  s.history_every = 20;
+  s.vtk_every = 0;
+  s.vtk_links = false;
+  s.progress = false;
+  // in memory: the history's values, not their 9 digits in history.csv
+  Run run(s, summary_only(smp));
+  run.run_to_end();
+  const History& h = run.history();
+  const double ev = volumetric_strain_at_mean_stress(h.numbers("mean_stress_MPa"),
+                                                     h.numbers("volumetric_strain"), 600);
+  ++r.evaluations;
+  if (!std::isfinite(ev))
+    throw InputError(fmt::format(
+        "calibrate (hydrostatic stage): the {} hydrostatic test did not reach 600 MPa of mean "
+        "stress (test.max_mean_stress_MPa = {:g})",
+        saturation > 0 ? "saturated" : "dry", 1e-6 * s.test.max_mean_stress));
+  return ev;
+}
+
+}  // namespace
+
+void measure_hydrostatic(const Scenario& hydro_in, const sample::Sample& smp,
+                         CalibrationResult& r) {
+  const Scenario hydro = with_closure(hydro_in, r);
+  const double dry = hydrostatic_ev600(hydro, smp, r.params, 0.0, hydro.pore.closure, r);
+  const double sat = hydrostatic_ev600(hydro, smp, r.params, 1.0, hydro.pore.closure, r);
+  r.achieved.hydro_600_ev_dry = dry;
+  r.achieved.hydro_600_ev_saturated = sat;
+  r.achieved.hydro_600_relative_difference = (dry - sat) / dry;
+  r.log.push_back(fmt::format("hydrostatic (measured): relative difference {:.3f}",
+                              r.achieved.hydro_600_relative_difference));
+}
+
+void calibrate_hydrostatic(const Scenario& hydro_in, const sample::Sample& smp,
                            const CalibrationTargets& t, const CalibrationOptions& opt,
                            CalibrationResult& r) {
-  auto ev600 = [&](const model::LinkParams& p, double saturation) {
-    Scenario s = hydro;
-    s.params = p;
-    s.saturation = saturation;
-    s.skin_saturation = -1;
-    s.test.type = TestType::Hydrostatic;
-    s.test.max_mean_stress = std::max(s.test.max_mean_stress, 610e6);
-    s.history_every = 20;
-    s.vtk_every = 0;
-    s.vtk_links = false;
-    s.progress = false;
-    // in memory: the history's values, not their 9 digits in history.csv
-    Run run(s, summary_only(smp));
-    run.run_to_end();
-    const History& h = run.history();
-    const double ev = volumetric_strain_at_mean_stress(h.numbers("mean_stress_MPa"),
-                                                       h.numbers("volumetric_strain"), 600);
-    ++r.evaluations;
-    return ev;
+  const Scenario hydro = with_closure(hydro_in, r);
+  const bool pore_water = hydro.water_model == model::WaterModel::PorePressure;
+  auto ev600 = [&](const model::LinkParams& p, double saturation, double closure) {
+    return hydrostatic_ev600(hydro, smp, p, saturation, closure, r);
   };
-  const double ev_sat = ev600(r.params, 1.0);  // independent of eps_pl (eq. 25 at S_r = 1)
-  auto difference = [&](double eps_pl) {
-    model::LinkParams p = r.params;
-    p.eps_pl = eps_pl;
-    const double ev_dry = ev600(p, 0.0);
-    const double d = (ev_dry - ev_sat) / ev_dry;
+  auto report = [&](const std::string& what, double ev_dry, double ev_sat, double d) {
     if (opt.progress)
-      opt.progress(
-          fmt::format("hydrostatic 600 MPa: eps_pl = {:.4g} -> ev dry {:.4f}, saturated {:.4f}, "
-                      "relative difference {:.3f}",
-                      eps_pl, ev_dry, ev_sat, d));
-    r.log.push_back(
-        fmt::format("hydrostatic: eps_pl = {:.4g} -> relative difference {:.3f}", eps_pl, d));
-    return d;
+      opt.progress(fmt::format(
+          "hydrostatic 600 MPa: {} -> ev dry {:.4f}, saturated {:.4f}, relative difference {:.3f}",
+          what, ev_dry, ev_sat, d));
+    r.log.push_back(fmt::format("hydrostatic: {} -> relative difference {:.3f}", what, d));
   };
   std::map<double, double> seen;
+  double ev_dry = 0, ev_sat = 0;
+  if (pore_water) {
+    // S_r = 0 has no water at all: the dry strain does not depend on the closure, and the
+    // saturated one grows with it (the water loads later), so the difference falls as it grows
+    ev_dry = ev600(r.params, 0.0, hydro.pore.closure);
+    std::map<double, double> ev_of;
+    auto f = [&](double c) {
+      if (const auto it = seen.find(c); it != seen.end()) return it->second;
+      const double e = ev_of[c] = ev600(r.params, 1.0, c);
+      const double d = (ev_dry - e) / ev_dry;
+      report(fmt::format("water_closure = {:.5g}", c), ev_dry, e, d);
+      return seen[c] = d;
+    };
+    // a closure of 0 has no logarithm (the search works in log x): start from 0.005 at least
+    const double c0 = std::max(hydro.pore.closure, 0.005);
+    const double d0 = f(c0);
+    double c = c0;
+    if (std::abs(d0 - t.hydro_600_relative_difference) > 0.01)
+      c = solve_monotone(f, c0, d0 < t.hydro_600_relative_difference ? 0.7 * c0 : 1.4 * c0,
+                         t.hydro_600_relative_difference, 0.01, 7);
+    // the key's range is [0, 0.12): the free porosity phi_i
+    c = std::clamp(c, 1e-4, 0.9 * r.params.phi_i);
+    const double d = f(c);
+    if (std::abs(d - t.hydro_600_relative_difference) > 0.01) {
+      // the water cannot do more than carry all the mean stress past the closure: on a small
+      // sample (few neighbours per sphere near its faces) the difference levels off below 0.25
+      const std::string line = fmt::format(
+          "hydrostatic: the difference does not reach {:.3f} on this sample; the closest, "
+          "{:.3f}, is at water_closure = {:.5g}",
+          t.hydro_600_relative_difference, d, c);
+      r.log.push_back(line);
+      if (opt.progress) opt.progress(line);
+    }
+    r.water_closure = c;
+    ev_sat = ev_of[c];
+    r.achieved.hydro_600_relative_difference = d;
+    r.achieved.hydro_600_ev_saturated = ev_sat;
+    r.achieved.hydro_600_ev_dry = ev_dry;
+    return;
+  }
+  ev_sat = ev600(r.params, 1.0, hydro.pore.closure);  // independent of eps_pl (eq. 25, S_r = 1)
   auto f = [&](double x) {
     if (const auto it = seen.find(x); it != seen.end()) return it->second;
-    return seen[x] = difference(x);
+    model::LinkParams p = r.params;
+    p.eps_pl = x;
+    const double dry = ev600(p, 0.0, hydro.pore.closure);
+    const double d = (dry - ev_sat) / dry;
+    report(fmt::format("eps_pl = {:.4g}", x), dry, ev_sat, d);
+    return seen[x] = d;
   };
   // keep eps_pl > eps_el (MODEL.md 5): the second guess shrinks the compaction range by half
   const double x0 = r.params.eps_pl,
@@ -508,12 +588,22 @@ std::string calibration_toml(const CalibrationResult& r, const CalibrationTarget
       "docs/CALIBRATION.md.\n";
   if (r.params.shear_compaction > 0)
     out +=
-        "# The recommended model (docs/MODEL.md, \"The recommended model\"): the shear-enhanced\n"
-        "# compaction beta (shear_compaction) fitted to the saturated 600 MPa triaxial peak\n"
-        "# (satdem calibrate --compaction), with the scenarios' per-sphere pore water.\n";
+        "# The recommended model (docs/MODEL.md, \"The recommended model and the printed law\"):\n"
+        "# the link moduli, eps_0 and C_0 fitted to the uniaxial targets; the pore water's "
+        "closure\n"
+        "# ([material] water_closure) to the 600 MPa hydrostatic difference; the shear-enhanced\n"
+        "# compaction beta (shear_compaction) to the saturated 600 MPa triaxial peak, the dry one\n"
+        "# reported (lambda_0 is Table 2's: docs/CALIBRATION.md, row 36). `satdem calibrate "
+        "--all`\n"
+        "# runs those stages; the keys that go with this file are the shipped lab scenarios'.\n";
   out += "[link]\n";
   for (const ParamSpec& spec : model::link_param_specs())
     out += fmt::format("{} = {:.9g}\n", spec.name, model::get_param(r.params, spec.name));
+  if (r.water_closure)
+    out += fmt::format(
+        "\n# the pore-pressure water's closure (satdem calibrate --hydrostatic-only, or --all)\n"
+        "[material]\nwater_closure = {}\n",
+        *r.water_closure);
   out += "\n[calibration]\n";
   out += fmt::format("sample_spheres = {}\nsample_seed = {}\nevaluations = {}\n",
                      smp.centers.size(), smp.seed, r.evaluations);

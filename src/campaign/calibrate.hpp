@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,9 @@ struct MacroResponse {
 
 struct CalibrationResult {
   model::LinkParams params;
+  /// material.water_closure of a model with the pore-pressure water (the hydrostatic stage fits
+  /// it; the other stages run with it); empty for the printed water
+  std::optional<double> water_closure;
   MacroResponse achieved;
   int evaluations = 0;
   std::vector<std::string> log;
@@ -75,14 +79,22 @@ void calibrate_compaction(const Scenario& triaxial, const sample::Sample& smp,
                           const CalibrationTargets& targets, const CalibrationOptions& opt,
                           CalibrationResult& result);
 
-/// The hydrostatic stage (MODEL.md 11, paper Table 2): eps_pl, the dry consolidation strain, from
-/// the relative difference of the volumetric strains of the dry and saturated samples at 600 MPa
-/// (the saturated one consolidates at eps_el whatever eps_pl, eq. 25, so the difference moves
-/// with eps_pl only). `hydrostatic` gives the test (rate); its parameters are the starting point.
+/// The hydrostatic stage (MODEL.md 11, paper Table 2), from the relative difference of the
+/// volumetric strains of the dry and saturated samples at 600 MPa. With the printed water it fits
+/// eps_pl, the dry consolidation strain (the saturated one consolidates at eps_el whatever eps_pl,
+/// eq. 25, so the difference moves with eps_pl only). With the pore-pressure water (the
+/// recommended model) both skeletons are the dry law's and the saturated one differs by its
+/// water alone, so the stage fits material.water_closure, the compaction at which the water
+/// starts to carry pressure, into result.water_closure. `hydrostatic` gives the test (rate, water
+/// model); its parameters (and result.water_closure when set) are the starting point.
 void calibrate_hydrostatic(const Scenario& hydrostatic, const sample::Sample& smp,
                            const CalibrationTargets& targets, const CalibrationOptions& opt,
                            CalibrationResult& result);
 
+/// Measures the 600 MPa hydrostatic difference with result's parameters and closure (two runs,
+/// dry and saturated) into result.achieved, fitting nothing.
+void measure_hydrostatic(const Scenario& hydrostatic, const sample::Sample& smp,
+                         CalibrationResult& result);
 /// Volumetric strain where the mean stress of a history.csv first reaches `stress_mpa`
 /// (linear interpolation); NaN if it never does.
 double volumetric_strain_at_mean_stress(const std::filesystem::path& history_csv,

@@ -8,6 +8,7 @@
 #include "cli/data_dir.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "model/pore_pressure.hpp"
 #include "run/run_scenario.hpp"
 #include "sample/sample_cache.hpp"
 
@@ -28,6 +29,7 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
     bool hydrostatic_only = false;
     bool compaction = false;
     bool compaction_only = false;
+    bool all = false;
     std::string hydrostatic = (data_dir() / "scenarios" / "hydrostatic.toml").string();
     std::string triaxial = (data_dir() / "scenarios" / "triaxial.toml").string();
   };
@@ -67,6 +69,12 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
   cmd->add_flag("--compaction-only", a->compaction_only,
                 "fit only shear_compaction (as --compaction), starting from the parameters of "
                 "--triaxial's scenario");
+  cmd->add_flag("--all", a->all,
+                "every stage the paper calibrates, for the scenarios' model: the uniaxial fit, "
+                "then the 600 MPa hydrostatic difference (eps_pl with the printed water, "
+                "material.water_closure with the pore-pressure water) and the 600 MPa triaxial "
+                "peaks (lambda_0 and lambda_100, or shear_compaction), those two repeated until "
+                "both hold (at most 3 passes)");
   cmd->add_option("--hydrostatic", a->hydrostatic, "hydrostatic scenario for that stage")
       ->capture_default_str();
   cmd->add_option("--triaxial", a->triaxial, "triaxial scenario for the confined stage")
@@ -87,11 +95,15 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       fmt::print("  {}\n", line);
       std::fflush(stdout);
     };
-    if (int(a->confined_only) + int(a->hydrostatic_only) + int(a->compaction_only) > 1 ||
-        (a->confined && a->compaction))
+    if (int(a->confined_only) + int(a->hydrostatic_only) + int(a->compaction_only) + int(a->all) >
+            1 ||
+        (a->confined && a->compaction) || (a->all && (a->confined || a->compaction)))
       throw InputError(
-          "calibrate: choose one of --confined-only, --hydrostatic-only and --compaction-only, "
-          "and not both --confined and --compaction");
+          "calibrate: choose one of --all, --confined-only, --hydrostatic-only and "
+          "--compaction-only, and not both --confined and --compaction (--all chooses the "
+          "triaxial stage from the scenario's water model)");
+    if (a->all && a->elastic_only)
+      throw InputError("calibrate: --all fits the strengths too; it cannot be --elastic-only");
     const bool one_stage = a->confined_only || a->hydrostatic_only || a->compaction_only;
     const std::string stage_file = a->hydrostatic_only ? a->hydrostatic : a->triaxial;
     if (a->out.empty()) {  // the file the starting scenario reads (and the runs will read)
@@ -106,6 +118,7 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
     if (one_stage) {
       const Scenario tx = load_scenario(stage_file, a->set);
       r.params = tx.params;
+      if (tx.water_model == model::WaterModel::PorePressure) r.water_closure = tx.pore.closure;
       // keep the record of the earlier stages from the parameter file being refined
       if (!tx.params_file.empty()) {
         const fs::path pf = fs::path(stage_file).parent_path() / tx.params_file;
@@ -120,6 +133,13 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
           r.achieved.compressive_strength = prev("achieved_compressive_strength_MPa", 1e6);
           r.evaluations =
               static_cast<int>(old["calibration"]["evaluations"].value<std::int64_t>().value_or(0));
+          // and of the stage not run now (the hydrostatic one's, or the triaxial one's)
+          r.achieved.hydro_600_relative_difference =
+              prev("achieved_hydrostatic_600MPa_relative_difference", 1);
+          r.achieved.hydro_600_ev_dry = prev("hydrostatic_600MPa_ev_dry", 1);
+          r.achieved.hydro_600_ev_saturated = prev("hydrostatic_600MPa_ev_saturated", 1);
+          r.achieved.peak_q_600_dry = prev("achieved_peak_q_600MPa_dry_MPa", 1e6);
+          r.achieved.peak_q_600_saturated = prev("achieved_peak_q_600MPa_saturated_MPa", 1e6);
         } catch (const toml::parse_error&) {
         }
       }
@@ -134,19 +154,46 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       Scenario tension = load_scenario(a->tension, a->set);
       tension.params = base.params;  // the starting parameters are the compression scenario's
       r = calibrate(base, tension, smp, targets, opt);
-      if (a->confined || a->compaction) {
+      if (base.water_model == model::WaterModel::PorePressure) r.water_closure = base.pore.closure;
+      if (a->confined || a->compaction || a->all) {
         Scenario tx = load_scenario(a->triaxial, a->set);
         // the uniaxial fit's parameters, with the triaxial scenario's compaction keys (the
         // uniaxial tests do not reach E eps_el, where the compaction starts)
         const double beta = tx.params.shear_compaction, beta_max = tx.params.shear_compaction_max;
         tx.params = r.params;
-        if (a->compaction) {
+        const bool compaction =
+            a->compaction || (a->all && tx.water_model == model::WaterModel::PorePressure);
+        if (compaction) {
           tx.params.shear_compaction = beta;
           tx.params.shear_compaction_max = beta_max;
           r.params = tx.params;
-          calibrate_compaction(tx, smp, targets, opt, r);
+        }
+        auto triaxial_stage = [&] {
+          tx.params = r.params;
+          if (compaction)
+            calibrate_compaction(tx, smp, targets, opt, r);
+          else
+            calibrate_confined(tx, smp, targets, opt, r);
+        };
+        if (!a->all) {
+          triaxial_stage();
         } else {
-          calibrate_confined(tx, smp, targets, opt, r);
+          // the hydrostatic and the triaxial stages see each other's parameter a little (the
+          // shear-enhanced compaction acts in the hydrostatic test too; eps_pl in the triaxial
+          // one): repeat both until the hydrostatic difference holds after the triaxial fit
+          Scenario hydro = load_scenario(a->hydrostatic, a->set);
+          for (int pass = 1;; ++pass) {
+            hydro.params = r.params;
+            calibrate_hydrostatic(hydro, smp, targets, opt, r);
+            triaxial_stage();
+            hydro.params = r.params;
+            measure_hydrostatic(hydro, smp, r);
+            const double off = std::abs(r.achieved.hydro_600_relative_difference -
+                                        targets.hydro_600_relative_difference);
+            fmt::print("  pass {}: hydrostatic difference {:.3f} after the triaxial stage\n", pass,
+                       r.achieved.hydro_600_relative_difference);
+            if (off <= 0.01 || pass == 3) break;
+          }
         }
       }
     }
@@ -162,6 +209,11 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
           "{:.4g} (saturated {:.1f} MPa)",
           r.params.lambda_0, 1e-6 * r.achieved.peak_q_600_dry, r.params.lambda_100,
           r.params.shear_compaction, 1e-6 * r.achieved.peak_q_600_saturated);
+    if (r.achieved.hydro_600_relative_difference > 0)
+      fmt::print(", hydrostatic difference {:.3f} ({} = {:.4g})",
+                 r.achieved.hydro_600_relative_difference,
+                 r.water_closure ? "water_closure" : "eps_pl",
+                 r.water_closure ? *r.water_closure : r.params.eps_pl);
     fmt::print(" ({} runs) -> {}\n", r.evaluations, a->out);
     ctx.exit_code = 0;
   });

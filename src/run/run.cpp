@@ -552,7 +552,7 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     P.position[i] = smp.centers[i];
     P.initial_position[i] = smp.centers[i];
     P.radius[i] = smp.radii[i];
-    P.saturation[i] = sample::saturation_at(field, smp.centers[i], smp.box_lo, smp.box_hi);
+    P.saturation[i] = sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i);
   }
   sim.set_density(s.density, s.density_scaling);
   sim.settings.law = s.law;

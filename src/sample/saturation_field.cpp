@@ -81,6 +81,22 @@ int axis_from_name(std::string_view name) {
   return name == "x" ? 0 : name == "y" ? 1 : name == "z" ? 2 : -1;
 }
 
+double patchy_saturation(double sr, std::uint64_t seed, std::uint64_t id) {
+  // splitmix64 of the pair: a uniform 53-bit fraction in [0, 1)
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + id + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  const double u = static_cast<double>(z >> 11) * 0x1.0p-53;
+  return u < sr ? 1.0 : 0.0;
+}
+
+double sphere_saturation(const SaturationField& f, const Vec3& x, const Vec3& lo, const Vec3& hi,
+                         std::uint64_t id) {
+  const double sr = saturation_at(f, x, lo, hi);
+  return f.patches ? patchy_saturation(sr, f.patch_seed, id) : sr;
+}
+
 double saturation_at(const SaturationField& f, const Vec3& x, const Vec3& lo, const Vec3& hi) {
   if (f.skin_saturation >= 0 && depth_below_faces(x, lo, hi) < f.skin_thickness)
     return f.skin_saturation;

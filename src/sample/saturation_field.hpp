@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -40,6 +41,11 @@ struct SaturationField {
   SaturationTable table;
   double skin_saturation = -1;  ///< < 0: no skin
   double skin_thickness = 0;    ///< [m]
+  /// material.saturation_patches = "spheres": the water in whole spheres' pore spaces, each
+  /// sphere saturated with the probability S_r of the field at its centre and dry otherwise
+  /// (patchy_saturation); false: every sphere takes the field's S_r
+  bool patches = false;
+  std::uint64_t patch_seed = 0;  ///< sample.seed: the same sample, the same patches
 };
 
 /// S_r at the point x of the box [lo, hi], in [0, 1].
@@ -53,6 +59,15 @@ double saturation_at(const SaturationField& f, const Vec3& x, const Vec3& lo, co
 /// Throws InputError naming `source`, the line and the column.
 SaturationTable parse_saturation_table(std::string_view text, const std::string& source);
 SaturationTable read_saturation_table(const std::filesystem::path& path);
+
+/// A patchy saturation (White 1975; Mavko and Mukerji 1998): sphere `id` is saturated (1) with
+/// probability `sr` and dry (0) otherwise, from a hash of (seed, id), so that the same sample and
+/// seed give the same patches on any thread or rank count; sr = 0 and 1 stay exactly 0 and 1.
+double patchy_saturation(double sr, std::uint64_t seed, std::uint64_t id);
+
+/// S_r of sphere `id` at x: saturation_at, then patchy_saturation when f.patches.
+double sphere_saturation(const SaturationField& f, const Vec3& x, const Vec3& lo, const Vec3& hi,
+                         std::uint64_t id);
 
 /// "x", "y", "z" -> 0, 1, 2; -1 otherwise.
 int axis_from_name(std::string_view name);

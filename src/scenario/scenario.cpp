@@ -207,7 +207,7 @@ const std::vector<KeyDecl>& declarations() {
     text("material.water_pairs", "water_model = \"pore_pressure\": the pairs whose strain measures a sphere's compaction: \"initial\", the links it had at the start, broken or not, with the forces of the water's energy (stable); \"intact\", its intact links and touching contacts with the earlier prototype's forces (not a potential: u grows as the links break, docs/CALIBRATION.md); \"deformation\", -ln det F of the best-fit deformation gradient of its initial neighbours, with the forces of the water's energy",
          {"initial", "intact", "deformation"},
          [](Scenario& s, const std::string& v) { s.pore.pairs = v == "initial" ? model::PorePairs::Initial : (v == "deformation" ? model::PorePairs::Deformation : model::PorePairs::Intact); }, "\"initial\"");
-    num("material.water_closure", "-", 0, 0.12, true, "water_model = \"pore_pressure\": the sphere's volumetric compaction at which its free porosity is closed and the water starts to carry pressure (calibrated on the 600 MPa hydrostatic test only)",
+    num("material.water_closure", "-", 0, 0.12, true, "water_model = \"pore_pressure\": the sphere's volumetric compaction at which its free porosity is closed and the water starts to carry pressure (fitted by satdem calibrate --hydrostatic-only to the 600 MPa hydrostatic test; the recommended model's value is in its parameter file)",
         [](Scenario& s, double v) { s.pore.closure = v; }, "0.020");
     d.back().max_inclusive = false;
     num("material.water_air_first", "-", 0, 1, true, "water_model = \"pore_pressure\" or \"undrained\": the share of the air's volume (1 - S_r) phi_i that closes before the water carries pressure, added to the closure (1: a partly saturated pore space loads its water only once its air is closed; 0: the closure is the same at any S_r)",
@@ -225,6 +225,8 @@ const std::vector<KeyDecl>& declarations() {
     num("material.skin_thickness_m", "m", 0, kInf, true, "thickness of the skin", [](Scenario& s, double v) { s.skin_thickness = v; }, "0");
     text("material.saturation_field", "how S_r varies over the sample: uniform (material.saturation, with the skin if set), layers or a linear gradient along material.saturation_axis, or a table file (docs/SATURATION_FIELDS.md); the skin applies over any of them",
          {"uniform", "layers", "gradient", "table"}, [](Scenario& s, const std::string& v) { s.saturation_field = v; }, "\"uniform\"");
+    text("material.saturation_patches", "how the water fills the pore space at a given S_r: \"none\", every sphere's pore space at the field's S_r; \"spheres\", whole spheres' pore spaces (a patchy saturation): each sphere saturated with the probability S_r of the field at its centre and dry otherwise, drawn from sample.seed and the sphere's index (S_r 0 and 1 unchanged; docs/CALIBRATION.md, \"Intermediate saturations\")",
+         {"none", "spheres"}, [](Scenario& s, const std::string& v) { s.saturation_patches = v; }, "\"none\"");
     text("material.saturation_axis", "the axis of the layers and of the gradient", {"x", "y", "z"},
          [](Scenario& s, const std::string& v) { s.saturation_axis = v; }, "\"z\"");
     d.push_back({"material.saturation_layers", Kind::List, "-", 0, 1, true, "saturation_field = \"layers\": S_r of each layer, from the low face along the axis", {},
@@ -235,7 +237,7 @@ const std::vector<KeyDecl>& declarations() {
                  [](Scenario& s, const Value& v) { s.saturation_gradient = std::get<std::vector<double>>(v); }, "[]"});
     text("material.saturation_file", "saturation_field = \"table\": a CSV table of S_r (a profile along x_m, y_m, z_m or depth_m, or a regular x_m, y_m, z_m grid), relative to the scenario", {},
          [](Scenario& s, const std::string& v) { s.saturation_file = v; }, "\"\"");
-    text("material.params_file", "TOML file with a [link] table (e.g. from satdem calibrate), relative to the scenario", {},
+    text("material.params_file", "TOML file with a [link] table and optionally a [material] table with water_closure (e.g. from satdem calibrate), relative to the scenario; the scenario's own keys override it", {},
          [](Scenario& s, const std::string& v) { s.params_file = v; }, "\"\"");
 
     num("time.safety_factor", "-", 0, 1.5, false, "time step as a fraction of the critical estimate (time.step_estimate); below 1 with \"eigenvalue\"",
@@ -613,16 +615,26 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
       const std::string ptext = read_text(path, "parameter file (material.params_file)");
       const toml::table ptable = parse_toml(ptext, path.string());
       for (const auto& [k, node] : ptable) {
-        if (k.str() != "link" && k.str() != "calibration")
-          throw InputError(
-              fmt::format("{}: unknown table '{}' (a parameter file holds a [link] table)",
-                          where(path.string(), node), k.str()));
+        if (k.str() != "link" && k.str() != "calibration" && k.str() != "material")
+          throw InputError(fmt::format(
+              "{}: unknown table '{}' (a parameter file holds a [link] table, and a [material] "
+              "table of the calibrated water keys)",
+              where(path.string(), node), k.str()));
       }
-      if (const auto* link = ptable["link"].as_table()) {
-        toml::table wrapper;
-        wrapper.insert("link", *link);
-        apply_table(s, wrapper, "", path.string(), nullptr);
+      toml::table wrapper;
+      if (const auto* link = ptable["link"].as_table()) wrapper.insert("link", *link);
+      if (const auto* water = ptable["material"].as_table()) {
+        // only what `satdem calibrate` fits beside the link parameters: the scenario's other
+        // material keys (its S_r, its water model) are the scenario's
+        for (const auto& [k, node] : *water)
+          if (k.str() != "water_closure")
+            throw InputError(fmt::format(
+                "{}: key 'material.{}' is not a calibrated parameter (a parameter file's "
+                "[material] table holds water_closure only; set the others in the scenario)",
+                where(path.string(), node), k.str()));
+        wrapper.insert("material", *water);
       }
+      apply_table(s, wrapper, "", path.string(), nullptr);
     }
   }
   std::vector<std::string> given;
@@ -730,6 +742,8 @@ sample::SaturationField saturation_field_of(const Scenario& s) {
   f.table = s.saturation_table;
   f.skin_saturation = s.skin_saturation;
   f.skin_thickness = s.skin_thickness;
+  f.patches = s.saturation_patches == "spheres";
+  f.patch_seed = s.seed;
   return f;
 }
 

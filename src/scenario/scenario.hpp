@@ -39,6 +39,7 @@ struct Scenario {
   /// material.saturation_field: "uniform" (saturation, and the skin), "layers", "gradient",
   /// "table" (sample/saturation_field.hpp); saturation_field_of() builds the field.
   std::string saturation_field = "uniform";
+  std::string saturation_patches = "none";  ///< material.saturation_patches: "none" or "spheres"
   std::string saturation_axis = "z";
   std::vector<double> saturation_layers, saturation_layer_thicknesses, saturation_gradient;
   std::string saturation_file;               ///< the table, relative to the scenario

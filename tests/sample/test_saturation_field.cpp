@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <array>
+#include <cmath>
 #include <string>
 
 #include "core/error.hpp"
@@ -142,4 +143,43 @@ TEST(SaturationField, TableErrorsNameTheFileLineAndColumn) {
             std::string::npos)
       << error_of(grid + "0,1,1,0.5\n");
   EXPECT_THROW((void)read_saturation_table("/nonexistent/sr.csv"), InputError);
+}
+
+// The patchy saturation: each sphere wet (1) or dry (0); over N spheres the wet fraction is a
+// binomial draw of mean S_r and standard deviation sqrt(S_r (1 - S_r) / N), so with N = 1e5 it is
+// within 5 of those (about 0.008 at S_r = 0.44) unless the hash is biased (a 5-sigma miss of an
+// unbiased draw has a chance below 1e-6). S_r 0 and 1 are exact; the same seed and index give the
+// same value, another seed other patches; over a skin the skin's S_r is drawn from.
+TEST(SaturationField, PatchesKeepTheMeanAndAreDeterministic) {
+  constexpr int n = 100000;
+  for (const double sr : {0.0, 0.44, 0.78, 1.0}) {
+    int wet = 0;
+    for (int i = 0; i < n; ++i) {
+      const double s = patchy_saturation(sr, 1, static_cast<std::uint64_t>(i));
+      ASSERT_TRUE(s == 0.0 || s == 1.0);
+      wet += s > 0;
+    }
+    const double mean = double(wet) / n, sigma = std::sqrt(sr * (1 - sr) / n);
+    if (sr == 0.0 || sr == 1.0)
+      EXPECT_EQ(mean, sr);
+    else
+      EXPECT_NEAR(mean, sr, 5 * sigma) << sr;
+  }
+  int same = 0, differ = 0;
+  for (std::uint64_t i = 0; i < 1000; ++i) {
+    same += patchy_saturation(0.5, 7, i) == patchy_saturation(0.5, 7, i);
+    differ += patchy_saturation(0.5, 7, i) != patchy_saturation(0.5, 8, i);
+  }
+  EXPECT_EQ(same, 1000);
+  EXPECT_GT(differ, 400);  // independent draws differ half the time: 500 +- 16
+  SaturationField f;
+  f.uniform = 0.6;
+  f.patches = true;
+  f.patch_seed = 3;
+  f.skin_saturation = 0.0;
+  f.skin_thickness = 0.01;
+  EXPECT_EQ(sphere_saturation(f, Vec3(0.035, 0.005, 0.07), kLo, kHi, 11), 0.0);  // in the dry skin
+  EXPECT_EQ(sphere_saturation(f, kMid, kLo, kHi, 11), patchy_saturation(0.6, 3, 11));
+  f.patches = false;
+  EXPECT_EQ(sphere_saturation(f, kMid, kLo, kHi, 11), 0.6);
 }

@@ -138,3 +138,46 @@ TEST(Keys, PrintedLawVariantTurnsTheRecommendedModelOff) {
     EXPECT_EQ(printed.safety_factor, 0.8) << name;
   }
 }
+
+// A parameter file (material.params_file) carries the calibrated water closure in a [material]
+// table beside its [link] table; the scenario's own key overrides it, and any other material key
+// there is refused with the file and line (a parameter file is not a second scenario).
+TEST(Keys, ParameterFileCarriesTheWaterClosure) {
+  const fs::path dir = fresh_dir("params_material");
+  fs::create_directories(dir);
+  std::ofstream(dir / "p.toml") << "[link]\nC_0 = 3e6\n[material]\nwater_closure = 0.0137\n"
+                                   "[calibration]\nevaluations = 3\n";
+  const std::string scen =
+      "[material]\nparams_file = \"p.toml\"\nwater_model = \"pore_pressure\"\n";
+  const satdem::Scenario s = satdem::parse_scenario(scen, "s.toml", {}, dir);
+  EXPECT_EQ(s.pore.closure, 0.0137);
+  EXPECT_EQ(s.params.C_0, 3e6);
+  const satdem::Scenario own =
+      satdem::parse_scenario(scen + "water_closure = 0.03\n", "s.toml", {}, dir);
+  EXPECT_EQ(own.pore.closure, 0.03);
+  const satdem::Scenario set =
+      satdem::parse_scenario(scen, "s.toml", {"material.water_closure=0.025"}, dir);
+  EXPECT_EQ(set.pore.closure, 0.025);
+
+  std::ofstream(dir / "bad.toml") << "[link]\nC_0 = 3e6\n[material]\nwater_closure = 0.01\n"
+                                     "saturation = 1\n";
+  try {
+    (void)satdem::parse_scenario("[material]\nparams_file = \"bad.toml\"\n", "s.toml", {}, dir);
+    ADD_FAILURE() << "a material key other than water_closure must be refused";
+  } catch (const satdem::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((dir / "bad.toml").string() + ":5"), std::string::npos) << m;
+    EXPECT_NE(m.find("material.saturation"), std::string::npos) << m;
+  }
+  // out of the key's range in the parameter file: refused naming the file, the key and the range
+  std::ofstream(dir / "range.toml") << "[material]\nwater_closure = 0.5\n";
+  try {
+    (void)satdem::parse_scenario("[material]\nparams_file = \"range.toml\"\n", "s.toml", {}, dir);
+    ADD_FAILURE() << "a closure outside [0, 0.12) must be refused";
+  } catch (const satdem::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((dir / "range.toml").string()), std::string::npos) << m;
+    EXPECT_NE(m.find("material.water_closure"), std::string::npos) << m;
+    EXPECT_NE(m.find("[0, 0.12)"), std::string::npos) << m;
+  }
+}

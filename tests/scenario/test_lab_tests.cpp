@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include "campaign/calibrate.hpp"
 #include "cli_helpers.hpp"
@@ -158,6 +159,56 @@ TEST(LabTests, CalibrationReachesTheTargetsTheReportMeasures) {
   const nlohmann::json ut = independent("uniaxial_tension.toml", small_ut);
   EXPECT_NEAR(1e6 * ut["tensile_strength_MPa"].get<double>() / r.achieved.tensile_strength, 1,
               1e-6);
+}
+
+// The hydrostatic stage of the recommended model (pore-pressure water): it fits
+// material.water_closure to the dry/saturated difference at 600 MPa, writes it into the parameter
+// file's [material] table, and a scenario reading that file gives, in two independent runs of the
+// shipped hydrostatic scenario (history.csv, 9 digits), the difference the stage reports. On this
+// 249-sphere sample the shipped closure gives 0.11 and the difference levels off near 0.19 (the
+// many spheres at its faces have few neighbours), so the target is 0.16, not the paper's 0.25,
+// and the shipped closure cannot pass by being left alone; the stage's tolerance is 0.01 on the
+// difference (calibrate.cpp). Same computation up to 600 MPa (same sample, parameters, rate and
+// row spacing, the closure written to the bit), so the runs agree to the CSV's 9 digits.
+TEST(LabTests, HydrostaticStageFitsThePoreWaterClosure) {
+  const std::vector<std::string> small = {"sample.size_m=[0.03,0.03,0.06]", "sample.compacity=0.55",
+                                          "sample.seed=3", "output.history_every=20",
+                                          "test.max_mean_stress_MPa=610"};
+  const fs::path scenarios = fs::path(SATDEM_SOURCE_DIR) / "scenarios";
+  const Scenario hydro = load_scenario(scenarios / "hydrostatic.toml", small);
+  ASSERT_EQ(hydro.water_model, model::WaterModel::PorePressure);
+  const sample::Sample smp = build_sample(hydro, sample::sample_cache_dir_from_environment());
+  CalibrationTargets t;
+  t.hydro_600_relative_difference = 0.16;
+  CalibrationResult r;
+  r.params = hydro.params;
+  r.water_closure = hydro.pore.closure;
+  calibrate_hydrostatic(hydro, smp, t, CalibrationOptions{}, r);
+  ASSERT_TRUE(r.water_closure.has_value());
+  EXPECT_NE(*r.water_closure, hydro.pore.closure);
+  EXPECT_NEAR(r.achieved.hydro_600_relative_difference, 0.16, 0.01);
+  EXPECT_EQ(r.params.eps_pl, hydro.params.eps_pl);  // the skeleton's law is not what it fits
+
+  const fs::path dir = satdem::testing::fresh_dir("calib_hydro");
+  fs::create_directories(dir);
+  std::ofstream(dir / "fitted.toml") << calibration_toml(r, t, smp);
+  auto ev600 = [&](double saturation) {
+    std::vector<std::string> sets = small;
+    sets.push_back("material.params_file=\"" + (dir / "fitted.toml").string() + "\"");
+    sets.push_back("material.saturation=" + std::to_string(saturation));
+    const Scenario s = load_scenario(scenarios / "hydrostatic.toml", sets);
+    EXPECT_EQ(s.pore.closure, *r.water_closure);
+    RunOptions o;
+    o.sample_cache_dir = sample::sample_cache_dir_from_environment();
+    o.out_dir = dir / ("sr" + std::to_string(int(saturation)));
+    o.quiet = true;
+    (void)run_scenario(s, o);
+    return volumetric_strain_at_mean_stress(o.out_dir / "history.csv", 600);
+  };
+  const double dry = ev600(0), sat = ev600(1);
+  EXPECT_NEAR(dry / r.achieved.hydro_600_ev_dry, 1, 1e-6);
+  EXPECT_NEAR(sat / r.achieved.hydro_600_ev_saturated, 1, 1e-6);
+  EXPECT_NEAR((dry - sat) / dry, r.achieved.hydro_600_relative_difference, 1e-5);
 }
 
 // The calibration's root finder: a monotone function's root to the tolerance, in either
