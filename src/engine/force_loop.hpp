@@ -305,10 +305,10 @@ bool evaluate_block(Interactions& inter, const Particles& P, const Law& law, dou
       }
     } else {
       // the per-sphere pore pressure: the skeleton has the dry envelope and no water of its own
-      // (S_r = 0 in the law); lambda(S_r) of eq. 28 where either sphere's water carries pressure,
-      // lambda_0 elsewhere
+      // (S_r = 0 in the law); lambda(S_r) of eq. 28 where either sphere's gate is open (its
+      // water carries pressure, or its compaction is past the closure), lambda_0 elsewhere
       for (std::size_t j = 0; j < nb; ++j) {
-        const double u = law.pore_u[pair[j][0]] + law.pore_u[pair[j][1]];
+        const double u = law.lambda_gate[pair[j][0]] + law.lambda_gate[pair[j][1]];
         blk.sat[j] = 0;
         blk.lam[j] = u > 0 ? model::sliding_coefficient(law.p, geo[j].saturation) : law.p.lambda_0;
         blk.kap[j] = hist[j].kappa;

@@ -332,6 +332,7 @@ void Simulation::update_pore_pressure() {
   sums.assign((deformation ? 13 : 4) * n, 0.0);
   pore_u_.assign(n, 0.0);
   pore_eta_.assign(n, 0.0);
+  pore_past_closure_.assign(n, 0.0);
   // A run whose spheres are all dry (S_r = 0 everywhere, on every rank) has no water to compress
   // (eq. 27's volume S_r phi_i is 0): u = 0 on every sphere whatever the compaction, so nothing
   // below changes a force (the pairs are still recorded, for the checkpoint's state)
@@ -481,6 +482,7 @@ void Simulation::update_pore_pressure() {
         model::pore_water_compression(sums[4 * i + 2], closure, P.saturation[i], p.phi_i);
     pore_eta_[i] = eta;
     pore_u_[i] = model::capped_water_pressure(p, eta, eta_cap);
+    pore_past_closure_[i] = sums[4 * i + 2] > settings.pore.closure ? 1.0 : 0.0;
   }
   sync();
   if (!initial) return;

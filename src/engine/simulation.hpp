@@ -203,6 +203,14 @@ class Simulation {
   /// The pore pressure u of each sphere at the last force evaluation [Pa] (PorePressure; empty
   /// with the printed water).
   const std::vector<double>& pore_pressure() const { return pore_u_; }
+  /// Per sphere, > 0 where its links use lambda(S_r) of eq. 28 (the pore water's
+  /// material.water_lambda_gate): its pore pressure, or 1 where its compaction is past the closure.
+  const std::vector<double>& lambda_gate() const {
+    return settings.pore.lambda_on_compaction &&
+                   settings.water_model == model::WaterModel::PorePressure
+               ? pore_past_closure_
+               : pore_u_;
+  }
   /// WaterModel::Undrained: the sample's one pressure u [Pa], set by the lab test from its walls
   /// after each step; every sphere's entry, so that the law uses lambda(S_r) where u > 0.
   void set_uniform_pore_pressure(double u) { pore_u_.assign(particles.size(), u); }
@@ -403,8 +411,9 @@ class Simulation {
   mutable std::vector<std::vector<double>> ghost_out_, ghost_in_;  ///< exchange_ghost_values()
   /// Whether any sphere of the run has S_r > 0 (-1: not known yet; the saturations are fixed)
   int pore_any_wet_ = -1;
-  std::vector<double> pore_eta_;      ///< the water's compression eta per sphere
-  std::vector<double> pore_scratch_;  ///< compaction sums and averages
+  std::vector<double> pore_eta_;           ///< the water's compression eta per sphere
+  std::vector<double> pore_past_closure_;  ///< 1 where the compaction is past the closure, else 0
+  std::vector<double> pore_scratch_;       ///< compaction sums and averages
   /// The last, partial block of the links [0] and of the contacts [1], padded to a full one
   /// (Simulation::evaluate)
   Interactions tail_block_[2];

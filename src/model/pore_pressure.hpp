@@ -40,6 +40,10 @@ struct PorePressureParams {
   /// the share of the air's volume (1 - S_r) phi_i that closes before the water carries pressure
   /// (material.water_air_first): 0, a closure the same at any S_r; 1, the air closes first
   double air_first = 0;
+  /// where a link uses lambda(S_r) of eq. 28 (material.water_lambda_gate): false, where either
+  /// sphere's water carries pressure; true, where either sphere's compaction is past `closure`,
+  /// whatever its air (the free porosity closed, the paper's consolidation point)
+  bool lambda_on_compaction = false;
 };
 
 /// The compaction at which a neighbourhood's water starts to carry pressure: the closure, plus

@@ -210,6 +210,8 @@ const std::vector<KeyDecl>& declarations() {
     num("material.water_closure", "-", 0, 0.12, true, "water_model = \"pore_pressure\": the sphere's volumetric compaction at which its free porosity is closed and the water starts to carry pressure (fitted by satdem calibrate --hydrostatic-only to the 600 MPa hydrostatic test; the recommended model's value is in its parameter file)",
         [](Scenario& s, double v) { s.pore.closure = v; }, "0.020");
     d.back().max_inclusive = false;
+    text("material.water_lambda_gate", "water_model = \"pore_pressure\": where a link's shear cap uses lambda(S_r) of eq. 28 (lambda_0 elsewhere): \"pressure\", where either sphere's water carries pressure; \"compaction\", where either sphere's compaction is past material.water_closure, whatever its air (docs/CALIBRATION.md, row 39)",
+         {"pressure", "compaction"}, [](Scenario& s, const std::string& v) { s.pore.lambda_on_compaction = v == "compaction"; }, "\"pressure\"");
     num("material.water_air_first", "-", 0, 1, true, "water_model = \"pore_pressure\" or \"undrained\": the share of the air's volume (1 - S_r) phi_i that closes before the water carries pressure, added to the closure (1: a partly saturated pore space loads its water only once its air is closed; 0: the closure is the same at any S_r)",
         [](Scenario& s, double v) { s.pore.air_first = v; }, "0");
     integer("material.water_smoothing", 0, 20, "water_model = \"pore_pressure\": passes of the neighbour average of the sphere compaction before eq. 27 (0: purely local)",

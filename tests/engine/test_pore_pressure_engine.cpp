@@ -58,6 +58,35 @@ TEST(PorePressureEngine, HomogeneousCompactionGivesTheAnalyticPressureEverywhere
   }
 }
 
+// material.water_lambda_gate: with S_r = 0.44 and the air closing first (air_first = 1), a
+// homogeneous compaction of 0.036 is past the closure 0.025 but short of the closure plus the air,
+// 0.025 + 0.56 x 0.12 = 0.092: no sphere's water carries pressure, so the "pressure" gate keeps
+// every link on lambda_0 and the "compaction" gate opens on every linked sphere (exact 0 and 1:
+// comparisons of the same compaction with the closure). Below the closure both stay shut.
+TEST(PorePressureEngine, LambdaGateOpensOnThePressureOrOnTheClosure) {
+  for (const double scale : {0.988, 0.995}) {  // compaction 0.036 and 0.015
+    for (const bool on_compaction : {false, true}) {
+      Simulation sim = compacted_sample(scale, 1);
+      for (auto& sr : sim.particles.saturation) sr = 0.44;
+      sim.settings.pore.air_first = 1;
+      sim.settings.pore.lambda_on_compaction = on_compaction;
+      sim.update_pore_pressure();
+      const auto& u = sim.pore_pressure();
+      const auto& gate = sim.lambda_gate();
+      ASSERT_EQ(gate.size(), sim.particles.size());
+      std::size_t open = 0;
+      for (std::size_t i = 0; i < gate.size(); ++i) {
+        EXPECT_EQ(u[i], 0.0) << i;
+        open += gate[i] > 0;
+      }
+      const bool expect_open = on_compaction && scale < 0.99;
+      // every sphere of the small packing has links (the test above checks the same)
+      EXPECT_EQ(open, expect_open ? gate.size() : 0u)
+          << "scale " << scale << ", gate on the compaction " << on_compaction;
+    }
+  }
+}
+
 TEST(PorePressureEngine, NeighbourAverageSpreadsALocalCompactionAndLowersItsPeak) {
   // one sphere compacted alone (its links shortened) spreads its excess over its neighbours:
   // with smoothing the peak pressure falls, the field stays non-negative

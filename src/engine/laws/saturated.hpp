@@ -18,6 +18,8 @@ struct SaturatedLaw {
   /// The per-sphere pore pressure (material.water_model = "pore_pressure"), or null: the printed
   /// water of eq. 26-27. With it the law sees S_r = 0 (dry envelope, no water term of its own).
   const double* pore_u = nullptr;
+  /// With pore_u: per sphere, > 0 where its links use lambda(S_r) (Simulation::lambda_gate).
+  const double* lambda_gate = nullptr;
   /// The tensile rate effect (material.tensile_dif), off in the printed law.
   model::TensileRateEffect rate{};
   /// Each sphere's distortion (Simulation::sphere_distortion) when the shear-enhanced compaction
@@ -36,6 +38,9 @@ struct SaturatedLaw {
       if (sim.pore_pressure().size() != sim.particles.size())
         throw std::logic_error("the pore pressure of every sphere is not set");
       law.pore_u = sim.pore_pressure().data();
+      if (sim.lambda_gate().size() != sim.particles.size())
+        throw std::logic_error("the lambda gate of every sphere is not set");
+      law.lambda_gate = sim.lambda_gate().data();
     }
     return law;
   }
