@@ -165,6 +165,9 @@ Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& 
 Scenario triaxial_600(const Scenario& base, const model::LinkParams& p, bool saturated) {
   Scenario s = base;
   s.params = p;
+  // the servo's gain follows the link modulus, as a scenario loaded with these parameters sets
+  // it (scenario.cpp): a gain from the starting E moves a plateau's peak by several per cent
+  s.test.servo_modulus = p.E;
   s.saturation = saturated ? 1.0 : 0.0;
   s.skin_saturation = -1;
   s.test.type = TestType::Triaxial;
@@ -463,6 +466,7 @@ double hydrostatic_ev600(const Scenario& hydro, const sample::Sample& smp,
                          CalibrationResult& r) {
   Scenario s = hydro;
   s.params = p;
+  s.test.servo_modulus = p.E;  // as a scenario loaded with these parameters (triaxial_600)
   s.pore.closure = closure;
   s.saturation = saturation;
   s.skin_saturation = -1;
@@ -598,7 +602,10 @@ std::string calibration_toml(const CalibrationResult& r, const CalibrationTarget
         "# runs those stages; the keys that go with this file are the shipped lab scenarios'.\n";
   out += "[link]\n";
   for (const ParamSpec& spec : model::link_param_specs())
-    out += fmt::format("{} = {:.9g}\n", spec.name, model::get_param(r.params, spec.name));
+    // the shortest text that reads back to the same double: a run from this file is the
+    // calibration's own last run to the bit (a plateau's peak moves by several per cent when the
+    // parameters move in their ninth digit, docs/CALIBRATION.md)
+    out += fmt::format("{} = {}\n", spec.name, model::get_param(r.params, spec.name));
   if (r.water_closure)
     out += fmt::format(
         "\n# the pore-pressure water's closure (satdem calibrate --hydrostatic-only, or --all)\n"

@@ -522,13 +522,38 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
                       fmt_value(c.value), c.target, c.tolerance, off);
   }
   if (!any_miss) md += "None among the targets this campaign ran.\n";
-  if (law_sets.empty())
-    md +=
-        "\nWhat the recommended model misses beyond these rows, and why we think so (the dry "
-        "600 MPa curve softens after its peak where the paper's holds a plateau; at 100 and 200 "
-        "MPa a partly saturated sample keeps the dry peak until its air is closed; 10 links per "
-        "sphere against the specification's 12): docs/MODEL.md, \"The recommended model and the "
-        "printed law\", and docs/CALIBRATION.md, rows 19-37.\n";
+  if (law_sets.empty()) {
+    // the shape of the 600 MPa curves after their peaks (paper Fig. 12: they rise to a plateau),
+    // read from the histories: what the targets' rows do not judge
+    std::string shapes;
+    for (const char* name : {"triaxial600_sr0", "triaxial600_sr100"}) {
+      const fs::path h = dir / "runs" / name / "history.csv";
+      if (!fs::exists(h)) continue;
+      try {
+        const History t = History::read_csv(h);
+        const auto &q = t.numbers("deviatoric_stress_MPa"),
+                   &ea = t.numbers("deviatoric_axial_strain");
+        const auto& phase = t.texts("phase");
+        std::size_t k = q.size(), last = q.size();
+        for (std::size_t i = 0; i < q.size(); ++i)
+          if (phase[i] == "deviatoric") {
+            if (k == q.size() || q[i] > q[k]) k = i;
+            last = i;
+          }
+        if (k == q.size() || !(q[k] > 0)) continue;
+        shapes += fmt::format(
+            "{}{}: peak {:.0f} MPa at a deviatoric axial strain of {:.3f}, {:.0f} % of it at the "
+            "end ({:.3f})",
+            shapes.empty() ? "" : "; ", name, q[k], ea[k], 100 * q[last] / q[k], ea[last]);
+      } catch (const InputError&) {
+      }
+    }
+    md += "\nBeyond these rows: the 600 MPa curves (the paper's rise to a plateau, Fig. 12): " +
+          (shapes.empty() ? std::string("not run") : shapes) +
+          ". Whether the peaks fall with S_r at every confinement: the table below. Why we think "
+          "the recommended model misses what it misses: docs/MODEL.md, \"The recommended model and "
+          "the printed law\", and docs/CALIBRATION.md, rows 19-39.\n";
+  }
   // The paper's Fig. 14 and its 600 MPa campaign: the peak falls as S_r rises at every
   // confinement (issue 11's target; read from the runs' summary.json).
   if (!opt.quick) {

@@ -714,6 +714,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
              ? "initial"
              : (s.pore.pairs == model::PorePairs::Deformation ? "deformation" : "intact")},
         {"water_closure", s.pore.closure},
+        {"water_lambda_gate", s.pore.lambda_on_compaction ? "compaction" : "pressure"},
         {"water_smoothing", s.pore.smoothing},
         {"water_design_pressure_MPa", 1e-6 * s.pore.design_pressure},
         {"link_volume_density", sim.settings.link_density}};
@@ -724,6 +725,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
                              {"water_design_pressure_MPa", 1e-6 * s.pore.design_pressure}};
   if (s.water_model != model::WaterModel::Printed && s.pore.air_first > 0)
     summary["pore_water"]["water_air_first"] = s.pore.air_first;
+  if (s.saturation_patches != "none") summary["saturation_patches"] = s.saturation_patches;
   if (s.test.type == TestType::Impact) {
     const ImpactSpec& im = s.test.impact;
     const double volume = model::projectile_volume(im.shape);
