@@ -526,6 +526,7 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
     // the shape of the 600 MPa curves after their peaks (paper Fig. 12: they rise to a plateau),
     // read from the histories: what the targets' rows do not judge
     std::string shapes;
+    double dry_end = -1;  // the dry curve's last value over its peak
     for (const char* name : {"triaxial600_sr0", "triaxial600_sr100"}) {
       const fs::path h = dir / "runs" / name / "history.csv";
       if (!fs::exists(h)) continue;
@@ -541,6 +542,7 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
             last = i;
           }
         if (k == q.size() || !(q[k] > 0)) continue;
+        if (std::string(name) == "triaxial600_sr0") dry_end = q[last] / q[k];
         shapes += fmt::format(
             "{}{}: peak {:.0f} MPa at a deviatoric axial strain of {:.3f}, {:.0f} % of it at the "
             "end ({:.3f})",
@@ -550,9 +552,28 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
     }
     md += "\nBeyond these rows: the 600 MPa curves (the paper's rise to a plateau, Fig. 12): " +
           (shapes.empty() ? std::string("not run") : shapes) +
-          ". Whether the peaks fall with S_r at every confinement: the table below. Why we think "
-          "the recommended model misses what it misses: docs/MODEL.md, \"The recommended model and "
-          "the printed law\", and docs/CALIBRATION.md, rows 19-39.\n";
+          ". Whether the peaks fall with S_r at every confinement: the table below.\n";
+    // why we think it misses what it misses, for each miss this campaign shows
+    std::string why;
+    for (const auto& c : checks)
+      if (c.name == "sample.links_per_sphere" && c.judged && c.has_value && !c.pass)
+        why +=
+            "- The links per sphere: the recommended model runs 10 because at the "
+            "specification's 12 the network is so over-constrained that the dry 600 MPa peak "
+            "stays at 1050-1090 MPa whatever the shear cap, the friction or the compaction "
+            "(docs/CALIBRATION.md, rows 1-23 and 32); how the paper counted its 12 is not said "
+            "(its I_r = 1.5 gives 13 per sphere over all spheres with this packing, 14.7 in the "
+            "bulk: \"How the count relates to I_r\"), so the target stays.\n";
+    if (dry_end >= 0 && dry_end < 0.9)
+      why += fmt::format(
+          "- The dry 600 MPa curve falls to {:.0f} % of its peak by the end of the test where the "
+          "paper's holds a plateau: after the peak the lateral links lose their compression and "
+          "break in tension; more room or rate for the compaction, more contact friction, more "
+          "tensile ductility, a later consolidation, half the rate and more damping all left it "
+          "(docs/CALIBRATION.md, rows 29-35). We think the crushed paste's compressive plasticity, "
+          "which a link of this law does not have, holds the real concrete's plateau.\n",
+          100 * dry_end);
+    if (!why.empty()) md += "\nWhy we think it misses these:\n\n" + why;
   }
   // The paper's Fig. 14 and its 600 MPa campaign: the peak falls as S_r rises at every
   // confinement (issue 11's target; read from the runs' summary.json).
