@@ -185,43 +185,6 @@ void Simulation::exchange_ghost_values(
   }
 }
 
-namespace {
-
-/// A = sum over sphere i's entries of dx dX_w^T, dx = x_j - x_i (the current pair vector from i),
-/// dX_w = w (X_j - X_i) (its weighted initial vector, stored): the best fit's first moment.
-Mat3 fit_moment(std::span<const FitEntry> entries, const std::vector<Vec3>& x, const Vec3& xi) {
-  double a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-  for (const FitEntry& f : entries) {
-    const Vec3& xj = x[static_cast<std::size_t>(f.j)];
-    const double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
-    for (int r = 0; r < 3; ++r) {
-      a[3 * r] += d[r] * f.w[0];
-      a[3 * r + 1] += d[r] * f.w[1];
-      a[3 * r + 2] += d[r] * f.w[2];
-    }
-  }
-  Mat3 A;
-  A << a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8];
-  return A;
-}
-
-/// A sphere's fit entries from its pairs (j the other sphere, w the pair's weight), with its
-/// second moment M = sum w dX dX^T; appends to `out`.
-template <class Pairs>
-Mat3 add_fit_entries(std::size_t i, const Pairs& pairs, const std::vector<Vec3>& X,
-                     std::vector<FitEntry>& out) {
-  Mat3 M = Mat3::Zero();
-  for (const auto& [j, w] : pairs) {
-    const Vec3 dX = X[static_cast<std::size_t>(j)] - X[i];
-    const Mat3 mx = w * dX * dX.transpose();
-    M += mx;
-    out.push_back({j, {w * dX[0], w * dX[1], w * dX[2]}});
-  }
-  return M;
-}
-
-}  // namespace
-
 void Simulation::update_sphere_distortion() {
   const std::size_t n = particles.size();
   const auto& P = particles;
@@ -251,7 +214,7 @@ void Simulation::update_sphere_distortion() {
         pairs.emplace_back((code & 1) ? links.pair[k][0] : links.pair[k][1],
                            links.geometry[k].area * links.geometry[k].d0);
       }
-      const Mat3 M = add_fit_entries(i, pairs, P.initial_position, c.entries);
+      const Mat3 M = model::add_fit_entries(i, pairs, P.initial_position, c.entries);
       c.offset[i + 1] = static_cast<std::int64_t>(c.entries.size());
       // fewer than three independent links (or none): no neighbourhood to fit
       c.spans[i] = model::fit_spans_3d(M, 1e-6) ? 1 : 0;
@@ -269,8 +232,8 @@ void Simulation::update_sphere_distortion() {
     }
     const std::span<const FitEntry> e(c.entries.data() + c.offset[i],
                                       static_cast<std::size_t>(c.offset[i + 1] - c.offset[i]));
-    sphere_distortion_[i] =
-        model::equivalent_deviatoric_strain(fit_moment(e, P.position, P.position[i]) * c.minv[i]);
+    sphere_distortion_[i] = model::equivalent_deviatoric_strain(
+        model::fit_moment(e, P.position, P.position[i]) * c.minv[i]);
   }
   // a ghost lacks the links between ghosts: its owner's value (a decomposed run)
   exchange_ghost_values(
@@ -313,7 +276,7 @@ void Simulation::build_pore_csr() {
       pairs.emplace_back((code & 1) ? pore_pairs_[k][0] : pore_pairs_[k][1], pore_w_[k]);
       c.weight[i] += pore_w_[k];
     }
-    const Mat3 M = add_fit_entries(i, pairs, particles.initial_position, c.fit);
+    const Mat3 M = model::add_fit_entries(i, pairs, particles.initial_position, c.fit);
     c.spans[i] = model::fit_spans_3d(M, 1e-9) ? 1 : 0;
     c.log_det_m[i] = c.spans[i] ? std::log(M.determinant()) : 0.0;
   }
@@ -406,7 +369,7 @@ void Simulation::update_pore_pressure() {
         const std::span<const FitEntry> fe(pore_csr_.fit.data() + off[i],
                                            static_cast<std::size_t>(off[i + 1] - off[i]));
         // F = A M^-1, so det F = det A / det M and G = M^-1 F^-1 = A^-1
-        const Mat3 A = fit_moment(fe, P.position, P.position[i]);
+        const Mat3 A = model::fit_moment(fe, P.position, P.position[i]);
         const double det_a = A.determinant();
         if (!(det_a > 0)) continue;
         sums[4 * i + 2] = pore_csr_.log_det_m[i] - std::log(det_a);

@@ -13,6 +13,7 @@
 
 #include "core/exact_sum.hpp"
 #include "core/types.hpp"
+#include "model/distortion.hpp"
 #include "model/link_params.hpp"
 #include "model/pore_pressure.hpp"
 #include "model/rate_effect.hpp"
@@ -24,12 +25,7 @@
 
 namespace satdem {
 
-/// One pair of a sphere's best fit (Simulation's distortion and pore water): the other sphere j
-/// and the pair's weighted initial vector w (X_j - X_i).
-struct FitEntry {
-  Index j = 0;
-  double w[3] = {0, 0, 0};
-};
+using model::FitEntry;
 
 struct EngineSettings {
   /// The interaction law by its key in the law table (engine/law_table.hpp): "elastic",

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
+#include <span>
 #include <vector>
 
 #include "core/types.hpp"
@@ -32,6 +34,48 @@ inline double equivalent_deviatoric_strain(const Mat3& F) {
   const double d0 = e00 - m, d1 = e11 - m, d2 = e22 - m;
   const double dd = d0 * d0 + d1 * d1 + d2 * d2 + 2 * (e01 * e01 + e02 * e02 + e12 * e12);
   return std::sqrt(2.0 / 3.0 * dd);
+}
+
+/// One pair of a sphere's best fit (the distortion and the pore water's deformation measure):
+/// the other sphere j and the pair's weighted initial vector w (X_j - X_i).
+struct FitEntry {
+  Index j = 0;
+  double w[3] = {0, 0, 0};
+};
+
+/// A = sum over sphere i's entries of dx dX_w^T, dx = x_j - x_i (the current pair vector from i),
+/// dX_w = w (X_j - X_i) (its weighted initial vector, stored): the best fit's first moment. The
+/// best-fit deformation gradient of the neighbourhood is F = A M^-1 (add_fit_entries gives M).
+inline Mat3 fit_moment(std::span<const FitEntry> entries, const std::vector<Vec3>& x,
+                       const Vec3& xi) {
+  double a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  for (const FitEntry& f : entries) {
+    const Vec3& xj = x[static_cast<std::size_t>(f.j)];
+    const double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
+    for (int r = 0; r < 3; ++r) {
+      a[3 * r] += d[r] * f.w[0];
+      a[3 * r + 1] += d[r] * f.w[1];
+      a[3 * r + 2] += d[r] * f.w[2];
+    }
+  }
+  Mat3 A;
+  A << a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8];
+  return A;
+}
+
+/// Sphere i's fit entries from its pairs ((j, w): the other sphere and the pair's weight) at the
+/// initial positions X, appended to `out`; returns the second moment M = sum w dX dX^T.
+template <class Pairs>
+Mat3 add_fit_entries(std::size_t i, const Pairs& pairs, const std::vector<Vec3>& X,
+                     std::vector<FitEntry>& out) {
+  Mat3 M = Mat3::Zero();
+  for (const auto& [j, w] : pairs) {
+    const Vec3 dX = X[static_cast<std::size_t>(j)] - X[i];
+    const Mat3 mx = w * dX * dX.transpose();
+    M += mx;
+    out.push_back({j, {w * dX[0], w * dX[1], w * dX[2]}});
+  }
+  return M;
 }
 
 }  // namespace satdem::model

@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "model/compression.hpp"
 #include "model/distortion.hpp"
@@ -59,6 +61,37 @@ TEST(Distortion, SmallShearAndIsochoricStretchGiveTheirEquivalentStrain) {
   // the same after a rigid rotation of the deformed state (F -> R F)
   const Mat3 R = Eigen::AngleAxisd(0.3, Vec3::UnitZ()).toRotationMatrix();
   EXPECT_NEAR(equivalent_deviatoric_strain(R * axial), equivalent_deviatoric_strain(axial), 1e-15);
+}
+
+// The best fit of a neighbourhood (fit_moment with add_fit_entries): for positions moved by one
+// homogeneous gradient F (any rotation, stretch and shear), A M^-1 is F itself whatever the pairs'
+// weights, and M is the weighted second moment of the initial pair vectors. Sums of a dozen
+// products of numbers of order 1e-3: 1e-12 relative to |F| is far above their rounding.
+TEST(Distortion, BestFitOfAHomogeneousDeformationIsItsGradient) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1e-3, 1e-3), w(0.5, 2.0);
+  std::vector<Vec3> X(13);
+  for (Vec3& x : X) x = Vec3(u(rng), u(rng), u(rng));
+  std::vector<std::pair<Index, double>> pairs;
+  for (Index j = 1; j < 13; ++j) pairs.push_back({j, w(rng)});
+  std::vector<FitEntry> entries;
+  const Mat3 M = add_fit_entries(0, pairs, X, entries);
+  ASSERT_EQ(entries.size(), pairs.size());
+  Mat3 expect_m = Mat3::Zero();
+  for (const auto& [j, wj] : pairs)
+    expect_m += wj * (X[static_cast<std::size_t>(j)] - X[0]) *
+                (X[static_cast<std::size_t>(j)] - X[0]).transpose();
+  EXPECT_LT((M - expect_m).norm(), 1e-12 * expect_m.norm());
+  Mat3 F;
+  F << 0.97, 0.02, -0.01, 0.015, 1.01, 0.03, -0.02, 0.005, 0.99;
+  const Vec3 shift(0.3, -0.2, 0.1);  // a rigid translation changes nothing
+  std::vector<Vec3> x(X.size());
+  for (std::size_t k = 0; k < X.size(); ++k) x[k] = shift + F * X[k];
+  const Mat3 A = fit_moment(entries, x, x[0]);
+  EXPECT_LT((A * M.inverse() - F).norm(), 1e-12 * F.norm());
+  // and the drive of the shear-enhanced compaction on it is F's own
+  EXPECT_NEAR(equivalent_deviatoric_strain(A * M.inverse()), equivalent_deviatoric_strain(F),
+              1e-12);
 }
 
 TEST(ShearCompaction, ZeroBetaIsThePrintedLawToTheBit) {
