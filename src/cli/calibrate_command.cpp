@@ -80,6 +80,15 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--triaxial", a->triaxial, "triaxial scenario for the confined stage")
       ->capture_default_str();
   cmd->callback([a, &ctx] {
+    if (int(a->confined_only) + int(a->hydrostatic_only) + int(a->compaction_only) + int(a->all) >
+            1 ||
+        (a->confined && a->compaction) || (a->all && (a->confined || a->compaction)))
+      throw InputError(
+          "calibrate: choose one of --all, --confined-only, --hydrostatic-only and "
+          "--compaction-only, and not both --confined and --compaction (--all chooses the "
+          "triaxial stage from the scenario's water model)");
+    if (a->all && a->elastic_only)
+      throw InputError("calibrate: --all fits the strengths too; it cannot be --elastic-only");
     if (!fs::exists(a->targets))
       throw InputError(fmt::format("--targets: file '{}' does not exist", a->targets));
     const CalibrationTargets targets = read_calibration_targets(a->targets);
@@ -95,15 +104,6 @@ void register_calibrate_command(CLI::App& app, Context& ctx) {
       fmt::print("  {}\n", line);
       std::fflush(stdout);
     };
-    if (int(a->confined_only) + int(a->hydrostatic_only) + int(a->compaction_only) + int(a->all) >
-            1 ||
-        (a->confined && a->compaction) || (a->all && (a->confined || a->compaction)))
-      throw InputError(
-          "calibrate: choose one of --all, --confined-only, --hydrostatic-only and "
-          "--compaction-only, and not both --confined and --compaction (--all chooses the "
-          "triaxial stage from the scenario's water model)");
-    if (a->all && a->elastic_only)
-      throw InputError("calibrate: --all fits the strengths too; it cannot be --elastic-only");
     const bool one_stage = a->confined_only || a->hydrostatic_only || a->compaction_only;
     const std::string stage_file = a->hydrostatic_only ? a->hydrostatic : a->triaxial;
     if (a->out.empty()) {  // the file the starting scenario reads (and the runs will read)

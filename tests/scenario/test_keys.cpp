@@ -181,3 +181,21 @@ TEST(Keys, ParameterFileCarriesTheWaterClosure) {
     EXPECT_NE(m.find("[0, 0.12)"), std::string::npos) << m;
   }
 }
+
+// satdem calibrate: --all chooses its triaxial stage from the water model, so it refuses
+// --confined, --compaction and the one-stage flags beside it, and --elastic-only (it fits the
+// strengths); each refusal exits non-zero before any run, naming the flags.
+TEST(CalibrateCli, RefusesConflictingStages) {
+  const fs::path dir = fresh_dir("calibrate_cli");
+  fs::create_directories(dir);
+  for (const char* flags : {"--all --confined", "--all --compaction", "--all --hydrostatic-only",
+                            "--all --elastic-only", "--hydrostatic-only --compaction-only"}) {
+    const auto r =
+        run_satdem(std::string("calibrate ") + flags + " --out " + (dir / "p.toml").string() +
+                   " --set 'sample.size_m=[0.03,0.03,0.06]' --set sample.compacity=0.55");
+    EXPECT_NE(r.status, 0) << flags << ": " << r.output;
+    EXPECT_NE(r.output.find("error: calibrate:"), std::string::npos) << flags << ": " << r.output;
+    EXPECT_EQ(r.output.find("spheres, targets"), std::string::npos) << flags;  // before the sample
+    EXPECT_FALSE(fs::exists(dir / "p.toml")) << flags;
+  }
+}
