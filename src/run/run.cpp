@@ -55,18 +55,6 @@ void prepare_out_dir(const fs::path& dir, bool force) {
   fs::remove(dir / std::string(kCheckpointFileName));
 }
 
-/// What the decomposed engine does not cover yet (docs/PARALLEL.md), refused on several ranks.
-void refuse_on_ranks(const Scenario& s, const std::string& file, int ranks) {
-  std::string why;
-  if (s.water_model == model::WaterModel::Undrained)
-    why = "material.water_model = \"undrained\" (a diagnostic water of the whole sample)";
-  if (!why.empty())
-    throw InputError(fmt::format(
-        "{}: {} does not run on several MPI ranks yet (started on {}: docs/PARALLEL.md); run it "
-        "on one rank, with OpenMP threads",
-        file, why, ranks));
-}
-
 const char* signal_name(int signal) {
   return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "signal";
 }
@@ -625,7 +613,6 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   if (opt.write_files && opt.checkpoint_every.enabled() && s.source_text.empty())
     throw InputError(
         "--checkpoint-every: checkpoints need a scenario read from a file (its text is stored)");
-  if (r.decomposed) refuse_on_ranks(s, s.file.string(), r.comm.size());
   if (r.decomposed && opt.write_files) {
     // rank 0 prepares the folder the ranks write into; its refusal stops every rank
     std::string refused;
@@ -838,7 +825,6 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   impl->st.vtk.dir = o.out_dir;
   // on several ranks: the state written by any number of ranks (or one) cut into this rank's part
   if (impl->decomposed) {
-    refuse_on_ranks(s, file.string(), impl->comm.size());
     const double interaction_radius = impl->st.summary.value("interaction_radius", 0.0);
     if (!(interaction_radius >= 1))
       throw InputError(

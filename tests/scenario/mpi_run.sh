@@ -6,8 +6,8 @@
 # VTK pieces of each rank, joined by .pvtp files, must hold the one-rank files' spheres and links
 # (tests/scenario/vtk_pieces_check.py; a VTK step every 600 steps besides the first and last). Then
 # a checkpoint written on N ranks must resume on M with the files of one rank; and what the
-# decomposed run does not cover yet must be refused with a message: the undrained (sample) water,
-# and every command but `run`, `resume` and `reproduce`. The shipped scenarios run the
+# decomposed run does not cover yet must be refused with a message: every command but `run`,
+# `resume` and `reproduce`; the undrained (sample) water runs on 2 ranks with the files of one. The shipped scenarios run the
 # recommended model (the per-sphere pore water and the shear-enhanced compaction, whose per-sphere
 # fields the ghosts take from their owners); the printed law's variant is checked on 2 ranks too.
 #   tests/scenario/mpi_run.sh SATDEM MPIEXEC SCENARIO_DIR
@@ -126,12 +126,20 @@ status=$?
 [ "$status" != 0 ] && [ "$status" != 124 ] || fail "a second run into $work/two: status $status"
 grep -q "already holds a run" "$work/again.log" ||
   { cat "$work/again.log"; fail "no message for an --out that holds a run"; }
+# the undrained (sample) water: one pressure from the walls' volume, every sphere's copy of it,
+# saturated at 600 MPa so that it carries pressure (about 430 MPa by then) into the deviatoric phase
+undrained=(--set material.water_model=undrained --set material.saturation=1
+  --set test.max_axial_strain=0.002 --set output.vtk_every=0 -q)
+"$satdem" run "$scenarios/triaxial.toml" --out "$work/undrained_one" --threads 2 "${undrained[@]}" \
+  >"$work/undrained_one.log" 2>&1 || { cat "$work/undrained_one.log"; fail "undrained on one rank"; }
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
-  --out "$work/undrained" --set material.water_model=undrained -q >"$work/undrained.log" 2>&1
-status=$?
-[ "$status" != 0 ] || fail "the undrained (sample) water on 2 ranks should be refused"
-grep -q "does not run on several MPI ranks yet" "$work/undrained.log" ||
-  { cat "$work/undrained.log"; fail "no message for the refused undrained water"; }
+  --out "$work/undrained_two" --threads 1 "${undrained[@]}" >"$work/undrained_two.log" 2>&1 ||
+  { cat "$work/undrained_two.log"; fail "undrained on two ranks"; }
+for f in history.csv summary.json pore_pressure.csv; do
+  cmp "$work/undrained_one/$f" "$work/undrained_two/$f" ||
+    fail "undrained water: $f on 2 ranks differs from one rank"
+done
+echo "ok: the undrained water on 2 ranks: history.csv, summary.json, pore_pressure.csv the one-rank run's"
 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" check "$scenarios/triaxial.toml" \
   >"$work/check.log" 2>&1
 [ $? != 0 ] || fail "satdem check on 2 ranks should be refused"
