@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <initializer_list>
 #include <span>
 #include <stdexcept>
 #include <utility>
@@ -306,24 +307,24 @@ void Simulation::update_pore_pressure() {
     pore_any_wet_ = wet > 0 ? 1 : 0;
   }
   // A decomposed run: a ghost's sums miss the pairs between ghosts, so after each stage that
-  // reads a neighbour's values it takes its owner's (the four sums, G, the pressure and eta);
-  // an owned sphere's values are then those of the one-rank run, stage by stage.
+  // sums over a sphere's neighbours the ghosts take their owners' values of what that stage
+  // wrote and a later stage reads from a neighbour (the slots named, and G once); what a stage
+  // computes from a sphere's own synced values (the pressure, eta, the gate, t = W ub / S) is
+  // then the owner's on every rank without an exchange, and an owned sphere's values are those
+  // of the one-rank run, stage by stage.
   const std::size_t extra = deformation ? 9 : 0;
-  auto sync = [&] {
+  auto sync = [&](std::initializer_list<int> slots, bool with_g) {
     if (!decomposed()) return;
+    const std::size_t g = with_g ? extra : 0;
     exchange_ghost_values(
-        6 + extra,
+        slots.size() + g,
         [&](std::size_t k, double* o) {
-          for (int c = 0; c < 4; ++c) o[c] = sums[4 * k + c];
-          o[4] = pore_u_[k];
-          o[5] = pore_eta_[k];
-          for (std::size_t c = 0; c < extra; ++c) o[6 + c] = sums[4 * n + 9 * k + c];
+          for (const int c : slots) *o++ = sums[4 * k + static_cast<std::size_t>(c)];
+          for (std::size_t c = 0; c < g; ++c) *o++ = sums[4 * n + 9 * k + c];
         },
         [&](std::size_t k, const double* v) {
-          for (int c = 0; c < 4; ++c) sums[4 * k + c] = v[c];
-          pore_u_[k] = v[4];
-          pore_eta_[k] = v[5];
-          for (std::size_t c = 0; c < extra; ++c) sums[4 * n + 9 * k + c] = v[6 + c];
+          for (const int c : slots) sums[4 * k + static_cast<std::size_t>(c)] = *v++;
+          for (std::size_t c = 0; c < g; ++c) sums[4 * n + 9 * k + c] = *v++;
         });
   };
   auto accumulate = [&](const Interactions& inter, bool is_contact) {
@@ -397,7 +398,7 @@ void Simulation::update_pore_pressure() {
   if (!deformation)
     for (std::size_t i = 0; i < n; ++i)
       sums[4 * i + 2] = model::sphere_compaction(sums[4 * i], sums[4 * i + 1]);
-  sync();
+  sync({1, 2}, true);  // the weight W and the compaction e; G, which the pair forces read
   // neighbour averages: each sphere's compaction becomes the weight-averaged compaction of itself
   // and the spheres it is linked to (weights: their W), so a uniform field stays as it is
   for (int pass = 0; pass < settings.pore.smoothing; ++pass) {
@@ -434,7 +435,7 @@ void Simulation::update_pore_pressure() {
 #pragma omp parallel for schedule(static) if (n > kFitParallelMin)
     for (std::size_t i = 0; i < n; ++i)
       sums[4 * i + 2] = sums[4 * i + 3] > 0 ? sums[4 * i] / sums[4 * i + 3] : sums[4 * i + 2];
-    sync();
+    sync({2, 3}, false);  // the averaged e; S, the weight sum the back-average reads
   }
   const double eta_cap = model::mie_gruneisen_compression_at(p, settings.pore.design_pressure);
 #pragma omp parallel for schedule(static) if (n > kFitParallelMin)
@@ -447,7 +448,6 @@ void Simulation::update_pore_pressure() {
     pore_u_[i] = model::capped_water_pressure(p, eta, eta_cap);
     pore_past_closure_[i] = sums[4 * i + 2] > settings.pore.closure ? 1.0 : 0.0;
   }
-  sync();
   if (!initial) return;
   // PorePairs::Initial: the forces are those of the potential sum_i V_i Phi(e_i) (Phi' = u,
   // V_i = W_i / (2 rho_l), e the averaged compaction): each pair carries
@@ -470,7 +470,7 @@ void Simulation::update_pore_pressure() {
         ub += sums[4 * static_cast<std::size_t>(fit[static_cast<std::size_t>(e)].j) + 2];
       sums[4 * i] = ub;
     }
-    sync();
+    sync({0}, false);  // ub
   }
 }
 
