@@ -211,6 +211,31 @@ TEST(LabTests, HydrostaticStageFitsThePoreWaterClosure) {
   EXPECT_NEAR((dry - sat) / dry, r.achieved.hydro_600_relative_difference, 1e-5);
 }
 
+// material.water_lambda_gate (docs/CALIBRATION.md, row 39): at S_r = 1 a sphere's water carries
+// pressure exactly where its compaction is past the closure, so the two gates give the same run
+// to the bit (the calibration, made at S_r 0 and 1, does not depend on the gate); at S_r = 0.44
+// the water waits for its air to close, and the gate on the compaction alone gives the shear cap
+// lambda(0.44) < lambda_0 where the free porosity has closed: a lower peak. Triaxial 100 MPa on
+// the small sample to 3 % of deviatoric strain (the peak is near 2-4 % at 100 MPa).
+TEST(LabTests, LambdaGateOnTheCompactionChangesOnlyPartlySaturatedRuns) {
+  auto run = [](const std::string& dir, double sr, const char* gate) {
+    return satdem::testing::run_small(
+        "triaxial.toml", dir,
+        {"test.confining_pressure_MPa=100", "test.max_axial_strain=0.03",
+         "material.saturation=" + std::to_string(sr),
+         std::string("material.water_lambda_gate=\"") + gate + "\""});
+  };
+  const auto [sat_p, hist_sat_p] = run("gate_sat_pressure", 1.0, "pressure");
+  const auto [sat_c, hist_sat_c] = run("gate_sat_compaction", 1.0, "compaction");
+  for (const char* col : {"deviatoric_stress_MPa", "volumetric_strain", "broken_links"})
+    EXPECT_EQ(hist_sat_p.numbers(col), hist_sat_c.numbers(col)) << col;
+  const auto [part_p, hist_part_p] = run("gate_part_pressure", 0.44, "pressure");
+  const auto [part_c, hist_part_c] = run("gate_part_compaction", 0.44, "compaction");
+  const double qp = part_p["peak_deviatoric_stress_MPa"].get<double>(),
+               qc = part_c["peak_deviatoric_stress_MPa"].get<double>();
+  EXPECT_LT(qc, qp) << "the gate on the compaction must lower the partly saturated peak";
+}
+
 // The calibration's root finder: a monotone function's root to the tolerance, in either
 // direction; a function that is not monotone (the saturated 600 MPa peak against the
 // shear-enhanced compaction has a minimum) ends within its evaluations with the best point seen,
