@@ -194,11 +194,9 @@ void Simulation::update_sphere_distortion() {
   // (dX the initial pair vector, dx the current one, both from i: the pair's sign cancels),
   // gathered per sphere over its links in link order. Which links are intact changes only when
   // one breaks or the list changes: M_i^-1 and the entries (the other sphere, w dX) are kept
-  // until then (the link CSR's generation and the count of broken links).
-  std::size_t broken = 0;
-  for (const std::uint8_t st : links.state) broken += (st & kBroken) ? 1 : 0;
+  // until then (the link CSR's generation and the count of force stages in which a link broke).
   DistortionFit& c = distortion_fit_;
-  if (!(c.generation == link_generation_ && c.broken == broken && c.minv.size() == n)) {
+  if (!(c.generation == link_generation_ && c.breaks == link_break_events_ && c.minv.size() == n)) {
     const auto& off = link_adjacency_offset_;
     const auto& entries = link_adjacency_;
     c.offset.assign(n + 1, 0);
@@ -222,7 +220,7 @@ void Simulation::update_sphere_distortion() {
       if (c.spans[i]) c.minv[i] = M.inverse();
     }
     c.generation = link_generation_;
-    c.broken = broken;
+    c.breaks = link_break_events_;
   }
   sphere_distortion_.resize(n);
 #pragma omp parallel for schedule(static) if (n > kFitParallelMin)
@@ -692,6 +690,7 @@ void Simulation::count_broken_links() {
                  : 0;
   broken_total_ += count;  // retired at the next neighbour update, dropped at the next search
   links_broke_ = true;
+  ++link_break_events_;  // any link held here, owned or not: the distortion's cache key
 }
 
 void Simulation::gather_and_walls() {
@@ -836,6 +835,7 @@ void Simulation::compute_forces() {
   Kept kept_links = keep(links), kept_contacts = keep(contacts);
   const std::size_t broken_total = broken_total_;
   const bool links_broke = links_broke_;
+  const std::uint64_t break_events = link_break_events_;
   // the projectile's contacts: their shear springs and the friction's running total are state
   std::vector<Vec3> kept_shear = projectile.shear;
   const double friction = projectile.friction_dissipated;
@@ -844,6 +844,10 @@ void Simulation::compute_forces() {
     restore(contacts, kept_contacts);
     broken_total_ = broken_total;
     links_broke_ = links_broke;
+    if (link_break_events_ != break_events) {  // the links broken meanwhile are intact again
+      link_break_events_ = break_events;
+      distortion_fit_.generation = ~std::uint64_t{0};
+    }
     projectile.shear.swap(kept_shear);
     projectile.friction_dissipated = friction;
   };

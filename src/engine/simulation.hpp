@@ -387,9 +387,12 @@ class Simulation {
     std::vector<Mat3> minv;
     std::vector<std::uint8_t> spans;
     std::uint64_t generation = ~std::uint64_t{0};
-    std::size_t broken = 0;
+    std::uint64_t breaks = ~std::uint64_t{0};  ///< link_break_events_ when built
   };
   DistortionFit distortion_fit_;
+  /// Force stages in which a link held here broke (count_broken_links()): with the link CSR's
+  /// generation, what tells the distortion's cache that its intact links changed.
+  std::uint64_t link_break_events_ = 0;
   mutable std::uint64_t link_generation_ = 0;  ///< bumped when the link CSR is rebuilt
   /// The pore water's pairs per sphere (build_pore_csr()): fixed once the pairs are, with what
   /// does not change, W_i and (the deformation measure) ln det M_i of the initial pairs
