@@ -133,7 +133,6 @@ Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& 
   s.params = p;
   s.law = law;
   s.test.type = type;
-  s.test.servo_modulus = p.E;
   s.history_every = 5;
   s.vtk_every = 0;
   s.progress = false;
@@ -165,9 +164,6 @@ Scenario uniaxial(const Scenario& base, TestType type, const model::LinkParams& 
 Scenario triaxial_600(const Scenario& base, const model::LinkParams& p, bool saturated) {
   Scenario s = base;
   s.params = p;
-  // the servo's gain follows the link modulus, as a scenario loaded with these parameters sets
-  // it (scenario.cpp): a gain from the starting E moves a plateau's peak by several per cent
-  s.test.servo_modulus = p.E;
   s.saturation = saturated ? 1.0 : 0.0;
   s.skin_saturation = -1;
   s.test.type = TestType::Triaxial;
@@ -466,7 +462,6 @@ double hydrostatic_ev600(const Scenario& hydro, const sample::Sample& smp,
                          CalibrationResult& r) {
   Scenario s = hydro;
   s.params = p;
-  s.test.servo_modulus = p.E;  // as a scenario loaded with these parameters (triaxial_600)
   s.pore.closure = closure;
   s.saturation = saturation;
   s.skin_saturation = -1;
@@ -520,20 +515,18 @@ void calibrate_hydrostatic(const Scenario& hydro_in, const sample::Sample& smp,
           what, ev_dry, ev_sat, d));
     r.log.push_back(fmt::format("hydrostatic: {} -> relative difference {:.3f}", what, d));
   };
-  std::map<double, double> seen;
-  double ev_dry = 0, ev_sat = 0;
   if (pore_water) {
     // S_r = 0 has no water at all: the dry strain does not depend on the closure, and the
     // saturated one grows with it (the water loads later), so the difference falls as it grows
-    ev_dry = ev600(r.params, 0.0, hydro.pore.closure);
-    std::map<double, double> ev_of;
-    auto f = [&](double c) {
-      if (const auto it = seen.find(c); it != seen.end()) return it->second;
-      const double e = ev_of[c] = ev600(r.params, 1.0, c);
-      const double d = (ev_dry - e) / ev_dry;
-      report(fmt::format("water_closure = {:.5g}", c), ev_dry, e, d);
-      return seen[c] = d;
+    const double ev_dry = ev600(r.params, 0.0, hydro.pore.closure);
+    std::map<double, double> ev_sat_of;  // each closure simulated once
+    auto ev_sat = [&](double c) {
+      if (const auto it = ev_sat_of.find(c); it != ev_sat_of.end()) return it->second;
+      const double e = ev_sat_of[c] = ev600(r.params, 1.0, c);
+      report(fmt::format("water_closure = {:.5g}", c), ev_dry, e, (ev_dry - e) / ev_dry);
+      return e;
     };
+    auto f = [&](double c) { return (ev_dry - ev_sat(c)) / ev_dry; };
     // a closure of 0 has no logarithm (the search works in log x): start from 0.005 at least
     const double c0 = std::max(hydro.pore.closure, 0.005);
     const double d0 = f(c0);
@@ -555,13 +548,14 @@ void calibrate_hydrostatic(const Scenario& hydro_in, const sample::Sample& smp,
       if (opt.progress) opt.progress(line);
     }
     r.water_closure = c;
-    ev_sat = ev_of[c];
     r.achieved.hydro_600_relative_difference = d;
-    r.achieved.hydro_600_ev_saturated = ev_sat;
+    r.achieved.hydro_600_ev_saturated = ev_sat(c);
     r.achieved.hydro_600_ev_dry = ev_dry;
     return;
   }
-  ev_sat = ev600(r.params, 1.0, hydro.pore.closure);  // independent of eps_pl (eq. 25, S_r = 1)
+  // independent of eps_pl (eq. 25 at S_r = 1)
+  const double ev_sat = ev600(r.params, 1.0, hydro.pore.closure);
+  std::map<double, double> seen;
   auto f = [&](double x) {
     if (const auto it = seen.find(x); it != seen.end()) return it->second;
     model::LinkParams p = r.params;

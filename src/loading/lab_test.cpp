@@ -107,13 +107,14 @@ void LabTest::setup(Simulation& sim, const Vec3& lo, const Vec3& hi) {
                          ? spec_.servo_response_transits * transit_time_
                          : spec_.servo_response_steps * sim.settings.dt;
   servo_tau_ = tau;
+  const double modulus = spec_.servo_modulus > 0 ? spec_.servo_modulus : sim.settings.params.E;
   for (int w = 0; w < 6; ++w) {
     const double length = length0_[w / 2];
     // proportional gain: a stress error e moves the wall by the strain e / E in about tau; the
     // integral term (time 4 tau) removes the steady error of a wall that must keep moving
     // (the sample dilates in the deviatoric phase)
-    servo_[w] = ServoController(length / (spec_.servo_modulus * tau), 4 * tau,
-                                2.0 * spec_.strain_rate * length);
+    servo_[w] =
+        ServoController(length / (modulus * tau), 4 * tau, 2.0 * spec_.strain_rate * length);
   }
   phase_ = to_string(spec_.type);
   test_type_info(spec_.type).start(*this, sim);

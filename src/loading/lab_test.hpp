@@ -93,7 +93,10 @@ struct LabTestSpec {
   /// > 0: ... in this many wave transit times instead (wave_transit_time()), a response that does
   /// not change with the time step
   double servo_response_transits = 0;
-  double servo_modulus = 30e9;  ///< stiffness estimate that turns a stress error into a strain [Pa]
+  /// stiffness estimate that turns a stress error into a strain [Pa]; 0: the link modulus E of
+  /// the run's parameters (derived where the servo starts, so a scenario whose parameters are
+  /// changed after loading, as the calibration does, cannot keep a stale gain)
+  double servo_modulus = 0;
   /// The driven walls and layers start at rest and reach their velocity smoothly over this many
   /// wave transit times (ramp_factor()); 0: a jump to full speed at the first step.
   double ramp_transits = 4;

@@ -698,7 +698,6 @@ Scenario parse_scenario(const std::string& text, const std::string& origin,
                     "test.type is \"{}\"",
                     origin, to_string(s.test.type)));
   if (s.test.layer_thickness == 0) s.test.layer_thickness = 2 * s.r_max;
-  s.test.servo_modulus = s.params.E;
   s.test.duration_steps = s.max_steps;  // the length of a relax test (LabTestSpec::duration_steps)
   if (!s.sample_file.empty() && !base_dir.empty() &&
       std::filesystem::path(s.sample_file).is_relative())
