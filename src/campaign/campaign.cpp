@@ -171,6 +171,24 @@ std::vector<TargetCheck> check_targets(const fs::path& targets_file,
 
 namespace {
 
+/// The rows of a triaxial history's deviatoric phase where its deviatoric stress is largest (the
+/// first such) and where the phase ends; both the row count if it has no deviatoric row.
+std::pair<std::size_t, std::size_t> deviatoric_peak(const History& t) {
+  const auto& q = t.numbers("deviatoric_stress_MPa");
+  const auto& phase = t.texts("phase");
+  std::size_t k = q.size(), last = q.size();
+  for (std::size_t i = 0; i < q.size(); ++i)
+    if (phase[i] == "deviatoric") {
+      if (k == q.size() || q[i] > q[k]) k = i;
+      last = i;
+    }
+  return {k, last};
+}
+
+}  // namespace
+
+namespace {
+
 /// What one campaign gave (report.md and summary.json are written in its folder).
 struct CampaignOutcome {
   int status = 0;  ///< 0: every run completed; 4: some failed
@@ -534,13 +552,7 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
         const History t = History::read_csv(h);
         const auto &q = t.numbers("deviatoric_stress_MPa"),
                    &ea = t.numbers("deviatoric_axial_strain");
-        const auto& phase = t.texts("phase");
-        std::size_t k = q.size(), last = q.size();
-        for (std::size_t i = 0; i < q.size(); ++i)
-          if (phase[i] == "deviatoric") {
-            if (k == q.size() || q[i] > q[k]) k = i;
-            last = i;
-          }
+        const auto [k, last] = deviatoric_peak(t);
         if (k == q.size() || !(q[k] > 0)) continue;
         if (std::string(name) == "triaxial600_sr0") dry_end = q[last] / q[k];
         shapes += fmt::format(
@@ -629,10 +641,7 @@ CampaignOutcome run_campaign(const CampaignOptions& opt, const fs::path& dir,
                    &ea = t.numbers("deviatoric_axial_strain"), &cap = t.numbers("links_at_cap"),
                    &intact = t.numbers("intact_links"), &broken = t.numbers("broken_links"),
                    &contacts = t.numbers("contacts");
-        const auto& phase = t.texts("phase");
-        std::size_t k = q.size();
-        for (std::size_t i = 0; i < q.size(); ++i)
-          if (phase[i] == "deviatoric" && (k == q.size() || q[i] > q[k])) k = i;
+        const std::size_t k = deviatoric_peak(t).first;
         if (k == q.size() || cap.empty()) continue;
         rows += fmt::format(
             "| {} | {:.0f} | {:.4f} | {:.0f} of {:.0f} ({:.0f} %) | {:.0f} | {:.0f} |\n", name,
