@@ -484,6 +484,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   };
   sim.links = assemble(arrived_links, true);
   sim.contacts = assemble(arrived_contacts, false);
+  sim.forget_spring_sums();  // other lists: tracked_critical_time_step() starts again
   for (const auto& x : arrived_pore)
     if (entry_of(x.a) == m || entry_of(x.b) == m) pore_pair_beyond_cutoff("redistribute", x.a, x.b);
   sim.set_pore_water_pairs(assemble_pore_pairs(arrived_pore, entry_of));

@@ -136,7 +136,15 @@ double Simulation::critical_time_step() const {
     add_water(links);
     add_water(contacts);
   }
-  double dt = std::numeric_limits<double>::infinity();
+  return time_step_from_sums(k_trans, k_rot);
+}
+
+double Simulation::time_step_from_sums(const std::vector<double>& k_trans,
+                                       const std::vector<double>& k_rot) const {
+  const std::size_t n = particles.size();
+  const auto& p = settings.params;
+  double dt = std::numeric_limits<double>::infinity();  // a minimum: exact in any order
+#pragma omp parallel for schedule(static) reduction(min : dt) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     const double kw = walls.enabled ? 2.0 * wall_stiffness(static_cast<Index>(i)) : 0.0;
     // any sphere may meet the projectile: its contact's normal spring, and the tangential one
@@ -149,6 +157,76 @@ double Simulation::critical_time_step() const {
     if (kr > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / kr));
   }
   return dt;
+}
+
+void Simulation::sphere_spring_sums(std::size_t i, double& k_trans, double& k_rot) const {
+  // critical_time_step()'s terms for sphere i in the order it adds them: its links in link order,
+  // its contacts in contact order (the CSRs' order), then the water's over both
+  const auto& p = settings.params;
+  double kt = 0, kr = 0;
+  auto add = [&](const Interactions& inter, const std::vector<std::int64_t>& offset,
+                 const std::vector<std::int64_t>& entries, bool with_moments) {
+    for (auto e = offset[i]; e < offset[i + 1]; ++e) {
+      const auto k = static_cast<std::size_t>(entries[static_cast<std::size_t>(e)] >> 1);
+      if (inter.state[k] & kBroken) continue;
+      const auto& g = inter.geometry[k];
+      const auto [kn, ks] = springs_of(g);
+      const double arm = 0.5 * g.d0;
+      kt += std::max(kn, ks);
+      kr +=
+          (with_moments ? std::max(model::bending_stiffness(p, g), model::twisting_stiffness(p, g))
+                        : 0.0) +
+          ks * arm * arm;
+    }
+  };
+  add(links, link_adjacency_offset_, link_adjacency_, true);
+  add(contacts, contact_adjacency_offset_, contact_adjacency_, false);
+  if (settings.law == "saturated" && settings.water_model == model::WaterModel::PorePressure) {
+    const double tangent = model::mie_gruneisen_tangent(
+        p, model::mie_gruneisen_compression_at(p, settings.pore.design_pressure));
+    auto add_water = [&](const Interactions& inter, const std::vector<std::int64_t>& offset,
+                         const std::vector<std::int64_t>& entries) {
+      for (auto e = offset[i]; e < offset[i + 1]; ++e) {
+        const auto k = static_cast<std::size_t>(entries[static_cast<std::size_t>(e)] >> 1);
+        if (inter.state[k] & kBroken) continue;
+        const auto& g = inter.geometry[k];
+        kt += model::pore_water_stiffness(g.area, g.d0, tangent, g.saturation, p.phi_i,
+                                          settings.link_density);
+      }
+    };
+    add_water(links, link_adjacency_offset_, link_adjacency_);
+    add_water(contacts, contact_adjacency_offset_, contact_adjacency_);
+  }
+  k_trans = kt;
+  k_rot = kr;
+}
+
+double Simulation::tracked_critical_time_step() const {
+  const std::size_t n = particles.size();
+  if (!adjacency_valid_ || !link_adjacency_valid_) build_adjacency();
+  SpringSums& c = spring_;
+  if (!c.valid || c.searches != searches_ || c.spheres != n) {
+    c.k_trans.assign(n, 0.0);
+    c.k_rot.assign(n, 0.0);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+    for (std::size_t i = 0; i < n; ++i) sphere_spring_sums(i, c.k_trans[i], c.k_rot[i]);
+    c.valid = true;
+    c.searches = searches_;
+    c.spheres = n;
+  } else {
+    // the spheres of links broken since (not retired yet) and of those retired since
+    std::vector<Index>& changed = c.changed;
+    for (std::size_t k = 0; k < links.size(); ++k)
+      if ((links.state[k] & (kBroken | kRetired)) == kBroken) {
+        changed.push_back(links.pair[k][0]);
+        changed.push_back(links.pair[k][1]);
+      }
+    for (const Index i : changed)
+      sphere_spring_sums(static_cast<std::size_t>(i), c.k_trans[static_cast<std::size_t>(i)],
+                         c.k_rot[static_cast<std::size_t>(i)]);
+  }
+  c.changed.clear();
+  return time_step_from_sums(c.k_trans, c.k_rot);
 }
 
 namespace {
@@ -552,6 +630,15 @@ void Simulation::update_neighbors() {
       retired += (links.state[k] & kRetired) ? 1 : 0;
     }
     links_broke_ = false;
+    if (spring_.valid) {  // tracked_critical_time_step(): these spheres' sums changed
+      if (spring_.changed.size() + 2 * broken.size() > n) {
+        spring_.valid = false;  // about as many as a full recomputation
+        spring_.changed.clear();
+      } else {
+        for (const auto& pr : broken)
+          spring_.changed.insert(spring_.changed.end(), pr.begin(), pr.end());
+      }
+    }
     add_contact_candidates(broken);  // the candidate list still holds: only these join it
     // A retired link costs the force loop as much as a live one. A lab test searches rarely (its
     // spheres move little) while its links break by the thousand, so the retired links are

@@ -157,6 +157,16 @@ class Simulation {
   /// Estimate of the critical time step from each sphere's summed link, contact and wall
   /// stiffnesses, for translation and rotation (MODEL.md 9): min_i sqrt(m_i / K_i).
   double critical_time_step() const;
+  /// critical_time_step() to the bit, for a caller that asks again and again while few spheres'
+  /// interactions change (the time-step guard of an impact, at every list change): each sphere's
+  /// spring sums are kept, and recomputed only for the spheres of links that broke or were
+  /// retired since the last call (their pairs joined the contacts then); a search of the whole
+  /// sample, another sphere count or forget_spring_sums() make it compute them all again. Each
+  /// sphere sums its interactions in its fixed CSR order, which is the order in which
+  /// critical_time_step() adds them: the same bits.
+  double tracked_critical_time_step() const;
+  /// Drops the sums tracked_critical_time_step() keeps (whoever replaces the lists wholesale).
+  void forget_spring_sums() const { spring_.valid = false; }
 
   /// The stability limit of the explicit scheme itself, 2 / omega_max, with omega_max^2 the
   /// largest eigenvalue of M^-1 K: K the stiffness of every unbroken link and contact candidate
@@ -303,6 +313,7 @@ class Simulation {
     half_skin_ = std::move(s.half_skin);
     adjacency_valid_ = false;
     link_adjacency_valid_ = false;
+    spring_.valid = false;
   }
 
  private:
@@ -423,6 +434,21 @@ class Simulation {
   std::size_t rebuilds_ = 0;
   std::size_t broken_total_ = 0;
   bool links_broke_ = false;
+  /// tracked_critical_time_step()'s per-sphere spring sums (translation, rotation), for the
+  /// search count and sphere count they were made with; `changed`: spheres whose links were
+  /// retired since (update_neighbors())
+  struct SpringSums {
+    std::vector<double> k_trans, k_rot;
+    std::vector<Index> changed;
+    std::size_t searches = 0, spheres = 0;
+    bool valid = false;
+  };
+  mutable SpringSums spring_;
+  /// One sphere's spring sums over its interactions in CSR order (the CSRs valid)
+  void sphere_spring_sums(std::size_t i, double& k_trans, double& k_rot) const;
+  /// min sqrt(m / K) over the spheres from their spring sums, with the walls and the projectile
+  double time_step_from_sums(const std::vector<double>& k_trans,
+                             const std::vector<double>& k_rot) const;
 };
 
 }  // namespace satdem

@@ -44,13 +44,14 @@ Guards::Guards(const Scenario& s, const Simulation& sim, const RunState& st)
 }
 
 double Guards::critical_estimate(const Simulation& sim) const {
-  const double spring = sim.critical_time_step();
+  const double spring = sim.tracked_critical_time_step();  // critical_time_step(), kept
   if (!eigenvalue_) return spring;
   // a fall of the spring sum by 3 % is a stiffness 6 % higher somewhere: then a new Lanczos run
   constexpr double kEigenRecompute = 0.03;
   if (!(eigen_reference_ > 0) || spring < (1 - kEigenRecompute) * spring_reference_) {
     eigen_reference_ = sim.stability_limit().dt;
     spring_reference_ = spring;
+    ++eigen_runs_;
   }
   return eigen_reference_ * std::min(1.0, spring / spring_reference_);
 }

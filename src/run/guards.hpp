@@ -33,6 +33,8 @@ class Guards {
   /// neighbour rebuild (and every kTimeStepCheckEvery steps); the kinetic energy every
   /// kEnergyCheckEvery steps.
   std::optional<Failure> check(const Simulation& sim, RunState& st) const;
+  /// Lanczos runs of the time-step check (time.step_estimate = "eigenvalue"; timing.json)
+  int stability_limit_runs() const { return eigen_runs_; }
 
  private:
   std::string step_text(const Simulation& sim) const;
@@ -56,6 +58,7 @@ class Guards {
   bool eigenvalue_ = false;
   mutable double spring_reference_ = 0;  ///< the spring sum at the last Lanczos run
   mutable double eigen_reference_ = 0;   ///< its stability limit
+  mutable int eigen_runs_ = 0;
 };
 
 }  // namespace satdem

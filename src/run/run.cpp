@@ -187,6 +187,7 @@ struct Run::Impl {
     // both), so they are here and not in summary.json; on several ranks, rank 0's
     timing["interaction_steps"] = st.interaction_steps;
     timing["neighbor_rebuilds"] = sim.neighbor_rebuilds();
+    timing["neighbor_searches"] = sim.neighbor_searches();  // of those, searches of the sample
     timing["ranks"] = comm.size();
     // the decomposition's new plans (migrations) after the first: the same on every rank
     timing["replans"] = decomposed ? decomposition.replans : 0;
@@ -202,7 +203,8 @@ struct Run::Impl {
         {"other", std::max(0.0, loop - stg.neighbors - stg.forces - stg.integrate - stg.walls)},
         {"steps", stg.steps}};
     timing["guards"] = {{"max_time_step_over_critical_estimate", st.max_time_step_ratio},
-                        {"max_kinetic_energy_over_external_work", st.max_kinetic_over_work}};
+                        {"max_kinetic_energy_over_external_work", st.max_kinetic_over_work},
+                        {"stability_limit_runs", guards ? guards->stability_limit_runs() : 0}};
     return timing;
   }
 

@@ -269,3 +269,31 @@ TEST(Impact, TensileRateEffectKeepsTheEnergyBalanceAndStrengthensTheTarget) {
   };
   EXPECT_LT(speed(b), speed(a));
 }
+
+TEST(Impact, TrackedTimeStepEstimateIsTheFullOneAtEveryStep) {
+  // The time-step guard asks for the spring-sum estimate at every change of the contact list,
+  // which in an impact is almost every step (links break, their pairs join the contacts); the
+  // tracked form recomputes only the spheres whose interactions changed since its last call and
+  // must give the full computation's bits whatever happened in between: breaks not yet retired,
+  // retirements, the compaction of the retired links, searches of the whole sample.
+  satdem::Run run(small_impact(0.03, {"projectile.velocity_m_s=[0,0,-400]",
+                                      "test.clamped_rim_m=0.008", "test.duration_s=0.0001"}),
+                  in_memory());
+  const Simulation& sim = run.simulation();
+  std::size_t checked = 0;
+  while (!run.finished()) {
+    run.advance(1);
+    const double tracked = sim.tracked_critical_time_step();
+    ASSERT_EQ(tracked, sim.critical_time_step()) << "step " << run.step();
+    ++checked;
+    // and twice in a row (nothing changed): the kept sums as they are
+    if (run.step() % 50 == 0) {
+      ASSERT_EQ(sim.tracked_critical_time_step(), tracked);
+    }
+  }
+  // the run did what the estimate has to follow
+  EXPECT_GT(sim.total_broken_links(), 100u);
+  EXPECT_GT(sim.neighbor_searches(), 2u);
+  EXPECT_GT(sim.neighbor_rebuilds(), sim.neighbor_searches() + 20);  // retirements
+  EXPECT_GT(checked, 100u);
+}
