@@ -62,8 +62,10 @@ int generate(const GenerateOptions& o) {
   sample::GenerationReport rep;
   const sample::Sample s = sample::generate_sample(spec, &rep);
   sample::save_sample(s, o.out);
-  fmt::print("{}: generated in {:.2f} s ({} growth stages, {} relaxation iterations)\n", o.out,
-             rep.seconds, rep.growth_stages, rep.relaxation_iterations);
+  fmt::print(
+      "{}: generated in {:.2f} s ({} growth stages, {} relaxation iterations, {} neighbour "
+      "searches)\n",
+      o.out, rep.seconds, rep.growth_stages, rep.relaxation_iterations, rep.neighbor_rebuilds);
   print_summary(sample::compute_statistics(s));
   return 0;
 }

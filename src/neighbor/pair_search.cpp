@@ -71,24 +71,33 @@ std::array<int, 3> CellGrid::cell_of(const Vec3& p) const {
   return c;
 }
 
-std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<const double> r,
-                                             double factor, double margin) {
+namespace {
+
+/// The search both find_pairs() and find_neighbors() run: validates, bins, and calls
+/// emit(b, i, found) for each particle i of each fixed block b of kBlock particles, with `found`
+/// its neighbours j within the cutoff, ascending, j > i only (upper) or every j != i; blocks in
+/// parallel, a block's particles in order.
+constexpr Index kBlock = 256;
+
+template <class Emit>
+Index search(std::span<const Vec3> x, std::span<const double> r, double factor, double margin,
+             bool upper, const char* who, Emit&& emit) {
   if (x.size() != r.size())
-    throw std::invalid_argument("find_pairs: positions and radii differ in number");
+    throw std::invalid_argument(std::string(who) + ": positions and radii differ in number");
   if (!(std::isfinite(factor) && factor >= 0 && std::isfinite(margin)))
-    throw std::invalid_argument("find_pairs: factor must be >= 0 and margin finite");
-  if (x.empty()) return {};
+    throw std::invalid_argument(std::string(who) + ": factor must be >= 0 and margin finite");
+  if (x.empty()) return 0;
   if (x.size() > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
-    throw std::invalid_argument("find_pairs: too many particles for a 32-bit index");
+    throw std::invalid_argument(std::string(who) + ": too many particles for a 32-bit index");
   const Index n = static_cast<Index>(x.size());
 
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   Vec3 hi = -lo;
   double r_max = 0;
   for (Index i = 0; i < n; ++i) {
-    if (!finite(x[i])) throw std::invalid_argument("find_pairs: non-finite coordinate");
+    if (!finite(x[i])) throw std::invalid_argument(std::string(who) + ": non-finite coordinate");
     if (!(std::isfinite(r[i]) && r[i] >= 0))
-      throw std::invalid_argument("find_pairs: radius " + std::to_string(i) +
+      throw std::invalid_argument(std::string(who) + ": radius " + std::to_string(i) +
                                   " is negative or not finite");
     lo = lo.cwiseMin(x[i]);
     hi = hi.cwiseMax(x[i]);
@@ -96,24 +105,23 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
   }
   const double max_cutoff = 2 * factor * r_max + margin;
   if (!(max_cutoff > 0))
-    throw std::invalid_argument("find_pairs: the largest cutoff is not positive");
+    throw std::invalid_argument(std::string(who) + ": the largest cutoff is not positive");
 
   const CellGrid grid(x, lo, hi, max_cutoff);
   // Copies in cell order, so that the inner loop reads contiguous memory.
   const auto order = grid.particles();
   std::vector<Vec3> xc(x.size());
   std::vector<double> rc(x.size());
+#pragma omp parallel for schedule(static) if (n >= 8 * kBlock)
   for (Index k = 0; k < n; ++k) {
     xc[k] = x[order[k]];
     rc[k] = r[order[k]];
   }
 
-  // Fixed blocks of particles, concatenated in order: the result does not depend on how the
-  // blocks are spread over threads. 256 particles, so that the default sample (3,237 spheres)
-  // is searched on every core too.
-  constexpr Index kBlock = 256;
+  // Fixed blocks of particles, emitted in order within each: the result does not depend on how
+  // the blocks are spread over threads. 256 particles, so that the default sample (3,237
+  // spheres) is searched on every core too.
   const Index nblock = (n + kBlock - 1) / kBlock;
-  std::vector<std::vector<std::array<Index, 2>>> block_pairs(nblock);
   const auto dims = grid.dims();
   const auto particle_cell = grid.particle_cell();
 
@@ -122,7 +130,6 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
     std::vector<Index> found;
 #pragma omp for schedule(dynamic, 1)
     for (Index b = 0; b < nblock; ++b) {
-      auto& out = block_pairs[b];
       const Index end = std::min(n, (b + 1) * kBlock);
       for (Index i = b * kBlock; i < end; ++i) {
         found.clear();
@@ -154,16 +161,30 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
           for (Index k = rows[row][0]; k < rows[row][1]; ++k) {
             const Index j = order[k];
             found[count] = j;
-            count += static_cast<std::size_t>((j > i) &
+            const bool side = upper ? j > i : j != i;
+            count += static_cast<std::size_t>(side &
                                               within_cutoff(xi, xc[k], ri, rc[k], factor, margin));
           }
         found.resize(count);
         std::sort(found.begin(), found.end());
-        for (const Index j : found) out.push_back({i, j});
+        emit(b, i, found);
       }
     }
   }
+  return nblock;
+}
 
+}  // namespace
+
+std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<const double> r,
+                                             double factor, double margin) {
+  std::vector<std::vector<std::array<Index, 2>>> block_pairs(
+      static_cast<std::size_t>((x.size() + kBlock - 1) / kBlock));
+  search(x, r, factor, margin, true, "find_pairs",
+         [&](Index b, Index i, const std::vector<Index>& found) {
+           auto& out = block_pairs[static_cast<std::size_t>(b)];
+           for (const Index j : found) out.push_back({i, j});
+         });
   std::size_t total = 0;
   for (const auto& bp : block_pairs) total += bp.size();
   std::vector<std::array<Index, 2>> pairs;
@@ -173,6 +194,31 @@ std::vector<std::array<Index, 2>> find_pairs(std::span<const Vec3> x, std::span<
     std::vector<std::array<Index, 2>>().swap(bp);
   }
   return pairs;
+}
+
+Adjacency find_neighbors(std::span<const Vec3> x, std::span<const double> r, double factor,
+                         double margin) {
+  const std::size_t n = x.size();
+  const std::size_t nblock = (n + kBlock - 1) / kBlock;
+  std::vector<std::vector<Index>> block_rows(nblock);
+  Adjacency a;
+  a.start.assign(n + 1, 0);
+  search(x, r, factor, margin, false, "find_neighbors",
+         [&](Index b, Index i, const std::vector<Index>& found) {
+           auto& out = block_rows[static_cast<std::size_t>(b)];
+           out.insert(out.end(), found.begin(), found.end());
+           a.start[static_cast<std::size_t>(i) + 1] = static_cast<Index>(found.size());
+         });
+  if (n == 0) return a;
+  for (std::size_t i = 0; i < n; ++i) a.start[i + 1] += a.start[i];
+  a.neighbors.resize(static_cast<std::size_t>(a.start[n]));
+#pragma omp parallel for schedule(static) if (nblock >= 8)
+  for (std::size_t b = 0; b < nblock; ++b) {
+    std::copy(block_rows[b].begin(), block_rows[b].end(),
+              a.neighbors.begin() + a.start[b * static_cast<std::size_t>(kBlock)]);
+    std::vector<Index>().swap(block_rows[b]);
+  }
+  return a;
 }
 
 Adjacency make_adjacency(std::span<const std::array<Index, 2>> pairs, Index n) {

@@ -80,4 +80,11 @@ struct Adjacency {
 };
 Adjacency make_adjacency(std::span<const std::array<Index, 2>> pairs, Index n);
 
+/// make_adjacency(find_pairs(x, r, factor, margin), n) in one parallel pass: each particle's
+/// row comes from its own search of the cells around it (every j != i within the cutoff, the
+/// predicate being symmetric), so no pair list is built and transposed. The same rows, entry for
+/// entry; the same exceptions as find_pairs.
+Adjacency find_neighbors(std::span<const Vec3> x, std::span<const double> r, double factor,
+                         double margin);
+
 }  // namespace satdem::neighbor

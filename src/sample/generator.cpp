@@ -46,6 +46,9 @@ constexpr double kDtStart = 0.1, kDtMax = 0.5, kDtMin = 1e-3;
 constexpr int kFireNmin = 5;
 constexpr double kFireFinc = 1.1, kFireFdec = 0.5, kFireAlpha0 = 0.1, kFireFalpha = 0.99;
 
+// Neighbour entries read ahead in the force loop (the list is padded by as many entries).
+constexpr Index kPrefetchAhead = 32;
+
 // Sums over fixed chunks combined in chunk order: the same bits for any thread count.
 constexpr Index kSumChunk = 4096;
 // Below this many spheres the loops run serially: the work per iteration is too small to pay
@@ -84,7 +87,7 @@ class Relaxer {
       : lo_(lo), hi_(hi), x_(x), r_(r), v_(x.size()), f_(x.size()), ov_(x.size()) {
     r_min_ = *std::min_element(r.begin(), r.end());
     r_max_ = *std::max_element(r.begin(), r.end());
-    skin_ = 0.5 * r_min_;  // 0.5 rebuilt less often than 0.3 and was faster than 0.8
+    skin_ = 0.7 * r_min_;  // bench/RESULTS.md, "The generator at 1e6 spheres, read ahead"
   }
 
   // Relaxes at radius scale `scale` until the largest relative overlap is below `tol`, after
@@ -150,8 +153,9 @@ class Relaxer {
       for (Index i = 0; i < n; ++i) max_d2 = std::max(max_d2, (x_[i] - x_built_[i]).squaredNorm());
       if (2 * std::sqrt(max_d2) + 2 * r_max_ * (scale_ - scale_built_) <= skin_) return;
     }
-    const auto pairs = neighbor::find_pairs(x_, r_, scale_, skin_);
-    adjacency_ = neighbor::make_adjacency(pairs, n);
+    adjacency_ = neighbor::find_neighbors(x_, r_, scale_, skin_);
+    // padding for the force loop's read-ahead: valid indices, never used as neighbours
+    adjacency_.neighbors.resize(adjacency_.neighbors.size() + kPrefetchAhead, 0);
     x_built_ = x_;
     scale_built_ = scale_;
     ++rebuilds_;
@@ -169,8 +173,15 @@ class Relaxer {
       const double ri = s * r_[i];
       Vec3 f = Vec3::Zero();
       double worst = 0;
+      const Index* nb = adjacency_.neighbors.data();
       for (Index k = adjacency_.start[i]; k < adjacency_.start[i + 1]; ++k) {
-        const Index j = adjacency_.neighbors[k];
+        const Index j = nb[k];
+        // the neighbour kPrefetchAhead entries on: its centre and radius are indirect loads the
+        // hardware cannot foresee, and at 3e5 spheres and more they come from memory (the same
+        // arithmetic: the packings are the same to the bit)
+        const auto ahead = static_cast<std::size_t>(nb[k + kPrefetchAhead]);
+        __builtin_prefetch(&x_[ahead]);
+        __builtin_prefetch(&r_[ahead]);
         const double rj = s * r_[j];
         const Vec3 d = xi - x_[j];
         const double contact = ri + rj;
@@ -193,7 +204,10 @@ class Relaxer {
       f_[i] = f;
       ov_[i] = worst;
     }
-    return *std::max_element(ov_.begin(), ov_.end());
+    double worst = 0;  // the overlaps are >= 0; a maximum is exact in any order
+#pragma omp parallel for schedule(static) reduction(max : worst) if (n >= kParallelMin)
+    for (Index i = 0; i < n; ++i) worst = std::max(worst, ov_[i]);
+    return worst;
   }
 
   Vec3 lo_, hi_;

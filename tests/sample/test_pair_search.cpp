@@ -170,3 +170,28 @@ TEST(PairSearch, IndependentOfThreadCount) {
   EXPECT_EQ(one, four);
 }
 #endif
+
+TEST(PairSearch, NeighborRowsAreTheAdjacencyOfThePairs) {
+  // find_neighbors() searches each particle's rows on its own (every j != i): the same rows,
+  // entry for entry, as the pairs' adjacency, on clouds with many and with no neighbours, with
+  // coincident points and zero radii, and over several blocks of the search (n > 256)
+  int seed = 100;
+  for (const int n : {1, 2, 50, 700, 3000})
+    for (const double factor : {0.0, 1.0, 1.5})
+      for (const double margin : {0.0, 0.05}) {
+        if (factor == 0 && margin == 0) continue;
+        const Cloud c = random_cloud(n, 1.0, 0.01, 0.06, ++seed);
+        const auto want = neighbor::make_adjacency(find_pairs(c.x, c.r, factor, margin), n);
+        const auto got = neighbor::find_neighbors(c.x, c.r, factor, margin);
+        EXPECT_EQ(got.start, want.start) << "n " << n << " factor " << factor;
+        EXPECT_EQ(got.neighbors, want.neighbors) << "n " << n << " factor " << factor;
+      }
+  std::vector<Vec3> x{{0, 0, 0}, {0, 0, 0}, {1, 0, 0}, {1, 0, 0.5}};
+  std::vector<double> r{0, 0, 0, 0};
+  const auto a = neighbor::find_neighbors(x, r, 1.0, 0.5);
+  EXPECT_EQ(a.start, (std::vector<Index>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(a.neighbors, (std::vector<Index>{1, 0, 3, 2}));
+  EXPECT_EQ(neighbor::find_neighbors({}, {}, 1.0, 0.0).start, (std::vector<Index>{0}));
+  r.pop_back();
+  EXPECT_THROW(neighbor::find_neighbors(x, r, 1.0, 0.0), std::invalid_argument);
+}
