@@ -5,15 +5,17 @@
 #
 #   bash bench/impact_speed.sh [--satdem BIN] [--time S] [--runs N] [--set KEY=VALUE ...]
 #
-# --time: simulated time [s] (default 1e-4; 1e-3 is the item's target, about an hour today);
+# --time: simulated time [s] (default 1e-3, the item's target: about 4 minutes on the 2-core VM
+# of 2026-12-21; 1e-4 for a quick look);
 # --runs: repetitions (the median is printed; default 1); SIZE="LX LY LZ" in the environment
 # sets another slab (then add --set 'sample.size_m=[...]' to match). The sample is generated once (the
 # generator's time is printed too) and the runs read it with sample.file, so that they time the
-# run's loop alone. An estimate from a short run is a lower bound of the 1 ms run: links break
-# and fragments fly more later on, which costs neighbour work.
+# run's loop alone (the run's whole wall time, its set-up included, is printed too). An estimate
+# from a short run is a lower bound of the 1 ms run: links break and fragments fly more later on,
+# which costs neighbour work.
 set -euo pipefail
 BIN=build/satdem
-T=1e-4
+T=1e-3
 RUNS=1
 SETS=()
 while [ $# -gt 0 ]; do
@@ -58,5 +60,9 @@ print(f"spheres {n}, links {s['initial_links']}, time step {dt:.4g} s, {steps} s
 print(f"loop wall {wall:.1f} s (median of {runs}): {per_step * 1e3:.1f} ms per step, "
       f"{per_step / n * 1e6:.3f} us per sphere-step; stages " +
       ", ".join(f"{k} {v:.1f} s" for k, v in t["stages_s"].items() if k != "steps"))
-print(f"1 ms at this rate: {1e-3 / dt * per_step:.0f} s ({1e-3 / dt:.0f} steps)")
+print(f"whole run {t['wall_time_s']:.1f} s (set-up included); neighbour searches "
+      f"{t['neighbor_searches']}, list changes {t['neighbor_rebuilds']}, Lanczos runs of the guard "
+      f"{t['guards']['stability_limit_runs']}")
+if s["simulated_time_s"] < 0.99e-3:
+    print(f"1 ms at this rate: {1e-3 / dt * per_step:.0f} s ({1e-3 / dt:.0f} steps)")
 EOF

@@ -616,9 +616,9 @@ void Simulation::update_neighbors() {
     for (std::size_t i = 0; i < n; ++i) moved = moved || moved_past_skin(i);
     if (!moved && !links_broke_) return;
   }
-  // Links that broke since the last update: their pairs become contact candidates. Without a
-  // search they stay in place, retired (no force, kRetired), and join the candidates as they are;
-  // a search drops every broken link for good first, then finds their pairs like any other.
+  // Links that broke since the last update: their pairs become contact candidates. They stay in
+  // place, retired (no force, kRetired), until more than 1/32 of the links are retired; without a
+  // search their pairs join the candidates as they are, a search finds them like any other.
   if (links_broke_ && !moved) {
     std::vector<std::array<Index, 2>> broken;  // in link order, i.e. sorted by pair
     std::size_t retired = 0;
@@ -649,7 +649,19 @@ void Simulation::update_neighbors() {
     return;
   }
   links_broke_ = false;
-  drop_broken_links();
+  {
+    // The broken links stay in place, retired, as between searches, until they are more than
+    // 1/32 of the list (a compaction moves every link's arrays: at every search of an impact that
+    // was a fifth of the neighbour stage); the search finds their pairs like any other, and the
+    // merge below takes them as contacts, since only an intact link keeps a pair out
+    std::size_t retired = 0;
+    for (std::size_t k = 0; k < links.size(); ++k)
+      if (links.state[k] & kBroken) {
+        links.state[k] |= kRetired;
+        ++retired;
+      }
+    if (32 * retired > links.size()) drop_broken_links();
+  }
   std::vector<std::array<Index, 2>> candidates;
   if (settings.adaptive_skin) {
     // each sphere's half-skin for the coming interval: the distance it covers in kSkinSteps
@@ -675,13 +687,16 @@ void Simulation::update_neighbors() {
   // Merge the new candidate list with the old contacts (both sorted by pair) to keep the history
   // of touching contacts, and skip the pairs that hold an intact link.
   // First count the candidates that hold no intact link, so the arrays get their size once.
+  auto linked = [&](std::size_t li, std::uint64_t k) {
+    return li < links.size() && pair_key(links.pair[li]) == k && !(links.state[li] & kBroken);
+  };
   std::size_t count = 0;
   {
     std::size_t li = 0;
     for (const auto& pr : candidates) {
       const std::uint64_t k = pair_key(pr);
       while (li < links.size() && pair_key(links.pair[li]) < k) ++li;
-      count += (li < links.size() && pair_key(links.pair[li]) == k) ? 0 : 1;
+      count += linked(li, k) ? 0 : 1;
     }
   }
   Interactions next;
@@ -690,7 +705,7 @@ void Simulation::update_neighbors() {
   for (const auto& pr : candidates) {
     const std::uint64_t k = pair_key(pr);
     while (li < links.size() && pair_key(links.pair[li]) < k) ++li;
-    if (li < links.size() && pair_key(links.pair[li]) == k) continue;
+    if (linked(li, k)) continue;
     while (old < contacts.size() && pair_key(contacts.pair[old]) < k) ++old;
     if (old < contacts.size() && pair_key(contacts.pair[old]) == k)
       copy_contact(next, out, contacts, old);

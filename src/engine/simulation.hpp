@@ -375,8 +375,8 @@ class Simulation {
   // Per particle, the interactions it takes part in, in a fixed order: its links in link order,
   // then its contacts in contact order, as two CSRs (entry = 2 k + side) so that a change of the
   // contact list (links breaking, at almost every step of an impact) rebuilds only the contacts'
-  // rows; the links' are rebuilt when the links change (drop_broken_links(): at a search, or once
-  // the retired links are more than 1/32 of the list).
+  // rows; the links' are rebuilt when the links change (drop_broken_links(): once the retired
+  // links are more than 1/32 of the list).
   mutable std::vector<std::int64_t> link_adjacency_offset_, link_adjacency_;
   mutable std::vector<std::int64_t> contact_adjacency_offset_, contact_adjacency_;
   mutable bool link_adjacency_valid_ = false;

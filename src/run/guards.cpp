@@ -25,7 +25,7 @@ std::string vec_text(const Vec3& v) {
 
 }  // namespace
 
-Guards::Guards(const Scenario& s, const Simulation& sim, const RunState& st)
+Guards::Guards(const Scenario& s, const Simulation& sim, const RunState& st, double stability_limit)
     : s_(s), energy_floor_(st.energy_floor) {
   for (std::size_t i = 0; i < sim.particles.size(); ++i)
     if (sim.particles.blocked[i]) blocked_.push_back(i);
@@ -35,6 +35,10 @@ Guards::Guards(const Scenario& s, const Simulation& sim, const RunState& st)
     // halfway from the asked fraction to it
     time_step_limit_ = 1.0;
     warn_ratio_ = 0.5 * (1.0 + s.safety_factor);
+    if (stability_limit > 0) {  // the set-up's Lanczos run, in this very state
+      eigen_reference_ = stability_limit;
+      spring_reference_ = sim.tracked_critical_time_step();
+    }
   } else {
     // Leapfrog on the stiffest sphere is stable up to about sqrt(2) times the estimate (the
     // estimate sums every stiffness on the sphere); a scenario may ask for more (up to 1.5).

@@ -25,7 +25,10 @@ struct Failure {
 
 class Guards {
  public:
-  Guards(const Scenario& s, const Simulation& sim, const RunState& st);
+  /// stability_limit: the Lanczos limit the run's step was set from in this state (a fresh run
+  /// with time.step_estimate = "eigenvalue"), which the time-step check then starts from instead
+  /// of a Lanczos run of its own at its first check; 0 when unknown (a resumed run).
+  Guards(const Scenario& s, const Simulation& sim, const RunState& st, double stability_limit = 0);
 
   /// The work the walls and the driven layers did on the sample during the last step.
   void add_work(const Simulation& sim, RunState& st) const;

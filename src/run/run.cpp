@@ -155,7 +155,11 @@ struct Run::Impl {
     if (decomposed)
       checkpoints->set_ranks(comm.rank() == 0,
                              [this](bool due) { return comm.max(due ? 1.0 : 0.0) > 0; });
-    guards.emplace(s, sim, st);
+    // a fresh run's step came from a Lanczos run in this state (setup_simulation()): the guard
+    // starts from it (at 3e5 spheres one Lanczos run is 2 s of a single core)
+    guards.emplace(
+        s, sim, st,
+        !resumed && s.step_estimate == "eigenvalue" ? sim.settings.dt / s.safety_factor : 0.0);
     if (files) history_file.emplace(opt.out_dir / "history.csv");
     checkpoints->start(st.checkpoint_every, st.steps, resumed);
     loop_start = RunClock::now();
