@@ -95,42 +95,55 @@ double Simulation::projectile_stiffness(Index i) const {
                                             particles.radius[static_cast<std::size_t>(i)]);
 }
 
+Simulation::SpringTerms Simulation::spring_terms(const model::InteractionGeometry& g,
+                                                 bool with_moments) const {
+  const auto& p = settings.params;
+  const auto [kn, ks] = springs_of(g);
+  const double arm = 0.5 * g.d0;
+  return {std::max(kn, ks),
+          (with_moments ? std::max(model::bending_stiffness(p, g), model::twisting_stiffness(p, g))
+                        : 0.0) +
+              ks * arm * arm};
+}
+
+double Simulation::water_tangent() const {
+  // the EOS tangent at the design pressure, the largest of model::capped_water_pressure()
+  const auto& p = settings.params;
+  return model::mie_gruneisen_tangent(
+      p, model::mie_gruneisen_compression_at(p, settings.pore.design_pressure));
+}
+
+double Simulation::water_spring(const model::InteractionGeometry& g, double tangent) const {
+  return model::pore_water_stiffness(g.area, g.d0, tangent, g.saturation, settings.params.phi_i,
+                                     settings.link_density);
+}
+
+bool Simulation::water_in_time_step() const {
+  return settings.law == "saturated" && settings.water_model == model::WaterModel::PorePressure;
+}
+
 double Simulation::critical_time_step() const {
   const std::size_t n = particles.size();
   std::vector<double> k_trans(n, 0.0), k_rot(n, 0.0);
-  const auto& p = settings.params;
   auto add = [&](const Interactions& inter, bool with_moments) {
     for (std::size_t k = 0; k < inter.size(); ++k) {
       if (inter.state[k] & kBroken) continue;  // a broken link waiting for the next search
-      const auto& g = inter.geometry[k];
-      const auto [kn, ks] = springs_of(g);
-      const double arm = 0.5 * g.d0;
-      const double kr =
-          (with_moments ? std::max(model::bending_stiffness(p, g), model::twisting_stiffness(p, g))
-                        : 0.0) +
-          ks * arm * arm;
+      const SpringTerms t = spring_terms(inter.geometry[k], with_moments);
       for (Index i : inter.pair[k]) {
-        k_trans[i] += std::max(kn, ks);
-        k_rot[i] += kr;
+        k_trans[i] += t.trans;
+        k_rot[i] += t.rot;
       }
     }
   };
   add(links, true);
   add(contacts, false);
-  if (settings.law == "saturated" && settings.water_model == model::WaterModel::PorePressure) {
-    // the water's undrained stiffness (model::pore_water_stiffness) with the EOS tangent at the
-    // design pressure, the largest of model::capped_water_pressure()
-    const double tangent = model::mie_gruneisen_tangent(
-        p, model::mie_gruneisen_compression_at(p, settings.pore.design_pressure));
+  if (water_in_time_step()) {
+    const double tangent = water_tangent();
     auto add_water = [&](const Interactions& inter) {
       for (std::size_t k = 0; k < inter.size(); ++k) {
         if (inter.state[k] & kBroken) continue;  // a broken link waiting for the next search
-        const auto& g = inter.geometry[k];
-        const auto [a, b] = inter.pair[k];
-        const double kw = model::pore_water_stiffness(g.area, g.d0, tangent, g.saturation, p.phi_i,
-                                                      settings.link_density);
-        k_trans[a] += kw;
-        k_trans[b] += kw;
+        const double kw = water_spring(inter.geometry[k], tangent);
+        for (Index i : inter.pair[k]) k_trans[i] += kw;
       }
     };
     add_water(links);
@@ -162,40 +175,28 @@ double Simulation::time_step_from_sums(const std::vector<double>& k_trans,
 void Simulation::sphere_spring_sums(std::size_t i, double& k_trans, double& k_rot) const {
   // critical_time_step()'s terms for sphere i in the order it adds them: its links in link order,
   // its contacts in contact order (the CSRs' order), then the water's over both
-  const auto& p = settings.params;
   double kt = 0, kr = 0;
+  const bool with_water = water_in_time_step();
+  const double tangent = with_water ? water_tangent() : 0.0;
   auto add = [&](const Interactions& inter, const std::vector<std::int64_t>& offset,
-                 const std::vector<std::int64_t>& entries, bool with_moments) {
+                 const std::vector<std::int64_t>& entries, bool with_moments, bool water) {
     for (auto e = offset[i]; e < offset[i + 1]; ++e) {
       const auto k = static_cast<std::size_t>(entries[static_cast<std::size_t>(e)] >> 1);
       if (inter.state[k] & kBroken) continue;
-      const auto& g = inter.geometry[k];
-      const auto [kn, ks] = springs_of(g);
-      const double arm = 0.5 * g.d0;
-      kt += std::max(kn, ks);
-      kr +=
-          (with_moments ? std::max(model::bending_stiffness(p, g), model::twisting_stiffness(p, g))
-                        : 0.0) +
-          ks * arm * arm;
+      if (water) {
+        kt += water_spring(inter.geometry[k], tangent);
+      } else {
+        const SpringTerms t = spring_terms(inter.geometry[k], with_moments);
+        kt += t.trans;
+        kr += t.rot;
+      }
     }
   };
-  add(links, link_adjacency_offset_, link_adjacency_, true);
-  add(contacts, contact_adjacency_offset_, contact_adjacency_, false);
-  if (settings.law == "saturated" && settings.water_model == model::WaterModel::PorePressure) {
-    const double tangent = model::mie_gruneisen_tangent(
-        p, model::mie_gruneisen_compression_at(p, settings.pore.design_pressure));
-    auto add_water = [&](const Interactions& inter, const std::vector<std::int64_t>& offset,
-                         const std::vector<std::int64_t>& entries) {
-      for (auto e = offset[i]; e < offset[i + 1]; ++e) {
-        const auto k = static_cast<std::size_t>(entries[static_cast<std::size_t>(e)] >> 1);
-        if (inter.state[k] & kBroken) continue;
-        const auto& g = inter.geometry[k];
-        kt += model::pore_water_stiffness(g.area, g.d0, tangent, g.saturation, p.phi_i,
-                                          settings.link_density);
-      }
-    };
-    add_water(links, link_adjacency_offset_, link_adjacency_);
-    add_water(contacts, contact_adjacency_offset_, contact_adjacency_);
+  add(links, link_adjacency_offset_, link_adjacency_, true, false);
+  add(contacts, contact_adjacency_offset_, contact_adjacency_, false, false);
+  if (with_water) {
+    add(links, link_adjacency_offset_, link_adjacency_, false, true);
+    add(contacts, contact_adjacency_offset_, contact_adjacency_, false, true);
   }
   k_trans = kt;
   k_rot = kr;

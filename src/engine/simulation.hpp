@@ -444,6 +444,18 @@ class Simulation {
     bool valid = false;
   };
   mutable SpringSums spring_;
+  /// What one unbroken interaction adds to each of its spheres in critical_time_step(): the
+  /// stiffer of its normal and shear springs on the translation, its moment springs and the
+  /// shear spring at the contact point's arm on the rotation
+  struct SpringTerms {
+    double trans = 0, rot = 0;
+  };
+  SpringTerms spring_terms(const model::InteractionGeometry& g, bool with_moments) const;
+  /// the pore water's undrained stiffness on an interaction (water_in_time_step() only), with
+  /// water_tangent(), the EOS tangent at the design pressure
+  double water_spring(const model::InteractionGeometry& g, double tangent) const;
+  double water_tangent() const;
+  bool water_in_time_step() const;
   /// One sphere's spring sums over its interactions in CSR order (the CSRs valid)
   void sphere_spring_sums(std::size_t i, double& k_trans, double& k_rot) const;
   /// min sqrt(m / K) over the spheres from their spring sums, with the walls and the projectile

@@ -276,24 +276,32 @@ TEST(Impact, TrackedTimeStepEstimateIsTheFullOneAtEveryStep) {
   // tracked form recomputes only the spheres whose interactions changed since its last call and
   // must give the full computation's bits whatever happened in between: breaks not yet retired,
   // retirements, the compaction of the retired links, searches of the whole sample.
-  satdem::Run run(small_impact(0.03, {"projectile.velocity_m_s=[0,0,-400]",
-                                      "test.clamped_rim_m=0.008", "test.duration_s=0.0001"}),
-                  in_memory());
-  const Simulation& sim = run.simulation();
-  std::size_t checked = 0;
-  while (!run.finished()) {
-    run.advance(1);
-    const double tracked = sim.tracked_critical_time_step();
-    ASSERT_EQ(tracked, sim.critical_time_step()) << "step " << run.step();
-    ++checked;
-    // and twice in a row (nothing changed): the kept sums as they are
-    if (run.step() % 50 == 0) {
-      ASSERT_EQ(sim.tracked_critical_time_step(), tracked);
+  // Twice: the shipped water, and the per-sphere pore water whose undrained stiffness the
+  // estimate adds over every unbroken pair (with the spring sum's step: Lanczos leaves it out)
+  for (const std::vector<std::string>& water :
+       {std::vector<std::string>{},
+        std::vector<std::string>{"material.water_model=\"pore_pressure\"", "material.saturation=1",
+                                 "time.step_estimate=\"spring_sum\"", "time.safety_factor=0.7"}}) {
+    std::vector<std::string> keys = {"projectile.velocity_m_s=[0,0,-400]",
+                                     "test.clamped_rim_m=0.008", "test.duration_s=0.0001"};
+    keys.insert(keys.end(), water.begin(), water.end());
+    satdem::Run run(small_impact(0.03, keys), in_memory());
+    const Simulation& sim = run.simulation();
+    std::size_t checked = 0;
+    while (!run.finished()) {
+      run.advance(1);
+      const double tracked = sim.tracked_critical_time_step();
+      ASSERT_EQ(tracked, sim.critical_time_step()) << "step " << run.step();
+      ++checked;
+      // and twice in a row (nothing changed): the kept sums as they are
+      if (run.step() % 50 == 0) {
+        ASSERT_EQ(sim.tracked_critical_time_step(), tracked);
+      }
     }
+    // the run did what the estimate has to follow
+    EXPECT_GT(sim.total_broken_links(), 100u);
+    EXPECT_GT(sim.neighbor_searches(), 2u);
+    EXPECT_GT(sim.neighbor_rebuilds(), sim.neighbor_searches() + 20);  // retirements
+    EXPECT_GT(checked, 100u);
   }
-  // the run did what the estimate has to follow
-  EXPECT_GT(sim.total_broken_links(), 100u);
-  EXPECT_GT(sim.neighbor_searches(), 2u);
-  EXPECT_GT(sim.neighbor_rebuilds(), sim.neighbor_searches() + 20);  // retirements
-  EXPECT_GT(checked, 100u);
 }
