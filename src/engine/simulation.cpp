@@ -156,18 +156,27 @@ double Simulation::time_step_from_sums(const std::vector<double>& k_trans,
                                        const std::vector<double>& k_rot) const {
   const std::size_t n = particles.size();
   const auto& p = settings.params;
-  double dt = std::numeric_limits<double>::infinity();  // a minimum: exact in any order
-#pragma omp parallel for schedule(static) reduction(min : dt) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double kw = walls.enabled ? 2.0 * wall_stiffness(static_cast<Index>(i)) : 0.0;
-    // any sphere may meet the projectile: its contact's normal spring, and the tangential one
-    // (G / E of it) on the sphere's rotation with the arm R
-    const double kp = projectile.enabled ? projectile_stiffness(static_cast<Index>(i)) : 0.0;
-    const double r = particles.radius[i];
-    const double kt = k_trans[i] + kw + kp;
-    const double kr = k_rot[i] + (p.E > 0 ? p.G / p.E : 0.0) * kp * r * r;
-    if (kt > 0) dt = std::min(dt, std::sqrt(particles.mass[i] / kt));
-    if (kr > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / kr));
+  // A minimum, exact in any order. Not an OpenMP min reduction: its private copies start at
+  // the type's largest finite value with clang (infinity with GCC), and a sample without any
+  // stiffness has no limit (infinity).
+  double dt = std::numeric_limits<double>::infinity();
+#pragma omp parallel if (n > kParallelMin)
+  {
+    double mine = std::numeric_limits<double>::infinity();
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      const double kw = walls.enabled ? 2.0 * wall_stiffness(static_cast<Index>(i)) : 0.0;
+      // any sphere may meet the projectile: its contact's normal spring, and the tangential one
+      // (G / E of it) on the sphere's rotation with the arm R
+      const double kp = projectile.enabled ? projectile_stiffness(static_cast<Index>(i)) : 0.0;
+      const double r = particles.radius[i];
+      const double kt = k_trans[i] + kw + kp;
+      const double kr = k_rot[i] + (p.E > 0 ? p.G / p.E : 0.0) * kp * r * r;
+      if (kt > 0) mine = std::min(mine, std::sqrt(particles.mass[i] / kt));
+      if (kr > 0) mine = std::min(mine, std::sqrt(particles.inertia[i] / kr));
+    }
+#pragma omp critical(satdem_time_step_min)
+    dt = std::min(dt, mine);
   }
   return dt;
 }
