@@ -631,14 +631,7 @@ void Simulation::update_neighbors() {
   // search their pairs join the candidates as they are, a search finds them like any other.
   if (links_broke_ && !moved) {
     std::vector<std::array<Index, 2>> broken;  // in link order, i.e. sorted by pair
-    std::size_t retired = 0;
-    for (std::size_t k = 0; k < links.size(); ++k) {
-      if ((links.state[k] & kBroken) && !(links.state[k] & kRetired)) {
-        links.state[k] |= kRetired;
-        broken.push_back(links.pair[k]);
-      }
-      retired += (links.state[k] & kRetired) ? 1 : 0;
-    }
+    const std::size_t retired = retire_broken_links(&broken);
     links_broke_ = false;
     if (spring_.valid) {  // tracked_critical_time_step(): these spheres' sums changed
       if (spring_.changed.size() + 2 * broken.size() > n) {
@@ -650,28 +643,15 @@ void Simulation::update_neighbors() {
       }
     }
     add_contact_candidates(broken);  // the candidate list still holds: only these join it
-    // A retired link costs the force loop as much as a live one. A lab test searches rarely (its
-    // spheres move little) while its links break by the thousand, so the retired links are
-    // dropped here once they are more than 1/32 of the list: at most 3 % of the loop is spent on
-    // dead links, for one compaction (a pass over the arrays, a few percent of one force
-    // evaluation) per 1/32 of the links broken. Their pairs are contact candidates already.
-    if (32 * retired > links.size()) drop_broken_links();
+    drop_retired_links_if_many(retired);
     return;
   }
   links_broke_ = false;
-  {
-    // The broken links stay in place, retired, as between searches, until they are more than
-    // 1/32 of the list (a compaction moves every link's arrays: at every search of an impact that
-    // was a fifth of the neighbour stage); the search finds their pairs like any other, and the
-    // merge below takes them as contacts, since only an intact link keeps a pair out
-    std::size_t retired = 0;
-    for (std::size_t k = 0; k < links.size(); ++k)
-      if (links.state[k] & kBroken) {
-        links.state[k] |= kRetired;
-        ++retired;
-      }
-    if (32 * retired > links.size()) drop_broken_links();
-  }
+  // The broken links stay in place, retired, as between searches (a compaction moves every
+  // link's arrays: at every search of an impact that was a fifth of the neighbour stage); the
+  // search finds their pairs like any other, and the merge below takes them as contacts, since
+  // only an intact link keeps a pair out
+  drop_retired_links_if_many(retire_broken_links(nullptr));
   std::vector<std::array<Index, 2>> candidates;
   if (settings.adaptive_skin) {
     // each sphere's half-skin for the coming interval: the distance it covers in kSkinSteps
@@ -729,6 +709,27 @@ void Simulation::update_neighbors() {
   adjacency_valid_ = false;
   ++rebuilds_;
   ++searches_;
+}
+
+std::size_t Simulation::retire_broken_links(std::vector<std::array<Index, 2>>* newly) {
+  std::size_t retired = 0;
+  for (std::size_t k = 0; k < links.size(); ++k) {
+    if ((links.state[k] & kBroken) && !(links.state[k] & kRetired)) {
+      links.state[k] |= kRetired;
+      if (newly) newly->push_back(links.pair[k]);
+    }
+    retired += (links.state[k] & kRetired) ? 1 : 0;
+  }
+  return retired;
+}
+
+void Simulation::drop_retired_links_if_many(std::size_t retired) {
+  // A retired link costs the force loop as much as a live one. A lab test searches rarely (its
+  // spheres move little) while its links break by the thousand, so the retired links are dropped
+  // once they are more than 1/32 of the list: at most 3 % of the loop is spent on dead links,
+  // for one compaction (a pass over the arrays, a few percent of one force evaluation) per 1/32
+  // of the links broken. Their pairs are contact candidates already.
+  if (32 * retired > links.size()) drop_broken_links();
 }
 
 void Simulation::drop_broken_links() {

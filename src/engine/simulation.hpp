@@ -329,6 +329,11 @@ class Simulation {
   void update_neighbors();
   /// Adds pairs (sorted, none of them a candidate yet) to the contact candidates, in order.
   void add_contact_candidates(const std::vector<std::array<Index, 2>>& pairs);
+  /// Marks every broken link retired (kRetired), the newly retired ones' pairs into *newly in link
+  /// order (if given); returns how many links are retired in all.
+  std::size_t retire_broken_links(std::vector<std::array<Index, 2>>* newly);
+  /// drop_broken_links() once `retired` is more than 1/32 of the links.
+  void drop_retired_links_if_many(std::size_t retired);
   /// Removes every broken link (retired or not) from the link arrays, the others kept in order,
   /// and marks the links' adjacency for a rebuild; nothing if none is broken.
   void drop_broken_links();

@@ -36,20 +36,28 @@ Cloud random_cloud(int n, double extent, double r_min, double r_max, std::uint64
   return c;
 }
 
+/// Calls check(cloud, n, factor, margin) over the sweep both searches are tested on: several
+/// densities (n up to `n_max`, over several blocks of the search), radius spreads, factors and
+/// margins; each cloud from its own seed after `seed`.
+template <class Check>
+void for_each_random_set(int seed, int n_max, Check&& check) {
+  for (const int n : {1, 2, 50, 700, n_max})
+    for (const double factor : {0.0, 1.0, 1.5})
+      for (const double margin : {0.0, 0.05}) {
+        if (factor == 0 && margin == 0) continue;
+        check(random_cloud(n, 1.0, 0.01, 0.06, ++seed), n, factor, margin);
+      }
+}
+
 }  // namespace
 
 TEST(PairSearch, EqualsBruteForceOnRandomSets) {
   // Several densities, radius spreads, factors and margins; the comparison is exact because both
   // sides use the same predicate.
-  int seed = 0;
-  for (const int n : {1, 2, 50, 700, 2000})
-    for (const double factor : {0.0, 1.0, 1.5})
-      for (const double margin : {0.0, 0.05}) {
-        if (factor == 0 && margin == 0) continue;
-        const Cloud c = random_cloud(n, 1.0, 0.01, 0.06, ++seed);
-        EXPECT_EQ(find_pairs(c.x, c.r, factor, margin), brute_force(c.x, c.r, factor, margin))
-            << "n " << n << " factor " << factor << " margin " << margin;
-      }
+  for_each_random_set(0, 2000, [](const Cloud& c, int n, double factor, double margin) {
+    EXPECT_EQ(find_pairs(c.x, c.r, factor, margin), brute_force(c.x, c.r, factor, margin))
+        << "n " << n << " factor " << factor << " margin " << margin;
+  });
 }
 
 TEST(PairSearch, ZeroRadiiAndCoincidentPoints) {
@@ -175,17 +183,12 @@ TEST(PairSearch, NeighborRowsAreTheAdjacencyOfThePairs) {
   // find_neighbors() searches each particle's rows on its own (every j != i): the same rows,
   // entry for entry, as the pairs' adjacency, on clouds with many and with no neighbours, with
   // coincident points and zero radii, and over several blocks of the search (n > 256)
-  int seed = 100;
-  for (const int n : {1, 2, 50, 700, 3000})
-    for (const double factor : {0.0, 1.0, 1.5})
-      for (const double margin : {0.0, 0.05}) {
-        if (factor == 0 && margin == 0) continue;
-        const Cloud c = random_cloud(n, 1.0, 0.01, 0.06, ++seed);
-        const auto want = neighbor::make_adjacency(find_pairs(c.x, c.r, factor, margin), n);
-        const auto got = neighbor::find_neighbors(c.x, c.r, factor, margin);
-        EXPECT_EQ(got.start, want.start) << "n " << n << " factor " << factor;
-        EXPECT_EQ(got.neighbors, want.neighbors) << "n " << n << " factor " << factor;
-      }
+  for_each_random_set(100, 3000, [](const Cloud& c, int n, double factor, double margin) {
+    const auto want = neighbor::make_adjacency(find_pairs(c.x, c.r, factor, margin), n);
+    const auto got = neighbor::find_neighbors(c.x, c.r, factor, margin);
+    EXPECT_EQ(got.start, want.start) << "n " << n << " factor " << factor;
+    EXPECT_EQ(got.neighbors, want.neighbors) << "n " << n << " factor " << factor;
+  });
   std::vector<Vec3> x{{0, 0, 0}, {0, 0, 0}, {1, 0, 0}, {1, 0, 0.5}};
   std::vector<double> r{0, 0, 0, 0};
   const auto a = neighbor::find_neighbors(x, r, 1.0, 0.5);
