@@ -230,7 +230,8 @@ if(SATDEM_WITH_MPI)
   # on any number of ranks. Its own main (MPI started before the tests, ended after them).
   add_executable(satdem_mpi_tests tests/parallel/mpi_main.cpp tests/parallel/test_comm.cpp
                  tests/parallel/test_decomposed_mpi.cpp tests/parallel/test_run_mpi.cpp
-                 tests/parallel/test_partition_over_ranks.cpp)
+                 tests/parallel/test_partition_over_ranks.cpp
+                 tests/parallel/test_setup_by_region_mpi.cpp)
   target_link_libraries(satdem_mpi_tests PRIVATE satdem_run satdem_domain satdem_loading satdem_sample
                         GTest::gtest)
   target_compile_definitions(satdem_mpi_tests PRIVATE SATDEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

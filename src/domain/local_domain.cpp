@@ -46,6 +46,17 @@ void copy_uniform_pore_pressure(const Simulation& from, Simulation& to) {
       where, a, b));
 }
 
+/// The halo exchange's buffers for d's plan: 9 doubles per sphere sent or received.
+void size_exchange_buffers(Decomposition& d) {
+  const std::size_t peers = d.plan.send.size();
+  d.out.resize(peers);
+  d.in.resize(peers);
+  for (std::size_t q = 0; q < peers; ++q) {
+    d.out[q].assign(9 * d.plan.send[q].size(), 0.0);
+    d.in[q].assign(9 * d.plan.receive[q].size(), 0.0);
+  }
+}
+
 /// The rank's spheres and everything but the interactions (make_local_domain*).
 LocalDomain local_part(const Simulation& whole, const parallel::Partition& partition, int rank,
                        double cutoff, const parallel::Comm* comm, double margin) {
@@ -72,13 +83,7 @@ LocalDomain local_part(const Simulation& whole, const parallel::Partition& parti
   d.cutoff = cutoff;
   d.margin = margin;
   d.plan_position = L.position;
-  const std::size_t peers = d.plan.send.size();
-  d.out.resize(peers);
-  d.in.resize(peers);
-  for (std::size_t q = 0; q < peers; ++q) {
-    d.out[q].assign(9 * d.plan.send[q].size(), 0.0);
-    d.in[q].assign(9 * d.plan.receive[q].size(), 0.0);
-  }
+  size_exchange_buffers(d);
   return d;
 }
 
@@ -98,6 +103,24 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
         d.plan.owned[static_cast<std::size_t>(a)] || d.plan.owned[static_cast<std::size_t>(b)];
   }
   d.sim.links.compact(keep);
+  return d;
+}
+
+LocalDomain make_local_domain_of_positions(std::span<const Vec3> positions,
+                                           const parallel::Partition& partition, int rank,
+                                           double cutoff, const parallel::Comm* comm,
+                                           double margin) {
+  LocalDomain d;
+  d.plan = parallel::halo_plan(positions, partition, rank, cutoff);
+  const std::size_t n = d.plan.local.size();
+  Particles& L = d.sim.particles;
+  L.resize(n);
+  for (std::size_t k = 0; k < n; ++k) L.position[k] = positions[d.plan.local[k]];
+  d.sim.set_part({d.plan.owned, comm, d.plan.local, d.plan.send, d.plan.receive});
+  d.cutoff = cutoff;
+  d.margin = margin;
+  d.plan_position = L.position;
+  size_exchange_buffers(d);
   return d;
 }
 
@@ -534,13 +557,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   ns.half_skin.clear();
   sim.set_neighbor_state(std::move(ns));
   d.plan = std::move(plan);
-  const std::size_t peers = d.plan.send.size();
-  d.out.assign(peers, {});
-  d.in.assign(peers, {});
-  for (std::size_t q = 0; q < peers; ++q) {
-    d.out[q].assign(9 * d.plan.send[q].size(), 0.0);
-    d.in[q].assign(9 * d.plan.receive[q].size(), 0.0);
-  }
+  size_exchange_buffers(d);
   d.plan_position = sim.particles.position;
   ++d.replans;
 }

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "engine/simulation.hpp"
@@ -47,6 +48,16 @@ struct LocalDomain : Decomposition {
 LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition& partition,
                               int rank, double cutoff, double interaction_radius,
                               const parallel::Comm* comm = nullptr, double margin = 0);
+
+/// The rank's part of a run about to start from `positions` (every sphere's, in global order: a
+/// sample's centres), without a whole Simulation (the set-up by regions, docs/PARALLEL.md): its
+/// plan and the exchange's buffers, and a Simulation with the plan's spheres (entry k is sphere
+/// plan.local[k]) at their positions, every other field of theirs left for the caller to set
+/// (setup_simulation() with the plan's spheres), and its part set over `comm`.
+LocalDomain make_local_domain_of_positions(std::span<const Vec3> positions,
+                                           const parallel::Partition& partition, int rank,
+                                           double cutoff, const parallel::Comm* comm,
+                                           double margin);
 
 /// The rank's domain of a running simulation `whole` (read from a checkpoint, or gathered): as
 /// make_local_domain(), but its links and contacts are `whole`'s, with their history, those

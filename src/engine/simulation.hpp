@@ -142,6 +142,8 @@ class Simulation {
   void exchange_ghost_values(std::size_t per_sphere,
                              const std::function<void(std::size_t, double*)>& pack,
                              const std::function<void(std::size_t, const double*)>& unpack) const;
+  /// The smallest over every rank of a value (collective).
+  double global_minimum(double local) const { return part_.comm ? part_.comm->min(local) : local; }
   /// The sum over every rank of an integer (collective).
   std::int64_t global_count(std::int64_t local) const {
     return part_.comm ? part_.comm->sum(local) : local;
@@ -183,7 +185,12 @@ class Simulation {
     int iterations = 0;   ///< Lanczos steps (each one product with K)
     double residual = 0;  ///< of the Ritz value, relative to it
   };
-  StabilityLimit stability_limit() const;
+  /// On a decomposed run (`over_ranks`, collective) the limit of the whole sample, with the
+  /// same bits on any number of ranks: each product reads the ghosts' entries from their owners
+  /// and the dot products sum the owned spheres' entries exactly over the ranks. Without
+  /// `over_ranks`, this rank's part alone (its ghosts as spheres with only the interactions it
+  /// holds): a local estimate, the time-step guard's on its own schedule.
+  StabilityLimit stability_limit(bool over_ranks = true) const;
 
   /// Called between the force evaluation and the integration: it sees positions, walls and the
   /// forces of one instant. It must not change the state.

@@ -13,7 +13,7 @@
 
 namespace satdem {
 
-Simulation::StabilityLimit Simulation::stability_limit() const {
+Simulation::StabilityLimit Simulation::stability_limit(bool over_ranks) const {
   const std::size_t n = particles.size();
   const auto& p = settings.params;
   const auto& P = particles;
@@ -46,7 +46,12 @@ Simulation::StabilityLimit Simulation::stability_limit() const {
   };
   const std::vector<Springs> link_springs = springs(links), contact_springs = springs(contacts);
   // y = A x, x and y as [u_0 (3), theta_0 (3), u_1, ...] in the scaled coordinates
-  auto apply = [&](const std::vector<double>& x, std::vector<double>& y) {
+  const bool split = over_ranks && decomposed();
+  auto apply = [&](std::vector<double>& x, std::vector<double>& y) {
+    if (split)  // the ghosts' entries of x take their owners' (the rows of owned spheres read them)
+      exchange_ghost_values(
+          6, [&](std::size_t k, double* out) { std::copy_n(&x[6 * k], 6, out); },
+          [&](std::size_t k, const double* in) { std::copy_n(in, 6, &x[6 * k]); });
     for (std::size_t i = 0; i < n; ++i)
       for (int c = 0; c < 3; ++c) {
         y[6 * i + c] = diag_t[i] * x[6 * i + c];
@@ -96,7 +101,19 @@ Simulation::StabilityLimit Simulation::stability_limit() const {
     add(links, link_springs, true);
     add(contacts, contact_springs, false);
   };
-  const LargestEigenvalue e = largest_eigenvalue(6 * n, apply);
+  // Over the ranks, each owned sphere's six entries once (a ghost's row lacks the interactions its
+  // rank does not hold); in one process, every entry. Exact either way: the same bits on any
+  // number of ranks.
+  auto dot = [&](const std::vector<double>& x, const std::vector<double>& y) {
+    if (!split) return exact_dot(x, y);
+    ExactSum s;
+    for (std::size_t i = 0; i < n; ++i)
+      if (owns(i))
+        for (std::size_t c = 6 * i; c < 6 * i + 6; ++c) s.add(x[c] * y[c]);
+    return global_values<1>({s})[0];
+  };
+  const LargestEigenvalue e = largest_eigenvalue_split(
+      6 * n, apply, dot, [&](std::size_t j) { return 6 * global_index(j / 6) + j % 6; });
   StabilityLimit out;
   out.lambda = e.upper();
   out.iterations = e.iterations;

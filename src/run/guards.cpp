@@ -53,7 +53,7 @@ double Guards::critical_estimate(const Simulation& sim) const {
   // a fall of the spring sum by 3 % is a stiffness 6 % higher somewhere: then a new Lanczos run
   constexpr double kEigenRecompute = 0.03;
   if (!(eigen_reference_ > 0) || spring < (1 - kEigenRecompute) * spring_reference_) {
-    eigen_reference_ = sim.stability_limit().dt;
+    eigen_reference_ = sim.stability_limit(false).dt;  // this rank's part: its own schedule
     spring_reference_ = spring;
     ++eigen_runs_;
   }

@@ -117,23 +117,52 @@ struct Run::Impl {
   }
   void vtk() { write_vtk(st.vtk, sim, s.vtk_links, pieces()); }
 
-  /// Cuts the whole simulation (set up alike on every rank) into this rank's part: recursive
-  /// bisection of the positions, the spheres within the interaction reach and a motion margin of
-  /// one largest radius, a new plan whenever a sphere has moved half the margin.
-  /// A fresh run's links are created again among the rank's spheres; a resumed run's (`running`)
-  /// are taken from the state with their history.
-  void decompose(double interaction_radius, bool running) {
+  /// The ghost layer of a part: the interaction reach of the largest spheres (a link's longest
+  /// span), the Verlet skin and a smallest radius; and the motion margin, one largest radius,
+  /// which gives a new plan whenever a sphere has moved half of it.
+  struct Layer {
+    double cutoff = 0, margin = 0;
+  };
+  static Layer ghost_layer(std::span<const double> radii, double interaction_radius, double skin) {
     double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
-    for (double r : sim.particles.radius) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
-    const double reach = interaction_radius * 2 * r_max + sim.settings.skin + r_min;
-    const double margin = r_max;
+    for (double r : radii) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+    const double reach = interaction_radius * 2 * r_max + skin + r_min;
+    return {reach + r_max, r_max};
+  }
+
+  /// A resumed decomposed run: the whole state (read on every rank) cut into this rank's part by
+  /// recursive bisection of the positions, its links and contacts taken with their history.
+  void decompose_state(double interaction_radius) {
+    const Layer g = ghost_layer(sim.particles.radius, interaction_radius, sim.settings.skin);
     const parallel::Partition p = parallel::rcb_partition(sim.particles.position, comm.size());
-    LocalDomain d =
-        running ? make_local_domain_of_state(sim, p, comm.rank(), reach + margin, &comm, margin)
-                : make_local_domain(sim, p, comm.rank(), reach + margin, interaction_radius, &comm,
-                                    margin);
+    LocalDomain d = make_local_domain_of_state(sim, p, comm.rank(), g.cutoff, &comm, g.margin);
     sim = std::move(d.sim);
     decomposition = std::move(static_cast<Decomposition&>(d));
+  }
+
+  /// A fresh decomposed run's part, set up by regions: the recursive bisection of the sample's
+  /// centres, the spheres within the ghost layer, and setup_simulation() of them alone; no rank
+  /// builds the whole simulation.
+  void set_up_part(const sample::Sample& smp) {
+    // setup_simulation()'s settings.skin
+    const Layer g = ghost_layer(smp.radii, smp.interaction_radius, s.skin_fraction * s.r_min);
+    const parallel::Partition p = parallel::rcb_partition(smp.centers, comm.size());
+    LocalDomain d =
+        make_local_domain_of_positions(smp.centers, p, comm.rank(), g.cutoff, &comm, g.margin);
+    setup_simulation(d.sim, s, smp, d.plan.local);
+    sim = std::move(d.sim);
+    decomposition = std::move(static_cast<Decomposition&>(d));
+  }
+
+  /// The intact links of every sphere of the run by global index, each counted by its owner
+  /// (collective; `spheres` in all).
+  std::vector<double> initial_links_of_every_sphere(std::size_t spheres) const {
+    const std::vector<double> mine = intact_links_per_sphere(sim.links, sim.particles.size());
+    std::vector<std::int64_t> count(spheres, 0);
+    for (std::size_t k = 0; k < mine.size(); ++k)
+      if (sim.owns(k)) count[sim.global_index(k)] = static_cast<std::int64_t>(mine[k]);
+    comm.sum(std::span<std::int64_t>(count));
+    return std::vector<double>(count.begin(), count.end());
   }
 
   fs::path checkpoint_file() const { return opt.out_dir / std::string(kCheckpointFileName); }
@@ -537,16 +566,19 @@ model::TensileRateEffect tensile_rate_of(const Scenario& s) {
 }
 }  // namespace
 
-void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp) {
-  const std::size_t n = smp.centers.size();
+void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp,
+                      std::span<const std::size_t> spheres) {
+  const bool part = !spheres.empty();
+  const std::size_t n = part ? spheres.size() : smp.centers.size();
   auto& P = sim.particles;
   P.resize(n);
   const sample::SaturationField field = saturation_field_of(s);
-  for (std::size_t i = 0; i < n; ++i) {
-    P.position[i] = smp.centers[i];
-    P.initial_position[i] = smp.centers[i];
-    P.radius[i] = smp.radii[i];
-    P.saturation[i] = sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = part ? spheres[k] : k;
+    P.position[k] = smp.centers[i];
+    P.initial_position[k] = smp.centers[i];
+    P.radius[k] = smp.radii[i];
+    P.saturation[k] = sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i);
   }
   sim.set_density(s.density, s.density_scaling);
   sim.settings.law = s.law;
@@ -555,23 +587,38 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
   sim.settings.skin = s.skin_fraction * s.r_min;
   sim.walls.stiffness_factor = s.wall_stiffness_factor;
   sim.create_links(smp.interaction_radius);
+  if (part) {
+    // a link between two ghosts moves no owned sphere: not kept (the ghosts' own forces are
+    // overwritten at each exchange anyway); the others keep their order
+    std::vector<std::uint8_t> keep(sim.links.size());
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+      const auto [a, b] = sim.links.pair[k];
+      keep[k] = sim.owns(static_cast<std::size_t>(a)) || sim.owns(static_cast<std::size_t>(b));
+    }
+    sim.links.compact(keep);
+  }
   sim.settings.water_model = s.water_model;
   sim.settings.pore = s.pore;
   sim.settings.tensile_rate = tensile_rate_of(s);
   if (s.water_model == model::WaterModel::PorePressure) {
-    // rho_l = sum(A D0) / V over the links at the start, V the box of the sample
-    double sum = 0;
-    for (const auto& g : sim.links.geometry) sum += g.area * g.d0;
+    // rho_l = sum(A D0) / V over the links at the start, V the box of the sample: each link once
+    // (by the owner of its first sphere), an exact sum over the ranks
+    ExactSum sum;
+    for (std::size_t k = 0; k < sim.links.size(); ++k)
+      if (sim.owns(static_cast<std::size_t>(sim.links.pair[k][0])))
+        sum.add(sim.links.geometry[k].area * sim.links.geometry[k].d0);
+    const double total = sim.global_values<1>({sum})[0];
     const Vec3 edge = smp.box_hi - smp.box_lo;
     const double volume = edge[0] * edge[1] * edge[2];
-    sim.settings.link_density = volume > 0 ? sum / volume : 0.0;
+    sim.settings.link_density = volume > 0 ? total / volume : 0.0;
   }
   if (s.water_model == model::WaterModel::Undrained) {
-    // the sample's S_r: the volume-weighted mean of the spheres' (uniform in the campaign)
+    // the sample's S_r: the volume-weighted mean of the spheres' (uniform in the campaign), over
+    // every sphere of the sample (each rank holds it whole)
     double vs = 0, v = 0;
-    for (std::size_t i = 0; i < sim.particles.size(); ++i) {
-      const double r = sim.particles.radius[i];
-      vs += r * r * r * sim.particles.saturation[i];
+    for (std::size_t i = 0; i < smp.centers.size(); ++i) {
+      const double r = smp.radii[i];
+      vs += r * r * r * sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i);
       v += r * r * r;
     }
     sim.settings.sample_saturation = v > 0 ? vs / v : 0.0;
@@ -589,8 +636,10 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     sim.settings.adaptive_skin = true;  // fragments in flight: a half-skin per sphere
   }
   sim.walls.enabled = !impact;  // for the time step estimate (walls add stiffness)
-  sim.settings.dt = s.safety_factor * (s.step_estimate == "eigenvalue" ? sim.stability_limit().dt
-                                                                       : sim.critical_time_step());
+  // both estimates over every rank (collective on a part)
+  sim.settings.dt = s.safety_factor * (s.step_estimate == "eigenvalue"
+                                           ? sim.stability_limit().dt
+                                           : sim.global_minimum(sim.critical_time_step()));
 }
 
 const std::vector<std::string>& resumable_keys() {
@@ -663,7 +712,13 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   }
 
   Simulation& sim = r.sim;
-  setup_simulation(sim, s, smp);
+  // on several ranks, each sets up its own region's part (a sample-only run's files are rank 0's
+  // whole one)
+  const bool by_region = r.decomposed && s.test.type != TestType::Sample;
+  if (by_region)
+    r.set_up_part(smp);
+  else
+    setup_simulation(sim, s, smp);
   RunState& st = r.st;
   st.vtk.dir = opt.out_dir;
   if (s.test.type == TestType::Sample) {
@@ -683,12 +738,15 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   }
 
   LabTest& test = r.test;
-  const double critical = sim.critical_time_step();
-  const std::size_t initial_links = sim.links.size();
+  const double critical = sim.global_minimum(sim.critical_time_step());
+  // each link once, by the owner of its first sphere
+  std::int64_t owned_links = 0;
+  for (const auto& pr : sim.links.pair) owned_links += sim.owns(static_cast<std::size_t>(pr[0]));
+  const auto initial_links = static_cast<std::size_t>(sim.global_count(owned_links));
   // the links each sphere starts with, by global index: the VTK damage field and the
-  // localisation measure
-  st.vtk.initial_links = intact_links_per_sphere(sim.links, sim.particles.size());
-  if (r.decomposed) r.decompose(smp.interaction_radius, false);
+  // localisation measure (on several ranks each rank counts its own spheres')
+  st.vtk.initial_links = by_region ? r.initial_links_of_every_sphere(smp.centers.size())
+                                   : intact_links_per_sphere(sim.links, sim.particles.size());
   test.setup(sim, smp.box_lo, smp.box_hi);
   summary["time_step_s"] = sim.settings.dt;
   summary["critical_time_step_estimate_s"] = critical;
@@ -837,7 +895,7 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
           fmt::format("{}: damaged: the summary has no interaction_radius, which a "
                       "run on several ranks needs for its ghost layer",
                       file.string()));
-    impl->decompose(interaction_radius, true);
+    impl->decompose_state(interaction_radius);
   }
   // the VTK files of the earlier segments: the checkpoint names them relative to its folder
   if (o.write_files) {
