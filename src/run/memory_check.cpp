@@ -24,13 +24,31 @@ constexpr double kBytesPerLink = kInteractionArrays + 2 * sizeof(std::int64_t);
 /// per sphere once a compressed sample has cracked
 constexpr double kContactsPerSphere = 1;
 constexpr double kGhostShare = 0.2;  ///< a rank's ghosts, against its own spheres
-/// A run's peak against the engine's arrays: the set-up (the generator's structures, the link
-/// search, the stability limit's Lanczos vectors, the first VTK files' text) holds more than the
-/// engine alone. Measured (2026-12-20, `/usr/bin/time -v satdem run scenarios/triaxial.toml
-/// --set time.max_steps=1`, 2 threads, maximum resident set): 370 MB at 76,287 spheres and
-/// 1,233 MB at 257,658, 4.76 kB per sphere between them, 2.35 times the 2.03 kB of
-/// engine_bytes_per_sphere(12) (before the 40-byte link history: 357 and 1,190 MB, 4.58 kB).
-constexpr double kSetupFactor = 2.4;
+/// A run's peak against the engine's arrays: the set-up (the link search, the first step's contact
+/// candidates, the pore water's pairs, the first VTK files' text) holds more than the engine's
+/// arrays alone. Measured (2026-12-21, `/usr/bin/time -v satdem run scenarios/triaxial.toml
+/// --set sample.file=... --set time.max_steps=1 --threads 1`, maximum resident set, the
+/// recommended model at 10 links per sphere): 1,327 MB at 257,658 spheres (5.15 kB each) and
+/// 4,812 MB at 1,002,173 (4.80 kB), 2.9 and 2.7 times the 1.78 kB of engine_bytes_per_sphere(10).
+/// (2026-12-20, at 12 links per sphere: 4.76 kB, 2.35 times.)
+constexpr double kSetupFactor = 3.0;
+/// A decomposed run's part, set up by regions (no rank builds the whole simulation): measured on
+/// the same runs at 1,002,173 spheres, 1,875 MB per rank on 2 ranks and 985 MB on 4, 3.6 kB per
+/// sphere held (owned or ghost), 2.03 times engine_bytes_per_sphere(10).
+constexpr double kPartSetupFactor = 2.2;
+/// What every rank still holds of the whole sample: before the parts are set up, the generator
+/// (0.50 kB per sphere measured at 1,002,173, `satdem sample generate`, 501 MB), or the sample
+/// file's text with its statistics (0.37 kB per sphere at 257,658, `satdem sample stats`); beside
+/// its part, the sample's centres and radii and each sphere's initial links (48 B).
+constexpr double kWholeSampleStage = 550;
+constexpr double kWholeSampleHeld = 48;
+/// A checkpoint of a decomposed run is gathered on rank 0 (the whole state in one process, then
+/// encoded): measured on 2 ranks at 257,658 spheres with --checkpoint-every, rank 0 3,042 MB
+/// against the other rank's 838 MB, 8.6 kB per sphere of the run on rank 0 besides its part; the
+/// other ranks encode their part for it, 838 MB against 495 MB without checkpoints, 2.7 kB per
+/// sphere held.
+constexpr double kGatherRoot = 9000;
+constexpr double kGatherPart = 2900;
 constexpr double kUsable = 0.9;  ///< of the available memory
 
 /// A number read from the first line of a file, or a negative value.
@@ -53,32 +71,45 @@ double engine_bytes_per_sphere(double links_per_sphere) {
          kContactsPerSphere * kBytesPerLink;
 }
 
-double rank_peak_bytes(double spheres, double links_per_sphere, int ranks) {
+double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool checkpoints,
+                       bool root) {
   const double per_sphere = engine_bytes_per_sphere(links_per_sphere);
-  const double setup = kSetupFactor * spheres * per_sphere;  // the whole sample, on every rank
-  if (ranks <= 1) return setup;
-  return setup + (1 + kGhostShare) * spheres * per_sphere / ranks;
+  if (ranks <= 1) return kSetupFactor * spheres * per_sphere;  // checkpoints fit under it
+  const double held = (1 + kGhostShare) * spheres / ranks;
+  double part = kWholeSampleHeld * spheres + kPartSetupFactor * held * per_sphere;
+  if (checkpoints) part += kGatherPart * held + (root ? kGatherRoot * spheres : 0.0);
+  return std::max(kWholeSampleStage * spheres, part);
 }
 
 std::optional<std::string> memory_shortfall(double spheres, double links_per_sphere, int ranks,
-                                            int ranks_on_node, double available_bytes) {
-  const double peak = rank_peak_bytes(spheres, links_per_sphere, ranks);
-  const double need = peak * std::max(1, ranks_on_node);
+                                            int ranks_on_node, double available_bytes,
+                                            bool checkpoints, bool root_here) {
+  const double peak = rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, false);
+  const double root_peak = rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, true);
+  const int on_node = std::max(1, ranks_on_node);
+  const double need = root_here && ranks > 1 ? root_peak + (on_node - 1) * peak : peak * on_node;
   if (!(need > kUsable * available_bytes)) return std::nullopt;
   const double gb = 1e-9;
-  std::string where = ranks > 1
-                          ? fmt::format(
-                                " on each of the {} ranks on this machine (each sets up the whole "
-                                "sample before it keeps its part)",
-                                ranks_on_node)
-                          : std::string();
+  if (ranks <= 1)
+    return fmt::format(
+        "the run needs about {:.1f} GB ({:.3g} spheres at about {:.1f} kB each while it is set "
+        "up, {:.0f} links per sphere), but {:.1f} GB of memory is available (90 % of it may be "
+        "used): use a smaller sample, larger spheres, or a larger machine",
+        gb * need, spheres, 1e-3 * kSetupFactor * engine_bytes_per_sphere(links_per_sphere),
+        links_per_sphere, gb * available_bytes);
+  const bool root_heavy = root_here && checkpoints;
   return fmt::format(
-      "the run needs about {:.1f} GB{} ({:.3g} spheres at about {:.1f} kB each while it is set "
-      "up, {:.0f} links per sphere), {:.1f} GB in all, but {:.1f} GB of memory is available (90 % "
-      "of it may be used): use a smaller sample, larger spheres{}",
-      gb * peak, where, spheres, 1e-3 * kSetupFactor * engine_bytes_per_sphere(links_per_sphere),
-      links_per_sphere, gb * need, gb * available_bytes,
-      ranks > 1 ? ", or fewer ranks per machine (more threads each)" : ", or a larger machine");
+      "the run needs about {:.1f} GB on each of the {} ranks on this machine ({:.3g} spheres over "
+      "{} ranks, {:.0f} links per sphere{}), {:.1f} GB in all, but {:.1f} GB of memory is "
+      "available (90 % of it may be used): use more machines, fewer ranks per machine (more "
+      "threads each){}",
+      gb * peak, on_node, spheres, ranks, links_per_sphere,
+      root_heavy ? fmt::format("; rank 0 gathers each checkpoint, {:.1f} GB", gb * root_peak)
+                 : std::string(),
+      gb * need, gb * available_bytes,
+      root_heavy ? ", or more memory on rank 0's machine (it gathers the whole state to write a "
+                   "checkpoint, at --checkpoint-every and at a stop signal)"
+                 : "");
 }
 
 double available_memory_bytes() {

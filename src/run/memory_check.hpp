@@ -1,12 +1,10 @@
 // Whether a run fits the memory of its machine, checked before the simulation is built
 // (docs/PARALLEL.md, "Memory"): a run that the kernel kills half way through for want of memory
 // loses its work, so it is refused up front with the figures. The estimate is the engine's
-// measured footprint at the default 12 links per sphere, 1.65-1.69 kB per sphere at 1e6 spheres
-// (bench/RESULTS.md: 258 B of sphere arrays and 6 links per sphere of 237 B, 253 B since the link
-// history holds 40 B), with one contact of 253 B per sphere allowed for (2.0 kB per sphere in
-// all), and the set-up's peak, 2.4 times that (measured: 4.8 kB per sphere). On
-// several MPI ranks each rank sets up the whole simulation before it keeps its part (the
-// generator by regions is not there yet), so the peak of a rank is the whole sample plus its part.
+// footprint per sphere (258 B of sphere arrays, 253 B per link and per contact: 1.78 kB at 10
+// links per sphere with one contact each) times measured factors for the set-up's peak: 3.0 for a
+// whole sample on one rank, 2.2 for a rank's part on several (each sets up its own region), plus
+// what every rank still holds of the whole sample, and rank 0's gathering of each checkpoint.
 #pragma once
 
 #include <cstddef>
@@ -22,15 +20,20 @@ double interaction_array_bytes();
 /// Bytes of the engine per sphere, at links_per_sphere links per sphere (each link stored once).
 double engine_bytes_per_sphere(double links_per_sphere);
 
-/// The peak bytes of one rank of a run of `spheres` spheres over `ranks` ranks: the set-up of the
-/// whole sample (2.4 times the engine's arrays, measured), plus on several ranks the rank's part
-/// (its share and a ghost layer of 20 %).
-double rank_peak_bytes(double spheres, double links_per_sphere, int ranks);
+/// The peak bytes of one rank of a run of `spheres` spheres over `ranks` ranks. One rank: the
+/// set-up, 3.0 times the engine's arrays (measured). Several: each rank sets up its own part (its
+/// share with a ghost layer of 20 %, 2.2 times the engine's arrays, measured) beside the few
+/// whole-sample arrays it still holds, or the whole-sample stage before it (the generator, or the
+/// sample file's text), whichever is larger; with `checkpoints`, the part's encoding for a
+/// checkpoint, and on rank 0 (`root`) the whole state it gathers to write one.
+double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool checkpoints = false,
+                       bool root = false);
 
-/// Null when `ranks_on_node` ranks of that peak fit in 90 % of `available_bytes`; otherwise the
-/// reason, with the figures and what to do.
+/// Null when the ranks on this machine (`ranks_on_node`, rank 0 among them if `root_here`) fit in
+/// 90 % of `available_bytes`; otherwise the reason, with the figures and what to do.
 std::optional<std::string> memory_shortfall(double spheres, double links_per_sphere, int ranks,
-                                            int ranks_on_node, double available_bytes);
+                                            int ranks_on_node, double available_bytes,
+                                            bool checkpoints = false, bool root_here = false);
 
 /// The memory this process may still use: the smallest of /proc/meminfo's MemAvailable, the room
 /// left under its cgroup's limit (memory.max less memory.current) and under its address-space

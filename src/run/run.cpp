@@ -681,6 +681,30 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   } else if (files) {
     prepare_out_dir(opt.out_dir, opt.force);
   }
+  // the memory of this machine for the simulation about to be built (on every rank, agreed):
+  // before a generated sample is made (its expected size: every rank generates it whole), and
+  // once the sample is there
+  const auto check_memory = [&](double spheres, double links_per_sphere) {
+    std::string shortfall;
+    if (std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr) {
+      const int on_node = r.decomposed ? r.comm.ranks_on_this_node() : 1;
+      // a checkpoint (--checkpoint-every, or the one a signal writes) is gathered on rank 0
+      const bool checkpoints = opt.write_files && !s.source_text.empty();
+      // a sample-only run is set up whole on each rank (rank 0 writes it)
+      const int ranks = s.test.type == TestType::Sample ? 1 : r.comm.size();
+      if (auto why = memory_shortfall(spheres, links_per_sphere, ranks, on_node,
+                                      available_memory_bytes(), checkpoints, r.comm.rank() == 0))
+        shortfall = *why;
+    }
+    const bool refused =
+        r.decomposed ? r.comm.max(shortfall.empty() ? 0.0 : 1.0) > 0 : !shortfall.empty();
+    if (refused)
+      throw InputError(
+          fmt::format("{}: {} (SATDEM_NO_MEMORY_CHECK=1 runs it anyway)", s.file.string(),
+                      shortfall.empty() ? "another rank's machine has too little memory for the run"
+                                        : shortfall));
+  };
+  if (!opt.sample) check_memory(expected_spheres(s), s.links_per_sphere);
   const sample::Sample smp = opt.sample ? *opt.sample : build_sample(s, opt.sample_cache_dir);
   nlohmann::json summary;
   summary["satdem_version"] = SATDEM_VERSION;
@@ -692,24 +716,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"})
     summary[key] = summary["sample"][key];
   if (files) sample::save_sample(smp, opt.out_dir / "sample.satdem");
-  // the memory of this machine for the simulation about to be built (on every rank, agreed)
-  {
-    std::string shortfall;
-    if (std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr) {
-      const int on_node = r.decomposed ? r.comm.ranks_on_this_node() : 1;
-      if (auto why =
-              memory_shortfall(double(smp.centers.size()), summary.value("links_per_sphere", 12.0),
-                               r.comm.size(), on_node, available_memory_bytes()))
-        shortfall = *why;
-    }
-    const bool refused =
-        r.decomposed ? r.comm.max(shortfall.empty() ? 0.0 : 1.0) > 0 : !shortfall.empty();
-    if (refused)
-      throw InputError(
-          fmt::format("{}: {} (SATDEM_NO_MEMORY_CHECK=1 runs it anyway)", s.file.string(),
-                      shortfall.empty() ? "another rank's machine has too little memory for the run"
-                                        : shortfall));
-  }
+  check_memory(double(smp.centers.size()), summary.value("links_per_sphere", 12.0));
 
   Simulation& sim = r.sim;
   // on several ranks, each sets up its own region's part (a sample-only run's files are rank 0's

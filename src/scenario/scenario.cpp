@@ -15,10 +15,23 @@
 
 #include "core/error.hpp"
 #include "core/param_spec.hpp"
+#include "parallel/comm.hpp"
 
 namespace satdem {
 
+double expected_spheres(const Scenario& s) {
+  if (!s.sample_file.empty() || !(s.r_min > 0 && s.r_max >= s.r_min)) return 0;
+  // mean sphere volume for radii uniform in [r_min, r_max]: (4/3) pi E[r^3]
+  const double r4 = s.r_max > s.r_min
+                        ? (std::pow(s.r_max, 4) - std::pow(s.r_min, 4)) / (4 * (s.r_max - s.r_min))
+                        : std::pow(s.r_min, 3);
+  return s.compacity * s.size[0] * s.size[1] * s.size[2] / (4.0 / 3.0 * 3.14159265358979 * r4);
+}
+
 namespace {
+
+/// Generated samples: spheres per process (scenario check); the generator has its own 5e7.
+constexpr double kMaxSpheresPerRank = 2e7;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -498,20 +511,19 @@ void check_relations(const Scenario& s, const std::string& origin) {
          fmt::format("I_r = {:g} would link each sphere to about {:.0f} others; it must "
                      "be at most 3 (or 0 to find it from sample.links_per_sphere)",
                      s.interaction_radius, s.compacity * std::pow(2 * s.interaction_radius, 3)));
-  if (s.sample_file.empty() && s.r_min > 0 && s.r_max >= s.r_min) {
-    // mean sphere volume for radii uniform in [r_min, r_max]: (4/3) pi E[r^3]
-    const double r4 = s.r_max > s.r_min ? (std::pow(s.r_max, 4) - std::pow(s.r_min, 4)) /
-                                              (4 * (s.r_max - s.r_min))
-                                        : std::pow(s.r_min, 3);
-    const double spheres =
-        s.compacity * s.size[0] * s.size[1] * s.size[2] / (4.0 / 3.0 * 3.14159265358979 * r4);
-    constexpr double kMaxSpheres = 2e7;
-    if (spheres > kMaxSpheres)
+  if (const double spheres = expected_spheres(s); spheres > 0) {
+    // 2e7 spheres on one process; on several MPI ranks each sets up its own part, so 2e7 per
+    // rank (the memory check before the run has the last word; the generator has its own limit)
+    const int ranks = std::max(1, parallel::launched_rank_count());
+    const double limit = kMaxSpheresPerRank * ranks;
+    if (spheres > limit)
       fail("sample.size_m",
            fmt::format("a box of {:g} x {:g} x {:g} m with radii {:g} to {:g} m would hold about "
-                       "{:.3g} spheres, more than the {:g} satdem accepts; use a smaller box or "
-                       "larger spheres",
-                       s.size[0], s.size[1], s.size[2], s.r_min, s.r_max, spheres, kMaxSpheres));
+                       "{:.3g} spheres, more than the {:g} satdem accepts{}; use a smaller box or "
+                       "larger spheres{}",
+                       s.size[0], s.size[1], s.size[2], s.r_min, s.r_max, spheres, limit,
+                       ranks > 1 ? fmt::format(" on {} ranks", ranks) : std::string(),
+                       ranks > 1 ? ", or more ranks" : ", or run it on several MPI ranks"));
   }
   if (s.test.type == TestType::UniaxialTension || s.test.type == TestType::UniaxialCompression) {
     const double length = s.size[s.test.axis];

@@ -82,6 +82,10 @@ struct Scenario {
 /// The S_r field the scenario's material.saturation* keys describe (skin included).
 sample::SaturationField saturation_field_of(const Scenario& s);
 
+/// The number of spheres the scenario's generated sample will hold, from its box, compacity and
+/// radii (0 with a sample file).
+double expected_spheres(const Scenario& s);
+
 Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides);
 

@@ -1,6 +1,6 @@
 // The memory check before a run (run/memory_check.hpp): its per-link figure is the engine's
-// entry, its peak counts the whole sample on every rank, and a run that does not fit is refused
-// with figures and advice.
+// entry, its peaks cover the measured ones (one rank, each rank's part, rank 0's checkpoint
+// gathering), and a run that does not fit is refused with figures and advice.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,33 +32,54 @@ TEST(MemoryCheck, LinkBytesAreTheEngineEntry) {
   EXPECT_DOUBLE_EQ(engine_bytes_per_sphere(8) + 2 * per_link, engine_bytes_per_sphere(12));
 }
 
-TEST(MemoryCheck, EveryRankHoldsTheWholeSampleWhileSettingUp) {
-  // one rank: the set-up's peak, 2.4 times the engine's arrays (4.76 kB per sphere measured,
-  // memory_check.cpp; the estimate 4.87 kB)
-  const double one = rank_peak_bytes(1e6, 12, 1);
-  EXPECT_DOUBLE_EQ(one, 2.4 * 1e6 * engine_bytes_per_sphere(12));
-  EXPECT_NEAR(one / 1e6, 4760, 150) << "the measured peak per sphere";
-  EXPECT_GE(one / 1e6, 4760) << "the estimate must not fall below the measured peak";
-  // 4 ranks: the whole sample's set-up, then a quarter of it with a 20 % ghost layer
-  EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, 12, 4), one + 1.2 / 4 * 1e6 * engine_bytes_per_sphere(12));
+TEST(MemoryCheck, PeaksCoverTheMeasuredOnes) {
+  // the runs memory_check.cpp measured (the recommended model, 10 links per sphere, maximum
+  // resident set): the estimate must not fall below any of them, nor exceed them by much more
+  // than its margins
+  const double links = 10;
+  const double one = rank_peak_bytes(1e6, links, 1);
+  EXPECT_DOUBLE_EQ(one, 3.0 * 1e6 * engine_bytes_per_sphere(links));
+  EXPECT_GE(one, 4.812e9 / 1.002173) << "one rank at 1,002,173 spheres: 4,812 MB";
+  EXPECT_GE(rank_peak_bytes(257658, links, 1), 1.327e9) << "one rank at 257,658: 1,327 MB";
+  // each rank sets up its own part: 1,875 MB per rank on 2 ranks, 985 MB on 4 (1,002,173)
+  const double two = rank_peak_bytes(1002173, links, 2), four = rank_peak_bytes(1002173, links, 4);
+  EXPECT_GE(two, 1.875e9);
+  EXPECT_GE(four, 0.985e9);
+  EXPECT_LT(two, 1.5 * 1.875e9);
+  EXPECT_LT(four, 1.5 * 0.985e9);
+  // far below one rank's whole set-up: the 4 ranks of a machine need about the memory of one
+  EXPECT_LT(4 * four, 1.3 * one);
+  // rank 0 gathers a checkpoint: 3,042 MB against the other rank's 838 MB (257,658, 2 ranks)
+  EXPECT_GE(rank_peak_bytes(257658, links, 2, true, true), 3.042e9);
+  EXPECT_GE(rank_peak_bytes(257658, links, 2, true, false), 0.838e9);
+  EXPECT_LT(rank_peak_bytes(257658, links, 2, true, false), 1.5 * 0.838e9);
+  // many ranks: the whole-sample stage (the generator's 0.5 kB per sphere) is the floor
+  EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, links, 1000), 550 * 1e6);
 }
 
 TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
-  // 1e6 spheres (4.9 GB) on a 24 GB machine: fits
-  EXPECT_FALSE(memory_shortfall(1e6, 12, 1, 1, 24e9).has_value());
-  // 1e7 spheres (2.4 x 2,029 B x 1e7 = 48.7 GB) on one rank of a 24 GB machine: refused
-  const auto big = memory_shortfall(1e7, 12, 1, 1, 24e9);
+  // 1e6 spheres (3.0 x 1,776 B x 1e6 = 5.3 GB) on a 24 GB machine: fits
+  EXPECT_FALSE(memory_shortfall(1e6, 10, 1, 1, 24e9).has_value());
+  // 5e6 spheres (26.6 GB) on one rank of a 24 GB machine: refused
+  const auto big = memory_shortfall(5e6, 10, 1, 1, 24e9);
   ASSERT_TRUE(big.has_value());
-  EXPECT_NE(big->find("48.7 GB"), std::string::npos) << *big;
+  EXPECT_NE(big->find("26.6 GB"), std::string::npos) << *big;
   EXPECT_NE(big->find("24.0 GB"), std::string::npos) << *big;
   EXPECT_NE(big->find("smaller sample"), std::string::npos) << *big;
-  // 4 ranks on one 16 GB machine, 1e6 spheres: 5.5 GB each, 22 GB in all: refused, and the
-  // advice is fewer ranks per machine
-  const auto ranks = memory_shortfall(1e6, 12, 4, 4, 16e9);
+  // 8 ranks on one 16 GB machine, 1e7 spheres: 6.4 GB each: refused, the advice is more machines
+  // or fewer ranks per machine
+  const auto ranks = memory_shortfall(1e7, 10, 8, 8, 16e9);
   ASSERT_TRUE(ranks.has_value());
   EXPECT_NE(ranks->find("fewer ranks per machine"), std::string::npos) << *ranks;
-  // the same 4 ranks spread over 4 machines: one each, fits
-  EXPECT_FALSE(memory_shortfall(1e6, 12, 4, 1, 16e9).has_value());
+  // the same 8 ranks spread over 8 machines: one each, fits
+  EXPECT_FALSE(memory_shortfall(1e7, 10, 8, 1, 16e9).has_value());
+  // with checkpoints, rank 0's machine holds the gathered state (9 kB per sphere): 1e6 spheres
+  // on 8 ranks of 16 GB machines, one rank each, fit without and are refused with them on rank
+  // 0's machine, with the reason
+  EXPECT_FALSE(memory_shortfall(1e6, 10, 8, 1, 8e9, true, false).has_value());
+  const auto root = memory_shortfall(1e6, 10, 8, 1, 8e9, true, true);
+  ASSERT_TRUE(root.has_value());
+  EXPECT_NE(root->find("rank 0 gathers each checkpoint"), std::string::npos) << *root;
   // 90 % of the memory may be used
   const double need = rank_peak_bytes(1e6, 12, 1);
   EXPECT_FALSE(memory_shortfall(1e6, 12, 1, 1, need / 0.9 * 1.001).has_value());

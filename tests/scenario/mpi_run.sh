@@ -126,6 +126,23 @@ status=$?
 [ "$status" != 0 ] && [ "$status" != 124 ] || fail "a second run into $work/two: status $status"
 grep -q "already holds a run" "$work/again.log" ||
   { cat "$work/again.log"; fail "no message for an --out that holds a run"; }
+# 2.3e7 spheres: past the 2e7 one process accepts, refused on one rank by the scenario check and
+# on two (2e7 per rank) by the memory check, before the sample is generated (a 24 GB machine
+# holds far less than the two parts, about 55 GB each) and on every rank
+big=(--set "sample.size_m=[2.0,2.0,1.2]" -q)
+timeout 300 "$satdem" run "$scenarios/triaxial.toml" --out "$work/big_one" "${big[@]}" \
+  >"$work/big_one.log" 2>&1
+status=$?
+[ "$status" = 2 ] || { cat "$work/big_one.log"; fail "2.3e7 spheres on one rank: status $status"; }
+grep -q "run it on several MPI ranks" "$work/big_one.log" ||
+  { cat "$work/big_one.log"; fail "no message for 2.3e7 spheres on one rank"; }
+timeout 300 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run \
+  "$scenarios/triaxial.toml" --out "$work/big_two" "${big[@]}" >"$work/big_two.log" 2>&1
+status=$?
+[ "$status" != 0 ] && [ "$status" != 124 ] || fail "2.3e7 spheres on two ranks: status $status"
+grep -q "on each of the 2 ranks on this machine" "$work/big_two.log" ||
+  { cat "$work/big_two.log"; fail "no memory message for 2.3e7 spheres on two ranks"; }
+echo "ok: 2.3e7 spheres: refused on one rank by the limit, on two by the memory check"
 # the undrained (sample) water: one pressure from the walls' volume, every sphere's copy of it,
 # saturated at 600 MPa so that it carries pressure (about 430 MPa by then) into the deviatoric phase
 undrained=(--set material.water_model=undrained --set material.saturation=1
