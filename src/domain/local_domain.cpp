@@ -292,31 +292,39 @@ void put_interaction(Writer& w, const Interactions& in, std::size_t j, std::int6
 }
 
 /// One interaction read back, with its global pair.
+/// Interactions as they arrive from other ranks, in arrival order: their spheres' global indices
+/// and their state in one list of arrays (not one list per interaction: 14 small allocations
+/// each, about 900 B per interaction where the list holds 237 B).
 struct Arrived {
-  std::int64_t a = 0, b = 0;
-  Interactions one;  ///< a single entry
+  std::vector<std::int64_t> a, b;
+  Interactions list;  ///< the pairs unset
+  std::size_t size() const { return a.size(); }
 };
 
-Arrived get_interaction(Reader& r) {
-  Arrived x;
-  x.a = r.get<std::int64_t>();
-  x.b = r.get<std::int64_t>();
-  Interactions& in = x.one;
-  in.resize(1);
-  in.geometry[0] = r.get<model::InteractionGeometry>();
-  in.normal[0] = r.get_vec();
-  in.eps_s[0] = r.get_vec();
-  in.theta_b[0] = r.get_vec();
-  in.theta_t[0] = r.get<double>();
-  in.history[0] = r.get<model::LinkHistory>();
-  in.force_b[0] = r.get_vec();
-  in.torque_a[0] = r.get_vec();
-  in.torque_b[0] = r.get_vec();
-  in.sigma_n[0] = r.get<float>();
-  in.water_pressure[0] = r.get<float>();
-  in.damage[0] = r.get<float>();
-  in.state[0] = r.get<std::uint8_t>();
-  return x;
+/// Appends `count` interactions read from r (put_interaction()'s fields).
+void get_interactions(Reader& r, std::uint64_t count, Arrived& to) {
+  const std::size_t first = to.size(), n = first + static_cast<std::size_t>(count);
+  to.a.resize(n);
+  to.b.resize(n);
+  Interactions& in = to.list;
+  in.resize(n);
+  for (std::size_t k = first; k < n; ++k) {
+    to.a[k] = r.get<std::int64_t>();
+    to.b[k] = r.get<std::int64_t>();
+    in.geometry[k] = r.get<model::InteractionGeometry>();
+    in.normal[k] = r.get_vec();
+    in.eps_s[k] = r.get_vec();
+    in.theta_b[k] = r.get_vec();
+    in.theta_t[k] = r.get<double>();
+    in.history[k] = r.get<model::LinkHistory>();
+    in.force_b[k] = r.get_vec();
+    in.torque_a[k] = r.get_vec();
+    in.torque_b[k] = r.get_vec();
+    in.sigma_n[k] = r.get<float>();
+    in.water_pressure[k] = r.get<float>();
+    in.damage[k] = r.get<float>();
+    in.state[k] = r.get<std::uint8_t>();
+  }
 }
 
 /// The pore water's pairs (Simulation::pore_water_pairs()) travel as (global a, global b, D0, w).
@@ -494,7 +502,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   std::vector<std::array<double, 6>> pushes(m);
   std::vector<Vec3> shear(m, Vec3::Zero());
   std::vector<std::uint8_t> filled(m, 0);
-  std::vector<Arrived> arrived_links, arrived_contacts;
+  Arrived arrived_links, arrived_contacts;
   std::vector<ArrivedPorePair> arrived_pore;
   for (std::size_t sender = 0; sender < in.size(); ++sender) {
     const auto& message = in[sender];
@@ -508,9 +516,8 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
       if (plan.owned[k] && sender != static_cast<std::size_t>(comm.rank())) ++d.moved_in;
       get_sphere(r, L, k, pushes[k], shear[k]);
     }
-    for (auto c = r.get<std::uint64_t>(); c > 0; --c) arrived_links.push_back(get_interaction(r));
-    for (auto c = r.get<std::uint64_t>(); c > 0; --c)
-      arrived_contacts.push_back(get_interaction(r));
+    get_interactions(r, r.get<std::uint64_t>(), arrived_links);
+    get_interactions(r, r.get<std::uint64_t>(), arrived_contacts);
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) arrived_pore.push_back(get_pore_pair(r));
     if (!r.done()) throw std::logic_error("redistribute: a migration message is too long");
   }
@@ -518,12 +525,12 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
     if (!filled[k]) throw std::logic_error("redistribute: a sphere of the plan did not arrive");
   // the interactions in (a, b) order, as every list is; a contact candidate whose partner the new
   // plan does not hold cannot touch before the next search and is left out; a link must be held
-  auto assemble = [&](std::vector<Arrived>& arrived, bool is_link) {
+  auto assemble = [&](const Arrived& arrived, bool is_link) {
     std::vector<std::array<std::size_t, 3>> order;  // local a, local b, arrival
     for (std::size_t j = 0; j < arrived.size(); ++j) {
-      const std::size_t a = entry_of(arrived[j].a), b = entry_of(arrived[j].b);
+      const std::size_t a = entry_of(arrived.a[j]), b = entry_of(arrived.b[j]);
       if (a == m || b == m) {
-        if (is_link && (arrived[j].one.state[0] & kActive))
+        if (is_link && (arrived.list.state[j] & kActive))
           throw std::logic_error("redistribute: the plan misses a sphere of an intact link");
         continue;
       }
@@ -533,7 +540,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
     Interactions out_list;
     out_list.resize(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) {
-      out_list.copy_entry(k, arrived[order[k][2]].one, 0);
+      out_list.copy_entry(k, arrived.list, order[k][2]);
       out_list.pair[k] = {static_cast<Index>(order[k][0]), static_cast<Index>(order[k][1])};
     }
     return out_list;
@@ -601,7 +608,8 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
                     static_cast<std::int64_t>(local[static_cast<std::size_t>(b)]));
     }
   }
-  const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  out = {};  // rank 0 holds every rank's message now: nothing held twice
   // collective: the count of broken links and whether links broke since the last search
   Simulation::NeighborState ns = sim.neighbor_state();
   const std::int64_t broken = sim.global_count(static_cast<std::int64_t>(ns.broken_total));
@@ -619,9 +627,9 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
   std::vector<std::array<double, 6>> pushes(total);
   std::vector<Vec3> shear(total, Vec3::Zero());
   std::vector<std::uint8_t> filled(total, 0);
-  std::vector<Arrived> links, contacts;
+  Arrived links, contacts;
   std::vector<ArrivedPorePair> pore;
-  for (const auto& message : in) {
+  for (auto& message : in) {
     if (message.empty()) continue;
     Reader r(message);
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) {
@@ -630,26 +638,28 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
       filled[g] = 1;
       get_sphere(r, P, g, pushes[g], shear[g]);
     }
-    for (auto c = r.get<std::uint64_t>(); c > 0; --c) links.push_back(get_interaction(r));
-    for (auto c = r.get<std::uint64_t>(); c > 0; --c) contacts.push_back(get_interaction(r));
+    get_interactions(r, r.get<std::uint64_t>(), links);
+    get_interactions(r, r.get<std::uint64_t>(), contacts);
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) pore.push_back(get_pore_pair(r));
     if (!r.done()) throw std::logic_error("gather_simulation: a message is too long");
+    message = {};  // read: freed before the next one is
   }
   if (std::find(filled.begin(), filled.end(), 0) != filled.end())
     throw std::logic_error("gather_simulation: a sphere is owned by no rank");
-  const auto assemble = [](std::vector<Arrived>& arrived) {
+  const auto assemble = [](Arrived& arrived) {
     std::vector<std::size_t> order(arrived.size());
     for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
     std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
-      return std::pair(arrived[x].a, arrived[x].b) < std::pair(arrived[y].a, arrived[y].b);
+      return std::pair(arrived.a[x], arrived.b[x]) < std::pair(arrived.a[y], arrived.b[y]);
     });
     Interactions list;
     list.resize(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) {
-      list.copy_entry(k, arrived[order[k]].one, 0);
-      list.pair[k] = {static_cast<Index>(arrived[order[k]].a),
-                      static_cast<Index>(arrived[order[k]].b)};
+      list.copy_entry(k, arrived.list, order[k]);
+      list.pair[k] = {static_cast<Index>(arrived.a[order[k]]),
+                      static_cast<Index>(arrived.b[order[k]])};
     }
+    arrived = Arrived();  // freed before the next list is assembled
     return list;
   };
   whole.links = assemble(links);

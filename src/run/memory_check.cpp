@@ -43,11 +43,11 @@ constexpr double kPartSetupFactor = 2.2;
 constexpr double kWholeSampleStage = 550;
 constexpr double kWholeSampleHeld = 48;
 /// A checkpoint of a decomposed run is gathered on rank 0 (the whole state in one process, then
-/// encoded): measured on 2 ranks at 257,658 spheres with --checkpoint-every, rank 0 3,042 MB
-/// against the other rank's 838 MB, 8.6 kB per sphere of the run on rank 0 besides its part; the
-/// other ranks encode their part for it, 838 MB against 495 MB without checkpoints, 2.7 kB per
-/// sphere held.
-constexpr double kGatherRoot = 9000;
+/// encoded): measured on 2 ranks at 257,658 spheres with --checkpoint-every, rank 0 1,912 MB
+/// against the other rank's 839 MB, 4.2 kB per sphere of the run on rank 0 besides its part (8.6 kB
+/// before the arriving interactions were held in one list, 2026-12-21); the other ranks encode
+/// their part for it, 839 MB against 495 MB without checkpoints, 2.7 kB per sphere held.
+constexpr double kGatherRoot = 4600;
 constexpr double kGatherPart = 2900;
 constexpr double kUsable = 0.9;  ///< of the available memory
 

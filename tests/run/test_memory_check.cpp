@@ -49,10 +49,11 @@ TEST(MemoryCheck, PeaksCoverTheMeasuredOnes) {
   EXPECT_LT(four, 1.5 * 0.985e9);
   // far below one rank's whole set-up: the 4 ranks of a machine need about the memory of one
   EXPECT_LT(4 * four, 1.3 * one);
-  // rank 0 gathers a checkpoint: 3,042 MB against the other rank's 838 MB (257,658, 2 ranks)
-  EXPECT_GE(rank_peak_bytes(257658, links, 2, true, true), 3.042e9);
-  EXPECT_GE(rank_peak_bytes(257658, links, 2, true, false), 0.838e9);
-  EXPECT_LT(rank_peak_bytes(257658, links, 2, true, false), 1.5 * 0.838e9);
+  // rank 0 gathers a checkpoint: 1,912 MB against the other rank's 839 MB (257,658, 2 ranks)
+  EXPECT_GE(rank_peak_bytes(257658, links, 2, true, true), 1.912e9);
+  EXPECT_LT(rank_peak_bytes(257658, links, 2, true, true), 1.5 * 1.912e9);
+  EXPECT_GE(rank_peak_bytes(257658, links, 2, true, false), 0.839e9);
+  EXPECT_LT(rank_peak_bytes(257658, links, 2, true, false), 1.5 * 0.839e9);
   // many ranks: the whole-sample stage (the generator's 0.5 kB per sphere) is the floor
   EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, links, 1000), 550 * 1e6);
 }
@@ -73,11 +74,11 @@ TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
   EXPECT_NE(ranks->find("fewer ranks per machine"), std::string::npos) << *ranks;
   // the same 8 ranks spread over 8 machines: one each, fits
   EXPECT_FALSE(memory_shortfall(1e7, 10, 8, 1, 16e9).has_value());
-  // with checkpoints, rank 0's machine holds the gathered state (9 kB per sphere): 1e6 spheres
-  // on 8 ranks of 16 GB machines, one rank each, fit without and are refused with them on rank
-  // 0's machine, with the reason
-  EXPECT_FALSE(memory_shortfall(1e6, 10, 8, 1, 8e9, true, false).has_value());
-  const auto root = memory_shortfall(1e6, 10, 8, 1, 8e9, true, true);
+  // with checkpoints, rank 0's machine holds the gathered state (4.6 kB per sphere): 1e6 spheres
+  // on 8 ranks of machines with 4 GB free, one rank each, fit without and are refused with them
+  // on rank 0's machine, with the reason
+  EXPECT_FALSE(memory_shortfall(1e6, 10, 8, 1, 4e9, true, false).has_value());
+  const auto root = memory_shortfall(1e6, 10, 8, 1, 4e9, true, true);
   ASSERT_TRUE(root.has_value());
   EXPECT_NE(root->find("rank 0 gathers each checkpoint"), std::string::npos) << *root;
   // 90 % of the memory may be used
