@@ -21,10 +21,11 @@ namespace satdem {
 namespace {
 
 /// What every rank of a decomposed run holds whole, from one Simulation to another: the
-/// settings, reference volume, clock, walls and projectile (its per-sphere shear springs are the
-/// caller's to remap).
+/// settings, reference volume, clock, walls, projectile (its per-sphere shear springs are the
+/// caller's to remap) and the law's dissipation totals (global sums, the same on every rank).
 void copy_global_objects(const Simulation& from, Simulation& to) {
   to.settings = from.settings;
+  to.dissipation = from.dissipation;
   to.reference_volume = from.reference_volume;
   to.time = from.time;
   to.step_count = from.step_count;

@@ -834,8 +834,9 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
           "start a new run to change '{}'",
           c, fmt::join(allowed, ", "), key));
   }
-  const std::string bytes = io::read_checkpoint_file(file);
-  DecodedState d = decode_state(bytes, file.string());
+  // the file's bytes are freed once decoded (on several ranks each holds the whole state until
+  // it keeps its part: not the bytes too)
+  DecodedState d = decode_state(io::read_checkpoint_file(file), file.string());
   std::vector<std::string> overrides = d.source.overrides;
   overrides.insert(overrides.end(), changes.begin(), changes.end());
   Scenario s = parse_scenario(d.source.text, d.source.origin, overrides, d.source.dir);

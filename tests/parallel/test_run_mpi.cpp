@@ -11,9 +11,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "parallel/comm.hpp"
+#include "run/run.hpp"
 #include "run/run_scenario.hpp"
 #include "scenario/scenario.hpp"
 
@@ -64,4 +66,38 @@ TEST(DecomposedRun, UniaxialTensionEndsAlikeOnEveryRank) {
   EXPECT_TRUE(comm.same_on_every_rank(strength));
   EXPECT_TRUE(
       comm.same_on_every_rank(r.at("localisation").at("broken_share_in_band").get<double>()));
+}
+
+TEST(DecomposedRun, ImpactCheckpointResumedOnTheRanksEndsAsUninterrupted) {
+  // a checkpoint of a decomposed impact, written and resumed on these ranks, gives the summary of
+  // the uninterrupted run to the bit: its motion, and the law's dissipation totals and energy
+  // balance (global sums that a checkpoint gathered on rank 0 once lost: the resumed balance was
+  // off by 4.7 % of the striking energy on 2 ranks)
+  const parallel::Comm comm = parallel::Comm::world();
+  const Scenario s = load_scenario(
+      std::string(SATDEM_SOURCE_DIR) + "/scenarios/impact_slab.toml",
+      {"sample.size_m=[0.1,0.1,0.04]", "sample.compacity=0.5", "test.duration_s=0.00004"});
+  RunOptions o;
+  o.write_files = false;
+  o.quiet = true;
+  const nlohmann::json whole = satdem::Run(s, o).run_to_end();
+  const std::string path =
+      "decomposed_impact_on_" + std::to_string(comm.size()) + "_ranks.satdem-ckpt";
+  {
+    satdem::Run first(s, o);
+    ASSERT_EQ(first.advance(60), 60);
+    first.checkpoint(path);
+  }
+  const nlohmann::json resumed = satdem::Run::resume(path, o).run_to_end();
+  comm.barrier();
+  if (comm.rank() == 0) std::remove(path.c_str());
+  ASSERT_EQ(resumed.value("status", ""), "completed") << resumed.dump(2);
+  for (const char* key : {"penetration_depth_m", "energy_balance_error"})
+    EXPECT_EQ(resumed.at(key).get<double>(), whole.at(key).get<double>()) << key;
+  for (const char* key : {"dissipated_damage", "dissipated_compaction", "dissipated_slip"})
+    EXPECT_EQ(resumed.at("energies_J").at(key).get<double>(),
+              whole.at("energies_J").at(key).get<double>())
+        << key;
+  EXPECT_GT(whole.at("energies_J").at("dissipated_damage").get<double>(), 0)
+      << "links should break";
 }
