@@ -477,17 +477,26 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
     }
   }
   for (std::size_t q = 0; q < nr; ++q) {
+    // each piece freed once copied: a rank that sends much (a resumed run's rank 0 sends every
+    // part) holds its messages once, not twice
+    out[q].reserve(4 * sizeof(std::uint64_t) + spheres[q].size() + links[q].size() +
+                   contacts[q].size() + pore[q].size());
     Writer w(out[q]);
     w.put(sphere_count[q]);
     out[q].insert(out[q].end(), spheres[q].begin(), spheres[q].end());
+    spheres[q] = {};
     w.put(link_count[q]);
     out[q].insert(out[q].end(), links[q].begin(), links[q].end());
+    links[q] = {};
     w.put(contact_count[q]);
     out[q].insert(out[q].end(), contacts[q].begin(), contacts[q].end());
+    contacts[q] = {};
     w.put(pore_count[q]);
     out[q].insert(out[q].end(), pore[q].begin(), pore[q].end());
+    pore[q] = {};
   }
-  const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  out = {};
 
   // this rank's new arrays, in global order
   const std::size_t m = plan.local.size();
@@ -506,7 +515,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   Arrived arrived_links, arrived_contacts;
   std::vector<ArrivedPorePair> arrived_pore;
   for (std::size_t sender = 0; sender < in.size(); ++sender) {
-    const auto& message = in[sender];
+    auto& message = in[sender];
     if (message.empty()) continue;
     Reader r(message);
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) {
@@ -521,6 +530,7 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
     get_interactions(r, r.get<std::uint64_t>(), arrived_contacts);
     for (auto c = r.get<std::uint64_t>(); c > 0; --c) arrived_pore.push_back(get_pore_pair(r));
     if (!r.done()) throw std::logic_error("redistribute: a migration message is too long");
+    message = {};  // read: freed before the next one is
   }
   for (std::size_t k = 0; k < m; ++k)
     if (!filled[k]) throw std::logic_error("redistribute: a sphere of the plan did not arrive");
@@ -557,7 +567,8 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   sim.set_wall_pushes(std::move(pushes));
   if (sim.settings.water_model == model::WaterModel::Undrained)
     sim.set_uniform_pore_pressure(uniform_u);  // one pressure for the sample, on every sphere
-  if (!sim.projectile.shear.empty()) sim.projectile.shear = std::move(shear);
+  // on every rank of an impact, also one that held no sphere before (a resumed run's)
+  if (sim.projectile.enabled) sim.projectile.shear = std::move(shear);
   sim.set_part({plan.owned, sim.part().comm, plan.local, plan.send, plan.receive});
   Simulation::NeighborState ns = sim.neighbor_state();
   ns.valid = false;  // a search at the next step (which pairs are candidates changes no force)

@@ -130,14 +130,34 @@ struct Run::Impl {
     return {reach + r_max, r_max};
   }
 
-  /// A resumed decomposed run: the whole state (read on every rank) cut into this rank's part by
-  /// recursive bisection of the positions, its links and contacts taken with their history.
-  void decompose_state(double interaction_radius) {
-    const Layer g = ghost_layer(sim.particles.radius, interaction_radius, sim.settings.skin);
-    const parallel::Partition p = parallel::rcb_partition(sim.particles.position, comm.size());
-    LocalDomain d = make_local_domain_of_state(sim, p, comm.rank(), g.cutoff, &comm, g.margin);
-    sim = std::move(d.sim);
-    decomposition = std::move(static_cast<Decomposition&>(d));
+  /// A resumed decomposed run (collective): rank 0 holds the whole state as read, the others
+  /// none of its spheres (read_state_over_ranks()); rank 0 owns them all until the migration
+  /// (redistribute()) cuts the positions by recursive bisection and sends each rank its part's
+  /// spheres and interactions with their history. The part is the one cut from the whole on
+  /// every rank (make_local_domain_of_state()), to the bit.
+  void scatter_state(double interaction_radius) {
+    const Particles& P = sim.particles;
+    double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
+    for (double r : P.radius) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+    r_min = comm.min(r_min);
+    r_max = comm.max(r_max);
+    const double radii[2] = {r_min, r_max};
+    const Layer g = ghost_layer(radii, interaction_radius, sim.settings.skin);
+    Decomposition d;
+    d.cutoff = g.cutoff;
+    d.margin = g.margin;
+    const std::size_t n = P.size();
+    d.plan.local.resize(n);
+    for (std::size_t k = 0; k < n; ++k) d.plan.local[k] = k;
+    d.plan.owned.assign(n, 1);
+    d.plan.send.resize(static_cast<std::size_t>(comm.size()));
+    d.plan.receive.resize(static_cast<std::size_t>(comm.size()));
+    d.plan_position = P.position;
+    sim.set_part({d.plan.owned, &comm, d.plan.local, d.plan.send, d.plan.receive});
+    redistribute(d, sim, comm);
+    d.replans = 0;  // the first plan of this segment, not a migration
+    d.moved_in = 0;
+    decomposition = std::move(d);
   }
 
   /// A fresh decomposed run's part, set up by regions: the recursive bisection of the sample's
@@ -820,6 +840,47 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   r.start_loop();
 }
 
+namespace {
+/// A checkpoint read and decoded whole, its sphere count checked against its summary's; the
+/// file's bytes are freed once decoded.
+DecodedState read_state(const fs::path& file) {
+  DecodedState d = decode_state(io::read_checkpoint_file(file), file.string());
+  if (d.sim.particles.size() != d.st.summary.value("spheres", std::size_t{0}))
+    throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}",
+                                 file.string(), d.sim.particles.size(),
+                                 d.st.summary.value("spheres", std::size_t{0})));
+  return d;
+}
+
+/// A checkpoint read by rank 0 alone (collective): rank 0 holds the whole state, every other
+/// rank what it needs besides its part (encode_globals()), and Run::Impl::scatter_state() gives
+/// each rank its part. A file rank 0 cannot read stops every rank, with its message.
+DecodedState read_state_over_ranks(const fs::path& file, const parallel::Comm& comm) {
+  DecodedState d;
+  std::string globals, refused;
+  if (comm.rank() == 0) try {
+      d = read_state(file);
+      globals = encode_globals(d);
+    } catch (const InputError& e) {
+      refused = e.what();
+    }
+  if (comm.max(refused.empty() ? 0.0 : 1.0) > 0)
+    throw InputError(refused.empty() ? file.string() + ": rank 0 could not read the checkpoint"
+                                     : refused);
+  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
+  if (comm.rank() == 0) {
+    const auto* b = reinterpret_cast<const std::byte*>(globals.data());
+    for (std::size_t q = 1; q < out.size(); ++q) out[q].assign(b, b + globals.size());
+  }
+  const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  if (comm.rank() != 0) {
+    const std::string bytes(reinterpret_cast<const char*>(in[0].data()), in[0].size());
+    d = decode_state(bytes, file.string(), true);
+  }
+  return d;
+}
+}  // namespace
+
 Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
                 const std::vector<std::string>& changes) {
   const auto wall_start = RunClock::now();
@@ -834,9 +895,8 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
           "start a new run to change '{}'",
           c, fmt::join(allowed, ", "), key));
   }
-  // the file's bytes are freed once decoded (on several ranks each holds the whole state until
-  // it keeps its part: not the bytes too)
-  DecodedState d = decode_state(io::read_checkpoint_file(file), file.string());
+  const parallel::Comm world = parallel::Comm::world();
+  DecodedState d = world.size() > 1 ? read_state_over_ranks(file, world) : read_state(file);
   std::vector<std::string> overrides = d.source.overrides;
   overrides.insert(overrides.end(), changes.begin(), changes.end());
   Scenario s = parse_scenario(d.source.text, d.source.origin, overrides, d.source.dir);
@@ -870,10 +930,6 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
                     "projectile",
                     file.string(), s.test.type == TestType::Impact ? "an" : "not an",
                     d.sim.projectile.enabled ? "has" : "has no"));
-  if (d.sim.particles.size() != d.st.summary.value("spheres", std::size_t{0}))
-    throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}",
-                                 file.string(), d.sim.particles.size(),
-                                 d.st.summary.value("spheres", std::size_t{0})));
   RunOptions o = opt;
   if (o.write_files && o.out_dir.empty())
     o.out_dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
@@ -903,7 +959,7 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
           fmt::format("{}: damaged: the summary has no interaction_radius, which a "
                       "run on several ranks needs for its ghost layer",
                       file.string()));
-    impl->decompose_state(interaction_radius);
+    impl->scatter_state(interaction_radius);
   }
   // the VTK files of the earlier segments: the checkpoint names them relative to its folder
   if (o.write_files) {

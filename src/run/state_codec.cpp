@@ -107,7 +107,7 @@ void put_simulation(io::ByteWriter& w, const Simulation& sim) {
   w.put_flag(ns.links_broke);
 }
 
-void get_simulation(io::ByteReader& r, Simulation& sim) {
+void get_simulation(io::ByteReader& r, Simulation& sim, bool may_be_empty) {
   EngineSettings& e = sim.settings;
   const std::string law = r.get_string("settings.law");
   if (!find_law(law)) r.fail(fmt::format("damaged: unknown law '{}'", law));
@@ -136,7 +136,7 @@ void get_simulation(io::ByteReader& r, Simulation& sim) {
   Particles& P = sim.particles;
   P.position = r.get_vector<Vec3>("particles.position");
   const std::size_t n = P.position.size();
-  if (n == 0 || n > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
+  if ((n == 0 && !may_be_empty) || n > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
     r.fail(fmt::format("damaged: {} spheres", n));
   P.velocity = r.get_vector<Vec3>("particles.velocity", n);
   P.spin = r.get_vector<Vec3>("particles.spin", n);
@@ -325,14 +325,14 @@ std::vector<std::pair<double, std::string>> get_series(io::ByteReader& r, const 
   return series;
 }
 
-void put_run(io::ByteWriter& w, const Scenario& s, const RunState& st) {
+void put_run(io::ByteWriter& w, const ScenarioSource& s, const RunState& st) {
   w.put_string(SATDEM_VERSION);
-  w.put_string(s.source_text);
-  w.put_string(s.source_origin);
-  w.put_string(s.source_dir.string());
-  w.put_string(s.file.string());
-  w.put<std::uint64_t>(s.source_overrides.size());
-  for (const auto& o : s.source_overrides) w.put_string(o);
+  w.put_string(s.text);
+  w.put_string(s.origin);
+  w.put_string(s.dir);
+  w.put_string(s.file);
+  w.put<std::uint64_t>(s.overrides.size());
+  for (const auto& o : s.overrides) w.put_string(o);
   w.put_string(st.summary.dump());
   st.history.put(w);
   w.put_vector(st.h_strain);
@@ -435,21 +435,21 @@ void get_pore_water(io::ByteReader& r, Simulation& sim, RunState& st) {
 
 /// The checkpoint file's bytes, built in `buffer` (whose capacity is reused: a state of the same
 /// size is serialised again without allocating).
-std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test,
-                         const RunState& st, std::string buffer) {
+std::string encode_state(const ScenarioSource& source, const Simulation& sim,
+                         const LabTest::State& test, const RunState& st, std::string buffer) {
   io::CheckpointWriter w(std::move(buffer));
   w.begin_section("run");
-  put_run(w.data(), s, st);
+  put_run(w.data(), source, st);
   w.end_section();
   w.begin_section("simulation");
   put_simulation(w.data(), sim);
   w.end_section();
   w.begin_section("lab_test");
-  put_lab_test(w.data(), test.state());
+  put_lab_test(w.data(), test);
   w.end_section();
   if (sim.projectile.enabled) {
     w.begin_section("impact");
-    put_impact(w.data(), sim, test.state(), st);
+    put_impact(w.data(), sim, test, st);
     w.end_section();
   }
   if (sim.uses_pore_pressure()) {
@@ -460,14 +460,44 @@ std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest
   return w.finish();
 }
 
-DecodedState decode_state(std::string_view bytes, const std::string& name) {
+std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test,
+                         const RunState& st, std::string buffer) {
+  const ScenarioSource source{s.source_text, s.source_origin, s.source_dir.string(),
+                              s.file.string(), s.source_overrides};
+  return encode_state(source, sim, test.state(), st, std::move(buffer));
+}
+
+std::string encode_globals(const DecodedState& d) {
+  const Simulation& whole = d.sim;
+  Simulation g;
+  g.settings = whole.settings;
+  // the water model is the scenario's, not the state's: the pore water's section (its link
+  // density and pore_pressure.csv) is written where the checkpoint had one
+  if (d.pore_water) g.settings.water_model = model::WaterModel::PorePressure;
+  g.time = whole.time;
+  g.step_count = whole.step_count;
+  g.reference_volume = whole.reference_volume;
+  g.walls = whole.walls;
+  g.projectile = whole.projectile;
+  g.projectile.shear.clear();
+  g.dissipation = whole.dissipation;
+  Simulation::NeighborState ns = whole.neighbor_state();
+  ns.valid = false;
+  ns.position_at_rebuild.clear();
+  ns.half_skin.clear();
+  ns.broken_total = 0;  // the global count is the sum of the ranks': rank 0 carries it
+  g.set_neighbor_state(std::move(ns));
+  return encode_state(d.source, g, d.test, d.st);
+}
+
+DecodedState decode_state(std::string_view bytes, const std::string& name, bool globals) {
   const auto sections = io::decode_checkpoint(bytes, name);
   DecodedState d;
   io::ByteReader run = io::section_reader(sections, "run", name);
   get_run(run, d.source, d.st);
   run.expect_end();
   io::ByteReader simulation = io::section_reader(sections, "simulation", name);
-  get_simulation(simulation, d.sim);
+  get_simulation(simulation, d.sim, globals);
   simulation.expect_end();
   io::ByteReader lab = io::section_reader(sections, "lab_test", name);
   d.test = get_lab_test(lab);
@@ -490,7 +520,7 @@ DecodedState decode_state(std::string_view bytes, const std::string& name) {
     break;
   }
   const std::size_t n = d.sim.particles.size();
-  if (!d.st.vtk.initial_links.empty() && d.st.vtk.initial_links.size() != n)
+  if (!globals && !d.st.vtk.initial_links.empty() && d.st.vtk.initial_links.size() != n)
     run.fail(fmt::format("inconsistent sizes: initial links of {} spheres, the state has {}",
                          d.st.vtk.initial_links.size(), n));
   if (d.st.steps > d.sim.step_count)

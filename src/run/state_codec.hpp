@@ -36,8 +36,20 @@ struct DecodedState {
   bool pore_water = false;
 };
 
-/// Reads and checks a checkpoint's bytes; InputError naming `name` and what is wrong.
-DecodedState decode_state(std::string_view bytes, const std::string& name);
+/// The same bytes from the parts of a decoded state.
+std::string encode_state(const ScenarioSource& source, const Simulation& sim,
+                         const LabTest::State& test, const RunState& st, std::string buffer = {});
+
+/// A decoded state without its spheres and interactions: what every rank of a resumed run needs
+/// besides its part (the run's state, the test's, the settings, clock, walls, projectile and
+/// dissipation totals; the count of broken links left to the whole's holder), as checkpoint bytes
+/// that decode_state(bytes, name, true) reads.
+std::string encode_globals(const DecodedState& d);
+
+/// Reads and checks a checkpoint's bytes; InputError naming `name` and what is wrong. With
+/// `globals`, encode_globals()'s bytes: no spheres, and the initial links per sphere of the
+/// whole run.
+DecodedState decode_state(std::string_view bytes, const std::string& name, bool globals = false);
 
 /// Reads a checkpoint's bytes down to the last field and checks their consistency (sizes,
 /// indices, flags), without running. Returns the step the checkpoint was written at.

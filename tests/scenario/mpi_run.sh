@@ -119,6 +119,16 @@ for case in "two_one 2 1 1" "two_four 2 4 1" "one_two 1 2 2"; do
   done
   echo "ok: a checkpoint written on $2 ranks and resumed on $3 (x $4 threads) gives the one-rank files"
 done
+# a damaged checkpoint (rank 0 alone reads it) stops every rank with its message, status 2
+cp -r "$work/ck_two_four" "$work/ck_damaged"
+truncate -s 5000 "$work/ck_damaged/checkpoint.satdem-ckpt"
+timeout 120 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" resume "$work/ck_damaged" \
+  -q >"$work/ck_damaged.log" 2>&1
+status=$?
+[ "$status" != 0 ] && [ "$status" != 124 ] || fail "a damaged checkpoint on two ranks: status $status"
+grep -q "truncated" "$work/ck_damaged.log" ||
+  { cat "$work/ck_damaged.log"; fail "no message for a damaged checkpoint on two ranks"; }
+echo "ok: a damaged checkpoint stops every rank with its message"
 # refused with a message, exit status 2, on every rank (no rank left waiting for the others)
 timeout 300 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run \
   "$scenarios/triaxial.toml" --out "$work/two" -q >"$work/again.log" 2>&1
