@@ -1,12 +1,14 @@
 // The stability limit of the explicit scheme: the largest eigenvalue of the mass-scaled stiffness
 // M^-1/2 K M^-1/2 of the linearised sample, by Lanczos (Simulation::stability_limit()).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <vector>
 
 #include "core/lanczos.hpp"
+#include "core/reduce.hpp"
 #include "engine/simulation.hpp"
 #include "model/elastic_law.hpp"
 #include "model/projectile.hpp"
@@ -104,13 +106,14 @@ Simulation::StabilityLimit Simulation::stability_limit(bool over_ranks) const {
   // Over the ranks, each owned sphere's six entries once (a ghost's row lacks the interactions its
   // rank does not hold); in one process, every entry. Exact either way: the same bits on any
   // number of ranks.
+  // Threads share the terms (exact_sums: any thread count gives the same bits).
   auto dot = [&](const std::vector<double>& x, const std::vector<double>& y) {
-    if (!split) return exact_dot(x, y);
-    ExactSum s;
-    for (std::size_t i = 0; i < n; ++i)
-      if (owns(i))
-        for (std::size_t c = 6 * i; c < 6 * i + 6; ++c) s.add(x[c] * y[c]);
-    return global_values<1>({s})[0];
+    std::array<ExactSum, 6> part = exact_sums<6>(n, [&](std::size_t i, std::array<double, 6>& t) {
+      if (split && !owns(i)) return;
+      for (std::size_t c = 0; c < 6; ++c) t[c] = x[6 * i + c] * y[6 * i + c];
+    });
+    for (std::size_t c = 1; c < 6; ++c) part[0] += part[c];
+    return split ? global_values<1>({part[0]})[0] : part[0].value();
   };
   const LargestEigenvalue e = largest_eigenvalue_split(
       6 * n, apply, dot, [&](std::size_t j) { return 6 * global_index(j / 6) + j % 6; });

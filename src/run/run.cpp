@@ -169,7 +169,7 @@ struct Run::Impl {
     const parallel::Partition p = parallel::rcb_partition(smp.centers, comm.size());
     LocalDomain d =
         make_local_domain_of_positions(smp.centers, p, comm.rank(), g.cutoff, &comm, g.margin);
-    setup_simulation(d.sim, s, smp, d.plan.local);
+    setup_simulation(d.sim, s, smp, &d.plan.local);
     sim = std::move(d.sim);
     decomposition = std::move(static_cast<Decomposition&>(d));
   }
@@ -587,14 +587,14 @@ model::TensileRateEffect tensile_rate_of(const Scenario& s) {
 }  // namespace
 
 void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp,
-                      std::span<const std::size_t> spheres) {
-  const bool part = !spheres.empty();
-  const std::size_t n = part ? spheres.size() : smp.centers.size();
+                      const std::vector<std::size_t>* spheres) {
+  const bool part = spheres != nullptr;  // a part may hold no sphere (more ranks than spheres)
+  const std::size_t n = part ? spheres->size() : smp.centers.size();
   auto& P = sim.particles;
   P.resize(n);
   const sample::SaturationField field = saturation_field_of(s);
   for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = part ? spheres[k] : k;
+    const std::size_t i = part ? (*spheres)[k] : k;
     P.position[k] = smp.centers[i];
     P.initial_position[k] = smp.centers[i];
     P.radius[k] = smp.radii[i];

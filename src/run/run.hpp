@@ -33,12 +33,12 @@ sample::Sample build_sample(const Scenario& s, const std::filesystem::path& cach
 
 /// Sets up a Simulation from a sample: particles, saturation field, masses, links, time step.
 /// With `spheres`, a decomposed run's part (the set-up by regions, docs/PARALLEL.md): sim's
-/// particles are the sample's spheres spheres[k] in global order and its part is set
+/// particles are the sample's spheres (*spheres)[k] in global order and its part is set
 /// (make_local_domain_of_positions()); its links are those among them but the ones between two
 /// ghosts, and every sum and estimate is over all the ranks (collective), so that each rank's
 /// part is the one-rank simulation's, to the bit.
 void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp,
-                      std::span<const std::size_t> spheres = {});
+                      const std::vector<std::size_t>* spheres = nullptr);
 
 /// The scenario keys a resumed run may change (`satdem resume --set`): where it stops and what it
 /// writes, never its physics.

@@ -37,7 +37,7 @@ void compare_part_with_whole(const Scenario& s) {
   const double cutoff = smp.interaction_radius * 2 * r_max + whole.settings.skin + r_min + r_max;
   const parallel::Partition p = parallel::rcb_partition(smp.centers, comm.size());
   LocalDomain d = make_local_domain_of_positions(smp.centers, p, comm.rank(), cutoff, &comm, r_max);
-  setup_simulation(d.sim, s, smp, d.plan.local);
+  setup_simulation(d.sim, s, smp, &d.plan.local);
   const Simulation& part = d.sim;
   ASSERT_EQ(part.particles.size(), d.plan.local.size());
 
