@@ -112,6 +112,42 @@ std::optional<std::string> memory_shortfall(double spheres, double links_per_sph
                  : "");
 }
 
+namespace {
+/// A resumed run against its checkpoint file's size F (measured 2026-12-21 at 257,658 spheres, a
+/// 384 MB file, maximum resident set of `satdem resume` to one more step): one rank 974 MB
+/// (2.54 F: the file's bytes, then the decoded state); on several, rank 0 reads and decodes the
+/// whole state and migrates it out (1,707 MB on 2 ranks, 1,542 MB on 4: 2.8-3.1 F besides its
+/// part), the others hold their part (637 MB on 2 ranks, 329-343 MB on 4: 3.3-3.6 F / ranks).
+constexpr double kResumeOne = 2.8;
+constexpr double kResumeRoot = 3.4;
+constexpr double kResumePart = 4.0;
+}  // namespace
+
+double resume_peak_bytes(double file_bytes, int ranks, bool root) {
+  if (ranks <= 1) return kResumeOne * file_bytes;
+  return kResumePart * file_bytes / ranks + (root ? kResumeRoot * file_bytes : 0.0);
+}
+
+std::optional<std::string> resume_memory_shortfall(double file_bytes, int ranks, int ranks_on_node,
+                                                   double available_bytes, bool root_here) {
+  const int on_node = std::max(1, ranks_on_node);
+  const double peak = resume_peak_bytes(file_bytes, ranks, false);
+  const double need = ranks > 1 && root_here
+                          ? resume_peak_bytes(file_bytes, ranks, true) + (on_node - 1) * peak
+                          : on_node * peak;
+  if (!(need > kUsable * available_bytes)) return std::nullopt;
+  const double gb = 1e-9;
+  return fmt::format(
+      "resuming it needs about {:.1f} GB on this machine (a checkpoint of {:.1f} GB{}), but "
+      "{:.1f} GB of memory is available (90 % of it may be used): resume it on a larger "
+      "machine{}",
+      gb * need, gb * file_bytes,
+      ranks > 1 ? fmt::format(" over {} ranks, {} on this machine{}", ranks, on_node,
+                              root_here ? ", rank 0 among them: it reads the whole state" : "")
+                : std::string(),
+      gb * available_bytes, ranks > 1 ? ", or with fewer ranks on rank 0's machine" : "");
+}
+
 double available_memory_bytes() {
   double available = std::numeric_limits<double>::infinity();
   std::ifstream meminfo("/proc/meminfo");

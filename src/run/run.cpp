@@ -896,6 +896,23 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
           c, fmt::join(allowed, ", "), key));
   }
   const parallel::Comm world = parallel::Comm::world();
+  {  // the memory to read it, agreed over the ranks (a missing file is the reader's to refuse)
+    std::error_code ec;
+    const auto size = fs::file_size(file, ec);
+    std::string shortfall;
+    if (!ec && std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr)
+      if (auto why = resume_memory_shortfall(double(size), world.size(),
+                                             world.size() > 1 ? world.ranks_on_this_node() : 1,
+                                             available_memory_bytes(), world.rank() == 0))
+        shortfall = *why;
+    const bool refused =
+        world.size() > 1 ? world.max(shortfall.empty() ? 0.0 : 1.0) > 0 : !shortfall.empty();
+    if (refused)
+      throw InputError(fmt::format(
+          "{}: {} (SATDEM_NO_MEMORY_CHECK=1 resumes it anyway)", file.string(),
+          shortfall.empty() ? "another rank's machine has too little memory to resume it"
+                            : shortfall));
+  }
   DecodedState d = world.size() > 1 ? read_state_over_ranks(file, world) : read_state(file);
   std::vector<std::string> overrides = d.source.overrides;
   overrides.insert(overrides.end(), changes.begin(), changes.end());

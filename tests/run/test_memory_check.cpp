@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 #include "run/memory_check.hpp"
 #include "state/interactions.hpp"
@@ -85,6 +86,26 @@ TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
   const double need = rank_peak_bytes(1e6, 12, 1);
   EXPECT_FALSE(memory_shortfall(1e6, 12, 1, 1, need / 0.9 * 1.001).has_value());
   EXPECT_TRUE(memory_shortfall(1e6, 12, 1, 1, need / 0.9 * 0.999).has_value());
+}
+
+TEST(MemoryCheck, ResumeCoversTheMeasuredPeaks) {
+  // a 384,177,207-byte checkpoint (257,658 spheres) resumed: 974 MB on one rank; 1,707 MB on rank
+  // 0 and 637 MB on rank 1 of 2; 1,542 MB on rank 0 and 329-343 MB on the others of 4
+  const double f = 384177207;
+  EXPECT_GE(resume_peak_bytes(f, 1, true), 0.974e9);
+  EXPECT_GE(resume_peak_bytes(f, 2, true), 1.707e9);
+  EXPECT_GE(resume_peak_bytes(f, 2, false), 0.637e9);
+  EXPECT_GE(resume_peak_bytes(f, 4, true), 1.542e9);
+  EXPECT_GE(resume_peak_bytes(f, 4, false), 0.343e9);
+  for (const auto& [ranks, root, measured] :
+       {std::tuple{1, true, 0.974e9}, std::tuple{2, true, 1.707e9}, std::tuple{2, false, 0.637e9},
+        std::tuple{4, true, 1.542e9}, std::tuple{4, false, 0.343e9}})
+    EXPECT_LT(resume_peak_bytes(f, ranks, root), 1.4 * measured) << ranks << " " << root;
+  // refused where it does not fit, with the reason; the same file on a larger machine fits
+  const auto small = resume_memory_shortfall(f, 2, 2, 2e9, true);
+  ASSERT_TRUE(small.has_value());
+  EXPECT_NE(small->find("rank 0 among them"), std::string::npos) << *small;
+  EXPECT_FALSE(resume_memory_shortfall(f, 2, 2, 8e9, true).has_value());
 }
 
 TEST(MemoryCheck, ReadsTheMachinesMemory) {
