@@ -581,6 +581,60 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   ++d.replans;
 }
 
+LocalDomain make_local_domain_from_root(std::span<const Vec3> centers,
+                                        std::span<const double> radii, const parallel::Comm& comm,
+                                        double cutoff, double margin,
+                                        std::vector<double>& held_radii) {
+  if (centers.size() != radii.size())
+    throw std::invalid_argument("make_local_domain_from_root: centres and radii differ in count");
+  const std::size_t n = centers.size();
+  std::vector<std::size_t> index(n);
+  for (std::size_t i = 0; i < n; ++i) index[i] = i;
+  const parallel::Partition p =
+      parallel::rcb_partition_over_ranks(centers, index, comm.size(), comm);
+  // each sphere to its holders, in index order: a received list is sorted
+  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
+  std::vector<int> near;
+  for (std::size_t i = 0; i < n; ++i) {
+    p.parts_near(centers[i], cutoff, near);
+    const int owner = p.part_of(centers[i], i);
+    if (std::find(near.begin(), near.end(), owner) == near.end()) near.push_back(owner);
+    for (const int q : near) {
+      Writer w(out[static_cast<std::size_t>(q)]);
+      w.put(static_cast<std::int64_t>(i));
+      w.put_vec(centers[i]);
+      w.put(radii[i]);
+    }
+  }
+  std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  out = {};
+  std::vector<std::size_t> held;
+  std::vector<Vec3> held_x;
+  held_radii.clear();
+  for (auto& message : in) {
+    Reader r(message);
+    while (!r.done()) {
+      held.push_back(static_cast<std::size_t>(r.get<std::int64_t>()));
+      held_x.push_back(r.get_vec());
+      held_radii.push_back(r.get<double>());
+    }
+    message = {};
+  }
+  LocalDomain d;
+  d.plan = parallel::halo_plan_of_held(held, held_x, p, comm.rank(), cutoff);
+  if (d.plan.local != held)
+    throw std::logic_error("make_local_domain_from_root: the plan is not the spheres received");
+  Particles& L = d.sim.particles;
+  L.resize(held.size());
+  L.position = std::move(held_x);
+  d.sim.set_part({d.plan.owned, &comm, d.plan.local, d.plan.send, d.plan.receive});
+  d.cutoff = cutoff;
+  d.margin = margin;
+  d.plan_position = L.position;
+  size_exchange_buffers(d);
+  return d;
+}
+
 Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
                              const parallel::Comm& comm) {
   const auto& local = d.plan.local;

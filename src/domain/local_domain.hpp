@@ -59,6 +59,18 @@ LocalDomain make_local_domain_of_positions(std::span<const Vec3> positions,
                                            double cutoff, const parallel::Comm* comm,
                                            double margin);
 
+/// The same part when rank 0 alone holds the sample (collective): `centers` and `radii` are
+/// every sphere's in global order on rank 0 and empty on the other ranks. The partition is cut
+/// over the ranks from rank 0's centres (rcb_partition_over_ranks: rcb_partition's cuts), rank 0
+/// sends each sphere's index, centre and radius to the ranks that hold it (its owner and every
+/// rank whose region is within `cutoff`), and each rank makes its plan of what it received
+/// (halo_plan_of_held): the plan and Simulation of make_local_domain_of_positions(), with
+/// `held_radii` the held spheres' radii in plan order. No rank but rank 0 holds the sample.
+LocalDomain make_local_domain_from_root(std::span<const Vec3> centers,
+                                        std::span<const double> radii, const parallel::Comm& comm,
+                                        double cutoff, double margin,
+                                        std::vector<double>& held_radii);
+
 /// The rank's domain of a running simulation `whole` (read from a checkpoint, or gathered): as
 /// make_local_domain(), but its links and contacts are `whole`'s, with their history, those
 /// between a sphere the rank owns and one it holds, in the same order; the neighbour search runs

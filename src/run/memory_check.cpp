@@ -36,12 +36,15 @@ constexpr double kSetupFactor = 3.0;
 /// the same runs at 1,002,173 spheres, 1,875 MB per rank on 2 ranks and 985 MB on 4, 3.6 kB per
 /// sphere held (owned or ghost), 2.03 times engine_bytes_per_sphere(10).
 constexpr double kPartSetupFactor = 2.2;
-/// What every rank still holds of the whole sample: before the parts are set up, the generator
-/// (0.50 kB per sphere measured at 1,002,173, `satdem sample generate`, 501 MB), or the sample
-/// file's text with its statistics (0.37 kB per sphere at 257,658, `satdem sample stats`); beside
-/// its part, the sample's centres and radii and each sphere's initial links (48 B).
+/// What remains of the whole sample: rank 0 alone builds it (the generator, 0.50 kB per sphere
+/// measured at 1,002,173, `satdem sample generate`, 501 MB; or the sample file's text with its
+/// statistics, 0.37 kB per sphere at 257,658, `satdem sample stats`) and holds it with the
+/// messages that hand it out (80 B per sphere) while the parts are set up; every rank holds each
+/// sphere's initial links (16 B per sphere while they are summed). Measured at 1,002,173 spheres
+/// on 8 ranks: rank 0 540 MB, the others 513-516 MB (530 MB each when every rank read the file).
 constexpr double kWholeSampleStage = 550;
-constexpr double kWholeSampleHeld = 48;
+constexpr double kRootSampleHeld = 80;
+constexpr double kEveryRankHeld = 16;
 /// A checkpoint of a decomposed run is gathered on rank 0 (the whole state in one process, then
 /// encoded): measured on 2 ranks at 257,658 spheres with --checkpoint-every, rank 0 1,912 MB
 /// against the other rank's 839 MB, 4.2 kB per sphere of the run on rank 0 besides its part (8.6 kB
@@ -76,9 +79,10 @@ double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool 
   const double per_sphere = engine_bytes_per_sphere(links_per_sphere);
   if (ranks <= 1) return kSetupFactor * spheres * per_sphere;  // checkpoints fit under it
   const double held = (1 + kGhostShare) * spheres / ranks;
-  double part = kWholeSampleHeld * spheres + kPartSetupFactor * held * per_sphere;
+  double part = kEveryRankHeld * spheres + kPartSetupFactor * held * per_sphere;
+  if (root) part += kRootSampleHeld * spheres;
   if (checkpoints) part += kGatherPart * held + (root ? kGatherRoot * spheres : 0.0);
-  return std::max(kWholeSampleStage * spheres, part);
+  return root ? std::max(kWholeSampleStage * spheres, part) : part;
 }
 
 std::optional<std::string> memory_shortfall(double spheres, double links_per_sphere, int ranks,

@@ -66,6 +66,63 @@ double process_cpu_seconds() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
+/// What every rank of a run needs of its sample besides its own spheres: rank 0 builds the
+/// sample and sends them (broadcast_figures()).
+struct SampleFigures {
+  std::size_t spheres = 0;
+  Vec3 box_lo = Vec3::Zero(), box_hi = Vec3::Zero();
+  double interaction_radius = 1;
+  double r_min = 0, r_max = 0;
+  double sample_saturation = 0;  ///< the volume-weighted S_r (the undrained water's)
+  nlohmann::json statistics;     ///< summary.json's "sample"
+};
+
+SampleFigures sample_figures(const Scenario& s, const sample::Sample& smp,
+                             const nlohmann::json& statistics) {
+  SampleFigures f;
+  f.spheres = smp.centers.size();
+  f.box_lo = smp.box_lo;
+  f.box_hi = smp.box_hi;
+  f.interaction_radius = smp.interaction_radius;
+  f.r_min = std::numeric_limits<double>::infinity();
+  for (double r : smp.radii) f.r_min = std::min(f.r_min, r), f.r_max = std::max(f.r_max, r);
+  f.sample_saturation = sample_saturation_of(s, smp);
+  f.statistics = statistics;
+  return f;
+}
+
+/// Rank 0's figures on every rank, to the bit (collective).
+SampleFigures broadcast_figures(const SampleFigures& f, const parallel::Comm& comm) {
+  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
+  if (comm.rank() == 0) {
+    const double v[11] = {double(f.spheres), f.box_lo[0], f.box_lo[1],        f.box_lo[2],
+                          f.box_hi[0],       f.box_hi[1], f.box_hi[2],        f.interaction_radius,
+                          f.r_min,           f.r_max,     f.sample_saturation};
+    const std::string text = f.statistics.dump();
+    std::vector<std::byte> m(sizeof v + text.size());
+    std::memcpy(m.data(), v, sizeof v);
+    std::memcpy(m.data() + sizeof v, text.data(), text.size());
+    for (std::size_t q = 1; q < out.size(); ++q) out[q] = m;
+  }
+  const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  if (comm.rank() == 0) return f;
+  double v[11];
+  const std::vector<std::byte>& m = in[0];
+  if (m.size() < sizeof v) throw std::logic_error("broadcast_figures: a short message");
+  std::memcpy(v, m.data(), sizeof v);
+  SampleFigures g;
+  g.spheres = static_cast<std::size_t>(v[0]);
+  g.box_lo = Vec3(v[1], v[2], v[3]);
+  g.box_hi = Vec3(v[4], v[5], v[6]);
+  g.interaction_radius = v[7];
+  g.r_min = v[8];
+  g.r_max = v[9];
+  g.sample_saturation = v[10];
+  g.statistics = nlohmann::json::parse(
+      std::string(reinterpret_cast<const char*>(m.data()) + sizeof v, m.size() - sizeof v));
+  return g;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -160,16 +217,25 @@ struct Run::Impl {
     decomposition = std::move(d);
   }
 
-  /// A fresh decomposed run's part, set up by regions: the recursive bisection of the sample's
-  /// centres, the spheres within the ghost layer, and setup_simulation() of them alone; no rank
-  /// builds the whole simulation.
-  void set_up_part(const sample::Sample& smp) {
+  /// A fresh decomposed run's part, set up by regions (collective): rank 0 holds the sample
+  /// (`smp`; empty on the other ranks) and sends each rank the spheres of its region and ghost
+  /// layer (make_local_domain_from_root()), each rank sets up them alone (setup_simulation()); no
+  /// rank builds the whole simulation, and only rank 0 holds the sample.
+  void set_up_part(const sample::Sample& smp, const SampleFigures& f) {
+    const double radii[2] = {f.r_min, f.r_max};
     // setup_simulation()'s settings.skin
-    const Layer g = ghost_layer(smp.radii, smp.interaction_radius, s.skin_fraction * s.r_min);
-    const parallel::Partition p = parallel::rcb_partition(smp.centers, comm.size());
+    const Layer g = ghost_layer(radii, f.interaction_radius, s.skin_fraction * s.r_min);
+    std::vector<double> held_radii;
     LocalDomain d =
-        make_local_domain_of_positions(smp.centers, p, comm.rank(), g.cutoff, &comm, g.margin);
-    setup_simulation(d.sim, s, smp, &d.plan.local);
+        make_local_domain_from_root(smp.centers, smp.radii, comm, g.cutoff, g.margin, held_radii);
+    sample::Sample part;  // the part's spheres, in plan order, in the whole sample's box
+    part.box_lo = f.box_lo;
+    part.box_hi = f.box_hi;
+    part.interaction_radius = f.interaction_radius;
+    part.centers = d.sim.particles.position;
+    part.radii = std::move(held_radii);
+    const SamplePart sp{d.plan.local, f.sample_saturation};
+    setup_simulation(d.sim, s, part, &sp);
     sim = std::move(d.sim);
     decomposition = std::move(static_cast<Decomposition&>(d));
   }
@@ -586,19 +652,34 @@ model::TensileRateEffect tensile_rate_of(const Scenario& s) {
 }
 }  // namespace
 
+double sample_saturation_of(const Scenario& s, const sample::Sample& smp) {
+  // the volume-weighted mean of the spheres' S_r (uniform in the campaign)
+  const sample::SaturationField field = saturation_field_of(s);
+  double vs = 0, v = 0;
+  for (std::size_t i = 0; i < smp.centers.size(); ++i) {
+    const double r = smp.radii[i];
+    vs += r * r * r * sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i);
+    v += r * r * r;
+  }
+  return v > 0 ? vs / v : 0.0;
+}
+
 void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp,
-                      const std::vector<std::size_t>* spheres) {
-  const bool part = spheres != nullptr;  // a part may hold no sphere (more ranks than spheres)
-  const std::size_t n = part ? spheres->size() : smp.centers.size();
+                      const SamplePart* part) {
+  // smp's entry k is sphere k of the run, or with `part` sphere part->index[k] (a part may hold
+  // no sphere: more ranks than spheres)
+  const std::size_t n = smp.centers.size();
+  if (part && part->index.size() != n)
+    throw std::invalid_argument("setup_simulation: a part's spheres and indices differ in count");
   auto& P = sim.particles;
   P.resize(n);
   const sample::SaturationField field = saturation_field_of(s);
   for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = part ? (*spheres)[k] : k;
-    P.position[k] = smp.centers[i];
-    P.initial_position[k] = smp.centers[i];
-    P.radius[k] = smp.radii[i];
-    P.saturation[k] = sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i);
+    const std::size_t i = part ? part->index[k] : k;
+    P.position[k] = smp.centers[k];
+    P.initial_position[k] = smp.centers[k];
+    P.radius[k] = smp.radii[k];
+    P.saturation[k] = sample::sphere_saturation(field, smp.centers[k], smp.box_lo, smp.box_hi, i);
   }
   sim.set_density(s.density, s.density_scaling);
   sim.settings.law = s.law;
@@ -633,15 +714,8 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     sim.settings.link_density = volume > 0 ? total / volume : 0.0;
   }
   if (s.water_model == model::WaterModel::Undrained) {
-    // the sample's S_r: the volume-weighted mean of the spheres' (uniform in the campaign), over
-    // every sphere of the sample (each rank holds it whole)
-    double vs = 0, v = 0;
-    for (std::size_t i = 0; i < smp.centers.size(); ++i) {
-      const double r = smp.radii[i];
-      vs += r * r * r * sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i);
-      v += r * r * r;
-    }
-    sim.settings.sample_saturation = v > 0 ? vs / v : 0.0;
+    // the sample's S_r, over every sphere of the sample (rank 0's, for a part)
+    sim.settings.sample_saturation = part ? part->sample_saturation : sample_saturation_of(s, smp);
     sim.set_uniform_pore_pressure(0.0);
   }
   // the impact test's projectile: its contacts stiffen the spheres it may meet (the time step);
@@ -725,25 +799,43 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
                                         : shortfall));
   };
   if (!opt.sample) check_memory(expected_spheres(s), s.links_per_sphere);
-  const sample::Sample smp = opt.sample ? *opt.sample : build_sample(s, opt.sample_cache_dir);
+  // On several ranks (but a sample-only run, written whole by rank 0) each rank sets up its own
+  // region's part, and rank 0 alone builds the sample and measures it: the others get its
+  // figures here and their spheres from it when the parts are set up (set_up_part()).
+  const bool by_region = r.decomposed && s.test.type != TestType::Sample;
+  const bool builds_sample = !by_region || r.comm.rank() == 0;
   nlohmann::json summary;
   summary["satdem_version"] = SATDEM_VERSION;
   summary["name"] = s.name;
   summary["scenario"] = s.file.string();
   summary["test"] = to_string(s.test.type);
-  const sample::SampleStatistics stats = sample::compute_statistics(smp);
-  summary["sample"] = sample::to_json(stats);
+  sample::Sample smp;
+  SampleFigures figures;
+  std::string refused;
+  if (builds_sample) try {
+      smp = opt.sample ? *opt.sample : build_sample(s, opt.sample_cache_dir);
+      const sample::SampleStatistics stats = sample::compute_statistics(smp);
+      summary["sample"] = sample::to_json(stats);
+      if (files) sample::save_sample(smp, opt.out_dir / "sample.satdem");
+      figures = sample_figures(s, smp, summary["sample"]);
+    } catch (const InputError& e) {
+      if (!by_region) throw;
+      refused = e.what();  // every rank stops with it
+    }
+  if (by_region) {
+    if (r.comm.max(refused.empty() ? 0.0 : 1.0) > 0)
+      throw InputError(refused.empty() ? s.file.string() + ": rank 0 could not build the sample"
+                                       : refused);
+    figures = broadcast_figures(figures, r.comm);
+    summary["sample"] = figures.statistics;
+  }
   for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"})
     summary[key] = summary["sample"][key];
-  if (files) sample::save_sample(smp, opt.out_dir / "sample.satdem");
-  check_memory(double(smp.centers.size()), summary.value("links_per_sphere", 12.0));
+  check_memory(double(figures.spheres), summary.value("links_per_sphere", 12.0));
 
   Simulation& sim = r.sim;
-  // on several ranks, each sets up its own region's part (a sample-only run's files are rank 0's
-  // whole one)
-  const bool by_region = r.decomposed && s.test.type != TestType::Sample;
   if (by_region)
-    r.set_up_part(smp);
+    r.set_up_part(smp, figures);
   else
     setup_simulation(sim, s, smp);
   RunState& st = r.st;
@@ -772,9 +864,9 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   const auto initial_links = static_cast<std::size_t>(sim.global_count(owned_links));
   // the links each sphere starts with, by global index: the VTK damage field and the
   // localisation measure (on several ranks each rank counts its own spheres')
-  st.vtk.initial_links = by_region ? r.initial_links_of_every_sphere(smp.centers.size())
+  st.vtk.initial_links = by_region ? r.initial_links_of_every_sphere(figures.spheres)
                                    : intact_links_per_sphere(sim.links, sim.particles.size());
-  test.setup(sim, smp.box_lo, smp.box_hi);
+  test.setup(sim, figures.box_lo, figures.box_hi);
   summary["time_step_s"] = sim.settings.dt;
   summary["critical_time_step_estimate_s"] = critical;
   summary["step_estimate"] = s.step_estimate;
@@ -830,7 +922,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   summary["wave_transit_time_s"] = test.wave_transit_time();
   summary["ramp_time_s"] = test.ramp_time();
   summary["initial_links"] = initial_links;
-  summary["interaction_radius"] = smp.interaction_radius;
+  summary["interaction_radius"] = figures.interaction_radius;
   st.summary = std::move(summary);
   st.checkpoint_every = opt.checkpoint_every;
   // the kinetic energy a sample at rest may show from round-off: E V (1e-15, a strain of 4e-8)
@@ -896,14 +988,17 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
           c, fmt::join(allowed, ", "), key));
   }
   const parallel::Comm world = parallel::Comm::world();
-  {  // the memory to read it, agreed over the ranks (a missing file is the reader's to refuse)
+  {  // the memory to read it, agreed over the ranks (a missing file is the reader's to refuse):
+     // rank 0's file size, and every collective made by every rank
     std::error_code ec;
-    const auto size = fs::file_size(file, ec);
+    double size = double(fs::file_size(file, ec));
+    if (ec) size = 0;
+    if (world.size() > 1) size = world.max(world.rank() == 0 ? size : 0.0);
+    const int on_node = world.size() > 1 ? world.ranks_on_this_node() : 1;
     std::string shortfall;
-    if (!ec && std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr)
-      if (auto why = resume_memory_shortfall(double(size), world.size(),
-                                             world.size() > 1 ? world.ranks_on_this_node() : 1,
-                                             available_memory_bytes(), world.rank() == 0))
+    if (size > 0 && std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr)
+      if (auto why = resume_memory_shortfall(size, world.size(), on_node, available_memory_bytes(),
+                                             world.rank() == 0))
         shortfall = *why;
     const bool refused =
         world.size() > 1 ? world.max(shortfall.empty() ? 0.0 : 1.0) > 0 : !shortfall.empty();
@@ -1051,11 +1146,21 @@ void Run::checkpoint(const fs::path& path) const {
         "or a TOML string)");
   if (r.sample_only) throw InputError("checkpoint: a sample run has no state to continue");
   if (r.decomposed) {  // collective: the state gathered on rank 0, which writes it
-    const Simulation whole = gather_simulation(r.decomposition, r.sim, r.comm);
-    if (r.comm.rank() != 0) return;
-    RunState st = r.st;
-    if (r.vtk_files) rebase_vtk_names(st.vtk, st.vtk.dir, fs::absolute(path).parent_path());
-    io::write_file_atomic(path, encode_state(r.s, whole, r.test, st));
+    std::string refused;
+    {
+      const Simulation whole = gather_simulation(r.decomposition, r.sim, r.comm);
+      if (r.comm.rank() == 0) try {
+          RunState st = r.st;
+          if (r.vtk_files) rebase_vtk_names(st.vtk, st.vtk.dir, fs::absolute(path).parent_path());
+          io::write_file_atomic(path, encode_state(r.s, whole, r.test, st));
+        } catch (const InputError& e) {
+          refused = e.what();
+        }
+    }
+    // every rank returns once the file is there (or with rank 0's refusal)
+    if (r.comm.max(refused.empty() ? 0.0 : 1.0) > 0)
+      throw InputError(refused.empty() ? "checkpoint: rank 0 could not write " + path.string()
+                                       : refused);
     return;
   }
   if (!r.files) {

@@ -31,14 +31,25 @@ sample::PackingSpec packing_spec(const Scenario& s);
 /// links, as the scenario says.
 sample::Sample build_sample(const Scenario& s, const std::filesystem::path& cache_dir = {});
 
+/// The volume-weighted mean S_r of the sample's spheres under the scenario's saturation field
+/// (the undrained water's sample S_r).
+double sample_saturation_of(const Scenario& s, const sample::Sample& smp);
+
+/// A decomposed run's part of the sample: the global index of each of its spheres, in order, and
+/// what needs the whole sample.
+struct SamplePart {
+  std::span<const std::size_t> index;
+  double sample_saturation = 0;  ///< sample_saturation_of() the whole sample
+};
+
 /// Sets up a Simulation from a sample: particles, saturation field, masses, links, time step.
-/// With `spheres`, a decomposed run's part (the set-up by regions, docs/PARALLEL.md): sim's
-/// particles are the sample's spheres (*spheres)[k] in global order and its part is set
-/// (make_local_domain_of_positions()); its links are those among them but the ones between two
-/// ghosts, and every sum and estimate is over all the ranks (collective), so that each rank's
-/// part is the one-rank simulation's, to the bit.
+/// With `part`, a decomposed run's part (the set-up by regions, docs/PARALLEL.md): smp holds the
+/// part's spheres (entry k is sphere part->index[k], in global order, in the whole sample's box)
+/// and sim's part is set (make_local_domain_from_root()); its links are those among them but the
+/// ones between two ghosts, and every sum and estimate is over all the ranks (collective), so
+/// that each rank's part is the one-rank simulation's, to the bit.
 void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp,
-                      const std::vector<std::size_t>* spheres = nullptr);
+                      const SamplePart* part = nullptr);
 
 /// The scenario keys a resumed run may change (`satdem resume --set`): where it stops and what it
 /// writes, never its physics.

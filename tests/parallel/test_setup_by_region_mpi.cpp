@@ -35,9 +35,28 @@ void compare_part_with_whole(const Scenario& s) {
   double r_max = 0, r_min = std::numeric_limits<double>::infinity();
   for (double r : smp.radii) r_max = std::max(r_max, r), r_min = std::min(r_min, r);
   const double cutoff = smp.interaction_radius * 2 * r_max + whole.settings.skin + r_min + r_max;
-  const parallel::Partition p = parallel::rcb_partition(smp.centers, comm.size());
-  LocalDomain d = make_local_domain_of_positions(smp.centers, p, comm.rank(), cutoff, &comm, r_max);
-  setup_simulation(d.sim, s, smp, &d.plan.local);
+  // rank 0 alone hands the sample out (Run's set-up); the plan is the one of all the centres
+  const bool root = comm.rank() == 0;
+  std::vector<double> held_radii;
+  LocalDomain d = make_local_domain_from_root(
+      root ? std::span<const Vec3>(smp.centers) : std::span<const Vec3>(),
+      root ? std::span<const double>(smp.radii) : std::span<const double>(), comm, cutoff, r_max,
+      held_radii);
+  const parallel::HaloPlan all = parallel::halo_plan(
+      smp.centers, parallel::rcb_partition(smp.centers, comm.size()), comm.rank(), cutoff);
+  ASSERT_EQ(d.plan.local, all.local);
+  ASSERT_EQ(d.plan.owned, all.owned);
+  ASSERT_EQ(d.plan.send, all.send);
+  ASSERT_EQ(d.plan.receive, all.receive);
+  sample::Sample held;  // the part's spheres, in the whole sample's box
+  held.box_lo = smp.box_lo;
+  held.box_hi = smp.box_hi;
+  held.interaction_radius = smp.interaction_radius;
+  held.centers = d.sim.particles.position;
+  held.radii = held_radii;
+  // every rank's S_r is rank 0's (as Run's broadcast of the sample's figures sends it)
+  const SamplePart sp{d.plan.local, comm.max(root ? sample_saturation_of(s, smp) : -1.0)};
+  setup_simulation(d.sim, s, held, &sp);
   const Simulation& part = d.sim;
   ASSERT_EQ(part.particles.size(), d.plan.local.size());
 

@@ -42,21 +42,27 @@ TEST(MemoryCheck, PeaksCoverTheMeasuredOnes) {
   EXPECT_DOUBLE_EQ(one, 3.0 * 1e6 * engine_bytes_per_sphere(links));
   EXPECT_GE(one, 4.812e9 / 1.002173) << "one rank at 1,002,173 spheres: 4,812 MB";
   EXPECT_GE(rank_peak_bytes(257658, links, 1), 1.327e9) << "one rank at 257,658: 1,327 MB";
-  // each rank sets up its own part: 1,875 MB per rank on 2 ranks, 985 MB on 4 (1,002,173)
-  const double two = rank_peak_bytes(1002173, links, 2), four = rank_peak_bytes(1002173, links, 4);
-  EXPECT_GE(two, 1.875e9);
-  EXPECT_GE(four, 0.985e9);
-  EXPECT_LT(two, 1.5 * 1.875e9);
-  EXPECT_LT(four, 1.5 * 0.985e9);
+  // each rank sets up its own part, rank 0 hands the sample out (1,002,173 spheres): 2 ranks
+  // 1,892 and 1,870 MB, 4 ranks 996 MB on rank 0 and 957-974 MB, 8 ranks 540 and 513-516 MB
+  for (const auto& [ranks, root, other] :
+       {std::tuple{2, 1.892e9, 1.870e9}, std::tuple{4, 0.996e9, 0.974e9},
+        std::tuple{8, 0.540e9, 0.516e9}}) {
+    EXPECT_GE(rank_peak_bytes(1002173, links, ranks, false, true), root) << ranks;
+    EXPECT_GE(rank_peak_bytes(1002173, links, ranks, false, false), other) << ranks;
+    EXPECT_LT(rank_peak_bytes(1002173, links, ranks, false, true), 1.5 * root) << ranks;
+    EXPECT_LT(rank_peak_bytes(1002173, links, ranks, false, false), 1.5 * other) << ranks;
+  }
   // far below one rank's whole set-up: the 4 ranks of a machine need about the memory of one
-  EXPECT_LT(4 * four, 1.3 * one);
+  EXPECT_LT(4 * rank_peak_bytes(1002173, links, 4), 1.3 * one);
   // rank 0 gathers a checkpoint: 1,912 MB against the other rank's 839 MB (257,658, 2 ranks)
   EXPECT_GE(rank_peak_bytes(257658, links, 2, true, true), 1.912e9);
   EXPECT_LT(rank_peak_bytes(257658, links, 2, true, true), 1.5 * 1.912e9);
   EXPECT_GE(rank_peak_bytes(257658, links, 2, true, false), 0.839e9);
   EXPECT_LT(rank_peak_bytes(257658, links, 2, true, false), 1.5 * 0.839e9);
-  // many ranks: the whole-sample stage (the generator's 0.5 kB per sphere) is the floor
-  EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, links, 1000), 550 * 1e6);
+  // many ranks: the whole-sample stage (the generator's 0.5 kB per sphere) is rank 0's floor;
+  // the others hold their part and 16 B per sphere of the run
+  EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, links, 1000, false, true), 550 * 1e6);
+  EXPECT_LT(rank_peak_bytes(1e6, links, 1000, false, false), 30 * 1e6);
 }
 
 TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
