@@ -129,6 +129,16 @@ status=$?
 grep -q "truncated" "$work/ck_damaged.log" ||
   { cat "$work/ck_damaged.log"; fail "no message for a damaged checkpoint on two ranks"; }
 echo "ok: a damaged checkpoint stops every rank with its message"
+# a damaged sample file (rank 0 alone reads it) stops every rank with its message, status 2
+head -c 3000 "$work/ck_damaged/sample.satdem" >"$work/damaged.satdem"
+timeout 120 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run \
+  "$scenarios/triaxial.toml" --out "$work/damaged_sample" -q \
+  --set "sample.file=\"$work/damaged.satdem\"" >"$work/damaged_sample.log" 2>&1
+status=$?
+[ "$status" = 2 ] || { cat "$work/damaged_sample.log"; fail "a damaged sample on two ranks: status $status"; }
+grep -q "truncated" "$work/damaged_sample.log" ||
+  { cat "$work/damaged_sample.log"; fail "no message for a damaged sample on two ranks"; }
+echo "ok: a damaged sample file stops every rank with its message"
 # refused with a message, exit status 2, on every rank (no rank left waiting for the others)
 timeout 300 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run \
   "$scenarios/triaxial.toml" --out "$work/two" -q >"$work/again.log" 2>&1
