@@ -107,24 +107,6 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
   return d;
 }
 
-LocalDomain make_local_domain_of_positions(std::span<const Vec3> positions,
-                                           const parallel::Partition& partition, int rank,
-                                           double cutoff, const parallel::Comm* comm,
-                                           double margin) {
-  LocalDomain d;
-  d.plan = parallel::halo_plan(positions, partition, rank, cutoff);
-  const std::size_t n = d.plan.local.size();
-  Particles& L = d.sim.particles;
-  L.resize(n);
-  for (std::size_t k = 0; k < n; ++k) L.position[k] = positions[d.plan.local[k]];
-  d.sim.set_part({d.plan.owned, comm, d.plan.local, d.plan.send, d.plan.receive});
-  d.cutoff = cutoff;
-  d.margin = margin;
-  d.plan_position = L.position;
-  size_exchange_buffers(d);
-  return d;
-}
-
 LocalDomain make_local_domain_of_state(const Simulation& whole,
                                        const parallel::Partition& partition, int rank,
                                        double cutoff, const parallel::Comm* comm, double margin) {

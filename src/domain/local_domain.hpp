@@ -49,23 +49,17 @@ LocalDomain make_local_domain(const Simulation& whole, const parallel::Partition
                               int rank, double cutoff, double interaction_radius,
                               const parallel::Comm* comm = nullptr, double margin = 0);
 
-/// The rank's part of a run about to start from `positions` (every sphere's, in global order: a
-/// sample's centres), without a whole Simulation (the set-up by regions, docs/PARALLEL.md): its
-/// plan and the exchange's buffers, and a Simulation with the plan's spheres (entry k is sphere
-/// plan.local[k]) at their positions, every other field of theirs left for the caller to set
-/// (setup_simulation() with the plan's spheres), and its part set over `comm`.
-LocalDomain make_local_domain_of_positions(std::span<const Vec3> positions,
-                                           const parallel::Partition& partition, int rank,
-                                           double cutoff, const parallel::Comm* comm,
-                                           double margin);
-
-/// The same part when rank 0 alone holds the sample (collective): `centers` and `radii` are
+/// The rank's part of a run about to start from a sample that rank 0 alone holds, without a whole
+/// Simulation (the set-up by regions, docs/PARALLEL.md; collective): `centers` and `radii` are
 /// every sphere's in global order on rank 0 and empty on the other ranks. The partition is cut
 /// over the ranks from rank 0's centres (rcb_partition_over_ranks: rcb_partition's cuts), rank 0
 /// sends each sphere's index, centre and radius to the ranks that hold it (its owner and every
 /// rank whose region is within `cutoff`), and each rank makes its plan of what it received
-/// (halo_plan_of_held): the plan and Simulation of make_local_domain_of_positions(), with
-/// `held_radii` the held spheres' radii in plan order. No rank but rank 0 holds the sample.
+/// (halo_plan_of_held): the plan of halo_plan() of all the centres, the exchange's buffers, and a
+/// Simulation with the plan's spheres (entry k is sphere plan.local[k]) at their positions and its
+/// part set over `comm`, every other field of theirs left for the caller to set
+/// (setup_simulation() with the part); `held_radii` the held spheres' radii in plan order. No rank
+/// but rank 0 holds the sample.
 LocalDomain make_local_domain_from_root(std::span<const Vec3> centers,
                                         std::span<const double> radii, const parallel::Comm& comm,
                                         double cutoff, double margin,

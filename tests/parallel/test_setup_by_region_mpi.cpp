@@ -1,6 +1,6 @@
 // The set-up by regions (docs/PARALLEL.md): on each MPI rank of this test, a shipped scenario's
-// part set up from the sample alone (make_local_domain_of_positions(), setup_simulation() of the
-// plan's spheres) against the whole one-rank simulation that every rank also builds here: the
+// part set up from the spheres rank 0 hands it (make_local_domain_from_root(), setup_simulation()
+// of them alone) against the whole one-rank simulation that every rank also builds here: the
 // same spheres, the same links in the same order with the same bits, the same pore-water link
 // density and the same time step, by the spring sums and by the Lanczos run over the ranks. On 1,
 // 2 and 4 ranks (ctest Mpi.Ranks1, 2, 4); small loose samples, so that the whole fits beside it.
