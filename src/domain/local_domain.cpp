@@ -18,11 +18,6 @@
 
 namespace satdem {
 
-namespace {
-
-/// What every rank of a decomposed run holds whole, from one Simulation to another: the
-/// settings, reference volume, clock, walls, projectile (its per-sphere shear springs are the
-/// caller's to remap) and the law's dissipation totals (global sums, the same on every rank).
 void copy_global_objects(const Simulation& from, Simulation& to) {
   to.settings = from.settings;
   to.dissipation = from.dissipation;
@@ -32,6 +27,8 @@ void copy_global_objects(const Simulation& from, Simulation& to) {
   to.walls = from.walls;
   to.projectile = from.projectile;
 }
+
+namespace {
 
 /// The undrained water's one pressure for the sample, on every sphere of `to` (sized after its
 /// particles).

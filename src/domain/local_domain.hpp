@@ -38,6 +38,12 @@ struct LocalDomain : Decomposition {
   Simulation sim;
 };
 
+/// What every rank of a decomposed run holds whole, from one Simulation to another: the
+/// settings, reference volume, clock, walls, projectile (its per-sphere shear springs are the
+/// caller's to remap) and the law's dissipation totals (global sums, the same on every rank).
+/// The one list of them: the parts, the gathered state and a resumed run's globals use it.
+void copy_global_objects(const Simulation& from, Simulation& to);
+
 /// The rank's domain of the one-rank simulation `whole` (its particles, settings, clock, walls and
 /// projectile, which every rank holds; its links are not copied but created again among the
 /// rank's spheres with `interaction_radius`, as Simulation::create_links() made them, so call it

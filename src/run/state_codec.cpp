@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "domain/local_domain.hpp"
 #include "engine/law_table.hpp"
 
 namespace satdem {
@@ -470,17 +471,11 @@ std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest
 std::string encode_globals(const DecodedState& d) {
   const Simulation& whole = d.sim;
   Simulation g;
-  g.settings = whole.settings;
+  copy_global_objects(whole, g);
+  g.projectile.shear.clear();
   // the water model is the scenario's, not the state's: the pore water's section (its link
   // density and pore_pressure.csv) is written where the checkpoint had one
   if (d.pore_water) g.settings.water_model = model::WaterModel::PorePressure;
-  g.time = whole.time;
-  g.step_count = whole.step_count;
-  g.reference_volume = whole.reference_volume;
-  g.walls = whole.walls;
-  g.projectile = whole.projectile;
-  g.projectile.shear.clear();
-  g.dissipation = whole.dissipation;
   Simulation::NeighborState ns = whole.neighbor_state();
   ns.valid = false;
   ns.position_at_rebuild.clear();
