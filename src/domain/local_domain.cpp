@@ -271,7 +271,6 @@ void put_interaction(Writer& w, const Interactions& in, std::size_t j, std::int6
   w.put(in.state[j]);
 }
 
-/// One interaction read back, with its global pair.
 /// Interactions as they arrive from other ranks, in arrival order: their spheres' global indices
 /// and their state in one list of arrays (not one list per interaction: 14 small allocations
 /// each, about 900 B per interaction where the list holds 237 B).
@@ -368,18 +367,14 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   auto owner_of = [&](std::size_t k) {
     return static_cast<std::size_t>(p.part_of(position[k], local[k]));
   };
-  // the ranks that hold owned sphere k under the new plan: its owner, and every rank whose region
-  // is within the cut-off (halo_plan's rule)
+  // the ranks that hold owned sphere k under the new plan (halo_plan's rule)
   std::vector<std::vector<std::size_t>> holders(n);  // per owned local entry
   {
     std::vector<int> near;
     for (std::size_t k = 0; k < n; ++k) {
       if (!owned[k]) continue;
-      p.parts_near(position[k], d.cutoff, near);
+      p.holders_of(position[k], local[k], d.cutoff, near);
       holders[k].assign(near.begin(), near.end());
-      const std::size_t owner = owner_of(k);
-      if (std::find(holders[k].begin(), holders[k].end(), owner) == holders[k].end())
-        holders[k].push_back(owner);
     }
   }
   // first every rank learns the spheres it will hold (index and position) and makes its plan
@@ -575,9 +570,7 @@ LocalDomain make_local_domain_from_root(std::span<const Vec3> centers,
   std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
   std::vector<int> near;
   for (std::size_t i = 0; i < n; ++i) {
-    p.parts_near(centers[i], cutoff, near);
-    const int owner = p.part_of(centers[i], i);
-    if (std::find(near.begin(), near.end(), owner) == near.end()) near.push_back(owner);
+    p.holders_of(centers[i], i, cutoff, near);
     for (const int q : near) {
       Writer w(out[static_cast<std::size_t>(q)]);
       w.put(static_cast<std::int64_t>(i));

@@ -40,6 +40,13 @@ double distance_to_box(const Vec3& x, const Box& b) {
   return std::sqrt(d2);
 }
 
+void Partition::holders_of(const Vec3& x, std::uint64_t index, double cutoff,
+                           std::vector<int>& out) const {
+  parts_near(x, cutoff, out);
+  const int owner = part_of(x, index);
+  if (std::find(out.begin(), out.end(), owner) == out.end()) out.push_back(owner);
+}
+
 void Partition::parts_near(const Vec3& x, double cutoff, std::vector<int>& out) const {
   out.clear();
   auto near = [&](int part) {

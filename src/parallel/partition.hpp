@@ -53,6 +53,9 @@ struct Partition {
   /// The parts whose box is closer than `cutoff` to x (distance_to_box() < cutoff), in
   /// increasing order, into `out` (cleared): the cuts' planes prune the boxes too far away.
   void parts_near(const Vec3& x, double cutoff, std::vector<int>& out) const;
+  /// The parts that hold a point of the partitioned set under halo_plan()'s rule, into `out`
+  /// (cleared): its own part (part_of) and every part within `cutoff` (parts_near).
+  void holders_of(const Vec3& x, std::uint64_t index, double cutoff, std::vector<int>& out) const;
 };
 
 /// Splits `points` into `parts` >= 1 parts of nearly equal weight: the part count is split in two

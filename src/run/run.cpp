@@ -73,7 +73,7 @@ struct SampleFigures {
   Vec3 box_lo = Vec3::Zero(), box_hi = Vec3::Zero();
   double interaction_radius = 1;
   double r_min = 0, r_max = 0;
-  double sample_saturation = 0;  ///< the volume-weighted S_r (the undrained water's)
+  double sample_saturation = 0;  ///< the volume-weighted S_r (with the undrained water only)
   nlohmann::json statistics;     ///< summary.json's "sample"
 };
 
@@ -86,7 +86,9 @@ SampleFigures sample_figures(const Scenario& s, const sample::Sample& smp,
   f.interaction_radius = smp.interaction_radius;
   f.r_min = std::numeric_limits<double>::infinity();
   for (double r : smp.radii) f.r_min = std::min(f.r_min, r), f.r_max = std::max(f.r_max, r);
-  f.sample_saturation = sample_saturation_of(s, smp);
+  // only the undrained water reads it (an evaluation of the saturation field per sphere)
+  if (s.water_model == model::WaterModel::Undrained)
+    f.sample_saturation = sample_saturation_of(s, smp);
   f.statistics = statistics;
   return f;
 }
@@ -180,9 +182,7 @@ struct Run::Impl {
   struct Layer {
     double cutoff = 0, margin = 0;
   };
-  static Layer ghost_layer(std::span<const double> radii, double interaction_radius, double skin) {
-    double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
-    for (double r : radii) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+  static Layer ghost_layer(double r_min, double r_max, double interaction_radius, double skin) {
     const double reach = interaction_radius * 2 * r_max + skin + r_min;
     return {reach + r_max, r_max};
   }
@@ -196,10 +196,8 @@ struct Run::Impl {
     const Particles& P = sim.particles;
     double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
     for (double r : P.radius) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
-    r_min = comm.min(r_min);
-    r_max = comm.max(r_max);
-    const double radii[2] = {r_min, r_max};
-    const Layer g = ghost_layer(radii, interaction_radius, sim.settings.skin);
+    const Layer g =
+        ghost_layer(comm.min(r_min), comm.max(r_max), interaction_radius, sim.settings.skin);
     Decomposition d;
     d.cutoff = g.cutoff;
     d.margin = g.margin;
@@ -222,9 +220,8 @@ struct Run::Impl {
   /// layer (make_local_domain_from_root()), each rank sets up them alone (setup_simulation()); no
   /// rank builds the whole simulation, and only rank 0 holds the sample.
   void set_up_part(const sample::Sample& smp, const SampleFigures& f) {
-    const double radii[2] = {f.r_min, f.r_max};
     // setup_simulation()'s settings.skin
-    const Layer g = ghost_layer(radii, f.interaction_radius, s.skin_fraction * s.r_min);
+    const Layer g = ghost_layer(f.r_min, f.r_max, f.interaction_radius, s.skin_fraction * s.r_min);
     std::vector<double> held_radii;
     LocalDomain d =
         make_local_domain_from_root(smp.centers, smp.radii, comm, g.cutoff, g.margin, held_radii);
@@ -776,8 +773,8 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
     prepare_out_dir(opt.out_dir, opt.force);
   }
   // the memory of this machine for the simulation about to be built (on every rank, agreed):
-  // before a generated sample is made (its expected size: every rank generates it whole), and
-  // once the sample is there
+  // before a generated sample is made (its expected size: rank 0 generates it whole), and once
+  // the sample is there
   const auto check_memory = [&](double spheres, double links_per_sphere) {
     std::string shortfall;
     if (std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr) {

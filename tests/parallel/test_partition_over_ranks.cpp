@@ -5,6 +5,7 @@
 // the two share, and halo_plan_of_held against halo_plan.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -80,6 +81,26 @@ TEST(Partition, PartsNearAreTheBoxesWithinTheCutoff) {
         if (distance_to_box(x, p.boxes[static_cast<std::size_t>(q)]) < cutoff) brute.push_back(q);
       p.parts_near(x, cutoff, near);
       ASSERT_EQ(near, brute) << parts << " parts, trial " << trial;
+    }
+  }
+}
+
+TEST(Partition, HoldersAreTheHaloPlansHoldingRanks) {
+  // holders_of(): the parts whose halo_plan() holds a point of the set, found plan by plan
+  const auto pts = test_points(0);
+  std::vector<int> holders;
+  for (int parts : {1, 2, 5, 16}) {
+    const Partition p = rcb_partition(pts, parts);
+    const double cutoff = 0.15;
+    std::vector<std::vector<std::size_t>> held(pts.size());
+    for (int q = 0; q < parts; ++q)
+      for (const std::size_t g : halo_plan(pts, p, q, cutoff).local)
+        held[g].push_back(static_cast<std::size_t>(q));
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      p.holders_of(pts[i], i, cutoff, holders);
+      std::vector<std::size_t> got(holders.begin(), holders.end());
+      std::sort(got.begin(), got.end());
+      ASSERT_EQ(got, held[i]) << parts << " parts, point " << i;
     }
   }
 }
