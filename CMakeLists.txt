@@ -133,9 +133,10 @@ if(SATDEM_WITH_MPI)
   # OMPI_SKIP_MPICXX, MPICH_SKIP_MPICXX: the C API only (the deprecated C++ bindings warn)
   target_compile_definitions(satdem_parallel PRIVATE SATDEM_HAVE_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
 endif()
-satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radius.cpp src/sample/sample_cache.cpp
+satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radius.cpp
+             src/sample/packing_over_ranks.cpp src/sample/sample_cache.cpp
              src/sample/sample_file.cpp src/sample/saturation_field.cpp src/sample/statistics.cpp
-             DEPS satdem_io satdem_neighbor)
+             DEPS satdem_io satdem_neighbor satdem_parallel)
 add_custom_command(TARGET satdem_sample POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/sample-cache)
 satdem_layer(state SOURCES src/state/interactions.cpp DEPS satdem_model)
@@ -223,14 +224,14 @@ endfunction()
 satdem_tests(satdem_core_tests SOURCES tests/core/test_exact_sum.cpp tests/core/test_lanczos.cpp tests/core/test_log1p_small.cpp DEPS satdem_core)
 satdem_tests(satdem_parallel_tests SOURCES tests/parallel/test_partition.cpp tests/parallel/test_comm.cpp
              tests/parallel/test_halo.cpp tests/parallel/test_decomposed.cpp
-             tests/parallel/test_partition_over_ranks.cpp
+             tests/parallel/test_partition_over_ranks.cpp tests/parallel/test_packing_over_ranks.cpp
              DEPS satdem_domain satdem_sample)
 if(SATDEM_WITH_MPI)
   # The reduction layer on 1, 2 and 4 ranks (oversubscribed on a 2-core machine): the same bits
   # on any number of ranks. Its own main (MPI started before the tests, ended after them).
   add_executable(satdem_mpi_tests tests/parallel/mpi_main.cpp tests/parallel/test_comm.cpp
                  tests/parallel/test_decomposed_mpi.cpp tests/parallel/test_run_mpi.cpp
-                 tests/parallel/test_partition_over_ranks.cpp
+                 tests/parallel/test_partition_over_ranks.cpp tests/parallel/test_packing_over_ranks.cpp
                  tests/parallel/test_setup_by_region_mpi.cpp)
   target_link_libraries(satdem_mpi_tests PRIVATE satdem_run satdem_domain satdem_loading satdem_sample
                         GTest::gtest)

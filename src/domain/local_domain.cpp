@@ -1,5 +1,7 @@
 #include "domain/local_domain.hpp"
 
+#include "parallel/message.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -176,48 +178,8 @@ void exchange_ghosts(Decomposition& d, Simulation& sim, const parallel::Comm& co
 
 namespace {
 
-/// Appends values as bytes (a migration's message); Reader takes them back in the same order.
-class Writer {
- public:
-  explicit Writer(std::vector<std::byte>& b) : b_(b) {}
-  template <class T>
-  void put(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    const auto* p = reinterpret_cast<const std::byte*>(&v);
-    b_.insert(b_.end(), p, p + sizeof(T));
-  }
-  void put_vec(const Vec3& v) {
-    for (int c = 0; c < 3; ++c) put(v[c]);
-  }
-
- private:
-  std::vector<std::byte>& b_;
-};
-
-class Reader {
- public:
-  explicit Reader(const std::vector<std::byte>& b) : b_(b) {}
-  template <class T>
-  T get() {
-    static_assert(std::is_trivially_copyable_v<T>);
-    if (at_ + sizeof(T) > b_.size())
-      throw std::logic_error("redistribute: a migration message ended early");
-    T v;
-    std::memcpy(&v, b_.data() + at_, sizeof(T));
-    at_ += sizeof(T);
-    return v;
-  }
-  Vec3 get_vec() {
-    Vec3 v;
-    for (int c = 0; c < 3; ++c) v[c] = get<double>();
-    return v;
-  }
-  bool done() const { return at_ == b_.size(); }
-
- private:
-  const std::vector<std::byte>& b_;
-  std::size_t at_ = 0;
-};
+using parallel::Reader;
+using parallel::Writer;
 
 void put_sphere(Writer& w, const Simulation& sim, std::size_t k, std::int64_t global) {
   const Particles& P = sim.particles;

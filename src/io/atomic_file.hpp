@@ -10,6 +10,27 @@
 
 namespace satdem::io {
 
+/// A file written piece by piece and published atomically: the pieces go to a temporary file
+/// beside `path`, commit() flushes it, renames it over `path` and flushes the directory; a writer
+/// destroyed before commit() removes its temporary file and leaves `path` as it was. For outputs
+/// too large to be formed in memory at once (a sample streamed from the ranks that hold it).
+/// Each call throws std::runtime_error naming the path on failure.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(std::filesystem::path path);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+  void append(std::string_view bytes);
+  void commit();
+
+ private:
+  [[noreturn]] void fail(const char* what);
+  std::filesystem::path path_, tmp_;
+  int fd_ = -1;
+  bool committed_ = false;
+};
+
 /// Writes `content` to `path` atomically. Throws std::runtime_error naming the path on failure.
 void write_file_atomic(const std::filesystem::path& path, std::string_view content);
 

@@ -13,7 +13,10 @@
 namespace satdem::io {
 
 std::uint64_t fnv1a64(std::string_view bytes) {
-  std::uint64_t h = 14695981039346656037ULL;
+  return fnv1a64_continue(14695981039346656037ULL, bytes);
+}
+
+std::uint64_t fnv1a64_continue(std::uint64_t h, std::string_view bytes) {
   for (const char c : bytes) {
     h ^= static_cast<unsigned char>(c);
     h *= 1099511628211ULL;

@@ -44,6 +44,9 @@ constexpr std::size_t kCheckpointHeaderSize = 32;
 
 /// FNV-1a, 64 bits (the same hash as the sample file's checksum, sample::fnv1a64).
 std::uint64_t fnv1a64(std::string_view bytes);
+/// The FNV-1a state `h` (14695981039346656037 to start) carried over `bytes`: the hash of a text
+/// met piece by piece, fnv1a64(a + b) == fnv1a64_continue(fnv1a64(a), b).
+std::uint64_t fnv1a64_continue(std::uint64_t h, std::string_view bytes);
 
 /// Types stored as their bytes: trivially copyable ones whose every bit pattern is a valid
 /// value (no bool, no enum: those are written as u8 and checked), and Vec3 (three doubles).

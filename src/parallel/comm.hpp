@@ -43,6 +43,9 @@ int launched_rank_count();
 class Comm {
  public:
   static Comm world();
+  /// This process alone, whatever launched it: one rank, no MPI call (a one-rank reference
+  /// computed beside a decomposed one, or work a rank does by itself).
+  static Comm single() { return Comm(0, 1, false); }
   int rank() const { return rank_; }
   int size() const { return size_; }
 

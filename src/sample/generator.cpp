@@ -13,37 +13,13 @@
 #include "core/error.hpp"
 #include "neighbor/pair_search.hpp"
 #include "sample/interaction_radius.hpp"
+#include "sample/packing_schedule.hpp"
 
 namespace satdem::sample {
 
 namespace {
 
-constexpr double kMaxCompacity = 0.64;
-constexpr double kMaxSpheres = 5e7;
-constexpr double kMaxLinksPerSphere = 40;
-
-// Growth schedule. The first stage starts at this compacity (random placement there overlaps
-// little and relaxes in a few iterations); each stage multiplies the radius scale by 1 + g, with
-// g adapted to how hard the previous stage was.
-constexpr double kStartCompacity = 0.10;
-constexpr double kGrowthStart = 0.02, kGrowthMin = 0.002, kGrowthMax = 0.05;
-// A stage ends when the largest overlap / smaller radius is below this (the last one: kFinalTol).
-constexpr double kStageTol = 1e-2;
-constexpr double kFinalTol = 1e-5;
-constexpr long kStageMaxIterations = 4000;
-constexpr long kFinalMaxIterations = 200000;
-// A relaxation whose best overlap has not halved over this many iterations is jammed: the
-// energy has a positive minimum there (unjammed ones halve it every few hundred iterations).
-constexpr long kStallIterations = 10000;
-// Above this final overlap the compacity is taken as unreachable (jammed).
-constexpr double kAcceptedOverlap = 1e-2;
-
-// FIRE (Bitzek et al. 2006; the semi-implicit update and the half-step back-off of Guenole et
-// al. 2020), in units where the overlap stiffness and every mass are 1.
-// kDtMax = 0.5 was the fastest of 0.25, 0.4, 0.6 and 1 on the default sample (1 oscillates).
-constexpr double kDtStart = 0.1, kDtMax = 0.5, kDtMin = 1e-3;
-constexpr int kFireNmin = 5;
-constexpr double kFireFinc = 1.1, kFireFdec = 0.5, kFireAlpha0 = 0.1, kFireFalpha = 0.99;
+using namespace packing;  // the schedule and FIRE's settings, shared with the packing by cells
 
 // Neighbour entries read ahead in the force loop (the list is padded by as many entries).
 constexpr Index kPrefetchAhead = 32;
@@ -264,17 +240,6 @@ class Relaxer {
   int rebuilds_ = 0;
 };
 
-std::uint64_t spread_bits(std::uint64_t v) {
-  // Inserts two zero bits between each of the low 21 bits.
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
-  return v;
-}
-
 double largest_overlap(const Sample& s) {
   const auto pairs = neighbor::find_pairs(s.centers, s.radii, 1.0, 0.0);
   double worst = 0;
@@ -287,7 +252,7 @@ double largest_overlap(const Sample& s) {
 
 }  // namespace
 
-void validate(const PackingSpec& spec, std::string_view where) {
+void validate(const PackingSpec& spec, std::string_view where, int ranks) {
   auto fail = [&](std::string_view key, const std::string& what) {
     throw InputError(fmt::format("{}: sample.{} {}", where, key, what));
   };
@@ -312,10 +277,23 @@ void validate(const PackingSpec& spec, std::string_view where) {
   const double volume = spec.size.prod();
   const double estimate =
       spec.compacity * volume / (4.0 / 3.0 * kPi * mean_cubed_radius(spec.r_min, spec.r_max));
-  if (estimate > kMaxSpheres)
+  const double limit = kMaxSpheres * std::max(1, ranks);
+  if (estimate > limit)
     fail("size_m", fmt::format("gives about {:.3g} spheres with these radii; at most {:.0e} are "
-                               "supported",
-                               estimate, kMaxSpheres));
+                               "supported{}",
+                               estimate, limit,
+                               ranks > 1 ? fmt::format(" on {} ranks", ranks) : std::string()));
+}
+
+std::uint64_t spread_bits(std::uint64_t v) {
+  // Inserts two zero bits between each of the low 21 bits.
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
 }
 
 void sort_along_morton_curve(Sample& s) {

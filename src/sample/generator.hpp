@@ -48,12 +48,17 @@ struct GenerationReport {
 
 /// Throws InputError "<where>: sample.<key> ..." for r_min <= 0, r_max < r_min, a box edge not
 /// larger than 2 r_max, compacity outside (0, 0.64], links per sphere outside (0, 40], non-finite
-/// values, or a box that would hold more than 5e7 spheres.
-void validate(const PackingSpec& spec, std::string_view where);
+/// values, or a box that would hold more than 5e7 spheres (5e7 per rank for the packing by cells
+/// over `ranks` ranks, each of which holds its share: packing_over_ranks.hpp).
+void validate(const PackingSpec& spec, std::string_view where, int ranks = 1);
 
 /// Generates the packing and sets its interaction radius for spec.target_links_per_sphere.
 /// Validates the spec first (where = "sample"). `report` may be null.
 Sample generate_sample(const PackingSpec& spec, GenerationReport* report = nullptr);
+
+/// The low 21 bits of v with two zero bits inserted after each: spread_bits(x) | spread_bits(y) <<
+/// 1 | spread_bits(z) << 2 is the Morton (Z-order) code of the cell (x, y, z).
+std::uint64_t spread_bits(std::uint64_t v);
 
 /// Reorders the spheres of `s` along the Morton curve described above (stable for equal codes).
 void sort_along_morton_curve(Sample& s);

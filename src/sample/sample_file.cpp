@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -98,48 +99,86 @@ class Parser {
   std::string_view name_;
 };
 
-void check_sample(const Sample& s, const auto& fail) {
+void check_box(const Vec3& box_lo, const Vec3& box_hi, double interaction_radius,
+               const auto& fail) {
   for (int a = 0; a < 3; ++a)
-    if (!(std::isfinite(s.box_lo[a]) && std::isfinite(s.box_hi[a]) && s.box_hi[a] > s.box_lo[a]))
+    if (!(std::isfinite(box_lo[a]) && std::isfinite(box_hi[a]) && box_hi[a] > box_lo[a]))
       fail(fmt::format("box_hi must exceed box_lo on every axis (axis {})", a));
-  if (!(std::isfinite(s.interaction_radius) && s.interaction_radius >= 1))
-    fail(fmt::format("interaction_radius = {} must be >= 1", s.interaction_radius));
+  if (!(std::isfinite(interaction_radius) && interaction_radius >= 1))
+    fail(fmt::format("interaction_radius = {} must be >= 1", interaction_radius));
+}
+
+// spheres numbered from `first`
+void check_spheres(const Vec3& box_lo, const Vec3& box_hi, std::span<const Vec3> centers,
+                   std::span<const double> radii, std::size_t first, const auto& fail) {
+  if (centers.size() != radii.size()) fail("centres and radii differ in number");
+  const double tol = kInsideTolerance * (box_hi - box_lo).maxCoeff();
+  for (std::size_t i = 0; i < radii.size(); ++i) {
+    const double r = radii[i];
+    const Vec3& x = centers[i];
+    if (!(std::isfinite(r) && r > 0))
+      fail(fmt::format("sphere {}: radius {} must be > 0", first + i, r));
+    if (!x.allFinite()) fail(fmt::format("sphere {}: centre is not finite", first + i));
+    for (int a = 0; a < 3; ++a)
+      if (x[a] - r < box_lo[a] - tol || x[a] + r > box_hi[a] + tol)
+        fail(fmt::format("sphere {} (centre [{}, {}, {}], radius {}) is not inside the box",
+                         first + i, x[0], x[1], x[2], r));
+  }
+}
+
+void check_sample(const Sample& s, const auto& fail) {
+  check_box(s.box_lo, s.box_hi, s.interaction_radius, fail);
   if (s.centers.size() != s.radii.size()) fail("centres and radii differ in number");
   if (s.radii.empty()) fail("the sample has no spheres");
-  const double tol = kInsideTolerance * s.box_size().maxCoeff();
-  for (std::size_t i = 0; i < s.radii.size(); ++i) {
-    const double r = s.radii[i];
-    const Vec3& x = s.centers[i];
-    if (!(std::isfinite(r) && r > 0)) fail(fmt::format("sphere {}: radius {} must be > 0", i, r));
-    if (!x.allFinite()) fail(fmt::format("sphere {}: centre is not finite", i));
-    for (int a = 0; a < 3; ++a)
-      if (x[a] - r < s.box_lo[a] - tol || x[a] + r > s.box_hi[a] + tol)
-        fail(fmt::format("sphere {} (centre [{}, {}, {}], radius {}) is not inside the box", i,
-                         x[0], x[1], x[2], r));
-  }
+  check_spheres(s.box_lo, s.box_hi, s.centers, s.radii, 0, fail);
 }
 
 }  // namespace
 
 std::uint64_t fnv1a64(std::string_view bytes) { return io::fnv1a64(bytes); }
 
-std::string format_sample(const Sample& s) {
+std::string format_sample_header(const Vec3& box_lo, const Vec3& box_hi, std::size_t spheres,
+                                 std::uint64_t seed, double interaction_radius) {
   fmt::memory_buffer out;
   const auto line = std::back_inserter(out);
   // {} is fmt's shortest representation that reads back to the same double.
   fmt::format_to(line, "{} {}\n", kMagic, kSampleFormatVersion);
-  fmt::format_to(line, "spheres {}\n", s.radii.size());
-  fmt::format_to(line, "box_lo {} {} {}\n", s.box_lo[0], s.box_lo[1], s.box_lo[2]);
-  fmt::format_to(line, "box_hi {} {} {}\n", s.box_hi[0], s.box_hi[1], s.box_hi[2]);
-  fmt::format_to(line, "seed {}\n", s.seed);
-  fmt::format_to(line, "interaction_radius {}\n", s.interaction_radius);
+  fmt::format_to(line, "spheres {}\n", spheres);
+  fmt::format_to(line, "box_lo {} {} {}\n", box_lo[0], box_lo[1], box_lo[2]);
+  fmt::format_to(line, "box_hi {} {} {}\n", box_hi[0], box_hi[1], box_hi[2]);
+  fmt::format_to(line, "seed {}\n", seed);
+  fmt::format_to(line, "interaction_radius {}\n", interaction_radius);
   fmt::format_to(line, "{}\n", kColumns);
-  for (std::size_t i = 0; i < s.radii.size(); ++i)
-    fmt::format_to(line, "{} {} {} {}\n", s.centers[i][0], s.centers[i][1], s.centers[i][2],
-                   s.radii[i]);
-  const std::uint64_t sum = fnv1a64(std::string_view(out.data(), out.size()));
-  fmt::format_to(line, "{} {:016x}\n", kChecksumKey, sum);
   return fmt::to_string(out);
+}
+
+std::string format_sphere_lines(std::span<const Vec3> centers, std::span<const double> radii) {
+  fmt::memory_buffer out;
+  const auto line = std::back_inserter(out);
+  for (std::size_t i = 0; i < radii.size(); ++i)
+    fmt::format_to(line, "{} {} {} {}\n", centers[i][0], centers[i][1], centers[i][2], radii[i]);
+  return fmt::to_string(out);
+}
+
+std::string format_sample_checksum(std::uint64_t hash) {
+  return fmt::format("{} {:016x}\n", kChecksumKey, hash);
+}
+
+void check_slice(const Vec3& box_lo, const Vec3& box_hi, double interaction_radius,
+                 std::span<const Vec3> centers, std::span<const double> radii, std::size_t first) {
+  const auto fail = [](const std::string& what) {
+    throw std::invalid_argument("the sample would not load back: " + what);
+  };
+  check_box(box_lo, box_hi, interaction_radius, fail);
+  check_spheres(box_lo, box_hi, centers, radii, first, fail);
+}
+
+std::string format_sample(const Sample& s) {
+  std::string text =
+      format_sample_header(s.box_lo, s.box_hi, s.radii.size(), s.seed, s.interaction_radius);
+  text += format_sphere_lines(s.centers, s.radii);
+  text += format_sample_checksum(fnv1a64(text));
+  return text;
 }
 
 Sample parse_sample(std::string_view content, std::string_view name) {

@@ -12,6 +12,16 @@ namespace satdem::sample {
 
 namespace {
 
+Mat3 fabric_of(const std::vector<Vec3>& n) {
+  Mat3 f = Mat3::Zero();
+  for (const Vec3& d : n) f += d * d.transpose();
+  return n.empty() ? f : Mat3(f / double(n.size()));
+}
+
+constexpr double kDeg = 180.0 / kPi;
+
+}  // namespace
+
 Histogram make_histogram(double lo, double hi, int bins) {
   Histogram h;
   if (!(hi > lo)) hi = lo + 1e-12 * std::max(1.0, std::abs(lo));  // a single value: one thin bin
@@ -27,21 +37,28 @@ void add(Histogram& h, double v) {
   ++h.counts[std::clamp(static_cast<int>(std::floor(t * bins)), 0, bins - 1)];
 }
 
-Mat3 fabric_of(const std::vector<Vec3>& n) {
-  Mat3 f = Mat3::Zero();
-  for (const Vec3& d : n) f += d * d.transpose();
-  return n.empty() ? f : Mat3(f / double(n.size()));
-}
-
-// 0 for an empty set (whose fabric is the zero matrix, not a direction distribution).
 double anisotropy_of(const Mat3& f) {
   if (f.trace() == 0) return 0;
   return std::sqrt(1.5) * (f - Mat3::Identity() / 3).norm();
 }
 
-constexpr double kDeg = 180.0 / kPi;
+double polar_deg_of(const Vec3& d) { return std::acos(std::min(1.0, std::abs(d.z()))) * kDeg; }
 
-}  // namespace
+double azimuth_deg_of(const Vec3& d) {
+  // A link and its reverse are the same: fold the azimuth onto [0, 180).
+  double phi = std::atan2(d.y(), d.x()) * kDeg;
+  if (phi < 0) phi += 180;
+  if (phi >= 180) phi -= 180;
+  return phi;
+}
+
+std::vector<double> expected_polar_counts(const Histogram& polar_deg, double links) {
+  std::vector<double> e;
+  for (std::size_t b = 0; b + 1 < polar_deg.edges.size(); ++b)
+    e.push_back(links *
+                (std::cos(polar_deg.edges[b] / kDeg) - std::cos(polar_deg.edges[b + 1] / kDeg)));
+  return e;
+}
 
 double fabric_anisotropy(const std::vector<Vec3>& directions) {
   std::vector<Vec3> n;
@@ -96,21 +113,13 @@ SampleStatistics compute_statistics(const Sample& s, int bins) {
   std::vector<double> abs_cos;
   abs_cos.reserve(dirs.size());
   for (const Vec3& d : dirs) {
-    const double c = std::min(1.0, std::abs(d.z()));
-    abs_cos.push_back(c);
-    add(st.polar_deg, std::acos(c) * kDeg);
-    // A link and its reverse are the same: fold the azimuth onto [0, 180).
-    double phi = std::atan2(d.y(), d.x()) * kDeg;
-    if (phi < 0) phi += 180;
-    if (phi >= 180) phi -= 180;
-    add(st.azimuth_deg, phi);
+    abs_cos.push_back(std::min(1.0, std::abs(d.z())));
+    add(st.polar_deg, polar_deg_of(d));
+    add(st.azimuth_deg, azimuth_deg_of(d));
   }
   const double total = double(dirs.size());
-  for (int b = 0; b < bins; ++b) {
-    const double lo = st.polar_deg.edges[b] / kDeg, hi = st.polar_deg.edges[b + 1] / kDeg;
-    st.polar_deg.expected.push_back(total * (std::cos(lo) - std::cos(hi)));
-    st.azimuth_deg.expected.push_back(total / bins);
-  }
+  st.polar_deg.expected = expected_polar_counts(st.polar_deg, total);
+  st.azimuth_deg.expected.assign(static_cast<std::size_t>(bins), total / bins);
   // |cos| is uniform on [0, 1] for isotropic directions.
   std::sort(abs_cos.begin(), abs_cos.end());
   for (std::size_t k = 0; k < abs_cos.size(); ++k) {

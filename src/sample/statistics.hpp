@@ -57,6 +57,19 @@ struct SampleStatistics {
   double anisotropy_random_level = 0;  ///< 1 / sqrt(links): the noise floor of `anisotropy`
 };
 
+/// The pieces of compute_statistics() that its version over MPI ranks shares
+/// (packing_over_ranks.cpp): `bins` equal bins over [lo, hi] (one thin bin for a single value);
+/// a value counted in its bin (clamped into the first or last); the fabric's anisotropy (0 for
+/// the zero matrix of no links); a link direction's polar angle from z folded into [0, 90] and
+/// its azimuth about z folded into [0, 180) degrees; an isotropic set's expected counts of
+/// `links` directions in the polar histogram's bins.
+Histogram make_histogram(double lo, double hi, int bins);
+void add(Histogram& h, double v);
+double anisotropy_of(const Mat3& fabric);
+double polar_deg_of(const Vec3& unit_direction);
+double azimuth_deg_of(const Vec3& unit_direction);
+std::vector<double> expected_polar_counts(const Histogram& polar_deg, double links);
+
 /// Computes every statistic, with the links of s.interaction_radius and `bins` bins in each
 /// histogram. Throws std::invalid_argument for bins < 1.
 SampleStatistics compute_statistics(const Sample& s, int bins = 18);

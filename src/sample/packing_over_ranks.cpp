@@ -1,0 +1,893 @@
+#include "sample/packing_over_ranks.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <random>
+#include <span>
+#include <stdexcept>
+#include <unordered_map>
+#include <utility>
+
+#include "core/error.hpp"
+#include "core/exact_sum.hpp"
+#include "io/atomic_file.hpp"
+#include "io/checkpoint.hpp"
+#include "neighbor/pair_search.hpp"
+#include "parallel/message.hpp"
+#include "sample/packing_schedule.hpp"
+#include "sample/sample_file.hpp"
+
+namespace satdem::sample {
+
+namespace {
+
+using namespace packing;
+using parallel::Comm;
+using parallel::Reader;
+using parallel::Writer;
+
+// Sums over fixed chunks of a rank's spheres (exact, so the chunking does not show); loops below
+// this many spheres run serially (generator.cpp's figures).
+constexpr std::size_t kSumChunk = 4096;
+[[maybe_unused]] constexpr std::size_t kParallelMin = 20000;  // unused without OpenMP
+
+/// SplitMix64's finaliser (Steele, Lea and Flood 2014): a bijection of 64-bit words whose
+/// outputs for consecutive inputs are unrelated, to seed each cell's generator.
+std::uint64_t mix64(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+using Cell = std::array<int, 3>;
+
+/// The grid of cells and how its cells are dealt to the ranks: contiguous runs of the cells'
+/// Morton order, as equal in count as the cells allow.
+class CellDeal {
+ public:
+  CellDeal(const PackingSpec& spec, int ranks, int rank) : dims_(packing_cells(spec)) {
+    for (int a = 0; a < 3; ++a) edge_[a] = spec.size[a] / dims_[a];
+    const std::size_t count = std::size_t(dims_[0]) * dims_[1] * dims_[2];
+    std::vector<std::uint64_t> codes;
+    codes.reserve(count);
+    for (int z = 0; z < dims_[2]; ++z)
+      for (int y = 0; y < dims_[1]; ++y)
+        for (int x = 0; x < dims_[0]; ++x) codes.push_back(code({x, y, z}));
+    std::sort(codes.begin(), codes.end());
+    first_code_.resize(static_cast<std::size_t>(ranks) + 1, UINT64_MAX);
+    const auto start = [&](int q) {
+      // count < 2^41 (5e7 spheres per rank) and q < 2^20: no overflow
+      return count * static_cast<std::size_t>(q) / static_cast<std::size_t>(ranks);
+    };
+    for (int q = 0; q < ranks; ++q)
+      if (start(q) < count) first_code_[static_cast<std::size_t>(q)] = codes[start(q)];
+    for (std::size_t k = start(rank); k < start(rank + 1); ++k) mine_.push_back(decode(codes[k]));
+  }
+
+  const std::array<int, 3>& dims() const { return dims_; }
+  const Vec3& edge() const { return edge_; }
+  /// This rank's cells, in Morton order.
+  const std::vector<Cell>& mine() const { return mine_; }
+
+  Cell cell_of(const Vec3& x) const {
+    Cell c;
+    for (int a = 0; a < 3; ++a)
+      c[a] = static_cast<int>(std::clamp(std::floor(x[a] / edge_[a]), 0.0, double(dims_[a] - 1)));
+    return c;
+  }
+  std::size_t linear(const Cell& c) const {
+    return (std::size_t(c[2]) * dims_[1] + std::size_t(c[1])) * dims_[0] + std::size_t(c[0]);
+  }
+  static std::uint64_t code(const Cell& c) {
+    return spread_bits(std::uint64_t(c[0])) | spread_bits(std::uint64_t(c[1])) << 1 |
+           spread_bits(std::uint64_t(c[2])) << 2;
+  }
+  /// The rank dealt cell c: the last whose first code is not above c's (a rank dealt no cell
+  /// shares its first code with the next one).
+  int owner(const Cell& c) const {
+    const auto end = first_code_.end() - 1;
+    return static_cast<int>(std::upper_bound(first_code_.begin(), end, code(c)) -
+                            first_code_.begin()) -
+           1;
+  }
+  /// The cells within `reach` cells of c on every axis (clipped to the grid).
+  template <class F>
+  void for_each_near(const Cell& c, int reach, F&& f) const {
+    for (int z = std::max(0, c[2] - reach); z <= std::min(dims_[2] - 1, c[2] + reach); ++z)
+      for (int y = std::max(0, c[1] - reach); y <= std::min(dims_[1] - 1, c[1] + reach); ++y)
+        for (int x = std::max(0, c[0] - reach); x <= std::min(dims_[0] - 1, c[0] + reach); ++x)
+          f(Cell{x, y, z});
+  }
+
+ private:
+  static Cell decode(std::uint64_t m) {
+    Cell c{0, 0, 0};
+    for (int b = 0; b < 21; ++b)
+      for (int a = 0; a < 3; ++a) c[a] |= int((m >> (3 * b + a)) & 1u) << b;
+    return c;
+  }
+  std::array<int, 3> dims_;
+  Vec3 edge_ = Vec3::Ones();
+  std::vector<std::uint64_t> first_code_;  ///< per rank, then UINT64_MAX
+  std::vector<Cell> mine_;
+};
+
+/// A rank's spheres: the ones it owns first, then its ghosts (the other ranks' spheres near its
+/// own, in the order of their senders).
+struct Spheres {
+  std::vector<std::uint64_t> id;  ///< global index (the creation order)
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  std::vector<Vec3> v;  ///< owned only
+  std::size_t owned = 0;
+
+  void drop_ghosts() {
+    id.resize(owned);
+    x.resize(owned);
+    r.resize(owned);
+  }
+};
+
+/// Which of a rank's spheres its neighbours hold as ghosts, and where its ghosts sit.
+struct Halo {
+  std::vector<std::vector<std::size_t>> send;  ///< per rank, owned entries
+  std::vector<std::size_t> begin, count;       ///< per rank, the ghost entries it sends
+};
+
+/// Each owned sphere to the rank of the cell it is in (its velocity with it); the ghosts are
+/// dropped. Arrivals follow the kept spheres, in the order of their senders.
+void migrate(Spheres& s, const CellDeal& deal, const Comm& comm) {
+  s.drop_ghosts();
+  if (comm.size() == 1) return;
+  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < s.owned; ++k) {
+    const int q = deal.owner(deal.cell_of(s.x[k]));
+    if (q == comm.rank()) {
+      s.id[kept] = s.id[k];
+      s.x[kept] = s.x[k];
+      s.r[kept] = s.r[k];
+      s.v[kept] = s.v[k];
+      ++kept;
+      continue;
+    }
+    Writer w(out[static_cast<std::size_t>(q)]);
+    w.put(s.id[k]);
+    w.put_vec(s.x[k]);
+    w.put_vec(s.v[k]);
+    w.put(s.r[k]);
+  }
+  s.id.resize(kept);
+  s.x.resize(kept);
+  s.r.resize(kept);
+  s.v.resize(kept);
+  for (auto& message : comm.exchange_bytes(out)) {
+    Reader rd(message);
+    while (!rd.done()) {
+      s.id.push_back(rd.get<std::uint64_t>());
+      s.x.push_back(rd.get_vec());
+      s.v.push_back(rd.get_vec());
+      s.r.push_back(rd.get<double>());
+    }
+  }
+  s.owned = s.id.size();
+}
+
+/// The ghosts: every other rank's spheres in the cells within `reach` cells of this rank's
+/// spheres' cells (call after migrate()).
+Halo gather_ghosts(Spheres& s, const CellDeal& deal, int reach, const Comm& comm) {
+  s.drop_ghosts();
+  const auto ranks = static_cast<std::size_t>(comm.size());
+  Halo h;
+  h.send.resize(ranks);
+  h.begin.assign(ranks, s.owned);
+  h.count.assign(ranks, 0);
+  if (ranks == 1) return h;
+  std::unordered_map<std::size_t, std::vector<int>> near_of_cell;
+  std::vector<std::vector<std::byte>> out(ranks);
+  for (std::size_t k = 0; k < s.owned; ++k) {
+    const Cell c = deal.cell_of(s.x[k]);
+    auto [it, fresh] = near_of_cell.try_emplace(deal.linear(c));
+    std::vector<int>& near = it->second;
+    if (fresh) {
+      deal.for_each_near(c, reach, [&](const Cell& n) { near.push_back(deal.owner(n)); });
+      std::sort(near.begin(), near.end());
+      near.erase(std::unique(near.begin(), near.end()), near.end());
+      std::erase(near, comm.rank());
+    }
+    for (const int q : near) {
+      h.send[static_cast<std::size_t>(q)].push_back(k);
+      Writer w(out[static_cast<std::size_t>(q)]);
+      w.put(s.id[k]);
+      w.put_vec(s.x[k]);
+      w.put(s.r[k]);
+    }
+  }
+  const auto in = comm.exchange_bytes(out);
+  for (std::size_t q = 0; q < ranks; ++q) {
+    h.begin[q] = s.id.size();
+    Reader rd(in[q]);
+    while (!rd.done()) {
+      s.id.push_back(rd.get<std::uint64_t>());
+      s.x.push_back(rd.get_vec());
+      s.r.push_back(rd.get<double>());
+    }
+    h.count[q] = s.id.size() - h.begin[q];
+  }
+  return h;
+}
+
+/// The ghosts take their owners' positions.
+void update_ghosts(Spheres& s, const Halo& h, const Comm& comm) {
+  const auto ranks = static_cast<std::size_t>(comm.size());
+  if (ranks == 1) return;
+  std::vector<std::vector<double>> out(ranks), in(ranks);
+  for (std::size_t q = 0; q < ranks; ++q) {
+    out[q].reserve(3 * h.send[q].size());
+    for (const std::size_t k : h.send[q])
+      for (int a = 0; a < 3; ++a) out[q].push_back(s.x[k][a]);
+    in[q].resize(3 * h.count[q]);
+  }
+  comm.exchange(out, in);
+  for (std::size_t q = 0; q < ranks; ++q)
+    for (std::size_t g = 0; g < h.count[q]; ++g)
+      for (int a = 0; a < 3; ++a) s.x[h.begin[q] + g][a] = in[q][3 * g + std::size_t(a)];
+}
+
+/// The cells to look through to find every sphere within `distance` of a cell's spheres.
+int reach_in_cells(const CellDeal& deal, double distance) {
+  return std::max(1, static_cast<int>(std::ceil(distance / deal.edge().minCoeff())));
+}
+
+/// generator.cpp's Relaxer over the ranks: soft spheres in the box, radii scaled, relaxed by
+/// FIRE on Verlet lists whose rows are in the order of the neighbours' indices, FIRE's sums exact
+/// over the ranks.
+class RelaxerOverRanks {
+ public:
+  RelaxerOverRanks(const Vec3& hi, Spheres& s, const CellDeal& deal, const Comm& comm, double r_min,
+                   double r_max)
+      : hi_(hi), s_(s), deal_(deal), comm_(comm), r_max_(r_max), skin_(0.7 * r_min) {}
+
+  std::pair<long, double> relax(double scale, double tol, long max_iter) {
+    scale_ = scale;
+    std::fill(s_.v.begin(), s_.v.end(), Vec3::Zero());
+    double dt = kDtStart, alpha = kFireAlpha0;
+    int positive_steps = 0;
+    double best = std::numeric_limits<double>::infinity();
+    long best_it = 0;
+    for (long it = 0;; ++it) {
+      ensure_neighbors();
+      const auto [overlap, power] = compute_forces();
+      if (overlap < 0.5 * best) {
+        best = overlap;
+        best_it = it;
+      }
+      if (overlap < tol || it >= max_iter || it - best_it > kStallIterations) return {it, overlap};
+      const bool back_off = !(power > 0);
+      if (!back_off) {
+        if (++positive_steps > kFireNmin) {
+          dt = std::min(dt * kFireFinc, kDtMax);
+          alpha *= kFireFalpha;
+        }
+      } else {
+        positive_steps = 0;
+        dt = std::max(dt * kFireFdec, kDtMin);
+        alpha = kFireAlpha0;
+      }
+      const std::size_t n = s_.owned;
+      const std::size_t chunks = (n + kSumChunk - 1) / kSumChunk;
+      std::vector<ExactSum> v2(chunks), f2(chunks);
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+      for (std::size_t c = 0; c < chunks; ++c) {
+        const std::size_t end = std::min(n, (c + 1) * kSumChunk);
+        for (std::size_t i = c * kSumChunk; i < end; ++i) {
+          if (back_off) {
+            s_.x[i] -= 0.5 * dt * s_.v[i];
+            s_.v[i].setZero();
+          }
+          s_.v[i] += dt * f_[i];
+          v2[c].add(s_.v[i].squaredNorm());
+          f2[c].add(f_[i].squaredNorm());
+        }
+      }
+      std::array<ExactSum, 2> norms;
+      for (std::size_t c = 0; c < chunks; ++c) norms[0] += v2[c], norms[1] += f2[c];
+      comm_.sum(std::span<ExactSum>(norms));
+      const double vn2 = norms[0].value(), fn2 = norms[1].value();
+      const double mix = fn2 > 0 ? alpha * std::sqrt(vn2 / fn2) : 0.0;
+      double max_d2 = 0;
+#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n >= kParallelMin)
+      for (std::size_t i = 0; i < n; ++i) {
+        s_.v[i] = (1 - alpha) * s_.v[i] + mix * f_[i];
+        s_.x[i] += dt * s_.v[i];
+        max_d2 = std::max(max_d2, (s_.x[i] - x_built_[i]).squaredNorm());
+      }
+      max_d2_ = comm_.max(max_d2);
+      update_ghosts(s_, halo_, comm_);
+    }
+  }
+
+  int rebuilds() const { return rebuilds_; }
+
+ private:
+  // generator.cpp's rule, on the largest displacement over the ranks: the same decision on all
+  void ensure_neighbors() {
+    if (built_ && 2 * std::sqrt(max_d2_) + 2 * r_max_ * (scale_ - scale_built_) <= skin_) return;
+    migrate(s_, deal_, comm_);
+    halo_ = gather_ghosts(s_, deal_, 1, comm_);  // cells of at least 2 r_max + skin
+    const std::size_t n = s_.owned;
+    start_.assign(n + 1, 0);
+    nb_.clear();
+    if (!s_.x.empty()) {
+      const neighbor::Adjacency a = neighbor::find_neighbors(s_.x, s_.r, scale_, skin_);
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto b = static_cast<std::size_t>(a.start[i]),
+                   e = static_cast<std::size_t>(a.start[i + 1]);
+        const std::size_t at = nb_.size();
+        nb_.insert(nb_.end(), a.neighbors.begin() + std::ptrdiff_t(b),
+                   a.neighbors.begin() + std::ptrdiff_t(e));
+        // a sphere's forces are summed in the order of its neighbours' indices, whatever the
+        // ranks hold: the same bits on any number of them
+        std::sort(nb_.begin() + std::ptrdiff_t(at), nb_.end(),
+                  [&](Index p, Index q) { return s_.id[std::size_t(p)] < s_.id[std::size_t(q)]; });
+        start_[i + 1] = nb_.size();
+      }
+    }
+    f_.assign(n, Vec3::Zero());
+    x_built_.assign(s_.x.begin(), s_.x.begin() + std::ptrdiff_t(n));
+    scale_built_ = scale_;
+    max_d2_ = 0;
+    built_ = true;
+    ++rebuilds_;
+  }
+
+  // generator.cpp's forces of the harmonic overlap energy, on the owned spheres; the largest
+  // relative overlap and the power over the ranks
+  std::pair<double, double> compute_forces() {
+    const std::size_t n = s_.owned;
+    const std::size_t chunks = (n + kSumChunk - 1) / kSumChunk;
+    std::vector<ExactSum> power(chunks);
+    std::vector<double> worst_of(chunks, 0.0);
+    const double scale = scale_;
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+    for (std::size_t c = 0; c < chunks; ++c) {
+      double chunk_worst = 0;
+      const std::size_t end = std::min(n, (c + 1) * kSumChunk);
+      for (std::size_t i = c * kSumChunk; i < end; ++i) {
+        const Vec3 xi = s_.x[i];
+        const double ri = scale * s_.r[i];
+        Vec3 f = Vec3::Zero();
+        double worst = 0;
+        for (std::size_t k = start_[i]; k < start_[i + 1]; ++k) {
+          const auto j = static_cast<std::size_t>(nb_[k]);
+          const double rj = scale * s_.r[j];
+          const Vec3 d = xi - s_.x[j];
+          const double contact = ri + rj;
+          if (d.squaredNorm() >= contact * contact) continue;
+          const double dist = std::sqrt(d.squaredNorm());
+          const double delta = contact - dist;
+          const Vec3 normal =
+              dist > 1e-12 * contact ? Vec3(d / dist) : Vec3(s_.id[i] < s_.id[j] ? -1 : 1, 0, 0);
+          f += delta * normal;
+          worst = std::max(worst, delta / std::min(ri, rj));
+        }
+        for (int a = 0; a < 3; ++a) {
+          const double below = ri - xi[a];
+          const double above = xi[a] + ri - hi_[a];
+          if (below > 0) f[a] += below;
+          if (above > 0) f[a] -= above;
+          worst = std::max(worst, std::max(below, above) / ri);
+        }
+        f_[i] = f;
+        power[c].add(f.dot(s_.v[i]));
+        chunk_worst = std::max(chunk_worst, worst);
+      }
+      worst_of[c] = chunk_worst;
+    }
+    ExactSum total;
+    double worst = 0;  // a maximum of values >= 0: exact in any order
+    for (std::size_t c = 0; c < chunks; ++c)
+      total += power[c], worst = std::max(worst, worst_of[c]);
+    return {comm_.max(worst), comm_.sum(total).value()};
+  }
+
+  Vec3 hi_;
+  Spheres& s_;
+  const CellDeal& deal_;
+  const Comm& comm_;
+  Halo halo_;
+  std::vector<std::size_t> start_;
+  std::vector<Index> nb_;
+  std::vector<Vec3> f_, x_built_;
+  double r_max_, skin_, scale_ = 1, scale_built_ = 1, max_d2_ = 0;
+  bool built_ = false;
+  int rebuilds_ = 0;
+};
+
+/// The pairs of held spheres within factor (R_a + R_b) that this rank counts (the owner of the
+/// sphere of smaller index counts a pair), as (smaller-index entry, larger-index entry).
+std::vector<std::array<std::size_t, 2>> counted_pairs(const Spheres& s, double factor) {
+  std::vector<std::array<std::size_t, 2>> out;
+  if (s.x.empty()) return out;
+  for (const auto& [p, q] : neighbor::find_pairs(s.x, s.r, factor, 0.0)) {
+    auto a = static_cast<std::size_t>(p), b = static_cast<std::size_t>(q);
+    if (s.id[b] < s.id[a]) std::swap(a, b);
+    if (a < s.owned) out.push_back({a, b});
+  }
+  return out;
+}
+
+/// The smallest value among every rank's `values` (sorted, >= 0) at or below which at least
+/// `rank[m]` of them lie, for each m: a bisection of the doubles' bit patterns (monotone for
+/// values >= 0), one reduction of counts per bit for all of them.
+std::vector<double> select_over_ranks(const std::vector<double>& values,
+                                      const std::vector<std::int64_t>& rank, const Comm& comm) {
+  const std::size_t m = rank.size();
+  std::vector<std::uint64_t> lo(m, 0),
+      hi(m, std::bit_cast<std::uint64_t>(std::numeric_limits<double>::infinity()));
+  for (;;) {
+    bool open = false;
+    std::vector<std::int64_t> count(m, 0);
+    std::vector<std::uint64_t> mid(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      mid[k] = lo[k] + (hi[k] - lo[k]) / 2;
+      open = open || lo[k] < hi[k];
+      const double t = std::bit_cast<double>(mid[k]);
+      count[k] = std::upper_bound(values.begin(), values.end(), t) - values.begin();
+    }
+    if (!open) break;  // the same on every rank: lo and hi move by the global counts
+    comm.sum(std::span<std::int64_t>(count));
+    for (std::size_t k = 0; k < m; ++k) {
+      if (lo[k] >= hi[k]) continue;
+      if (count[k] >= rank[k])
+        hi[k] = mid[k];
+      else
+        lo[k] = mid[k] + 1;
+    }
+  }
+  std::vector<double> out(m);
+  for (std::size_t k = 0; k < m; ++k) out[k] = std::bit_cast<double>(lo[k]);
+  return out;
+}
+
+/// find_interaction_radius() over the ranks: the same value. Leaves the ghosts of the widest
+/// search in `s`.
+double interaction_radius_over_ranks(Spheres& s, const CellDeal& deal, double r_max, double target,
+                                     const Comm& comm) {
+  const double n = double(comm.sum(static_cast<std::int64_t>(s.owned)));
+  const double max_links = n * (n - 1) / 2;
+  const double wanted = std::round(target * n / 2);
+  if (wanted < 1) return 1;
+  if (wanted >= max_links)
+    throw InputError(
+        fmt::format("sample.links_per_sphere = {} needs {} links but {} spheres have only {} pairs",
+                    target, wanted, n, max_links));
+  const auto k = static_cast<std::int64_t>(wanted);
+  std::vector<double> ratios;
+  for (double factor = 1.6;; factor *= 1.25) {
+    gather_ghosts(s, deal, reach_in_cells(deal, 2 * factor * r_max), comm);
+    const auto pairs = counted_pairs(s, factor);
+    if (comm.sum(static_cast<std::int64_t>(pairs.size())) > k || factor > 1e6) {
+      ratios.reserve(pairs.size());
+      for (const auto& [a, b] : pairs)
+        ratios.push_back((s.x[a] - s.x[b]).norm() / (s.r[a] + s.r[b]));
+      if (comm.sum(static_cast<std::int64_t>(pairs.size())) <= k)  // only for absurdly sparse sets
+        throw InputError(fmt::format("sample.links_per_sphere = {} cannot be reached", target));
+      break;
+    }
+  }
+  std::sort(ratios.begin(), ratios.end());
+  // find_interaction_radius: the K-th smallest (below) and the (K+1)-th (above)
+  const std::vector<double> v = select_over_ranks(ratios, {k, k + 1}, comm);
+  return std::max(1.0, 0.5 * (v[0] + v[1]));
+}
+
+void sum_counts(Histogram& h, const Comm& comm) { comm.sum(std::span<std::int64_t>(h.counts)); }
+
+/// The largest gap between the distribution of every rank's values in [0, 1] and the uniform one
+/// (statistics.cpp's polar_ks_distance): the values are sorted over the ranks (rank q takes those
+/// in [q / P, (q + 1) / P)), each knows the place of its first one, and the gaps' maximum is
+/// taken over the ranks. Ties do not matter: the gap over a run of equal values is the same
+/// whatever their order.
+double ks_distance_over_ranks(const std::vector<double>& values, const Comm& comm) {
+  const auto ranks = static_cast<std::size_t>(comm.size());
+  std::vector<double> mine;
+  if (ranks == 1) {
+    mine = values;
+  } else {
+    std::vector<std::vector<std::byte>> out(ranks);
+    for (const double c : values) {
+      const auto q = std::min(ranks - 1, static_cast<std::size_t>(c * double(ranks)));
+      Writer(out[q]).put(c);
+    }
+    for (const auto& message : comm.exchange_bytes(out)) {
+      Reader rd(message);
+      while (!rd.done()) mine.push_back(rd.get<double>());
+    }
+  }
+  std::sort(mine.begin(), mine.end());
+  const std::vector<double> counts = comm.all_gather(std::vector<double>{double(mine.size())});
+  double before = 0, total = 0;
+  for (std::size_t q = 0; q < counts.size(); ++q) {
+    if (q < static_cast<std::size_t>(comm.rank())) before += counts[q];
+    total += counts[q];
+  }
+  double gap = 0;
+  for (std::size_t k = 0; k < mine.size(); ++k) {
+    const double place = before + double(k);
+    const double below = place / total, above = (place + 1) / total;
+    gap = std::max({gap, above - mine[k], mine[k] - below});
+  }
+  return comm.max(gap);
+}
+
+/// compute_statistics() of the sample the ranks' owned spheres make up, with ghosts within I_r
+/// (R_a + R_b) of them held: counts, histograms, extrema and the KS distance as compute_statistics
+/// gives them, the volumes, mean radius and fabric as exact sums.
+SampleStatistics statistics_over_ranks(const Spheres& s, const Vec3& box, double interaction_radius,
+                                       int bins, const Comm& comm) {
+  SampleStatistics st;
+  const std::size_t n = s.owned;
+  st.spheres = static_cast<Index>(comm.sum(static_cast<std::int64_t>(n)));
+  st.box_size = box;
+  st.box_volume = box.prod();
+  st.interaction_radius = interaction_radius;
+  double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
+  std::array<ExactSum, 2> sums;  // sphere volume, radii
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = s.r[i];
+    r_min = std::min(r_min, r);
+    r_max = std::max(r_max, r);
+    sums[0].add(4.0 / 3.0 * kPi * r * r * r);
+    sums[1].add(r);
+  }
+  comm.sum(std::span<ExactSum>(sums));
+  st.r_min = st.spheres > 0 ? comm.min(r_min) : 0;
+  st.r_max = st.spheres > 0 ? comm.max(r_max) : 0;
+  st.sphere_volume = sums[0].value();
+  st.r_mean = st.spheres > 0 ? sums[1].value() / double(st.spheres) : 0;
+  st.compacity = st.box_volume > 0 ? st.sphere_volume / st.box_volume : 0;
+
+  st.diameters = make_histogram(2 * st.r_min, 2 * st.r_max, bins);
+  for (std::size_t i = 0; i < n; ++i) add(st.diameters, 2 * s.r[i]);
+  sum_counts(st.diameters, comm);
+
+  // the links of eq. 2, each counted by the owner of its sphere of smaller index; the degree of
+  // each owned sphere over all of its links
+  std::vector<int> degree(n, 0);
+  std::vector<std::array<std::size_t, 2>> links;
+  if (!s.x.empty())
+    for (const auto& [p, q] : neighbor::find_pairs(s.x, s.r, interaction_radius, 0.0)) {
+      auto a = static_cast<std::size_t>(p), b = static_cast<std::size_t>(q);
+      if (a < n) ++degree[a];
+      if (b < n) ++degree[b];
+      if (s.id[b] < s.id[a]) std::swap(a, b);
+      if (a < n) links.push_back({a, b});
+    }
+  st.links = comm.sum(static_cast<std::int64_t>(links.size()));
+  st.links_per_sphere = st.spheres > 0 ? 2.0 * double(st.links) / double(st.spheres) : 0;
+  int max_degree = 0;
+  for (const int d : degree) max_degree = std::max(max_degree, d);
+  max_degree = static_cast<int>(comm.max(double(max_degree)));
+  st.coordination.assign(static_cast<std::size_t>(max_degree) + 1, 0);
+  for (const int d : degree) ++st.coordination[static_cast<std::size_t>(d)];
+  comm.sum(std::span<std::int64_t>(st.coordination));
+
+  st.polar_deg = make_histogram(0, 90, bins);
+  st.azimuth_deg = make_histogram(0, 180, bins);
+  std::vector<double> abs_cos;
+  abs_cos.reserve(links.size());
+  std::array<ExactSum, 9> fabric;
+  std::int64_t directions = 0;
+  for (const auto& [a, b] : links) {
+    const Vec3 e = s.x[b] - s.x[a];  // from the smaller index to the larger, as compute_statistics
+    if (!(e.norm() > 0)) continue;
+    const Vec3 d = e.normalized();
+    ++directions;
+    for (int p = 0; p < 3; ++p)
+      for (int q = 0; q < 3; ++q) fabric[std::size_t(3 * p + q)].add(d[p] * d[q]);
+    abs_cos.push_back(std::min(1.0, std::abs(d.z())));
+    add(st.polar_deg, polar_deg_of(d));
+    add(st.azimuth_deg, azimuth_deg_of(d));
+  }
+  sum_counts(st.polar_deg, comm);
+  sum_counts(st.azimuth_deg, comm);
+  const double total = double(comm.sum(directions));
+  st.polar_deg.expected = expected_polar_counts(st.polar_deg, total);
+  st.azimuth_deg.expected.assign(static_cast<std::size_t>(bins), total / bins);
+  st.polar_ks_distance = ks_distance_over_ranks(abs_cos, comm);
+  comm.sum(std::span<ExactSum>(fabric));
+  for (int p = 0; p < 3; ++p)
+    for (int q = 0; q < 3; ++q)
+      st.fabric(p, q) = total > 0 ? fabric[std::size_t(3 * p + q)].value() / total : 0.0;
+  st.anisotropy = anisotropy_of(st.fabric);
+  st.anisotropy_random_level = total > 0 ? 1 / std::sqrt(total) : 0;
+  st.fabric_eigenvalues = Eigen::SelfAdjointEigenSolver<Mat3>(st.fabric).eigenvalues();
+
+  // touching pairs (within R_a + R_b: among the links, I_r >= 1) and the largest overlap
+  std::int64_t contacts = 0;
+  double worst = 0;
+  for (const auto& [a, b] : links) {
+    if (!neighbor::within_cutoff(s.x[a], s.x[b], s.r[a], s.r[b], 1.0, 0.0)) continue;
+    ++contacts;
+    const double delta = s.r[a] + s.r[b] - (s.x[a] - s.x[b]).norm();
+    worst = std::max(worst, delta / std::min(s.r[a], s.r[b]));
+  }
+  st.contacts = comm.sum(contacts);
+  st.max_overlap = comm.max(worst);
+  return st;
+}
+
+}  // namespace
+
+std::array<int, 3> packing_cells(const PackingSpec& spec) {
+  const double reach = 2 * spec.r_max + 0.7 * spec.r_min;  // the relaxation's cut-off and skin
+  std::array<int, 3> dims;
+  for (int a = 0; a < 3; ++a)
+    dims[a] = std::clamp(static_cast<int>(std::floor(spec.size[a] / reach)), 1, 1 << 20);
+  return dims;
+}
+
+CellPacking generate_by_cells(const PackingSpec& spec, const CellPackingOptions& options,
+                              const Comm& comm) {
+  const auto t0 = std::chrono::steady_clock::now();
+  validate(spec, "sample", comm.size());
+  const CellDeal deal(spec, comm.size(), comm.rank());
+
+  // 1. Each cell's spheres from its own random sequence, in the cells' Morton order.
+  Spheres s;
+  ExactSum drawn_volume;
+  for (const Cell& c : deal.mine()) {
+    std::mt19937_64 rng(mix64(spec.seed ^ mix64(deal.linear(c))));
+    Vec3 lo, hi;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = c[a] * deal.edge()[a];
+      hi[a] = c[a] + 1 == deal.dims()[a] ? spec.size[a] : (c[a] + 1) * deal.edge()[a];
+    }
+    const double target = spec.compacity * (hi - lo).prod();
+    double volume = 0;
+    const std::size_t first = s.r.size();
+    for (;;) {
+      const double r = spec.r_min + (spec.r_max - spec.r_min) * uniform01(rng());
+      const double v = 4.0 / 3.0 * kPi * r * r * r;
+      if (s.r.size() > first && volume + 0.5 * v > target) break;
+      s.r.push_back(r);
+      volume += v;
+      drawn_volume.add(v);
+    }
+    for (std::size_t i = first; i < s.r.size(); ++i) {
+      Vec3 x;
+      for (int a = 0; a < 3; ++a) {
+        // within the cell, and at least the radius from the box's faces (a cell is wider than
+        // a diameter, so the range is never empty)
+        const double from = std::max(lo[a], s.r[i]), to = std::min(hi[a], spec.size[a] - s.r[i]);
+        x[a] = from + (to - from) * uniform01(rng());
+      }
+      s.x.push_back(x);
+    }
+  }
+  s.owned = s.r.size();
+  s.v.assign(s.owned, Vec3::Zero());
+  const std::vector<double> counts = comm.all_gather(std::vector<double>{double(s.owned)});
+  std::uint64_t offset = 0, created = 0;
+  for (std::size_t q = 0; q < counts.size(); ++q) {
+    if (q < static_cast<std::size_t>(comm.rank())) offset += std::uint64_t(counts[q]);
+    created += std::uint64_t(counts[q]);
+  }
+  s.id.resize(s.owned);
+  for (std::size_t k = 0; k < s.owned; ++k) s.id[k] = offset + k;
+
+  // 2. Growth in stages, each relaxed: generate_sample's loop, on the values of every rank.
+  const double reached = comm.sum(drawn_volume).value() / spec.size.prod();
+  RelaxerOverRanks relaxer(spec.size, s, deal, comm, spec.r_min, spec.r_max);
+  double scale = std::min(1.0, std::cbrt(kStartCompacity / reached));
+  double growth = kGrowthStart;
+  double reached_scale = scale;
+  int stages = 0;
+  long iterations = 0;
+  double overlap = 0;
+  for (;;) {
+    const bool last = scale >= 1;
+    const auto [it, ov] = relaxer.relax(scale, last ? kFinalTol : kStageTol,
+                                        last ? kFinalMaxIterations : kStageMaxIterations);
+    ++stages;
+    iterations += it;
+    overlap = ov;
+    if (last) break;
+    if (it < 50) growth = std::min(growth * 1.5, kGrowthMax);
+    if (it > 300) growth = std::max(growth / 1.5, kGrowthMin);
+    reached_scale = scale;
+    scale = std::min(1.0, scale * (1 + growth));
+  }
+  if (overlap > kAcceptedOverlap)
+    throw InputError(fmt::format(
+        "sample: sample.compacity = {} cannot be reached in this box: the packing jams (largest "
+        "overlap {:.3g} of a radius after {} iterations; the last relaxed stage had compacity "
+        "{:.3f}). Faces lower the reachable compacity in a box only a few diameters wide: "
+        "lower sample.compacity or enlarge sample.size_m",
+        spec.compacity, overlap, iterations, reached * std::pow(reached_scale, 3)));
+
+  // 3. Inside the box; the cylinder.
+  s.drop_ghosts();
+  for (std::size_t i = 0; i < s.owned; ++i)
+    for (int a = 0; a < 3; ++a) s.x[i][a] = std::clamp(s.x[i][a], s.r[i], spec.size[a] - s.r[i]);
+  if (options.cylinder) {
+    const double cx = 0.5 * spec.size[0], cy = 0.5 * spec.size[1];
+    const double radius = 0.5 * std::min(spec.size[0], spec.size[1]);
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < s.owned; ++i) {
+      if (std::hypot(s.x[i][0] - cx, s.x[i][1] - cy) > radius) continue;
+      s.id[kept] = s.id[i], s.x[kept] = s.x[i], s.r[kept] = s.r[i], s.v[kept] = s.v[i];
+      ++kept;
+    }
+    s.owned = kept;
+    s.drop_ghosts();
+    s.v.resize(kept);
+  }
+  migrate(s, deal, comm);
+
+  // 4. I_r and the statistics, with the ghosts they need.
+  double interaction_radius = options.interaction_radius;
+  if (interaction_radius > 0)
+    gather_ghosts(s, deal, reach_in_cells(deal, 2 * interaction_radius * spec.r_max), comm);
+  else
+    interaction_radius =
+        interaction_radius_over_ranks(s, deal, spec.r_max, spec.target_links_per_sphere, comm);
+  CellPacking out;
+  out.statistics = statistics_over_ranks(s, spec.size, interaction_radius, options.bins, comm);
+
+  // 5. The slices: each sphere to the rank of its run of creation indices, numbered again.
+  s.drop_ghosts();
+  std::vector<std::pair<std::uint64_t, std::size_t>> order;  // (creation index, entry)
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  if (comm.size() == 1) {
+    x = std::move(s.x);
+    r = std::move(s.r);
+    for (std::size_t k = 0; k < r.size(); ++k) order.emplace_back(s.id[k], k);
+  } else {
+    const auto ranks = static_cast<std::size_t>(comm.size());
+    std::vector<std::vector<std::byte>> msg(ranks);
+    for (std::size_t k = 0; k < s.owned; ++k) {
+      // indices below 5e7 per rank times the ranks: the product stays below 2^64 up to 1e5 ranks
+      const auto q =
+          static_cast<std::size_t>(s.id[k] * ranks / std::max<std::uint64_t>(created, 1));
+      Writer w(msg[q]);
+      w.put(s.id[k]);
+      w.put_vec(s.x[k]);
+      w.put(s.r[k]);
+    }
+    s = {};
+    for (auto& message : comm.exchange_bytes(msg)) {
+      Reader rd(message);
+      while (!rd.done()) {
+        order.emplace_back(rd.get<std::uint64_t>(), r.size());
+        x.push_back(rd.get_vec());
+        r.push_back(rd.get<double>());
+      }
+      message = {};
+    }
+  }
+  std::sort(order.begin(), order.end());
+  SampleSlice& slice = out.slice;
+  slice.box_lo = Vec3::Zero();
+  slice.box_hi = spec.size;
+  slice.seed = spec.seed;
+  slice.interaction_radius = interaction_radius;
+  slice.centers.reserve(order.size());
+  slice.radii.reserve(order.size());
+  for (const auto& [id, k] : order) {
+    slice.centers.push_back(x[k]);
+    slice.radii.push_back(r[k]);
+  }
+  const std::vector<double> sizes = comm.all_gather(std::vector<double>{double(order.size())});
+  for (std::size_t q = 0; q < sizes.size(); ++q) {
+    if (q < static_cast<std::size_t>(comm.rank())) slice.first += std::size_t(sizes[q]);
+    slice.total += std::size_t(sizes[q]);
+  }
+
+  out.report.spheres = static_cast<Index>(slice.total);
+  out.report.growth_stages = stages;
+  out.report.relaxation_iterations = iterations;
+  out.report.neighbor_rebuilds = relaxer.rebuilds();
+  out.report.max_overlap = out.statistics.max_overlap;
+  out.report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+Sample whole_sample_of(SampleSlice slice) {
+  if (slice.first != 0 || slice.centers.size() != slice.total)
+    throw std::invalid_argument("whole_sample_of: the slice is not the whole sample");
+  Sample s;
+  s.box_lo = slice.box_lo;
+  s.box_hi = slice.box_hi;
+  s.seed = slice.seed;
+  s.interaction_radius = slice.interaction_radius;
+  s.centers = std::move(slice.centers);
+  s.radii = std::move(slice.radii);
+  return s;
+}
+
+void save_sample_over_ranks(const SampleSlice& slice, const std::filesystem::path& path,
+                            const Comm& comm) {
+  std::string refused;
+  try {
+    check_slice(slice.box_lo, slice.box_hi, slice.interaction_radius, slice.centers, slice.radii,
+                slice.first);
+  } catch (const std::invalid_argument& e) {
+    refused = e.what();
+  }
+  if (comm.max(refused.empty() ? 0.0 : 1.0) > 0 || comm.sum(std::int64_t(slice.total)) == 0)
+    throw std::invalid_argument(
+        "save_sample: " + (refused.empty() ? std::string("a slice would not load back") : refused));
+  std::string text = format_sphere_lines(slice.centers, slice.radii);
+  std::unique_ptr<io::AtomicFileWriter> file;
+  std::uint64_t hash = 0;
+  std::string failed;
+  const auto write = [&](std::string_view piece) {
+    if (!file || !failed.empty()) return;
+    try {
+      file->append(piece);
+      hash = io::fnv1a64_continue(hash, piece);
+    } catch (const std::runtime_error& e) {
+      failed = e.what();
+    }
+  };
+  if (comm.rank() == 0) {
+    try {
+      file = std::make_unique<io::AtomicFileWriter>(path);
+    } catch (const std::runtime_error& e) {
+      failed = e.what();
+    }
+    const std::string header = format_sample_header(slice.box_lo, slice.box_hi, slice.total,
+                                                    slice.seed, slice.interaction_radius);
+    hash = io::fnv1a64(header);
+    if (file && failed.empty()) try {
+        file->append(header);
+      } catch (const std::runtime_error& e) {
+        failed = e.what();
+      }
+    write(text);
+    text = {};
+  }
+  // the other ranks' lines, one rank at a time, in rank order, in pieces of at most kPiece bytes
+  // (a message's size is an int in MPI)
+  constexpr std::size_t kPiece = std::size_t{1} << 28;
+  const std::vector<double> sizes = comm.all_gather(std::vector<double>{double(text.size())});
+  for (int q = 1; q < comm.size(); ++q) {
+    const auto size = static_cast<std::size_t>(sizes[std::size_t(q)]);
+    for (std::size_t at = 0; at < size; at += kPiece) {
+      const std::size_t piece = std::min(kPiece, size - at);
+      std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
+      if (comm.rank() == q) {
+        out[0].resize(piece);
+        std::memcpy(out[0].data(), text.data() + at, piece);
+      }
+      const auto in = comm.exchange_bytes(out);
+      if (comm.rank() == 0)
+        write(std::string_view(reinterpret_cast<const char*>(in[std::size_t(q)].data()),
+                               in[std::size_t(q)].size()));
+    }
+    if (comm.rank() == q) text = {};
+  }
+  if (comm.rank() == 0 && file && failed.empty()) try {
+      file->append(format_sample_checksum(hash));
+      file->commit();
+    } catch (const std::runtime_error& e) {
+      failed = e.what();
+    }
+  if (comm.max(failed.empty() ? 0.0 : 1.0) > 0)
+    throw InputError(failed.empty() ? fmt::format("cannot write '{}' (on rank 0)", path.string())
+                                    : failed);
+}
+
+}  // namespace satdem::sample

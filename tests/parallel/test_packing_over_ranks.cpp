@@ -1,0 +1,217 @@
+// The packing by cells (sample/packing_over_ranks.hpp), on the ranks this test runs on (one in
+// satdem_parallel_tests; 1, 2 and 4 in satdem_mpi_tests, ctest Mpi.Ranks1/2/4): the same spheres
+// to the bit as the packing made by this process alone (Comm::single(), beside it), the
+// statistics of compute_statistics() of the gathered whole, a packing that meets the
+// specification, and a file written by slices that is save_sample()'s to the byte.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "parallel/comm.hpp"
+#include "sample/interaction_radius.hpp"
+#include "sample/packing_over_ranks.hpp"
+#include "sample/sample_file.hpp"
+#include "sample/statistics.hpp"
+
+using namespace satdem;
+using sample::CellPacking;
+using sample::CellPackingOptions;
+using sample::PackingSpec;
+using sample::SampleSlice;
+
+namespace {
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+/// A box of 6 x 6 x 6 cells (about 1,000 spheres of the default radii): each rank of four holds
+/// some cells, and its ghosts come from several others.
+PackingSpec small_spec() {
+  PackingSpec p;
+  p.size = {0.06, 0.06, 0.06};
+  p.seed = 7;
+  return p;
+}
+
+/// Every rank's slice, in global order, on every rank.
+sample::Sample gather(const SampleSlice& slice, const parallel::Comm& comm) {
+  std::vector<double> mine;
+  for (std::size_t k = 0; k < slice.radii.size(); ++k) {
+    for (int a = 0; a < 3; ++a) mine.push_back(slice.centers[k][a]);
+    mine.push_back(slice.radii[k]);
+  }
+  const std::vector<double> all = comm.all_gather(mine);
+  sample::Sample s;
+  s.box_lo = slice.box_lo;
+  s.box_hi = slice.box_hi;
+  s.seed = slice.seed;
+  s.interaction_radius = slice.interaction_radius;
+  for (std::size_t k = 0; k + 3 < all.size(); k += 4) {
+    s.centers.emplace_back(all[k], all[k + 1], all[k + 2]);
+    s.radii.push_back(all[k + 3]);
+  }
+  return s;
+}
+
+void expect_same_samples(const sample::Sample& a, const sample::Sample& b) {
+  ASSERT_EQ(a.radii.size(), b.radii.size());
+  EXPECT_TRUE(same_bits(a.interaction_radius, b.interaction_radius));
+  for (std::size_t i = 0; i < a.radii.size(); ++i) {
+    ASSERT_TRUE(same_bits(a.radii[i], b.radii[i])) << "sphere " << i;
+    for (int c = 0; c < 3; ++c)
+      ASSERT_TRUE(same_bits(a.centers[i][c], b.centers[i][c])) << "sphere " << i << " axis " << c;
+  }
+}
+
+}  // namespace
+
+TEST(PackingByCells, SameSpheresOnAnyNumberOfRanks) {
+  const parallel::Comm comm = parallel::Comm::world();
+  const PackingSpec spec = small_spec();
+  const CellPacking alone = sample::generate_by_cells(spec, {}, parallel::Comm::single());
+  const CellPacking over = sample::generate_by_cells(spec, {}, comm);
+  // the slices are contiguous runs of the order, in rank order
+  const std::vector<double> firsts = comm.all_gather(std::vector<double>{double(over.slice.first)});
+  const std::vector<double> sizes =
+      comm.all_gather(std::vector<double>{double(over.slice.radii.size())});
+  double next = 0;
+  for (std::size_t q = 0; q < firsts.size(); ++q) {
+    EXPECT_EQ(firsts[q], next) << "rank " << q;
+    next += sizes[q];
+  }
+  EXPECT_EQ(double(over.slice.total), next);
+  expect_same_samples(gather(over.slice, comm), sample::whole_sample_of(alone.slice));
+  // every figure of the run, to the bit
+  EXPECT_EQ(sample::to_json(over.statistics).dump(), sample::to_json(alone.statistics).dump());
+  EXPECT_EQ(over.report.relaxation_iterations, alone.report.relaxation_iterations);
+  EXPECT_EQ(over.report.growth_stages, alone.report.growth_stages);
+  EXPECT_EQ(over.report.neighbor_rebuilds, alone.report.neighbor_rebuilds);
+}
+
+TEST(PackingByCells, CylinderKeptAndNumberedAgainAlike) {
+  const parallel::Comm comm = parallel::Comm::world();
+  CellPackingOptions o;
+  o.cylinder = true;
+  o.interaction_radius = 1.4;  // given, not searched
+  const PackingSpec spec = small_spec();
+  const CellPacking alone = sample::generate_by_cells(spec, o, parallel::Comm::single());
+  const CellPacking over = sample::generate_by_cells(spec, o, comm);
+  const sample::Sample whole = gather(over.slice, comm);
+  expect_same_samples(whole, sample::whole_sample_of(alone.slice));
+  EXPECT_EQ(whole.interaction_radius, 1.4);
+  // only the cylinder's spheres (about pi / 4 of the box's)
+  const CellPacking box = sample::generate_by_cells(spec, {}, parallel::Comm::single());
+  EXPECT_NEAR(double(whole.radii.size()) / double(box.slice.total), kPi / 4, 0.05);
+  const double half = 0.5 * spec.size[0];
+  for (const Vec3& x : whole.centers) ASSERT_LE(std::hypot(x[0] - half, x[1] - half), half);
+  EXPECT_EQ(sample::to_json(over.statistics).dump(), sample::to_json(alone.statistics).dump());
+}
+
+// The statistics over the ranks against compute_statistics() of the gathered sample: counts,
+// histograms, extrema, I_r and the KS distance are the same numbers (the same terms, compared or
+// counted); the volumes, the mean radius and the fabric are exact sums there and sums in index
+// order here, which differ by the latter's rounding: at most n eps of the sum for n terms of one
+// sign (n ~ 1e4 links: 2e-12), 1e-11 relative taken.
+TEST(PackingByCells, StatisticsAreThoseOfTheWholeSample) {
+  const parallel::Comm comm = parallel::Comm::world();
+  const PackingSpec spec = small_spec();
+  const CellPacking over = sample::generate_by_cells(spec, {}, comm);
+  const sample::Sample whole = gather(over.slice, comm);
+  EXPECT_TRUE(same_bits(whole.interaction_radius,
+                        sample::find_interaction_radius(whole, spec.target_links_per_sphere)));
+  const sample::SampleStatistics& a = over.statistics;
+  const sample::SampleStatistics b = sample::compute_statistics(whole);
+  EXPECT_EQ(a.spheres, b.spheres);
+  EXPECT_EQ(a.links, b.links);
+  EXPECT_EQ(a.contacts, b.contacts);
+  EXPECT_EQ(a.coordination, b.coordination);
+  EXPECT_EQ(a.diameters.counts, b.diameters.counts);
+  EXPECT_EQ(a.polar_deg.counts, b.polar_deg.counts);
+  EXPECT_EQ(a.azimuth_deg.counts, b.azimuth_deg.counts);
+  EXPECT_EQ(a.polar_deg.expected, b.polar_deg.expected);
+  EXPECT_TRUE(same_bits(a.r_min, b.r_min));
+  EXPECT_TRUE(same_bits(a.r_max, b.r_max));
+  EXPECT_TRUE(same_bits(a.max_overlap, b.max_overlap));
+  EXPECT_TRUE(same_bits(a.polar_ks_distance, b.polar_ks_distance));
+  EXPECT_TRUE(same_bits(a.links_per_sphere, b.links_per_sphere));
+  const double tol = 1e-11;
+  EXPECT_NEAR(a.sphere_volume, b.sphere_volume, tol * b.sphere_volume);
+  EXPECT_NEAR(a.r_mean, b.r_mean, tol * b.r_mean);
+  for (int p = 0; p < 3; ++p)
+    for (int q = 0; q < 3; ++q) EXPECT_NEAR(a.fabric(p, q), b.fabric(p, q), tol);
+  EXPECT_NEAR(a.anisotropy, b.anisotropy, 1e-9);
+}
+
+// What the specification asks of any packing (MODEL.md 1), as Generator.DefaultSample... asks of
+// the whole-sample generator, on the default box (3,300 spheres; the small box above is so thin,
+// 7.5 diameters, that its faces stop the relaxation short of 1e-5, with either generator). The
+// compacity: each cell's draws stop within half a sphere of its
+// target, so the whole is within cells x v_max / 2 of it (v_max the largest sphere's volume).
+TEST(PackingByCells, MeetsTheSpecification) {
+  const parallel::Comm comm = parallel::Comm::world();
+  const PackingSpec spec;
+  const CellPacking p = sample::generate_by_cells(spec, {}, comm);
+  const sample::SampleStatistics& st = p.statistics;
+  const auto cells = sample::packing_cells(spec);
+  const double v_max = 4.0 / 3.0 * kPi * std::pow(spec.r_max, 3);
+  const double window = double(cells[0]) * cells[1] * cells[2] * v_max / 2 / spec.size.prod();
+  EXPECT_NEAR(st.compacity, spec.compacity, window);
+  EXPECT_LT(st.max_overlap, 1e-4);  // the relaxation's 1e-5 of a radius, and the clamping
+  EXPECT_GE(st.r_min, spec.r_min);
+  EXPECT_LE(st.r_max, spec.r_max);
+  // 12 links per sphere asked: I_r is the midpoint between the K-th and (K+1)-th pair, so the
+  // count is K = 6 N to the pair (ties aside)
+  EXPECT_NEAR(double(st.links), std::round(spec.target_links_per_sphere * st.spheres / 2), 1.0);
+  for (std::size_t k = 0; k < p.slice.radii.size(); ++k)
+    for (int a = 0; a < 3; ++a) {
+      ASSERT_GE(p.slice.centers[k][a] - p.slice.radii[k], -1e-12);
+      ASSERT_LE(p.slice.centers[k][a] + p.slice.radii[k], spec.size[a] + 1e-12);
+    }
+  // the seams between cells leave no preferred direction: Generator.DefaultSampleIsIsotropic's
+  // bounds (0.05 leaves room for the faces' ordering, far below a real preferred direction's
+  // 0.6-1; the KS distance far above the ~1/sqrt(L) noise, ~0.012 here)
+  EXPECT_LT(st.anisotropy, 0.05) << "noise level " << st.anisotropy_random_level;
+  EXPECT_LT(st.polar_ks_distance, 0.05);
+  // another seed, another packing
+  PackingSpec other = spec;
+  other.seed = 2;
+  const CellPacking b = sample::generate_by_cells(other, {}, comm);
+  EXPECT_NE(p.slice.total == b.slice.total && !p.slice.radii.empty() &&
+                same_bits(p.slice.radii[0], b.slice.radii[0]),
+            true);
+}
+
+TEST(PackingByCells, FileWrittenBySlicesIsSaveSamples) {
+  const parallel::Comm comm = parallel::Comm::world();
+  const CellPacking p = sample::generate_by_cells(small_spec(), {}, comm);
+  const sample::Sample whole = gather(p.slice, comm);
+  // one folder for every rank (one job on one machine), named by rank 0's process
+  const std::vector<double> pid = comm.all_gather(
+      comm.rank() == 0 ? std::vector<double>{double(::getpid())} : std::vector<double>{});
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("satdem_packing_" + std::to_string(static_cast<long>(pid.at(0))));
+  if (comm.rank() == 0) std::filesystem::create_directories(dir);
+  comm.barrier();
+  sample::save_sample_over_ranks(p.slice, dir / "by_slices.satdem", comm);
+  if (comm.rank() == 0) {
+    sample::save_sample(whole, dir / "whole.satdem");
+    EXPECT_EQ(io::read_regular_file(dir / "by_slices.satdem", "sample"),
+              io::read_regular_file(dir / "whole.satdem", "sample"));
+    expect_same_samples(sample::load_sample(dir / "by_slices.satdem"), whole);
+  }
+  comm.barrier();
+  // a folder that cannot be written: an InputError on every rank, nothing left behind
+  EXPECT_THROW(sample::save_sample_over_ranks(p.slice, dir / "missing" / "s.satdem", comm),
+               InputError);
+  comm.barrier();
+  if (comm.rank() == 0) {
+    EXPECT_FALSE(std::filesystem::exists(dir / "missing"));
+    std::filesystem::remove_all(dir);
+  }
+}
