@@ -517,25 +517,26 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   ++d.replans;
 }
 
-LocalDomain make_local_domain_from_root(std::span<const Vec3> centers,
-                                        std::span<const double> radii, const parallel::Comm& comm,
-                                        double cutoff, double margin,
-                                        std::vector<double>& held_radii) {
+LocalDomain make_local_domain_from_slices(std::size_t first, std::span<const Vec3> centers,
+                                          std::span<const double> radii, const parallel::Comm& comm,
+                                          double cutoff, double margin,
+                                          std::vector<double>& held_radii) {
   if (centers.size() != radii.size())
-    throw std::invalid_argument("make_local_domain_from_root: centres and radii differ in count");
+    throw std::invalid_argument("make_local_domain_from_slices: centres and radii differ in count");
   const std::size_t n = centers.size();
   std::vector<std::size_t> index(n);
-  for (std::size_t i = 0; i < n; ++i) index[i] = i;
+  for (std::size_t i = 0; i < n; ++i) index[i] = first + i;
   const parallel::Partition p =
       parallel::rcb_partition_over_ranks(centers, index, comm.size(), comm);
-  // each sphere to its holders, in index order: a received list is sorted
+  // each sphere to its holders, in index order: a received list is sorted, and so are the lists
+  // of the senders in rank order, one after the other (the slices follow the ranks)
   std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
   std::vector<int> near;
   for (std::size_t i = 0; i < n; ++i) {
-    p.holders_of(centers[i], i, cutoff, near);
+    p.holders_of(centers[i], index[i], cutoff, near);
     for (const int q : near) {
       Writer w(out[static_cast<std::size_t>(q)]);
-      w.put(static_cast<std::int64_t>(i));
+      w.put(static_cast<std::int64_t>(index[i]));
       w.put_vec(centers[i]);
       w.put(radii[i]);
     }
@@ -557,7 +558,9 @@ LocalDomain make_local_domain_from_root(std::span<const Vec3> centers,
   LocalDomain d;
   d.plan = parallel::halo_plan_of_held(held, held_x, p, comm.rank(), cutoff);
   if (d.plan.local != held)
-    throw std::logic_error("make_local_domain_from_root: the plan is not the spheres received");
+    throw std::logic_error(
+        "make_local_domain_from_slices: the plan is not the spheres received (slices out of "
+        "order)");
   Particles& L = d.sim.particles;
   L.resize(held.size());
   L.position = std::move(held_x);

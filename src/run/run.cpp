@@ -29,6 +29,7 @@
 #include "run/state_codec.hpp"
 #include "run/summary.hpp"
 #include "sample/interaction_radius.hpp"
+#include "sample/packing_over_ranks.hpp"
 #include "sample/sample_cache.hpp"
 #include "sample/sample_file.hpp"
 #include "sample/statistics.hpp"
@@ -215,16 +216,18 @@ struct Run::Impl {
     decomposition = std::move(d);
   }
 
-  /// A fresh decomposed run's part, set up by regions (collective): rank 0 holds the sample
-  /// (`smp`; empty on the other ranks) and sends each rank the spheres of its region and ghost
-  /// layer (make_local_domain_from_root()), each rank sets up them alone (setup_simulation()); no
-  /// rank builds the whole simulation, and only rank 0 holds the sample.
-  void set_up_part(const sample::Sample& smp, const SampleFigures& f) {
+  /// A fresh decomposed run's part, set up by regions (collective): each rank holds a slice of
+  /// the sample (`first`, `centers`, `radii`: rank 0 all of a sample it read or generated whole
+  /// and the others none, or every rank its slice of the packing by cells) and sends each sphere
+  /// to the ranks of its region and ghost layer (make_local_domain_from_slices()), each rank sets
+  /// up its spheres alone (setup_simulation()); no rank builds the whole simulation.
+  void set_up_part(std::size_t first, std::span<const Vec3> centers, std::span<const double> radii,
+                   const SampleFigures& f) {
     // setup_simulation()'s settings.skin
     const Layer g = ghost_layer(f.r_min, f.r_max, f.interaction_radius, s.skin_fraction * s.r_min);
     std::vector<double> held_radii;
     LocalDomain d =
-        make_local_domain_from_root(smp.centers, smp.radii, comm, g.cutoff, g.margin, held_radii);
+        make_local_domain_from_slices(first, centers, radii, comm, g.cutoff, g.margin, held_radii);
     sample::Sample part;  // the part's spheres, in plan order, in the whole sample's box
     part.box_lo = f.box_lo;
     part.box_hi = f.box_hi;
@@ -625,7 +628,19 @@ void keep_inscribed_cylinder(sample::Sample& smp) {
 }
 }  // namespace
 
+sample::CellPackingOptions cell_packing_options(const Scenario& s) {
+  sample::CellPackingOptions o;
+  o.cylinder = s.test.type == TestType::Impact && s.test.impact.cylinder;
+  o.interaction_radius = s.interaction_radius;
+  return o;
+}
+
 sample::Sample build_sample(const Scenario& s, const fs::path& cache_dir) {
+  if (s.sample_file.empty() && s.generator == "cells")
+    return sample::whole_sample_of(sample::generate_by_cells(packing_spec(s),
+                                                             cell_packing_options(s),
+                                                             parallel::Comm::single())
+                                       .slice);
   sample::Sample smp;
   if (!s.sample_file.empty()) {
     smp = sample::load_sample(s.sample_file);
@@ -659,6 +674,22 @@ double sample_saturation_of(const Scenario& s, const sample::Sample& smp) {
     v += r * r * r;
   }
   return v > 0 ? vs / v : 0.0;
+}
+
+double sample_saturation_over_slices(const Scenario& s, const sample::SampleSlice& slice,
+                                     const parallel::Comm& comm) {
+  const sample::SaturationField field = saturation_field_of(s);
+  std::array<ExactSum, 2> sums;  // sum r^3 S_r, sum r^3: sample_saturation_of()'s terms
+  for (std::size_t k = 0; k < slice.centers.size(); ++k) {
+    const double r = slice.radii[k];
+    sums[0].add(r * r * r *
+                sample::sphere_saturation(field, slice.centers[k], slice.box_lo, slice.box_hi,
+                                          slice.first + k));
+    sums[1].add(r * r * r);
+  }
+  comm.sum(std::span<ExactSum>(sums));
+  const double v = sums[1].value();
+  return v > 0 ? sums[0].value() / v : 0.0;
 }
 
 void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp,
@@ -781,8 +812,10 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
       const int on_node = r.decomposed ? r.comm.ranks_on_this_node() : 1;
       // a checkpoint (--checkpoint-every, or the one a signal writes) is gathered on rank 0
       const bool checkpoints = opt.write_files && !s.source_text.empty();
-      // a sample-only run is set up whole on each rank (rank 0 writes it)
-      const int ranks = s.test.type == TestType::Sample ? 1 : r.comm.size();
+      // a sample-only run of a whole sample is set up whole on each rank (rank 0 writes it)
+      const bool whole_on_each =
+          s.test.type == TestType::Sample && !(s.sample_file.empty() && s.generator == "cells");
+      const int ranks = whole_on_each ? 1 : r.comm.size();
       if (auto why = memory_shortfall(spheres, links_per_sphere, ranks, on_node,
                                       available_memory_bytes(), checkpoints, r.comm.rank() == 0))
         shortfall = *why;
@@ -795,21 +828,50 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
                       shortfall.empty() ? "another rank's machine has too little memory for the run"
                                         : shortfall));
   };
+  // The packing by cells (sample.generator = "cells") is made, measured and written by every
+  // rank together, on one rank as on several: the same numbers on any number of them.
+  const bool by_cells = !opt.sample && s.sample_file.empty() && s.generator == "cells";
   if (!opt.sample) check_memory(expected_spheres(s), s.links_per_sphere);
-  // On several ranks (but a sample-only run, written whole by rank 0) each rank sets up its own
-  // region's part, and rank 0 alone builds the sample and measures it: the others get its
-  // figures here and their spheres from it when the parts are set up (set_up_part()).
-  const bool by_region = r.decomposed && s.test.type != TestType::Sample;
-  const bool builds_sample = !by_region || r.comm.rank() == 0;
+  // On several ranks each rank sets up its own region's part (but a sample-only run of a sample
+  // rank 0 holds whole: it is set up whole on each rank, and rank 0 writes it). Rank 0 alone
+  // builds a whole sample and measures it: the others get its figures here and their spheres
+  // from it when the parts are set up (set_up_part()).
+  const bool by_region = r.decomposed && (s.test.type != TestType::Sample || by_cells);
+  const bool builds_sample = !by_cells && (!by_region || r.comm.rank() == 0);
   nlohmann::json summary;
   summary["satdem_version"] = SATDEM_VERSION;
   summary["name"] = s.name;
   summary["scenario"] = s.file.string();
   summary["test"] = to_string(s.test.type);
   sample::Sample smp;
+  sample::SampleSlice slice;  // the packing by cells: this rank's slice
   SampleFigures figures;
   std::string refused;
-  if (builds_sample) try {
+  if (by_cells) {
+    // collective; a refusal (a jammed packing, an unreachable I_r) is the same on every rank
+    sample::CellPacking packing =
+        sample::generate_by_cells(packing_spec(s), cell_packing_options(s), r.comm);
+    summary["sample"] = sample::to_json(packing.statistics);
+    if (opt.write_files) {
+      try {
+        sample::save_sample_over_ranks(packing.slice, opt.out_dir / "sample.satdem", r.comm);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(fmt::format("{}: {}", s.file.string(), e.what()));
+      }
+    }
+    slice = std::move(packing.slice);
+    figures.spheres = slice.total;
+    figures.box_lo = slice.box_lo;
+    figures.box_hi = slice.box_hi;
+    figures.interaction_radius = slice.interaction_radius;
+    figures.r_min = packing.statistics.r_min;
+    figures.r_max = packing.statistics.r_max;
+    if (s.water_model == model::WaterModel::Undrained)
+      figures.sample_saturation = sample_saturation_over_slices(s, slice, r.comm);
+    figures.statistics = summary["sample"];
+    if (!by_region) smp = sample::whole_sample_of(std::move(slice));
+  } else if (builds_sample) {
+    try {
       smp = opt.sample ? *opt.sample : build_sample(s, opt.sample_cache_dir);
       const sample::SampleStatistics stats = sample::compute_statistics(smp);
       summary["sample"] = sample::to_json(stats);
@@ -819,7 +881,8 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
       if (!by_region) throw;
       refused = e.what();  // every rank stops with it
     }
-  if (by_region) {
+  }
+  if (by_region && !by_cells) {
     if (r.comm.max(refused.empty() ? 0.0 : 1.0) > 0)
       throw InputError(refused.empty() ? s.file.string() + ": rank 0 could not build the sample"
                                        : refused);
@@ -831,18 +894,29 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   check_memory(double(figures.spheres), summary.value("links_per_sphere", 12.0));
 
   Simulation& sim = r.sim;
-  if (by_region)
-    r.set_up_part(smp, figures);
-  else
+  if (by_region && by_cells) {
+    r.set_up_part(slice.first, slice.centers, slice.radii, figures);
+    slice = {};
+  } else if (by_region) {
+    r.set_up_part(0, smp.centers, smp.radii, figures);
+  } else if (by_cells) {
+    // one rank: the whole sample as a part of itself, for the S_r summed as over the ranks
+    std::vector<std::size_t> index(smp.centers.size());
+    for (std::size_t i = 0; i < index.size(); ++i) index[i] = i;
+    const SamplePart whole{index, figures.sample_saturation};
+    setup_simulation(sim, s, smp, &whole);
+  } else {
     setup_simulation(sim, s, smp);
+  }
   RunState& st = r.st;
   st.vtk.dir = opt.out_dir;
   if (s.test.type == TestType::Sample) {
     summary["status"] = "completed";
     nlohmann::json timing;
     timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - r.wall_start).count();
+    // a part on each rank (the packing by cells) writes its piece
+    if (by_region ? opt.write_files : files) write_vtk(st.vtk, sim, s.vtk_links, r.pieces());
     if (files) {
-      write_vtk(st.vtk, sim, s.vtk_links);
       io::write_file_atomic(opt.out_dir / "summary.json", summary.dump(2) + "\n");
       io::write_file_atomic(opt.out_dir / "timing.json", timing.dump(2) + "\n");
     }

@@ -19,6 +19,7 @@
 #include "run/history.hpp"
 #include "run/options.hpp"
 #include "sample/generator.hpp"
+#include "sample/packing_over_ranks.hpp"
 #include "sample/sample.hpp"
 #include "scenario/scenario.hpp"
 
@@ -27,13 +28,22 @@ namespace satdem {
 /// The generator's input for the scenario's sample.* keys.
 sample::PackingSpec packing_spec(const Scenario& s);
 
+/// The packing by cells' options for the scenario (the impact test's cylinder, a given I_r).
+sample::CellPackingOptions cell_packing_options(const Scenario& s);
+
 /// Builds the sample (generated, through the cache directory if not empty, or loaded) with its
-/// links, as the scenario says.
+/// links, as the scenario says; the packing by cells (sample.generator = "cells") by this
+/// process alone.
 sample::Sample build_sample(const Scenario& s, const std::filesystem::path& cache_dir = {});
 
 /// The volume-weighted mean S_r of the sample's spheres under the scenario's saturation field
 /// (the undrained water's sample S_r).
 double sample_saturation_of(const Scenario& s, const sample::Sample& smp);
+
+/// sample_saturation_of() the sample that every rank's slice makes up, as an exact sum over the
+/// ranks (collective): the same bits on any number of them.
+double sample_saturation_over_slices(const Scenario& s, const sample::SampleSlice& slice,
+                                     const parallel::Comm& comm);
 
 /// A decomposed run's part of the sample: the global index of each of its spheres, in order, and
 /// what needs the whole sample.
@@ -45,7 +55,7 @@ struct SamplePart {
 /// Sets up a Simulation from a sample: particles, saturation field, masses, links, time step.
 /// With `part`, a decomposed run's part (the set-up by regions, docs/PARALLEL.md): smp holds the
 /// part's spheres (entry k is sphere part->index[k], in global order, in the whole sample's box)
-/// and sim's part is set (make_local_domain_from_root()); its links are those among them but the
+/// and sim's part is set (make_local_domain_from_slices()); its links are those among them but the
 /// ones between two ghosts, and every sum and estimate is over all the ranks (collective), so
 /// that each rank's part is the one-rank simulation's, to the bit.
 void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp,

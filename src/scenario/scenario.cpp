@@ -190,6 +190,8 @@ const std::vector<KeyDecl>& declarations() {
 
     text("sample.file", "load this sample file (relative to the scenario) instead of generating one", {},
          [](Scenario& s, const std::string& v) { s.sample_file = v; }, "\"\"");
+    text("sample.generator", "how a generated sample is packed: \"whole\", from one random sequence for the whole box, by one process (rank 0 of an MPI run); \"cells\", from a random sequence per cell of a fixed grid, by every rank of an MPI run together, none holding the whole sample (the generator for 1e8 spheres): the same spheres on any number of ranks and threads, but not \"whole\"'s (docs/PARALLEL.md, \"The generator by cells\")",
+         {"whole", "cells"}, [](Scenario& s, const std::string& v) { s.generator = v; }, "\"whole\"");
     d.push_back({"sample.size_m", Kind::Vector3, "m", 0, kInf, false, "box edges Lx, Ly, Lz of a generated sample", {},
                  [](Scenario& s, const Value& v) { s.size = std::get<Vec3>(v); }, "[0.07, 0.07, 0.14]"});
     num("sample.r_min_m", "m", 0, kInf, false, "smallest radius (radii uniform in [r_min, r_max])",

@@ -22,7 +22,10 @@ struct Scenario {
   LabTestSpec test;
 
   // [sample]
-  std::string sample_file;              ///< load this sample instead of generating one
+  std::string sample_file;  ///< load this sample instead of generating one
+  /// sample.generator: "whole" (generate_sample, one process) or "cells" (generate_by_cells,
+  /// every rank of the run: sample/packing_over_ranks.hpp)
+  std::string generator = "whole";
   Vec3 size{0.07, 0.07, 0.14};          ///< box edges [m]
   double r_min = 0.002, r_max = 0.004;  ///< radii [m]
   double compacity = 0.60;

@@ -1,5 +1,5 @@
 // The set-up by regions (docs/PARALLEL.md): on each MPI rank of this test, a shipped scenario's
-// part set up from the spheres rank 0 hands it (make_local_domain_from_root(), setup_simulation()
+// part set up from the spheres rank 0 hands it (make_local_domain_from_slices(), setup_simulation()
 // of them alone) against the whole one-rank simulation that every rank also builds here: the
 // same spheres, the same links in the same order with the same bits, the same pore-water link
 // density and the same time step, by the spring sums and by the Lanczos run over the ranks. On 1,
@@ -38,8 +38,8 @@ void compare_part_with_whole(const Scenario& s) {
   // rank 0 alone hands the sample out (Run's set-up); the plan is the one of all the centres
   const bool root = comm.rank() == 0;
   std::vector<double> held_radii;
-  LocalDomain d = make_local_domain_from_root(
-      root ? std::span<const Vec3>(smp.centers) : std::span<const Vec3>(),
+  LocalDomain d = make_local_domain_from_slices(
+      0, root ? std::span<const Vec3>(smp.centers) : std::span<const Vec3>(),
       root ? std::span<const double>(smp.radii) : std::span<const double>(), comm, cutoff, r_max,
       held_radii);
   const parallel::HaloPlan all = parallel::halo_plan(
