@@ -910,6 +910,10 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   }
   RunState& st = r.st;
   st.vtk.dir = opt.out_dir;
+  // the links each sphere starts with, by global index: the VTK damage field and the
+  // localisation measure (on several ranks each rank counts its own spheres')
+  st.vtk.initial_links = by_region ? r.initial_links_of_every_sphere(figures.spheres)
+                                   : intact_links_per_sphere(sim.links, sim.particles.size());
   if (s.test.type == TestType::Sample) {
     summary["status"] = "completed";
     nlohmann::json timing;
@@ -933,10 +937,6 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   std::int64_t owned_links = 0;
   for (const auto& pr : sim.links.pair) owned_links += sim.owns(static_cast<std::size_t>(pr[0]));
   const auto initial_links = static_cast<std::size_t>(sim.global_count(owned_links));
-  // the links each sphere starts with, by global index: the VTK damage field and the
-  // localisation measure (on several ranks each rank counts its own spheres')
-  st.vtk.initial_links = by_region ? r.initial_links_of_every_sphere(figures.spheres)
-                                   : intact_links_per_sphere(sim.links, sim.particles.size());
   test.setup(sim, figures.box_lo, figures.box_hi);
   summary["time_step_s"] = sim.settings.dt;
   summary["critical_time_step_estimate_s"] = critical;

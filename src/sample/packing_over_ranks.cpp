@@ -248,6 +248,130 @@ int reach_in_cells(const CellDeal& deal, double distance) {
   return std::max(1, static_cast<int>(std::ceil(distance / deal.edge().minCoeff())));
 }
 
+/// The mean sphere volume of radii uniform in [r_min, r_max]: (4/3) pi E[r^3].
+double mean_sphere_volume(double r_min, double r_max) {
+  const double r3 = r_max > r_min
+                        ? (std::pow(r_max, 4) - std::pow(r_min, 4)) / (4 * (r_max - r_min))
+                        : r_min * r_min * r_min;
+  return 4.0 / 3.0 * kPi * r3;
+}
+
+/// A cell's spheres as drawn (before the relaxation).
+struct CellDraw {
+  std::vector<double> radii;
+  std::vector<Vec3> centers;
+};
+
+/// The random sequence of cell c: its count, then its radii, then its centres.
+std::mt19937_64 cell_stream(std::uint64_t seed, std::size_t cell) {
+  return std::mt19937_64(mix64(seed ^ mix64(cell)));
+}
+
+/// A cell's count: the expected spheres of its volume, rounded up with the probability of the
+/// fraction (the first draw of its sequence).
+std::size_t cell_count(std::mt19937_64& rng, double expected) {
+  const double whole = std::floor(expected);
+  return static_cast<std::size_t>(whole) + (uniform01(rng()) < expected - whole ? 1 : 0);
+}
+
+double radius_draw(std::mt19937_64& rng, const PackingSpec& spec) {
+  return spec.r_min + (spec.r_max - spec.r_min) * uniform01(rng());
+}
+
+/// A centre uniform in cell c, at least r from the box's faces (a cell is wider than a diameter,
+/// so the range is never empty).
+Vec3 centre_draw(std::mt19937_64& rng, const PackingSpec& spec, const CellDeal& deal, const Cell& c,
+                 double r) {
+  Vec3 x;
+  for (int a = 0; a < 3; ++a) {
+    const double lo = c[a] * deal.edge()[a];
+    const double hi = c[a] + 1 == deal.dims()[a] ? spec.size[a] : (c[a] + 1) * deal.edge()[a];
+    const double from = std::max(lo, r), to = std::min(hi, spec.size[a] - r);
+    x[a] = from + (to - from) * uniform01(rng());
+  }
+  return x;
+}
+
+/// The spheres of this rank's cells (in their Morton order). Each cell draws a count of spheres
+/// independent of their sizes (cell_count: a volume target met cell by cell would favour small
+/// spheres, the last one's size deciding where a cell stops, a bias of a few per cent in the
+/// mean radius with a few spheres per cell), then their radii and centres. The drawn volume
+/// misses the target by about the square root of the count of spheres; a correction sequence
+/// (its own stream, replayed alike by every rank, each applying what falls in its cells) then
+/// adds fresh spheres to cells chosen at random until one more would pass the target by more
+/// than half its volume (generate_sample's rule), or removes the last sphere of cells chosen at
+/// random (an independent draw: a cell's count does not depend on its sizes) while the volume
+/// stays above the target by half the sphere removed. Only the correction's last sphere depends
+/// on its size.
+std::vector<CellDraw> draw_cells(const PackingSpec& spec, const CellDeal& deal, const Comm& comm) {
+  const std::size_t cells = std::size_t(deal.dims()[0]) * deal.dims()[1] * deal.dims()[2];
+  const double cell_volume = deal.edge().prod();
+  const double expected = spec.compacity * cell_volume / mean_sphere_volume(spec.r_min, spec.r_max);
+  std::vector<CellDraw> draws(deal.mine().size());
+  ExactSum volume;
+  std::unordered_map<std::size_t, std::size_t> slot;  // a cell of this rank: its entry in draws
+  for (std::size_t m = 0; m < deal.mine().size(); ++m) {
+    const Cell& c = deal.mine()[m];
+    slot.emplace(deal.linear(c), m);
+    std::mt19937_64 rng = cell_stream(spec.seed, deal.linear(c));
+    const std::size_t n = cell_count(rng, expected);
+    CellDraw& d = draws[m];
+    for (std::size_t k = 0; k < n; ++k) {
+      d.radii.push_back(radius_draw(rng, spec));
+      volume.add(4.0 / 3.0 * kPi * d.radii.back() * d.radii.back() * d.radii.back());
+    }
+    for (std::size_t k = 0; k < n; ++k)
+      d.centers.push_back(centre_draw(rng, spec, deal, c, d.radii[k]));
+  }
+  const double target = spec.compacity * spec.size.prod();
+  double total = comm.sum(volume).value();
+  // the correction, the same on every rank
+  std::mt19937_64 fix(mix64(spec.seed ^ 0x636f7272656374ULL));  // "correct"
+  const auto cell_at = [&](std::size_t linear) {
+    const auto dx = std::size_t(deal.dims()[0]), dy = std::size_t(deal.dims()[1]);
+    return Cell{int(linear % dx), int(linear / dx % dy), int(linear / (dx * dy))};
+  };
+  const auto pick = [&] {
+    return std::min(cells - 1, static_cast<std::size_t>(uniform01(fix()) * double(cells)));
+  };
+  if (total < target) {
+    for (;;) {
+      const double r = radius_draw(fix, spec);
+      const double v = 4.0 / 3.0 * kPi * r * r * r;
+      if (total + 0.5 * v > target) break;
+      const std::size_t linear = pick();
+      const Vec3 x = centre_draw(fix, spec, deal, cell_at(linear), r);
+      total += v;
+      if (const auto it = slot.find(linear); it != slot.end()) {
+        draws[it->second].radii.push_back(r);
+        draws[it->second].centers.push_back(x);
+      }
+    }
+  } else {
+    std::unordered_map<std::size_t, std::size_t> left;  // cells with spheres removed: how many left
+    for (std::size_t tries = 0; tries < 64 * cells + 1024; ++tries) {
+      const std::size_t linear = pick();
+      auto [it, fresh] = left.try_emplace(linear, 0);
+      std::mt19937_64 rng = cell_stream(spec.seed, linear);
+      const std::size_t n = cell_count(rng, expected);
+      if (fresh) it->second = n;
+      if (it->second == 0) continue;
+      // the radius of its last sphere still there: its sequence replayed
+      double r = 0;
+      for (std::size_t k = 0; k < it->second; ++k) r = radius_draw(rng, spec);
+      const double v = 4.0 / 3.0 * kPi * r * r * r;
+      if (!(total - 0.5 * v >= target)) break;
+      total -= v;
+      --it->second;
+      if (const auto own = slot.find(linear); own != slot.end()) {
+        draws[own->second].radii.pop_back();
+        draws[own->second].centers.pop_back();
+      }
+    }
+  }
+  return draws;
+}
+
 /// generator.cpp's Relaxer over the ranks: soft spheres in the box, radii scaled, relaxed by
 /// FIRE on Verlet lists whose rows are in the order of the neighbours' indices, FIRE's sums exact
 /// over the ranks.
@@ -643,40 +767,21 @@ CellPacking generate_by_cells(const PackingSpec& spec, const CellPackingOptions&
   validate(spec, "sample", comm.size());
   const CellDeal deal(spec, comm.size(), comm.rank());
 
-  // 1. Each cell's spheres from its own random sequence, in the cells' Morton order.
+  // 1. Each cell's spheres from its own random sequence, in the cells' Morton order; then the
+  //    correction sequence that every rank replays, adding or removing spheres until the volume
+  //    is the target to within half a sphere.
+  const std::vector<CellDraw> draws = draw_cells(spec, deal, comm);
   Spheres s;
-  ExactSum drawn_volume;
-  for (const Cell& c : deal.mine()) {
-    std::mt19937_64 rng(mix64(spec.seed ^ mix64(deal.linear(c))));
-    Vec3 lo, hi;
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = c[a] * deal.edge()[a];
-      hi[a] = c[a] + 1 == deal.dims()[a] ? spec.size[a] : (c[a] + 1) * deal.edge()[a];
-    }
-    const double target = spec.compacity * (hi - lo).prod();
-    double volume = 0;
-    const std::size_t first = s.r.size();
-    for (;;) {
-      const double r = spec.r_min + (spec.r_max - spec.r_min) * uniform01(rng());
-      const double v = 4.0 / 3.0 * kPi * r * r * r;
-      if (s.r.size() > first && volume + 0.5 * v > target) break;
-      s.r.push_back(r);
-      volume += v;
-      drawn_volume.add(v);
-    }
-    for (std::size_t i = first; i < s.r.size(); ++i) {
-      Vec3 x;
-      for (int a = 0; a < 3; ++a) {
-        // within the cell, and at least the radius from the box's faces (a cell is wider than
-        // a diameter, so the range is never empty)
-        const double from = std::max(lo[a], s.r[i]), to = std::min(hi[a], spec.size[a] - s.r[i]);
-        x[a] = from + (to - from) * uniform01(rng());
-      }
-      s.x.push_back(x);
+  for (const CellDraw& d : draws) {
+    for (std::size_t k = 0; k < d.radii.size(); ++k) {
+      s.r.push_back(d.radii[k]);
+      s.x.push_back(d.centers[k]);
     }
   }
   s.owned = s.r.size();
   s.v.assign(s.owned, Vec3::Zero());
+  ExactSum drawn_volume;
+  for (const double r : s.r) drawn_volume.add(4.0 / 3.0 * kPi * r * r * r);
   const std::vector<double> counts = comm.all_gather(std::vector<double>{double(s.owned)});
   std::uint64_t offset = 0, created = 0;
   for (std::size_t q = 0; q < counts.size(); ++q) {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -30,12 +31,12 @@ namespace {
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-/// A box of 6 x 6 x 6 cells (about 1,000 spheres of the default radii): each rank of four holds
+/// A box of 7 x 7 x 6 cells (about 1,400 spheres of the default radii): each rank of four holds
 /// some cells, and its ghosts come from several others.
 PackingSpec small_spec() {
   PackingSpec p;
-  p.size = {0.06, 0.06, 0.06};
-  p.seed = 7;
+  p.size = {0.07, 0.07, 0.06};
+  p.seed = 3;
   return p;
 }
 
@@ -150,7 +151,7 @@ TEST(PackingByCells, StatisticsAreThoseOfTheWholeSample) {
 
 // What the specification asks of any packing (MODEL.md 1), as Generator.DefaultSample... asks of
 // the whole-sample generator, on the default box (3,300 spheres; the small box above is so thin,
-// 7.5 diameters, that its faces stop the relaxation short of 1e-5, with either generator). The
+// 7.5 diameters in z, that its faces stop the relaxation short of 1e-5, with either generator). The
 // compacity: each cell's draws stop within half a sphere of its
 // target, so the whole is within cells x v_max / 2 of it (v_max the largest sphere's volume).
 TEST(PackingByCells, MeetsTheSpecification) {
@@ -158,10 +159,19 @@ TEST(PackingByCells, MeetsTheSpecification) {
   const PackingSpec spec;
   const CellPacking p = sample::generate_by_cells(spec, {}, comm);
   const sample::SampleStatistics& st = p.statistics;
-  const auto cells = sample::packing_cells(spec);
   const double v_max = 4.0 / 3.0 * kPi * std::pow(spec.r_max, 3);
-  const double window = double(cells[0]) * cells[1] * cells[2] * v_max / 2 / spec.size.prod();
-  EXPECT_NEAR(st.compacity, spec.compacity, window);
+  EXPECT_NEAR(st.compacity, spec.compacity, v_max / 2 / spec.size.prod() * (1 + 1e-9));
+  const sample::Sample whole = gather(p.slice, comm);
+  const double n = double(whole.radii.size());
+  EXPECT_NEAR(st.r_mean, 0.5 * (spec.r_min + spec.r_max),
+              4 * (spec.r_max - spec.r_min) / std::sqrt(12 * n));
+  std::vector<double> u;
+  for (const double r : whole.radii) u.push_back((r - spec.r_min) / (spec.r_max - spec.r_min));
+  std::sort(u.begin(), u.end());
+  double ks = 0;
+  for (std::size_t k = 0; k < u.size(); ++k)
+    ks = std::max({ks, double(k + 1) / n - u[k], u[k] - double(k) / n});
+  EXPECT_LT(ks, 1.63 / std::sqrt(n));
   EXPECT_LT(st.max_overlap, 1e-4);  // the relaxation's 1e-5 of a radius, and the clamping
   EXPECT_GE(st.r_min, spec.r_min);
   EXPECT_LE(st.r_max, spec.r_max);

@@ -96,6 +96,45 @@ done
 python3 "$here/vtk_pieces_check.py" "$work/impact_one" "$work/impact_two" 2 ||
   fail "impact: VTK pieces on 2 ranks"
 echo "ok: the impact test on 2 ranks gives the one-rank files"
+# the packing by cells (sample.generator = "cells"): every rank makes its cells' spheres, none
+# holds the whole sample; the run on 2 ranks x 2 threads and on 4 ranks gives the one-rank files,
+# sample.satdem (written by slices through rank 0) included; a sample-only run writes VTK pieces
+cells=(--set 'sample.generator="cells"' --set time.max_steps=600 --set output.vtk_every=300 -q)
+"$satdem" run "$scenarios/triaxial.toml" --out "$work/cells_one" "${cells[@]}" --threads 2 \
+  >"$work/cells_one.log" 2>&1
+[ -s "$work/cells_one/summary.json" ] || { cat "$work/cells_one.log"; fail "cells on one rank"; }
+for case in "2 2" "4 1"; do
+  set -- $case
+  "$mpiexec" -np "$1" --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
+    --out "$work/cells_$1" "${cells[@]}" --threads "$2" >"$work/cells_$1.log" 2>&1
+  for f in history.csv summary.json sample.satdem; do
+    cmp "$work/cells_one/$f" "$work/cells_$1/$f" || fail "the packing by cells: $f on $1 ranks differs"
+  done
+  python3 "$here/vtk_pieces_check.py" "$work/cells_one" "$work/cells_$1" "$1" ||
+    fail "the packing by cells: VTK pieces on $1 ranks"
+done
+"$satdem" run "$scenarios/sample.toml" --out "$work/cells_sample_one" \
+  --set 'sample.generator="cells"' -q >"$work/cells_sample_one.log" 2>&1 ||
+  { cat "$work/cells_sample_one.log"; fail "a sample-only packing by cells on one rank"; }
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/sample.toml" \
+  --out "$work/cells_sample_two" --set 'sample.generator="cells"' -q \
+  >"$work/cells_sample_two.log" 2>&1 ||
+  { cat "$work/cells_sample_two.log"; fail "a sample-only packing by cells on two ranks"; }
+for f in summary.json sample.satdem; do
+  cmp "$work/cells_sample_one/$f" "$work/cells_sample_two/$f" ||
+    fail "a sample-only packing by cells: $f on 2 ranks differs"
+done
+python3 "$here/vtk_pieces_check.py" "$work/cells_sample_one" "$work/cells_sample_two" 2 1 ||
+  fail "a sample-only packing by cells: VTK pieces on 2 ranks"
+# a packing that jams (a box 3.75 diameters thin) stops every rank with the message, status 2
+timeout 120 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/sample.toml" \
+  --out "$work/cells_jam" --set 'sample.generator="cells"' --set "sample.size_m=[0.05,0.05,0.03]" \
+  --set sample.seed=7 -q >"$work/cells_jam.log" 2>&1
+status=$?
+[ "$status" = 2 ] || { cat "$work/cells_jam.log"; fail "a jammed packing by cells: status $status"; }
+grep -q "cannot be reached in this box" "$work/cells_jam.log" ||
+  { cat "$work/cells_jam.log"; fail "no message for a jammed packing by cells"; }
+echo "ok: the packing by cells on 2 and 4 ranks gives the one-rank files; a jam stops every rank"
 # checkpoints written by N ranks and resumed on M: a triaxial test stopped at 1 % of deviatoric
 # strain with its checkpoint (every 400 steps and at the end), continued to 2 %; every pair of
 # rank counts gives the files of the run written and resumed on one rank

@@ -86,8 +86,10 @@ def pieces(folder, pvtp, ranks, point_names=None):
 
 def main():
     one, many, ranks = sys.argv[1], sys.argv[2], int(sys.argv[3])
+    # the VTK steps a run must have written (a sample-only run writes one)
+    least = int(sys.argv[4]) if len(sys.argv) > 4 else 2
     s1, sn = series(one, "spheres.pvd"), series(many, "spheres.pvd")
-    if len(s1) < 2 or [t for t, _ in s1] != [t for t, _ in sn]:
+    if len(s1) < least or [t for t, _ in s1] != [t for t, _ in sn]:
         fail(f"spheres.pvd: times {[t for t, _ in sn]} against {[t for t, _ in s1]}")
     for (t, f1), (_, fn) in zip(s1, sn):
         ref, names = spheres(os.path.join(one, f1))
