@@ -380,6 +380,8 @@ int impact_study(const ImpactStudyOptions& opt) {
       for (const auto& r : order) {
         if (r.sample_key.empty() || !done.insert(r.sample_key).second) continue;
         const Scenario s = checked(r.sets);
+        // the packing by cells is made by each run itself, over its ranks (no cache)
+        if (s.sample_file.empty() && s.generator == "cells") continue;
         fmt::print(stderr, "impact-study: target {}/{} ({:g} x {:g} x {:g} m) ...\n", ++count,
                    total, s.size[0], s.size[1], s.size[2]);
         std::fflush(stderr);

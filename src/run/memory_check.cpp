@@ -43,6 +43,12 @@ constexpr double kPartSetupFactor = 2.2;
 /// sphere's initial links (16 B per sphere while they are summed). Measured at 1,002,173 spheres
 /// on 8 ranks: rank 0 540 MB, the others 513-516 MB (530 MB each when every rank read the file).
 constexpr double kWholeSampleStage = 550;
+/// The packing by cells (sample.generator = "cells"): every rank makes its share of it, none
+/// holds the whole. Measured (2026-12-21, `satdem sample generate --generator cells`, one
+/// process, maximum resident set): 227 MB at 298,697 spheres, 0.76 kB per sphere (the relaxation's
+/// arrays and Verlet lists, the statistics' pairs, the slices); per sphere held on a rank, with
+/// its ghosts.
+constexpr double kCellsStage = 800;
 constexpr double kRootSampleHeld = 80;
 constexpr double kEveryRankHeld = 16;
 /// A checkpoint of a decomposed run is gathered on rank 0 (the whole state in one process, then
@@ -75,21 +81,25 @@ double engine_bytes_per_sphere(double links_per_sphere) {
 }
 
 double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool checkpoints,
-                       bool root) {
+                       bool root, bool by_cells) {
   const double per_sphere = engine_bytes_per_sphere(links_per_sphere);
-  if (ranks <= 1) return kSetupFactor * spheres * per_sphere;  // checkpoints fit under it
+  if (ranks <= 1)  // checkpoints fit under the set-up, and so does the generator
+    return std::max(kSetupFactor * per_sphere, by_cells ? kCellsStage : 0.0) * spheres;
   const double held = (1 + kGhostShare) * spheres / ranks;
   double part = kEveryRankHeld * spheres + kPartSetupFactor * held * per_sphere;
-  if (root) part += kRootSampleHeld * spheres;
+  if (root && !by_cells) part += kRootSampleHeld * spheres;
   if (checkpoints) part += kGatherPart * held + (root ? kGatherRoot * spheres : 0.0);
+  if (by_cells) return std::max(kCellsStage * held, part);
   return root ? std::max(kWholeSampleStage * spheres, part) : part;
 }
 
 std::optional<std::string> memory_shortfall(double spheres, double links_per_sphere, int ranks,
                                             int ranks_on_node, double available_bytes,
-                                            bool checkpoints, bool root_here) {
-  const double peak = rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, false);
-  const double root_peak = rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, true);
+                                            bool checkpoints, bool root_here, bool by_cells) {
+  const double peak =
+      rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, false, by_cells);
+  const double root_peak =
+      rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, true, by_cells);
   const int on_node = std::max(1, ranks_on_node);
   const double need = root_here && ranks > 1 ? root_peak + (on_node - 1) * peak : peak * on_node;
   if (!(need > kUsable * available_bytes)) return std::nullopt;

@@ -26,15 +26,17 @@ double engine_bytes_per_sphere(double links_per_sphere);
 /// sphere's initial links; rank 0 (`root`) builds the sample and hands it out as well (the
 /// generator, or the sample file's text, before the parts: whichever is larger); with
 /// `checkpoints`, the part's encoding for a checkpoint, and on rank 0 the whole state it gathers
-/// to write one.
+/// to write one. With `by_cells` (sample.generator = "cells") no rank holds the whole sample:
+/// each makes its share of the packing by cells (0.8 kB per sphere held) before its part.
 double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool checkpoints = false,
-                       bool root = false);
+                       bool root = false, bool by_cells = false);
 
 /// Null when the ranks on this machine (`ranks_on_node`, rank 0 among them if `root_here`) fit in
 /// 90 % of `available_bytes`; otherwise the reason, with the figures and what to do.
 std::optional<std::string> memory_shortfall(double spheres, double links_per_sphere, int ranks,
                                             int ranks_on_node, double available_bytes,
-                                            bool checkpoints = false, bool root_here = false);
+                                            bool checkpoints = false, bool root_here = false,
+                                            bool by_cells = false);
 
 /// The peak bytes of one rank resuming a checkpoint of `file_bytes` over `ranks` ranks (measured
 /// factors of the file's size: rank 0 reads and decodes the whole state, the others hold their

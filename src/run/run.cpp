@@ -803,9 +803,12 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   } else if (files) {
     prepare_out_dir(opt.out_dir, opt.force);
   }
+  // The packing by cells (sample.generator = "cells") is made, measured and written by every
+  // rank together, on one rank as on several: the same numbers on any number of them.
+  const bool by_cells = !opt.sample && s.sample_file.empty() && s.generator == "cells";
   // the memory of this machine for the simulation about to be built (on every rank, agreed):
-  // before a generated sample is made (its expected size: rank 0 generates it whole), and once
-  // the sample is there
+  // before a generated sample is made (its expected size: rank 0 generates it whole, or every rank
+  // its share by cells), and once the sample is there
   const auto check_memory = [&](double spheres, double links_per_sphere) {
     std::string shortfall;
     if (std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr) {
@@ -813,11 +816,11 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
       // a checkpoint (--checkpoint-every, or the one a signal writes) is gathered on rank 0
       const bool checkpoints = opt.write_files && !s.source_text.empty();
       // a sample-only run of a whole sample is set up whole on each rank (rank 0 writes it)
-      const bool whole_on_each =
-          s.test.type == TestType::Sample && !(s.sample_file.empty() && s.generator == "cells");
+      const bool whole_on_each = s.test.type == TestType::Sample && !by_cells;
       const int ranks = whole_on_each ? 1 : r.comm.size();
-      if (auto why = memory_shortfall(spheres, links_per_sphere, ranks, on_node,
-                                      available_memory_bytes(), checkpoints, r.comm.rank() == 0))
+      if (auto why =
+              memory_shortfall(spheres, links_per_sphere, ranks, on_node, available_memory_bytes(),
+                               checkpoints, r.comm.rank() == 0, by_cells))
         shortfall = *why;
     }
     const bool refused =
@@ -828,9 +831,6 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
                       shortfall.empty() ? "another rank's machine has too little memory for the run"
                                         : shortfall));
   };
-  // The packing by cells (sample.generator = "cells") is made, measured and written by every
-  // rank together, on one rank as on several: the same numbers on any number of them.
-  const bool by_cells = !opt.sample && s.sample_file.empty() && s.generator == "cells";
   if (!opt.sample) check_memory(expected_spheres(s), s.links_per_sphere);
   // On several ranks each rank sets up its own region's part (but a sample-only run of a sample
   // rank 0 holds whole: it is set up whole on each rank, and rank 0 writes it). Rank 0 alone

@@ -63,6 +63,13 @@ TEST(MemoryCheck, PeaksCoverTheMeasuredOnes) {
   // the others hold their part and 16 B per sphere of the run
   EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, links, 1000, false, true), 550 * 1e6);
   EXPECT_LT(rank_peak_bytes(1e6, links, 1000, false, false), 30 * 1e6);
+  // the packing by cells: no rank holds the whole sample, rank 0 no more than the others; one
+  // process at 298,697 spheres: the generator's 227 MB (satdem sample generate --generator
+  // cells), under the set-up's peak
+  EXPECT_LT(rank_peak_bytes(1e6, links, 1000, false, true, true), 30 * 1e6);
+  EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, links, 8, false, true, true),
+                   rank_peak_bytes(1e6, links, 8, false, false, true));
+  EXPECT_GE(rank_peak_bytes(298697, links, 1, false, false, true), 0.227e9);
 }
 
 TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
