@@ -193,6 +193,7 @@ void put_sphere(Writer& w, const Simulation& sim, std::size_t k, std::int64_t gl
   w.put(P.saturation[k]);
   w.put(P.blocked[k]);
   w.put(P.group[k]);
+  w.put(P.initial_links[k]);
   const auto& pushes = sim.wall_pushes();
   w.put(pushes.size() == P.size() ? pushes[k] : std::array<double, 6>{});
   const auto& shear = sim.projectile.shear;
@@ -214,6 +215,7 @@ void get_sphere(Reader& r, Particles& P, std::size_t k, std::array<double, 6>& p
   P.saturation[k] = r.get<double>();
   P.blocked[k] = r.get<std::uint8_t>();
   P.group[k] = r.get<std::uint8_t>();
+  P.initial_links[k] = r.get<double>();
   pushes = r.get<std::array<double, 6>>();
   shear = r.get_vec();
 }

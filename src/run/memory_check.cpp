@@ -39,9 +39,10 @@ constexpr double kPartSetupFactor = 2.2;
 /// What remains of the whole sample: rank 0 alone builds it (the generator, 0.50 kB per sphere
 /// measured at 1,002,173, `satdem sample generate`, 501 MB; or the sample file's text with its
 /// statistics, 0.37 kB per sphere at 257,658, `satdem sample stats`) and holds it with the
-/// messages that hand it out (80 B per sphere) while the parts are set up; every rank holds each
-/// sphere's initial links (16 B per sphere while they are summed). Measured at 1,002,173 spheres
-/// on 8 ranks: rank 0 540 MB, the others 513-516 MB (530 MB each when every rank read the file).
+/// messages that hand it out (80 B per sphere) while the parts are set up. Measured at 1,002,173
+/// spheres on 8 ranks: rank 0 540 MB, the others 513-516 MB (530 MB each when every rank read the
+/// file), when every rank also held each sphere's initial links (16 B per sphere of the run while
+/// they were summed; since 2026-12-21 a field of each sphere, in its part).
 constexpr double kWholeSampleStage = 550;
 /// The packing by cells (sample.generator = "cells"): every rank makes its share of it, none
 /// holds the whole. Measured (2026-12-21, `satdem sample generate --generator cells`, one
@@ -50,7 +51,6 @@ constexpr double kWholeSampleStage = 550;
 /// its ghosts.
 constexpr double kCellsStage = 800;
 constexpr double kRootSampleHeld = 80;
-constexpr double kEveryRankHeld = 16;
 /// A checkpoint of a decomposed run is gathered on rank 0 (the whole state in one process, then
 /// encoded): measured on 2 ranks at 257,658 spheres with --checkpoint-every, rank 0 1,912 MB
 /// against the other rank's 839 MB, 4.2 kB per sphere of the run on rank 0 besides its part (8.6 kB
@@ -86,7 +86,7 @@ double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool 
   if (ranks <= 1)  // checkpoints fit under the set-up, and so does the generator
     return std::max(kSetupFactor * per_sphere, by_cells ? kCellsStage : 0.0) * spheres;
   const double held = (1 + kGhostShare) * spheres / ranks;
-  double part = kEveryRankHeld * spheres + kPartSetupFactor * held * per_sphere;
+  double part = kPartSetupFactor * held * per_sphere;
   if (root && !by_cells) part += kRootSampleHeld * spheres;
   if (checkpoints) part += kGatherPart * held + (root ? kGatherRoot * spheres : 0.0);
   if (by_cells) return std::max(kCellsStage * held, part);

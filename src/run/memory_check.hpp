@@ -22,12 +22,12 @@ double engine_bytes_per_sphere(double links_per_sphere);
 
 /// The peak bytes of one rank of a run of `spheres` spheres over `ranks` ranks. One rank: the
 /// set-up, 3.0 times the engine's arrays (measured). Several: each rank sets up its own part (its
-/// share with a ghost layer of 20 %, 2.2 times the engine's arrays, measured) beside each
-/// sphere's initial links; rank 0 (`root`) builds the sample and hands it out as well (the
-/// generator, or the sample file's text, before the parts: whichever is larger); with
-/// `checkpoints`, the part's encoding for a checkpoint, and on rank 0 the whole state it gathers
-/// to write one. With `by_cells` (sample.generator = "cells") no rank holds the whole sample:
-/// each makes its share of the packing by cells (0.8 kB per sphere held) before its part.
+/// share with a ghost layer of 20 %, 2.2 times the engine's arrays, measured); rank 0 (`root`)
+/// builds the sample and hands it out as well (the generator, or the sample file's text, before the
+/// parts: whichever is larger); with `checkpoints`, the part's encoding for a checkpoint, and on
+/// rank 0 the whole state it gathers to write one. With `by_cells` (sample.generator = "cells") no
+/// rank holds the whole sample: each makes its share of the packing by cells (0.8 kB per sphere
+/// held) before its part.
 double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool checkpoints = false,
                        bool root = false, bool by_cells = false);
 

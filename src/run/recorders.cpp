@@ -79,7 +79,6 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links, const 
       damage[i] += sim.links.damage[k];
     }
   }
-  if (series.initial_links.empty() && !pieced) series.initial_links = intact;
   // the spheres of this file: the owned ones (every one on one rank), in global order
   std::vector<std::size_t> mine;
   mine.reserve(n);
@@ -103,7 +102,7 @@ void write_vtk(VtkSeries& series, const Simulation& sim, bool with_links, const 
     group[j] = P.group[i];
     // damage of a sphere: its broken links count 1, its intact ones their omega, over its
     // initial links
-    const double initial = g < series.initial_links.size() ? series.initial_links[g] : 0.0;
+    const double initial = i < P.initial_links.size() ? P.initial_links[i] : 0.0;
     intact_out[j] = intact[i];
     broken[j] = initial - intact[i];
     sphere_damage[j] = initial > 0 ? (broken[j] + damage[i]) / initial : 0.0;

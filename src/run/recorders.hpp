@@ -25,8 +25,8 @@ struct VtkPieces {
 };
 
 /// Writes spheres_<step>.vtp (and links_<step>.vtp with `with_links`) into series.dir and
-/// updates spheres.pvd and links.pvd. `series.initial_links` holds the links each sphere started
-/// with, by global index (counted here at the first write of a one-rank run). On several ranks
+/// updates spheres.pvd and links.pvd. The damage fields read each sphere's initial links
+/// (Particles::initial_links). On several ranks
 /// (collective): each rank writes its owned spheres as spheres_<step>_<rank>.vtp and the links
 /// whose first sphere it owns as links_<step>_<rank>.vtp, and rank 0 the spheres_<step>.pvtp and
 /// links_<step>.pvtp that join them, named in the .pvd series, once every piece is written.

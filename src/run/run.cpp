@@ -240,17 +240,6 @@ struct Run::Impl {
     decomposition = std::move(static_cast<Decomposition&>(d));
   }
 
-  /// The intact links of every sphere of the run by global index, each counted by its owner
-  /// (collective; `spheres` in all).
-  std::vector<double> initial_links_of_every_sphere(std::size_t spheres) const {
-    const std::vector<double> mine = intact_links_per_sphere(sim.links, sim.particles.size());
-    std::vector<std::int64_t> count(spheres, 0);
-    for (std::size_t k = 0; k < mine.size(); ++k)
-      if (sim.owns(k)) count[sim.global_index(k)] = static_cast<std::int64_t>(mine[k]);
-    comm.sum(std::span<std::int64_t>(count));
-    return std::vector<double>(count.begin(), count.end());
-  }
-
   fs::path checkpoint_file() const { return opt.out_dir / std::string(kCheckpointFileName); }
 
   /// The pieces the loop calls, once the state is set up (a fresh run or a resumed one).
@@ -726,6 +715,13 @@ void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& 
     }
     sim.links.compact(keep);
   }
+  // the links each sphere starts with (the VTK damage field, the localisation): a ghost takes
+  // its owner's, its rank holding only some of its links
+  P.initial_links = intact_links_per_sphere(sim.links, n);
+  if (part)
+    sim.exchange_ghost_values(
+        1, [&](std::size_t k, double* out) { out[0] = P.initial_links[k]; },
+        [&](std::size_t k, const double* in) { P.initial_links[k] = in[0]; });
   sim.settings.water_model = s.water_model;
   sim.settings.pore = s.pore;
   sim.settings.tensile_rate = tensile_rate_of(s);
@@ -910,10 +906,6 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   }
   RunState& st = r.st;
   st.vtk.dir = opt.out_dir;
-  // the links each sphere starts with, by global index: the VTK damage field and the
-  // localisation measure (on several ranks each rank counts its own spheres')
-  st.vtk.initial_links = by_region ? r.initial_links_of_every_sphere(figures.spheres)
-                                   : intact_links_per_sphere(sim.links, sim.particles.size());
   if (s.test.type == TestType::Sample) {
     summary["status"] = "completed";
     nlohmann::json timing;

@@ -20,7 +20,6 @@ struct VtkSeries {
   std::filesystem::path dir;
   std::vector<std::pair<double, std::string>> spheres, links;
   std::vector<std::pair<double, std::string>> projectile;  ///< the impact test's projectile
-  std::vector<double> initial_links;  ///< per sphere, counted at the first write
 };
 
 struct RunState {

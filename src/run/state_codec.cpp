@@ -150,6 +150,7 @@ void get_simulation(io::ByteReader& r, Simulation& sim, bool may_be_empty) {
   P.saturation = r.get_vector<double>("particles.saturation", n);
   P.blocked = r.get_vector<std::uint8_t>("particles.blocked", n);
   P.group = r.get_vector<std::uint8_t>("particles.group", n);
+  P.initial_links.assign(n, 0.0);  // from the run section (decode_state)
   for (std::size_t i = 0; i < n; ++i)
     if (!(P.radius[i] > 0 && P.mass[i] > 0 && P.inertia[i] > 0))
       r.fail(fmt::format("damaged: sphere {} has a non-positive radius, mass or inertia", i));
@@ -326,7 +327,10 @@ std::vector<std::pair<double, std::string>> get_series(io::ByteReader& r, const 
   return series;
 }
 
-void put_run(io::ByteWriter& w, const ScenarioSource& s, const RunState& st) {
+// `initial_links`: every sphere's (Particles::initial_links), in the run section where the format
+// has always kept them
+void put_run(io::ByteWriter& w, const ScenarioSource& s, const RunState& st,
+             const std::vector<double>& initial_links) {
   w.put_string(SATDEM_VERSION);
   w.put_string(s.text);
   w.put_string(s.origin);
@@ -352,14 +356,15 @@ void put_run(io::ByteWriter& w, const ScenarioSource& s, const RunState& st) {
   w.put(st.max_kinetic_over_work);
   put_series(w, st.vtk.spheres);
   put_series(w, st.vtk.links);
-  w.put_vector(st.vtk.initial_links);
+  w.put_vector(initial_links);
   w.put(st.checkpoint_every.steps);
   w.put(st.checkpoint_every.seconds);
   w.put(st.earlier_loop_seconds);
   w.put(st.segments);
 }
 
-void get_run(io::ByteReader& r, ScenarioSource& src, RunState& st) {
+void get_run(io::ByteReader& r, ScenarioSource& src, RunState& st,
+             std::vector<double>& initial_links) {
   (void)r.get_string("satdem_version");
   src.text = r.get_string("scenario.text");
   src.origin = r.get_string("scenario.origin");
@@ -390,7 +395,7 @@ void get_run(io::ByteReader& r, ScenarioSource& src, RunState& st) {
   st.max_kinetic_over_work = r.get<double>("max_kinetic_over_work");
   st.vtk.spheres = get_series(r, "vtk.spheres");
   st.vtk.links = get_series(r, "vtk.links");
-  st.vtk.initial_links = r.get_vector<double>("vtk.initial_links");
+  initial_links = r.get_vector<double>("vtk.initial_links");
   st.checkpoint_every.steps = r.get<std::int64_t>("checkpoint_every.steps");
   st.checkpoint_every.seconds = r.get<double>("checkpoint_every.seconds");
   st.earlier_loop_seconds = r.get<double>("earlier_loop_seconds");
@@ -440,7 +445,7 @@ std::string encode_state(const ScenarioSource& source, const Simulation& sim,
                          const LabTest::State& test, const RunState& st, std::string buffer) {
   io::CheckpointWriter w(std::move(buffer));
   w.begin_section("run");
-  put_run(w.data(), source, st);
+  put_run(w.data(), source, st, sim.particles.initial_links);
   w.end_section();
   w.begin_section("simulation");
   put_simulation(w.data(), sim);
@@ -489,7 +494,8 @@ DecodedState decode_state(std::string_view bytes, const std::string& name, bool 
   const auto sections = io::decode_checkpoint(bytes, name);
   DecodedState d;
   io::ByteReader run = io::section_reader(sections, "run", name);
-  get_run(run, d.source, d.st);
+  std::vector<double> initial_links;
+  get_run(run, d.source, d.st, initial_links);
   run.expect_end();
   io::ByteReader simulation = io::section_reader(sections, "simulation", name);
   get_simulation(simulation, d.sim, globals);
@@ -515,9 +521,10 @@ DecodedState decode_state(std::string_view bytes, const std::string& name, bool 
     break;
   }
   const std::size_t n = d.sim.particles.size();
-  if (!globals && !d.st.vtk.initial_links.empty() && d.st.vtk.initial_links.size() != n)
+  if (!globals && !initial_links.empty() && initial_links.size() != n)
     run.fail(fmt::format("inconsistent sizes: initial links of {} spheres, the state has {}",
-                         d.st.vtk.initial_links.size(), n));
+                         initial_links.size(), n));
+  if (initial_links.size() == n) d.sim.particles.initial_links = std::move(initial_links);
   if (d.st.steps > d.sim.step_count)
     run.fail(fmt::format("inconsistent: {} loop steps but {} simulation steps", d.st.steps,
                          d.sim.step_count));

@@ -16,9 +16,9 @@ namespace satdem {
 namespace {
 
 /// damage_localisation()'s per-sphere values of a run over several ranks, every owned sphere's
-/// from its rank, in global order on every rank (collective: 6 doubles per sphere gathered).
-SphereDamage gathered_damage(const Simulation& sim, const std::vector<double>& initial_links,
-                             int axis) {
+/// from its rank, in global order on every rank (collective: 6 doubles per sphere gathered; the
+/// uniaxial tests only, at the end).
+SphereDamage gathered_damage(const Simulation& sim, int axis) {
   const auto& P = sim.particles;
   const std::size_t n = P.size();
   std::vector<double> intact(n, 0.0), omega(n, 0.0);
@@ -29,18 +29,18 @@ SphereDamage gathered_damage(const Simulation& sim, const std::vector<double>& i
       omega[static_cast<std::size_t>(i)] += sim.links.damage[k];
     }
   }
-  constexpr std::size_t kWords = 5;  // global index, radius, z0, intact, omega
+  constexpr std::size_t kWords = 6;  // global index, radius, z0, intact, omega, initial links
   std::vector<double> mine;
   for (std::size_t i = 0; i < n; ++i) {
     if (!sim.owns(i)) continue;
     for (double v : {double(sim.global_index(i)), P.radius[i], P.initial_position[i][axis],
-                     intact[i], omega[i]})
+                     intact[i], omega[i], P.initial_links[i]})
       mine.push_back(v);
   }
   const std::vector<double> all = sim.part().comm->all_gather(mine);
   const std::size_t total = all.size() / kWords;
   SphereDamage d;
-  for (auto* v : {&d.radius, &d.z0, &d.intact, &d.omega}) v->assign(total, 0.0);
+  for (auto* v : {&d.radius, &d.z0, &d.intact, &d.omega, &d.initial}) v->assign(total, 0.0);
   for (std::size_t r = 0; r < total; ++r) {
     const auto g = static_cast<std::size_t>(all[kWords * r]);
     if (g >= total) continue;
@@ -48,8 +48,8 @@ SphereDamage gathered_damage(const Simulation& sim, const std::vector<double>& i
     d.z0[g] = all[kWords * r + 2];
     d.intact[g] = all[kWords * r + 3];
     d.omega[g] = all[kWords * r + 4];
+    d.initial[g] = all[kWords * r + 5];
   }
-  d.initial = initial_links;
   return d;
 }
 
@@ -189,8 +189,7 @@ namespace {
 /// that lost at least half their links or were ejected; its diameter is that of the disc with their
 /// share of the face's area. Ejected: a sphere with no intact link left whose centre lies outside
 /// the target's box by more than its radius.
-void impact_summary(nlohmann::json& summary, const Simulation& sim, const LabTest& test,
-                    const RunState& st) {
+void impact_summary(nlohmann::json& summary, const Simulation& sim, const LabTest& test) {
   const ImpactTrack& track = test.impact();
   const Projectile& pr = sim.projectile;
   const auto& P = sim.particles;
@@ -208,8 +207,7 @@ void impact_summary(nlohmann::json& summary, const Simulation& sim, const LabTes
   std::array<std::int64_t, 2> layer{0, 0}, cratered{0, 0};  // front, rear
   for (std::size_t i = 0; i < n; ++i) {
     if (!sim.owns(i)) continue;
-    const std::size_t g = sim.global_index(i);
-    const double initial = g < st.vtk.initial_links.size() ? st.vtk.initial_links[g] : 0.0;
+    const double initial = P.initial_links[i];
     const Vec3& x = P.position[i];
     const double R = P.radius[i];
     bool out = false;
@@ -326,15 +324,15 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
     summary["poisson_ratio"] = finite_or_null(nu);
   }
   if (type.loading) summary["quasi_static"] = quasi_static_summary(s, sim, test, st);
-  if (s.test.type == TestType::Impact) impact_summary(summary, sim, test, st);
-  if (test.uses_layers() && !st.vtk.initial_links.empty()) {
+  if (s.test.type == TestType::Impact) impact_summary(summary, sim, test);
+  if (test.uses_layers()) {
     const int ax = s.test.axis;
     const double lo = sim.walls.at(ax, 0).position;
     const DamageLocalisation d =
-        sim.decomposed() ? damage_localisation(gathered_damage(sim, st.vtk.initial_links, ax), lo,
-                                               test.state().length0[ax])
-                         : damage_localisation(sim.particles, sim.links, st.vtk.initial_links, ax,
-                                               lo, test.state().length0[ax]);
+        sim.decomposed()
+            ? damage_localisation(gathered_damage(sim, ax), lo, test.state().length0[ax])
+            : damage_localisation(sim.particles, sim.links, sim.particles.initial_links, ax, lo,
+                                  test.state().length0[ax]);
     summary["localisation"] = {
         {"band_thickness_m", d.band_thickness}, {"band_low_m", d.band_low},
         {"broken_share_in_band", d.share},      {"uniform_share", d.uniform_share},

@@ -34,6 +34,9 @@ struct Particles {
   std::vector<double> saturation;      ///< S_r in [0, 1]
   std::vector<std::uint8_t> blocked;   ///< BlockedDof bits
   std::vector<std::uint8_t> group;     ///< 0: free; 1, 2: boundary layers at the low / high end
+  /// The intact links the sphere started with (set up with them; the VTK damage field's and the
+  /// localisation's reference). A part's ghost holds its owner's count.
+  std::vector<double> initial_links;
 
   std::size_t size() const { return position.size(); }
 
@@ -51,6 +54,7 @@ struct Particles {
     saturation[out] = from.saturation[i];
     blocked[out] = from.blocked[i];
     group[out] = from.group[i];
+    initial_links[out] = from.initial_links[i];
   }
 
   void resize(std::size_t n) {
@@ -66,6 +70,7 @@ struct Particles {
     saturation.resize(n, 0.0);
     blocked.resize(n, 0);
     group.resize(n, 0);
+    initial_links.resize(n, 0.0);
   }
 };
 

@@ -1,5 +1,6 @@
 // The set-up by regions (docs/PARALLEL.md): on each MPI rank of this test, a shipped scenario's
-// part set up from the spheres rank 0 hands it (make_local_domain_from_slices(), setup_simulation()
+// part set up from the spheres rank 0 hands it, or every rank its slice of them
+// (make_local_domain_from_slices(), setup_simulation()
 // of them alone) against the whole one-rank simulation that every rank also builds here: the
 // same spheres, the same links in the same order with the same bits, the same pore-water link
 // density and the same time step, by the spring sums and by the Lanczos run over the ranks. On 1,
@@ -27,7 +28,7 @@ namespace {
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 /// The part of `s` on this rank, set up by regions, and the whole simulation, set up alike.
-void compare_part_with_whole(const Scenario& s) {
+void compare_part_with_whole(const Scenario& s, bool sliced = false) {
   const parallel::Comm comm = parallel::Comm::world();
   const sample::Sample smp = build_sample(s);
   Simulation whole;
@@ -35,12 +36,19 @@ void compare_part_with_whole(const Scenario& s) {
   double r_max = 0, r_min = std::numeric_limits<double>::infinity();
   for (double r : smp.radii) r_max = std::max(r_max, r), r_min = std::min(r_min, r);
   const double cutoff = smp.interaction_radius * 2 * r_max + whole.settings.skin + r_min + r_max;
-  // rank 0 alone hands the sample out (Run's set-up); the plan is the one of all the centres
+  // rank 0 alone hands the sample out (Run's set-up), or, as the packing by cells hands its
+  // slices out, every rank a contiguous run of the order (`sliced`); the plan is the one of all
+  // the centres either way
   const bool root = comm.rank() == 0;
   std::vector<double> held_radii;
+  const std::size_t n = smp.centers.size();
+  const auto q = static_cast<std::size_t>(comm.rank());
+  const auto ranks = static_cast<std::size_t>(comm.size());
+  const std::size_t first = sliced ? n * q / ranks : 0;
+  const std::size_t last = sliced ? n * (q + 1) / ranks : (root ? n : 0);
   LocalDomain d = make_local_domain_from_slices(
-      0, root ? std::span<const Vec3>(smp.centers) : std::span<const Vec3>(),
-      root ? std::span<const double>(smp.radii) : std::span<const double>(), comm, cutoff, r_max,
+      first, std::span<const Vec3>(smp.centers).subspan(first, last - first),
+      std::span<const double>(smp.radii).subspan(first, last - first), comm, cutoff, r_max,
       held_radii);
   const parallel::HaloPlan all = parallel::halo_plan(
       smp.centers, parallel::rcb_partition(smp.centers, comm.size()), comm.rank(), cutoff);
@@ -76,6 +84,8 @@ void compare_part_with_whole(const Scenario& s) {
     ASSERT_TRUE(same_bits(part.particles.mass[k], whole.particles.mass[g])) << g;
     ASSERT_TRUE(same_bits(part.particles.inertia[k], whole.particles.inertia[g])) << g;
     ASSERT_TRUE(same_bits(part.particles.saturation[k], whole.particles.saturation[g])) << g;
+    // the links it starts with, a ghost's too (its owner's count: its rank holds some of them)
+    ASSERT_EQ(part.particles.initial_links[k], whole.particles.initial_links[g]) << g;
   }
   // the links: the whole's with an owned sphere, in the whole's order, with the same geometry
   std::vector<std::size_t> local_of(smp.centers.size(), std::numeric_limits<std::size_t>::max());
@@ -115,6 +125,12 @@ TEST(SetUpByRegion, TriaxialPartIsTheWholesPart) {
   // the recommended model: the per-sphere pore water (its link density), the spring-sum step
   compare_part_with_whole(
       shipped("triaxial.toml", {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5"}));
+}
+
+TEST(SetUpByRegion, TriaxialPartFromSlicesIsTheWholesPart) {
+  // every rank hands its slice out (the packing by cells' way): the same part
+  compare_part_with_whole(
+      shipped("triaxial.toml", {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5"}), true);
 }
 
 TEST(SetUpByRegion, ImpactPartIsTheWholesPartWithTheLanczosStep) {

@@ -60,7 +60,7 @@ TEST(MemoryCheck, PeaksCoverTheMeasuredOnes) {
   EXPECT_GE(rank_peak_bytes(257658, links, 2, true, false), 0.839e9);
   EXPECT_LT(rank_peak_bytes(257658, links, 2, true, false), 1.5 * 0.839e9);
   // many ranks: the whole-sample stage (the generator's 0.5 kB per sphere) is rank 0's floor;
-  // the others hold their part and 16 B per sphere of the run
+  // the others hold their part alone
   EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, links, 1000, false, true), 550 * 1e6);
   EXPECT_LT(rank_peak_bytes(1e6, links, 1000, false, false), 30 * 1e6);
   // the packing by cells: no rank holds the whole sample, rank 0 no more than the others; one
