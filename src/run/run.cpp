@@ -151,6 +151,7 @@ struct Run::Impl {
   nlohmann::json final_summary;
   nlohmann::json final_timing;  ///< timing.json as the end wrote it
   RunClock::time_point wall_start = RunClock::now();
+  double sample_seconds = -1;  ///< a fresh run's sample: made, measured and written [s]
   RunClock::time_point loop_start = RunClock::now();
   double loop_start_cpu = process_cpu_seconds();
   std::optional<Guards> guards;
@@ -290,6 +291,8 @@ struct Run::Impl {
             ? double(st.interaction_steps) / (st.earlier_loop_seconds + loop)
             : 0.0;
     timing["segments"] = st.segments;
+    // the sample's making (generated or read, measured, written) of a fresh run, rank 0's
+    if (sample_seconds >= 0) timing["sample_s"] = sample_seconds;
     // how the run was computed, not what it computed: they depend on the ranks (each rank
     // searches its contacts on its own schedule; an interaction across two ranks is evaluated on
     // both), so they are here and not in summary.json; on several ranks, rank 0's
@@ -839,6 +842,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   summary["name"] = s.name;
   summary["scenario"] = s.file.string();
   summary["test"] = to_string(s.test.type);
+  const auto sample_start = RunClock::now();
   sample::Sample smp;
   sample::SampleSlice slice;  // the packing by cells: this rank's slice
   SampleFigures figures;
@@ -885,6 +889,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
     figures = broadcast_figures(figures, r.comm);
     summary["sample"] = figures.statistics;
   }
+  r.sample_seconds = std::chrono::duration<double>(RunClock::now() - sample_start).count();
   for (const char* key : {"spheres", "compacity", "links_per_sphere", "anisotropy"})
     summary[key] = summary["sample"][key];
   check_memory(double(figures.spheres), summary.value("links_per_sphere", 12.0));
@@ -910,6 +915,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
     summary["status"] = "completed";
     nlohmann::json timing;
     timing["wall_time_s"] = std::chrono::duration<double>(RunClock::now() - r.wall_start).count();
+    timing["sample_s"] = r.sample_seconds;
     // a part on each rank (the packing by cells) writes its piece
     if (by_region ? opt.write_files : files) write_vtk(st.vtk, sim, s.vtk_links, r.pieces());
     if (files) {

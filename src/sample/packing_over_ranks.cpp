@@ -37,6 +37,8 @@ using parallel::Writer;
 // Sums over fixed chunks of a rank's spheres (exact, so the chunking does not show); loops below
 // this many spheres run serially (generator.cpp's figures).
 constexpr std::size_t kSumChunk = 4096;
+// Neighbour entries the force loop reads ahead (generator.cpp's; the rows are padded by as many)
+constexpr std::size_t kPrefetchAhead = 32;
 [[maybe_unused]] constexpr std::size_t kParallelMin = 20000;  // unused without OpenMP
 
 /// SplitMix64's finaliser (Steele, Lea and Flood 2014): a bijection of 64-bit words whose
@@ -383,6 +385,7 @@ class RelaxerOverRanks {
 
   std::pair<long, double> relax(double scale, double tol, long max_iter) {
     scale_ = scale;
+    refresh_balls(0, s_.x.size());
     std::fill(s_.v.begin(), s_.v.end(), Vec3::Zero());
     double dt = kDtStart, alpha = kFireAlpha0;
     int positive_steps = 0;
@@ -433,16 +436,34 @@ class RelaxerOverRanks {
       for (std::size_t i = 0; i < n; ++i) {
         s_.v[i] = (1 - alpha) * s_.v[i] + mix * f_[i];
         s_.x[i] += dt * s_.v[i];
+        balls_[i].x = s_.x[i];
         max_d2 = std::max(max_d2, (s_.x[i] - x_built_[i]).squaredNorm());
       }
       max_d2_ = comm_.max(max_d2);
       update_ghosts(s_, halo_, comm_);
+      refresh_balls(s_.owned, s_.x.size());
     }
   }
 
   int rebuilds() const { return rebuilds_; }
 
  private:
+  // each held sphere's centre and radius at the stage's scale, in 32 bytes (generator.cpp's
+  // layout: a neighbour read from one cache line)
+  struct alignas(32) Ball {
+    Vec3 x;
+    double r;
+  };
+  struct Touch {  // a neighbour within reach: the centres' difference, its radius and entry
+    Vec3 d;
+    double rj;
+    std::size_t j;
+  };
+  void refresh_balls(std::size_t from, std::size_t to) {
+    balls_.resize(s_.x.size());
+    for (std::size_t k = from; k < to; ++k) balls_[k] = {s_.x[k], scale_ * s_.r[k]};
+  }
+
   // generator.cpp's rule, on the largest displacement over the ranks: the same decision on all
   void ensure_neighbors() {
     if (built_ && 2 * std::sqrt(max_d2_) + 2 * r_max_ * (scale_ - scale_built_) <= skin_) return;
@@ -451,6 +472,7 @@ class RelaxerOverRanks {
     const std::size_t n = s_.owned;
     start_.assign(n + 1, 0);
     nb_.clear();
+    longest_row_ = 0;
     if (!s_.x.empty()) {
       const neighbor::Adjacency a = neighbor::find_neighbors(s_.x, s_.r, scale_, skin_);
       for (std::size_t i = 0; i < n; ++i) {
@@ -464,8 +486,12 @@ class RelaxerOverRanks {
         std::sort(nb_.begin() + std::ptrdiff_t(at), nb_.end(),
                   [&](Index p, Index q) { return s_.id[std::size_t(p)] < s_.id[std::size_t(q)]; });
         start_[i + 1] = nb_.size();
+        longest_row_ = std::max(longest_row_, start_[i + 1] - start_[i]);
       }
     }
+    // padding for the force loop's read-ahead: valid entries, never used as neighbours
+    nb_.resize(nb_.size() + kPrefetchAhead, 0);
+    refresh_balls(0, s_.x.size());
     f_.assign(n, Vec3::Zero());
     x_built_.assign(s_.x.begin(), s_.x.begin() + std::ptrdiff_t(n));
     scale_built_ = scale_;
@@ -481,41 +507,58 @@ class RelaxerOverRanks {
     const std::size_t chunks = (n + kSumChunk - 1) / kSumChunk;
     std::vector<ExactSum> power(chunks);
     std::vector<double> worst_of(chunks, 0.0);
-    const double scale = scale_;
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-    for (std::size_t c = 0; c < chunks; ++c) {
-      double chunk_worst = 0;
-      const std::size_t end = std::min(n, (c + 1) * kSumChunk);
-      for (std::size_t i = c * kSumChunk; i < end; ++i) {
-        const Vec3 xi = s_.x[i];
-        const double ri = scale * s_.r[i];
-        Vec3 f = Vec3::Zero();
-        double worst = 0;
-        for (std::size_t k = start_[i]; k < start_[i + 1]; ++k) {
-          const auto j = static_cast<std::size_t>(nb_[k]);
-          const double rj = scale * s_.r[j];
-          const Vec3 d = xi - s_.x[j];
-          const double contact = ri + rj;
-          if (d.squaredNorm() >= contact * contact) continue;
-          const double dist = std::sqrt(d.squaredNorm());
-          const double delta = contact - dist;
-          const Vec3 normal =
-              dist > 1e-12 * contact ? Vec3(d / dist) : Vec3(s_.id[i] < s_.id[j] ? -1 : 1, 0, 0);
-          f += delta * normal;
-          worst = std::max(worst, delta / std::min(ri, rj));
+    const Ball* balls = balls_.data();
+    const Index* nb = nb_.data();
+#pragma omp parallel if (n >= kParallelMin)
+    {
+      // generator.cpp's two passes: the touching neighbours first (without a branch), then
+      // their forces, in row order (the neighbours' index order)
+      std::vector<Touch> touching(longest_row_);
+#pragma omp for schedule(static)
+      for (std::size_t c = 0; c < chunks; ++c) {
+        double chunk_worst = 0;
+        const std::size_t end = std::min(n, (c + 1) * kSumChunk);
+        for (std::size_t i = c * kSumChunk; i < end; ++i) {
+          const Vec3 xi = balls[i].x;
+          const double ri = balls[i].r;
+          Vec3 f = Vec3::Zero();
+          double worst = 0;
+          std::size_t count = 0;
+          for (std::size_t k = start_[i]; k < start_[i + 1]; ++k) {
+            const auto j = static_cast<std::size_t>(nb[k]);
+            __builtin_prefetch(&balls[static_cast<std::size_t>(nb[k + kPrefetchAhead])]);
+            Touch& t = touching[count];
+            t.d = xi - balls[j].x;
+            t.rj = balls[j].r;
+            t.j = j;
+            const double contact = ri + t.rj;
+            count += static_cast<std::size_t>(!(t.d.squaredNorm() >= contact * contact));
+          }
+          for (std::size_t q = 0; q < count; ++q) {
+            const Vec3 d = touching[q].d;
+            const double rj = touching[q].rj;
+            const double contact = ri + rj;
+            const double dist = std::sqrt(d.squaredNorm());
+            const double delta = contact - dist;
+            const Vec3 normal = dist > 1e-12 * contact
+                                    ? Vec3(d / dist)
+                                    : Vec3(s_.id[i] < s_.id[touching[q].j] ? -1 : 1, 0, 0);
+            f += delta * normal;
+            worst = std::max(worst, delta / std::min(ri, rj));
+          }
+          for (int a = 0; a < 3; ++a) {
+            const double below = ri - xi[a];
+            const double above = xi[a] + ri - hi_[a];
+            if (below > 0) f[a] += below;
+            if (above > 0) f[a] -= above;
+            worst = std::max(worst, std::max(below, above) / ri);
+          }
+          f_[i] = f;
+          power[c].add(f.dot(s_.v[i]));
+          chunk_worst = std::max(chunk_worst, worst);
         }
-        for (int a = 0; a < 3; ++a) {
-          const double below = ri - xi[a];
-          const double above = xi[a] + ri - hi_[a];
-          if (below > 0) f[a] += below;
-          if (above > 0) f[a] -= above;
-          worst = std::max(worst, std::max(below, above) / ri);
-        }
-        f_[i] = f;
-        power[c].add(f.dot(s_.v[i]));
-        chunk_worst = std::max(chunk_worst, worst);
+        worst_of[c] = chunk_worst;
       }
-      worst_of[c] = chunk_worst;
     }
     ExactSum total;
     double worst = 0;  // a maximum of values >= 0: exact in any order
@@ -531,6 +574,8 @@ class RelaxerOverRanks {
   Halo halo_;
   std::vector<std::size_t> start_;
   std::vector<Index> nb_;
+  std::size_t longest_row_ = 0;
+  std::vector<Ball> balls_;
   std::vector<Vec3> f_, x_built_;
   double r_max_, skin_, scale_ = 1, scale_built_ = 1, max_d2_ = 0;
   bool built_ = false;
