@@ -134,7 +134,7 @@ if(SATDEM_WITH_MPI)
   target_compile_definitions(satdem_parallel PRIVATE SATDEM_HAVE_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
 endif()
 satdem_layer(sample SOURCES src/sample/generator.cpp src/sample/interaction_radius.cpp
-             src/sample/packing_over_ranks.cpp src/sample/sample_cache.cpp
+             src/sample/measure_over_ranks.cpp src/sample/packing_over_ranks.cpp src/sample/sample_cache.cpp
              src/sample/sample_file.cpp src/sample/saturation_field.cpp src/sample/statistics.cpp
              DEPS satdem_io satdem_neighbor satdem_parallel)
 add_custom_command(TARGET satdem_sample POST_BUILD

@@ -352,34 +352,10 @@ Sample generate_sample(const PackingSpec& spec, GenerationReport* report) {
   // 3. Growth in stages, each relaxed.
   Relaxer relaxer(s.box_lo, s.box_hi, s.centers, s.radii);
   const double reached = volume / spec.size.prod();
-  double scale = std::min(1.0, std::cbrt(kStartCompacity / reached));
-  double growth = kGrowthStart;
-  double reached_scale = scale;
-  int stages = 0;
-  long iterations = 0;
-  double overlap = 0;
-  for (;;) {
-    const bool last = scale >= 1;
-    const auto [it, ov] = relaxer.relax(scale, last ? kFinalTol : kStageTol,
-                                        last ? kFinalMaxIterations : kStageMaxIterations);
-    ++stages;
-    iterations += it;
-    overlap = ov;
-    if (last) break;
-    if (it < 50) growth = std::min(growth * 1.5, kGrowthMax);
-    if (it > 300) growth = std::max(growth / 1.5, kGrowthMin);
-    reached_scale = scale;
-    // Capping the steps at 0.005 above compacity 0.5 (a slower quench) gave neither a faster
-    // nor a denser final state in tests.
-    scale = std::min(1.0, scale * (1 + growth));
-  }
-  if (overlap > kAcceptedOverlap)
-    throw InputError(fmt::format(
-        "sample: sample.compacity = {} cannot be reached in this box: the packing jams (largest "
-        "overlap {:.3g} of a radius after {} iterations; the last relaxed stage had compacity "
-        "{:.3f}). Faces lower the reachable compacity in a box only a few diameters wide: "
-        "lower sample.compacity or enlarge sample.size_m",
-        spec.compacity, overlap, iterations, reached * std::pow(reached_scale, 3)));
+  const Growth growth = grow_in_stages(reached, [&](double scale, double tol, long max_iter) {
+    return relaxer.relax(scale, tol, max_iter);
+  });
+  check_not_jammed(growth, spec.compacity, reached);
 
   // 4. Inside the box, then along the Morton curve.
   for (Index i = 0; i < n; ++i)
@@ -391,8 +367,8 @@ Sample generate_sample(const PackingSpec& spec, GenerationReport* report) {
 
   if (report) {
     report->spheres = n;
-    report->growth_stages = stages;
-    report->relaxation_iterations = iterations;
+    report->growth_stages = growth.stages;
+    report->relaxation_iterations = growth.iterations;
     report->neighbor_rebuilds = relaxer.rebuilds();
     report->max_overlap = largest_overlap(s);
     report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

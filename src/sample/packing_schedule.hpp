@@ -3,6 +3,14 @@
 // one set of numbers for both, so that they relax a packing the same way.
 #pragma once
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "core/error.hpp"
+
 namespace satdem::sample::packing {
 
 inline constexpr double kMaxCompacity = 0.64;
@@ -31,5 +39,53 @@ inline constexpr double kAcceptedOverlap = 1e-2;
 inline constexpr double kDtStart = 0.1, kDtMax = 0.5, kDtMin = 1e-3;
 inline constexpr int kFireNmin = 5;
 inline constexpr double kFireFinc = 1.1, kFireFdec = 0.5, kFireAlpha0 = 0.1, kFireFalpha = 0.99;
+
+/// What the growth in stages did.
+struct Growth {
+  int stages = 0;
+  long iterations = 0;       ///< FIRE iterations over all stages
+  double overlap = 0;        ///< the last stage's largest overlap / smaller radius
+  double reached_scale = 0;  ///< the radius scale of the last stage before the final one
+};
+
+/// The growth schedule: the radii scaled from the value that gives kStartCompacity (the spheres
+/// drawn fill `compacity` of the box at scale 1) up to 1, in stages, each relaxed by
+/// relax(scale, tolerance, max_iterations) -> {iterations, largest overlap}; each stage grows
+/// the scale by 1 + g, g adapted to the iterations of the previous one.
+template <class Relax>
+Growth grow_in_stages(double compacity, Relax&& relax) {
+  Growth g;
+  double scale = std::min(1.0, std::cbrt(kStartCompacity / compacity));
+  double growth = kGrowthStart;
+  g.reached_scale = scale;
+  for (;;) {
+    const bool last = scale >= 1;
+    const auto [it, ov] = relax(scale, last ? kFinalTol : kStageTol,
+                                last ? kFinalMaxIterations : kStageMaxIterations);
+    ++g.stages;
+    g.iterations += it;
+    g.overlap = ov;
+    if (last) break;
+    if (it < 50) growth = std::min(growth * 1.5, kGrowthMax);
+    if (it > 300) growth = std::max(growth / 1.5, kGrowthMin);
+    g.reached_scale = scale;
+    // Capping the steps at 0.005 above compacity 0.5 (a slower quench) gave neither a faster
+    // nor a denser final state in tests.
+    scale = std::min(1.0, scale * (1 + growth));
+  }
+  return g;
+}
+
+/// The InputError naming sample.compacity when the last stage's overlap says the packing jammed
+/// (`target` asked, `compacity` drawn at scale 1).
+inline void check_not_jammed(const Growth& g, double target, double compacity) {
+  if (g.overlap > kAcceptedOverlap)
+    throw InputError(fmt::format(
+        "sample: sample.compacity = {} cannot be reached in this box: the packing jams (largest "
+        "overlap {:.3g} of a radius after {} iterations; the last relaxed stage had compacity "
+        "{:.3f}). Faces lower the reachable compacity in a box only a few diameters wide: "
+        "lower sample.compacity or enlarge sample.size_m",
+        target, g.overlap, g.iterations, compacity * std::pow(g.reached_scale, 3)));
+}
 
 }  // namespace satdem::sample::packing
