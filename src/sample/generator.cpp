@@ -52,29 +52,13 @@ class Relaxer {
     const Index n = static_cast<Index>(x_.size());
     for (Index i = 0; i < n; ++i) balls_[i] = {x_[i], scale * r_[i]};
     std::fill(v_.begin(), v_.end(), Vec3::Zero());
-    double dt = kDtStart, alpha = kFireAlpha0;
-    int positive_steps = 0;
-    double best = std::numeric_limits<double>::infinity();
-    long best_it = 0;
+    Fire fire;
     for (long it = 0;; ++it) {
       ensure_neighbors();
       const auto [overlap, power] = compute_forces();
-      if (overlap < 0.5 * best) {
-        best = overlap;
-        best_it = it;
-      }
-      if (overlap < tol || it >= max_iter || it - best_it > kStallIterations) return {it, overlap};
-      const bool back_off = !(power > 0);
-      if (!back_off) {
-        if (++positive_steps > kFireNmin) {
-          dt = std::min(dt * kFireFinc, kDtMax);
-          alpha *= kFireFalpha;
-        }
-      } else {
-        positive_steps = 0;
-        dt = std::max(dt * kFireFdec, kDtMin);
-        alpha = kFireAlpha0;
-      }
+      if (fire.done(it, overlap, tol, max_iter)) return {it, overlap};
+      const bool back_off = fire.adapt(power);
+      const double dt = fire.dt, alpha = fire.alpha;
       // The half-step back-off, the velocity's kick and the sums of |v|^2 and |f|^2, in one pass
       // (written out: a lambda per sphere was not inlined into the parallel loop).
       const Index nchunk = (n + kSumChunk - 1) / kSumChunk;

@@ -376,29 +376,13 @@ class RelaxerOverRanks {
     scale_ = scale;
     refresh_balls(0, s_.x.size());
     std::fill(s_.v.begin(), s_.v.end(), Vec3::Zero());
-    double dt = kDtStart, alpha = kFireAlpha0;
-    int positive_steps = 0;
-    double best = std::numeric_limits<double>::infinity();
-    long best_it = 0;
+    Fire fire;
     for (long it = 0;; ++it) {
       ensure_neighbors();
       const auto [overlap, power] = compute_forces();
-      if (overlap < 0.5 * best) {
-        best = overlap;
-        best_it = it;
-      }
-      if (overlap < tol || it >= max_iter || it - best_it > kStallIterations) return {it, overlap};
-      const bool back_off = !(power > 0);
-      if (!back_off) {
-        if (++positive_steps > kFireNmin) {
-          dt = std::min(dt * kFireFinc, kDtMax);
-          alpha *= kFireFalpha;
-        }
-      } else {
-        positive_steps = 0;
-        dt = std::max(dt * kFireFdec, kDtMin);
-        alpha = kFireAlpha0;
-      }
+      if (fire.done(it, overlap, tol, max_iter)) return {it, overlap};
+      const bool back_off = fire.adapt(power);
+      const double dt = fire.dt, alpha = fire.alpha;
       const std::size_t n = s_.owned;
       const std::size_t chunks = (n + kSumChunk - 1) / kSumChunk;
       std::vector<ExactSum> v2(chunks), f2(chunks);

@@ -40,6 +40,40 @@ inline constexpr double kDtStart = 0.1, kDtMax = 0.5, kDtMin = 1e-3;
 inline constexpr int kFireNmin = 5;
 inline constexpr double kFireFinc = 1.1, kFireFdec = 0.5, kFireAlpha0 = 0.1, kFireFalpha = 0.99;
 
+/// FIRE's time step and mixing, and when a relaxation ends (its overlap below the tolerance, its
+/// iterations spent, or stalled: its best overlap not halved in kStallIterations).
+struct Fire {
+  double dt = kDtStart, alpha = kFireAlpha0;
+  int positive_steps = 0;
+  double best = HUGE_VAL;
+  long best_it = 0;
+
+  /// After iteration `it`'s forces: whether the relaxation is over.
+  bool done(long it, double overlap, double tol, long max_iter) {
+    if (overlap < 0.5 * best) {
+      best = overlap;
+      best_it = it;
+    }
+    return overlap < tol || it >= max_iter || it - best_it > kStallIterations;
+  }
+  /// The step and mixing for the power F . v; returns whether to back off (the power not
+  /// positive: half a step back, velocities zeroed).
+  bool adapt(double power) {
+    const bool back_off = !(power > 0);
+    if (!back_off) {
+      if (++positive_steps > kFireNmin) {
+        dt = std::min(dt * kFireFinc, kDtMax);
+        alpha *= kFireFalpha;
+      }
+    } else {
+      positive_steps = 0;
+      dt = std::max(dt * kFireFdec, kDtMin);
+      alpha = kFireAlpha0;
+    }
+    return back_off;
+  }
+};
+
 /// What the growth in stages did.
 struct Growth {
   int stages = 0;
