@@ -246,10 +246,18 @@ if(SATDEM_WITH_MPI)
   if(SATDEM_SANITIZE)
     list(APPEND SATDEM_MPI_TEST_ENV "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
   endif()
+  # Under the sanitizers the packing's two longest checks (a 3,300-sphere box twice, and three
+  # packings with the cylinder) run in satdem_parallel_tests, on one rank, alone: on 2 and 4
+  # oversubscribed ranks they take the run past its time (each packing some 70 s under ASan).
+  set(SATDEM_MPI_TEST_ARGS "")
+  if(SATDEM_SANITIZE)
+    set(SATDEM_MPI_TEST_ARGS
+        "--gtest_filter=-PackingByCells.MeetsTheSpecification:PackingByCells.CylinderKeptAndNumberedAgainAlike")
+  endif()
   foreach(np 1 2 4)
     add_test(NAME Mpi.Ranks${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
-                     $<TARGET_FILE:satdem_mpi_tests>)
+                     $<TARGET_FILE:satdem_mpi_tests> ${SATDEM_MPI_TEST_ARGS})
     set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 600 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
   endforeach()
   # `mpirun -np N satdem run`: the same history.csv and summary.json as one rank, and refusals

@@ -21,14 +21,10 @@ namespace {
 
 using namespace packing;  // the schedule and FIRE's settings, shared with the packing by cells
 
-// Neighbour entries read ahead in the force loop (the list is padded by as many entries).
-constexpr Index kPrefetchAhead = 32;
-
-// Sums over fixed chunks combined in chunk order: the same bits for any thread count.
-constexpr Index kSumChunk = 4096;
-// Below this many spheres the loops run serially: the work per iteration is too small to pay
-// for the fork and the barrier, a loss on a loaded machine.
-[[maybe_unused]] constexpr Index kParallelMin = 20000;  // unused without OpenMP
+// the loops' settings (packing_schedule.hpp) as this file's index type
+constexpr Index kPrefetchAhead = kReadAhead;
+constexpr Index kSumChunk = kChunk;
+[[maybe_unused]] constexpr Index kParallelMin = kParallelFrom;  // unused without OpenMP
 
 double mean_cubed_radius(double r_min, double r_max) {
   if (r_max <= r_min) return r_min * r_min * r_min;

@@ -33,12 +33,11 @@ using parallel::Comm;
 using parallel::Reader;
 using parallel::Writer;
 
-// Sums over fixed chunks of a rank's spheres (exact, so the chunking does not show); loops below
-// this many spheres run serially (generator.cpp's figures).
-constexpr std::size_t kSumChunk = 4096;
-// Neighbour entries the force loop reads ahead (generator.cpp's; the rows are padded by as many)
-constexpr std::size_t kPrefetchAhead = 32;
-[[maybe_unused]] constexpr std::size_t kParallelMin = 20000;  // unused without OpenMP
+// the loops' settings (packing_schedule.hpp) as sizes (the sums over chunks are exact here, so
+// the chunking does not show)
+constexpr std::size_t kRankChunk = kChunk;
+constexpr std::size_t kRankReadAhead = kReadAhead;
+[[maybe_unused]] constexpr std::size_t kRankParallelFrom = kParallelFrom;  // unused without OpenMP
 
 /// SplitMix64's finaliser (Steele, Lea and Flood 2014): a bijection of 64-bit words whose
 /// outputs for consecutive inputs are unrelated, to seed each cell's generator.
@@ -384,12 +383,12 @@ class RelaxerOverRanks {
       const bool back_off = fire.adapt(power);
       const double dt = fire.dt, alpha = fire.alpha;
       const std::size_t n = s_.owned;
-      const std::size_t chunks = (n + kSumChunk - 1) / kSumChunk;
+      const std::size_t chunks = (n + kRankChunk - 1) / kRankChunk;
       std::vector<ExactSum> v2(chunks), f2(chunks);
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+#pragma omp parallel for schedule(static) if (n >= kRankParallelFrom)
       for (std::size_t c = 0; c < chunks; ++c) {
-        const std::size_t end = std::min(n, (c + 1) * kSumChunk);
-        for (std::size_t i = c * kSumChunk; i < end; ++i) {
+        const std::size_t end = std::min(n, (c + 1) * kRankChunk);
+        for (std::size_t i = c * kRankChunk; i < end; ++i) {
           if (back_off) {
             s_.x[i] -= 0.5 * dt * s_.v[i];
             s_.v[i].setZero();
@@ -405,7 +404,7 @@ class RelaxerOverRanks {
       const double vn2 = norms[0].value(), fn2 = norms[1].value();
       const double mix = fn2 > 0 ? alpha * std::sqrt(vn2 / fn2) : 0.0;
       double max_d2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n >= kParallelMin)
+#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n >= kRankParallelFrom)
       for (std::size_t i = 0; i < n; ++i) {
         s_.v[i] = (1 - alpha) * s_.v[i] + mix * f_[i];
         s_.x[i] += dt * s_.v[i];
@@ -463,7 +462,7 @@ class RelaxerOverRanks {
       }
     }
     // padding for the force loop's read-ahead: valid entries, never used as neighbours
-    nb_.resize(nb_.size() + kPrefetchAhead, 0);
+    nb_.resize(nb_.size() + kRankReadAhead, 0);
     refresh_balls(0, s_.x.size());
     f_.assign(n, Vec3::Zero());
     x_built_.assign(s_.x.begin(), s_.x.begin() + std::ptrdiff_t(n));
@@ -477,12 +476,12 @@ class RelaxerOverRanks {
   // relative overlap and the power over the ranks
   std::pair<double, double> compute_forces() {
     const std::size_t n = s_.owned;
-    const std::size_t chunks = (n + kSumChunk - 1) / kSumChunk;
+    const std::size_t chunks = (n + kRankChunk - 1) / kRankChunk;
     std::vector<ExactSum> power(chunks);
     std::vector<double> worst_of(chunks, 0.0);
     const Ball* balls = balls_.data();
     const Index* nb = nb_.data();
-#pragma omp parallel if (n >= kParallelMin)
+#pragma omp parallel if (n >= kRankParallelFrom)
     {
       // generator.cpp's two passes: the touching neighbours first (without a branch), then
       // their forces, in row order (the neighbours' index order)
@@ -490,8 +489,8 @@ class RelaxerOverRanks {
 #pragma omp for schedule(static)
       for (std::size_t c = 0; c < chunks; ++c) {
         double chunk_worst = 0;
-        const std::size_t end = std::min(n, (c + 1) * kSumChunk);
-        for (std::size_t i = c * kSumChunk; i < end; ++i) {
+        const std::size_t end = std::min(n, (c + 1) * kRankChunk);
+        for (std::size_t i = c * kRankChunk; i < end; ++i) {
           const Vec3 xi = balls[i].x;
           const double ri = balls[i].r;
           Vec3 f = Vec3::Zero();
@@ -499,7 +498,7 @@ class RelaxerOverRanks {
           std::size_t count = 0;
           for (std::size_t k = start_[i]; k < start_[i + 1]; ++k) {
             const auto j = static_cast<std::size_t>(nb[k]);
-            __builtin_prefetch(&balls[static_cast<std::size_t>(nb[k + kPrefetchAhead])]);
+            __builtin_prefetch(&balls[static_cast<std::size_t>(nb[k + kRankReadAhead])]);
             Touch& t = touching[count];
             t.d = xi - balls[j].x;
             t.rj = balls[j].r;
@@ -623,13 +622,17 @@ CellPacking generate_by_cells(const PackingSpec& spec, const CellPackingOptions&
   migrate(s, deal, comm);
 
   // 4. I_r and the statistics, with the ghosts they need.
-  double interaction_radius = options.interaction_radius;
-  if (interaction_radius > 0)
-    gather_ghosts(s, deal, reach_in_cells(deal, 2 * interaction_radius * spec.r_max), comm);
-  else
-    interaction_radius = interaction_radius_over_ranks(
-        s, [&](double reach) { gather_ghosts(s, deal, reach_in_cells(deal, reach), comm); },
-        spec.r_max, spec.target_links_per_sphere, comm);
+  const auto ghosts_within = [&](double reach) {
+    gather_ghosts(s, deal, reach_in_cells(deal, reach), comm);
+  };
+  const double interaction_radius =
+      options.interaction_radius > 0
+          ? options.interaction_radius
+          : interaction_radius_over_ranks(s, ghosts_within, spec.r_max,
+                                          spec.target_links_per_sphere, comm);
+  // the statistics' reach, the links' (I_r may be 1 with no search for a tiny sample; the search
+  // held the ghosts of a wider reach)
+  ghosts_within(2 * interaction_radius * spec.r_max);
   CellPacking out;
   out.statistics = statistics_over_ranks(s, spec.size, interaction_radius, options.bins, comm);
 

@@ -40,6 +40,14 @@ inline constexpr double kDtStart = 0.1, kDtMax = 0.5, kDtMin = 1e-3;
 inline constexpr int kFireNmin = 5;
 inline constexpr double kFireFinc = 1.1, kFireFdec = 0.5, kFireAlpha0 = 0.1, kFireFalpha = 0.99;
 
+// The loops: sums over fixed chunks combined in chunk order (the same bits for any thread
+// count); below kParallelFrom spheres the loops run serially (the work per iteration is too
+// small to pay for the fork and the barrier, a loss on a loaded machine); the force loop reads
+// the neighbour kReadAhead entries on (the lists are padded by as many entries).
+inline constexpr int kChunk = 4096;
+inline constexpr int kParallelFrom = 20000;
+inline constexpr int kReadAhead = 32;
+
 /// FIRE's time step and mixing, and when a relaxation ends (its overlap below the tolerance, its
 /// iterations spent, or stalled: its best overlap not halved in kStallIterations).
 struct Fire {

@@ -29,7 +29,7 @@ using sample::SampleSlice;
 
 namespace {
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool identical_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 /// A box of 8 x 8 x 8 cells (2,499 spheres of the default radii): each rank of four holds 128
 /// cells, and its ghosts come from several others. (Its relaxation converges in 4,375
@@ -43,7 +43,7 @@ PackingSpec small_spec() {
 }
 
 /// Every rank's slice, in global order, on every rank.
-sample::Sample gather(const SampleSlice& slice, const parallel::Comm& comm) {
+sample::Sample gather_slices(const SampleSlice& slice, const parallel::Comm& comm) {
   std::vector<double> mine;
   for (std::size_t k = 0; k < slice.radii.size(); ++k) {
     for (int a = 0; a < 3; ++a) mine.push_back(slice.centers[k][a]);
@@ -64,11 +64,12 @@ sample::Sample gather(const SampleSlice& slice, const parallel::Comm& comm) {
 
 void expect_same_samples(const sample::Sample& a, const sample::Sample& b) {
   ASSERT_EQ(a.radii.size(), b.radii.size());
-  EXPECT_TRUE(same_bits(a.interaction_radius, b.interaction_radius));
+  EXPECT_TRUE(identical_bits(a.interaction_radius, b.interaction_radius));
   for (std::size_t i = 0; i < a.radii.size(); ++i) {
-    ASSERT_TRUE(same_bits(a.radii[i], b.radii[i])) << "sphere " << i;
+    ASSERT_TRUE(identical_bits(a.radii[i], b.radii[i])) << "sphere " << i;
     for (int c = 0; c < 3; ++c)
-      ASSERT_TRUE(same_bits(a.centers[i][c], b.centers[i][c])) << "sphere " << i << " axis " << c;
+      ASSERT_TRUE(identical_bits(a.centers[i][c], b.centers[i][c]))
+          << "sphere " << i << " axis " << c;
   }
 }
 
@@ -89,7 +90,7 @@ TEST(PackingByCells, SameSpheresOnAnyNumberOfRanks) {
     next += sizes[q];
   }
   EXPECT_EQ(double(over.slice.total), next);
-  expect_same_samples(gather(over.slice, comm), sample::whole_sample_of(alone.slice));
+  expect_same_samples(gather_slices(over.slice, comm), sample::whole_sample_of(alone.slice));
   // every figure of the run, to the bit
   EXPECT_EQ(sample::to_json(over.statistics).dump(), sample::to_json(alone.statistics).dump());
   EXPECT_EQ(over.report.relaxation_iterations, alone.report.relaxation_iterations);
@@ -105,7 +106,7 @@ TEST(PackingByCells, CylinderKeptAndNumberedAgainAlike) {
   const PackingSpec spec = small_spec();
   const CellPacking alone = sample::generate_by_cells(spec, o, parallel::Comm::single());
   const CellPacking over = sample::generate_by_cells(spec, o, comm);
-  const sample::Sample whole = gather(over.slice, comm);
+  const sample::Sample whole = gather_slices(over.slice, comm);
   expect_same_samples(whole, sample::whole_sample_of(alone.slice));
   EXPECT_EQ(whole.interaction_radius, 1.4);
   // only the cylinder's spheres (about pi / 4 of the box's)
@@ -125,9 +126,9 @@ TEST(PackingByCells, StatisticsAreThoseOfTheWholeSample) {
   const parallel::Comm comm = parallel::Comm::world();
   const PackingSpec spec = small_spec();
   const CellPacking over = sample::generate_by_cells(spec, {}, comm);
-  const sample::Sample whole = gather(over.slice, comm);
-  EXPECT_TRUE(same_bits(whole.interaction_radius,
-                        sample::find_interaction_radius(whole, spec.target_links_per_sphere)));
+  const sample::Sample whole = gather_slices(over.slice, comm);
+  EXPECT_TRUE(identical_bits(whole.interaction_radius,
+                             sample::find_interaction_radius(whole, spec.target_links_per_sphere)));
   const sample::SampleStatistics& a = over.statistics;
   const sample::SampleStatistics b = sample::compute_statistics(whole);
   EXPECT_EQ(a.spheres, b.spheres);
@@ -138,11 +139,11 @@ TEST(PackingByCells, StatisticsAreThoseOfTheWholeSample) {
   EXPECT_EQ(a.polar_deg.counts, b.polar_deg.counts);
   EXPECT_EQ(a.azimuth_deg.counts, b.azimuth_deg.counts);
   EXPECT_EQ(a.polar_deg.expected, b.polar_deg.expected);
-  EXPECT_TRUE(same_bits(a.r_min, b.r_min));
-  EXPECT_TRUE(same_bits(a.r_max, b.r_max));
-  EXPECT_TRUE(same_bits(a.max_overlap, b.max_overlap));
-  EXPECT_TRUE(same_bits(a.polar_ks_distance, b.polar_ks_distance));
-  EXPECT_TRUE(same_bits(a.links_per_sphere, b.links_per_sphere));
+  EXPECT_TRUE(identical_bits(a.r_min, b.r_min));
+  EXPECT_TRUE(identical_bits(a.r_max, b.r_max));
+  EXPECT_TRUE(identical_bits(a.max_overlap, b.max_overlap));
+  EXPECT_TRUE(identical_bits(a.polar_ks_distance, b.polar_ks_distance));
+  EXPECT_TRUE(identical_bits(a.links_per_sphere, b.links_per_sphere));
   const double tol = 1e-11;
   EXPECT_NEAR(a.sphere_volume, b.sphere_volume, tol * b.sphere_volume);
   EXPECT_NEAR(a.r_mean, b.r_mean, tol * b.r_mean);
@@ -162,7 +163,7 @@ TEST(PackingByCells, MeetsTheSpecification) {
   const sample::SampleStatistics& st = p.statistics;
   const double v_max = 4.0 / 3.0 * kPi * std::pow(spec.r_max, 3);
   EXPECT_NEAR(st.compacity, spec.compacity, v_max / 2 / spec.size.prod() * (1 + 1e-9));
-  const sample::Sample whole = gather(p.slice, comm);
+  const sample::Sample whole = gather_slices(p.slice, comm);
   const double n = double(whole.radii.size());
   EXPECT_NEAR(st.r_mean, 0.5 * (spec.r_min + spec.r_max),
               4 * (spec.r_max - spec.r_min) / std::sqrt(12 * n));
@@ -194,14 +195,14 @@ TEST(PackingByCells, MeetsTheSpecification) {
   other.seed = 2;
   const CellPacking b = sample::generate_by_cells(other, {}, comm);
   EXPECT_NE(p.slice.total == b.slice.total && !p.slice.radii.empty() &&
-                same_bits(p.slice.radii[0], b.slice.radii[0]),
+                identical_bits(p.slice.radii[0], b.slice.radii[0]),
             true);
 }
 
 TEST(PackingByCells, FileWrittenBySlicesIsSaveSamples) {
   const parallel::Comm comm = parallel::Comm::world();
   const CellPacking p = sample::generate_by_cells(small_spec(), {}, comm);
-  const sample::Sample whole = gather(p.slice, comm);
+  const sample::Sample whole = gather_slices(p.slice, comm);
   // one folder for every rank (one job on one machine), named by rank 0's process
   const std::vector<double> pid = comm.all_gather(
       comm.rank() == 0 ? std::vector<double>{double(::getpid())} : std::vector<double>{});
