@@ -10,18 +10,22 @@
 
 namespace satdem::sample {
 
-double find_interaction_radius(const Sample& s, double target_links_per_sphere) {
+double links_wanted(double target_links_per_sphere, double spheres) {
   if (!(std::isfinite(target_links_per_sphere) && target_links_per_sphere > 0))
     throw InputError(fmt::format("sample.links_per_sphere = {} must be positive and finite",
                                  target_links_per_sphere));
-  const double n = s.size();
-  const double max_links = n * (n - 1) / 2;
-  const double wanted = std::round(target_links_per_sphere * n / 2);
-  if (wanted < 1) return 1;
-  if (wanted >= max_links)
+  const double max_links = spheres * (spheres - 1) / 2;
+  const double wanted = std::round(target_links_per_sphere * spheres / 2);
+  if (wanted >= 1 && wanted >= max_links)
     throw InputError(
         fmt::format("sample.links_per_sphere = {} needs {} links but {} spheres have only {} pairs",
-                    target_links_per_sphere, wanted, s.size(), max_links));
+                    target_links_per_sphere, wanted, spheres, max_links));
+  return wanted;
+}
+
+double find_interaction_radius(const Sample& s, double target_links_per_sphere) {
+  const double wanted = links_wanted(target_links_per_sphere, double(s.size()));
+  if (wanted < 1) return 1;
   const auto k = static_cast<std::size_t>(wanted);
 
   // Widen the search until it holds more than K pairs; in a packing 1.6 is usually enough.

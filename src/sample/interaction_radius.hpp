@@ -17,6 +17,10 @@ namespace satdem::sample {
 /// needs more pairs than the sample has.
 double find_interaction_radius(const Sample& s, double target_links_per_sphere);
 
+/// K = round(target N / 2), the links find_interaction_radius() wants of `spheres` spheres (< 1:
+/// I_r is 1), with its InputErrors; its version over the ranks shares it.
+double links_wanted(double target_links_per_sphere, double spheres);
+
 /// The links of eq. 2: pairs a < b with I_r (R_a + R_b) >= D0_ab, sorted by (a, b).
 std::vector<std::array<Index, 2>> find_link_pairs(const Sample& s, double interaction_radius);
 

@@ -13,6 +13,7 @@
 #include "core/exact_sum.hpp"
 #include "neighbor/pair_search.hpp"
 #include "parallel/message.hpp"
+#include "sample/interaction_radius.hpp"
 
 namespace satdem::sample {
 
@@ -73,14 +74,8 @@ std::vector<double> select_over_ranks(const std::vector<double>& values,
 double interaction_radius_over_ranks(HeldSpheres& s,
                                      const std::function<void(double)>& ghosts_within, double r_max,
                                      double target, const Comm& comm) {
-  const double n = double(comm.sum(static_cast<std::int64_t>(s.owned)));
-  const double max_links = n * (n - 1) / 2;
-  const double wanted = std::round(target * n / 2);
+  const double wanted = links_wanted(target, double(comm.sum(static_cast<std::int64_t>(s.owned))));
   if (wanted < 1) return 1;
-  if (wanted >= max_links)
-    throw InputError(
-        fmt::format("sample.links_per_sphere = {} needs {} links but {} spheres have only {} pairs",
-                    target, wanted, n, max_links));
   const auto k = static_cast<std::int64_t>(wanted);
   std::vector<double> ratios;
   for (double factor = 1.6;; factor *= 1.25) {
