@@ -109,11 +109,20 @@ TEST(PackingByCells, CylinderKeptAndNumberedAgainAlike) {
   const sample::Sample whole = gather_slices(over.slice, comm);
   expect_same_samples(whole, sample::whole_sample_of(alone.slice));
   EXPECT_EQ(whole.interaction_radius, 1.4);
-  // only the cylinder's spheres (about pi / 4 of the box's)
-  const CellPacking box = sample::generate_by_cells(spec, {}, parallel::Comm::single());
-  EXPECT_NEAR(double(whole.radii.size()) / double(box.slice.total), kPi / 4, 0.05);
+  // exactly the box packing's spheres whose centre lies in the cylinder, in their order (the
+  // cylinder is cut from the relaxed, clamped box; I_r does not move a sphere)
+  const sample::Sample box =
+      sample::whole_sample_of(sample::generate_by_cells(spec, {}, parallel::Comm::single()).slice);
   const double half = 0.5 * spec.size[0];
-  for (const Vec3& x : whole.centers) ASSERT_LE(std::hypot(x[0] - half, x[1] - half), half);
+  std::vector<std::size_t> inside;
+  for (std::size_t i = 0; i < box.centers.size(); ++i)
+    if (!(std::hypot(box.centers[i][0] - half, box.centers[i][1] - half) > half))
+      inside.push_back(i);
+  ASSERT_EQ(whole.radii.size(), inside.size());
+  for (std::size_t k = 0; k < inside.size(); ++k) {
+    ASSERT_TRUE(identical_bits(whole.radii[k], box.radii[inside[k]])) << k;
+    ASSERT_EQ(whole.centers[k], box.centers[inside[k]]) << k;
+  }
   EXPECT_EQ(sample::to_json(over.statistics).dump(), sample::to_json(alone.statistics).dump());
 }
 
@@ -194,9 +203,8 @@ TEST(PackingByCells, MeetsTheSpecification) {
   PackingSpec other = spec;
   other.seed = 2;
   const CellPacking b = sample::generate_by_cells(other, {}, comm);
-  EXPECT_NE(p.slice.total == b.slice.total && !p.slice.radii.empty() &&
-                identical_bits(p.slice.radii[0], b.slice.radii[0]),
-            true);
+  EXPECT_FALSE(p.slice.total == b.slice.total && !p.slice.radii.empty() &&
+               identical_bits(p.slice.radii[0], b.slice.radii[0]));
 }
 
 TEST(PackingByCells, FileWrittenBySlicesIsSaveSamples) {
