@@ -159,7 +159,7 @@ satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hyd
 satdem_layer(scenario SOURCES src/scenario/scenario.cpp DEPS satdem_loading satdem_sample satdem_io)
 satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp src/run/guards.cpp
              src/run/history.cpp src/run/memory_check.cpp src/run/recorders.cpp src/run/run.cpp src/run/run_scenario.cpp
-             src/run/state_codec.cpp src/run/summary.cpp
+             src/run/state_codec.cpp src/run/state_slices.cpp src/run/summary.cpp
              DEPS satdem_scenario satdem_domain)
 satdem_layer(campaign SOURCES src/campaign/calibrate.cpp src/campaign/campaign.cpp src/campaign/child_process.cpp
              src/campaign/impact_study.cpp src/campaign/penetration.cpp src/campaign/rate_check.cpp
@@ -283,6 +283,7 @@ satdem_tests(satdem_scenario_tests SOURCES tests/scenario/test_bad_scenarios.cpp
              tests/scenario/test_run_outputs.cpp DEPS satdem_campaign)
 satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cpp tests/checkpoint/test_checkpoint.cpp
              tests/checkpoint/test_fuzz_regressions.cpp tests/checkpoint/test_guards.cpp
+             tests/checkpoint/test_state_slices.cpp
              DEPS satdem_run)
 satdem_tests(satdem_run_tests SOURCES tests/run/test_history_csv.cpp tests/run/test_memory_check.cpp tests/run/test_run.cpp DEPS satdem_run)
 

@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "io/checkpoint.hpp"
 #include "run/run_scenario.hpp"
+#include "run/state_slices.hpp"
 
 namespace satdem::cli {
 
@@ -47,7 +48,8 @@ void register_resume_command(CLI::App& app, Context& ctx) {
     const std::filesystem::path dir = args->dir;
     if (args->check) {
       const std::filesystem::path file = dir / std::string(kCheckpointFileName);
-      const std::int64_t step = validate_checkpoint(io::read_checkpoint_file(file), file.string());
+      // the whole state put together (a checkpoint written by slices: with every slice)
+      const std::int64_t step = read_state(file).st.steps;
       fmt::print("{}: valid checkpoint at step {}\n", file.string(), step);
       ctx.exit_code = 0;
       return;

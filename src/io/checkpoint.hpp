@@ -33,13 +33,15 @@ static_assert(std::endian::native == std::endian::little, "checkpoints are littl
 
 constexpr std::string_view kCheckpointMagic = "SATDEMCK";
 constexpr std::uint32_t kCheckpointVersion =
-    7;  // 2: LinkParams gained lambda_gate; 3: LinkHistory lost two unused fields (40 -> 24 bytes);
+    8;  // 2: LinkParams gained lambda_gate; 3: LinkHistory lost two unused fields (40 -> 24 bytes);
         // 4: the run section keeps the unbalanced-force ratio of each history row; 5: the law by
         // its key (a string), the history as columns (names and values) instead of CSV text;
         // 6: the impact section holds each sphere's half-skin (EngineSettings::adaptive_skin), and
         // a link's state may carry kRetired; 7: LinkParams gained shear_compaction and
         // shear_compaction_max, LinkHistory the shear-enhanced compaction and its drive's largest
-        // distortion (24 -> 40 bytes)
+        // distortion (24 -> 40 bytes); 8: a run on several ranks writes a manifest (a "slices"
+        // section, no spheres) and one slice file per rank (a "slice" section;
+        // run/state_slices.hpp)
 constexpr std::size_t kCheckpointHeaderSize = 32;
 
 /// FNV-1a, 64 bits (the same hash as the sample file's checksum, sample::fnv1a64).

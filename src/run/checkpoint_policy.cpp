@@ -1,6 +1,7 @@
 #include "run/checkpoint_policy.hpp"
 
 #include "io/atomic_file.hpp"
+#include "run/state_slices.hpp"
 
 namespace satdem {
 
@@ -24,8 +25,13 @@ void CheckpointPolicy::start(const CheckpointEvery& every, std::int64_t steps, b
 
 void CheckpointPolicy::save(std::int64_t steps) {
   if (!can_save_) return;
-  buffer_ = encode_(std::move(buffer_));
-  if (writes_) io::write_file_atomic(file_, buffer_);
+  if (save_) {
+    save_(file_);
+  } else {
+    buffer_ = encode_(std::move(buffer_));
+    io::write_file_atomic(file_, buffer_);
+    remove_slices(file_);  // of a checkpoint written by slices there before
+  }
   ++written_;
   last_good_step_ = steps;
   last_good_on_disk_ = true;
@@ -49,8 +55,9 @@ void CheckpointPolicy::after_step(const CheckpointEvery& every, std::int64_t ste
 
 bool CheckpointPolicy::keep_last_good() {
   if (!can_save_) return false;
-  if (!last_good_on_disk_ && !last_good_.empty() && writes_) {
+  if (!last_good_on_disk_ && !last_good_.empty()) {
     io::write_file_atomic(file_, last_good_);
+    remove_slices(file_);
     last_good_on_disk_ = true;
   }
   return last_good_on_disk_;

@@ -22,13 +22,14 @@ class CheckpointPolicy {
       : can_save_(can_save), file_(std::move(file)), encode_(std::move(encode)) {}
 
   /// A run over several MPI ranks (docs/PARALLEL.md): every rank calls the policy at the same
-  /// steps and `encode` is collective (it gathers the state), only the rank that `writes` puts it
-  /// on disk, `agree` makes a decision every rank's (a wall-clock period is due when it is due on
-  /// any rank), and no copy is kept in memory (it would be the whole state on one rank at every
-  /// kSnapshotEvery steps): the last good state of a failure is the last checkpoint on disk.
+  /// steps, `save` writes the checkpoint at the file it is given (collective: each rank its
+  /// slice, state_slices.hpp), `agree` makes a decision every rank's (a wall-clock period is due
+  /// when it is due on any rank), and no copy is kept in memory: the last good state of a
+  /// failure is the last checkpoint on disk.
+  using Saver = std::function<void(const std::filesystem::path&)>;
   using Agreement = std::function<bool(bool)>;
-  void set_ranks(bool writes, Agreement agree) {
-    writes_ = writes;
+  void set_ranks(Saver save, Agreement agree) {
+    save_ = std::move(save);
     agree_ = std::move(agree);
     snapshots_ = false;
   }
@@ -52,7 +53,7 @@ class CheckpointPolicy {
   bool can_save_;
   std::filesystem::path file_;
   Encoder encode_;
-  bool writes_ = true;
+  Saver save_;
   bool snapshots_ = true;
   Agreement agree_;
   std::string last_good_;  ///< the in-memory snapshot when checkpoints are off

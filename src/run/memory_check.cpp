@@ -137,27 +137,32 @@ constexpr double kResumeRoot = 3.4;
 constexpr double kResumePart = 4.0;
 }  // namespace
 
-double resume_peak_bytes(double file_bytes, int ranks, bool root) {
-  if (ranks <= 1) return kResumeOne * file_bytes;
-  return kResumePart * file_bytes / ranks + (root ? kResumeRoot * file_bytes : 0.0);
+double resume_peak_bytes(double file_bytes, int ranks, bool root, double slice_bytes) {
+  if (ranks <= 1) return kResumeOne * (file_bytes + slice_bytes);
+  return kResumePart * (file_bytes + slice_bytes) / ranks +
+         (root || slice_bytes > 0 ? kResumeRoot * file_bytes : 0.0);
 }
 
 std::optional<std::string> resume_memory_shortfall(double file_bytes, int ranks, int ranks_on_node,
-                                                   double available_bytes, bool root_here) {
+                                                   double available_bytes, bool root_here,
+                                                   double slice_bytes) {
   const int on_node = std::max(1, ranks_on_node);
-  const double peak = resume_peak_bytes(file_bytes, ranks, false);
-  const double need = ranks > 1 && root_here
-                          ? resume_peak_bytes(file_bytes, ranks, true) + (on_node - 1) * peak
-                          : on_node * peak;
+  const double peak = resume_peak_bytes(file_bytes, ranks, false, slice_bytes);
+  const double need =
+      ranks > 1 && root_here
+          ? resume_peak_bytes(file_bytes, ranks, true, slice_bytes) + (on_node - 1) * peak
+          : on_node * peak;
   if (!(need > kUsable * available_bytes)) return std::nullopt;
   const double gb = 1e-9;
   return fmt::format(
       "resuming it needs about {:.1f} GB on this machine (a checkpoint of {:.1f} GB{}), but "
       "{:.1f} GB of memory is available (90 % of it may be used): resume it on a larger "
       "machine{}",
-      gb * need, gb * file_bytes,
+      gb * need, gb * (file_bytes + slice_bytes),
       ranks > 1 ? fmt::format(" over {} ranks, {} on this machine{}", ranks, on_node,
-                              root_here ? ", rank 0 among them: it reads the whole state" : "")
+                              root_here && slice_bytes == 0
+                                  ? ", rank 0 among them: it reads the whole state"
+                                  : "")
                 : std::string(),
       gb * available_bytes, ranks > 1 ? ", or with fewer ranks on rank 0's machine" : "");
 }

@@ -41,9 +41,12 @@ std::optional<std::string> memory_shortfall(double spheres, double links_per_sph
 /// The peak bytes of one rank resuming a checkpoint of `file_bytes` over `ranks` ranks (measured
 /// factors of the file's size: rank 0 reads and decodes the whole state, the others hold their
 /// part), and, as memory_shortfall(), why the ranks on this machine would not fit.
-double resume_peak_bytes(double file_bytes, int ranks, bool root);
+/// `slice_bytes`: a checkpoint written by slices (`file_bytes` its manifest), read by every rank
+/// a share.
+double resume_peak_bytes(double file_bytes, int ranks, bool root, double slice_bytes = 0);
 std::optional<std::string> resume_memory_shortfall(double file_bytes, int ranks, int ranks_on_node,
-                                                   double available_bytes, bool root_here);
+                                                   double available_bytes, bool root_here,
+                                                   double slice_bytes = 0);
 
 /// The memory this process may still use: the smallest of /proc/meminfo's MemAvailable, the room
 /// left under its cgroup's limit (memory.max less memory.current) and under its address-space

@@ -27,6 +27,7 @@
 #include "run/recorders.hpp"
 #include "run/run_state.hpp"
 #include "run/state_codec.hpp"
+#include "run/state_slices.hpp"
 #include "run/summary.hpp"
 #include "sample/interaction_radius.hpp"
 #include "sample/packing_over_ranks.hpp"
@@ -53,7 +54,7 @@ void prepare_out_dir(const fs::path& dir, bool force) {
         dir.string(), kCheckpointFileName, dir.string()));
   fs::create_directories(dir);
   // the checkpoint of an earlier run there would resume that run, not this one
-  fs::remove(dir / std::string(kCheckpointFileName));
+  remove_checkpoint(dir / std::string(kCheckpointFileName));
 }
 
 const char* signal_name(int signal) {
@@ -189,24 +190,33 @@ struct Run::Impl {
     return {reach + r_max, r_max};
   }
 
-  /// A resumed decomposed run (collective): rank 0 holds the whole state as read, the others
-  /// none of its spheres (read_state_over_ranks()); rank 0 owns them all until the migration
+  /// A resumed decomposed run (collective): each rank holds the spheres it read
+  /// (read_state_over_ranks(): its share of the slices with their partners, or rank 0 the whole
+  /// state of a checkpoint in one file and the others none) and owns them until the migration
   /// (redistribute()) cuts the positions by recursive bisection and sends each rank its part's
   /// spheres and interactions with their history. The part is the one cut from the whole on
-  /// every rank (make_local_domain_of_state()), to the bit.
-  void scatter_state(double interaction_radius) {
+  /// every rank (make_local_domain_of_state()), to the bit, however the spheres were read.
+  void scatter_state(double interaction_radius, std::vector<std::size_t> held_global,
+                     std::vector<std::uint8_t> held_owned) {
     const Particles& P = sim.particles;
+    const std::size_t n = P.size();
+    Decomposition d;
+    if (held_global.empty()) {  // the whole state (rank 0) or none of it
+      held_global.resize(n);
+      for (std::size_t k = 0; k < n; ++k) held_global[k] = k;
+      held_owned.assign(n, 1);
+    }
+    if (held_global.size() != n || held_owned.size() != n)
+      throw std::logic_error("scatter_state: the held spheres are not the state's");
     double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
-    for (double r : P.radius) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+    for (std::size_t k = 0; k < n; ++k)
+      if (held_owned[k]) r_min = std::min(r_min, P.radius[k]), r_max = std::max(r_max, P.radius[k]);
     const Layer g =
         ghost_layer(comm.min(r_min), comm.max(r_max), interaction_radius, sim.settings.skin);
-    Decomposition d;
     d.cutoff = g.cutoff;
     d.margin = g.margin;
-    const std::size_t n = P.size();
-    d.plan.local.resize(n);
-    for (std::size_t k = 0; k < n; ++k) d.plan.local[k] = k;
-    d.plan.owned.assign(n, 1);
+    d.plan.local = std::move(held_global);
+    d.plan.owned = std::move(held_owned);
     d.plan.send.resize(static_cast<std::size_t>(comm.size()));
     d.plan.receive.resize(static_cast<std::size_t>(comm.size()));
     d.plan_position = P.position;
@@ -250,16 +260,17 @@ struct Run::Impl {
       if (want_row) obs = sm.observe();
     };
     // a checkpoint rebuilds the scenario from its text: one built in code cannot be saved. On
-    // several ranks every rank takes part (the state is gathered on rank 0, which writes it).
+    // several ranks every rank writes its slice of the state, rank 0 the manifest.
     const bool can_save = (decomposed ? opt.write_files : files) && !s.source_text.empty();
     checkpoints.emplace(can_save, checkpoint_file(), [this](std::string&& buffer) {
-      if (!decomposed) return encode_state(s, sim, test, st, std::move(buffer));
-      const Simulation whole = gather_simulation(decomposition, sim, comm);
-      return comm.rank() == 0 ? encode_state(s, whole, test, st, std::move(buffer)) : std::string();
+      return encode_state(s, sim, test, st, std::move(buffer));
     });
-    if (decomposed)
-      checkpoints->set_ranks(comm.rank() == 0,
-                             [this](bool due) { return comm.max(due ? 1.0 : 0.0) > 0; });
+    if (decomposed)  // by slices: each rank writes its own
+      checkpoints->set_ranks(
+          [this](const fs::path& file) {
+            save_state_by_slices(file, source_of(s), decomposition, sim, test.state(), st, comm);
+          },
+          [this](bool due) { return comm.max(due ? 1.0 : 0.0) > 0; });
     // a fresh run's step came from a Lanczos run in this state (setup_simulation()): the guard
     // starts from it (at 3e5 spheres one Lanczos run is 2 s of a single core)
     guards.emplace(
@@ -1001,47 +1012,6 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   r.start_loop();
 }
 
-namespace {
-/// A checkpoint read and decoded whole, its sphere count checked against its summary's; the
-/// file's bytes are freed once decoded.
-DecodedState read_state(const fs::path& file) {
-  DecodedState d = decode_state(io::read_checkpoint_file(file), file.string());
-  if (d.sim.particles.size() != d.st.summary.value("spheres", std::size_t{0}))
-    throw InputError(fmt::format("{}: damaged: the state has {} spheres, its summary says {}",
-                                 file.string(), d.sim.particles.size(),
-                                 d.st.summary.value("spheres", std::size_t{0})));
-  return d;
-}
-
-/// A checkpoint read by rank 0 alone (collective): rank 0 holds the whole state, every other
-/// rank what it needs besides its part (encode_globals()), and Run::Impl::scatter_state() gives
-/// each rank its part. A file rank 0 cannot read stops every rank, with its message.
-DecodedState read_state_over_ranks(const fs::path& file, const parallel::Comm& comm) {
-  DecodedState d;
-  std::string globals, refused;
-  if (comm.rank() == 0) try {
-      d = read_state(file);
-      globals = encode_globals(d);
-    } catch (const InputError& e) {
-      refused = e.what();
-    }
-  if (comm.max(refused.empty() ? 0.0 : 1.0) > 0)
-    throw InputError(refused.empty() ? file.string() + ": rank 0 could not read the checkpoint"
-                                     : refused);
-  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
-  if (comm.rank() == 0) {
-    const auto* b = reinterpret_cast<const std::byte*>(globals.data());
-    for (std::size_t q = 1; q < out.size(); ++q) out[q].assign(b, b + globals.size());
-  }
-  const std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
-  if (comm.rank() != 0) {
-    const std::string bytes(reinterpret_cast<const char*>(in[0].data()), in[0].size());
-    d = decode_state(bytes, file.string(), true);
-  }
-  return d;
-}
-}  // namespace
-
 Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
                 const std::vector<std::string>& changes) {
   const auto wall_start = RunClock::now();
@@ -1059,15 +1029,17 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   const parallel::Comm world = parallel::Comm::world();
   {  // the memory to read it, agreed over the ranks (a missing file is the reader's to refuse):
      // rank 0's file size, and every collective made by every rank
-    std::error_code ec;
-    double size = double(fs::file_size(file, ec));
-    if (ec) size = 0;
-    if (world.size() > 1) size = world.max(world.rank() == 0 ? size : 0.0);
+    const CheckpointBytes b = checkpoint_bytes(file);  // the file and its slices
+    double size = b.file, slices = b.slices;
+    if (world.size() > 1) {
+      size = world.max(world.rank() == 0 ? size : 0.0);
+      slices = world.max(world.rank() == 0 ? slices : 0.0);
+    }
     const int on_node = world.size() > 1 ? world.ranks_on_this_node() : 1;
     std::string shortfall;
     if (size > 0 && std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr)
       if (auto why = resume_memory_shortfall(size, world.size(), on_node, available_memory_bytes(),
-                                             world.rank() == 0))
+                                             world.rank() == 0, slices))
         shortfall = *why;
     const bool refused =
         world.size() > 1 ? world.max(shortfall.empty() ? 0.0 : 1.0) > 0 : !shortfall.empty();
@@ -1140,7 +1112,7 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
           fmt::format("{}: damaged: the summary has no interaction_radius, which a "
                       "run on several ranks needs for its ghost layer",
                       file.string()));
-    impl->scatter_state(interaction_radius);
+    impl->scatter_state(interaction_radius, std::move(d.held_global), std::move(d.held_owned));
   }
   // the VTK files of the earlier segments: the checkpoint names them relative to its folder
   if (o.write_files) {
@@ -1214,32 +1186,22 @@ void Run::checkpoint(const fs::path& path) const {
         "file "
         "or a TOML string)");
   if (r.sample_only) throw InputError("checkpoint: a sample run has no state to continue");
-  if (r.decomposed) {  // collective: the state gathered on rank 0, which writes it
-    std::string refused;
-    {
-      const Simulation whole = gather_simulation(r.decomposition, r.sim, r.comm);
-      if (r.comm.rank() == 0) try {
-          RunState st = r.st;
-          if (r.vtk_files) rebase_vtk_names(st.vtk, st.vtk.dir, fs::absolute(path).parent_path());
-          io::write_file_atomic(path, encode_state(r.s, whole, r.test, st));
-        } catch (const InputError& e) {
-          refused = e.what();
-        }
-    }
-    // every rank returns once the file is there (or with rank 0's refusal)
-    if (r.comm.max(refused.empty() ? 0.0 : 1.0) > 0)
-      throw InputError(refused.empty() ? "checkpoint: rank 0 could not write " + path.string()
-                                       : refused);
+  if (r.decomposed) {  // collective: every rank writes its slice, rank 0 the manifest
+    RunState st = r.st;
+    if (r.vtk_files) rebase_vtk_names(st.vtk, st.vtk.dir, fs::absolute(path).parent_path());
+    save_state_by_slices(path, source_of(r.s), r.decomposition, r.sim, r.test.state(), st, r.comm);
     return;
   }
   if (!r.files) {
     io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, r.st));
+    remove_slices(path);
     return;
   }
   // the VTK series named relative to the checkpoint's folder (rebase_vtk_names)
   RunState st = r.st;
   rebase_vtk_names(st.vtk, st.vtk.dir, fs::absolute(path).parent_path());
   io::write_file_atomic(path, encode_state(r.s, r.sim, r.test, st));
+  remove_slices(path);
 }
 
 }  // namespace satdem

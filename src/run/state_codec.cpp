@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -13,10 +14,43 @@
 
 namespace satdem {
 
-namespace {
+void put_particle_columns(io::ByteWriter& w, const Particles& P) {
+  w.put_vector(P.position);
+  w.put_vector(P.velocity);
+  w.put_vector(P.spin);
+  w.put_vector(P.force);
+  w.put_vector(P.torque);
+  w.put_vector(P.initial_position);
+  w.put_vector(P.radius);
+  w.put_vector(P.mass);
+  w.put_vector(P.inertia);
+  w.put_vector(P.saturation);
+  w.put_vector(P.blocked);
+  w.put_vector(P.group);
+}
 
-void put_interactions(io::ByteWriter& w, const Interactions& I) {
-  w.put_vector(I.pair);
+void get_particle_columns(io::ByteReader& r, Particles& P, std::size_t expected) {
+  P.position = r.get_vector<Vec3>("particles.position", expected);
+  const std::size_t n = P.position.size();
+  if (n > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
+    r.fail(fmt::format("damaged: {} spheres", n));
+  P.velocity = r.get_vector<Vec3>("particles.velocity", n);
+  P.spin = r.get_vector<Vec3>("particles.spin", n);
+  P.force = r.get_vector<Vec3>("particles.force", n);
+  P.torque = r.get_vector<Vec3>("particles.torque", n);
+  P.initial_position = r.get_vector<Vec3>("particles.initial_position", n);
+  P.radius = r.get_vector<double>("particles.radius", n);
+  P.mass = r.get_vector<double>("particles.mass", n);
+  P.inertia = r.get_vector<double>("particles.inertia", n);
+  P.saturation = r.get_vector<double>("particles.saturation", n);
+  P.blocked = r.get_vector<std::uint8_t>("particles.blocked", n);
+  P.group = r.get_vector<std::uint8_t>("particles.group", n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(P.radius[i] > 0 && P.mass[i] > 0 && P.inertia[i] > 0))
+      r.fail(fmt::format("damaged: sphere {} has a non-positive radius, mass or inertia", i));
+}
+
+void put_interaction_columns(io::ByteWriter& w, const Interactions& I) {
   w.put_vector(I.geometry);
   w.put_vector(I.normal);
   w.put_vector(I.eps_s);
@@ -32,11 +66,10 @@ void put_interactions(io::ByteWriter& w, const Interactions& I) {
   w.put_vector(I.state);
 }
 
-Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std::string& which) {
-  Interactions I;
+void get_interaction_columns(io::ByteReader& r, Interactions& I, std::size_t m,
+                             const std::string& which) {
   auto name = [&](const char* field) { return which + "." + field; };
-  I.pair = r.get_vector<std::array<Index, 2>>(name("pair"));
-  const std::size_t m = I.pair.size();
+  I.pair.resize(m);
   I.geometry = r.get_vector<model::InteractionGeometry>(name("geometry"), m);
   I.normal = r.get_vector<Vec3>(name("normal"), m);
   I.eps_s = r.get_vector<Vec3>(name("eps_s"), m);
@@ -51,6 +84,26 @@ Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std:
   I.damage = r.get_vector<float>(name("damage"), m);
   I.state = r.get_vector<std::uint8_t>(name("state"), m);
   for (std::size_t k = 0; k < m; ++k) {
+    if (I.state[k] > (kActive | kAtCap | kBroken | kRetired))
+      r.fail(fmt::format("damaged: {} {} has state {}", which, k, I.state[k]));
+    if (!(I.geometry[k].d0 > 0) || !(I.geometry[k].area > 0))
+      r.fail(fmt::format("damaged: {} {} has a non-positive reference distance or area", which, k));
+  }
+}
+
+namespace {
+
+void put_interactions(io::ByteWriter& w, const Interactions& I) {
+  w.put_vector(I.pair);
+  put_interaction_columns(w, I);
+}
+
+Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std::string& which) {
+  Interactions I;
+  I.pair = r.get_vector<std::array<Index, 2>>(which + ".pair");
+  const std::size_t m = I.pair.size();
+  get_interaction_columns(r, I, m, which);
+  for (std::size_t k = 0; k < m; ++k) {
     const auto [a, b] = I.pair[k];
     if (a < 0 || b <= a || static_cast<std::size_t>(b) >= spheres)
       r.fail(fmt::format(
@@ -58,10 +111,6 @@ Interactions get_interactions(io::ByteReader& r, std::size_t spheres, const std:
           k, a, b, spheres));
     if (k > 0 && !(I.pair[k - 1] < I.pair[k]))
       r.fail(fmt::format("damaged: {} {} is out of order (pairs must be sorted)", which, k));
-    if (I.state[k] > (kActive | kAtCap | kBroken | kRetired))
-      r.fail(fmt::format("damaged: {} {} has state {}", which, k, I.state[k]));
-    if (!(I.geometry[k].d0 > 0) || !(I.geometry[k].area > 0))
-      r.fail(fmt::format("damaged: {} {} has a non-positive reference distance or area", which, k));
   }
   return I;
 }
@@ -85,19 +134,7 @@ void put_simulation(io::ByteWriter& w, const Simulation& sim) {
     w.put(wall.target_stress);
     w.put(wall.force);
   }
-  const Particles& P = sim.particles;
-  w.put_vector(P.position);
-  w.put_vector(P.velocity);
-  w.put_vector(P.spin);
-  w.put_vector(P.force);
-  w.put_vector(P.torque);
-  w.put_vector(P.initial_position);
-  w.put_vector(P.radius);
-  w.put_vector(P.mass);
-  w.put_vector(P.inertia);
-  w.put_vector(P.saturation);
-  w.put_vector(P.blocked);
-  w.put_vector(P.group);
+  put_particle_columns(w, sim.particles);
   put_interactions(w, sim.links);
   put_interactions(w, sim.contacts);
   const Simulation::NeighborState ns = sim.neighbor_state();
@@ -135,25 +172,10 @@ void get_simulation(io::ByteReader& r, Simulation& sim, bool may_be_empty) {
     wall.force = r.get<double>("wall.force");
   }
   Particles& P = sim.particles;
-  P.position = r.get_vector<Vec3>("particles.position");
-  const std::size_t n = P.position.size();
-  if ((n == 0 && !may_be_empty) || n > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
-    r.fail(fmt::format("damaged: {} spheres", n));
-  P.velocity = r.get_vector<Vec3>("particles.velocity", n);
-  P.spin = r.get_vector<Vec3>("particles.spin", n);
-  P.force = r.get_vector<Vec3>("particles.force", n);
-  P.torque = r.get_vector<Vec3>("particles.torque", n);
-  P.initial_position = r.get_vector<Vec3>("particles.initial_position", n);
-  P.radius = r.get_vector<double>("particles.radius", n);
-  P.mass = r.get_vector<double>("particles.mass", n);
-  P.inertia = r.get_vector<double>("particles.inertia", n);
-  P.saturation = r.get_vector<double>("particles.saturation", n);
-  P.blocked = r.get_vector<std::uint8_t>("particles.blocked", n);
-  P.group = r.get_vector<std::uint8_t>("particles.group", n);
+  get_particle_columns(r, P);
+  const std::size_t n = P.size();
+  if (n == 0 && !may_be_empty) r.fail(fmt::format("damaged: {} spheres", n));
   P.initial_links.assign(n, 0.0);  // from the run section (decode_state)
-  for (std::size_t i = 0; i < n; ++i)
-    if (!(P.radius[i] > 0 && P.mass[i] > 0 && P.inertia[i] > 0))
-      r.fail(fmt::format("damaged: sphere {} has a non-positive radius, mass or inertia", i));
   sim.links = get_interactions(r, n, "link");
   sim.contacts = get_interactions(r, n, "contact");
   Simulation::NeighborState ns;
@@ -439,10 +461,60 @@ void get_pore_water(io::ByteReader& r, Simulation& sim, RunState& st) {
   st.pore_csv = r.get_string("pore_water.csv");
 }
 
+namespace {
+
+void put_slice_list(io::ByteWriter& w, const SliceList& list) {
+  w.put(list.spheres);
+  w.put<std::uint64_t>(list.slices.size());
+  for (const SliceEntry& e : list.slices) {
+    w.put_string(e.file);
+    w.put(e.bytes);
+    w.put(e.checksum);
+    w.put(e.spheres);
+  }
+}
+
+SliceList get_slice_list(io::ByteReader& r) {
+  SliceList list;
+  list.spheres = r.get<std::uint64_t>("slices.spheres");
+  const auto count = r.get<std::uint64_t>("slices.count");
+  if (count == 0 || list.spheres == 0 ||
+      list.spheres > static_cast<std::uint64_t>(std::numeric_limits<Index>::max()))
+    r.fail(fmt::format("damaged: {} slices of {} spheres", count, list.spheres));
+  std::uint64_t sum = 0;
+  for (std::uint64_t k = 0; k < count; ++k) {
+    SliceEntry e;
+    e.file = r.get_string("slices.file");
+    // a file in a folder beside the manifest: relative, no "..", nothing but plain characters
+    const bool plain = !e.file.empty() && e.file.front() != '/' &&
+                       e.file.find("..") == std::string::npos &&
+                       std::all_of(e.file.begin(), e.file.end(), [](char c) {
+                         return std::isalnum(static_cast<unsigned char>(c)) || c == '.' ||
+                                c == '-' || c == '_' || c == '/';
+                       });
+    if (!plain) r.fail(fmt::format("damaged: slice {} is named '{}'", k, e.file));
+    e.bytes = r.get<std::uint64_t>("slices.bytes");
+    e.checksum = r.get<std::uint64_t>("slices.checksum");
+    e.spheres = r.get<std::uint64_t>("slices.spheres");
+    if (e.spheres > list.spheres - sum)
+      r.fail(fmt::format("damaged: the slices hold more than {} spheres", list.spheres));
+    sum += e.spheres;
+    list.slices.push_back(std::move(e));
+    if (list.slices.size() > (std::size_t{1} << 20)) r.fail("damaged: more than 2^20 slices");
+  }
+  if (sum != list.spheres)
+    r.fail(fmt::format("inconsistent sizes: the slices hold {} spheres, the run {}", sum,
+                       list.spheres));
+  return list;
+}
+
+}  // namespace
+
 /// The checkpoint file's bytes, built in `buffer` (whose capacity is reused: a state of the same
 /// size is serialised again without allocating).
 std::string encode_state(const ScenarioSource& source, const Simulation& sim,
-                         const LabTest::State& test, const RunState& st, std::string buffer) {
+                         const LabTest::State& test, const RunState& st, std::string buffer,
+                         const SliceList* slices) {
   io::CheckpointWriter w(std::move(buffer));
   w.begin_section("run");
   put_run(w.data(), source, st, sim.particles.initial_links);
@@ -463,14 +535,22 @@ std::string encode_state(const ScenarioSource& source, const Simulation& sim,
     put_pore_water(w.data(), sim, st);
     w.end_section();
   }
+  if (slices) {
+    w.begin_section("slices");
+    put_slice_list(w.data(), *slices);
+    w.end_section();
+  }
   return w.finish();
+}
+
+ScenarioSource source_of(const Scenario& s) {
+  return {s.source_text, s.source_origin, s.source_dir.string(), s.file.string(),
+          s.source_overrides};
 }
 
 std::string encode_state(const Scenario& s, const Simulation& sim, const LabTest& test,
                          const RunState& st, std::string buffer) {
-  const ScenarioSource source{s.source_text, s.source_origin, s.source_dir.string(),
-                              s.file.string(), s.source_overrides};
-  return encode_state(source, sim, test.state(), st, std::move(buffer));
+  return encode_state(source_of(s), sim, test.state(), st, std::move(buffer));
 }
 
 std::string encode_globals(const DecodedState& d) {
@@ -498,7 +578,9 @@ DecodedState decode_state(std::string_view bytes, const std::string& name, bool 
   get_run(run, d.source, d.st, initial_links);
   run.expect_end();
   io::ByteReader simulation = io::section_reader(sections, "simulation", name);
-  get_simulation(simulation, d.sim, globals);
+  const bool manifest = std::any_of(sections.begin(), sections.end(),
+                                    [](const auto& sec) { return sec.first == "slices"; });
+  get_simulation(simulation, d.sim, globals || manifest);
   simulation.expect_end();
   io::ByteReader lab = io::section_reader(sections, "lab_test", name);
   d.test = get_lab_test(lab);
@@ -509,6 +591,17 @@ DecodedState decode_state(std::string_view bytes, const std::string& name, bool 
     io::ByteReader impact = io::section_reader(sections, "impact", name);
     get_impact(impact, d.sim, d.test, d.st);
     impact.expect_end();
+    break;
+  }
+  // a checkpoint written by slices: this file is its manifest, the spheres are in the slices
+  for (const auto& [section, data] : sections) {
+    if (section != "slices") continue;
+    io::ByteReader list = io::section_reader(sections, "slices", name);
+    d.slices = get_slice_list(list);
+    list.expect_end();
+    if (d.sim.particles.size() != 0)
+      list.fail("damaged: a checkpoint's manifest holds spheres besides its slices");
+    globals = true;
     break;
   }
   // the pore water's section, for a run with material.water_model = "pore_pressure"
