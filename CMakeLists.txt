@@ -310,7 +310,7 @@ endif()
 
 # The libFuzzer targets (fuzz/run.sh runs them; SATDEM_FUZZ_BINARIES=build-asan/fuzz uses these).
 if(SATDEM_FUZZ)
-  foreach(target scenario sample checkpoint)
+  foreach(target scenario sample checkpoint slice)
     add_executable(${target}_fuzzer fuzz/${target}_fuzzer.cpp)
     target_link_libraries(${target}_fuzzer PRIVATE satdem_campaign)
     target_link_options(${target}_fuzzer PRIVATE -fsanitize=fuzzer)

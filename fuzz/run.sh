@@ -12,7 +12,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-${SATDEM_FUZZ_SECONDS:-60}}
-TARGETS=${2:-"scenario sample checkpoint"}
+TARGETS=${2:-"scenario sample checkpoint slice"}
 BUILD=${SATDEM_FUZZ_BUILD:-build-fuzz}
 CXX=${SATDEM_FUZZ_CXX:-clang++}
 JOBS=${SATDEM_FUZZ_JOBS:-2}

@@ -110,7 +110,7 @@ void check_ascending(io::ByteReader& r, const std::vector<std::uint64_t>& v, std
 
 bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(&a, &b, sizeof(Vec3)) == 0; }
 
-std::string vec_text(const Vec3& v) { return fmt::format("({}, {}, {})", v[0], v[1], v[2]); }
+std::string position_text(const Vec3& v) { return fmt::format("({}, {}, {})", v[0], v[1], v[2]); }
 
 }  // namespace
 
@@ -254,7 +254,7 @@ HeldState held_state_of(std::vector<StateSlice>& slices, bool impact, const std:
         if (!same_bits(x, at))
           throw InputError(fmt::format(
               "{}: damaged: sphere {} is at {} in its slice and at {} as another's partner", name,
-              g, vec_text(at), vec_text(x)));
+              g, position_text(at), position_text(x)));
         continue;
       }
       if (k > 0 && partners[k - 1][0] == g) {
@@ -262,7 +262,7 @@ HeldState held_state_of(std::vector<StateSlice>& slices, bool impact, const std:
         if (!same_bits(first, x))
           throw InputError(fmt::format(
               "{}: damaged: partner sphere {} is at {} in one slice and at {} in another", name, g,
-              vec_text(first), vec_text(x)));
+              position_text(first), position_text(x)));
         continue;
       }
       kept.push_back(partners[k]);
@@ -473,6 +473,12 @@ void check_spheres_against_summary(const DecodedState& d, std::uint64_t spheres,
 StateSlice read_slice(const fs::path& file, const DecodedState& d, std::size_t k) {
   const SliceEntry& e = d.slices->slices[k];
   const fs::path path = file.parent_path() / e.file;
+  std::error_code ec;
+  if (!fs::exists(path, ec))
+    throw InputError(
+        fmt::format("{}: missing: a slice the checkpoint {} names (a checkpoint by "
+                    "slices is its manifest and the folder beside it)",
+                    path.string(), file.string()));
   const std::string bytes = io::read_checkpoint_file(path);
   const std::string name = path.string();
   if (bytes.size() != e.bytes || header_checksum(bytes) != e.checksum)

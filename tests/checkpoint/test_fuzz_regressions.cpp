@@ -6,6 +6,7 @@
 
 #include "checkpoint_helpers.hpp"
 #include "core/error.hpp"
+#include "run/state_slices.hpp"
 #include "sample/sample_file.hpp"
 
 namespace fs = std::filesystem;
@@ -48,6 +49,7 @@ TEST(FuzzRegressions, EachInputIsHandled) {
   });
   replay("sample", [](const std::string& b) { sample::parse_sample(b, "fuzz.satdem"); });
   replay("checkpoint", [](const std::string& b) { validate_checkpoint(b, "fuzz.satdem-ckpt"); });
+  replay("slice", [](const std::string& b) { decode_slice(b, "fuzz.satdem-slice", 0); });
 }
 
 TEST(FuzzRegressions, TableHeaderWithoutAKey) {

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "domain/local_domain.hpp"
@@ -132,6 +133,49 @@ inline std::int64_t mismatches(const LocalDomain& d, const Simulation& whole) {
            !same(L.spin[k], whole.particles.spin[i]);
   }
   return bad;
+}
+
+template <class T>
+inline bool same_column(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(static_cast<const void*>(a.data()),
+                                   static_cast<const void*>(b.data()), a.size() * sizeof(T)) == 0);
+}
+
+/// Every column of two particle sets, and of two interaction lists, to the bit; the first
+/// differing column's name, or empty.
+inline std::string first_difference(const Particles& a, const Particles& b) {
+  if (!same_column(a.position, b.position)) return "position";
+  if (!same_column(a.velocity, b.velocity)) return "velocity";
+  if (!same_column(a.spin, b.spin)) return "spin";
+  if (!same_column(a.force, b.force)) return "force";
+  if (!same_column(a.torque, b.torque)) return "torque";
+  if (!same_column(a.initial_position, b.initial_position)) return "initial_position";
+  if (!same_column(a.radius, b.radius)) return "radius";
+  if (!same_column(a.mass, b.mass)) return "mass";
+  if (!same_column(a.inertia, b.inertia)) return "inertia";
+  if (!same_column(a.saturation, b.saturation)) return "saturation";
+  if (!same_column(a.blocked, b.blocked)) return "blocked";
+  if (!same_column(a.group, b.group)) return "group";
+  if (!same_column(a.initial_links, b.initial_links)) return "initial_links";
+  return {};
+}
+inline std::string first_difference(const Interactions& a, const Interactions& b) {
+  if (!same_column(a.pair, b.pair)) return "pair";
+  if (!same_column(a.geometry, b.geometry)) return "geometry";
+  if (!same_column(a.normal, b.normal)) return "normal";
+  if (!same_column(a.eps_s, b.eps_s)) return "eps_s";
+  if (!same_column(a.theta_b, b.theta_b)) return "theta_b";
+  if (!same_column(a.theta_t, b.theta_t)) return "theta_t";
+  if (!same_column(a.history, b.history)) return "history";
+  if (!same_column(a.force_b, b.force_b)) return "force_b";
+  if (!same_column(a.torque_a, b.torque_a)) return "torque_a";
+  if (!same_column(a.torque_b, b.torque_b)) return "torque_b";
+  if (!same_column(a.sigma_n, b.sigma_n)) return "sigma_n";
+  if (!same_column(a.water_pressure, b.water_pressure)) return "water_pressure";
+  if (!same_column(a.damage, b.damage)) return "damage";
+  if (!same_column(a.state, b.state)) return "state";
+  return {};
 }
 
 /// The one-rank run over kSteps, checked to exercise breaking links and contacts.

@@ -1,14 +1,19 @@
 // A decomposed run (domain/local_domain.hpp) against the one-rank run, bit for bit, one domain
 // per MPI rank and the exchange through MPI (Comm::exchange): satdem_mpi_tests under mpirun
 // (ctest Mpi.Ranks1, Ranks2, Ranks4).
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 
 #include "decomposed_fixture.hpp"
 #include "loading/lab_test.hpp"
 #include "parallel/comm.hpp"
+#include "run/state_slices.hpp"
 
 using namespace satdem;
 using namespace satdem::testing;
+
+namespace fs = std::filesystem;
 
 TEST(Decomposed, OneDomainPerRankGivesTheOneRankRun) {
   // under mpirun: each rank runs its domain and the exchange goes through MPI; on one rank (the
@@ -209,4 +214,71 @@ TEST(Decomposed, GatheredStateResumesOnAnyRankCount) {
   EXPECT_EQ(e.sim.global_count(static_cast<std::int64_t>(e.sim.total_broken_links())),
             static_cast<std::int64_t>(s.whole.total_broken_links()));
   EXPECT_EQ(e.sim.observe().broken_links, s.whole.observe().broken_links);
+}
+
+// A checkpoint written by slices (run/state_slices.hpp): every rank its own, read back whole it is
+// the state gathered on rank 0 (what a one-file checkpoint stores), every array to the bit; read
+// over the same ranks, each rank holds again the spheres it owned, at their positions. (The
+// resumed runs on other rank counts: tests/scenario/mpi_run.sh.)
+TEST(Decomposed, CheckpointBySlicesIsTheGatheredState) {
+  const parallel::Comm comm = parallel::Comm::world();
+  constexpr int kSteps = 800;
+  constexpr double kMargin = 0.0002;
+  Confined s = confined();
+  for (std::size_t i = 0; i < s.whole.particles.size(); ++i)
+    s.whole.particles.initial_links[i] = double(i % 11);
+  const parallel::Partition p = parallel::rcb_partition(s.whole.particles.position, comm.size());
+  LocalDomain d = make_local_domain(s.whole, p, comm.rank(), s.reach + kMargin,
+                                    s.smp.interaction_radius, &comm, kMargin);
+  LabTest test(s.spec);
+  test.setup(d.sim, s.smp.box_lo, s.smp.box_hi);
+  Measures m;
+  const Simulation::Observer measure = [&](const Simulation& sm) { m = test.measure(sm); };
+  for (int step = 0; step < kSteps; ++step) {
+    d.sim.step(&measure);
+    test.control(d.sim, m);
+    exchange_ghosts(d, comm);
+    redistribute_if_moved(d, comm);
+  }
+  const std::size_t n = s.whole.particles.size();
+  const fs::path file = fs::temp_directory_path() /
+                        ("satdem_sliced_" + std::to_string(comm.size()) + "_ranks.satdem-ckpt");
+  ScenarioSource source;
+  source.text = "# the test's";
+  RunState st;
+  st.summary = {{"spheres", n}};
+  save_state_by_slices(file, source, d, d.sim, test.state(), st, comm);
+  const Simulation gathered = gather_simulation(d, d.sim, comm);
+  if (comm.rank() == 0) {
+    const DecodedState back = read_state(file);
+    ASSERT_TRUE(back.slices.has_value());
+    EXPECT_EQ(back.slices->slices.size(), static_cast<std::size_t>(comm.size()));
+    EXPECT_EQ(first_difference(back.sim.particles, gathered.particles), "");
+    EXPECT_EQ(first_difference(back.sim.links, gathered.links), "");
+    EXPECT_EQ(first_difference(back.sim.contacts, gathered.contacts), "");
+    EXPECT_GT(gathered.total_broken_links(), 0u) << "the state should carry broken links";
+    EXPECT_EQ(back.sim.total_broken_links(), gathered.total_broken_links());
+    for (int w = 0; w < 6; ++w) {
+      EXPECT_TRUE(same(back.sim.walls.wall[w].position, gathered.walls.wall[w].position)) << w;
+    }
+  }
+  const DecodedState mine = read_state_over_ranks(file, comm);
+  std::vector<std::size_t> owned_before, owned_now;
+  std::int64_t moved = 0;
+  for (std::size_t k = 0; k < d.plan.local.size(); ++k)
+    if (d.plan.owned[k]) owned_before.push_back(d.plan.local[k]);
+  for (std::size_t k = 0; k < mine.held_global.size(); ++k) {
+    if (!mine.held_owned[k]) continue;
+    owned_now.push_back(mine.held_global[k]);
+    const auto it = std::lower_bound(d.plan.local.begin(), d.plan.local.end(), mine.held_global[k]);
+    moved += !same(mine.sim.particles.position[k],
+                   d.sim.particles.position[static_cast<std::size_t>(it - d.plan.local.begin())]);
+  }
+  EXPECT_EQ(owned_now, owned_before) << "rank " << comm.rank() << " reads back its own slice";
+  EXPECT_EQ(moved, 0);
+  EXPECT_EQ(mine.sim.total_broken_links(),
+            comm.rank() == 0 ? gathered.total_broken_links() : std::size_t{0})
+      << "the count of broken links is rank 0's";
+  comm.barrier();
+  if (comm.rank() == 0) remove_checkpoint(file);
 }

@@ -158,6 +158,38 @@ for case in "two_one 2 1 1" "two_four 2 4 1" "one_two 1 2 2"; do
   done
   echo "ok: a checkpoint written on $2 ranks and resumed on $3 (x $4 threads) gives the one-rank files"
 done
+# on several ranks a checkpoint is a manifest and one slice per rank in one folder beside it (the
+# older folder removed); a checkpoint of one rank is one file, the slices of a manifest it
+# replaced removed
+slices=$(ls "$work/ck_two_four/checkpoint.satdem-ckpt".slices-*/ | grep -c 'satdem-slice$')
+[ "$slices" = 4 ] || fail "the checkpoint of 4 ranks has $slices slices"
+[ "$(ls -d "$work/ck_two_four/checkpoint.satdem-ckpt".slices-* | wc -l)" = 1 ] ||
+  fail "the checkpoint of 4 ranks left two folders of slices"
+ls -d "$work/ck_two_one/checkpoint.satdem-ckpt".slices-* >/dev/null 2>&1 &&
+  fail "a checkpoint of one rank left the slices of the manifest it replaced"
+"$satdem" resume "$work/ck_two_four" --check >"$work/ck_check.log" 2>&1 ||
+  { cat "$work/ck_check.log"; fail "resume --check of a checkpoint by slices"; }
+echo "ok: a checkpoint of 4 ranks is a manifest and 4 slices; --check reads them all"
+# a damaged, a missing or a foreign slice stops every rank with a message naming it, status 2
+resume_refused() {  # resume_refused NAME PATTERN: resume $work/NAME on 2 ranks, refused with PATTERN
+  timeout 120 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" resume "$work/$1" \
+    -q >"$work/$1.log" 2>&1
+  local status=$?
+  [ "$status" = 2 ] || { cat "$work/$1.log"; fail "$1: status $status"; }
+  grep -q -- "$2" "$work/$1.log" || { cat "$work/$1.log"; fail "$1: no message '$2'"; }
+}
+for damage in truncated missing foreign; do
+  cp -r "$work/ck_two_four" "$work/ck_slice_$damage"
+  slice=$(ls "$work/ck_slice_$damage/checkpoint.satdem-ckpt".slices-*/slice-00003.satdem-slice)
+  case $damage in
+    truncated) truncate -s 5000 "$slice"; pattern="slice-00003.satdem-slice" ;;
+    missing) rm "$slice"; pattern="slice-00003.satdem-slice: missing" ;;
+    foreign) cp "$(ls "$work/ck_slice_$damage/checkpoint.satdem-ckpt".slices-*/slice-00002.satdem-slice)" "$slice"
+             pattern="not the slice the checkpoint" ;;
+  esac
+  resume_refused "ck_slice_$damage" "$pattern"
+done
+echo "ok: a truncated, missing or foreign slice stops every rank with its message"
 # a damaged checkpoint (rank 0 alone reads it) stops every rank with its message, status 2
 cp -r "$work/ck_two_four" "$work/ck_damaged"
 truncate -s 5000 "$work/ck_damaged/checkpoint.satdem-ckpt"
