@@ -367,73 +367,101 @@ void redistribute(Decomposition& d, Simulation& sim, const parallel::Comm& comm)
   }
 
   // the messages: the spheres to every rank that holds them, then the links and the contacts to
-  // the owners of their spheres (sent by the owner of the first one), each section counted
-  std::vector<std::vector<std::byte>> spheres(nr), links(nr), contacts(nr), pore(nr), out(nr);
-  std::vector<std::uint64_t> sphere_count(nr, 0), link_count(nr, 0), contact_count(nr, 0),
-      pore_count(nr, 0);
-  for (std::size_t k = 0; k < n; ++k) {
-    if (!owned[k]) continue;
-    const std::size_t g = local[k];
-    for (const std::size_t q : holders[k]) {
-      Writer w(spheres[q]);
-      put_sphere(w, sim, k, static_cast<std::int64_t>(g));
-      ++sphere_count[q];
-    }
-  }
-  auto pack = [&](const Interactions& in, std::vector<std::vector<std::byte>>& msg,
-                  std::vector<std::uint64_t>& count) {
-    for (std::size_t j = 0; j < in.size(); ++j) {
-      const auto [a, b] = in.pair[j];
+  // the owners of their spheres (sent by the owner of the first one), each section counted. Two
+  // passes over each section, one counting and one writing, so each message is written once into
+  // a buffer of its exact size (no pieces joined, no buffer grown by doubling: the part is held
+  // once more while it moves, not two or three times)
+  const Simulation::PoreWaterPairs pp = sim.pore_water_pairs();
+  auto spheres_to = [&](auto&& visit) {
+    for (std::size_t k = 0; k < n; ++k)
+      if (owned[k])
+        for (const std::size_t q : holders[k]) visit(q, k);
+  };
+  auto pairs_to = [&](const std::vector<std::array<Index, 2>>& pair, auto&& visit) {
+    for (std::size_t j = 0; j < pair.size(); ++j) {
+      const auto [a, b] = pair[j];
       if (!owned[static_cast<std::size_t>(a)]) continue;
-      const std::size_t ga = local[static_cast<std::size_t>(a)],
-                        gb = local[static_cast<std::size_t>(b)];
       const std::size_t qa = owner_of(static_cast<std::size_t>(a)),
                         qb = owner_of(static_cast<std::size_t>(b));
-      const std::size_t targets[2] = {qa, qb};
-      for (int t = 0; t < (qa == qb ? 1 : 2); ++t) {  // one copy when one rank owns both
-        Writer w(msg[targets[t]]);
-        put_interaction(w, in, j, static_cast<std::int64_t>(ga), static_cast<std::int64_t>(gb));
-        ++count[targets[t]];
-      }
+      visit(qa, j);
+      if (qb != qa) visit(qb, j);  // one copy when one rank owns both
     }
   };
-  pack(sim.links, links, link_count);
-  pack(sim.contacts, contacts, contact_count);
-  const Simulation::PoreWaterPairs pp = sim.pore_water_pairs();
-  for (std::size_t j = 0; j < pp.pair.size(); ++j) {  // as the links: by the first's owner
-    const auto [a, b] = pp.pair[j];
-    if (!owned[static_cast<std::size_t>(a)]) continue;
-    const std::size_t ga = local[static_cast<std::size_t>(a)],
-                      gb = local[static_cast<std::size_t>(b)];
-    const std::size_t qa = owner_of(static_cast<std::size_t>(a)),
-                      qb = owner_of(static_cast<std::size_t>(b));
-    const std::size_t targets[2] = {qa, qb};
-    for (int t = 0; t < (qa == qb ? 1 : 2); ++t) {
-      Writer w(pore[targets[t]]);
-      put_pore_pair(w, pp, j, static_cast<std::int64_t>(ga), static_cast<std::int64_t>(gb));
-      ++pore_count[targets[t]];
-    }
-  }
+  auto global_of = [&](Index a) {
+    return static_cast<std::int64_t>(local[static_cast<std::size_t>(a)]);
+  };
+  auto put_sphere_to = [&](Writer& w, std::size_t k) {
+    put_sphere(w, sim, k, static_cast<std::int64_t>(local[k]));
+  };
+  auto put_link_to = [&](const Interactions& in) {
+    return [&in, &global_of](Writer& w, std::size_t j) {
+      put_interaction(w, in, j, global_of(in.pair[j][0]), global_of(in.pair[j][1]));
+    };
+  };
+  auto put_pore_to = [&](Writer& w, std::size_t j) {
+    put_pore_pair(w, pp, j, global_of(pp.pair[j][0]), global_of(pp.pair[j][1]));
+  };
+  // the bytes of one record of each kind (fixed: put_*() write fixed-size fields)
+  auto record_bytes = [](std::size_t count, auto&& put) -> std::size_t {
+    if (count == 0) return 0;
+    std::vector<std::byte> probe;
+    Writer w(probe);
+    put(w, 0);
+    return probe.size();
+  };
+  std::size_t first_owned = 0;
+  while (first_owned < n && !owned[first_owned]) ++first_owned;
+  const std::size_t sphere_bytes = record_bytes(
+      first_owned < n ? 1 : 0, [&](Writer& w, std::size_t) { put_sphere_to(w, first_owned); });
+  const std::size_t link_bytes = record_bytes(sim.links.size(), put_link_to(sim.links));
+  const std::size_t contact_bytes = record_bytes(sim.contacts.size(), put_link_to(sim.contacts));
+  const std::size_t pore_bytes = record_bytes(pp.pair.size(), put_pore_to);
+  std::vector<std::uint64_t> sphere_count(nr, 0), link_count(nr, 0), contact_count(nr, 0),
+      pore_count(nr, 0);
+  spheres_to([&](std::size_t q, std::size_t) { ++sphere_count[q]; });
+  pairs_to(sim.links.pair, [&](std::size_t q, std::size_t) { ++link_count[q]; });
+  pairs_to(sim.contacts.pair, [&](std::size_t q, std::size_t) { ++contact_count[q]; });
+  pairs_to(pp.pair, [&](std::size_t q, std::size_t) { ++pore_count[q]; });
+  std::vector<std::vector<std::byte>> out(nr);
+  std::vector<std::size_t> expected(nr);
   for (std::size_t q = 0; q < nr; ++q) {
-    // each piece freed once copied: a rank that sends much (a resumed run's rank 0 sends every
-    // part) holds its messages once, not twice
-    out[q].reserve(4 * sizeof(std::uint64_t) + spheres[q].size() + links[q].size() +
-                   contacts[q].size() + pore[q].size());
-    Writer w(out[q]);
-    w.put(sphere_count[q]);
-    out[q].insert(out[q].end(), spheres[q].begin(), spheres[q].end());
-    spheres[q] = {};
-    w.put(link_count[q]);
-    out[q].insert(out[q].end(), links[q].begin(), links[q].end());
-    links[q] = {};
-    w.put(contact_count[q]);
-    out[q].insert(out[q].end(), contacts[q].begin(), contacts[q].end());
-    contacts[q] = {};
-    w.put(pore_count[q]);
-    out[q].insert(out[q].end(), pore[q].begin(), pore[q].end());
-    pore[q] = {};
+    expected[q] = 4 * sizeof(std::uint64_t) + sphere_count[q] * sphere_bytes +
+                  link_count[q] * link_bytes + contact_count[q] * contact_bytes +
+                  pore_count[q] * pore_bytes;
+    out[q].reserve(expected[q]);
   }
-  std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
+  auto counts = [&](const std::vector<std::uint64_t>& c) {
+    for (std::size_t q = 0; q < nr; ++q) Writer(out[q]).put(c[q]);
+  };
+  counts(sphere_count);
+  spheres_to([&](std::size_t q, std::size_t k) {
+    Writer w(out[q]);
+    put_sphere_to(w, k);
+  });
+  counts(link_count);
+  pairs_to(sim.links.pair, [&, put = put_link_to(sim.links)](std::size_t q, std::size_t j) {
+    Writer w(out[q]);
+    put(w, j);
+  });
+  counts(contact_count);
+  pairs_to(sim.contacts.pair, [&, put = put_link_to(sim.contacts)](std::size_t q, std::size_t j) {
+    Writer w(out[q]);
+    put(w, j);
+  });
+  counts(pore_count);
+  pairs_to(pp.pair, [&](std::size_t q, std::size_t j) {
+    Writer w(out[q]);
+    put_pore_to(w, j);
+  });
+  for (std::size_t q = 0; q < nr; ++q)
+    if (out[q].size() != expected[q])
+      throw std::logic_error("redistribute: a message's size is not its records'");
+  // the old arrays are all in the messages now: freed before the new ones arrive (a resumed run's
+  // ranks send every sphere they read, so the part is held once, not twice, while it moves)
+  sim.links = Interactions();
+  sim.contacts = Interactions();
+  sim.particles = Particles();
+  std::vector<std::vector<std::byte>> in = comm.exchange_bytes(std::move(out));
   out = {};
 
   // this rank's new arrays, in global order

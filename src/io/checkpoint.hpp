@@ -78,6 +78,13 @@ class ByteWriter {
     put<std::uint64_t>(v.size());
     if (!v.empty()) bytes_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
+  /// As put_vector() of the elements v[rows[0]], v[rows[1]], ... (without copying them out).
+  template <class T>
+  void put_rows(const std::vector<T>& v, const std::vector<std::size_t>& rows) {
+    static_assert(kStoredAsBytes<T>);
+    put<std::uint64_t>(rows.size());
+    for (const std::size_t r : rows) bytes_.append(reinterpret_cast<const char*>(&v[r]), sizeof(T));
+  }
   void put_string(std::string_view s) {
     put<std::uint64_t>(s.size());
     bytes_.append(s);

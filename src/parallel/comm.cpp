@@ -165,10 +165,21 @@ std::vector<double> Comm::all_gather(std::span<const double> local) const {
 
 std::vector<std::vector<std::byte>> Comm::exchange_bytes(
     const std::vector<std::vector<std::byte>>& out) const {
+  return exchange_bytes_impl(out, nullptr);
+}
+
+std::vector<std::vector<std::byte>> Comm::exchange_bytes(
+    std::vector<std::vector<std::byte>>&& out) const {
+  auto& self = out.at(static_cast<std::size_t>(rank_));
+  return exchange_bytes_impl(out, &self);
+}
+
+std::vector<std::vector<std::byte>> Comm::exchange_bytes_impl(
+    const std::vector<std::vector<std::byte>>& out, std::vector<std::byte>* movable_self) const {
   const auto n = static_cast<std::size_t>(size_);
   std::vector<std::vector<std::byte>> in(n);
   if (!mpi_) {
-    in[0] = out[0];
+    in[0] = movable_self ? std::move(*movable_self) : out[0];
     return in;
   }
   std::vector<std::uint64_t> send_sizes(n), receive_sizes(n);
@@ -179,8 +190,9 @@ std::vector<std::vector<std::byte>> Comm::exchange_bytes(
   constexpr int kTag = 0x5a7e;
   const auto self = static_cast<std::size_t>(rank_);
   for (std::size_t q = 0; q < n; ++q) {
+    if (q == self) continue;
     in[q].resize(static_cast<std::size_t>(receive_sizes[q]));
-    if (q == self || in[q].empty()) continue;
+    if (in[q].empty()) continue;
     requests.emplace_back();
     MPI_Irecv(in[q].data(), static_cast<int>(in[q].size()), MPI_BYTE, static_cast<int>(q), kTag,
               MPI_COMM_WORLD, &requests.back());
@@ -191,7 +203,7 @@ std::vector<std::vector<std::byte>> Comm::exchange_bytes(
     MPI_Isend(out[q].data(), static_cast<int>(out[q].size()), MPI_BYTE, static_cast<int>(q), kTag,
               MPI_COMM_WORLD, &requests.back());
   }
-  in[self] = out[self];
+  in[self] = movable_self ? std::move(*movable_self) : out[self];
   MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
   return in;
 }
@@ -219,6 +231,12 @@ std::vector<double> Comm::all_gather(std::span<const double> local) const {
 std::vector<std::vector<std::byte>> Comm::exchange_bytes(
     const std::vector<std::vector<std::byte>>& out) const {
   return {out.at(0)};
+}
+std::vector<std::vector<std::byte>> Comm::exchange_bytes(
+    std::vector<std::vector<std::byte>>&& out) const {
+  std::vector<std::vector<std::byte>> in(1);
+  in[0] = std::move(out.at(0));
+  return in;
 }
 void Comm::exchange(const std::vector<std::vector<double>>&,
                     std::vector<std::vector<double>>&) const {}

@@ -79,11 +79,19 @@ class Comm {
   /// sender. A rank's message to itself is copied.
   std::vector<std::vector<std::byte>> exchange_bytes(
       const std::vector<std::vector<std::byte>>& out) const;
+  /// The same, taking the messages: the one to itself is moved, not copied (a migration whose
+  /// spheres mostly stay where they are holds them once, not twice). `out` is left emptied or
+  /// unspecified.
+  std::vector<std::vector<std::byte>> exchange_bytes(
+      std::vector<std::vector<std::byte>>&& out) const;
   void barrier() const;
   /// How many ranks of this communicator share this rank's machine (its memory; collective).
   int ranks_on_this_node() const;
 
  private:
+  // the MPI build's exchange_bytes (not defined in a build without MPI)
+  std::vector<std::vector<std::byte>> exchange_bytes_impl(
+      const std::vector<std::vector<std::byte>>& out, std::vector<std::byte>* movable_self) const;
   Comm(int rank, int size, bool mpi) : rank_(rank), size_(size), mpi_(mpi) {}
   int rank_ = 0;
   int size_ = 1;

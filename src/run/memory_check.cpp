@@ -51,13 +51,13 @@ constexpr double kWholeSampleStage = 550;
 /// its ghosts.
 constexpr double kCellsStage = 800;
 constexpr double kRootSampleHeld = 80;
-/// A checkpoint of a decomposed run is gathered on rank 0 (the whole state in one process, then
-/// encoded): measured on 2 ranks at 257,658 spheres with --checkpoint-every, rank 0 1,912 MB
-/// against the other rank's 839 MB, 4.2 kB per sphere of the run on rank 0 besides its part (8.6 kB
-/// before the arriving interactions were held in one list, 2026-12-21); the other ranks encode
-/// their part for it, 839 MB against 495 MB without checkpoints, 2.7 kB per sphere held.
-constexpr double kGatherRoot = 4600;
-constexpr double kGatherPart = 2900;
+/// A checkpoint of a decomposed run is written by slices: each rank encodes its owned spheres
+/// and their interactions into one buffer of their size (run/state_slices.cpp). Measured
+/// (2026-12-21, 257,658 spheres, --checkpoint-every 2 against none): on 2 ranks 623 and 609 MB
+/// against 494 and 489 MB (0.8 kB per sphere held), on 4 ranks 315-333 against 255-275 MB
+/// (0.75 kB). Until then a checkpoint was gathered on rank 0: 1,912 MB there, 4.2 kB per sphere
+/// of the run besides its part.
+constexpr double kSlicePart = 1000;
 constexpr double kUsable = 0.9;  ///< of the available memory
 
 /// A number read from the first line of a file, or a negative value.
@@ -88,7 +88,7 @@ double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool 
   const double held = (1 + kGhostShare) * spheres / ranks;
   double part = kPartSetupFactor * held * per_sphere;
   if (root && !by_cells) part += kRootSampleHeld * spheres;
-  if (checkpoints) part += kGatherPart * held + (root ? kGatherRoot * spheres : 0.0);
+  if (checkpoints) part += kSlicePart * held;
   if (by_cells) return std::max(kCellsStage * held, part);
   return root ? std::max(kWholeSampleStage * spheres, part) : part;
 }
@@ -111,19 +111,12 @@ std::optional<std::string> memory_shortfall(double spheres, double links_per_sph
         "used): use a smaller sample, larger spheres, or a larger machine",
         gb * need, spheres, 1e-3 * kSetupFactor * engine_bytes_per_sphere(links_per_sphere),
         links_per_sphere, gb * available_bytes);
-  const bool root_heavy = root_here && checkpoints;
   return fmt::format(
       "the run needs about {:.1f} GB on each of the {} ranks on this machine ({:.3g} spheres over "
-      "{} ranks, {:.0f} links per sphere{}), {:.1f} GB in all, but {:.1f} GB of memory is "
+      "{} ranks, {:.0f} links per sphere), {:.1f} GB in all, but {:.1f} GB of memory is "
       "available (90 % of it may be used): use more machines, fewer ranks per machine (more "
-      "threads each){}",
-      gb * peak, on_node, spheres, ranks, links_per_sphere,
-      root_heavy ? fmt::format("; rank 0 gathers each checkpoint, {:.1f} GB", gb * root_peak)
-                 : std::string(),
-      gb * need, gb * available_bytes,
-      root_heavy ? ", or more memory on rank 0's machine (it gathers the whole state to write a "
-                   "checkpoint, at --checkpoint-every and at a stop signal)"
-                 : "");
+      "threads each)",
+      gb * peak, on_node, spheres, ranks, links_per_sphere, gb * need, gb * available_bytes);
 }
 
 namespace {
@@ -132,39 +125,52 @@ namespace {
 /// (2.54 F: the file's bytes, then the decoded state); on several, rank 0 reads and decodes the
 /// whole state and migrates it out (1,707 MB on 2 ranks, 1,542 MB on 4: 2.8-3.1 F besides its
 /// part), the others hold their part (637 MB on 2 ranks, 329-343 MB on 4: 3.3-3.6 F / ranks).
+/// By slices (the same state, 407 MB of slices, 2026-12-21): one rank 975 MB (2.4 F); on M
+/// ranks each rank holds its part (3.3-3.5 F / M, the migration's messages included) and the
+/// slices it reads while it reads them (0.75 of their bytes): written on 2 and read on 2, 837 and
+/// 703 MB; on 4, the two ranks that read a slice each 484 and 478 MB, the two others 329 and 342;
+/// written on 4 and read on 4, 360-440 MB.
 constexpr double kResumeOne = 2.8;
 constexpr double kResumeRoot = 3.4;
 constexpr double kResumePart = 4.0;
+constexpr double kResumeShare = 1.0;
 }  // namespace
 
-double resume_peak_bytes(double file_bytes, int ranks, bool root, double slice_bytes) {
-  if (ranks <= 1) return kResumeOne * (file_bytes + slice_bytes);
-  return kResumePart * (file_bytes + slice_bytes) / ranks +
-         (root || slice_bytes > 0 ? kResumeRoot * file_bytes : 0.0);
+double resume_peak_bytes(double file_bytes, int ranks, bool root, const SliceBytes& slices) {
+  if (ranks <= 1) return kResumeOne * (file_bytes + slices.total);
+  if (slices.count == 0)
+    return kResumePart * file_bytes / ranks + (root ? kResumeRoot * file_bytes : 0.0);
+  // every rank decodes the manifest; a rank reads ceil(count / ranks) slices at most
+  const double share =
+      slices.largest * double((slices.count + std::size_t(ranks) - 1) / std::size_t(ranks));
+  return kResumePart * slices.total / ranks + kResumeShare * share + kResumeRoot * file_bytes;
 }
 
 std::optional<std::string> resume_memory_shortfall(double file_bytes, int ranks, int ranks_on_node,
                                                    double available_bytes, bool root_here,
-                                                   double slice_bytes) {
+                                                   const SliceBytes& slices) {
   const int on_node = std::max(1, ranks_on_node);
-  const double peak = resume_peak_bytes(file_bytes, ranks, false, slice_bytes);
-  const double need =
-      ranks > 1 && root_here
-          ? resume_peak_bytes(file_bytes, ranks, true, slice_bytes) + (on_node - 1) * peak
-          : on_node * peak;
+  const double peak = resume_peak_bytes(file_bytes, ranks, false, slices);
+  const double need = ranks > 1 && root_here ? resume_peak_bytes(file_bytes, ranks, true, slices) +
+                                                   (on_node - 1) * peak
+                                             : on_node * peak;
   if (!(need > kUsable * available_bytes)) return std::nullopt;
   const double gb = 1e-9;
   return fmt::format(
-      "resuming it needs about {:.1f} GB on this machine (a checkpoint of {:.1f} GB{}), but "
+      "resuming it needs about {:.1f} GB on this machine (a checkpoint of {:.1f} GB{}{}), but "
       "{:.1f} GB of memory is available (90 % of it may be used): resume it on a larger "
       "machine{}",
-      gb * need, gb * (file_bytes + slice_bytes),
+      gb * need, gb * (file_bytes + slices.total),
+      slices.count > 0 ? fmt::format(" in {} slices", slices.count) : std::string(),
       ranks > 1 ? fmt::format(" over {} ranks, {} on this machine{}", ranks, on_node,
-                              root_here && slice_bytes == 0
+                              root_here && slices.count == 0
                                   ? ", rank 0 among them: it reads the whole state"
                                   : "")
                 : std::string(),
-      gb * available_bytes, ranks > 1 ? ", or with fewer ranks on rank 0's machine" : "");
+      gb * available_bytes,
+      ranks > 1 ? (slices.count == 0 ? ", or with fewer ranks on rank 0's machine"
+                                     : ", or on more ranks (each reads and holds less)")
+                : "");
 }
 
 double available_memory_bytes() {

@@ -39,14 +39,20 @@ std::optional<std::string> memory_shortfall(double spheres, double links_per_sph
                                             bool by_cells = false);
 
 /// The peak bytes of one rank resuming a checkpoint of `file_bytes` over `ranks` ranks (measured
-/// factors of the file's size: rank 0 reads and decodes the whole state, the others hold their
-/// part), and, as memory_shortfall(), why the ranks on this machine would not fit.
-/// `slice_bytes`: a checkpoint written by slices (`file_bytes` its manifest), read by every rank
-/// a share.
-double resume_peak_bytes(double file_bytes, int ranks, bool root, double slice_bytes = 0);
+/// factors of the file's size: of a checkpoint in one file rank 0 reads and decodes the whole
+/// state, the others hold their part; of one by slices every rank reads its share of the slices
+/// and holds its part), and, as memory_shortfall(), why the ranks on this machine would not fit.
+/// The slices of a checkpoint written by slices (`file_bytes` is then its manifest's size): their
+/// bytes in all, the largest one's and their count; each of the ranks reads ceil(count / ranks)
+/// of them at most.
+struct SliceBytes {
+  double total = 0, largest = 0;
+  std::size_t count = 0;
+};
+double resume_peak_bytes(double file_bytes, int ranks, bool root, const SliceBytes& slices = {});
 std::optional<std::string> resume_memory_shortfall(double file_bytes, int ranks, int ranks_on_node,
                                                    double available_bytes, bool root_here,
-                                                   double slice_bytes = 0);
+                                                   const SliceBytes& slices = {});
 
 /// The memory this process may still use: the smallest of /proc/meminfo's MemAvailable, the room
 /// left under its cgroup's limit (memory.max less memory.current) and under its address-space

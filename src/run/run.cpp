@@ -1029,11 +1029,15 @@ Run Run::resume(const fs::path& checkpoint, const RunOptions& opt,
   const parallel::Comm world = parallel::Comm::world();
   {  // the memory to read it, agreed over the ranks (a missing file is the reader's to refuse):
      // rank 0's file size, and every collective made by every rank
-    const CheckpointBytes b = checkpoint_bytes(file);  // the file and its slices
-    double size = b.file, slices = b.slices;
+    CheckpointBytes b = checkpoint_bytes(file);  // the file and its slices: rank 0's figures
+    double size = b.file;
+    SliceBytes& slices = b.slices;
     if (world.size() > 1) {
-      size = world.max(world.rank() == 0 ? size : 0.0);
-      slices = world.max(world.rank() == 0 ? slices : 0.0);
+      std::array<double, 4> v{size, slices.total, slices.largest, double(slices.count)};
+      if (world.rank() != 0) v.fill(0);
+      world.max(v);
+      size = v[0], slices.total = v[1], slices.largest = v[2];
+      slices.count = static_cast<std::size_t>(v[3]);
     }
     const int on_node = world.size() > 1 ? world.ranks_on_this_node() : 1;
     std::string shortfall;

@@ -14,19 +14,31 @@
 
 namespace satdem {
 
-void put_particle_columns(io::ByteWriter& w, const Particles& P) {
-  w.put_vector(P.position);
-  w.put_vector(P.velocity);
-  w.put_vector(P.spin);
-  w.put_vector(P.force);
-  w.put_vector(P.torque);
-  w.put_vector(P.initial_position);
-  w.put_vector(P.radius);
-  w.put_vector(P.mass);
-  w.put_vector(P.inertia);
-  w.put_vector(P.saturation);
-  w.put_vector(P.blocked);
-  w.put_vector(P.group);
+namespace {
+/// A column whole, or its rows `rows` (a slice's).
+template <class T>
+void put_column(io::ByteWriter& w, const std::vector<T>& v, const std::vector<std::size_t>* rows) {
+  if (rows)
+    w.put_rows(v, *rows);
+  else
+    w.put_vector(v);
+}
+}  // namespace
+
+void put_particle_columns(io::ByteWriter& w, const Particles& P,
+                          const std::vector<std::size_t>* rows) {
+  put_column(w, P.position, rows);
+  put_column(w, P.velocity, rows);
+  put_column(w, P.spin, rows);
+  put_column(w, P.force, rows);
+  put_column(w, P.torque, rows);
+  put_column(w, P.initial_position, rows);
+  put_column(w, P.radius, rows);
+  put_column(w, P.mass, rows);
+  put_column(w, P.inertia, rows);
+  put_column(w, P.saturation, rows);
+  put_column(w, P.blocked, rows);
+  put_column(w, P.group, rows);
 }
 
 void get_particle_columns(io::ByteReader& r, Particles& P, std::size_t expected) {
@@ -50,20 +62,21 @@ void get_particle_columns(io::ByteReader& r, Particles& P, std::size_t expected)
       r.fail(fmt::format("damaged: sphere {} has a non-positive radius, mass or inertia", i));
 }
 
-void put_interaction_columns(io::ByteWriter& w, const Interactions& I) {
-  w.put_vector(I.geometry);
-  w.put_vector(I.normal);
-  w.put_vector(I.eps_s);
-  w.put_vector(I.theta_b);
-  w.put_vector(I.theta_t);
-  w.put_vector(I.history);
-  w.put_vector(I.force_b);
-  w.put_vector(I.torque_a);
-  w.put_vector(I.torque_b);
-  w.put_vector(I.sigma_n);
-  w.put_vector(I.water_pressure);
-  w.put_vector(I.damage);
-  w.put_vector(I.state);
+void put_interaction_columns(io::ByteWriter& w, const Interactions& I,
+                             const std::vector<std::size_t>* rows) {
+  put_column(w, I.geometry, rows);
+  put_column(w, I.normal, rows);
+  put_column(w, I.eps_s, rows);
+  put_column(w, I.theta_b, rows);
+  put_column(w, I.theta_t, rows);
+  put_column(w, I.history, rows);
+  put_column(w, I.force_b, rows);
+  put_column(w, I.torque_a, rows);
+  put_column(w, I.torque_b, rows);
+  put_column(w, I.sigma_n, rows);
+  put_column(w, I.water_pressure, rows);
+  put_column(w, I.damage, rows);
+  put_column(w, I.state, rows);
 }
 
 void get_interaction_columns(io::ByteReader& r, Interactions& I, std::size_t m,

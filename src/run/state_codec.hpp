@@ -69,10 +69,13 @@ std::string encode_state(const ScenarioSource& source, const Simulation& sim,
 /// The columns of the particles (but their initial links) and of interactions (but their pairs),
 /// as the "simulation" section and the slices write them; the readers check each row's values
 /// (radius, mass, inertia positive; an interaction's state flags, reference distance and area).
-void put_particle_columns(io::ByteWriter& w, const Particles& P);
+/// With `rows`, only those rows, in that order (a slice's, without copying them out).
+void put_particle_columns(io::ByteWriter& w, const Particles& P,
+                          const std::vector<std::size_t>* rows = nullptr);
 void get_particle_columns(io::ByteReader& r, Particles& P,
                           std::size_t expected = io::ByteReader::kAnyCount);
-void put_interaction_columns(io::ByteWriter& w, const Interactions& I);
+void put_interaction_columns(io::ByteWriter& w, const Interactions& I,
+                             const std::vector<std::size_t>* rows = nullptr);
 void get_interaction_columns(io::ByteReader& r, Interactions& I, std::size_t rows,
                              const std::string& which);
 

@@ -21,6 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 using GlobalPair = std::array<std::uint64_t, 2>;
+static_assert(sizeof(std::size_t) == sizeof(std::uint64_t), "global indices are stored as u64");
 
 /// Every rank's `error` (empty: none) agreed over the ranks (collective): on every rank, an `E`
 /// with the message of the lowest rank that has one.
@@ -58,20 +59,12 @@ std::vector<std::size_t> rows_of_owned(const Pairs& pair, const std::vector<std:
 void put_global_pairs(io::ByteWriter& w, const std::vector<std::array<Index, 2>>& pair,
                       const std::vector<std::size_t>& rows, const std::vector<std::size_t>& local,
                       const std::vector<std::uint8_t>& owned, std::vector<std::size_t>& partners) {
-  std::vector<GlobalPair> g(rows.size());
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    const auto [a, b] = pair[rows[k]];
-    g[k] = {local[static_cast<std::size_t>(a)], local[static_cast<std::size_t>(b)]};
+  w.put<std::uint64_t>(rows.size());  // as put_vector() of the pairs
+  for (const std::size_t j : rows) {
+    const auto [a, b] = pair[j];
+    w.put(GlobalPair{local[static_cast<std::size_t>(a)], local[static_cast<std::size_t>(b)]});
     if (!owned[static_cast<std::size_t>(b)]) partners.push_back(static_cast<std::size_t>(b));
   }
-  w.put_vector(g);
-}
-
-Interactions rows_copy(const Interactions& from, const std::vector<std::size_t>& rows) {
-  Interactions out;
-  out.resize(rows.size());
-  for (std::size_t k = 0; k < rows.size(); ++k) out.copy_entry(k, from, rows[k]);
-  return out;
 }
 
 /// The pairs of a slice's rows: (a, b) global, a one of the slice's spheres, b after it and one of
@@ -120,57 +113,50 @@ std::string encode_slice(const Decomposition& d, const Simulation& sim, std::uin
   const Particles& P = sim.particles;
   if (local.size() != P.size() || owned.size() != P.size())
     throw std::logic_error("encode_slice: the plan is not the part's");
+  const bool impact = sim.projectile.enabled;
+  if (impact && sim.projectile.shear.size() != P.size())
+    throw std::logic_error("encode_slice: the projectile's springs are not the part's");
   std::vector<std::size_t> mine;
   for (std::size_t k = 0; k < P.size(); ++k)
     if (owned[k]) mine.push_back(k);
-  io::CheckpointWriter cw;
+  const std::vector<std::size_t> link_rows = rows_of_owned(sim.links.pair, owned),
+                                 contact_rows = rows_of_owned(sim.contacts.pair, owned);
+  const Simulation::PoreWaterPairs pp = sim.pore_water_pairs();
+  const std::vector<std::size_t> pore_rows = rows_of_owned(pp.pair, owned);
+  // the file's size, reserved at once: the rows are written where they are, no copy of the part
+  // is made, and the buffer does not grow by doubling (at most one slice's bytes besides the part)
+  constexpr std::size_t kSphere = 8 + 6 * sizeof(Vec3) + 4 * sizeof(double) + 2 + sizeof(double);
+  constexpr std::size_t kInteraction = sizeof(GlobalPair) + sizeof(model::InteractionGeometry) +
+                                       6 * sizeof(Vec3) + sizeof(double) +
+                                       sizeof(model::LinkHistory) + 3 * sizeof(float) + 1;
+  std::string buffer;
+  buffer.reserve(1024 + mine.size() * (kSphere + (impact ? sizeof(Vec3) : 0)) +
+                 (link_rows.size() + contact_rows.size()) * kInteraction +
+                 pore_rows.size() * (sizeof(GlobalPair) + 2 * sizeof(double)) +
+                 (P.size() - mine.size()) * (8 + sizeof(Vec3)));
+  io::CheckpointWriter cw(std::move(buffer));
   cw.begin_section("slice");
   io::ByteWriter& w = cw.data();
   w.put(total);
-  {
-    std::vector<std::uint64_t> global(mine.size());
-    for (std::size_t k = 0; k < mine.size(); ++k) global[k] = local[mine[k]];
-    w.put_vector(global);
-  }
-  {
-    Particles O;
-    O.resize(mine.size());
-    for (std::size_t k = 0; k < mine.size(); ++k) O.copy_entry(k, P, mine[k]);
-    put_particle_columns(w, O);
-    w.put_vector(O.initial_links);
-  }
-  {
-    std::vector<Vec3> shear;
-    if (sim.projectile.enabled) {
-      if (sim.projectile.shear.size() != P.size())
-        throw std::logic_error("encode_slice: the projectile's springs are not the part's");
-      for (const std::size_t k : mine) shear.push_back(sim.projectile.shear[k]);
-    }
-    w.put_vector(shear);
-  }
+  w.put_rows(local, mine);  // the global indices (std::size_t: 8 bytes, as u64)
+  put_particle_columns(w, P, &mine);
+  w.put_rows(P.initial_links, mine);
+  if (impact)
+    w.put_rows(sim.projectile.shear, mine);
+  else
+    w.put_vector(std::vector<Vec3>());
   std::vector<std::size_t> partners;  // local entries
-  for (const Interactions* in : {&sim.links, &sim.contacts}) {
-    const std::vector<std::size_t> rows = rows_of_owned(in->pair, owned);
-    put_global_pairs(w, in->pair, rows, local, owned, partners);
-    put_interaction_columns(w, rows_copy(*in, rows));
-  }
-  {
-    const Simulation::PoreWaterPairs pp = sim.pore_water_pairs();
-    const std::vector<std::size_t> rows = rows_of_owned(pp.pair, owned);
-    put_global_pairs(w, pp.pair, rows, local, owned, partners);
-    std::vector<double> d0(rows.size()), wt(rows.size());
-    for (std::size_t k = 0; k < rows.size(); ++k) d0[k] = pp.d0[rows[k]], wt[k] = pp.w[rows[k]];
-    w.put_vector(d0);
-    w.put_vector(wt);
-  }
+  put_global_pairs(w, sim.links.pair, link_rows, local, owned, partners);
+  put_interaction_columns(w, sim.links, &link_rows);
+  put_global_pairs(w, sim.contacts.pair, contact_rows, local, owned, partners);
+  put_interaction_columns(w, sim.contacts, &contact_rows);
+  put_global_pairs(w, pp.pair, pore_rows, local, owned, partners);
+  w.put_rows(pp.d0, pore_rows);
+  w.put_rows(pp.w, pore_rows);
   std::sort(partners.begin(), partners.end());
   partners.erase(std::unique(partners.begin(), partners.end()), partners.end());
-  std::vector<std::uint64_t> partner(partners.size());
-  std::vector<Vec3> where(partners.size());
-  for (std::size_t k = 0; k < partners.size(); ++k)
-    partner[k] = local[partners[k]], where[k] = P.position[partners[k]];
-  w.put_vector(partner);
-  w.put_vector(where);
+  w.put_rows(local, partners);
+  w.put_rows(P.position, partners);
   cw.end_section();
   return cw.finish();
 }
@@ -641,10 +627,15 @@ CheckpointBytes checkpoint_bytes(const fs::path& file) {
   for (int g : {0, 1}) {
     const fs::path folder = slices_folder(file, g);
     if (!fs::is_directory(folder, ec)) continue;
+    std::size_t count = 0;
     for (const auto& entry : fs::directory_iterator(folder, ec)) {
       const auto s = entry.file_size(ec);
-      if (!ec) b.slices += double(s);
+      if (ec) continue;
+      b.slices.total += double(s);
+      b.slices.largest = std::max(b.slices.largest, double(s));
+      ++count;
     }
+    b.slices.count = std::max(b.slices.count, count);
   }
   return b;
 }

@@ -21,6 +21,7 @@
 
 #include "domain/local_domain.hpp"
 #include "parallel/comm.hpp"
+#include "run/memory_check.hpp"
 #include "run/state_codec.hpp"
 
 namespace satdem {
@@ -88,9 +89,10 @@ DecodedState read_state(const std::filesystem::path& file);
 DecodedState read_state_over_ranks(const std::filesystem::path& file, const parallel::Comm& comm);
 
 /// The bytes of the checkpoint `file` on disk: the file's, and its slice folders' (both
-/// generations, when a crash left the older: an upper bound).
+/// generations, when a crash left the older: an upper bound), for the memory check.
 struct CheckpointBytes {
-  double file = 0, slices = 0;
+  double file = 0;
+  SliceBytes slices;
 };
 CheckpointBytes checkpoint_bytes(const std::filesystem::path& file);
 

@@ -54,11 +54,14 @@ TEST(MemoryCheck, PeaksCoverTheMeasuredOnes) {
   }
   // far below one rank's whole set-up: the 4 ranks of a machine need about the memory of one
   EXPECT_LT(4 * rank_peak_bytes(1002173, links, 4), 1.3 * one);
-  // rank 0 gathers a checkpoint: 1,912 MB against the other rank's 839 MB (257,658, 2 ranks)
-  EXPECT_GE(rank_peak_bytes(257658, links, 2, true, true), 1.912e9);
-  EXPECT_LT(rank_peak_bytes(257658, links, 2, true, true), 1.5 * 1.912e9);
-  EXPECT_GE(rank_peak_bytes(257658, links, 2, true, false), 0.839e9);
-  EXPECT_LT(rank_peak_bytes(257658, links, 2, true, false), 1.5 * 0.839e9);
+  // each rank writes its slice of a checkpoint: 623 and 609 MB on 2 ranks, 315-333 MB on 4
+  // (257,658 spheres); rank 0 no more than the others
+  for (const bool root : {true, false}) {
+    EXPECT_GE(rank_peak_bytes(257658, links, 2, true, root), 0.623e9) << root;
+    EXPECT_LT(rank_peak_bytes(257658, links, 2, true, root), 1.5 * 0.623e9) << root;
+    EXPECT_GE(rank_peak_bytes(257658, links, 4, true, root), 0.333e9) << root;
+    EXPECT_LT(rank_peak_bytes(257658, links, 4, true, root), 1.5 * 0.333e9) << root;
+  }
   // many ranks: the whole-sample stage (the generator's 0.5 kB per sphere) is rank 0's floor;
   // the others hold their part alone
   EXPECT_DOUBLE_EQ(rank_peak_bytes(1e6, links, 1000, false, true), 550 * 1e6);
@@ -88,13 +91,11 @@ TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
   EXPECT_NE(ranks->find("fewer ranks per machine"), std::string::npos) << *ranks;
   // the same 8 ranks spread over 8 machines: one each, fits
   EXPECT_FALSE(memory_shortfall(1e7, 10, 8, 1, 16e9).has_value());
-  // with checkpoints, rank 0's machine holds the gathered state (4.6 kB per sphere): 1e6 spheres
-  // on 8 ranks of machines with 4 GB free, one rank each, fit without and are refused with them
-  // on rank 0's machine, with the reason
-  EXPECT_FALSE(memory_shortfall(1e6, 10, 8, 1, 4e9, true, false).has_value());
-  const auto root = memory_shortfall(1e6, 10, 8, 1, 4e9, true, true);
-  ASSERT_TRUE(root.has_value());
-  EXPECT_NE(root->find("rank 0 gathers each checkpoint"), std::string::npos) << *root;
+  // checkpoints are written by slices: no rank gathers the state, so 1e6 spheres on 8 ranks of
+  // machines with 1 GB free, one rank each, fit with them as without (rank 0 included, with the
+  // packing by cells)
+  EXPECT_FALSE(memory_shortfall(1e6, 10, 8, 1, 1e9, true, false).has_value());
+  EXPECT_FALSE(memory_shortfall(1e6, 10, 8, 1, 1e9, true, true, true).has_value());
   // 90 % of the memory may be used
   const double need = rank_peak_bytes(1e6, 12, 1);
   EXPECT_FALSE(memory_shortfall(1e6, 12, 1, 1, need / 0.9 * 1.001).has_value());
@@ -119,6 +120,32 @@ TEST(MemoryCheck, ResumeCoversTheMeasuredPeaks) {
   ASSERT_TRUE(small.has_value());
   EXPECT_NE(small->find("rank 0 among them"), std::string::npos) << *small;
   EXPECT_FALSE(resume_memory_shortfall(f, 2, 2, 8e9, true).has_value());
+}
+
+TEST(MemoryCheck, ResumeBySlicesCoversTheMeasuredPeaks) {
+  // the same state written by slices (a 9,415-byte manifest and 406,927,335 bytes of slices):
+  // written on 2 ranks (slices of 204.6 and 202.3 MB), resumed on one rank 975 MB, on 2 ranks
+  // 837 and 703 MB, on 4 ranks 484 and 478 MB for the two that read a slice each, 329-342 MB for
+  // the others; written on 4 (slices of 99.9-102.9 MB) and resumed on 4, 360-440 MB
+  const double manifest = 9415;
+  const SliceBytes two{406927344, 204606182, 2}, four{407122000, 102852509, 4};
+  EXPECT_GE(resume_peak_bytes(manifest, 1, true, two), 0.975e9);
+  for (const bool root : {true, false}) {
+    EXPECT_GE(resume_peak_bytes(manifest, 2, root, two), 0.837e9);
+    EXPECT_LT(resume_peak_bytes(manifest, 2, root, two), 1.4 * 0.837e9);
+    EXPECT_GE(resume_peak_bytes(manifest, 4, root, two), 0.484e9);
+    EXPECT_LT(resume_peak_bytes(manifest, 4, root, two), 1.4 * 0.484e9);
+    EXPECT_GE(resume_peak_bytes(manifest, 4, root, four), 0.440e9);
+    EXPECT_LT(resume_peak_bytes(manifest, 4, root, four), 1.4 * 0.440e9);
+  }
+  // no rank reads the whole: rank 0 needs what the others do, and more ranks need less each
+  EXPECT_LT(resume_peak_bytes(manifest, 8, true, four), resume_peak_bytes(manifest, 4, true, four));
+  EXPECT_LT(resume_peak_bytes(manifest, 2, true, two), resume_peak_bytes(384177207, 2, true));
+  const auto small = resume_memory_shortfall(manifest, 2, 2, 1e9, true, two);
+  ASSERT_TRUE(small.has_value());
+  EXPECT_NE(small->find("in 2 slices"), std::string::npos) << *small;
+  EXPECT_NE(small->find("on more ranks"), std::string::npos) << *small;
+  EXPECT_FALSE(resume_memory_shortfall(manifest, 2, 2, 4e9, true, two).has_value());
 }
 
 TEST(MemoryCheck, ReadsTheMachinesMemory) {
