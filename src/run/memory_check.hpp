@@ -4,7 +4,7 @@
 // footprint per sphere (258 B of sphere arrays, 253 B per link and per contact: 1.78 kB at 10
 // links per sphere with one contact each) times measured factors for the set-up's peak: 3.0 for a
 // whole sample on one rank, 2.2 for a rank's part on several (each sets up its own region), plus
-// rank 0's building of the sample and its gathering of each checkpoint.
+// rank 0's building of the sample and each rank's slice of a checkpoint.
 #pragma once
 
 #include <cstddef>
@@ -24,8 +24,8 @@ double engine_bytes_per_sphere(double links_per_sphere);
 /// set-up, 3.0 times the engine's arrays (measured). Several: each rank sets up its own part (its
 /// share with a ghost layer of 20 %, 2.2 times the engine's arrays, measured); rank 0 (`root`)
 /// builds the sample and hands it out as well (the generator, or the sample file's text, before the
-/// parts: whichever is larger); with `checkpoints`, the part's encoding for a checkpoint, and on
-/// rank 0 the whole state it gathers to write one. With `by_cells` (sample.generator = "cells") no
+/// parts: whichever is larger); with `checkpoints`, the encoding of the rank's slice of a
+/// checkpoint (each rank writes its own). With `by_cells` (sample.generator = "cells") no
 /// rank holds the whole sample: each makes its share of the packing by cells (0.8 kB per sphere
 /// held) before its part.
 double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool checkpoints = false,

@@ -823,7 +823,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
     std::string shortfall;
     if (std::getenv("SATDEM_NO_MEMORY_CHECK") == nullptr) {
       const int on_node = r.decomposed ? r.comm.ranks_on_this_node() : 1;
-      // a checkpoint (--checkpoint-every, or the one a signal writes) is gathered on rank 0
+      // a checkpoint (--checkpoint-every, or the one a signal writes): each rank encodes its slice
       const bool checkpoints = opt.write_files && !s.source_text.empty();
       // a sample-only run of a whole sample is set up whole on each rank (rank 0 writes it)
       const bool whole_on_each = s.test.type == TestType::Sample && !by_cells;
