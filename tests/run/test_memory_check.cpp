@@ -138,6 +138,14 @@ TEST(MemoryCheck, ResumeBySlicesCoversTheMeasuredPeaks) {
     EXPECT_GE(resume_peak_bytes(manifest, 4, root, four), 0.440e9);
     EXPECT_LT(resume_peak_bytes(manifest, 4, root, four), 1.4 * 0.440e9);
   }
+  // 1,002,173 spheres written on 4 ranks (1,583,116,323 bytes of slices, the largest about 400 MB):
+  // resumed on 2 ranks 3,360 MB, on 4 1,651 MB, on 8 936 MB at most
+  const SliceBytes million{1583116323, 400216014, 4};
+  for (const auto& [ranks, measured] :
+       {std::pair{2, 3.360e9}, std::pair{4, 1.651e9}, std::pair{8, 0.936e9}}) {
+    EXPECT_GE(resume_peak_bytes(9645, ranks, true, million), measured) << ranks;
+    EXPECT_LT(resume_peak_bytes(9645, ranks, true, million), 1.4 * measured) << ranks;
+  }
   // no rank reads the whole: rank 0 needs what the others do, and more ranks need less each
   EXPECT_LT(resume_peak_bytes(manifest, 8, true, four), resume_peak_bytes(manifest, 4, true, four));
   EXPECT_LT(resume_peak_bytes(manifest, 2, true, two), resume_peak_bytes(384177207, 2, true));
