@@ -4,9 +4,9 @@
 // InputError; anything else is a bug.
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <string>
 
+#include "container_fix.hpp"
 #include "core/error.hpp"
 #include "io/checkpoint.hpp"
 #include "run/run_scenario.hpp"
@@ -21,16 +21,7 @@ void try_read(const std::string& bytes) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  std::string bytes(reinterpret_cast<const char*>(data), size);
-  try_read(bytes);
-  if (bytes.size() >= satdem::io::kCheckpointHeaderSize) {
-    const std::uint64_t payload = bytes.size() - satdem::io::kCheckpointHeaderSize;
-    const std::uint64_t sum =
-        satdem::io::fnv1a64(std::string_view(bytes).substr(satdem::io::kCheckpointHeaderSize));
-    std::memcpy(bytes.data(), satdem::io::kCheckpointMagic.data(), 8);
-    std::memcpy(bytes.data() + 16, &payload, 8);
-    std::memcpy(bytes.data() + 24, &sum, 8);
-    try_read(bytes);
-  }
+  satdem::fuzz::try_as_is_and_mended(std::string(reinterpret_cast<const char*>(data), size),
+                                     try_read);
   return 0;
 }

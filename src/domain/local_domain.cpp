@@ -643,10 +643,7 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
   }
   std::vector<std::vector<std::byte>> in = comm.exchange_bytes(out);
   out = {};  // rank 0 holds every rank's message now: nothing held twice
-  // collective: the count of broken links and whether links broke since the last search
-  Simulation::NeighborState ns = sim.neighbor_state();
-  const std::int64_t broken = sim.global_count(static_cast<std::int64_t>(ns.broken_total));
-  const bool links_broke = comm.max(ns.links_broke ? 1.0 : 0.0) > 0;
+  Simulation::NeighborState ns = neighbor_state_to_store(sim, comm);  // collective
   Simulation whole;
   if (comm.rank() != 0) return whole;
   std::size_t total = 0;
@@ -702,13 +699,20 @@ Simulation gather_simulation(const Decomposition& d, const Simulation& sim,
   if (!sim.projectile.shear.empty()) whole.projectile.shear = std::move(shear);
   whole.set_wall_pushes(std::move(pushes));
   copy_uniform_pore_pressure(sim, whole);
+  whole.set_neighbor_state(std::move(ns));
+  return whole;
+}
+
+Simulation::NeighborState neighbor_state_to_store(const Simulation& sim,
+                                                  const parallel::Comm& comm) {
+  Simulation::NeighborState ns = sim.neighbor_state();
+  ns.broken_total =
+      static_cast<std::size_t>(sim.global_count(static_cast<std::int64_t>(ns.broken_total)));
+  ns.links_broke = comm.max(ns.links_broke ? 1.0 : 0.0) > 0;
   ns.valid = false;  // the ranks searched on their own schedules: a search at the next step
   ns.position_at_rebuild.clear();
   ns.half_skin.clear();
-  ns.broken_total = static_cast<std::size_t>(broken);
-  ns.links_broke = links_broke;
-  whole.set_neighbor_state(std::move(ns));
-  return whole;
+  return ns;
 }
 
 bool redistribute_if_moved(Decomposition& d, Simulation& sim, const parallel::Comm& comm) {

@@ -82,6 +82,12 @@ LocalDomain make_local_domain_of_state(const Simulation& whole,
                                        double cutoff, const parallel::Comm* comm = nullptr,
                                        double margin = 0);
 
+/// The neighbour state a checkpoint of a decomposed run stores (collective): this rank's, with the
+/// search due at the next step (the ranks search on their own schedules), the global count of
+/// broken links and whether links broke since the last search on any rank.
+Simulation::NeighborState neighbor_state_to_store(const Simulation& sim,
+                                                  const parallel::Comm& comm);
+
 /// The whole simulation of a decomposed run, on rank 0 (collective; an empty Simulation on the
 /// other ranks): every sphere in global order with its state, each link and contact once (as the
 /// owner of its first sphere holds it) in global pair order, the settings, clock, walls and

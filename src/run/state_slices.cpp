@@ -378,9 +378,7 @@ void save_state_by_slices(const fs::path& file, const ScenarioSource& source,
   for (const std::uint8_t o : d.plan.owned) mine += o;
   const auto total = static_cast<std::uint64_t>(comm.sum(static_cast<std::int64_t>(mine)));
   // the counts of the whole run (collective), as gather_simulation() gives them
-  Simulation::NeighborState ns = sim.neighbor_state();
-  const std::int64_t broken = sim.global_count(static_cast<std::int64_t>(ns.broken_total));
-  const bool links_broke = comm.max(ns.links_broke ? 1.0 : 0.0) > 0;
+  Simulation::NeighborState ns = neighbor_state_to_store(sim, comm);
   // the generation the manifest on disk does not name; its folder emptied by rank 0
   const int generation =
       static_cast<int>(comm.max(comm.rank() == 0 ? (generation_named(file) == 0 ? 1.0 : 0.0) : 0));
@@ -429,11 +427,6 @@ void save_state_by_slices(const fs::path& file, const ScenarioSource& source,
       Simulation g;
       copy_global_objects(sim, g);
       g.projectile.shear.clear();
-      ns.valid = false;  // the ranks searched on their own schedules: a search at the next step
-      ns.position_at_rebuild.clear();
-      ns.half_skin.clear();
-      ns.broken_total = static_cast<std::size_t>(broken);
-      ns.links_broke = links_broke;
       g.set_neighbor_state(std::move(ns));
       io::write_file_atomic(file, encode_state(source, g, test, st, {}, &list));
       // the older slices are no checkpoint's now
