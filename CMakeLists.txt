@@ -254,7 +254,14 @@ if(SATDEM_WITH_MPI)
     set(SATDEM_MPI_TEST_ARGS
         "--gtest_filter=-PackingByCells.MeetsTheSpecification:PackingByCells.CylinderKeptAndNumberedAgainAlike")
   endif()
-  foreach(np 1 2 4)
+  # Under the sanitizers on 1 and 2 ranks only: 4 oversubscribed ranks there took 340 s alone and
+  # ran past their 600 s beside the other tests on CI's two cores (2026-12-21), and they run the
+  # code of 2 ranks with more cuts; the Release suite runs all three.
+  set(SATDEM_MPI_RANKS 1 2 4)
+  if(SATDEM_SANITIZE)
+    set(SATDEM_MPI_RANKS 1 2)
+  endif()
+  foreach(np ${SATDEM_MPI_RANKS})
     add_test(NAME Mpi.Ranks${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
                      $<TARGET_FILE:satdem_mpi_tests> ${SATDEM_MPI_TEST_ARGS})

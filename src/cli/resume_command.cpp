@@ -48,8 +48,8 @@ void register_resume_command(CLI::App& app, Context& ctx) {
     const std::filesystem::path dir = args->dir;
     if (args->check) {
       const std::filesystem::path file = dir / std::string(kCheckpointFileName);
-      // the whole state put together (a checkpoint written by slices: with every slice)
-      const std::int64_t step = read_state(file).st.steps;
+      // a checkpoint written by slices: the manifest and every slice, one at a time
+      const std::int64_t step = validate_checkpoint_file(file);
       fmt::print("{}: valid checkpoint at step {}\n", file.string(), step);
       ctx.exit_code = 0;
       return;

@@ -547,6 +547,30 @@ DecodedState read_state(const fs::path& file) {
   return d;
 }
 
+std::int64_t validate_checkpoint_file(const fs::path& file) {
+  DecodedState d = decode_state(io::read_checkpoint_file(file), file.string());
+  if (!d.slices) {
+    check_spheres_against_summary(d, d.sim.particles.size(), file);
+    return d.st.steps;
+  }
+  check_spheres_against_summary(d, d.slices->spheres, file);
+  std::vector<std::uint8_t> seen(static_cast<std::size_t>(d.slices->spheres), 0);
+  for (std::size_t k = 0; k < d.slices->slices.size(); ++k) {
+    const StateSlice s = read_slice(file, d, k);
+    if (d.sim.projectile.enabled ? s.shear.size() != s.global.size() : !s.shear.empty())
+      throw InputError(fmt::format("{}: damaged: a slice {} the projectile's springs",
+                                   file.string(), d.sim.projectile.enabled ? "lacks" : "holds"));
+    for (const std::uint64_t g : s.global)
+      if (seen[static_cast<std::size_t>(g)]++)
+        throw InputError(fmt::format("{}: damaged: sphere {} is in two slices", file.string(), g));
+  }
+  const auto missing = std::find(seen.begin(), seen.end(), 0);
+  if (missing != seen.end())
+    throw InputError(fmt::format("{}: damaged: sphere {} is in no slice", file.string(),
+                                 missing - seen.begin()));
+  return d.st.steps;
+}
+
 DecodedState read_state_over_ranks(const fs::path& file, const parallel::Comm& comm) {
   DecodedState d;
   std::string shared, refused;

@@ -81,6 +81,13 @@ void save_state_by_slices(const std::filesystem::path& file, const ScenarioSourc
 /// together), its sphere count checked against its summary's. InputError naming the file.
 DecodedState read_state(const std::filesystem::path& file);
 
+/// Reads and checks the checkpoint `file` without putting it together (`satdem resume --check`):
+/// one file decoded; a manifest, then each slice in turn (its size and checksum against the
+/// manifest, every field), each sphere of the run in exactly one slice (one bit per sphere). One
+/// slice in memory at a time; the partners' positions are checked against their spheres only
+/// when a run reads the slices. Returns the step it was written at; InputError naming the file.
+std::int64_t validate_checkpoint_file(const std::filesystem::path& file);
+
 /// A checkpoint read over the ranks (collective). A manifest: every rank reads its share of the
 /// slices and holds their spheres and partners (DecodedState::held_global, held_owned), checked
 /// to hold every sphere once over the ranks; one file: rank 0 reads it whole and the others get

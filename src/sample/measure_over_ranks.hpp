@@ -1,9 +1,9 @@
 // A sample's measures over MPI ranks, with no rank holding the whole sample: its interaction
 // radius I_r for a number of links per sphere and its statistics (the summary's `sample` block),
 // each the one-process value of the gathered sample (find_interaction_radius,
-// compute_statistics): counts, histograms, extrema, I_r and the polar Kolmogorov-Smirnov distance
-// to the bit, the volumes, mean radius and fabric as exact sums (within compute_statistics'
-// rounding of its sums in index order). The packing by cells measures itself with them
+// compute_statistics) to the bit: counts, histograms, extrema, I_r and the polar
+// Kolmogorov-Smirnov distance, and the volumes, mean radius and fabric as exact sums (as
+// compute_statistics takes them). The packing by cells measures itself with them
 // (packing_over_ranks.hpp); they need only each rank's spheres with their global indices and a
 // way to hold the others' within a distance as ghosts.
 #pragma once

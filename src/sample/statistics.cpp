@@ -1,7 +1,10 @@
 #include "sample/statistics.hpp"
 
+#include "core/exact_sum.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -12,10 +15,19 @@ namespace satdem::sample {
 
 namespace {
 
+// The sums are exact (ExactSum): the same bits however the terms are ordered or spread over
+// ranks, so statistics_over_ranks() gives this file's values to the bit (2026-12-21; they were
+// sums in index order before, within 1e-11 of these).
 Mat3 fabric_of(const std::vector<Vec3>& n) {
-  Mat3 f = Mat3::Zero();
-  for (const Vec3& d : n) f += d * d.transpose();
-  return n.empty() ? f : Mat3(f / double(n.size()));
+  std::array<ExactSum, 9> f;
+  for (const Vec3& d : n)
+    for (int p = 0; p < 3; ++p)
+      for (int q = 0; q < 3; ++q) f[std::size_t(3 * p + q)].add(d[p] * d[q]);
+  Mat3 out = Mat3::Zero();
+  for (int p = 0; p < 3; ++p)
+    for (int q = 0; q < 3; ++q)
+      out(p, q) = n.empty() ? 0.0 : f[std::size_t(3 * p + q)].value() / double(n.size());
+  return out;
 }
 
 constexpr double kDeg = 180.0 / kPi;
@@ -80,12 +92,13 @@ SampleStatistics compute_statistics(const Sample& s, int bins) {
     st.r_min = *std::min_element(s.radii.begin(), s.radii.end());
     st.r_max = *std::max_element(s.radii.begin(), s.radii.end());
   }
-  double r_sum = 0;
+  ExactSum volume, r_sum;  // exact, as fabric_of()'s
   for (const double r : s.radii) {
-    st.sphere_volume += 4.0 / 3.0 * kPi * r * r * r;
-    r_sum += r;
+    volume.add(4.0 / 3.0 * kPi * r * r * r);
+    r_sum.add(r);
   }
-  st.r_mean = n > 0 ? r_sum / n : 0;
+  st.sphere_volume = volume.value();
+  st.r_mean = n > 0 ? r_sum.value() / double(n) : 0;
   st.compacity = st.box_volume > 0 ? st.sphere_volume / st.box_volume : 0;
 
   st.diameters = make_histogram(2 * st.r_min, 2 * st.r_max, bins);

@@ -71,7 +71,8 @@ double azimuth_deg_of(const Vec3& unit_direction);
 std::vector<double> expected_polar_counts(const Histogram& polar_deg, double links);
 
 /// Computes every statistic, with the links of s.interaction_radius and `bins` bins in each
-/// histogram. Throws std::invalid_argument for bins < 1.
+/// histogram; the volumes, the mean radius and the fabric as exact sums (the bits of
+/// statistics_over_ranks()). Throws std::invalid_argument for bins < 1.
 SampleStatistics compute_statistics(const Sample& s, int bins = 18);
 
 /// Fabric anisotropy sqrt(3/2) |<n (x) n> - I/3| of a set of directions (normalised here).

@@ -222,8 +222,11 @@ TEST(StateSlices, FilesOfACheckpointBySlices) {
     fs::rename(slice, dir / "elsewhere");
     const std::string why = refusal([&] { read_state(file); });
     EXPECT_NE(why.find(slice.string() + ": missing"), std::string::npos) << why;
+    EXPECT_NE(refusal([&] { validate_checkpoint_file(file); }).find(": missing"),
+              std::string::npos);
     fs::rename(dir / "elsewhere", slice);
   }
+  EXPECT_EQ(validate_checkpoint_file(file), st.steps);  // satdem resume --check
   {  // the manifest's sphere count against its summary
     RunState wrong = st;
     wrong.summary = {{"spheres", n + 1}};

@@ -128,9 +128,9 @@ TEST(PackingByCells, CylinderKeptAndNumberedAgainAlike) {
 
 // The statistics over the ranks against compute_statistics() of the gathered sample: counts,
 // histograms, extrema, I_r and the KS distance are the same numbers (the same terms, compared or
-// counted); the volumes, the mean radius and the fabric are exact sums there and sums in index
-// order here, which differ by the latter's rounding: at most n eps of the sum for n terms of one
-// sign (n ~ 1e4 links: 2e-12), 1e-11 relative taken.
+// counted); the volumes, the mean radius and the fabric are exact sums in both (since
+// 2026-12-21; compute_statistics summed in index order before, within 1e-11), so every figure is
+// the same to the bit, and so is the summary's JSON.
 TEST(PackingByCells, StatisticsAreThoseOfTheWholeSample) {
   const parallel::Comm comm = parallel::Comm::world();
   const PackingSpec spec = small_spec();
@@ -153,12 +153,12 @@ TEST(PackingByCells, StatisticsAreThoseOfTheWholeSample) {
   EXPECT_TRUE(identical_bits(a.max_overlap, b.max_overlap));
   EXPECT_TRUE(identical_bits(a.polar_ks_distance, b.polar_ks_distance));
   EXPECT_TRUE(identical_bits(a.links_per_sphere, b.links_per_sphere));
-  const double tol = 1e-11;
-  EXPECT_NEAR(a.sphere_volume, b.sphere_volume, tol * b.sphere_volume);
-  EXPECT_NEAR(a.r_mean, b.r_mean, tol * b.r_mean);
+  EXPECT_TRUE(identical_bits(a.sphere_volume, b.sphere_volume));
+  EXPECT_TRUE(identical_bits(a.r_mean, b.r_mean));
   for (int p = 0; p < 3; ++p)
-    for (int q = 0; q < 3; ++q) EXPECT_NEAR(a.fabric(p, q), b.fabric(p, q), tol);
-  EXPECT_NEAR(a.anisotropy, b.anisotropy, 1e-9);
+    for (int q = 0; q < 3; ++q) EXPECT_TRUE(identical_bits(a.fabric(p, q), b.fabric(p, q)));
+  EXPECT_TRUE(identical_bits(a.anisotropy, b.anisotropy));
+  EXPECT_EQ(sample::to_json(a).dump(), sample::to_json(b).dump());
 }
 
 // What the specification asks of any packing (MODEL.md 1), as Generator.DefaultSample... asks of
