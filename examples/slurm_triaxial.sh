@@ -3,10 +3,12 @@
 # with 8 OpenMP threads each, a checkpoint every 30 minutes and at the SIGTERM Slurm sends 5
 # minutes before the time limit. Submitted again, the job resumes from the checkpoint, on any
 # number of nodes. Edit the scenario, the output folder and the sizes for your machine.
-# Memory (docs/PARALLEL.md, "Memory"): a rank holds about 3.6 kB per sphere of its part; rank 0
-# also builds the sample (0.5 kB per sphere of the run), gathers each checkpoint (4.2 kB) and reads
-# a resumed one (about 6 kB), so its node needs the most; `satdem run` and `satdem resume` check
-# every node before they start and refuse with the figures (add `#SBATCH --mem=...` as needed).
+# Memory (docs/PARALLEL.md, "Memory"): a rank holds about 3.6 kB per sphere of its part, and
+# about 1 kB more per sphere held while it writes its slice of a checkpoint (each rank writes its
+# own, into $out/checkpoint.satdem-ckpt.slices-*: $out must be on a file system every node sees);
+# rank 0 also builds the sample (0.5 kB per sphere of the run; none with sample.generator =
+# "cells"), so its node needs the most; `satdem run` and `satdem resume` check every node before
+# they start and refuse with the figures (add `#SBATCH --mem=...` as needed).
 #SBATCH --job-name=satdem-triaxial
 #SBATCH --nodes=2
 #SBATCH --ntasks-per-node=4
