@@ -360,6 +360,18 @@ int generation_named(const fs::path& file) {
   return -1;
 }
 
+/// The generation of slices a new checkpoint at `file` writes: not the one the manifest on disk
+/// names. Only one folder there: the other (a manifest names no folder that is not there); both
+/// (a crash left the older): the one the manifest does not name, read from it.
+double new_generation(const fs::path& file) {
+  std::error_code ec;
+  const bool zero = fs::exists(slices_folder(file, 0), ec),
+             one = fs::exists(slices_folder(file, 1), ec);
+  if (zero != one) return zero ? 1 : 0;
+  if (!zero) return 0;
+  return generation_named(file) == 0 ? 1 : 0;
+}
+
 std::string slice_file_name(int rank) { return fmt::format("slice-{:05}.satdem-slice", rank); }
 
 /// The FNV-1a 64 a container's header holds (the checkpoint layout: offset 24).
@@ -380,8 +392,7 @@ void save_state_by_slices(const fs::path& file, const ScenarioSource& source,
   // the counts of the whole run (collective), as gather_simulation() gives them
   Simulation::NeighborState ns = neighbor_state_to_store(sim, comm);
   // the generation the manifest on disk does not name; its folder emptied by rank 0
-  const int generation =
-      static_cast<int>(comm.max(comm.rank() == 0 ? (generation_named(file) == 0 ? 1.0 : 0.0) : 0));
+  const int generation = static_cast<int>(comm.max(comm.rank() == 0 ? new_generation(file) : 0));
   const fs::path folder = slices_folder(file, generation);
   std::string error;
   if (comm.rank() == 0) try {

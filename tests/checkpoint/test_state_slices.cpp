@@ -227,6 +227,17 @@ TEST(StateSlices, FilesOfACheckpointBySlices) {
     fs::rename(dir / "elsewhere", slice);
   }
   EXPECT_EQ(validate_checkpoint_file(file), st.steps);  // satdem resume --check
+  {  // a crash after a manifest's rename left the older folder: the next save writes over that
+     // one, never into the folder the manifest names
+    fs::create_directories(slices_folder(file, 0));
+    std::ofstream(slices_folder(file, 0) / "slice-00000.satdem-slice") << "a stale slice";
+    save_state_by_slices(file, source, d, d.sim, test, st, one);
+    EXPECT_FALSE(fs::exists(slices_folder(file, 1)));
+    EXPECT_NO_THROW(read_state(file));
+    save_state_by_slices(file, source, d, d.sim, test, st, one);  // and back to the other
+    EXPECT_FALSE(fs::exists(slices_folder(file, 0)));
+    EXPECT_TRUE(fs::exists(slices_folder(file, 1)));
+  }
   {  // the manifest's sphere count against its summary
     RunState wrong = st;
     wrong.summary = {{"spheres", n + 1}};
