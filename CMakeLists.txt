@@ -254,12 +254,13 @@ if(SATDEM_WITH_MPI)
     set(SATDEM_MPI_TEST_ARGS
         "--gtest_filter=-PackingByCells.MeetsTheSpecification:PackingByCells.CylinderKeptAndNumberedAgainAlike")
   endif()
-  # Under the sanitizers on 1 and 2 ranks only: 4 oversubscribed ranks there took 340 s alone and
+  # Under the sanitizers on 2 ranks only: 4 oversubscribed ranks there took 223-340 s alone and
   # ran past their 600 s beside the other tests on CI's two cores (2026-12-21), and they run the
-  # code of 2 ranks with more cuts; the Release suite runs all three.
+  # code of 2 ranks with more cuts; one rank (207-252 s there) runs the code of 2 without its
+  # messages. The Release suite runs all three.
   set(SATDEM_MPI_RANKS 1 2 4)
   if(SATDEM_SANITIZE)
-    set(SATDEM_MPI_RANKS 1 2)
+    set(SATDEM_MPI_RANKS 2)
   endif()
   foreach(np ${SATDEM_MPI_RANKS})
     add_test(NAME Mpi.Ranks${np}
