@@ -254,6 +254,23 @@ int launched_rank_count() {
   return 1;
 }
 
+std::string Comm::first_message(const std::string& mine) const {
+  if (size_ == 1) return mine;
+  const double first = min(mine.empty() ? double(size_) : double(rank_));
+  if (!(first < size_)) return {};
+  const int from = static_cast<int>(first);
+  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(size_));
+  if (rank_ == from) {
+    const auto* b = reinterpret_cast<const std::byte*>(mine.data());
+    for (std::size_t q = 0; q < out.size(); ++q)
+      if (static_cast<int>(q) != from) out[q].assign(b, b + mine.size());
+  }
+  const auto in = exchange_bytes(std::move(out));
+  if (rank_ == from) return mine;
+  const auto& m = in[static_cast<std::size_t>(from)];
+  return std::string(reinterpret_cast<const char*>(m.data()), m.size());
+}
+
 double Comm::sum(std::span<const double> local_terms) const {
   ExactSum s;
   for (double x : local_terms) s.add(x);

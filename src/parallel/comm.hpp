@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/exact_sum.hpp"
@@ -84,6 +85,9 @@ class Comm {
   /// unspecified.
   std::vector<std::vector<std::byte>> exchange_bytes(
       std::vector<std::vector<std::byte>>&& out) const;
+  /// The message of the lowest rank whose `mine` is not empty, on every rank (collective; empty
+  /// when no rank has one): how the ranks agree on the first defect any of them found.
+  std::string first_message(const std::string& mine) const;
   void barrier() const;
   /// How many ranks of this communicator share this rank's machine (its memory; collective).
   int ranks_on_this_node() const;

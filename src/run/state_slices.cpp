@@ -27,23 +27,8 @@ static_assert(sizeof(std::size_t) == sizeof(std::uint64_t), "global indices are 
 /// with the message of the lowest rank that has one.
 template <class E>
 void throw_if_any(const parallel::Comm& comm, const std::string& error) {
-  if (comm.size() == 1) {
-    if (!error.empty()) throw E(error);
-    return;
-  }
-  const double first = comm.min(error.empty() ? double(comm.size()) : double(comm.rank()));
-  if (!(first < comm.size())) return;
-  const int from = static_cast<int>(first);
-  std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
-  if (comm.rank() == from) {
-    const auto* b = reinterpret_cast<const std::byte*>(error.data());
-    for (std::size_t q = 0; q < out.size(); ++q)
-      if (static_cast<int>(q) != from) out[q].assign(b, b + error.size());
-  }
-  const auto in = comm.exchange_bytes(out);
-  if (comm.rank() == from) throw E(error);
-  const auto& m = in[static_cast<std::size_t>(from)];
-  throw E(std::string(reinterpret_cast<const char*>(m.data()), m.size()));
+  const std::string first = comm.first_message(error);
+  if (!first.empty()) throw E(first);
 }
 
 /// Rows of an interaction list (or the pore pairs) that a slice keeps: those whose first sphere

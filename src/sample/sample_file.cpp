@@ -1,4 +1,5 @@
 #include "sample/sample_file.hpp"
+#include "sample/sample_file_over_ranks.hpp"
 
 #include "io/checkpoint.hpp"
 
@@ -16,6 +17,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "parallel/message.hpp"
 
 namespace satdem::sample {
 
@@ -287,6 +289,248 @@ void save_sample(const Sample& s, const std::filesystem::path& path) {
 
 Sample load_sample(const std::filesystem::path& path) {
   return parse_sample(io::read_regular_file(path, "sample file"), path.string());
+}
+
+namespace {
+
+/// The header's seven lines and the checksum line of a sample file, checked as parse_sample()
+/// checks them, from its first bytes (`head`) and its last (`tail`, ending the file of `size`
+/// bytes); `body_start` the offset of the first sphere line, `body_end` of the checksum line.
+struct Header {
+  Sample s;  ///< box, seed, I_r; no spheres
+  std::uint64_t count = 0, stored = 0;
+  std::uint64_t body_start = 0, body_end = 0;
+};
+
+/// parse_sample()'s checks up to the checksum value (magic, version, the checksum line) and the
+/// header's lines (after the checksum is compared: `after_checksum`).
+Header read_header(std::string_view head, std::string_view tail, std::uint64_t size,
+                   const Parser& p) {
+  Header h;
+  if (size == 0) p.fail("the file is empty");
+  const std::size_t first_end = head.find('\n');
+  const auto magic = split_words(head.substr(0, first_end));
+  if (magic.empty() || magic[0] != kMagic)
+    p.fail(1, fmt::format("not a satdem sample file (the first line must be '{} {}')", kMagic,
+                          kSampleFormatVersion));
+  if (magic.size() != 2) p.fail(1, fmt::format("the first line must be '{} <version>'", kMagic));
+  std::uint64_t version = 0;
+  {
+    const auto [end, ec] =
+        std::from_chars(magic[1].data(), magic[1].data() + magic[1].size(), version);
+    if (ec != std::errc() || end != magic[1].data() + magic[1].size())
+      p.fail(1, fmt::format("the version '{}' is not a number", magic[1]));
+  }
+  if (version != kSampleFormatVersion)
+    p.fail(1, fmt::format("unsupported sample format version {} (this satdem reads version {})",
+                          version, kSampleFormatVersion));
+  if (tail.back() != '\n') p.fail("truncated: the file does not end with a complete checksum line");
+  const std::size_t last_start = tail.find_last_of('\n', tail.size() - 2);
+  if (last_start == std::string_view::npos && tail.size() == size)
+    p.fail("truncated: no checksum line");
+  if (last_start == std::string_view::npos)
+    p.fail(fmt::format("truncated or damaged: the last line must be '{} <16 hex digits>'",
+                       kChecksumKey));
+  h.body_end = size - tail.size() + last_start + 1;
+  const std::string_view last = tail.substr(last_start + 1, tail.size() - last_start - 2);
+  const auto sum_words = split_words(last);
+  if (sum_words.size() != 2 || sum_words[0] != kChecksumKey || sum_words[1].size() != 16)
+    p.fail(fmt::format("truncated or damaged: the last line must be '{} <16 hex digits>'",
+                       kChecksumKey));
+  if (sum_words[1].find_first_not_of("0123456789abcdef") != std::string_view::npos)
+    p.fail(fmt::format("the checksum '{}' is not 16 lower-case hexadecimal digits", sum_words[1]));
+  {
+    const auto [end, ec] = std::from_chars(sum_words[1].data(),
+                                           sum_words[1].data() + sum_words[1].size(), h.stored, 16);
+    if (ec != std::errc() || end != sum_words[1].data() + sum_words[1].size())
+      p.fail(fmt::format("the checksum '{}' is not hexadecimal", sum_words[1]));
+  }
+  return h;
+}
+
+constexpr std::size_t kHeaderLines = 7;  // magic, spheres, box_lo, box_hi, seed, I_r, columns
+
+/// The header's keys (after the checksum matched), from `head` cut at body_end.
+void read_header_keys(std::string_view head, Header& h, const Parser& p) {
+  std::vector<Line> lines;
+  std::size_t pos = 0, number = 1;
+  while (pos < head.size() && lines.size() < kHeaderLines) {
+    const std::size_t end = head.find('\n', pos);
+    if (end == std::string_view::npos) break;
+    lines.push_back({head.substr(pos, end - pos), number++});
+    pos = end + 1;
+  }
+  if (lines.size() < kHeaderLines || pos > h.body_end)
+    p.fail("truncated: the header is incomplete");
+  h.body_start = pos;
+  const auto count_word = p.keyed(lines[1], "spheres", 1);
+  h.count = p.unsigned_integer(count_word[0], lines[1].number, "spheres");
+  h.s.box_lo = p.vec3(lines[2], "box_lo");
+  h.s.box_hi = p.vec3(lines[3], "box_hi");
+  h.s.seed = p.unsigned_integer(p.keyed(lines[4], "seed", 1)[0], lines[4].number, "seed");
+  h.s.interaction_radius = p.number(p.keyed(lines[5], "interaction_radius", 1)[0], lines[5].number,
+                                    "interaction_radius");
+  if (lines[6].text != kColumns)
+    p.fail(lines[6].number, fmt::format("expected the column line '{}'", kColumns));
+}
+
+/// `count` bytes of `f` from `offset`.
+std::string read_bytes(std::ifstream& f, std::uint64_t offset, std::uint64_t count) {
+  std::string b(static_cast<std::size_t>(count), '\0');
+  f.clear();
+  f.seekg(static_cast<std::streamoff>(offset));
+  f.read(b.data(), static_cast<std::streamsize>(count));
+  b.resize(static_cast<std::size_t>(f.gcount()));
+  return b;
+}
+
+}  // namespace
+
+SampleSlice read_sample_over_ranks(const std::filesystem::path& path, const parallel::Comm& comm) {
+  const std::string name = path.string();
+  const Parser p(name);
+  std::ifstream f(path, std::ios::binary);
+  std::error_code ec;
+  const bool regular = std::filesystem::is_regular_file(path, ec);
+  const std::uint64_t size = regular ? std::filesystem::file_size(path, ec) : 0;
+  // 1. rank 0: the header and the checksum line, then the checksum of every byte before it,
+  // streamed (what parse_sample() checks first, in its order)
+  Header h;
+  std::string error;
+  if (comm.rank() == 0) try {
+      if (!regular || !f) throw InputError(fmt::format("{}: cannot open the sample file", name));
+      const std::string head = read_bytes(f, 0, std::min<std::uint64_t>(size, 1 << 16));
+      const std::string tail = read_bytes(f, size - std::min<std::uint64_t>(size, 256), 256);
+      h = read_header(head, tail, size, p);
+      std::uint64_t hash = 14695981039346656037ull;
+      std::string chunk;
+      for (std::uint64_t at = 0; at < h.body_end; at += chunk.size()) {
+        chunk = read_bytes(f, at, std::min<std::uint64_t>(h.body_end - at, 1 << 22));
+        if (chunk.empty()) p.fail("cannot read the sample file");
+        hash = io::fnv1a64_continue(hash, chunk);
+      }
+      if (h.stored != hash)
+        p.fail(fmt::format(
+            "checksum mismatch (stored {:016x}, content gives {:016x}): the file is corrupted or "
+            "was edited",
+            h.stored, hash));
+      read_header_keys(
+          std::string_view(head).substr(0, std::min<std::uint64_t>(head.size(), h.body_end)), h, p);
+    } catch (const InputError& e) {
+      error = e.what();
+    }
+  if (comm.rank() != 0 && (!regular || !f))
+    error = fmt::format(
+        "{}: cannot open the sample file on rank {} (the ranks read it where rank 0 "
+        "does: it must be on a file system every rank sees)",
+        name, comm.rank());
+  error = comm.first_message(error);
+  if (!error.empty()) throw InputError(error);
+  // 2. the header on every rank
+  {
+    std::vector<std::vector<std::byte>> out(static_cast<std::size_t>(comm.size()));
+    if (comm.rank() == 0)
+      for (std::size_t q = 1; q < out.size(); ++q) {
+        parallel::Writer w(out[q]);
+        w.put(h.count);
+        w.put(h.body_start);
+        w.put(h.body_end);
+        w.put(h.s.seed);
+        w.put_vec(h.s.box_lo);
+        w.put_vec(h.s.box_hi);
+        w.put(h.s.interaction_radius);
+      }
+    const auto in = comm.exchange_bytes(std::move(out));
+    if (comm.rank() != 0) {
+      parallel::Reader r(in[0]);
+      h.count = r.get<std::uint64_t>();
+      h.body_start = r.get<std::uint64_t>();
+      h.body_end = r.get<std::uint64_t>();
+      h.s.seed = r.get<std::uint64_t>();
+      h.s.box_lo = r.get_vec();
+      h.s.box_hi = r.get_vec();
+      h.s.interaction_radius = r.get<double>();
+    }
+  }
+  // 3. this rank's sphere lines: those that start in its share of [body_start, body_end)
+  const auto ranks = static_cast<std::uint64_t>(comm.size()),
+             q = static_cast<std::uint64_t>(comm.rank());
+  const std::uint64_t length = h.body_end - h.body_start;
+  const std::uint64_t a = h.body_start + q * length / ranks,
+                      b = h.body_start + (q + 1) * length / ranks;
+  std::string text;  // from a - 1 (a's line start told by the byte before), to the end of b's line
+  const std::uint64_t from = a > h.body_start ? a - 1 : a;
+  if (b > a) {
+    text = read_bytes(f, from, b - from);
+    while (from + text.size() < h.body_end && text.back() != '\n') {
+      const std::string more = read_bytes(
+          f, from + text.size(), std::min<std::uint64_t>(h.body_end - from - text.size(), 1 << 16));
+      if (more.empty()) break;
+      const std::size_t nl = more.find('\n');
+      text.append(more, 0, nl == std::string::npos ? more.size() : nl + 1);
+      if (nl != std::string::npos) break;
+    }
+  }
+  std::vector<std::string_view> lines;
+  {
+    // a line starts at a if a is the body's start or the byte before it ends a line
+    std::size_t pos = 0;
+    if (from < a) {
+      const std::size_t nl = text.find('\n');
+      pos = nl == std::string::npos ? text.size() : nl + 1;
+    }
+    while (pos < text.size() && from + pos < b) {
+      std::size_t end = text.find('\n', pos);
+      if (end == std::string::npos) end = text.size();
+      lines.push_back(std::string_view(text).substr(pos, end - pos));
+      pos = end + 1;
+    }
+  }
+  // 4. numbered over the ranks: the counts in rank order
+  const double mine = double(lines.size());
+  const std::vector<double> counts = comm.all_gather(std::span<const double>(&mine, 1));
+  std::uint64_t first = 0, total = 0;
+  for (std::size_t r = 0; r < counts.size(); ++r) {
+    if (r < q) first += static_cast<std::uint64_t>(counts[r]);
+    total += static_cast<std::uint64_t>(counts[r]);
+  }
+  if (h.count > static_cast<std::uint64_t>(std::numeric_limits<Index>::max()) || h.count != total)
+    p.fail(2, fmt::format("declares {} spheres but the file has {} sphere lines", h.count, total));
+  SampleSlice slice;
+  slice.box_lo = h.s.box_lo;
+  slice.box_hi = h.s.box_hi;
+  slice.seed = h.s.seed;
+  slice.interaction_radius = h.s.interaction_radius;
+  slice.first = static_cast<std::size_t>(first);
+  slice.total = static_cast<std::size_t>(total);
+  slice.centers.resize(lines.size());
+  slice.radii.resize(lines.size());
+  try {
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      const std::size_t number = kHeaderLines + static_cast<std::size_t>(first) + i + 1;
+      const auto w = split_words(lines[i]);
+      if (w.size() != 4)
+        p.fail(number, fmt::format("a sphere line needs 4 numbers (x y z r), found {}", w.size()));
+      for (int c = 0; c < 3; ++c) slice.centers[i][c] = p.number(w[c], number, "centre");
+      slice.radii[i] = p.number(w[3], number, "radius");
+    }
+  } catch (const InputError& e) {
+    error = e.what();
+  }
+  error = comm.first_message(error);
+  if (!error.empty()) throw InputError(error);
+  // 5. check_sample()'s checks: the box, a sample with spheres, each sphere inside the box
+  const auto fail = [&](const std::string& what) { p.fail(what); };
+  check_box(slice.box_lo, slice.box_hi, slice.interaction_radius, fail);
+  if (total == 0) p.fail("the sample has no spheres");
+  try {
+    check_spheres(slice.box_lo, slice.box_hi, slice.centers, slice.radii, slice.first, fail);
+  } catch (const InputError& e) {
+    error = e.what();
+  }
+  error = comm.first_message(error);
+  if (!error.empty()) throw InputError(error);
+  return slice;
 }
 
 }  // namespace satdem::sample

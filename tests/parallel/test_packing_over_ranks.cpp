@@ -19,6 +19,7 @@
 #include "sample/interaction_radius.hpp"
 #include "sample/packing_over_ranks.hpp"
 #include "sample/sample_file.hpp"
+#include "sample/sample_file_over_ranks.hpp"
 #include "sample/statistics.hpp"
 
 using namespace satdem;
@@ -234,4 +235,105 @@ TEST(PackingByCells, FileWrittenBySlicesIsSaveSamples) {
     EXPECT_FALSE(std::filesystem::exists(dir / "missing"));
     std::filesystem::remove_all(dir);
   }
+}
+
+// A sample file read over the ranks (sample/sample_file_over_ranks.hpp): the slices, put
+// together, are load_sample()'s spheres to the bit, contiguous in rank order; each defect gives
+// load_sample()'s message on every rank (the checksum, a line that is not a sphere's, the count,
+// a sphere outside the box, a truncated file, another kind of file, an empty line).
+TEST(SampleFileOverRanks, SlicesAreTheFileAndDefectsTheSameMessages) {
+  const parallel::Comm comm = parallel::Comm::world();
+  namespace fs = std::filesystem;
+  // one name per launch (the ranks of one mpiexec share its pid as their parent)
+  const fs::path dir =
+      fs::temp_directory_path() / ("satdem_sample_over_ranks_" + std::to_string(::getppid()) + "_" +
+                                   std::to_string(comm.size()));
+  sample::Sample smp = sample::whole_sample_of(
+      sample::generate_by_cells(small_spec(), {}, parallel::Comm::single()).slice);
+  const std::string good = sample::format_sample(smp);
+  // the file with its checksum line made right again, so that the reader looks past it
+  const auto mend = [](std::string text) {
+    const std::size_t last = text.find_last_of('\n', text.size() - 2);
+    text.resize(last + 1);
+    return text + sample::format_sample_checksum(sample::fnv1a64(text));
+  };
+  const auto line_start = [&](std::size_t line) {  // 1-based
+    std::size_t pos = 0;
+    for (std::size_t k = 1; k < line; ++k) pos = good.find('\n', pos) + 1;
+    return pos;
+  };
+  const std::size_t n = smp.radii.size(), middle = 7 + 2 * n / 3;  // a sphere line
+  std::vector<std::pair<std::string, std::string>> files{{"good", good}};
+  {
+    std::string t = good;
+    t[line_start(middle) + 3] = t[line_start(middle) + 3] == '1' ? '2' : '1';
+    files.emplace_back("checksum", t);
+    t = good;
+    t.insert(line_start(middle), "0.01 zero 0.01 0.003\n");
+    files.emplace_back("not_a_number", mend(t));
+    t = good;
+    t.insert(line_start(middle), "\n");
+    files.emplace_back("empty_line", mend(t));
+    t = good;
+    t.replace(line_start(2), good.find('\n', line_start(2)) - line_start(2),
+              "spheres " + std::to_string(n + 1));
+    files.emplace_back("count", mend(t));
+    t = good;
+    t.insert(line_start(middle), "10 0.01 0.01 0.003\n");
+    t.replace(line_start(2), good.find('\n', line_start(2)) - line_start(2),
+              "spheres " + std::to_string(n + 1));
+    files.emplace_back("outside", mend(t));
+    files.emplace_back("truncated", good.substr(0, good.size() / 2));
+    t = good;
+    t[0] = 'S';
+    files.emplace_back("magic", mend(t));
+  }
+  if (comm.rank() == 0) {
+    fs::create_directories(dir);
+    for (const auto& [name, text] : files) io::write_file_atomic(dir / (name + ".satdem"), text);
+  }
+  comm.barrier();
+  for (const auto& [name, text] : files) {
+    const fs::path path = dir / (name + ".satdem");
+    std::string whole_error, over_error;
+    sample::Sample whole;
+    try {
+      whole = sample::load_sample(path);
+    } catch (const InputError& e) {
+      whole_error = e.what();
+    }
+    SampleSlice slice;
+    try {
+      slice = sample::read_sample_over_ranks(path, comm);
+    } catch (const InputError& e) {
+      over_error = e.what();
+    }
+    EXPECT_EQ(over_error, whole_error) << name;
+    if (name == "good") {
+      ASSERT_EQ(over_error, "");
+      EXPECT_EQ(slice.total, n);
+      EXPECT_EQ(slice.seed, whole.seed);
+      EXPECT_TRUE(identical_bits(slice.interaction_radius, whole.interaction_radius));
+      for (int a = 0; a < 3; ++a) {
+        EXPECT_TRUE(identical_bits(slice.box_lo[a], whole.box_lo[a]));
+        EXPECT_TRUE(identical_bits(slice.box_hi[a], whole.box_hi[a]));
+      }
+      // contiguous in rank order: each rank's first is the count before it
+      const double mine[2] = {double(slice.first), double(slice.radii.size())};
+      const std::vector<double> all = comm.all_gather(mine);
+      double before = 0;
+      for (std::size_t r = 0; r < all.size(); r += 2) {
+        EXPECT_EQ(all[r], before) << "rank " << r / 2;
+        before += all[r + 1];
+      }
+      if (comm.size() > 1) {
+        EXPECT_LT(slice.radii.size(), n) << "every rank reads a share";
+      }
+      expect_same_samples(gather_slices(slice, comm), whole);
+    } else {
+      EXPECT_NE(over_error, "") << name;
+    }
+  }
+  comm.barrier();
+  if (comm.rank() == 0) fs::remove_all(dir);
 }
