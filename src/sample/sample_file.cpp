@@ -183,114 +183,6 @@ std::string format_sample(const Sample& s) {
   return text;
 }
 
-Sample parse_sample(std::string_view content, std::string_view name) {
-  const Parser p(name);
-  if (content.empty()) p.fail("the file is empty");
-
-  // Magic and version first, so that a file of another kind or version says so.
-  const std::size_t first_end = content.find('\n');
-  const std::string_view first = content.substr(0, first_end);
-  const auto magic = split_words(first);
-  if (magic.empty() || magic[0] != kMagic)
-    p.fail(1, fmt::format("not a satdem sample file (the first line must be '{} {}')", kMagic,
-                          kSampleFormatVersion));
-  if (magic.size() != 2) p.fail(1, fmt::format("the first line must be '{} <version>'", kMagic));
-  std::uint64_t version = 0;
-  {
-    const auto [end, ec] =
-        std::from_chars(magic[1].data(), magic[1].data() + magic[1].size(), version);
-    if (ec != std::errc() || end != magic[1].data() + magic[1].size())
-      p.fail(1, fmt::format("the version '{}' is not a number", magic[1]));
-  }
-  if (version != kSampleFormatVersion)
-    p.fail(1, fmt::format("unsupported sample format version {} (this satdem reads version {})",
-                          version, kSampleFormatVersion));
-
-  // The checksum line closes the file and covers every byte before it.
-  if (content.back() != '\n')
-    p.fail("truncated: the file does not end with a complete checksum line");
-  const std::size_t last_start = content.find_last_of('\n', content.size() - 2);
-  if (last_start == std::string_view::npos) p.fail("truncated: no checksum line");
-  const std::string_view body = content.substr(0, last_start + 1);
-  const std::string_view last = content.substr(last_start + 1, content.size() - last_start - 2);
-  const auto sum_words = split_words(last);
-  if (sum_words.size() != 2 || sum_words[0] != kChecksumKey || sum_words[1].size() != 16)
-    p.fail(fmt::format("truncated or damaged: the last line must be '{} <16 hex digits>'",
-                       kChecksumKey));
-  std::uint64_t stored = 0;
-  // Lower-case only, so that no byte of the file can change without being noticed.
-  if (sum_words[1].find_first_not_of("0123456789abcdef") != std::string_view::npos)
-    p.fail(fmt::format("the checksum '{}' is not 16 lower-case hexadecimal digits", sum_words[1]));
-  {
-    const auto [end, ec] =
-        std::from_chars(sum_words[1].data(), sum_words[1].data() + sum_words[1].size(), stored, 16);
-    if (ec != std::errc() || end != sum_words[1].data() + sum_words[1].size())
-      p.fail(fmt::format("the checksum '{}' is not hexadecimal", sum_words[1]));
-  }
-  const std::uint64_t actual = fnv1a64(body);
-  if (stored != actual)
-    p.fail(
-        fmt::format("checksum mismatch (stored {:016x}, content gives {:016x}): the file is "
-                    "corrupted or was edited",
-                    stored, actual));
-
-  std::vector<Line> lines;
-  {
-    std::size_t pos = 0, number = 1;
-    while (pos < body.size()) {
-      const std::size_t end = body.find('\n', pos);
-      lines.push_back({body.substr(pos, end - pos), number++});
-      pos = end + 1;
-    }
-  }
-  constexpr std::size_t kHeader = 7;  // magic, spheres, box_lo, box_hi, seed, I_r, columns
-  if (lines.size() < kHeader) p.fail("truncated: the header is incomplete");
-
-  Sample s;
-  const auto count_word = p.keyed(lines[1], "spheres", 1);
-  const std::uint64_t count = p.unsigned_integer(count_word[0], lines[1].number, "spheres");
-  s.box_lo = p.vec3(lines[2], "box_lo");
-  s.box_hi = p.vec3(lines[3], "box_hi");
-  s.seed = p.unsigned_integer(p.keyed(lines[4], "seed", 1)[0], lines[4].number, "seed");
-  s.interaction_radius = p.number(p.keyed(lines[5], "interaction_radius", 1)[0], lines[5].number,
-                                  "interaction_radius");
-  if (lines[6].text != kColumns)
-    p.fail(lines[6].number, fmt::format("expected the column line '{}'", kColumns));
-  const std::size_t found = lines.size() - kHeader;
-  if (count > static_cast<std::uint64_t>(std::numeric_limits<Index>::max()) || count != found)
-    p.fail(lines[1].number,
-           fmt::format("declares {} spheres but the file has {} sphere lines", count, found));
-
-  s.centers.resize(found);
-  s.radii.resize(found);
-  for (std::size_t i = 0; i < found; ++i) {
-    const Line& line = lines[kHeader + i];
-    const auto w = split_words(line.text);
-    if (w.size() != 4)
-      p.fail(line.number,
-             fmt::format("a sphere line needs 4 numbers (x y z r), found {}", w.size()));
-    for (int a = 0; a < 3; ++a) s.centers[i][a] = p.number(w[a], line.number, "centre");
-    s.radii[i] = p.number(w[3], line.number, "radius");
-  }
-  check_sample(s, [&](const std::string& what) { p.fail(what); });
-  return s;
-}
-
-void save_sample(const Sample& s, const std::filesystem::path& path) {
-  check_sample(s, [](const std::string& what) {
-    throw std::invalid_argument("save_sample: the sample would not load back: " + what);
-  });
-  try {
-    io::write_file_atomic(path, format_sample(s));
-  } catch (const std::runtime_error& e) {
-    throw InputError(e.what());
-  }
-}
-
-Sample load_sample(const std::filesystem::path& path) {
-  return parse_sample(io::read_regular_file(path, "sample file"), path.string());
-}
-
 namespace {
 
 /// The header's seven lines and the checksum line of a sample file, checked as parse_sample()
@@ -385,6 +277,58 @@ std::string read_bytes(std::ifstream& f, std::uint64_t offset, std::uint64_t cou
 }
 
 }  // namespace
+
+Sample parse_sample(std::string_view content, std::string_view name) {
+  const Parser p(name);
+  // magic and version first (a file of another kind or version says so), then the checksum line,
+  // which closes the file and covers every byte before it; then the header's keys
+  Header h = read_header(content, content, content.size(), p);
+  const std::string_view body = content.substr(0, static_cast<std::size_t>(h.body_end));
+  const std::uint64_t actual = fnv1a64(body);
+  if (h.stored != actual)
+    p.fail(
+        fmt::format("checksum mismatch (stored {:016x}, content gives {:016x}): the file is "
+                    "corrupted or was edited",
+                    h.stored, actual));
+  read_header_keys(body, h, p);
+  std::vector<std::string_view> lines;  // the sphere lines
+  for (std::size_t pos = static_cast<std::size_t>(h.body_start); pos < body.size();) {
+    const std::size_t end = body.find('\n', pos);
+    lines.push_back(body.substr(pos, end - pos));
+    pos = end + 1;
+  }
+  const std::size_t found = lines.size();
+  if (h.count > static_cast<std::uint64_t>(std::numeric_limits<Index>::max()) || h.count != found)
+    p.fail(2, fmt::format("declares {} spheres but the file has {} sphere lines", h.count, found));
+  Sample s = std::move(h.s);
+  s.centers.resize(found);
+  s.radii.resize(found);
+  for (std::size_t i = 0; i < found; ++i) {
+    const std::size_t number = kHeaderLines + i + 1;
+    const auto w = split_words(lines[i]);
+    if (w.size() != 4)
+      p.fail(number, fmt::format("a sphere line needs 4 numbers (x y z r), found {}", w.size()));
+    for (int a = 0; a < 3; ++a) s.centers[i][a] = p.number(w[a], number, "centre");
+    s.radii[i] = p.number(w[3], number, "radius");
+  }
+  check_sample(s, [&](const std::string& what) { p.fail(what); });
+  return s;
+}
+
+void save_sample(const Sample& s, const std::filesystem::path& path) {
+  check_sample(s, [](const std::string& what) {
+    throw std::invalid_argument("save_sample: the sample would not load back: " + what);
+  });
+  try {
+    io::write_file_atomic(path, format_sample(s));
+  } catch (const std::runtime_error& e) {
+    throw InputError(e.what());
+  }
+}
+
+Sample load_sample(const std::filesystem::path& path) {
+  return parse_sample(io::read_regular_file(path, "sample file"), path.string());
+}
 
 SampleSlice read_sample_over_ranks(const std::filesystem::path& path, const parallel::Comm& comm) {
   const std::string name = path.string();
