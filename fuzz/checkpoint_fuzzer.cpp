@@ -11,17 +11,9 @@
 #include "io/checkpoint.hpp"
 #include "run/run_scenario.hpp"
 
-namespace {
-void try_read(const std::string& bytes) {
-  try {
-    (void)satdem::validate_checkpoint(bytes, "fuzz.satdem-ckpt");
-  } catch (const satdem::InputError&) {
-  }
-}
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  satdem::fuzz::try_as_is_and_mended(std::string(reinterpret_cast<const char*>(data), size),
-                                     try_read);
+  satdem::fuzz::try_as_is_and_mended(
+      std::string(reinterpret_cast<const char*>(data), size),
+      [](const std::string& b) { (void)satdem::validate_checkpoint(b, "fuzz.satdem-ckpt"); });
   return 0;
 }

@@ -8,13 +8,21 @@
 #include <string>
 #include <string_view>
 
+#include "core/error.hpp"
 #include "io/checkpoint.hpp"
 
 namespace satdem::fuzz {
 
-/// Calls read(bytes), then read() of the bytes with their header made right (when they hold one).
+/// Calls read(bytes), then read() of the bytes with their header made right (when they hold one);
+/// an InputError is an answer, anything else escapes (a bug).
 template <class Read>
-void try_as_is_and_mended(std::string bytes, Read read) {
+void try_as_is_and_mended(std::string bytes, Read read_it) {
+  const auto read = [&](const std::string& b) {
+    try {
+      read_it(b);
+    } catch (const InputError&) {
+    }
+  };
   read(bytes);
   if (bytes.size() < io::kCheckpointHeaderSize) return;
   const std::uint64_t payload = bytes.size() - io::kCheckpointHeaderSize;

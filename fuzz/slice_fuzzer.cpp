@@ -12,17 +12,9 @@
 #include "io/checkpoint.hpp"
 #include "run/state_slices.hpp"
 
-namespace {
-void try_read(const std::string& bytes) {
-  try {
-    (void)satdem::decode_slice(bytes, "fuzz.satdem-slice", 0);
-  } catch (const satdem::InputError&) {
-  }
-}
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  satdem::fuzz::try_as_is_and_mended(std::string(reinterpret_cast<const char*>(data), size),
-                                     try_read);
+  satdem::fuzz::try_as_is_and_mended(
+      std::string(reinterpret_cast<const char*>(data), size),
+      [](const std::string& b) { (void)satdem::decode_slice(b, "fuzz.satdem-slice", 0); });
   return 0;
 }

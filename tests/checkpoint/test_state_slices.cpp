@@ -162,8 +162,9 @@ TEST(StateSlices, DamagedSlicesAreRefused) {
     EXPECT_NE(refusal([&] { decode_slice(b, "s.satdem-slice", n); }).find("s.satdem-slice"),
               std::string::npos);
   }
-  EXPECT_NE(refusal([&] { decode_slice(good.substr(0, good.size() - 9), "s", n); }).find("s: "),
-            std::string::npos);
+  EXPECT_NE(
+      refusal([&] { decode_slice(good.substr(0, good.size() - 9), "s", n); }).find("s: truncated"),
+      std::string::npos);
 }
 
 // A checkpoint written by slices through the collective writer on a one-rank communicator (every
