@@ -81,25 +81,25 @@ double engine_bytes_per_sphere(double links_per_sphere) {
 }
 
 double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool checkpoints,
-                       bool root, bool by_cells) {
+                       bool root, bool by_slices) {
   const double per_sphere = engine_bytes_per_sphere(links_per_sphere);
   if (ranks <= 1)  // checkpoints fit under the set-up, and so does the generator
-    return std::max(kSetupFactor * per_sphere, by_cells ? kCellsStage : 0.0) * spheres;
+    return std::max(kSetupFactor * per_sphere, by_slices ? kCellsStage : 0.0) * spheres;
   const double held = (1 + kGhostShare) * spheres / ranks;
   double part = kPartSetupFactor * held * per_sphere;
-  if (root && !by_cells) part += kRootSampleHeld * spheres;
+  if (root && !by_slices) part += kRootSampleHeld * spheres;
   if (checkpoints) part += kSlicePart * held;
-  if (by_cells) return std::max(kCellsStage * held, part);
+  if (by_slices) return std::max(kCellsStage * held, part);
   return root ? std::max(kWholeSampleStage * spheres, part) : part;
 }
 
 std::optional<std::string> memory_shortfall(double spheres, double links_per_sphere, int ranks,
                                             int ranks_on_node, double available_bytes,
-                                            bool checkpoints, bool root_here, bool by_cells) {
+                                            bool checkpoints, bool root_here, bool by_slices) {
   const double peak =
-      rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, false, by_cells);
+      rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, false, by_slices);
   const double root_peak =
-      rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, true, by_cells);
+      rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, true, by_slices);
   const int on_node = std::max(1, ranks_on_node);
   const double need = root_here && ranks > 1 ? root_peak + (on_node - 1) * peak : peak * on_node;
   if (!(need > kUsable * available_bytes)) return std::nullopt;

@@ -25,18 +25,19 @@ double engine_bytes_per_sphere(double links_per_sphere);
 /// share with a ghost layer of 20 %, 2.2 times the engine's arrays, measured); rank 0 (`root`)
 /// builds the sample and hands it out as well (the generator, or the sample file's text, before the
 /// parts: whichever is larger); with `checkpoints`, the encoding of the rank's slice of a
-/// checkpoint (each rank writes its own). With `by_cells` (sample.generator = "cells") no
-/// rank holds the whole sample: each makes its share of the packing by cells (0.8 kB per sphere
-/// held) before its part.
+/// checkpoint (each rank writes its own). With `by_slices` (sample.generator = "cells", or a
+/// sample.file read by slices) no rank holds the whole sample: each makes its share of the
+/// packing by cells (0.8 kB per sphere held, measured), or reads and measures its share of the
+/// file (less), before its part.
 double rank_peak_bytes(double spheres, double links_per_sphere, int ranks, bool checkpoints = false,
-                       bool root = false, bool by_cells = false);
+                       bool root = false, bool by_slices = false);
 
 /// Null when the ranks on this machine (`ranks_on_node`, rank 0 among them if `root_here`) fit in
 /// 90 % of `available_bytes`; otherwise the reason, with the figures and what to do.
 std::optional<std::string> memory_shortfall(double spheres, double links_per_sphere, int ranks,
                                             int ranks_on_node, double available_bytes,
                                             bool checkpoints = false, bool root_here = false,
-                                            bool by_cells = false);
+                                            bool by_slices = false);
 
 /// The peak bytes of one rank resuming a checkpoint of `file_bytes` over `ranks` ranks (measured
 /// factors of the file's size: of a checkpoint in one file rank 0 reads and decodes the whole

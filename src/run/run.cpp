@@ -33,6 +33,7 @@
 #include "sample/packing_over_ranks.hpp"
 #include "sample/sample_cache.hpp"
 #include "sample/sample_file.hpp"
+#include "sample/sample_file_over_ranks.hpp"
 #include "sample/statistics.hpp"
 
 namespace satdem {
@@ -615,13 +616,9 @@ namespace {
 /// The impact test's cylindrical target: the spheres whose centre lies within the cylinder
 /// inscribed in the box, axis z (the packing's order kept).
 void keep_inscribed_cylinder(sample::Sample& smp) {
-  const Vec3 lo = smp.box_lo, hi = smp.box_hi;
-  const double cx = 0.5 * (lo[0] + hi[0]), cy = 0.5 * (lo[1] + hi[1]);
-  const double radius = 0.5 * std::min(hi[0] - lo[0], hi[1] - lo[1]);
   std::size_t kept = 0;
   for (std::size_t i = 0; i < smp.centers.size(); ++i) {
-    const Vec3& x = smp.centers[i];
-    if (std::hypot(x[0] - cx, x[1] - cy) > radius) continue;
+    if (!sample::in_inscribed_cylinder(smp.centers[i], smp.box_lo, smp.box_hi)) continue;
     smp.centers[kept] = smp.centers[i];
     smp.radii[kept] = smp.radii[i];
     ++kept;
@@ -669,14 +666,15 @@ model::TensileRateEffect tensile_rate_of(const Scenario& s) {
 
 double sample_saturation_of(const Scenario& s, const sample::Sample& smp) {
   // the volume-weighted mean of the spheres' S_r (uniform in the campaign)
+  // as exact sums: sample_saturation_over_slices()'s bits, on any number of ranks
   const sample::SaturationField field = saturation_field_of(s);
-  double vs = 0, v = 0;
+  ExactSum vs, v;
   for (std::size_t i = 0; i < smp.centers.size(); ++i) {
     const double r = smp.radii[i];
-    vs += r * r * r * sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i);
-    v += r * r * r;
+    vs.add(r * r * r * sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i));
+    v.add(r * r * r);
   }
-  return v > 0 ? vs / v : 0.0;
+  return v.value() > 0 ? vs.value() / v.value() : 0.0;
 }
 
 double sample_saturation_over_slices(const Scenario& s, const sample::SampleSlice& slice,
@@ -813,9 +811,11 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   } else if (files) {
     prepare_out_dir(opt.out_dir, opt.force);
   }
-  // The packing by cells (sample.generator = "cells") is made, measured and written by every
-  // rank together, on one rank as on several: the same numbers on any number of them.
+  // The packing by cells (sample.generator = "cells") and a sample file (sample.file) are held in
+  // slices, no rank holding the whole sample: made or read, measured and written by every rank
+  // together, on one rank as on several, the same numbers on any number of them.
   const bool by_cells = !opt.sample && s.sample_file.empty() && s.generator == "cells";
+  const bool by_slices = by_cells || (!opt.sample && !s.sample_file.empty());
   // the memory of this machine for the simulation about to be built (on every rank, agreed):
   // before a generated sample is made (its expected size: rank 0 generates it whole, or every rank
   // its share by cells), and once the sample is there
@@ -826,11 +826,11 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
       // a checkpoint (--checkpoint-every, or the one a signal writes): each rank encodes its slice
       const bool checkpoints = opt.write_files && !s.source_text.empty();
       // a sample-only run of a whole sample is set up whole on each rank (rank 0 writes it)
-      const bool whole_on_each = s.test.type == TestType::Sample && !by_cells;
+      const bool whole_on_each = s.test.type == TestType::Sample && !by_slices;
       const int ranks = whole_on_each ? 1 : r.comm.size();
       if (auto why =
               memory_shortfall(spheres, links_per_sphere, ranks, on_node, available_memory_bytes(),
-                               checkpoints, r.comm.rank() == 0, by_cells))
+                               checkpoints, r.comm.rank() == 0, by_slices))
         shortfall = *why;
     }
     const bool refused =
@@ -844,10 +844,10 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   if (!opt.sample) check_memory(expected_spheres(s), s.links_per_sphere);
   // On several ranks each rank sets up its own region's part (but a sample-only run of a sample
   // rank 0 holds whole: it is set up whole on each rank, and rank 0 writes it). Rank 0 alone
-  // builds a whole sample and measures it: the others get its figures here and their spheres
-  // from it when the parts are set up (set_up_part()).
-  const bool by_region = r.decomposed && (s.test.type != TestType::Sample || by_cells);
-  const bool builds_sample = !by_cells && (!by_region || r.comm.rank() == 0);
+  // builds a whole sample (the "whole" generator, or one handed in) and measures it: the others
+  // get its figures here and their spheres from it when the parts are set up (set_up_part()).
+  const bool by_region = r.decomposed && (s.test.type != TestType::Sample || by_slices);
+  const bool builds_sample = !by_slices && (!by_region || r.comm.rank() == 0);
   nlohmann::json summary;
   summary["satdem_version"] = SATDEM_VERSION;
   summary["name"] = s.name;
@@ -855,13 +855,17 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   summary["test"] = to_string(s.test.type);
   const auto sample_start = RunClock::now();
   sample::Sample smp;
-  sample::SampleSlice slice;  // the packing by cells: this rank's slice
+  sample::SampleSlice slice;  // by slices: this rank's
   SampleFigures figures;
   std::string refused;
-  if (by_cells) {
-    // collective; a refusal (a jammed packing, an unreachable I_r) is the same on every rank
+  if (by_slices) {
+    // collective; a refusal (a jammed packing, a defect of the file, an unreachable I_r) is the
+    // same on every rank. A file's I_r is found again for sample.links_per_sphere (as
+    // build_sample() does) unless sample.interaction_radius sets it.
     sample::CellPacking packing =
-        sample::generate_by_cells(packing_spec(s), cell_packing_options(s), r.comm);
+        by_cells ? sample::generate_by_cells(packing_spec(s), cell_packing_options(s), r.comm)
+                 : sample::measure_slices(sample::read_sample_over_ranks(s.sample_file, r.comm),
+                                          cell_packing_options(s), s.links_per_sphere, r.comm);
     summary["sample"] = sample::to_json(packing.statistics);
     if (opt.write_files) {
       try {
@@ -893,7 +897,7 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
       refused = e.what();  // every rank stops with it
     }
   }
-  if (by_region && !by_cells) {
+  if (by_region && !by_slices) {
     if (r.comm.max(refused.empty() ? 0.0 : 1.0) > 0)
       throw InputError(refused.empty() ? s.file.string() + ": rank 0 could not build the sample"
                                        : refused);
@@ -906,12 +910,12 @@ Run::Run(const Scenario& scenario, const RunOptions& opt)
   check_memory(double(figures.spheres), summary.value("links_per_sphere", 12.0));
 
   Simulation& sim = r.sim;
-  if (by_region && by_cells) {
+  if (by_region && by_slices) {
     r.set_up_part(slice.first, slice.centers, slice.radii, figures);
     slice = {};
   } else if (by_region) {
     r.set_up_part(0, smp.centers, smp.radii, figures);
-  } else if (by_cells) {
+  } else if (by_slices) {
     // one rank: the whole sample as a part of itself, for the S_r summed as over the ranks
     std::vector<std::size_t> index(smp.centers.size());
     for (std::size_t i = 0; i < index.size(); ++i) index[i] = i;

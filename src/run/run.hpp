@@ -37,7 +37,7 @@ sample::CellPackingOptions cell_packing_options(const Scenario& s);
 sample::Sample build_sample(const Scenario& s, const std::filesystem::path& cache_dir = {});
 
 /// The volume-weighted mean S_r of the sample's spheres under the scenario's saturation field
-/// (the undrained water's sample S_r).
+/// (the undrained water's sample S_r), its sums exact (sample_saturation_over_slices()'s bits).
 double sample_saturation_of(const Scenario& s, const sample::Sample& smp);
 
 /// sample_saturation_of() the sample that every rank's slice makes up, as an exact sum over the

@@ -54,8 +54,13 @@ using Cell = std::array<int, 3>;
 /// Morton order, as equal in count as the cells allow.
 class CellDeal {
  public:
-  CellDeal(const PackingSpec& spec, int ranks, int rank) : dims_(packing_cells(spec)) {
-    for (int a = 0; a < 3; ++a) edge_[a] = spec.size[a] / dims_[a];
+  CellDeal(const PackingSpec& spec, int ranks, int rank)
+      : CellDeal(packing_cells(spec), Vec3::Zero(), spec.size, ranks, rank) {}
+  /// `dims` cells over the box from `origin` of edges `size`.
+  CellDeal(const std::array<int, 3>& dims, const Vec3& origin, const Vec3& size, int ranks,
+           int rank)
+      : dims_(dims), origin_(origin) {
+    for (int a = 0; a < 3; ++a) edge_[a] = size[a] / dims_[a];
     const std::size_t count = std::size_t(dims_[0]) * dims_[1] * dims_[2];
     std::vector<std::uint64_t> codes;
     codes.reserve(count);
@@ -81,7 +86,8 @@ class CellDeal {
   Cell cell_of(const Vec3& x) const {
     Cell c;
     for (int a = 0; a < 3; ++a)
-      c[a] = static_cast<int>(std::clamp(std::floor(x[a] / edge_[a]), 0.0, double(dims_[a] - 1)));
+      c[a] = static_cast<int>(
+          std::clamp(std::floor((x[a] - origin_[a]) / edge_[a]), 0.0, double(dims_[a] - 1)));
     return c;
   }
   std::size_t linear(const Cell& c) const {
@@ -116,6 +122,7 @@ class CellDeal {
     return c;
   }
   std::array<int, 3> dims_;
+  Vec3 origin_ = Vec3::Zero();  ///< the box's low corner (the packing's is 0: x - 0 is x)
   Vec3 edge_ = Vec3::Ones();
   std::vector<std::uint64_t> first_code_;  ///< per rank, then UINT64_MAX
   std::vector<Cell> mine_;
@@ -554,6 +561,120 @@ class RelaxerOverRanks {
   int rebuilds_ = 0;
 };
 
+/// Where a sample's spheres sit and how they were numbered, for finish().
+struct SampleFrame {
+  Vec3 lo, hi;                ///< the box
+  std::uint64_t seed = 0;     ///< the sample's
+  std::uint64_t created = 0;  ///< the spheres' indices are below it
+  double r_max = 0;           ///< the largest radius
+};
+
+/// The spheres `s` owns (each with its index in the sample, every sphere owned once), cut to the
+/// cylinder inscribed in the box with options.cylinder (the rest numbered again in order), given
+/// their I_r (options.interaction_radius, or found for `target_links_per_sphere`) and measured,
+/// as slices of the sample in the order of the indices (collective; `deal` a grid over the box).
+CellPacking finish(Spheres& s, const CellDeal& deal, const SampleFrame& f,
+                   const CellPackingOptions& options, double target_links_per_sphere,
+                   const Comm& comm) {
+  s.drop_ghosts();
+  if (options.cylinder) {
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < s.owned; ++i) {
+      if (!in_inscribed_cylinder(s.x[i], f.lo, f.hi)) continue;
+      s.id[kept] = s.id[i], s.x[kept] = s.x[i], s.r[kept] = s.r[i], s.v[kept] = s.v[i];
+      ++kept;
+    }
+    s.owned = kept;
+    s.drop_ghosts();
+    s.v.resize(kept);
+  }
+  migrate(s, deal, comm);
+
+  // I_r and the statistics, with the ghosts they need.
+  const auto ghosts_within = [&](double reach) {
+    gather_ghosts(s, deal, reach_in_cells(deal, reach), comm);
+  };
+  const double interaction_radius =
+      options.interaction_radius > 0
+          ? options.interaction_radius
+          : interaction_radius_over_ranks(s, ghosts_within, f.r_max, target_links_per_sphere, comm);
+  // the statistics' reach, the links' (I_r may be 1 with no search for a tiny sample; the search
+  // held the ghosts of a wider reach)
+  ghosts_within(2 * interaction_radius * f.r_max);
+  CellPacking out;
+  out.statistics = statistics_over_ranks(s, f.hi - f.lo, interaction_radius, options.bins, comm);
+
+  // The slices: each sphere to the rank of its run of indices, numbered again.
+  s.drop_ghosts();
+  std::vector<std::pair<std::uint64_t, std::size_t>> order;  // (index, entry)
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  if (comm.size() == 1) {
+    x = std::move(s.x);
+    r = std::move(s.r);
+    for (std::size_t k = 0; k < r.size(); ++k) order.emplace_back(s.id[k], k);
+  } else {
+    const auto ranks = static_cast<std::size_t>(comm.size());
+    std::vector<std::vector<std::byte>> msg(ranks);
+    for (std::size_t k = 0; k < s.owned; ++k) {
+      // indices below 5e7 per rank times the ranks: the product stays below 2^64 up to 1e5 ranks
+      const auto q =
+          static_cast<std::size_t>(s.id[k] * ranks / std::max<std::uint64_t>(f.created, 1));
+      Writer w(msg[q]);
+      w.put(s.id[k]);
+      w.put_vec(s.x[k]);
+      w.put(s.r[k]);
+    }
+    s = {};
+    for (auto& message : comm.exchange_bytes(msg)) {
+      Reader rd(message);
+      while (!rd.done()) {
+        order.emplace_back(rd.get<std::uint64_t>(), r.size());
+        x.push_back(rd.get_vec());
+        r.push_back(rd.get<double>());
+      }
+      message = {};
+    }
+  }
+  std::sort(order.begin(), order.end());
+  SampleSlice& slice = out.slice;
+  slice.box_lo = f.lo;
+  slice.box_hi = f.hi;
+  slice.seed = f.seed;
+  slice.interaction_radius = interaction_radius;
+  slice.centers.reserve(order.size());
+  slice.radii.reserve(order.size());
+  for (const auto& [id, k] : order) {
+    slice.centers.push_back(x[k]);
+    slice.radii.push_back(r[k]);
+  }
+  const std::vector<double> sizes = comm.all_gather(std::vector<double>{double(order.size())});
+  for (std::size_t q = 0; q < sizes.size(); ++q) {
+    if (q < static_cast<std::size_t>(comm.rank())) slice.first += std::size_t(sizes[q]);
+    slice.total += std::size_t(sizes[q]);
+  }
+  out.report.spheres = static_cast<Index>(slice.total);
+  return out;
+}
+
+/// A grid for finish() over the box of a sample read from a file: cells of edge at least
+/// 2 r_max + 0.7 r_min as in the packing, but no more than some 8 per sphere (a few small spheres
+/// in a large box would otherwise ask for a grid too large to list).
+std::array<int, 3> grid_for(const Vec3& size, double r_min, double r_max, std::size_t spheres) {
+  const double reach = 2 * r_max + 0.7 * r_min;
+  std::array<int, 3> dims{1, 1, 1};
+  for (int a = 0; a < 3; ++a)
+    if (reach > 0 && size[a] > 0)
+      dims[a] = static_cast<int>(std::clamp(std::floor(size[a] / reach), 1.0, double(1 << 20)));
+  const double cap = 8.0 * double(spheres) + 64;
+  while (double(dims[0]) * dims[1] * dims[2] > cap) {
+    const auto a =
+        static_cast<std::size_t>(std::max_element(dims.begin(), dims.end()) - dims.begin());
+    dims[a] = std::max(1, dims[a] / 2);
+  }
+  return dims;
+}
+
 }  // namespace
 
 std::array<int, 3> packing_cells(const PackingSpec& spec) {
@@ -602,97 +723,45 @@ CellPacking generate_by_cells(const PackingSpec& spec, const CellPackingOptions&
   });
   check_not_jammed(growth, spec.compacity, reached);
 
-  // 3. Inside the box; the cylinder.
+  // 3. Inside the box; then the cylinder, I_r, the statistics and the slices (finish()).
   s.drop_ghosts();
   for (std::size_t i = 0; i < s.owned; ++i)
     for (int a = 0; a < 3; ++a) s.x[i][a] = std::clamp(s.x[i][a], s.r[i], spec.size[a] - s.r[i]);
-  if (options.cylinder) {
-    const double cx = 0.5 * spec.size[0], cy = 0.5 * spec.size[1];
-    const double radius = 0.5 * std::min(spec.size[0], spec.size[1]);
-    std::size_t kept = 0;
-    for (std::size_t i = 0; i < s.owned; ++i) {
-      if (std::hypot(s.x[i][0] - cx, s.x[i][1] - cy) > radius) continue;
-      s.id[kept] = s.id[i], s.x[kept] = s.x[i], s.r[kept] = s.r[i], s.v[kept] = s.v[i];
-      ++kept;
-    }
-    s.owned = kept;
-    s.drop_ghosts();
-    s.v.resize(kept);
-  }
-  migrate(s, deal, comm);
-
-  // 4. I_r and the statistics, with the ghosts they need.
-  const auto ghosts_within = [&](double reach) {
-    gather_ghosts(s, deal, reach_in_cells(deal, reach), comm);
-  };
-  const double interaction_radius =
-      options.interaction_radius > 0
-          ? options.interaction_radius
-          : interaction_radius_over_ranks(s, ghosts_within, spec.r_max,
-                                          spec.target_links_per_sphere, comm);
-  // the statistics' reach, the links' (I_r may be 1 with no search for a tiny sample; the search
-  // held the ghosts of a wider reach)
-  ghosts_within(2 * interaction_radius * spec.r_max);
-  CellPacking out;
-  out.statistics = statistics_over_ranks(s, spec.size, interaction_radius, options.bins, comm);
-
-  // 5. The slices: each sphere to the rank of its run of creation indices, numbered again.
-  s.drop_ghosts();
-  std::vector<std::pair<std::uint64_t, std::size_t>> order;  // (creation index, entry)
-  std::vector<Vec3> x;
-  std::vector<double> r;
-  if (comm.size() == 1) {
-    x = std::move(s.x);
-    r = std::move(s.r);
-    for (std::size_t k = 0; k < r.size(); ++k) order.emplace_back(s.id[k], k);
-  } else {
-    const auto ranks = static_cast<std::size_t>(comm.size());
-    std::vector<std::vector<std::byte>> msg(ranks);
-    for (std::size_t k = 0; k < s.owned; ++k) {
-      // indices below 5e7 per rank times the ranks: the product stays below 2^64 up to 1e5 ranks
-      const auto q =
-          static_cast<std::size_t>(s.id[k] * ranks / std::max<std::uint64_t>(created, 1));
-      Writer w(msg[q]);
-      w.put(s.id[k]);
-      w.put_vec(s.x[k]);
-      w.put(s.r[k]);
-    }
-    s = {};
-    for (auto& message : comm.exchange_bytes(msg)) {
-      Reader rd(message);
-      while (!rd.done()) {
-        order.emplace_back(rd.get<std::uint64_t>(), r.size());
-        x.push_back(rd.get_vec());
-        r.push_back(rd.get<double>());
-      }
-      message = {};
-    }
-  }
-  std::sort(order.begin(), order.end());
-  SampleSlice& slice = out.slice;
-  slice.box_lo = Vec3::Zero();
-  slice.box_hi = spec.size;
-  slice.seed = spec.seed;
-  slice.interaction_radius = interaction_radius;
-  slice.centers.reserve(order.size());
-  slice.radii.reserve(order.size());
-  for (const auto& [id, k] : order) {
-    slice.centers.push_back(x[k]);
-    slice.radii.push_back(r[k]);
-  }
-  const std::vector<double> sizes = comm.all_gather(std::vector<double>{double(order.size())});
-  for (std::size_t q = 0; q < sizes.size(); ++q) {
-    if (q < static_cast<std::size_t>(comm.rank())) slice.first += std::size_t(sizes[q]);
-    slice.total += std::size_t(sizes[q]);
-  }
-
-  out.report.spheres = static_cast<Index>(slice.total);
+  CellPacking out = finish(s, deal, {Vec3::Zero(), spec.size, spec.seed, created, spec.r_max},
+                           options, spec.target_links_per_sphere, comm);
   out.report.growth_stages = growth.stages;
   out.report.relaxation_iterations = growth.iterations;
   out.report.neighbor_rebuilds = relaxer.rebuilds();
   out.report.max_overlap = out.statistics.max_overlap;
   out.report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+bool in_inscribed_cylinder(const Vec3& x, const Vec3& lo, const Vec3& hi) {
+  const double cx = 0.5 * (lo[0] + hi[0]), cy = 0.5 * (lo[1] + hi[1]);
+  const double radius = 0.5 * std::min(hi[0] - lo[0], hi[1] - lo[1]);
+  return std::hypot(x[0] - cx, x[1] - cy) <= radius;
+}
+
+CellPacking measure_slices(SampleSlice slice, const CellPackingOptions& options,
+                           double target_links_per_sphere, const Comm& comm) {
+  double r_min = std::numeric_limits<double>::infinity(), r_max = 0;
+  for (const double r : slice.radii) r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+  r_min = comm.min(r_min);
+  r_max = comm.max(r_max);
+  if (!(r_min <= r_max)) r_min = r_max = 0;  // no sphere at all (a file holds one at least)
+  const Vec3 size = slice.box_hi - slice.box_lo;
+  const CellDeal deal(grid_for(size, r_min, r_max, slice.total), slice.box_lo, size, comm.size(),
+                      comm.rank());
+  Spheres s;
+  s.owned = slice.centers.size();
+  s.id.resize(s.owned);
+  for (std::size_t k = 0; k < s.owned; ++k) s.id[k] = slice.first + k;
+  s.x = std::move(slice.centers);
+  s.r = std::move(slice.radii);
+  s.v.assign(s.owned, Vec3::Zero());
+  return finish(s, deal, {slice.box_lo, slice.box_hi, slice.seed, slice.total, r_max}, options,
+                target_links_per_sphere, comm);
 }
 
 Sample whole_sample_of(SampleSlice slice) {

@@ -77,6 +77,22 @@ std::array<int, 3> packing_cells(const PackingSpec& spec);
 CellPacking generate_by_cells(const PackingSpec& spec, const CellPackingOptions& options,
                               const parallel::Comm& comm);
 
+/// Whether x lies within the cylinder inscribed in the box [lo, hi], axis z (the impact test's
+/// cylindrical target; on its surface counts as within).
+bool in_inscribed_cylinder(const Vec3& x, const Vec3& lo, const Vec3& hi);
+
+/// A sample held in slices (read_sample_over_ranks(): each rank a contiguous run of the file's
+/// order) made ready for a run, as the packing by cells makes its own (collective): with
+/// options.cylinder the spheres outside the inscribed cylinder dropped and the rest numbered again
+/// in order, I_r options.interaction_radius or found for `target_links_per_sphere`
+/// (find_interaction_radius()'s rule, over the ranks), the statistics of the whole sample
+/// (compute_statistics()'s, to the bit) and the spheres dealt again as slices of the new order.
+/// The spheres travel to the ranks of a grid of cells over the box for the measures, so no rank
+/// holds more than its region and ghosts. The report holds the count only. Throws InputError on
+/// every rank when the links per sphere cannot be reached.
+CellPacking measure_slices(SampleSlice slice, const CellPackingOptions& options,
+                           double target_links_per_sphere, const parallel::Comm& comm);
+
 /// The sample of a slice that is the whole sample (one rank).
 Sample whole_sample_of(SampleSlice slice);
 

@@ -337,3 +337,102 @@ TEST(SampleFileOverRanks, SlicesAreTheFileAndDefectsTheSameMessages) {
   comm.barrier();
   if (comm.rank() == 0) fs::remove_all(dir);
 }
+
+// A sample file read and measured by slices (read_sample_over_ranks() then measure_slices(), what
+// `satdem run` does with sample.file on any number of ranks) against what one process makes of
+// the file whole, computed here from the sample layer's own functions (build_sample()'s steps):
+// load_sample(), the cylinder cut by the formula of the impact test's target, then
+// find_interaction_radius() and compute_statistics(). The file is the whole-sample generator's
+// (its order is the generator's, not a spatial one, so the slices are scattered in space) moved
+// to a box that does not start at the origin. With and without the cylinder, I_r found or given:
+// the same spheres in the same order, the same I_r and statistics to the bit, and slices that
+// are contiguous runs of the new order.
+TEST(SampleFileOverRanks, MeasuredSlicesAreTheWholeFilesSample) {
+  const parallel::Comm comm = parallel::Comm::world();
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() /
+      ("satdem_measure_slices_" + std::to_string(::getppid()) + "_" + std::to_string(comm.size()));
+  const fs::path file = dir / "moved.satdem";
+  PackingSpec spec = small_spec();
+  spec.size = {0.06, 0.05, 0.07};  // not a cube: the cylinder's radius is the smaller half-width
+  spec.compacity = 0.5;            // the whole generator jams at 0.6 in a box this small
+  if (comm.rank() == 0) {
+    sample::Sample smp = sample::generate_sample(spec);
+    const Vec3 lo(0.013, -0.021, 0.0052);
+    for (Vec3& x : smp.centers) x += lo;
+    smp.box_lo += lo;
+    smp.box_hi += lo;
+    fs::create_directories(dir);
+    sample::save_sample(smp, file);
+  }
+  comm.barrier();
+  const sample::Sample read = sample::load_sample(file);
+  struct Case {
+    bool cylinder;
+    double interaction_radius;
+  };
+  for (const Case c : {Case{false, 0.0}, Case{true, 0.0}, Case{true, 1.35}}) {
+    SCOPED_TRACE(::testing::Message()
+                 << "cylinder " << c.cylinder << ", I_r " << c.interaction_radius);
+    sample::Sample ref = read;
+    if (c.cylinder) {
+      const double cx = 0.5 * (ref.box_lo[0] + ref.box_hi[0]);
+      const double cy = 0.5 * (ref.box_lo[1] + ref.box_hi[1]);
+      const double half =
+          0.5 * std::min(ref.box_hi[0] - ref.box_lo[0], ref.box_hi[1] - ref.box_lo[1]);
+      std::vector<Vec3> x;
+      std::vector<double> r;
+      for (std::size_t i = 0; i < ref.radii.size(); ++i)
+        if (std::hypot(ref.centers[i][0] - cx, ref.centers[i][1] - cy) <= half)
+          x.push_back(ref.centers[i]), r.push_back(ref.radii[i]);
+      ASSERT_LT(r.size(), ref.radii.size());
+      ASSERT_GT(r.size(), ref.radii.size() / 2);  // pi / 4 of a square, 0.6 of this box
+      ref.centers = std::move(x);
+      ref.radii = std::move(r);
+    }
+    ref.interaction_radius = c.interaction_radius > 0 ? c.interaction_radius
+                                                      : sample::find_interaction_radius(
+                                                            ref, spec.target_links_per_sphere);
+    CellPackingOptions o;
+    o.cylinder = c.cylinder;
+    o.interaction_radius = c.interaction_radius;
+    const CellPacking m = sample::measure_slices(sample::read_sample_over_ranks(file, comm), o,
+                                                 spec.target_links_per_sphere, comm);
+    const sample::Sample whole = gather_slices(m.slice, comm);
+    expect_same_samples(whole, ref);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_TRUE(identical_bits(whole.box_lo[a], read.box_lo[a]));
+      EXPECT_TRUE(identical_bits(whole.box_hi[a], read.box_hi[a]));
+    }
+    EXPECT_EQ(m.slice.seed, read.seed);
+    EXPECT_EQ(m.slice.total, ref.radii.size());
+    EXPECT_EQ(sample::to_json(m.statistics).dump(),
+              sample::to_json(sample::compute_statistics(ref)).dump());
+    const double mine[2] = {double(m.slice.first), double(m.slice.radii.size())};
+    const std::vector<double> all = comm.all_gather(mine);
+    double before = 0;
+    for (std::size_t q = 0; q < all.size(); q += 2) {
+      EXPECT_EQ(all[q], before) << "rank " << q / 2;
+      before += all[q + 1];
+    }
+    EXPECT_EQ(before, double(ref.radii.size()));
+  }
+  // links per sphere that no I_r reaches: the same InputError on every rank
+  std::string error;
+  try {
+    sample::measure_slices(sample::read_sample_over_ranks(file, comm), {}, 1e4, comm);
+  } catch (const InputError& e) {
+    error = e.what();
+  }
+  std::string whole_error;
+  try {
+    sample::find_interaction_radius(read, 1e4);
+  } catch (const InputError& e) {
+    whole_error = e.what();
+  }
+  EXPECT_NE(error, "");
+  EXPECT_EQ(error, whole_error);
+  comm.barrier();
+  if (comm.rank() == 0) fs::remove_all(dir);
+}

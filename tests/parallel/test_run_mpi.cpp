@@ -10,13 +10,16 @@
 // quasi-static one: 399 steps, 2.63 MPa, 70 broken links on one rank, 2026-12-20).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
-#include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "parallel/comm.hpp"
 #include "run/run.hpp"
 #include "run/run_scenario.hpp"
+#include "run/state_slices.hpp"
 #include "scenario/scenario.hpp"
 
 using namespace satdem;
@@ -81,8 +84,13 @@ TEST(DecomposedRun, ImpactCheckpointResumedOnTheRanksEndsAsUninterrupted) {
   o.write_files = false;
   o.quiet = true;
   const nlohmann::json whole = satdem::Run(s, o).run_to_end();
+  // in the temporary folder, one name per launch (the ranks of one mpiexec share its pid as
+  // their parent); on several ranks a manifest and a folder of slices, removed together
   const std::string path =
-      "decomposed_impact_on_" + std::to_string(comm.size()) + "_ranks.satdem-ckpt";
+      (std::filesystem::temp_directory_path() /
+       ("decomposed_impact_" + std::to_string(::getppid()) + "_on_" +
+        std::to_string(comm.size()) + "_ranks.satdem-ckpt"))
+          .string();
   {
     satdem::Run first(s, o);
     ASSERT_EQ(first.advance(60), 60);
@@ -90,7 +98,7 @@ TEST(DecomposedRun, ImpactCheckpointResumedOnTheRanksEndsAsUninterrupted) {
   }
   const nlohmann::json resumed = satdem::Run::resume(path, o).run_to_end();
   comm.barrier();
-  if (comm.rank() == 0) std::remove(path.c_str());
+  if (comm.rank() == 0) remove_checkpoint(path);
   ASSERT_EQ(resumed.value("status", ""), "completed") << resumed.dump(2);
   for (const char* key : {"penetration_depth_m", "energy_balance_error"})
     EXPECT_EQ(resumed.at(key).get<double>(), whole.at(key).get<double>()) << key;
@@ -101,3 +109,4 @@ TEST(DecomposedRun, ImpactCheckpointResumedOnTheRanksEndsAsUninterrupted) {
   EXPECT_GT(whole.at("energies_J").at("dissipated_damage").get<double>(), 0)
       << "links should break";
 }
+

@@ -135,6 +135,42 @@ status=$?
 grep -q "cannot be reached in this box" "$work/cells_jam.log" ||
   { cat "$work/cells_jam.log"; fail "no message for a jammed packing by cells"; }
 echo "ok: the packing by cells on 2 and 4 ranks gives the one-rank files; a jam stops every rank"
+# a sample file (sample.file, the whole generator's sample of the first run above): every rank
+# reads the lines in its share of the file's bytes, and the spheres are measured over the ranks
+# (I_r found again for sample.links_per_sphere, the statistics): on 2 ranks x 2 threads and on 4
+# the one-rank files, sample.satdem included, which is the file read (the same spheres and I_r);
+# the impact test's cylinder cut from a file (its spheres numbered again) on 2 ranks as on one
+from_file=(--set "sample.file=\"$work/one/sample.satdem\"" --set time.max_steps=600 -q)
+# (stopped by time.max_steps: exit status 4, the files written)
+"$satdem" run "$scenarios/triaxial.toml" --out "$work/file_one" "${from_file[@]}" --threads 2 \
+  >"$work/file_one.log" 2>&1
+[ -s "$work/file_one/summary.json" ] || { cat "$work/file_one.log"; fail "a sample file on one rank"; }
+cmp "$work/one/sample.satdem" "$work/file_one/sample.satdem" ||
+  fail "a sample file: the run's sample.satdem is not the file it read"
+for case in "2 2" "4 1"; do
+  set -- $case
+  "$mpiexec" -np "$1" --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
+    --out "$work/file_$1" "${from_file[@]}" --threads "$2" >"$work/file_$1.log" 2>&1
+  [ -s "$work/file_$1/summary.json" ] || { cat "$work/file_$1.log"; fail "a sample file on $1 ranks"; }
+  for f in history.csv summary.json sample.satdem; do
+    cmp "$work/file_one/$f" "$work/file_$1/$f" || fail "a sample file: $f on $1 ranks differs"
+  done
+done
+cut=(--set "sample.file=\"$work/impact_one/sample.satdem\"" --set 'test.target="cylinder"'
+  --set test.duration_s=0.00004 --set output.vtk_every=0 -q)
+"$satdem" run "$scenarios/impact_slab.toml" --out "$work/cut_one" "${cut[@]}" --threads 2 \
+  >"$work/cut_one.log" 2>&1 || { cat "$work/cut_one.log"; fail "a cylinder from a file on one rank"; }
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/impact_slab.toml" \
+  --out "$work/cut_two" "${cut[@]}" --threads 1 >"$work/cut_two.log" 2>&1 ||
+  { cat "$work/cut_two.log"; fail "a cylinder from a file on two ranks"; }
+for f in history.csv projectile.csv summary.json sample.satdem; do
+  cmp "$work/cut_one/$f" "$work/cut_two/$f" || fail "a cylinder from a file: $f on 2 ranks differs"
+done
+whole=$(grep -m1 '"spheres"' "$work/impact_one/summary.json" | tr -dc 0-9)
+kept=$(grep -m1 '"spheres"' "$work/cut_one/summary.json" | tr -dc 0-9)
+[ -n "$kept" ] && [ "$kept" -lt "$whole" ] && [ $((kept * 10)) -gt $((whole * 7)) ] ||
+  fail "the cylinder cut from a file kept $kept of $whole spheres (pi / 4 of them expected)"
+echo "ok: a sample file on 2 and 4 ranks, and a cylinder cut from one on 2, give the one-rank files"
 # checkpoints written by N ranks and resumed on M: a triaxial test stopped at 1 % of deviatoric
 # strain with its checkpoint (every 400 steps and at the end), continued to 2 %; every pair of
 # rank counts gives the files of the run written and resumed on one rank
@@ -200,7 +236,7 @@ status=$?
 grep -q "truncated" "$work/ck_damaged.log" ||
   { cat "$work/ck_damaged.log"; fail "no message for a damaged checkpoint on two ranks"; }
 echo "ok: a damaged checkpoint stops every rank with its message"
-# a damaged sample file (rank 0 alone reads it) stops every rank with its message, status 2
+# a damaged sample file (read by slices) stops every rank with its message, status 2
 head -c 3000 "$work/ck_damaged/sample.satdem" >"$work/damaged.satdem"
 timeout 120 "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run \
   "$scenarios/triaxial.toml" --out "$work/damaged_sample" -q \
