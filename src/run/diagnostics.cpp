@@ -1,7 +1,13 @@
 #include "run/diagnostics.hpp"
 
 #include <algorithm>
-#include <numeric>
+#include <cmath>
+#include <limits>
+#include <span>
+#include <utility>
+
+#include "core/exact_sum.hpp"
+#include "parallel/message.hpp"
 
 namespace satdem {
 
@@ -37,62 +43,113 @@ DamageLocalisation damage_localisation(const Particles& P, const Interactions& l
 }
 
 DamageLocalisation damage_localisation(const SphereDamage& d, double lo, double length) {
-  DamageLocalisation out;
+  return damage_localisation_over_ranks(d, lo, length, parallel::Comm::single());
+}
+
+namespace {
+bool consistent(const SphereDamage& d) {
   const std::size_t n = d.radius.size();
-  if (n == 0 || d.initial.size() != n || d.intact.size() != n || d.omega.size() != n ||
-      d.z0.size() != n || !(length > 0))
-    return out;
-  const std::vector<double>& intact = d.intact;
-  const std::vector<double>& omega = d.omega;
-  const std::vector<double>& initial_links = d.initial;
-  double diameter = 0;
-  for (std::size_t i = 0; i < n; ++i) diameter += 2 * d.radius[i];
-  diameter /= double(n);
+  return d.initial.size() == n && d.intact.size() == n && d.omega.size() == n && d.z0.size() == n;
+}
+}  // namespace
+
+DamageLocalisation damage_localisation_over_ranks(const SphereDamage& d, double lo, double length,
+                                                  const parallel::Comm& comm) {
+  DamageLocalisation out;
+  const bool fits = consistent(d);
+  const std::size_t n_here = fits ? d.radius.size() : 0;
+  const auto spheres = comm.sum(static_cast<std::int64_t>(n_here));
+  if (spheres == 0 || comm.min(fits ? 1.0 : 0.0) < 1 || !(length > 0)) return out;
+  // the sums as exact sums: the same bits however the spheres are spread over the ranks (the
+  // broken link ends are whole numbers, whose double sums are exact anyway)
+  constexpr int kBands = 10;
+  enum : std::size_t { kDiameter, kBroken, kProfiles };
+  std::vector<ExactSum> sums(kProfiles + 3 * kBands);  // then broken, damage, count per band
+  const auto z = [&](std::size_t i) { return d.z0[i] - lo; };
+  std::vector<double> broken(n_here);
+  for (std::size_t i = 0; i < n_here; ++i) {
+    broken[i] = std::max(0.0, d.initial[i] - d.intact[i]);
+    sums[kDiameter].add(2 * d.radius[i]);
+    sums[kBroken].add(broken[i]);
+    const auto b = static_cast<std::size_t>(
+        std::clamp(static_cast<int>(z(i) / length * kBands), 0, kBands - 1));
+    sums[kProfiles + b].add(0.5 * broken[i]);
+    sums[kProfiles + kBands + b].add(d.initial[i] > 0 ? (broken[i] + d.omega[i]) / d.initial[i]
+                                                      : 0.0);
+    sums[kProfiles + 2 * kBands + b].add(1.0);
+  }
+  comm.sum(std::span<ExactSum>(sums));
+  const double diameter = sums[kDiameter].value() / double(spheres);
   out.band_thickness = std::min(length, 2 * diameter);
   out.uniform_share = out.band_thickness / length;
-
-  // broken link ends per sphere, at the spheres' initial coordinate along the axis, sorted
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  auto z = [&](std::size_t i) { return d.z0[i] - lo; };
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return z(a) < z(b); });
-  std::vector<double> broken(n);
-  double total = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    broken[i] = std::max(0.0, initial_links[i] - intact[i]);
-    total += broken[i];
-  }
+  const double total = sums[kBroken].value();
   out.broken_links = 0.5 * total;
-
-  constexpr int kBands = 10;
   out.broken_profile.assign(kBands, 0.0);
   out.damage_profile.assign(kBands, 0.0);
-  std::vector<double> count(kBands, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const int b = std::clamp(static_cast<int>(z(i) / length * kBands), 0, kBands - 1);
-    out.broken_profile[b] += 0.5 * broken[i];
-    out.damage_profile[b] += initial_links[i] > 0 ? (broken[i] + omega[i]) / initial_links[i] : 0.0;
-    count[b] += 1;
+  for (std::size_t b = 0; b < kBands; ++b) {
+    out.broken_profile[b] = sums[kProfiles + b].value();
+    const double count = sums[kProfiles + 2 * kBands + b].value();
+    out.damage_profile[b] = count > 0 ? sums[kProfiles + kBands + b].value() / count : 0.0;
   }
-  for (int b = 0; b < kBands; ++b)
-    out.damage_profile[b] = count[b] > 0 ? out.damage_profile[b] / count[b] : 0.0;
   if (total <= 0) return out;
 
-  // the band [z_j, z_j + thickness) with the most broken link ends, over every sphere j as its
-  // low edge (two pointers over the sorted coordinates; the first best band wins)
-  double in_band = 0, best = -1;
-  std::size_t hi = 0;
-  for (std::size_t j = 0; j < n; ++j) {
-    const double z0 = z(order[j]);
-    while (hi < n && z(order[hi]) < z0 + out.band_thickness) in_band += broken[order[hi++]];
-    if (in_band > best) {
-      best = in_band;
-      out.band_low = z0;
+  // The band [a, a + thickness) with the most broken link ends, a running over every sphere's
+  // coordinate; the lowest such a wins. Ranks take slabs of equal width along the axis: each
+  // sphere goes to its slab's rank as a candidate a, and each sphere with broken links, as a
+  // term, to every rank whose slab holds a candidate whose band reaches it (a in
+  // (z - thickness, z]). The band sums are sums of whole numbers, exact in any order.
+  const double t = out.band_thickness;
+  const auto ranks = static_cast<std::size_t>(comm.size());
+  const auto slab_of = [&](double x) {
+    return static_cast<std::size_t>(
+        std::clamp(std::floor(x / length * double(ranks)), 0.0, double(ranks - 1)));
+  };
+  std::vector<double> candidates;
+  std::vector<std::pair<double, double>> terms;  // (z, broken)
+  if (ranks == 1) {
+    for (std::size_t i = 0; i < n_here; ++i) {
+      candidates.push_back(z(i));
+      if (broken[i] > 0) terms.emplace_back(z(i), broken[i]);
     }
-    in_band -= broken[order[j]];
+  } else {
+    std::vector<std::vector<std::byte>> msg(ranks);
+    for (std::size_t i = 0; i < n_here; ++i) {
+      const double zi = z(i);
+      const std::size_t q = slab_of(zi);
+      parallel::Writer(msg[q]).put(0.0);  // a candidate (0), or a term (its broken ends)
+      parallel::Writer(msg[q]).put(zi);
+      if (broken[i] > 0)
+        for (std::size_t p = slab_of(zi - t); p <= q; ++p) {
+          parallel::Writer(msg[p]).put(broken[i]);
+          parallel::Writer(msg[p]).put(zi);
+        }
+    }
+    broken = {};
+    for (const auto& m : comm.exchange_bytes(std::move(msg))) {
+      parallel::Reader rd(m);
+      while (!rd.done()) {
+        const double tag = rd.get<double>();
+        const double zi = rd.get<double>();
+        if (tag > 0)
+          terms.emplace_back(zi, tag);
+        else
+          candidates.push_back(zi);
+      }
+    }
   }
-  out.share = best / total;
+  std::sort(candidates.begin(), candidates.end());
+  std::sort(terms.begin(), terms.end());
+  double best = -1, best_low = std::numeric_limits<double>::infinity();
+  std::size_t first = 0, last = 0;  // the terms in [a, a + t)
+  double in_band = 0;
+  for (const double a : candidates) {
+    while (last < terms.size() && terms[last].first < a + t) in_band += terms[last++].second;
+    while (first < last && terms[first].first < a) in_band -= terms[first++].second;
+    if (in_band > best) best = in_band, best_low = a;
+  }
+  const double global_best = comm.max(best);
+  out.band_low = comm.min(best == global_best ? best_low : std::numeric_limits<double>::infinity());
+  out.share = global_best / total;
   return out;
 }
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "parallel/comm.hpp"
 #include "state/interactions.hpp"
 #include "state/particles.hpp"
 
@@ -24,8 +25,8 @@ struct DamageLocalisation {
   std::vector<double> broken_profile, damage_profile;
 };
 
-/// What damage_localisation() reads of each sphere, in the one-rank order (on several ranks,
-/// gathered from their owners: the result is then the one-rank run's, bit for bit).
+/// What damage_localisation() reads of each sphere (in any order: the result does not depend on
+/// it).
 struct SphereDamage {
   std::vector<double> radius;   ///< [m]
   std::vector<double> z0;       ///< its initial coordinate along the axis [m]
@@ -34,6 +35,14 @@ struct SphereDamage {
   std::vector<double> initial;  ///< links at the start
 };
 DamageLocalisation damage_localisation(const SphereDamage& d, double lo, double length);
+
+/// damage_localisation() of the spheres that the ranks of `comm` hold together, each rank's `d`
+/// its own spheres (collective): the same bits on any number of ranks and in any order of the
+/// spheres. Its sums are exact (the mean diameter, the band profiles); the best band is found by
+/// slabs of equal width along the axis, each rank the candidates of its slab with the broken link
+/// ends within a band's thickness above it (16 B per sphere sent, once).
+DamageLocalisation damage_localisation_over_ranks(const SphereDamage& d, double lo, double length,
+                                                  const parallel::Comm& comm);
 
 /// `initial_links[i]`: links of sphere i at the start; `lo`, `length`: the box along `axis`.
 DamageLocalisation damage_localisation(const Particles& P, const Interactions& links,

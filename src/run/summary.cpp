@@ -15,10 +15,8 @@ namespace satdem {
 
 namespace {
 
-/// damage_localisation()'s per-sphere values of a run over several ranks, every owned sphere's
-/// from its rank, in global order on every rank (collective: 6 doubles per sphere gathered; the
-/// uniaxial tests only, at the end).
-SphereDamage gathered_damage(const Simulation& sim, int axis) {
+/// damage_localisation()'s per-sphere values of the spheres this rank owns (any order).
+SphereDamage owned_damage(const Simulation& sim, int axis) {
   const auto& P = sim.particles;
   const std::size_t n = P.size();
   std::vector<double> intact(n, 0.0), omega(n, 0.0);
@@ -29,26 +27,14 @@ SphereDamage gathered_damage(const Simulation& sim, int axis) {
       omega[static_cast<std::size_t>(i)] += sim.links.damage[k];
     }
   }
-  constexpr std::size_t kWords = 6;  // global index, radius, z0, intact, omega, initial links
-  std::vector<double> mine;
+  SphereDamage d;
   for (std::size_t i = 0; i < n; ++i) {
     if (!sim.owns(i)) continue;
-    for (double v : {double(sim.global_index(i)), P.radius[i], P.initial_position[i][axis],
-                     intact[i], omega[i], P.initial_links[i]})
-      mine.push_back(v);
-  }
-  const std::vector<double> all = sim.part().comm->all_gather(mine);
-  const std::size_t total = all.size() / kWords;
-  SphereDamage d;
-  for (auto* v : {&d.radius, &d.z0, &d.intact, &d.omega, &d.initial}) v->assign(total, 0.0);
-  for (std::size_t r = 0; r < total; ++r) {
-    const auto g = static_cast<std::size_t>(all[kWords * r]);
-    if (g >= total) continue;
-    d.radius[g] = all[kWords * r + 1];
-    d.z0[g] = all[kWords * r + 2];
-    d.intact[g] = all[kWords * r + 3];
-    d.omega[g] = all[kWords * r + 4];
-    d.initial[g] = all[kWords * r + 5];
+    d.radius.push_back(P.radius[i]);
+    d.z0.push_back(P.initial_position[i][axis]);
+    d.intact.push_back(intact[i]);
+    d.omega.push_back(omega[i]);
+    d.initial.push_back(P.initial_links[i]);
   }
   return d;
 }
@@ -330,7 +316,8 @@ nlohmann::json end_summary(const Scenario& s, const Simulation& sim, const LabTe
     const double lo = sim.walls.at(ax, 0).position;
     const DamageLocalisation d =
         sim.decomposed()
-            ? damage_localisation(gathered_damage(sim, ax), lo, test.state().length0[ax])
+            ? damage_localisation_over_ranks(owned_damage(sim, ax), lo, test.state().length0[ax],
+                                             *sim.part().comm)
             : damage_localisation(sim.particles, sim.links, sim.particles.initial_links, ax, lo,
                                   test.state().length0[ax]);
     summary["localisation"] = {

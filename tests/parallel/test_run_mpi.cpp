@@ -12,11 +12,15 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "parallel/comm.hpp"
+#include "run/diagnostics.hpp"
 #include "run/run.hpp"
 #include "run/run_scenario.hpp"
 #include "run/state_slices.hpp"
@@ -86,11 +90,10 @@ TEST(DecomposedRun, ImpactCheckpointResumedOnTheRanksEndsAsUninterrupted) {
   const nlohmann::json whole = satdem::Run(s, o).run_to_end();
   // in the temporary folder, one name per launch (the ranks of one mpiexec share its pid as
   // their parent); on several ranks a manifest and a folder of slices, removed together
-  const std::string path =
-      (std::filesystem::temp_directory_path() /
-       ("decomposed_impact_" + std::to_string(::getppid()) + "_on_" +
-        std::to_string(comm.size()) + "_ranks.satdem-ckpt"))
-          .string();
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("decomposed_impact_" + std::to_string(::getppid()) + "_on_" +
+                             std::to_string(comm.size()) + "_ranks.satdem-ckpt"))
+                               .string();
   {
     satdem::Run first(s, o);
     ASSERT_EQ(first.advance(60), 60);
@@ -110,3 +113,92 @@ TEST(DecomposedRun, ImpactCheckpointResumedOnTheRanksEndsAsUninterrupted) {
       << "links should break";
 }
 
+// The damage localisation over the ranks (run/diagnostics.hpp), each rank a scattered share of a
+// made-up set of spheres in a shuffled order, against (1) the same function on one process with
+// every sphere (the result must be the same bits, whatever the ranks and the order) and (2) the
+// band by brute force: for every sphere's coordinate a as the low edge, the broken link ends in
+// [a, a + thickness), the largest such sum and the lowest a that gives it. The coordinates are
+// rounded to a grid of 0.5 mm so that many spheres share one (ties in the sort), and a sphere in
+// four has no broken link (a candidate edge that holds no term of its own). Mutation-checked: a
+// rank that takes only the terms of its own slab fails it on 2 and 4 ranks.
+TEST(DamageLocalisationOverRanks, SameOnAnyRanksAndTheBruteForceBand) {
+  const parallel::Comm comm = parallel::Comm::world();
+  const std::size_t n = 1500;
+  const double lo = -0.01, length = 0.1;
+  SphereDamage all;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    all.radius.push_back(0.002 + 0.002 * u(rng));
+    // more spheres near z = 0.05 (a band across the slabs' boundary on 2 and 4 ranks: a rank
+    // must hold the terms above its slab), the rest uniform; on a 0.5 mm grid
+    const double z = u(rng) < 0.3 ? 0.05 + 0.004 * (u(rng) - 0.5) : length * u(rng);
+    all.z0.push_back(lo + 0.0005 * std::round(z / 0.0005));
+    const double initial = std::floor(8 + 6 * u(rng));
+    const double broken = u(rng) < 0.25 ? 0.0 : std::floor(u(rng) * 4);
+    all.initial.push_back(initial);
+    all.intact.push_back(initial - broken);
+    all.omega.push_back((initial - broken) * 0.3 * u(rng));
+  }
+  const DamageLocalisation whole = damage_localisation(all, lo, length);
+  // this rank's share, in a shuffled order
+  std::vector<std::size_t> mine;
+  for (std::size_t i = 0; i < n; ++i)
+    if ((i * 7919) % std::size_t(comm.size()) == std::size_t(comm.rank())) mine.push_back(i);
+  std::shuffle(mine.begin(), mine.end(), std::mt19937_64(100 + std::uint64_t(comm.rank())));
+  SphereDamage part;
+  for (const std::size_t i : mine) {
+    part.radius.push_back(all.radius[i]);
+    part.z0.push_back(all.z0[i]);
+    part.initial.push_back(all.initial[i]);
+    part.intact.push_back(all.intact[i]);
+    part.omega.push_back(all.omega[i]);
+  }
+  const DamageLocalisation over = damage_localisation_over_ranks(part, lo, length, comm);
+  EXPECT_EQ(over.band_thickness, whole.band_thickness);
+  EXPECT_EQ(over.band_low, whole.band_low);
+  EXPECT_EQ(over.share, whole.share);
+  EXPECT_EQ(over.uniform_share, whole.uniform_share);
+  EXPECT_EQ(over.broken_links, whole.broken_links);
+  EXPECT_EQ(over.broken_profile, whole.broken_profile);
+  EXPECT_EQ(over.damage_profile, whole.damage_profile);
+
+  // the brute force (every rank, on every sphere)
+  double diameter = 0, total = 0;
+  for (std::size_t i = 0; i < n; ++i) diameter += 2 * all.radius[i] / double(n);
+  const double t = std::min(length, 2 * diameter);
+  // the mean diameter summed in another order: the same thickness within a few ulps
+  EXPECT_NEAR(whole.band_thickness, t, 1e-15);
+  std::vector<double> broken(n);
+  for (std::size_t i = 0; i < n; ++i) total += broken[i] = all.initial[i] - all.intact[i];
+  EXPECT_EQ(whole.broken_links, 0.5 * total);
+  double best = -1, best_low = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double a = all.z0[j] - lo;
+    double w = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double z = all.z0[i] - lo;
+      if (z >= a && z < a + whole.band_thickness) w += broken[i];
+    }
+    if (w > best || (w == best && a < best_low)) best = w, best_low = a;
+  }
+  EXPECT_EQ(whole.share, best / total);
+  EXPECT_EQ(whole.band_low, best_low);
+  // the band (some 12 mm) holds the crowd of spheres in [0.048, 0.052] (to the rounding of the
+  // coordinates)
+  EXPECT_LE(whole.band_low, 0.048 + 1e-12);
+  EXPECT_GT(whole.band_low + whole.band_thickness, 0.052 - 1e-12);
+  // the damage profile: each band's mean of (broken + omega) / initial, summed naively
+  for (int b = 0; b < 10; ++b) {
+    double sum = 0, count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double z = all.z0[i] - lo;
+      if (std::clamp(static_cast<int>(z / length * 10), 0, 9) != b) continue;
+      sum += (broken[i] + all.omega[i]) / all.initial[i];
+      count += 1;
+    }
+    ASSERT_GT(count, 0);
+    // naive sums of a few hundred terms below 1: within 1e-13 of the exact ones
+    EXPECT_NEAR(whole.damage_profile[std::size_t(b)], sum / count, 1e-13) << "band " << b;
+  }
+}
