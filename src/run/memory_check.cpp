@@ -36,10 +36,11 @@ constexpr double kSetupFactor = 3.0;
 /// the same runs at 1,002,173 spheres, 1,875 MB per rank on 2 ranks and 985 MB on 4, 3.6 kB per
 /// sphere held (owned or ghost), 2.03 times engine_bytes_per_sphere(10).
 constexpr double kPartSetupFactor = 2.2;
-/// What remains of the whole sample: rank 0 alone builds it (the generator, 0.50 kB per sphere
-/// measured at 1,002,173, `satdem sample generate`, 501 MB; or the sample file's text with its
-/// statistics, 0.37 kB per sphere at 257,658, `satdem sample stats`) and holds it with the
-/// messages that hand it out (80 B per sphere) while the parts are set up. Measured at 1,002,173
+/// What remains of the whole sample of the "whole" generator: rank 0 alone builds it (0.50 kB per
+/// sphere measured at 1,002,173, `satdem sample generate`, 501 MB; a sample file's text with its
+/// statistics, 0.37 kB per sphere at 257,658, `satdem sample stats`, before a file was read by
+/// slices) and holds it with the messages that hand it out (80 B per sphere) while the parts are
+/// set up. Measured at 1,002,173
 /// spheres on 8 ranks: rank 0 540 MB, the others 513-516 MB (530 MB each when every rank read the
 /// file), when every rank also held each sphere's initial links (16 B per sphere of the run while
 /// they were summed; since 2026-12-21 a field of each sphere, in its part).
@@ -111,6 +112,20 @@ std::optional<std::string> memory_shortfall(double spheres, double links_per_sph
         "used): use a smaller sample, larger spheres, or a larger machine",
         gb * need, spheres, 1e-3 * kSetupFactor * engine_bytes_per_sphere(links_per_sphere),
         links_per_sphere, gb * available_bytes);
+  if (root_here && !by_slices) {
+    // is it rank 0's whole sample (the "whole" generator), which more ranks do not shrink?
+    const double sliced =
+        rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, true, true) +
+        (on_node - 1) * rank_peak_bytes(spheres, links_per_sphere, ranks, checkpoints, false, true);
+    if (!(sliced > kUsable * available_bytes))
+      return fmt::format(
+          "rank 0 builds and measures the whole sample alone (sample.generator = \"whole\", "
+          "{:.3g} spheres): it needs about {:.1f} GB, {:.1f} GB with the other {} ranks on its "
+          "machine, but {:.1f} GB of memory is available (90 % of it may be used), and more ranks "
+          "do not lower it: sample.generator = \"cells\" makes the packing on every rank "
+          "together, none holding the whole sample (or give rank 0 a machine of its own)",
+          spheres, gb * root_peak, gb * need, on_node - 1, gb * available_bytes);
+  }
   return fmt::format(
       "the run needs about {:.1f} GB on each of the {} ranks on this machine ({:.3g} spheres over "
       "{} ranks, {:.0f} links per sphere), {:.1f} GB in all, but {:.1f} GB of memory is "

@@ -91,6 +91,16 @@ TEST(MemoryCheck, RefusesWhatDoesNotFitWithFiguresAndAdvice) {
   EXPECT_NE(ranks->find("fewer ranks per machine"), std::string::npos) << *ranks;
   // the same 8 ranks spread over 8 machines: one each, fits
   EXPECT_FALSE(memory_shortfall(1e7, 10, 8, 1, 16e9).has_value());
+  // 1e8 spheres of the "whole" generator on 1,000 ranks, 16 per 64 GB machine: each part is
+  // small, but rank 0 holds the whole sample (550 B per sphere, 55 GB): refused, and the advice
+  // is the packing by cells (with which the same run fits), not more ranks
+  const auto root = memory_shortfall(1e8, 10, 1000, 16, 64e9, false, true, false);
+  ASSERT_TRUE(root.has_value());
+  EXPECT_NE(root->find("rank 0 builds and measures the whole sample"), std::string::npos) << *root;
+  EXPECT_NE(root->find("sample.generator = \"cells\""), std::string::npos) << *root;
+  EXPECT_FALSE(memory_shortfall(1e8, 10, 1000, 16, 64e9, false, true, true).has_value());
+  // the machines without rank 0 fit the "whole" generator's run too
+  EXPECT_FALSE(memory_shortfall(1e8, 10, 1000, 16, 64e9, false, false, false).has_value());
   // checkpoints are written by slices: no rank gathers the state, so 1e6 spheres on 8 ranks of
   // machines with 1 GB free, one rank each, fit with them as without (rank 0 included, with the
   // packing by cells)
