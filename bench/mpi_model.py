@@ -17,10 +17,12 @@ holds as ghosts the spheres of the shell (L + 2c)^3 - L^3 (c the cut-off), and p
       + R 2 log2(P) alpha                         R global sums (recursive doubling)
 
 Weak scaling: n fixed per rank, efficiency T(1) / T(P), T(1) with no ghosts and no messages.
-Strong scaling: N fixed, n = N / P, efficiency T(1) / (P T(P)). What the model leaves out is
-said in bench/RESULTS.md: the partition today gathers every position (24 B per sphere on every
-rank at each new plan) and every rank sets up the whole sample, which do not scale; the model
-is of the step with a parallel partition and a set-up by regions.
+Strong scaling: N fixed, n = N / P, efficiency T(1) / (P T(P)). The model is of the step; the
+partition is cut over the ranks and the set-up, the sample and the checkpoints are held by
+slices (docs/PARALLEL.md), so none of them holds the whole sample on one rank. x is what
+satdem_mpi_bench counts: the interactions evaluated per step over all ranks less one rank's,
+per ghost (0.59 on 2 and 4 ranks since no rank keeps a link or contact between two of its
+ghosts; 3.5 before, 2026-12-20).
 """
 import argparse
 import math
@@ -51,8 +53,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--per-sphere-ns", type=float, default=240.0,
                     help="one thread's time per owned sphere and step [ns]")
-    ap.add_argument("--extra-per-ghost", type=float, default=3.5,
-                    help="interactions evaluated again per ghost (measured on 2 ranks)")
+    ap.add_argument("--extra-per-ghost", type=float, default=0.59,
+                    help="interactions evaluated again per ghost (measured on 2 and 4 ranks)")
     ap.add_argument("--ghost-cost", type=float, default=0.1,
                     help="a ghost's own per-sphere work against an owned sphere's")
     args = ap.parse_args()
