@@ -664,33 +664,37 @@ model::TensileRateEffect tensile_rate_of(const Scenario& s) {
 }
 }  // namespace
 
-double sample_saturation_of(const Scenario& s, const sample::Sample& smp) {
-  // the volume-weighted mean of the spheres' S_r (uniform in the campaign)
-  // as exact sums: sample_saturation_over_slices()'s bits, on any number of ranks
+namespace {
+/// The volume-weighted mean S_r of the spheres the ranks of `comm` hold together (each rank
+/// `centers` and `radii`, sphere k being sphere first + k of the sample), as exact sums: the
+/// same bits on any number of ranks.
+double mean_saturation(const Scenario& s, std::span<const Vec3> centers,
+                       std::span<const double> radii, std::size_t first, const Vec3& box_lo,
+                       const Vec3& box_hi, const parallel::Comm& comm) {
   const sample::SaturationField field = saturation_field_of(s);
-  ExactSum vs, v;
-  for (std::size_t i = 0; i < smp.centers.size(); ++i) {
-    const double r = smp.radii[i];
-    vs.add(r * r * r * sample::sphere_saturation(field, smp.centers[i], smp.box_lo, smp.box_hi, i));
-    v.add(r * r * r);
-  }
-  return v.value() > 0 ? vs.value() / v.value() : 0.0;
-}
-
-double sample_saturation_over_slices(const Scenario& s, const sample::SampleSlice& slice,
-                                     const parallel::Comm& comm) {
-  const sample::SaturationField field = saturation_field_of(s);
-  std::array<ExactSum, 2> sums;  // sum r^3 S_r, sum r^3: sample_saturation_of()'s terms
-  for (std::size_t k = 0; k < slice.centers.size(); ++k) {
-    const double r = slice.radii[k];
+  std::array<ExactSum, 2> sums;  // sum r^3 S_r, sum r^3
+  for (std::size_t k = 0; k < centers.size(); ++k) {
+    const double r = radii[k];
     sums[0].add(r * r * r *
-                sample::sphere_saturation(field, slice.centers[k], slice.box_lo, slice.box_hi,
-                                          slice.first + k));
+                sample::sphere_saturation(field, centers[k], box_lo, box_hi, first + k));
     sums[1].add(r * r * r);
   }
   comm.sum(std::span<ExactSum>(sums));
   const double v = sums[1].value();
   return v > 0 ? sums[0].value() / v : 0.0;
+}
+}  // namespace
+
+double sample_saturation_of(const Scenario& s, const sample::Sample& smp) {
+  // the volume-weighted mean of the spheres' S_r (uniform in the campaign)
+  return mean_saturation(s, smp.centers, smp.radii, 0, smp.box_lo, smp.box_hi,
+                         parallel::Comm::single());
+}
+
+double sample_saturation_over_slices(const Scenario& s, const sample::SampleSlice& slice,
+                                     const parallel::Comm& comm) {
+  return mean_saturation(s, slice.centers, slice.radii, slice.first, slice.box_lo, slice.box_hi,
+                         comm);
 }
 
 void setup_simulation(Simulation& sim, const Scenario& s, const sample::Sample& smp,
