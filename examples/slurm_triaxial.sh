@@ -6,8 +6,8 @@
 # Memory (docs/PARALLEL.md, "Memory"): a rank holds about 3.6 kB per sphere of its part, and
 # about 1 kB more per sphere held while it writes its slice of a checkpoint (each rank writes its
 # own, into $out/checkpoint.satdem-ckpt.slices-*: $out must be on a file system every node sees);
-# rank 0 also builds the sample (0.5 kB per sphere of the run; none with sample.generator =
-# "cells"), so its node needs the most; `satdem run` and `satdem resume` check every node before
+# with the default generator rank 0 also builds the sample (0.5 kB per sphere of the run; none
+# with sample.generator = "cells" or a sample.file, read by slices), so its node needs the most; `satdem run` and `satdem resume` check every node before
 # they start and refuse with the figures (add `#SBATCH --mem=...` as needed).
 #SBATCH --job-name=satdem-triaxial
 #SBATCH --nodes=2
