@@ -266,14 +266,19 @@ if(SATDEM_WITH_MPI)
     add_test(NAME Mpi.Ranks${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
                      $<TARGET_FILE:satdem_mpi_tests> ${SATDEM_MPI_TEST_ARGS})
-    set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 600 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
+    # COST: the longest tests start first on a fresh clone (which has no timings for ctest to
+    # order by), beside the short ones, rather than last and alone (about 140 s of CI's wall
+    # time, 2026-12-21: MpiRun 370 s, Mpi.Ranks4 216 s in the Release suite, Mpi.Ranks2 166 s
+    # under the sanitizers had started after every other test)
+    set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 600 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}"
+                         COST ${np}00)
   endforeach()
   # `mpirun -np N satdem run`: the same history.csv and summary.json as one rank, and refusals
   add_test(NAME MpiRun.SameFilesOnAnyRankCountAndRefusals
            COMMAND ${CMAKE_SOURCE_DIR}/tests/scenario/mpi_run.sh $<TARGET_FILE:satdem>
                    ${MPIEXEC_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scenarios)
   set_tests_properties(MpiRun.SameFilesOnAnyRankCountAndRefusals PROPERTIES TIMEOUT 600
-                       ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
+                       ENVIRONMENT "${SATDEM_MPI_TEST_ENV}" COST 1000)
 endif()
 satdem_tests(satdem_model_tests SOURCES tests/model/test_link_command.cpp tests/model/test_link_params.cpp
              tests/model/test_link_energy.cpp tests/model/test_pore_pressure.cpp tests/model/test_projectile.cpp tests/model/test_rate_effect.cpp tests/model/test_saturated_law.cpp tests/model/test_saturated_properties.cpp tests/model/test_shear_compaction.cpp DEPS satdem_model)
