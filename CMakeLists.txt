@@ -266,12 +266,16 @@ if(SATDEM_WITH_MPI)
     add_test(NAME Mpi.Ranks${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
                      $<TARGET_FILE:satdem_mpi_tests> ${SATDEM_MPI_TEST_ARGS})
-    # COST: the longest tests start first on a fresh clone (which has no timings for ctest to
-    # order by), beside the short ones, rather than last and alone (about 140 s of CI's wall
-    # time, 2026-12-21: MpiRun 370 s, Mpi.Ranks4 216 s in the Release suite, Mpi.Ranks2 166 s
-    # under the sanitizers had started after every other test)
-    set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 600 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}"
-                         COST ${np}00)
+    set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 600 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
+    # COST: in the Release suite the longest tests start first on a fresh clone (which has no
+    # timings for ctest to order by), beside the short ones, rather than last (MpiRun 370 s and
+    # Mpi.Ranks4 216 s: the suite took 406 s against 433 s, 2026-12-21). Not under the sanitizers:
+    # there Mpi.Ranks2 beside the packing tests took 317 s against 166 s alone at the end, and the
+    # suite 601 s against 479 s (its waiting ranks spin; with OMPI_MCA_mpi_yield_when_idle=1
+    # Mpi.Ranks2 took 411 s).
+    if(NOT SATDEM_SANITIZE)
+      set_tests_properties(Mpi.Ranks${np} PROPERTIES COST ${np}00)
+    endif()
   endforeach()
   # `mpirun -np N satdem run`: the same history.csv and summary.json as one rank, and refusals
   add_test(NAME MpiRun.SameFilesOnAnyRankCountAndRefusals
