@@ -387,7 +387,7 @@ TEST(SampleFileOverRanks, MeasuredSlicesAreTheWholeFilesSample) {
         if (std::hypot(ref.centers[i][0] - cx, ref.centers[i][1] - cy) <= half)
           x.push_back(ref.centers[i]), r.push_back(ref.radii[i]);
       ASSERT_LT(r.size(), ref.radii.size());
-      ASSERT_GT(r.size(), ref.radii.size() / 2);  // pi / 4 of a square, 0.6 of this box
+      ASSERT_GT(r.size(), ref.radii.size() / 2);  // pi 25^2 / (60 x 50): 0.65 of this box
       ref.centers = std::move(x);
       ref.radii = std::move(r);
     }

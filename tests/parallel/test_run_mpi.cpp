@@ -167,8 +167,9 @@ TEST(DamageLocalisationOverRanks, SameOnAnyRanksAndTheBruteForceBand) {
   double diameter = 0, total = 0;
   for (std::size_t i = 0; i < n; ++i) diameter += 2 * all.radius[i] / double(n);
   const double t = std::min(length, 2 * diameter);
-  // the mean diameter summed in another order: the same thickness within a few ulps
-  EXPECT_NEAR(whole.band_thickness, t, 1e-15);
+  // the mean diameter summed naively: within the worst-case bound of a naive sum, n eps |sum|
+  // = 1,500 x 1.1e-16 x 6 mm = 1e-15 m, and the thickness (two diameters) within twice that
+  EXPECT_NEAR(whole.band_thickness, t, 2e-15);
   std::vector<double> broken(n);
   for (std::size_t i = 0; i < n; ++i) total += broken[i] = all.initial[i] - all.intact[i];
   EXPECT_EQ(whole.broken_links, 0.5 * total);
@@ -198,7 +199,8 @@ TEST(DamageLocalisationOverRanks, SameOnAnyRanksAndTheBruteForceBand) {
       count += 1;
     }
     ASSERT_GT(count, 0);
-    // naive sums of a few hundred terms below 1: within 1e-13 of the exact ones
-    EXPECT_NEAR(whole.damage_profile[std::size_t(b)], sum / count, 1e-13) << "band " << b;
+    // a naive sum of `count` terms in [0, 1]: its mean within count eps (the worst-case bound
+    // of the sum, n eps |sum|, over count) of the exact one
+    EXPECT_NEAR(whole.damage_profile[std::size_t(b)], sum / count, count * 1.2e-16) << "band " << b;
   }
 }
