@@ -242,7 +242,12 @@ if(SATDEM_WITH_MPI)
   # watch every access, and the one-rank suite (satdem_parallel_tests) checks this code for leaks.
   # In containers the shared-memory transport's single-copy mode (CMA) is often not permitted:
   # the plain copy is used instead (the tests' messages are small either way).
-  set(SATDEM_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
+  # OMP_WAIT_POLICY=passive: these runs put more ranks x threads than cores on the machine (2
+  # ranks x 2 threads, or 4 ranks, on CI's two cores), and OpenMP's default spinning at its
+  # barriers then takes the cores from the rank that has work: the triaxial run of
+  # tests/scenario/mpi_run.sh on 2 ranks x 2 threads took 72 s against 3 s passive, Mpi.Ranks4
+  # 182 s against 20 s, MpiRun 400 s against 107 s (2026-12-21). The results do not depend on it.
+  set(SATDEM_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive;OMPI_MCA_btl_vader_single_copy_mechanism=none")
   if(SATDEM_SANITIZE)
     list(APPEND SATDEM_MPI_TEST_ENV "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
   endif()
@@ -269,7 +274,8 @@ if(SATDEM_WITH_MPI)
     set_tests_properties(Mpi.Ranks${np} PROPERTIES TIMEOUT 600 ENVIRONMENT "${SATDEM_MPI_TEST_ENV}")
     # COST: in the Release suite the longest tests start first on a fresh clone (which has no
     # timings for ctest to order by), beside the short ones, rather than last (MpiRun 370 s and
-    # Mpi.Ranks4 216 s: the suite took 406 s against 433 s, 2026-12-21). Not under the sanitizers:
+    # Mpi.Ranks4 216 s: the suite took 406 s against 433 s, 2026-12-21; with the passive wait
+    # policy above, MpiRun 170 s and Mpi.Ranks4 74 s beside the rest, the suite 173 s). Not under the sanitizers:
     # there Mpi.Ranks2 beside the packing tests took 317 s against 166 s alone at the end, and the
     # suite 601 s against 479 s (its waiting ranks spin; with OMPI_MCA_mpi_yield_when_idle=1
     # Mpi.Ranks2 took 411 s).
