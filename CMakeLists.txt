@@ -159,7 +159,7 @@ satdem_layer(loading SOURCES src/loading/lab_test.cpp src/loading/test_types/hyd
 satdem_layer(scenario SOURCES src/scenario/scenario.cpp DEPS satdem_loading satdem_sample satdem_io)
 satdem_layer(run SOURCES src/run/checkpoint_policy.cpp src/run/diagnostics.cpp src/run/guards.cpp
              src/run/history.cpp src/run/memory_check.cpp src/run/recorders.cpp src/run/run.cpp src/run/run_scenario.cpp
-             src/run/state_codec.cpp src/run/state_slices.cpp src/run/summary.cpp
+             src/run/state_codec.cpp src/run/state_slices.cpp src/run/summary.cpp src/run/thread_placement.cpp
              DEPS satdem_scenario satdem_domain)
 satdem_layer(campaign SOURCES src/campaign/calibrate.cpp src/campaign/campaign.cpp src/campaign/child_process.cpp
              src/campaign/impact_study.cpp src/campaign/penetration.cpp src/campaign/rate_check.cpp
@@ -245,8 +245,9 @@ if(SATDEM_WITH_MPI)
   # OMP_WAIT_POLICY=passive: these runs put more ranks x threads than cores on the machine (2
   # ranks x 2 threads, or 4 ranks, on CI's two cores), and OpenMP's default spinning at its
   # barriers then takes the cores from the rank that has work: the triaxial run of
-  # tests/scenario/mpi_run.sh on 2 ranks x 2 threads took 72 s against 3 s passive, Mpi.Ranks4
-  # 182 s against 20 s, MpiRun 400 s against 107 s (2026-12-21). The results do not depend on it.
+  # tests/scenario/mpi_run.sh on 2 ranks x 2 threads took 55.7 s against 2.8 s passive (medians
+  # of 3), Mpi.Ranks4 182 s against 20 s, MpiRun 400 s against 107 s (2026-12-21; bench/RESULTS.md).
+  # The results do not depend on it; `satdem run` warns of such a placement (run/thread_placement.hpp).
   set(SATDEM_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive;OMPI_MCA_btl_vader_single_copy_mechanism=none")
   if(SATDEM_SANITIZE)
     list(APPEND SATDEM_MPI_TEST_ENV "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
@@ -308,7 +309,8 @@ satdem_tests(satdem_checkpoint_tests SOURCES tests/checkpoint/test_bad_inputs.cp
              tests/checkpoint/test_fuzz_regressions.cpp tests/checkpoint/test_guards.cpp
              tests/checkpoint/test_state_slices.cpp
              DEPS satdem_run)
-satdem_tests(satdem_run_tests SOURCES tests/run/test_history_csv.cpp tests/run/test_memory_check.cpp tests/run/test_run.cpp DEPS satdem_run)
+satdem_tests(satdem_run_tests SOURCES tests/run/test_history_csv.cpp tests/run/test_memory_check.cpp tests/run/test_run.cpp
+             tests/run/test_thread_placement.cpp DEPS satdem_run)
 
 # The install, checked from a temporary prefix: the installed binary finds its data under
 # <prefix>/share/satdem and runs a shipped scenario's check from another directory; a small C++

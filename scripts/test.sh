@@ -49,8 +49,13 @@ if [ "${SATDEM_NO_ASAN:-0}" != "1" ]; then
   # comparison of `mpirun satdem ...` on 1 to 4 ranks (some twenty runs, campaigns and studies
   # included, about 2 minutes here; the decomposed engine and run layer run under the sanitizers
   # in Mpi.Ranks*, whose DecomposedRun.* tests step a Run over the ranks).
+  # The packing by cells and the sample file over the ranks run here in Mpi.Ranks2, on 2 ranks;
+  # their one-rank copies in satdem_parallel_tests (the same code with no messages, 158 s of
+  # the 450 s here, 2026-12-21) do not, but for the two that Mpi.Ranks2 leaves out
+  # (PackingByCells.MeetsTheSpecification, PackingByCells.CylinderKeptAndNumberedAgainAlike),
+  # which also check the packing's code for leaks (Mpi.Ranks2 runs without the leak check).
   (cd build-asan && ctest --output-on-failure -j2 \
-     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Energy\.ConservedWithoutDampingOver1e5Steps$|^Interrupt\.|^Guards\.QuietOnNormalRuns$|^MpiRun\.')
+     -E '^(LabTests|LoveWeber|Generator)\.|^Determinism\.RunOutputs|^Energy\.ConservedWithoutDampingOver1e5Steps$|^Interrupt\.|^Guards\.QuietOnNormalRuns$|^MpiRun\.|^PackingByCells\.(SameSpheresOnAnyNumberOfRanks|StatisticsAreThoseOfTheWholeSample|FileWrittenBySlicesIsSaveSamples)$|^SampleFileOverRanks\.SlicesAreTheFileAndDefectsTheSameMessages$')
 fi
 # libFuzzer targets (fuzz/run.sh): SATDEM_FUZZ_SECONDS per target, 20 by default in CI (CI=true),
 # 0 (skipped) by default elsewhere. Each CI run adds its own 20 s of fresh inputs per target to

@@ -19,4 +19,9 @@ void register_reproduce_command(CLI::App& app, Context& ctx);  // satdem reprodu
 void register_resume_command(CLI::App& app, Context& ctx);  // satdem resume DIR (from a checkpoint)
 void register_impact_study_command(CLI::App& app, Context& ctx);  // satdem impact-study
 
+/// `satdem run` and `satdem resume` on several ranks: rank 0 warns when the threads of its
+/// machine's ranks outnumber the cores while OpenMP spins (run/thread_placement.hpp). Every rank
+/// calls it (it counts the ranks of each machine together).
+void warn_if_ranks_oversubscribe_cores();
+
 }  // namespace satdem::cli

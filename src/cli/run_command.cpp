@@ -8,7 +8,9 @@
 #include "cli/python_script.hpp"
 #include "cli/stop_signals.hpp"
 #include "engine/law_table.hpp"
+#include "parallel/comm.hpp"
 #include "run/run_scenario.hpp"
+#include "run/thread_placement.hpp"
 #include "sample/sample_cache.hpp"
 #include "scenario/scenario.hpp"
 
@@ -34,6 +36,22 @@ std::vector<std::string> with_variants(const std::vector<std::string>& variants,
   return all;
 }
 }  // namespace
+
+void warn_if_ranks_oversubscribe_cores() {
+  const parallel::Comm world = parallel::Comm::world();
+  if (world.size() < 2) return;
+  ThreadPlacement p;
+  p.ranks_on_node = world.ranks_on_this_node();
+#ifdef _OPENMP
+  p.threads = omp_get_max_threads();
+#endif
+  std::vector<std::uint64_t> mask = affinity_mask_words();
+  world.or_on_this_node(mask);  // the cores of every rank of this machine
+  p.cores = cores_in(mask);
+  p.wait_policy_set = wait_policy_given();
+  if (world.rank() != 0) return;
+  if (auto why = oversubscription_warning(p)) fmt::print(stderr, "satdem: warning: {}\n", *why);
+}
 
 void register_run_command(CLI::App& app, Context& ctx) {
   struct Args {
@@ -67,6 +85,7 @@ void register_run_command(CLI::App& app, Context& ctx) {
                   "(e.g. 300s)");
   run->callback([args, &ctx] {
     set_threads(args->threads);
+    warn_if_ranks_oversubscribe_cores();
     const Scenario s = load_scenario(args->scenario, with_variants(args->variants, args->set));
     RunOptions opt;
     opt.out_dir = args->out;

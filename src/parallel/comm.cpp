@@ -127,6 +127,14 @@ int Comm::ranks_on_this_node() const {
   MPI_Comm_free(&node);
   return n;
 }
+void Comm::or_on_this_node(std::span<std::uint64_t> words) const {
+  if (!mpi_ || words.empty()) return;
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &node);
+  MPI_Allreduce(MPI_IN_PLACE, words.data(), static_cast<int>(words.size()), MPI_UINT64_T, MPI_BOR,
+                node);
+  MPI_Comm_free(&node);
+}
 
 void Comm::exchange(const std::vector<std::vector<double>>& out,
                     std::vector<std::vector<double>>& in) const {
@@ -225,6 +233,7 @@ void Comm::min(std::span<double>) const {}
 bool Comm::same_on_every_rank(double) const { return true; }
 void Comm::barrier() const {}
 int Comm::ranks_on_this_node() const { return 1; }
+void Comm::or_on_this_node(std::span<std::uint64_t>) const {}
 std::vector<double> Comm::all_gather(std::span<const double> local) const {
   return std::vector<double>(local.begin(), local.end());
 }

@@ -91,6 +91,10 @@ class Comm {
   void barrier() const;
   /// How many ranks of this communicator share this rank's machine (its memory; collective).
   int ranks_on_this_node() const;
+  /// The bitwise or of `words` over the ranks on this rank's machine, in place (collective); on
+  /// one rank, as they are. (The cores that a machine's ranks may run on: the union of their
+  /// affinity masks, run/thread_placement.hpp.)
+  void or_on_this_node(std::span<std::uint64_t> words) const;
 
  private:
   // the MPI build's exchange_bytes (not defined in a build without MPI)

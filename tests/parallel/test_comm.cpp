@@ -68,5 +68,22 @@ TEST(Comm, SameOnEveryRankSeesADifference) {
   EXPECT_EQ(comm.same_on_every_rank(double(comm.rank())), comm.size() == 1);
 }
 
+TEST(Comm, OrOnThisNodeIsTheUnionOfItsRanksWords) {
+  const Comm comm = Comm::world();
+  // each rank sets the bit of its rank, in the second of two words (ranks 64 and up: their own
+  // bit's word), and a bit every rank sets: the union over this machine's ranks has one bit per
+  // rank on it and the common one (every rank of a test run here is on one machine)
+  std::vector<std::uint64_t> words(2 + std::size_t(comm.size()) / 64, 0);
+  const std::size_t bit = 64 + std::size_t(comm.rank());
+  words[bit / 64] |= std::uint64_t{1} << (bit % 64);
+  words[0] = 0b100;
+  comm.or_on_this_node(words);
+  int bits = 0;
+  for (const std::uint64_t w : words) bits += std::popcount(w);
+  EXPECT_EQ(bits, comm.ranks_on_this_node() + 1);
+  EXPECT_EQ(words[0], 0b100u);
+  EXPECT_TRUE(words[bit / 64] >> (bit % 64) & 1);
+}
+
 }  // namespace
 }  // namespace satdem::parallel

@@ -43,6 +43,20 @@ PackingSpec small_spec() {
   return p;
 }
 
+/// small_spec()'s packing made by this process alone, and over the ranks, each made once per
+/// process and shared by the tests that read it (they compare and measure it, and change nothing;
+/// under the sanitizers a packing takes some 17 s). Every rank runs the tests in the same order,
+/// so the ranks make the packing over the ranks together, in the first test that asks for it.
+const CellPacking& small_alone() {
+  static const CellPacking p =
+      sample::generate_by_cells(small_spec(), {}, parallel::Comm::single());
+  return p;
+}
+const CellPacking& small_over_ranks() {
+  static const CellPacking p = sample::generate_by_cells(small_spec(), {}, parallel::Comm::world());
+  return p;
+}
+
 /// Every rank's slice, in global order, on every rank.
 sample::Sample gather_slices(const SampleSlice& slice, const parallel::Comm& comm) {
   std::vector<double> mine;
@@ -78,9 +92,8 @@ void expect_same_samples(const sample::Sample& a, const sample::Sample& b) {
 
 TEST(PackingByCells, SameSpheresOnAnyNumberOfRanks) {
   const parallel::Comm comm = parallel::Comm::world();
-  const PackingSpec spec = small_spec();
-  const CellPacking alone = sample::generate_by_cells(spec, {}, parallel::Comm::single());
-  const CellPacking over = sample::generate_by_cells(spec, {}, comm);
+  const CellPacking& alone = small_alone();
+  const CellPacking& over = small_over_ranks();
   // the slices are contiguous runs of the order, in rank order
   const std::vector<double> firsts = comm.all_gather(std::vector<double>{double(over.slice.first)});
   const std::vector<double> sizes =
@@ -112,8 +125,7 @@ TEST(PackingByCells, CylinderKeptAndNumberedAgainAlike) {
   EXPECT_EQ(whole.interaction_radius, 1.4);
   // exactly the box packing's spheres whose centre lies in the cylinder, in their order (the
   // cylinder is cut from the relaxed, clamped box; I_r does not move a sphere)
-  const sample::Sample box =
-      sample::whole_sample_of(sample::generate_by_cells(spec, {}, parallel::Comm::single()).slice);
+  const sample::Sample box = sample::whole_sample_of(small_alone().slice);
   const double half = 0.5 * spec.size[0];
   std::vector<std::size_t> inside;
   for (std::size_t i = 0; i < box.centers.size(); ++i)
@@ -135,7 +147,7 @@ TEST(PackingByCells, CylinderKeptAndNumberedAgainAlike) {
 TEST(PackingByCells, StatisticsAreThoseOfTheWholeSample) {
   const parallel::Comm comm = parallel::Comm::world();
   const PackingSpec spec = small_spec();
-  const CellPacking over = sample::generate_by_cells(spec, {}, comm);
+  const CellPacking& over = small_over_ranks();
   const sample::Sample whole = gather_slices(over.slice, comm);
   EXPECT_TRUE(identical_bits(whole.interaction_radius,
                              sample::find_interaction_radius(whole, spec.target_links_per_sphere)));
@@ -210,7 +222,7 @@ TEST(PackingByCells, MeetsTheSpecification) {
 
 TEST(PackingByCells, FileWrittenBySlicesIsSaveSamples) {
   const parallel::Comm comm = parallel::Comm::world();
-  const CellPacking p = sample::generate_by_cells(small_spec(), {}, comm);
+  const CellPacking& p = small_over_ranks();
   const sample::Sample whole = gather_slices(p.slice, comm);
   // one folder for every rank (one job on one machine), named by rank 0's process
   const std::vector<double> pid = comm.all_gather(
@@ -248,8 +260,7 @@ TEST(SampleFileOverRanks, SlicesAreTheFileAndDefectsTheSameMessages) {
   const fs::path dir =
       fs::temp_directory_path() / ("satdem_sample_over_ranks_" + std::to_string(::getppid()) + "_" +
                                    std::to_string(comm.size()));
-  sample::Sample smp = sample::whole_sample_of(
-      sample::generate_by_cells(small_spec(), {}, parallel::Comm::single()).slice);
+  sample::Sample smp = sample::whole_sample_of(small_alone().slice);
   const std::string good = sample::format_sample(smp);
   // the file with its checksum line made right again, so that the reader looks past it
   const auto mend = [](std::string text) {

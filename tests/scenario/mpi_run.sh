@@ -290,6 +290,21 @@ echo "ok: the undrained water on 2 ranks: history.csv, summary.json, pore_pressu
 grep -q "and 'satdem impact-study' run on several ranks" \
   "$work/check.log" || { cat "$work/check.log"; fail "no message for the refused command"; }
 echo "ok: refusals"
+# ranks x threads past the cores with OpenMP's default wait (the tests run with
+# OMP_WAIT_POLICY=passive): rank 0 warns once, with the remedy; the bad key then stops the run
+# before anything is computed
+cores=$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)  # nproc counts OMP_NUM_THREADS
+env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT "$mpiexec" -np 2 --oversubscribe --bind-to none \
+  "$satdem" run "$scenarios/triaxial.toml" --out "$work/spin" --threads "$cores" \
+  --set time.max_steps=-1 -q >"$work/spin.log" 2>&1
+[ "$(grep -c "2 ranks x $cores threads on this machine's $cores cores" "$work/spin.log")" = 1 ] ||
+  { cat "$work/spin.log"; fail "no single warning for 2 ranks x $cores threads on $cores cores"; }
+grep -q "time.max_steps" "$work/spin.log" || { cat "$work/spin.log"; fail "no message for the bad key"; }
+"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
+  --out "$work/spin" --threads "$cores" --set time.max_steps=-1 -q >"$work/passive.log" 2>&1
+grep -q "threads on this machine" "$work/passive.log" &&
+  { cat "$work/passive.log"; fail "a warning with OMP_WAIT_POLICY=passive"; }
+echo "ok: 2 ranks x $cores threads on $cores cores are warned of OpenMP's spinning, and not when passive"
 # satdem reproduce on 2 ranks shares its runs out (a quick campaign cut short, as the test
 # LabTests.ReproduceSetReachesEveryRun does): every run's summary.json and every target's value
 # are the one-rank campaign's
