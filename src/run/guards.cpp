@@ -92,14 +92,24 @@ void Guards::add_work(const Simulation& sim, RunState& st) const {
 }
 
 std::optional<Failure> Guards::check(const Simulation& sim, RunState& st) const {
-  if (auto f = check_state(sim)) return f;
-  if (sim.neighbor_rebuilds() != st.rebuilds_checked || st.steps % kTimeStepCheckEvery == 0) {
+  // The state and the time step are checked on each rank's part alone; the kinetic energy is a
+  // sum over the ranks (a collective). On several ranks a rank whose own check failed still takes
+  // its part in that sum, at the step every rank makes it, and keeps its first failure: returning
+  // before it left the other ranks in a reduction the failing one never joined (MPI_ERR_TRUNCATE
+  // when the failing rank's next collective met theirs; test
+  // DecomposedRun.AGuardFailingOnOneRankStopsEveryRankAtItsStep).
+  std::optional<Failure> failure = check_state(sim);
+  if (!failure &&
+      (sim.neighbor_rebuilds() != st.rebuilds_checked || st.steps % kTimeStepCheckEvery == 0)) {
     st.rebuilds_checked = sim.neighbor_rebuilds();
-    if (auto f = check_time_step(sim, st)) return f;
+    failure = check_time_step(sim, st);
   }
-  if (st.steps % kEnergyCheckEvery == 0)
-    if (auto f = check_energy(sim, st)) return f;
-  return std::nullopt;
+  if (failure && !sim.decomposed()) return failure;
+  if (st.steps % kEnergyCheckEvery == 0) {
+    std::optional<Failure> energy = check_energy(sim, st);
+    if (!failure) failure = std::move(energy);
+  }
+  return failure;
 }
 
 std::string Guards::step_text(const Simulation& sim) const {
@@ -184,7 +194,7 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
                            : !P.spin[i].allFinite()     ? "spin"
                                                         : "torque";
     f.guard = "non_finite";
-    f.detail["sphere"] = i;
+    f.detail["sphere"] = sim.global_index(i);  // the sphere's number in the run, on any ranks
     f.detail["quantity"] = quantity;
     std::string link;
     for (const auto* inter : {&sim.links, &sim.contacts}) {
@@ -195,7 +205,9 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
              inter->torque_b[k].allFinite()))
           continue;
         const char* kind = inter == &sim.links ? "link" : "contact";
-        link = fmt::format("; its {} {} (spheres {} and {}) has a non-finite force", kind, k, a, b);
+        link = fmt::format("; its {} {} (spheres {} and {}) has a non-finite force", kind, k,
+                           sim.global_index(static_cast<std::size_t>(a)),
+                           sim.global_index(static_cast<std::size_t>(b)));
         f.detail[kind] = k;
       }
     }
@@ -203,8 +215,8 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
         "{}: sphere {} has a non-finite {} (position {}, velocity {}, force {}){}: the state "
         "is no longer usable, usually after an instability (time step too large for the "
         "stiffness) or from parameters the law cannot evaluate",
-        step_text(sim), i, quantity, vec_text(P.position[i]), vec_text(P.velocity[i]),
-        vec_text(P.force[i]), link);
+        step_text(sim), sim.global_index(i), quantity, vec_text(P.position[i]),
+        vec_text(P.velocity[i]), vec_text(P.force[i]), link);
     f.advice = stability_advice() + "; check the [link] parameters";
     return f;
   }
@@ -215,14 +227,14 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
     if (P.position[i][a] > sim.walls.at(a, 1).position) axis = a, side = 1;
   }
   f.guard = "outside_walls";
-  f.detail["sphere"] = i;
+  f.detail["sphere"] = sim.global_index(i);
   f.detail["wall"] = 2 * axis + side;
   f.what = fmt::format(
       "{}: sphere {} (centre {}, radius {:g} m) is outside the walls: {} = {:.6g} m is {} the {} "
       "{} wall at {:.6g} m; it passed through the wall (too soft for the load, or moved too "
       "far in one step)",
-      step_text(sim), i, vec_text(P.position[i]), P.radius[i], "xyz"[axis], P.position[i][axis],
-      side ? "above" : "below", side ? "high" : "low", "xyz"[axis],
+      step_text(sim), sim.global_index(i), vec_text(P.position[i]), P.radius[i], "xyz"[axis],
+      P.position[i][axis], side ? "above" : "below", side ? "high" : "low", "xyz"[axis],
       sim.walls.at(axis, side).position);
   f.advice = fmt::format(
       "raise walls.stiffness_factor (now {:g}), lower test.strain_rate_per_s (now {:g}) or "
@@ -279,20 +291,29 @@ std::optional<Failure> Guards::check_energy(const Simulation& sim, RunState& st)
   const double work = std::max(st.external_work, 0.0);
   st.max_kinetic_over_work = std::max(st.max_kinetic_over_work, kinetic / (work + energy_floor_));
   if (!(kinetic > kEnergyFactor * work + energy_floor_)) return std::nullopt;
-  std::size_t fastest = 0;
-  for (std::size_t i = 1; i < P.size(); ++i)
-    if (P.velocity[i].squaredNorm() > P.velocity[fastest].squaredNorm()) fastest = i;
+  // the fastest sphere of the run: each rank's fastest owned sphere, then the fastest of those
+  // (the lowest number among equals), on every rank (the kinetic energy failed on every rank)
+  std::vector<double> mine;  // speed, number in the run
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (sim.owns(i) && (mine.empty() || P.velocity[i].norm() > mine[0]))
+      mine = {P.velocity[i].norm(), double(sim.global_index(i))};
+  const std::vector<double> all =
+      sim.decomposed() ? sim.part().comm->all_gather(mine) : std::move(mine);
+  double speed = 0, fastest = 0;
+  for (std::size_t k = 0; k + 1 < all.size(); k += 2)
+    if (k == 0 || all[k] > speed || (all[k] == speed && all[k + 1] < fastest))
+      speed = all[k], fastest = all[k + 1];
   Failure f;
   f.guard = "kinetic_energy";
   f.detail["kinetic_energy_J"] = kinetic;
   f.detail["external_work_J"] = st.external_work;
-  f.detail["sphere"] = fastest;
+  f.detail["sphere"] = static_cast<std::size_t>(fastest);
   f.what = fmt::format(
       "{}: the kinetic energy of the free spheres ({:.4g} J) exceeds {:g} times the work the "
       "loading has done on the sample ({:.4g} J): the integration creates energy, it is unstable "
       "(fastest sphere {}, |v| = {:.4g} m/s)",
-      step_text(sim), kinetic, kEnergyFactor, st.external_work, fastest,
-      P.velocity[fastest].norm());
+      step_text(sim), kinetic, kEnergyFactor, st.external_work, static_cast<std::size_t>(fastest),
+      speed);
   f.advice = stability_advice();
   return f;
 }

@@ -519,16 +519,29 @@ struct Run::Impl {
     if (opt.after_step) opt.after_step(sim, st.steps);
     guards->add_work(sim, st);
     std::optional<Failure> failure = guards->check(sim, st);
-    if (decomposed && comm.max(failure ? 1.0 : 0.0) > 0 && !failure) {
-      // another rank's guard stopped the run: every rank stops at the same step
-      Failure f;
-      f.guard = "another_rank";
-      f.what = fmt::format(
-          "step {}: a guard stopped the run on another MPI rank (its message "
-          "is on that rank's standard error)",
-          sim.step_count);
-      f.advice = "run again on one rank to see the failure";
-      failure = f;
+    if (decomposed) {
+      // a guard that stopped the run on any rank stops every rank at this step, with the failure
+      // of the lowest rank that found one (its message, advice and details, the spheres by their
+      // number in the run): rank 0 prints it and writes it into summary.json (one reduction per
+      // step when nothing failed, as the flag it replaces)
+      const std::string first =
+          comm.first_message(failure ? nlohmann::json{{"guard", failure->guard},
+                                                      {"what", failure->what},
+                                                      {"advice", failure->advice},
+                                                      {"detail", failure->detail},
+                                                      {"rank", comm.rank()}}
+                                           .dump()
+                                     : std::string());
+      if (!first.empty()) {
+        const nlohmann::json j = nlohmann::json::parse(first);
+        Failure f;
+        f.guard = j.at("guard").get<std::string>();
+        f.what = j.at("what").get<std::string>();
+        f.advice = j.at("advice").get<std::string>();
+        f.detail = j.at("detail");
+        f.detail["rank"] = j.at("rank");
+        failure = std::move(f);
+      }
     }
     if (failure) fail(*failure);
     test.control(sim, st.m);

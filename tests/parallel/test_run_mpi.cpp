@@ -15,10 +15,12 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "core/error.hpp"
 #include "parallel/comm.hpp"
 #include "run/diagnostics.hpp"
 #include "run/run.hpp"
@@ -111,6 +113,42 @@ TEST(DecomposedRun, ImpactCheckpointResumedOnTheRanksEndsAsUninterrupted) {
         << key;
   EXPECT_GT(whole.at("energies_J").at("dissipated_damage").get<double>(), 0)
       << "links should break";
+}
+
+// A guard that fails on one rank only stops every rank at the same step with its message (and
+// summary.json, written by rank 0, with its failure): a NaN put into one owned sphere's position of
+// the last rank, at a step of the kinetic-energy check (every 10 steps, a sum over the ranks, which
+// the failing rank must still join: before the fix the job died there with MPI_ERR_TRUNCATE on 2
+// ranks) and at a step without it. One rank: its own message.
+TEST(DecomposedRun, AGuardFailingOnOneRankStopsEveryRankAtItsStep) {
+  const parallel::Comm comm = parallel::Comm::world();
+  for (const std::int64_t at : {20, 25}) {  // with and without the energy check (every 10 steps)
+    const Scenario s = load_scenario(
+        std::string(SATDEM_SOURCE_DIR) + "/scenarios/uniaxial_tension.toml",
+        {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5", "test.strain_rate_per_s=1.25"});
+    RunOptions o;
+    o.write_files = false;
+    o.quiet = true;
+    o.after_step = [&](Simulation& sim, std::int64_t steps) {
+      if (steps != at || comm.rank() != comm.size() - 1) return;
+      for (std::size_t i = 0; i < sim.particles.size(); ++i)
+        if (sim.owns(i)) {
+          sim.particles.position[i][0] = std::numeric_limits<double>::quiet_NaN();
+          return;
+        }
+    };
+    std::string message;
+    try {
+      run_scenario(s, o);
+    } catch (const NumericalError& e) {
+      message = e.what();
+    }
+    ASSERT_FALSE(message.empty()) << "the run should have stopped at step " << at;
+    // the failing rank's message on every rank: its step, the sphere by its number in the run
+    EXPECT_NE(message.find("non-finite position"), std::string::npos) << message;
+    EXPECT_EQ(message.find("step " + std::to_string(at) + " "), 0u) << message;
+    EXPECT_EQ(comm.first_message(comm.rank() == 0 ? message : std::string()), message);
+  }
 }
 
 // The damage localisation over the ranks (run/diagnostics.hpp), each rank a scattered share of a
