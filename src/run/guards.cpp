@@ -19,6 +19,16 @@ constexpr std::int64_t kTimeStepCheckEvery = 10000;  ///< besides every neighbou
 /// plasticity only dissipate, so more kinetic energy than work means the integration creates it.
 constexpr double kEnergyFactor = 10;
 
+/// The run's count of an interaction kind: each counted by the owner of its first sphere, summed
+/// over the ranks (collective on several ranks); on one rank its size.
+std::int64_t owned_count(const Simulation& sim, const Interactions& inter) {
+  if (!sim.decomposed()) return static_cast<std::int64_t>(inter.size());
+  std::int64_t n = 0;
+  for (std::size_t k = 0; k < inter.size(); ++k)
+    if (sim.owns(static_cast<std::size_t>(inter.pair[k][0]))) ++n;
+  return sim.part().comm->sum(n);
+}
+
 std::string vec_text(const Vec3& v) {
   return fmt::format("[{:.6g}, {:.6g}, {:.6g}]", v[0], v[1], v[2]);
 }
@@ -92,23 +102,34 @@ void Guards::add_work(const Simulation& sim, RunState& st) const {
 }
 
 std::optional<Failure> Guards::check(const Simulation& sim, RunState& st) const {
-  // The state and the time step are checked on each rank's part alone; the kinetic energy is a
-  // sum over the ranks (a collective). On several ranks a rank whose own check failed still takes
-  // its part in that sum, at the step every rank makes it, and keeps its first failure: returning
-  // before it left the other ranks in a reduction the failing one never joined (MPI_ERR_TRUNCATE
-  // when the failing rank's next collective met theirs; test
+  std::optional<Failure> failure = check_state(sim);  // this rank's spheres
+  const bool rebuilt = sim.neighbor_rebuilds() != st.rebuilds_checked;
+  if (!sim.decomposed()) {
+    if (!failure && (rebuilt || st.steps % kTimeStepCheckEvery == 0)) {
+      st.rebuilds_checked = sim.neighbor_rebuilds();
+      failure = check_time_step(sim, st);
+    }
+    if (!failure && st.steps % kEnergyCheckEvery == 0) failure = check_energy(sim, st);
+    return failure;
+  }
+  // Several ranks: the time step and the kinetic energy are checked over the ranks (collective),
+  // at steps every rank agrees on, the energy check's: the time step when any rank rebuilt its
+  // neighbours since the last check (each searches on its own schedule), or every
+  // kTimeStepCheckEvery steps, against the smallest estimate of the ranks, so that every rank
+  // finds the same ratio, warns (rank 0 prints) and stops at the same step. A rank whose own
+  // state check failed still joins them, and keeps its first failure (returning before them left
+  // the others in a reduction it never joined: MPI_ERR_TRUNCATE; test
   // DecomposedRun.AGuardFailingOnOneRankStopsEveryRankAtItsStep).
-  std::optional<Failure> failure = check_state(sim);
-  if (!failure &&
-      (sim.neighbor_rebuilds() != st.rebuilds_checked || st.steps % kTimeStepCheckEvery == 0)) {
-    st.rebuilds_checked = sim.neighbor_rebuilds();
-    failure = check_time_step(sim, st);
+  if (st.steps % kEnergyCheckEvery != 0) return failure;
+  const parallel::Comm& comm = *sim.part().comm;
+  const bool due = comm.max(rebuilt ? 1.0 : 0.0) > 0 || st.steps % kTimeStepCheckEvery == 0;
+  st.rebuilds_checked = sim.neighbor_rebuilds();
+  if (due) {
+    std::optional<Failure> f = check_time_step(sim, st);
+    if (!failure) failure = std::move(f);
   }
-  if (failure && !sim.decomposed()) return failure;
-  if (st.steps % kEnergyCheckEvery == 0) {
-    std::optional<Failure> energy = check_energy(sim, st);
-    if (!failure) failure = std::move(energy);
-  }
+  std::optional<Failure> energy = check_energy(sim, st);
+  if (!failure) failure = std::move(energy);
   return failure;
 }
 
@@ -244,7 +265,10 @@ std::optional<Failure> Guards::check_state(const Simulation& sim) const {
 }
 
 std::optional<Failure> Guards::check_time_step(const Simulation& sim, RunState& st) const {
-  const double critical = critical_estimate(sim);
+  // on several ranks the smallest of the ranks' estimates of their parts (collective), and the
+  // run's counts of links and contact candidates (each counted by the owner of its first sphere)
+  const parallel::Comm* comm = sim.decomposed() ? sim.part().comm : nullptr;
+  const double critical = comm ? comm->min(critical_estimate(sim)) : critical_estimate(sim);
   const double ratio = sim.settings.dt / critical;
   st.max_time_step_ratio = std::max(st.max_time_step_ratio, ratio);
   // a scenario may ask for up to 1.5 times the spring sum: warn only when the ratio grew past it
@@ -252,7 +276,7 @@ std::optional<Failure> Guards::check_time_step(const Simulation& sim, RunState& 
   const double suggestion = 0.9 * s_.safety_factor * warn_ratio_ / ratio;
   const char* estimate = eigenvalue_ ? "stability limit" : "critical estimate";
   if (ratio <= time_step_limit_) {
-    if (!st.time_step_warned)
+    if (!st.time_step_warned && (!comm || comm->rank() == 0))
       fmt::print(stderr,
                  "satdem: warning: {}: the time step is {:.3f} times the {} (the contacts added "
                  "stiffness); the run goes on, and stops above {:.3f} (time.safety_factor <= "
@@ -271,7 +295,7 @@ std::optional<Failure> Guards::check_time_step(const Simulation& sim, RunState& 
       "neighbour rebuild {} ({} links, {} contact candidates add their stiffness); above {:.3f} "
       "times it the integration is not stable",
       step_text(sim), sim.settings.dt, ratio, estimate, critical, sim.neighbor_rebuilds(),
-      sim.links.size(), sim.contacts.size(), time_step_limit_);
+      owned_count(sim, sim.links), owned_count(sim, sim.contacts), time_step_limit_);
   f.advice = fmt::format("lower time.safety_factor (now {:g}) to {:.2g} or less", s_.safety_factor,
                          suggestion);
   return f;

@@ -151,6 +151,37 @@ TEST(DecomposedRun, AGuardFailingOnOneRankStopsEveryRankAtItsStep) {
   }
 }
 
+// The time step checked over the ranks: the step tripled on every rank at step 20 (as if the
+// contacts had stiffened the sample), a neighbour rebuild forced on the last rank only (the
+// ranks rebuild on their own schedules). On several ranks every rank checks at the next step of
+// the energy check, 30, against the smallest estimate of the ranks, and finds the same ratio: the
+// failure is rank 0's (the lowest that found it), the same message on every rank. (Each rank on
+// its own schedule: the last rank alone at step 21.) One rank: at its rebuild, step 21.
+TEST(DecomposedRun, TheTimeStepIsCheckedOverTheRanksAtOneStep) {
+  const parallel::Comm comm = parallel::Comm::world();
+  const Scenario s = load_scenario(
+      std::string(SATDEM_SOURCE_DIR) + "/scenarios/uniaxial_tension.toml",
+      {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5", "test.strain_rate_per_s=1.25"});
+  RunOptions o;
+  o.write_files = false;
+  o.quiet = true;
+  o.after_step = [&](Simulation& sim, std::int64_t steps) {
+    if (steps != 20) return;
+    sim.settings.dt *= 3;
+    if (comm.rank() == comm.size() - 1) sim.invalidate_neighbors();
+  };
+  std::string message;
+  try {
+    run_scenario(s, o);
+  } catch (const NumericalError& e) {
+    message = e.what();
+  }
+  ASSERT_FALSE(message.empty()) << "the tripled step should have stopped the run";
+  EXPECT_NE(message.find("times the critical estimate"), std::string::npos) << message;
+  EXPECT_EQ(message.find(comm.size() > 1 ? "step 30 " : "step 21 "), 0u) << message;
+  EXPECT_EQ(comm.first_message(comm.rank() == 0 ? message : std::string()), message);
+}
+
 // The damage localisation over the ranks (run/diagnostics.hpp), each rank a scattered share of a
 // made-up set of spheres in a shuffled order, against (1) the same function on one process with
 // every sphere (the result must be the same bits, whatever the ranks and the order) and (2) the
