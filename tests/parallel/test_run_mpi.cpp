@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <random>
 #include <string>
@@ -31,12 +32,27 @@
 using namespace satdem;
 
 namespace {
-nlohmann::json run_in_memory(const std::string& file, const std::vector<std::string>& sets) {
+nlohmann::json run_in_memory(const std::string& file, const std::vector<std::string>& sets,
+                             std::function<void(Simulation&, std::int64_t)> after_step = {}) {
   const Scenario s = load_scenario(std::string(SATDEM_SOURCE_DIR) + "/scenarios/" + file, sets);
   RunOptions o;
   o.write_files = false;
   o.quiet = true;
+  o.after_step = std::move(after_step);
   return run_scenario(s, o);
+}
+/// The small, fast uniaxial tension test of these tests (399 steps on one rank).
+const std::vector<std::string> kSmallTension{"sample.size_m=[0.05,0.05,0.1]",
+                                             "sample.compacity=0.5", "test.strain_rate_per_s=1.25"};
+/// The message of the NumericalError that stops the small tension test with `fault` after each
+/// step; empty if it ran to its end.
+std::string guard_message(std::function<void(Simulation&, std::int64_t)> fault) {
+  try {
+    run_in_memory("uniaxial_tension.toml", kSmallTension, std::move(fault));
+  } catch (const NumericalError& e) {
+    return e.what();
+  }
+  return {};
 }
 }  // namespace
 
@@ -62,9 +78,7 @@ TEST(DecomposedRun, ImpactEndsAlikeOnEveryRank) {
 
 TEST(DecomposedRun, UniaxialTensionEndsAlikeOnEveryRank) {
   const parallel::Comm comm = parallel::Comm::world();
-  const nlohmann::json r = run_in_memory(
-      "uniaxial_tension.toml",
-      {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5", "test.strain_rate_per_s=1.25"});
+  const nlohmann::json r = run_in_memory("uniaxial_tension.toml", kSmallTension);
   const double strength = r.at("tensile_strength_MPa").get<double>();
   // R30A7's tensile strength is about 3.5 MPa (targets.toml) at compacity 0.6; the loose sample
   // has fewer links per sphere and is weaker (2.63 MPa measured): within a factor of about 1.7
@@ -123,26 +137,14 @@ TEST(DecomposedRun, ImpactCheckpointResumedOnTheRanksEndsAsUninterrupted) {
 TEST(DecomposedRun, AGuardFailingOnOneRankStopsEveryRankAtItsStep) {
   const parallel::Comm comm = parallel::Comm::world();
   for (const std::int64_t at : {20, 25}) {  // with and without the energy check (every 10 steps)
-    const Scenario s = load_scenario(
-        std::string(SATDEM_SOURCE_DIR) + "/scenarios/uniaxial_tension.toml",
-        {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5", "test.strain_rate_per_s=1.25"});
-    RunOptions o;
-    o.write_files = false;
-    o.quiet = true;
-    o.after_step = [&](Simulation& sim, std::int64_t steps) {
+    const std::string message = guard_message([&](Simulation& sim, std::int64_t steps) {
       if (steps != at || comm.rank() != comm.size() - 1) return;
       for (std::size_t i = 0; i < sim.particles.size(); ++i)
         if (sim.owns(i)) {
           sim.particles.position[i][0] = std::numeric_limits<double>::quiet_NaN();
           return;
         }
-    };
-    std::string message;
-    try {
-      run_scenario(s, o);
-    } catch (const NumericalError& e) {
-      message = e.what();
-    }
+    });
     ASSERT_FALSE(message.empty()) << "the run should have stopped at step " << at;
     // the failing rank's message on every rank: its step, the sphere by its number in the run
     EXPECT_NE(message.find("non-finite position"), std::string::npos) << message;
@@ -159,23 +161,11 @@ TEST(DecomposedRun, AGuardFailingOnOneRankStopsEveryRankAtItsStep) {
 // its own schedule: the last rank alone at step 21.) One rank: at its rebuild, step 21.
 TEST(DecomposedRun, TheTimeStepIsCheckedOverTheRanksAtOneStep) {
   const parallel::Comm comm = parallel::Comm::world();
-  const Scenario s = load_scenario(
-      std::string(SATDEM_SOURCE_DIR) + "/scenarios/uniaxial_tension.toml",
-      {"sample.size_m=[0.05,0.05,0.1]", "sample.compacity=0.5", "test.strain_rate_per_s=1.25"});
-  RunOptions o;
-  o.write_files = false;
-  o.quiet = true;
-  o.after_step = [&](Simulation& sim, std::int64_t steps) {
+  const std::string message = guard_message([&](Simulation& sim, std::int64_t steps) {
     if (steps != 20) return;
     sim.settings.dt *= 3;
     if (comm.rank() == comm.size() - 1) sim.invalidate_neighbors();
-  };
-  std::string message;
-  try {
-    run_scenario(s, o);
-  } catch (const NumericalError& e) {
-    message = e.what();
-  }
+  });
   ASSERT_FALSE(message.empty()) << "the tripled step should have stopped the run";
   EXPECT_NE(message.find("times the critical estimate"), std::string::npos) << message;
   EXPECT_EQ(message.find(comm.size() > 1 ? "step 30 " : "step 21 "), 0u) << message;
