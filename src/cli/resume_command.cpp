@@ -46,7 +46,6 @@ void register_resume_command(CLI::App& app, Context& ctx) {
     if (args->threads > 0) omp_set_num_threads(args->threads);
 #endif
     const std::filesystem::path dir = args->dir;
-    if (!args->check) warn_if_ranks_oversubscribe_cores();
     if (args->check) {
       const std::filesystem::path file = dir / std::string(kCheckpointFileName);
       // a checkpoint written by slices: the manifest and every slice, one at a time
@@ -55,6 +54,7 @@ void register_resume_command(CLI::App& app, Context& ctx) {
       ctx.exit_code = 0;
       return;
     }
+    warn_if_ranks_oversubscribe_cores();
     RunOptions opt;
     opt.quiet = args->quiet;
     if (!args->checkpoint_every.empty())

@@ -524,23 +524,18 @@ struct Run::Impl {
       // of the lowest rank that found one (its message, advice and details, the spheres by their
       // number in the run): rank 0 prints it and writes it into summary.json (one reduction per
       // step when nothing failed, as the flag it replaces)
+      if (failure) failure->detail["rank"] = comm.rank();
       const std::string first =
           comm.first_message(failure ? nlohmann::json{{"guard", failure->guard},
                                                       {"what", failure->what},
                                                       {"advice", failure->advice},
-                                                      {"detail", failure->detail},
-                                                      {"rank", comm.rank()}}
+                                                      {"detail", failure->detail}}
                                            .dump()
                                      : std::string());
       if (!first.empty()) {
         const nlohmann::json j = nlohmann::json::parse(first);
-        Failure f;
-        f.guard = j.at("guard").get<std::string>();
-        f.what = j.at("what").get<std::string>();
-        f.advice = j.at("advice").get<std::string>();
-        f.detail = j.at("detail");
-        f.detail["rank"] = j.at("rank");
-        failure = std::move(f);
+        failure = Failure{j.at("guard").get<std::string>(), j.at("what").get<std::string>(),
+                          j.at("advice").get<std::string>(), j.at("detail")};
       }
     }
     if (failure) fail(*failure);

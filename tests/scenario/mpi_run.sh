@@ -300,8 +300,9 @@ env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT "$mpiexec" -np 2 --oversubscribe --bind
 [ "$(grep -c "2 ranks x $cores threads on this machine's $cores cores" "$work/spin.log")" = 1 ] ||
   { cat "$work/spin.log"; fail "no single warning for 2 ranks x $cores threads on $cores cores"; }
 grep -q "time.max_steps" "$work/spin.log" || { cat "$work/spin.log"; fail "no message for the bad key"; }
-"$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run "$scenarios/triaxial.toml" \
-  --out "$work/spin" --threads "$cores" --set time.max_steps=-1 -q >"$work/passive.log" 2>&1
+OMP_WAIT_POLICY=passive "$mpiexec" -np 2 --oversubscribe --bind-to none "$satdem" run \
+  "$scenarios/triaxial.toml" --out "$work/spin" --threads "$cores" --set time.max_steps=-1 -q \
+  >"$work/passive.log" 2>&1
 grep -q "threads on this machine" "$work/passive.log" &&
   { cat "$work/passive.log"; fail "a warning with OMP_WAIT_POLICY=passive"; }
 echo "ok: 2 ranks x $cores threads on $cores cores are warned of OpenMP's spinning, and not when passive"
